@@ -1,0 +1,150 @@
+"""The interface every operator family implements, and the operators built from it.
+
+A family discretises the surface calculus of the seed (Eqs. 8–11) on one grid. It works
+on plain arrays of cell values, shape ``(n_theta1, n_theta2)``, and knows nothing of
+py-pde; :mod:`geometries.grid` adapts it to py-pde's operator registry.
+
+Two primitives define a family:
+
+- :meth:`covariant_gradient`: ∂_α u, the covariant components of ∇u (Eq. 8);
+- :meth:`divergence_contravariant`: ∇_α V^α = (1/√a) ∂_α(√a V^α) (Eq. 11a contracted).
+
+Everything else follows, and a family overrides what its basis does better (the
+Laplace–Beltrami operator is diagonal in spherical harmonics; finite volumes want a
+compact stencil):
+
+- Laplace–Beltrami Δu = ∇_α(a^{αβ} ∂_β u) (Eq. 10), and Δ²u;
+- the divergence form ∇_β(w T^{αβ} ∇_α u) for T ∈ {a, b, c} and a weight field w, which
+  covers ∇·(f∇u) and the curvature-contracted terms of Eq. (34);
+- the contractions T^{αβ} ∂_α u ∂_β u and the vectors T^{αβ} ∂_β u.
+
+Vectors handed to and returned from the py-pde layer use the orthonormal frame
+e_α = a_α/|a_α| (physical components, as py-pde's curvilinear grids do). This needs an
+orthogonal parametrisation (a_12 = 0), which every built-in surface has and which
+:class:`OperatorFamily` checks.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, ClassVar
+
+import numpy as np
+
+if TYPE_CHECKING:
+    from ..base import Geometry
+
+Array = np.ndarray
+
+TENSORS = ("metric", "curvature", "third_form")
+"""Names of the contravariant tensors: a^{αβ}, b^{αβ}, c^{αβ}."""
+
+
+class OperatorFamily:
+    """Discrete surface operators of one kind on one grid.
+
+    Args:
+        geometry: the surface.
+        axes_coords: cell-centre coordinates along θ1 and θ2.
+    """
+
+    method: ClassVar[str]
+    """The name under which grids ask for this family ('spectral' or 'fd')."""
+
+    def __init__(self, geometry: Geometry, axes_coords: tuple[Array, Array]):
+        self.geometry = geometry
+        self.axes_coords = axes_coords
+        self.shape = (len(axes_coords[0]), len(axes_coords[1]))
+        self.spacing = tuple(float(c[1] - c[0]) for c in axes_coords)
+        t1, t2 = np.meshgrid(*axes_coords, indexing="ij")
+        self.coordinates = (t1, t2)
+        metric = np.broadcast_to(geometry.metric(t1, t2), (2, 2, *self.shape))
+        scale = np.sqrt(np.abs(metric[0, 0] * metric[1, 1]))
+        if np.max(np.abs(metric[0, 1])) > 1e-12 * np.max(scale):
+            msg = (
+                f"{geometry!r}: the parametrisation is not orthogonal (a_12 != 0); "
+                "surface grids need orthogonal coordinates"
+            )
+            raise ValueError(msg)
+        self.scale_factors = np.sqrt(np.array([metric[0, 0], metric[1, 1]]))
+        """|a_α| = √a_αα at cell centres: physical component = |a_α| × contravariant."""
+        self.sqrt_det = np.broadcast_to(geometry.sqrt_det_metric(t1, t2), self.shape)
+        self._tensors: dict[str, Array] = {}
+
+    # --- geometric data, built on first use only ------------------------------------------
+    def tensor(self, name: str) -> Array:
+        """Contravariant tensor ``name`` ∈ TENSORS at the cell centres, ``(2, 2, n1, n2)``.
+
+        Computed on first use, so a grid whose models never ask for curvature builds none.
+        """
+        if name not in self._tensors:
+            self._tensors[name] = self._compute_tensor(name)
+        return self._tensors[name]
+
+    def built_tensors(self) -> set[str]:
+        """Names of the tensors this family has computed so far (for pruning checks)."""
+        return set(self._tensors)
+
+    def _compute_tensor(self, name: str) -> Array:
+        t1, t2 = self.coordinates
+        compute = {
+            "metric": self.geometry.inverse_metric,
+            "curvature": self.geometry.curvature_upper,
+            "third_form": self.geometry.third_form_upper,
+        }
+        if name not in compute:
+            msg = f"unknown tensor {name!r}; valid: {list(TENSORS)}"
+            raise ValueError(msg)
+        return np.array(np.broadcast_to(compute[name](t1, t2), (2, 2, *self.shape)))
+
+    def cell_volumes(self) -> Array:
+        """Quadrature weights: Σ cell_volumes × f ≈ ∫ f dω."""
+        return self.sqrt_det * self.spacing[0] * self.spacing[1]
+
+    # --- primitives -------------------------------------------------------------------
+    def covariant_gradient(self, u: Array) -> Array:
+        """∂_α u, shape ``(2, n1, n2)``."""
+        raise NotImplementedError
+
+    def divergence_contravariant(self, vector: Array) -> Array:
+        """∇_α V^α = (1/√a) ∂_α(√a V^α) of contravariant components V^α."""
+        raise NotImplementedError
+
+    # --- derived operators ----------------------------------------------------------------
+    def gradient(self, u: Array) -> Array:
+        """Surface gradient ∇u in the orthonormal frame: ∂_α u / |a_α|."""
+        return self.covariant_gradient(u) / self.scale_factors
+
+    def divergence(self, vector: Array) -> Array:
+        """Surface divergence of a vector given in the orthonormal frame."""
+        return self.divergence_contravariant(vector / self.scale_factors)
+
+    def contracted_gradient(self, u: Array, tensor: str = "metric") -> Array:
+        """The vector T^{αβ} ∂_β u in the orthonormal frame."""
+        raised = np.einsum("ab...,b...->a...", self.tensor(tensor), self.covariant_gradient(u))
+        return raised * self.scale_factors
+
+    def quadratic_form(self, u: Array, tensor: str = "metric") -> Array:
+        """T^{αβ} ∂_α u ∂_β u; with the metric this is (∇u)²."""
+        du = self.covariant_gradient(u)
+        return np.einsum("a...,ab...,b...->...", du, self.tensor(tensor), du)
+
+    def gradient_squared(self, u: Array) -> Array:
+        """(∇u)² = a^{αβ} ∂_α u ∂_β u."""
+        return self.quadratic_form(u, "metric")
+
+    def divergence_form(
+        self, u: Array, tensor: str = "metric", weight: Array | None = None
+    ) -> Array:
+        """∇_β(w T^{αβ} ∇_α u) for a weight field w (1 if omitted)."""
+        flux = np.einsum("ab...,b...->a...", self.tensor(tensor), self.covariant_gradient(u))
+        if weight is not None:
+            flux = flux * weight
+        return self.divergence_contravariant(flux)
+
+    def laplace(self, u: Array) -> Array:
+        """Laplace–Beltrami operator Δu = (1/√a) ∂_α(√a a^{αβ} ∂_β u) (Eq. 10)."""
+        return self.divergence_form(u, "metric")
+
+    def bilaplace(self, u: Array) -> Array:
+        """Δ²u = Δ(Δu)."""
+        return self.laplace(self.laplace(u))

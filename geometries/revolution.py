@@ -1,0 +1,147 @@
+"""Surfaces of revolution Θ = (r(θ2) cos θ1, r(θ2) sin θ1, z(θ2)) from a profile curve.
+
+The profile (r, z) is given as two expressions in ``theta2`` (sympy syntax) with named
+constants, so a surface is serialisable and comparable; sympy differentiates the profile
+once, and everything else follows from the generic machinery of :class:`Geometry`.
+With r' = dr/dθ2 etc.:
+
+    a_1 = (−r sin θ1, r cos θ1, 0),           a_2 = (r' cos θ1, r' sin θ1, z'),
+    a_{1,1} = (−r cos θ1, −r sin θ1, 0),      a_{1,2} = (−r' sin θ1, r' cos θ1, 0),
+    a_{2,2} = (r'' cos θ1, r'' sin θ1, z'').
+
+A periodic θ2 range gives a torus-like surface; otherwise both ends of the profile must
+lie on the axis (r = 0), which closes the surface at two poles (sphere-like surfaces:
+spheroids, capsules). The sphere and the torus are instances (:meth:`sphere`,
+:meth:`torus`) that reproduce the dedicated :class:`Sphere` and :class:`Torus`.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, ClassVar
+
+import numpy as np
+
+from .base import Array, Geometry
+
+
+class SurfaceOfRevolution(Geometry):
+    """Surface swept by rotating the profile (r(θ2), z(θ2)) about the z axis.
+
+    Args:
+        r, z: the profile as expressions in ``theta2``, e.g. ``"R*sin(theta2)"``.
+        constants: values of the other symbols in ``r`` and ``z``.
+        theta2_range: the parameter interval of the profile.
+        periodic: whether the profile is a closed curve over ``theta2_range``.
+    """
+
+    kind: ClassVar[str] = "surface_of_revolution"
+
+    def __init__(
+        self,
+        r: str,
+        z: str,
+        constants: dict[str, float] | None = None,
+        theta2_range: tuple[float, float] = (0.0, math.pi),
+        periodic: bool = False,
+    ):
+        import sympy
+
+        self.r, self.z = str(r), str(z)
+        self.constants = {str(k): float(v) for k, v in (constants or {}).items()}
+        lo, hi = (float(v) for v in theta2_range)
+        if not hi > lo:
+            msg = f"surface_of_revolution: theta2_range={theta2_range!r} must be increasing"
+            raise ValueError(msg)
+        self.theta2_range = (lo, hi)
+        self.periodic = (True, bool(periodic))
+        self.axes_bounds = ((0.0, 2 * math.pi), self.theta2_range)
+        self.theta2_ends = "periodic" if periodic else "poles"
+
+        t = sympy.Symbol("theta2", real=True)
+        symbols = {name: sympy.Symbol(name) for name in self.constants} | {"theta2": t}
+        profile = []
+        for name, text in (("r", self.r), ("z", self.z)):
+            try:
+                expr = sympy.sympify(text, locals=symbols)
+            except (sympy.SympifyError, SyntaxError, TypeError) as err:
+                msg = f"surface_of_revolution: {name}={text!r} is not an expression: {err}"
+                raise ValueError(msg) from None
+            expr = expr.subs({symbols[k]: v for k, v in self.constants.items()})
+            unknown = expr.free_symbols - {t}
+            if unknown:
+                msg = (
+                    f"surface_of_revolution: {name}={text!r} uses {sorted(map(str, unknown))} "
+                    "without a value; give them in 'constants'"
+                )
+                raise ValueError(msg)
+            profile.append([sympy.lambdify(t, sympy.diff(expr, t, k), "numpy") for k in range(3)])
+        self._r, self._z = profile
+        self._check_profile()
+
+    def _check_profile(self) -> None:
+        lo, hi = self.theta2_range
+        t = np.linspace(lo, hi, 257)[1:-1]
+        if np.any(self._eval(self._r[0], t) <= 0):
+            msg = f"surface_of_revolution: r={self.r!r} must be > 0 inside theta2_range"
+            raise ValueError(msg)
+        if self.theta2_ends == "poles":
+            ends = np.abs(self._eval(self._r[0], np.array([lo, hi])))
+            scale = np.max(self._eval(self._r[0], t))
+            if np.any(ends > 1e-12 * scale):
+                msg = (
+                    f"surface_of_revolution: a non-periodic profile must meet the axis at "
+                    f"both ends, but r={self.r!r} is {ends.tolist()} at theta2={[lo, hi]}"
+                )
+                raise ValueError(msg)
+
+    @staticmethod
+    def _eval(func: Any, theta2: Array) -> Array:
+        theta2 = np.asarray(theta2, dtype=float)
+        return np.broadcast_to(np.asarray(func(theta2), dtype=float), theta2.shape)
+
+    def parameters(self) -> dict[str, Any]:
+        return {
+            "r": self.r,
+            "z": self.z,
+            "constants": dict(self.constants),
+            "theta2_range": list(self.theta2_range),
+            "periodic": self.periodic[1],
+        }
+
+    @classmethod
+    def sphere(cls, radius: float) -> SurfaceOfRevolution:
+        """The sphere of :class:`~geometries.sphere.Sphere` as a profile."""
+        return cls("R*sin(theta2)", "R*cos(theta2)", {"R": radius})
+
+    @classmethod
+    def torus(cls, R1: float, R2: float) -> SurfaceOfRevolution:
+        """The torus of :class:`~geometries.torus.Torus` as a profile."""
+        return cls(
+            "R1 + R2*cos(theta2)",
+            "R2*sin(theta2)",
+            {"R1": R1, "R2": R2},
+            theta2_range=(0.0, 2 * math.pi),
+            periodic=True,
+        )
+
+    def _profile(self, theta1: Array, theta2: Array, order: int) -> tuple[Array, ...]:
+        c1, s1, t2 = np.broadcast_arrays(np.cos(theta1), np.sin(theta1), theta2)
+        return c1, s1, self._eval(self._r[order], t2), self._eval(self._z[order], t2)
+
+    def embedding(self, theta1: Array, theta2: Array) -> Array:
+        c1, s1, r, z = self._profile(theta1, theta2, 0)
+        return np.array([r * c1, r * s1, z])
+
+    def tangents(self, theta1: Array, theta2: Array) -> Array:
+        c1, s1, r, _ = self._profile(theta1, theta2, 0)
+        _, _, dr, dz = self._profile(theta1, theta2, 1)
+        return np.array([[-r * s1, r * c1, np.zeros_like(r)], [dr * c1, dr * s1, dz]])
+
+    def second_derivatives(self, theta1: Array, theta2: Array) -> Array:
+        c1, s1, r, _ = self._profile(theta1, theta2, 0)
+        _, _, dr, _ = self._profile(theta1, theta2, 1)
+        _, _, ddr, ddz = self._profile(theta1, theta2, 2)
+        zero = np.zeros_like(r)
+        d12 = [-dr * s1, dr * c1, zero]
+        return np.array([[[-r * c1, -r * s1, zero], d12], [d12, [ddr * c1, ddr * s1, ddz]]])
