@@ -1,4 +1,11 @@
-"""Second-order finite-volume operators in numba, for every orthogonal surface.
+"""Finite-volume operators in numba, for every orthogonal surface.
+
+Second order in the max norm on the plane and the torus, and on the sphere away from the
+poles and in the area-weighted L2 norm. In the two rings next to a pole, harmonics with
+m = 1 (u ∝ sin θ2 there) converge at first order in the max norm: the θ1 and θ2 parts of
+Δu are each O(1/θ2) and cancel to O(θ2), so their O(h²) relative errors leave O(h²/θ2)
+(measured orders 0.97–0.99; tests/test_operator_accuracy.py). The gradient is second
+order across the poles.
 
 Cells are the uniform, cell-centred (θ1, θ2) rectangles of the grid. A cell's volume
 is √a dθ1 dθ2 at its centre on doubly periodic surfaces (the trapezoidal rule, spectrally
