@@ -26,6 +26,7 @@ orthogonal parametrisation (a_12 = 0), which every built-in surface has and whic
 
 from __future__ import annotations
 
+from abc import ABC, abstractmethod
 from typing import TYPE_CHECKING, ClassVar
 
 import numpy as np
@@ -39,7 +40,7 @@ TENSORS = ("metric", "curvature", "third_form")
 """Names of the contravariant tensors: a^{αβ}, b^{αβ}, c^{αβ}."""
 
 
-class OperatorFamily:
+class OperatorFamily(ABC):
     """Discrete surface operators of one kind on one grid.
 
     Args:
@@ -101,13 +102,13 @@ class OperatorFamily:
         return self.sqrt_det * self.spacing[0] * self.spacing[1]
 
     # --- primitives -------------------------------------------------------------------
+    @abstractmethod
     def covariant_gradient(self, u: Array) -> Array:
         """∂_α u, shape ``(2, n1, n2)``."""
-        raise NotImplementedError
 
+    @abstractmethod
     def divergence_contravariant(self, vector: Array) -> Array:
         """∇_α V^α = (1/√a) ∂_α(√a V^α) of contravariant components V^α."""
-        raise NotImplementedError
 
     # --- derived operators ----------------------------------------------------------------
     def gradient(self, u: Array) -> Array:
