@@ -27,6 +27,8 @@ orthogonal parametrisation (a_12 = 0), which every built-in surface has and whic
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
+from collections.abc import Callable
+from dataclasses import dataclass
 from typing import TYPE_CHECKING, ClassVar
 
 import numpy as np
@@ -38,6 +40,27 @@ Array = np.ndarray
 
 TENSORS = ("metric", "curvature", "third_form")
 """Names of the contravariant tensors: a^{αβ}, b^{αβ}, c^{αβ}."""
+
+
+@dataclass(frozen=True)
+class DiagonalBasis:
+    """A basis in which Δ is diagonal: what a stiff solver needs to treat L exactly.
+
+    Attributes:
+        kind: 'spherical_harmonics' or 'fourier'.
+        forward: grid values ``(n1, n2)`` → coefficients.
+        backward: coefficients → grid values ``(n1, n2)``.
+        laplacian_eigenvalues: eigenvalue of Δ for each coefficient.
+    """
+
+    kind: str
+    forward: Callable[[Array], Array]
+    backward: Callable[[Array], Array]
+    laplacian_eigenvalues: Array
+
+    def apply(self, symbol: Array, u: Array) -> Array:
+        """The operator with eigenvalues ``symbol`` applied to grid values ``u``."""
+        return self.backward(symbol * self.forward(u))
 
 
 class OperatorFamily(ABC):
@@ -96,6 +119,10 @@ class OperatorFamily(ABC):
             msg = f"unknown tensor {name!r}; valid: {list(TENSORS)}"
             raise ValueError(msg)
         return np.array(np.broadcast_to(compute[name](t1, t2), (2, 2, *self.shape)))
+
+    def diagonal_basis(self) -> DiagonalBasis | None:
+        """The basis in which this family's Δ is diagonal, or None where there is none."""
+        return None
 
     def cell_volumes(self) -> Array:
         """Quadrature weights: Σ cell_volumes × f ≈ ∫ f dω."""

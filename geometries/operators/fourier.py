@@ -13,7 +13,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from .base import Array, OperatorFamily
+from .base import Array, DiagonalBasis, OperatorFamily
 
 
 class FourierOperators(OperatorFamily):
@@ -54,6 +54,13 @@ class FourierOperators(OperatorFamily):
         flux = self.sqrt_det * vector
         total = self._ik[0] * self._transform(flux[0]) + self._ik[1] * self._transform(flux[1])
         return self._inverse(total) / self.sqrt_det
+
+    def diagonal_basis(self) -> DiagonalBasis | None:
+        """The 2-D real FFT where the metric is constant: Δ e^{ik·x} = −|k|²/h² e^{ik·x}."""
+        if not self.constant_metric:
+            return None
+        scale = self.scale_factors[0].flat[0] ** 2
+        return DiagonalBasis("fourier", self._transform, self._inverse, -self._k_squared / scale)
 
     def laplace(self, u: Array) -> Array:
         if self.constant_metric:

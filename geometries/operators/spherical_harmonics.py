@@ -19,7 +19,7 @@ from typing import ClassVar
 import ducc0
 import numpy as np
 
-from .base import Array, OperatorFamily
+from .base import Array, DiagonalBasis, OperatorFamily
 
 
 class SphericalHarmonicOperators(OperatorFamily):
@@ -49,6 +49,10 @@ class SphericalHarmonicOperators(OperatorFamily):
         self.eigenvalues = -self.degree * (self.degree + 1.0) / self.radius**2
         """Eigenvalues of Δ for each coefficient."""
         self._weights = ducc0.sht.experimental.get_gridweights("F1", n2)
+
+    def diagonal_basis(self) -> DiagonalBasis:
+        """Spherical harmonics: Δ Y_l^m = −l(l+1)/R² Y_l^m (ducc0 ordering, m-major)."""
+        return DiagonalBasis("spherical_harmonics", self.analysis, self.synthesis, self.eigenvalues)
 
     def cell_volumes(self) -> Array:
         ring = self._weights * self.radius**2 / self.shape[0]

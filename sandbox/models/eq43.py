@@ -1,0 +1,274 @@
+r"""Eq. (43) of the seed: the generalized Swift–Hohenberg equation on a sphere.
+
+.. math::
+
+    \partial_t u = \gamma_0 \Delta u - \gamma_2 \Delta^2 u - a u - b u^2 - c u^3
+        + \Gamma_1 [(\nabla u)^2 + 2 u \Delta u] + \Gamma_2 [u (\nabla u)^2 + u^2 \Delta u]
+    \qquad (43)
+
+is the gradient flow ∂t u = −δE/δu of the energy (Eq. 37)
+
+.. math::
+
+    E = \int d\omega \Big[ \frac{\gamma_0}{2} (\nabla u)^2 + \frac{\gamma_2}{2} (\Delta u)^2
+        + \frac{a}{2} u^2 + \frac{b}{3} u^3 + \frac{c}{4} u^4
+        + \Gamma_1 (\nabla u)^2 u + \frac{\Gamma_2}{2} (\nabla u)^2 u^2 \Big],
+    \qquad (37)
+
+so that dE/dt = −∫(∂t u)² dω ≤ 0. The coefficients are constants (on the sphere
+Γ1 = h(1+ν)/(2R) > 0, Γ2 = h(1+ν)/(2R²); Table I in :func:`sandbox.theory.table1`),
+so the model runs on the grid of any geometry, with Δ and ∇ that grid's operators.
+
+For stiff solvers the right-hand side splits as ∂t u = L u + N(u) with the linear part
+L = γ0Δ − γ2Δ² − a (diagonal where Δ is, see :mod:`.spectral_basis`) and the rest
+N(u) = −b u² − c u³ + Γ1[…] + Γ2[…] evaluated on the grid.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+import pde
+from pde.pdes.base import PDEBase
+
+from .coefficients import real_coefficient
+from .spectral_basis import spectral_basis
+
+Array = np.ndarray
+
+COEFFICIENTS = ("gamma0", "gamma2", "a", "b", "c", "Gamma1", "Gamma2")
+"""Names of the coefficients of Eq. (43), in the order of the constructor."""
+
+# name of each term, the coefficient that switches it on, and its piece of the expression
+_TERMS = (
+    ("laplace", "gamma0", +1, "laplace(u)"),
+    ("bilaplace", "gamma2", -1, "bilaplace(u)"),
+    ("linear", "a", -1, "u"),
+    ("quadratic", "b", -1, "u**2"),
+    ("cubic", "c", -1, "u**3"),
+    ("Gamma1", "Gamma1", +1, "(gradient_squared(u) + 2 * u * laplace(u))"),
+    ("Gamma2", "Gamma2", +1, "(u * gradient_squared(u) + u**2 * laplace(u))"),
+)
+
+
+class SphereWrinklingPDE(PDEBase):
+    """Eq. (43): ∂t u = γ0Δu − γ2Δ²u − au − bu² − cu³ + Γ1[(∇u)² + 2uΔu] + Γ2[u(∇u)² + u²Δu].
+
+    A py-pde PDE for a :class:`~pde.ScalarField` u on any surface grid (the Γ terms are
+    the sphere's constant-curvature couplings, but nothing here needs the sphere).
+    Terms whose coefficient is zero are never evaluated: with Γ1 = Γ2 = 0 no gradient is
+    computed, with b = 0 no u² is formed, and so on (:attr:`active_terms`).
+
+    Args:
+        gamma0: coefficient γ0 of Δu (negative in the wrinkling regime).
+        gamma2: coefficient γ2 > 0 of −Δ²u (1/12 for a thin film). γ2 ≤ 0 is rejected:
+            without a positive Δ² term the equation is ill-posed (short wavelengths grow
+            without bound when γ0 < 0).
+        a: coefficient of −u.
+        b: coefficient of −u².
+        c: coefficient of −u³.
+        Gamma1: coefficient Γ1 of (∇u)² + 2uΔu.
+        Gamma2: coefficient Γ2 of u(∇u)² + u²Δu.
+
+    Raises:
+        ValueError: a coefficient is not a finite real number, or γ2 ≤ 0; the message
+            names the coefficient and its value.
+    """
+
+    explicit_time_dependence = False
+    complex_valued = False
+
+    def __init__(
+        self,
+        gamma0: float,
+        gamma2: float,
+        a: float,
+        b: float = 0.0,
+        c: float = 0.0,
+        Gamma1: float = 0.0,
+        Gamma2: float = 0.0,
+    ):
+        super().__init__()
+        given = {
+            "gamma0": gamma0,
+            "gamma2": gamma2,
+            "a": a,
+            "b": b,
+            "c": c,
+            "Gamma1": Gamma1,
+            "Gamma2": Gamma2,
+        }
+        values = {name: real_coefficient(type(self).__name__, name, v) for name, v in given.items()}
+        if values["gamma2"] <= 0:
+            msg = (
+                f"{type(self).__name__}: gamma2={gamma2!r} is invalid; gamma2 must be > 0 "
+                "(with gamma2 <= 0 Eq. (43) is ill-posed: nothing damps short wavelengths)"
+            )
+            raise ValueError(msg)
+        self._parameters = values
+        self.gamma0 = values["gamma0"]
+        self.gamma2 = values["gamma2"]
+        self.a = values["a"]
+        self.b = values["b"]
+        self.c = values["c"]
+        self.Gamma1 = values["Gamma1"]
+        self.Gamma2 = values["Gamma2"]
+
+    # --- description ------------------------------------------------------------------------
+    @property
+    def parameters(self) -> dict[str, float]:
+        """The coefficients as a dict: ``SphereWrinklingPDE(**parameters)`` is a copy."""
+        return dict(self._parameters)
+
+    @property
+    def active_terms(self) -> tuple[str, ...]:
+        """Names of the terms with a nonzero coefficient, in the order of Eq. (43)."""
+        return tuple(term for term, coeff, _, _ in _TERMS if self._parameters[coeff] != 0)
+
+    @property
+    def expression(self) -> str:
+        """The right-hand side with only the active terms, in py-pde's expression syntax."""
+        pieces = []
+        for term, coeff, sign, body in _TERMS:
+            value = sign * self._parameters[coeff]
+            if term not in self.active_terms:
+                continue
+            operator = "-" if value < 0 else "+"
+            pieces.append((operator, f"{abs(value)!r} * {body}"))
+        first_operator, first = pieces[0]
+        text = ("-" if first_operator == "-" else "") + first
+        return " ".join([text] + [f"{op} {piece}" for op, piece in pieces[1:]])
+
+    def __repr__(self) -> str:
+        args = ", ".join(f"{name}={value!r}" for name, value in self._parameters.items())
+        return f"{type(self).__name__}({args})"
+
+    # --- the L + N split ----------------------------------------------------------------------
+    @property
+    def linear_coefficients(self) -> tuple[float, float, float]:
+        """(γ0, γ2, a) of the linear part L = γ0Δ − γ2Δ² − a."""
+        return self.gamma0, self.gamma2, self.a
+
+    def linear_symbol(self, grid) -> Array:
+        """Eigenvalues of L = γ0Δ − γ2Δ² − a per coefficient of the grid's spectral basis.
+
+        Sphere (per a_lm, ducc0 ordering): σ_l = γ0(−l(l+1)/R²) − γ2(l(l+1)/R²)² − a.
+        Plane (per ``rfft2`` coefficient): σ_k = −γ0k² − γ2k⁴ − a.
+
+        Raises:
+            ValueError: the grid has no basis in which Δ is diagonal (torus, finite
+                volumes); see :func:`~sandbox.models.spectral_basis.spectral_basis`.
+        """
+        eigenvalues = spectral_basis(grid).laplacian_eigenvalues
+        return self.gamma0 * eigenvalues - self.gamma2 * eigenvalues**2 - self.a
+
+    def nonlinear_rate(self, state_array: Array, grid, laplace_u: Array | None = None) -> Array:
+        """N(u) = −bu² − cu³ + Γ1[(∇u)² + 2uΔu] + Γ2[u(∇u)² + u²Δu] on grid values.
+
+        ``L u + N(u)`` equals :meth:`evolution_rate`. Only active terms are evaluated;
+        Δu and (∇u)² are computed only when Γ1 or Γ2 ≠ 0 (pass ``laplace_u`` to reuse Δu).
+        """
+        u = np.asarray(state_array)
+        out = np.zeros(u.shape, dtype=float)
+        if self.b != 0:
+            out -= self.b * u * u
+        if self.c != 0:
+            out -= self.c * u * u * u
+        if self.Gamma1 != 0 or self.Gamma2 != 0:
+            operators = grid.operators
+            if laplace_u is None:
+                laplace_u = operators.laplace(u)
+            grad2 = operators.gradient_squared(u)
+            if self.Gamma1 != 0:
+                out += self.Gamma1 * (grad2 + 2 * u * laplace_u)
+            if self.Gamma2 != 0:
+                out += self.Gamma2 * u * (grad2 + u * laplace_u)
+        return out
+
+    # --- the right-hand side ----------------------------------------------------------------
+    def _rate_array(self, u: Array, grid) -> Array:
+        """Eq. (43) on grid values ``u`` with the operators of ``grid``."""
+        operators = grid.operators
+        u = np.asarray(u, dtype=float)
+        needs_laplace = self.gamma0 != 0 or self.Gamma1 != 0 or self.Gamma2 != 0
+        laplace_u = operators.laplace(u) if needs_laplace else None
+        rate = -self.gamma2 * operators.bilaplace(u)
+        if self.gamma0 != 0:
+            rate += self.gamma0 * laplace_u
+        if self.a != 0:
+            rate -= self.a * u
+        if self.b != 0 or self.c != 0 or self.Gamma1 != 0 or self.Gamma2 != 0:
+            rate += self.nonlinear_rate(u, grid, laplace_u=laplace_u)
+        return rate
+
+    def evolution_rate(self, state: pde.ScalarField, t: float = 0) -> pde.ScalarField:
+        """∂t u of Eq. (43) as a ScalarField on the grid of ``state``."""
+        if not isinstance(state, pde.ScalarField):
+            msg = f"{type(self).__name__} evolves a ScalarField, not {type(state).__name__}"
+            raise TypeError(msg)
+        data = self._rate_array(state.data, state.grid)
+        return pde.ScalarField(state.grid, data, label="evolution rate")
+
+    def make_evolution_rate(self, state: pde.ScalarField, backend: Any) -> Callable:
+        """``rhs(state_data, t)`` for py-pde's numpy or numba backend.
+
+        The operators are Python (FFTs, ducc0), so the numba variant is a compiled shell
+        that calls them in ``numba.objmode``: it lets py-pde's compiled steppers run, but
+        it is not faster than the numpy backend.
+        """
+        name = getattr(backend, "name", backend)
+        grid = state.grid
+        rate_array = self._rate_array
+
+        def rate_py(state_data: Array, out: Array) -> None:
+            out[...] = rate_array(state_data, grid)
+
+        if name == "numpy":
+
+            def rhs(state_data: Array, t: float = 0) -> Array:
+                out = np.empty(state_data.shape)
+                rate_py(state_data, out)
+                return out
+
+            return rhs
+        if name == "numba":
+            import numba as nb
+
+            @nb.njit
+            def rhs_numba(state_data, t=0.0):  # pragma: no cover - compiled
+                out = np.empty(state_data.shape)
+                with nb.objmode():
+                    rate_py(state_data, out)
+                return out
+
+            return rhs_numba
+        msg = f"{type(self).__name__} has no evolution rate for the {name!r} backend"
+        raise NotImplementedError(msg)
+
+    # --- the energy ----------------------------------------------------------------------------
+    def energy(self, state: pde.ScalarField) -> float:
+        """E of Eq. (37): the surface integral with the grid's cell volumes.
+
+        The γ0 term is evaluated as −(γ0/2)∫uΔu dω, equal to (γ0/2)∫(∇u)² dω on the closed
+        and periodic surfaces of the sandbox, so that E is consistent with the discrete Δ
+        of Eq. (43) and no gradient is computed when Γ1 = Γ2 = 0.
+        """
+        grid = state.grid
+        operators = grid.operators
+        u = np.asarray(state.data, dtype=float)
+        laplace_u = operators.laplace(u)
+        density = 0.5 * self.gamma2 * laplace_u**2
+        if self.gamma0 != 0:
+            density -= 0.5 * self.gamma0 * u * laplace_u
+        if self.a != 0:
+            density += 0.5 * self.a * u**2
+        if self.b != 0:
+            density += self.b / 3 * u**3
+        if self.c != 0:
+            density += 0.25 * self.c * u**4
+        if self.Gamma1 != 0 or self.Gamma2 != 0:
+            grad2 = operators.gradient_squared(u)
+            density += grad2 * (self.Gamma1 * u + 0.5 * self.Gamma2 * u**2)
+        return float(np.sum(grid.cell_volumes * density))
