@@ -110,15 +110,19 @@ class OperatorFamily(ABC):
 
     def _compute_tensor(self, name: str) -> Array:
         t1, t2 = self.coordinates
-        compute = {
+        return np.array(np.broadcast_to(self.tensor_function(name)(t1, t2), (2, 2, *self.shape)))
+
+    def tensor_function(self, name: str) -> Callable[[Array, Array], Array]:
+        """The geometry's function (θ1, θ2) → T^{αβ} for ``name`` ∈ TENSORS."""
+        functions = {
             "metric": self.geometry.inverse_metric,
             "curvature": self.geometry.curvature_upper,
             "third_form": self.geometry.third_form_upper,
         }
-        if name not in compute:
+        if name not in functions:
             msg = f"unknown tensor {name!r}; valid: {list(TENSORS)}"
             raise ValueError(msg)
-        return np.array(np.broadcast_to(compute[name](t1, t2), (2, 2, *self.shape)))
+        return functions[name]
 
     def diagonal_basis(self) -> DiagonalBasis | None:
         """The basis in which this family's Δ is diagonal, or None where there is none."""

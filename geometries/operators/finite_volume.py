@@ -171,11 +171,7 @@ class FiniteVolumeOperators(OperatorFamily):
     def _coefficients(self, tensor: str) -> tuple[Array, Array]:
         """Face coefficients √a T^{αα} × face length / dθ_α of the flux balance."""
         if tensor not in self._face_coefficients:
-            compute = {
-                "metric": self.geometry.inverse_metric,
-                "curvature": self.geometry.curvature_upper,
-                "third_form": self.geometry.third_form_upper,
-            }[tensor]
+            compute = self.tensor_function(tensor)
             d1, d2 = self.spacing
             upper1 = compute(*self._faces1) * np.ones(self._faces1[0].shape)
             with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
