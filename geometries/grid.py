@@ -246,19 +246,26 @@ def _numpy_factory(apply: Callable) -> Callable:
     return factory
 
 
+def compiled_shell(function: Callable[[np.ndarray, np.ndarray], None]) -> Callable:
+    """A numba-compiled ``(data, out) -> None`` that calls the Python ``function``.
+
+    The families call FFTs and ducc0 from Python; numba-compiled py-pde code (operators,
+    steppers) reaches them through ``numba.objmode``, at about 10 µs per call.
+    """
+
+    @nb.njit
+    def shell(data: np.ndarray, out: np.ndarray) -> None:  # pragma: no cover - compiled
+        with nb.objmode():
+            function(data, out)
+
+    return shell
+
+
 def _numba_factory(apply: Callable) -> Callable:
-    # the families call FFTs and ducc0 from Python; numba reaches them through objmode
     numpy_factory = _numpy_factory(apply)
 
     def factory(grid: SurfaceGrid, **kwargs: Any) -> Callable:
-        operator_py = numpy_factory(grid, **kwargs)
-
-        @nb.njit
-        def operator(arr_full: np.ndarray, out: np.ndarray) -> None:  # pragma: no cover
-            with nb.objmode():
-                operator_py(arr_full, out)
-
-        return operator
+        return compiled_shell(numpy_factory(grid, **kwargs))
 
     return factory
 

@@ -236,11 +236,14 @@ class SphereWrinklingPDE(PDEBase):
         if name == "numba":
             import numba as nb
 
+            from geometries.grid import compiled_shell
+
+            rate_compiled = compiled_shell(rate_py)
+
             @nb.njit
             def rhs_numba(state_data, t=0.0):  # pragma: no cover - compiled
                 out = np.empty(state_data.shape)
-                with nb.objmode():
-                    rate_py(state_data, out)
+                rate_compiled(state_data, out)
                 return out
 
             return rhs_numba
