@@ -26,15 +26,11 @@ N(u) = −b u² − c u³ + Γ1[…] + Γ2[…] evaluated on the grid.
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from typing import Any
-
 import numpy as np
 import pde
-from pde.pdes.base import PDEBase
 
+from .base import WrinklingPDE
 from .coefficients import real_coefficient
-from .spectral_basis import spectral_basis
 
 Array = np.ndarray
 
@@ -53,7 +49,7 @@ _TERMS = (
 )
 
 
-class SphereWrinklingPDE(PDEBase):
+class SphereWrinklingPDE(WrinklingPDE):
     """Eq. (43): ∂t u = γ0Δu − γ2Δ²u − au − bu² − cu³ + Γ1[(∇u)² + 2uΔu] + Γ2[u(∇u)² + u²Δu].
 
     A py-pde PDE for a :class:`~pde.ScalarField` u on any surface grid (the Γ terms are
@@ -76,9 +72,6 @@ class SphereWrinklingPDE(PDEBase):
         ValueError: a coefficient is not a finite real number, or γ2 ≤ 0; the message
             names the coefficient and its value.
     """
-
-    explicit_time_dependence = False
-    complex_valued = False
 
     def __init__(
         self,
@@ -151,18 +144,8 @@ class SphereWrinklingPDE(PDEBase):
         """(γ0, γ2, a) of the linear part L = γ0Δ − γ2Δ² − a."""
         return self.gamma0, self.gamma2, self.a
 
-    def linear_symbol(self, grid) -> Array:
-        """Eigenvalues of L = γ0Δ − γ2Δ² − a per coefficient of the grid's spectral basis.
-
-        Sphere (per a_lm, ducc0 ordering): σ_l = γ0(−l(l+1)/R²) − γ2(l(l+1)/R²)² − a.
-        Plane (per ``rfft2`` coefficient): σ_k = −γ0k² − γ2k⁴ − a.
-
-        Raises:
-            ValueError: the grid has no basis in which Δ is diagonal (torus, finite
-                volumes); see :func:`~sandbox.models.spectral_basis.spectral_basis`.
-        """
-        eigenvalues = spectral_basis(grid).laplacian_eigenvalues
-        return self.gamma0 * eigenvalues - self.gamma2 * eigenvalues**2 - self.a
+    def _needs_laplace(self) -> bool:
+        return self.Gamma1 != 0 or self.Gamma2 != 0
 
     def nonlinear_rate(self, state_array: Array, grid, laplace_u: Array | None = None) -> Array:
         """N(u) = −bu² − cu³ + Γ1[(∇u)² + 2uΔu] + Γ2[u(∇u)² + u²Δu] on grid values.
@@ -186,69 +169,6 @@ class SphereWrinklingPDE(PDEBase):
             if self.Gamma2 != 0:
                 out += self.Gamma2 * u * (grad2 + u * laplace_u)
         return out
-
-    # --- the right-hand side ----------------------------------------------------------------
-    def _rate_array(self, u: Array, grid) -> Array:
-        """Eq. (43) on grid values ``u`` with the operators of ``grid``."""
-        operators = grid.operators
-        u = np.asarray(u, dtype=float)
-        needs_laplace = self.gamma0 != 0 or self.Gamma1 != 0 or self.Gamma2 != 0
-        laplace_u = operators.laplace(u) if needs_laplace else None
-        rate = -self.gamma2 * operators.bilaplace(u)
-        if self.gamma0 != 0:
-            rate += self.gamma0 * laplace_u
-        if self.a != 0:
-            rate -= self.a * u
-        if self.b != 0 or self.c != 0 or self.Gamma1 != 0 or self.Gamma2 != 0:
-            rate += self.nonlinear_rate(u, grid, laplace_u=laplace_u)
-        return rate
-
-    def evolution_rate(self, state: pde.ScalarField, t: float = 0) -> pde.ScalarField:
-        """∂t u of Eq. (43) as a ScalarField on the grid of ``state``."""
-        if not isinstance(state, pde.ScalarField):
-            msg = f"{type(self).__name__} evolves a ScalarField, not {type(state).__name__}"
-            raise TypeError(msg)
-        data = self._rate_array(state.data, state.grid)
-        return pde.ScalarField(state.grid, data, label="evolution rate")
-
-    def make_evolution_rate(self, state: pde.ScalarField, backend: Any) -> Callable:
-        """``rhs(state_data, t)`` for py-pde's numpy or numba backend.
-
-        The operators are Python (FFTs, ducc0), so the numba variant is a compiled shell
-        that calls them in ``numba.objmode``: it lets py-pde's compiled steppers run, but
-        it is not faster than the numpy backend.
-        """
-        name = getattr(backend, "name", backend)
-        grid = state.grid
-        rate_array = self._rate_array
-
-        def rate_py(state_data: Array, out: Array) -> None:
-            out[...] = rate_array(state_data, grid)
-
-        if name == "numpy":
-
-            def rhs(state_data: Array, t: float = 0) -> Array:
-                out = np.empty(state_data.shape)
-                rate_py(state_data, out)
-                return out
-
-            return rhs
-        if name == "numba":
-            import numba as nb
-
-            from geometries.grid import compiled_shell
-
-            rate_compiled = compiled_shell(rate_py)
-
-            @nb.njit
-            def rhs_numba(state_data, t=0.0):  # pragma: no cover - compiled
-                out = np.empty(state_data.shape)
-                rate_compiled(state_data, out)
-                return out
-
-            return rhs_numba
-        msg = f"{type(self).__name__} has no evolution rate for the {name!r} backend"
-        raise NotImplementedError(msg)
 
     # --- the energy ----------------------------------------------------------------------------
     def energy(self, state: pde.ScalarField) -> float:
@@ -274,4 +194,4 @@ class SphereWrinklingPDE(PDEBase):
         if self.Gamma1 != 0 or self.Gamma2 != 0:
             grad2 = operators.gradient_squared(u)
             density += grad2 * (self.Gamma1 * u + 0.5 * self.Gamma2 * u**2)
-        return float(np.sum(grid.cell_volumes * density))
+        return self.integrate(grid, density)

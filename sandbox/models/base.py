@@ -1,0 +1,142 @@
+"""What every wrinkling model shares: the gradient-flow structure and the L + N split.
+
+All models of the sandbox are gradient flows ∂t u = −δE/δu of an energy E (Eqs. 37,
+33b, and the normal form), written as
+
+    ∂t u = L u + N(u),    L = γ0 Δ − γ2 Δ² − a  with constant γ0, γ2, a,
+
+where L is the stiff linear part a stiff solver treats exactly or implicitly, and N the
+rest (nonlinear terms, and any spatial variation of γ0 and a). A subclass provides
+:attr:`linear_coefficients`, :meth:`nonlinear_rate` and :meth:`energy`; this class turns
+them into a py-pde PDE (numpy and numba backends) and gives L in the grid's basis.
+"""
+
+from __future__ import annotations
+
+from abc import abstractmethod
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+import pde
+from pde.pdes.base import PDEBase
+
+from geometries.grid import compiled_shell
+
+from .spectral_basis import spectral_basis
+
+Array = np.ndarray
+
+
+class WrinklingPDE(PDEBase):
+    """A gradient flow ∂t u = L u + N(u) of a scalar field u on a surface grid."""
+
+    explicit_time_dependence = False
+    complex_valued = False
+
+    # --- what a model provides ----------------------------------------------------------------
+    @property
+    @abstractmethod
+    def linear_coefficients(self) -> tuple[float, float, float]:
+        """(γ0, γ2, a) of the linear part L = γ0Δ − γ2Δ² − a (constants)."""
+
+    @abstractmethod
+    def nonlinear_rate(self, state_array: Array, grid, laplace_u: Array | None = None) -> Array:
+        """N(u) = ∂t u − L u on grid values (``laplace_u`` reuses a computed Δu)."""
+
+    @abstractmethod
+    def energy(self, state: pde.ScalarField) -> float:
+        """The energy whose gradient flow the model is."""
+
+    def _needs_laplace(self) -> bool:
+        """Whether the rate uses Δu beyond the γ0 term (then it is computed once)."""
+        return False
+
+    # --- the linear part ------------------------------------------------------------------------
+    def linear_rate(self, state_array: Array, grid, laplace_u: Array | None = None) -> Array:
+        """L u = γ0Δu − γ2Δ²u − a u on grid values."""
+        gamma0, gamma2, a = self.linear_coefficients
+        operators = grid.operators
+        u = np.asarray(state_array, dtype=float)
+        rate = -gamma2 * operators.bilaplace(u)
+        if gamma0 != 0:
+            rate += gamma0 * (operators.laplace(u) if laplace_u is None else laplace_u)
+        if a != 0:
+            rate -= a * u
+        return rate
+
+    def linear_symbol(self, grid) -> Array:
+        """Eigenvalues of L per coefficient of the grid's diagonal basis.
+
+        Sphere (per a_lm, ducc0 ordering): σ_l = γ0(−l(l+1)/R²) − γ2(l(l+1)/R²)² − a.
+        Plane (per ``rfft2`` coefficient): σ_k = −γ0k² − γ2k⁴ − a.
+
+        Raises:
+            ValueError: the grid has no basis in which Δ is diagonal (torus, finite
+                volumes); see :func:`~sandbox.models.spectral_basis.spectral_basis`.
+        """
+        gamma0, gamma2, a = self.linear_coefficients
+        eigenvalues = spectral_basis(grid).laplacian_eigenvalues
+        return gamma0 * eigenvalues - gamma2 * eigenvalues**2 - a
+
+    # --- the right-hand side ------------------------------------------------------------------
+    def _rate_array(self, u: Array, grid) -> Array:
+        """∂t u = L u + N(u) on grid values, with Δu computed at most once."""
+        u = np.asarray(u, dtype=float)
+        gamma0 = self.linear_coefficients[0]
+        laplace_u = grid.operators.laplace(u) if gamma0 != 0 or self._needs_laplace() else None
+        return self.linear_rate(u, grid, laplace_u) + self.nonlinear_rate(u, grid, laplace_u)
+
+    def evolution_rate(self, state: pde.ScalarField, t: float = 0) -> pde.ScalarField:
+        """∂t u as a ScalarField on the grid of ``state``."""
+        if not isinstance(state, pde.ScalarField):
+            msg = f"{type(self).__name__} evolves a ScalarField, not {type(state).__name__}"
+            raise TypeError(msg)
+        return pde.ScalarField(state.grid, self._rate_array(state.data, state.grid),
+                               label="evolution rate")
+
+    def make_evolution_rate(self, state: pde.ScalarField, backend: Any) -> Callable:
+        """``rhs(state_data, t)`` for py-pde's numpy or numba backend.
+
+        The operators are Python (FFTs, ducc0), so the numba variant is a compiled shell
+        that calls them in ``numba.objmode``: it lets py-pde's compiled steppers run, but
+        it is not faster than the numpy backend.
+        """
+        name = getattr(backend, "name", backend)
+        grid = state.grid
+        rate_array = self._rate_array
+
+        def rate_py(state_data: Array, out: Array) -> None:
+            out[...] = rate_array(state_data, grid)
+
+        if name == "numpy":
+
+            def rhs(state_data: Array, t: float = 0) -> Array:
+                out = np.empty(state_data.shape)
+                rate_py(state_data, out)
+                return out
+
+            return rhs
+        if name == "numba":
+            import numba as nb
+
+            rate_compiled = compiled_shell(rate_py)
+
+            @nb.njit
+            def rhs_numba(state_data, t=0.0):  # pragma: no cover - compiled
+                out = np.empty(state_data.shape)
+                rate_compiled(state_data, out)
+                return out
+
+            return rhs_numba
+        msg = (
+            f"{type(self).__name__} has no evolution rate for the {name!r} backend; "
+            "use backend='numpy' or 'numba'"
+        )
+        raise NotImplementedError(msg)  # py-pde's signal to try another backend
+
+    # --- helpers ------------------------------------------------------------------------------
+    @staticmethod
+    def integrate(grid, density: Array) -> float:
+        """∫ density dω with the grid's cell volumes."""
+        return float(np.sum(grid.cell_volumes * density))
