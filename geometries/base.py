@@ -63,6 +63,8 @@ class Geometry(ABC):
     axes: ClassVar[tuple[str, str]] = ("theta1", "theta2")
     constant_curvature: ClassVar[bool] = False
     """True where H and K are constants, so models need no curvature fields."""
+    flat: ClassVar[bool] = False
+    """True where b_{αβ} = 0 everywhere, so curvature couplings vanish."""
     theta2_ends: ClassVar[Theta2Ends] = "periodic"
     """How the θ2 axis closes: 'periodic', or 'poles' where both ends lie on an axis
     of symmetry (sphere-like surfaces): the area element vanishes there and the

@@ -20,6 +20,7 @@ class Plane(Geometry):
     kind: ClassVar[str] = "plane"
     axes: ClassVar[tuple[str, str]] = ("x", "y")
     constant_curvature: ClassVar[bool] = True
+    flat: ClassVar[bool] = True
     orientation = 1.0  # open surface: the normal is +z by convention
 
     def __init__(self, Lx: float, Ly: float):

@@ -1,12 +1,22 @@
 """PDE models of the wrinkling sandbox (py-pde PDE classes with energies and L + N splits).
 
 Modules:
+    base            :class:`WrinklingPDE`, the gradient flow ∂t u = L u + N(u) they share
     eq43            :class:`SphereWrinklingPDE`, Eq. (43) with its energy (37)
+    eq34            :class:`SurfaceWrinklingPDE`, Eq. (34) with its energy (33b)
     spectral_basis  :func:`spectral_basis`, the basis in which Δ of a grid is diagonal
     coefficients    :func:`real_coefficient`, validation of model coefficients
 """
 
+from .base import WrinklingPDE
+from .eq34 import SurfaceWrinklingPDE
 from .eq43 import SphereWrinklingPDE
 from .spectral_basis import SpectralBasis, spectral_basis
 
-__all__ = ["SpectralBasis", "SphereWrinklingPDE", "spectral_basis"]
+__all__ = [
+    "SpectralBasis",
+    "SphereWrinklingPDE",
+    "SurfaceWrinklingPDE",
+    "WrinklingPDE",
+    "spectral_basis",
+]

@@ -26,3 +26,13 @@ def real_coefficient(owner: str, name: str, value: Any) -> float:
         msg = f"{owner}: {name}={value!r} is not finite; expected a finite real number"
         raise ValueError(msg)
     return number
+
+
+def require_positive_gamma2(owner: str, value: float) -> None:
+    """γ2 ≤ 0 leaves short wavelengths undamped: the equation is ill-posed."""
+    if value <= 0:
+        msg = (
+            f"{owner}: gamma2={value!r} is invalid; gamma2 must be > 0 (with gamma2 <= 0 "
+            "the equation is ill-posed: nothing damps short wavelengths)"
+        )
+        raise ValueError(msg)

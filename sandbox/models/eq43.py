@@ -30,7 +30,7 @@ import numpy as np
 import pde
 
 from .base import WrinklingPDE
-from .coefficients import real_coefficient
+from .coefficients import real_coefficient, require_positive_gamma2
 
 Array = np.ndarray
 
@@ -94,12 +94,7 @@ class SphereWrinklingPDE(WrinklingPDE):
             "Gamma2": Gamma2,
         }
         values = {name: real_coefficient(type(self).__name__, name, v) for name, v in given.items()}
-        if values["gamma2"] <= 0:
-            msg = (
-                f"{type(self).__name__}: gamma2={gamma2!r} is invalid; gamma2 must be > 0 "
-                "(with gamma2 <= 0 Eq. (43) is ill-posed: nothing damps short wavelengths)"
-            )
-            raise ValueError(msg)
+        require_positive_gamma2(type(self).__name__, values["gamma2"])
         self._parameters = values
         self.gamma0 = values["gamma0"]
         self.gamma2 = values["gamma2"]

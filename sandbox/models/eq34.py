@@ -1,0 +1,291 @@
+r"""Eq. (34) of the seed: the generalized Swift–Hohenberg equation on any surface.
+
+In units of the film thickness (h = 1),
+
+    ∂t u = γ0Δu − γ2Δ²u − au − bu² − cu³
+           + ½{(ν−1)[b^{αβ}∇_αu∇_βu + 2u∇_β(b^{αβ}∇_αu)] + 2ν[H(∇u)² − 2∇·(Hu∇u)]}
+           + ½[(1−ν)u∇_β(u c^{αβ}∇_αu) − νRu(∇u)² + ν∇·(Ru²∇u)]            (34)
+
+is the gradient flow ∂t u = −δĒ/δu of the energy (33b),
+
+    Ē = ∫dω [γ0/2 (∇u)² + γ2/2 (Δu)² + a/2 u² + b/3 u³ + c/4 u⁴
+             − ½((1−ν) b^{αβ}∇_αu∇_βu + 2νH(∇u)²) u + ¼((1−ν) c^{αβ}∇_αu∇_βu + νR(∇u)²) u²],
+
+with the curvature fields b^{αβ}, c^{αβ}, H and R = 4H² − 2K of the geometry. On a
+sphere (b^{αβ} = −a^{αβ}/R, c^{αβ} = a^{αβ}/R², H = −1/R) it reduces to Eq. (43) with
+Γ1 = (1+ν)/(2R) and Γ2 = (1+ν)/(2R²).
+
+The coefficients γ0, a, b, c are either constants (as in the seed's torus runs, which
+neglect the O(κ²) curvature corrections of Eq. 33c) or the local curvature fields of
+Eq. (33c) (:meth:`SurfaceWrinklingPDE.with_local_coefficients`). For local γ0 the term
+γ0Δu becomes ∇·(γ0∇u), which keeps the equation the gradient flow of (33b).
+
+What a scene does not need is not built: ν = 0 drops the H and R terms, a flat surface
+all curvature terms, and no curvature field is computed for an inactive term.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import pde
+
+from sandbox import theory
+
+from .base import WrinklingPDE
+from .coefficients import real_coefficient, require_positive_gamma2
+
+Array = np.ndarray
+
+MATERIAL_PARAMETERS = ("gamma_bar", "a_tilde", "a2_tilde", "sigma_e", "c_tilde", "Es_over_Ef")
+"""Inputs of the local coefficients of Eq. (33c) besides ν and the curvature."""
+
+
+class SurfaceWrinklingPDE(WrinklingPDE):
+    """Eq. (34) with the curvature fields of ``geometry``.
+
+    Args:
+        geometry: the surface (a :class:`geometries.Geometry`); grids passed to the
+            model must belong to it.
+        gamma0, gamma2, a, c, b: constant coefficients (γ2 > 0).
+        nu: the film's Poisson ratio ν, which weighs the curvature couplings.
+    """
+
+    def __init__(
+        self,
+        geometry: Any,
+        gamma0: float,
+        gamma2: float,
+        a: float,
+        c: float,
+        nu: float,
+        b: float = 0.0,
+    ):
+        super().__init__()
+        owner = type(self).__name__
+        given = {"gamma0": gamma0, "gamma2": gamma2, "a": a, "b": b, "c": c, "nu": nu}
+        values = {name: real_coefficient(owner, name, v) for name, v in given.items()}
+        require_positive_gamma2(owner, values["gamma2"])
+        if not -1 < values["nu"] <= 0.5:
+            msg = f"{owner}: nu={nu!r} is invalid; a Poisson ratio lies in (-1, 0.5]"
+            raise ValueError(msg)
+        self.geometry = geometry
+        self._parameters = values
+        self.material: dict[str, float] | None = None
+        self.nu = values["nu"]
+        self._grid_data: dict[int, dict[str, Array]] = {}
+
+    @classmethod
+    def with_local_coefficients(
+        cls, geometry: Any, nu: float, **material: float
+    ) -> SurfaceWrinklingPDE:
+        """Eq. (34) with γ0, a, b, c the local curvature fields of Eq. (33c).
+
+        Args:
+            geometry: the surface.
+            nu: Poisson ratio ν.
+            **material: ``gamma_bar`` (γ̄), ``a_tilde``, ``a2_tilde``, ``sigma_e`` (Σe),
+                ``c_tilde``, ``Es_over_Ef`` (see :func:`sandbox.theory.local_coefficients`).
+        """
+        missing = sorted(set(MATERIAL_PARAMETERS) - set(material))
+        unknown = sorted(set(material) - set(MATERIAL_PARAMETERS))
+        if missing or unknown:
+            msg = (
+                f"{cls.__name__}.with_local_coefficients: missing {missing}, unknown "
+                f"{unknown}; expected {list(MATERIAL_PARAMETERS)}"
+            )
+            raise ValueError(msg)
+        values = {k: real_coefficient(cls.__name__, k, v) for k, v in material.items()}
+        means = cls._area_means(geometry, nu, values)
+        model = cls(
+            geometry, means["gamma0"], theory.GAMMA2, means["a"], means["c"], nu, b=means["b"]
+        )
+        model.material = values
+        return model
+
+    @staticmethod
+    def _local_coefficients(
+        geometry: Any,
+        theta1: Array,
+        theta2: Array,
+        nu: float,
+        material: dict[str, float],
+        laplace_R: Array | float = 0.0,
+    ) -> dict:
+        invariants = geometry.curvature_invariants(theta1, theta2)
+        return theory.local_coefficients(
+            invariants["H"],
+            invariants["K"],
+            nu=nu,
+            laplace_R=laplace_R,
+            R=invariants["R"],
+            S=invariants["S"],
+            T=invariants["T"],
+            **material,
+        )
+
+    @classmethod
+    def _area_means(cls, geometry: Any, nu: float, material: dict[str, float]) -> dict:
+        """Area means of the local coefficients: the constants of the linear part L."""
+        grid = geometry.make_grid((64, 64), method="fd")
+        local = cls._local_coefficients(geometry, *grid.coordinate_arrays, nu, material)
+        volumes = grid.cell_volumes
+        return {
+            k: float(np.sum(volumes * np.broadcast_to(local[k], grid.shape)) / grid.volume)
+            for k in ("gamma0", "a", "b", "c")
+        }
+
+    # --- description ------------------------------------------------------------------------
+    @property
+    def parameters(self) -> dict[str, Any]:
+        """Geometry, constants and (for local coefficients) the material parameters."""
+        params: dict[str, Any] = {"geometry": self.geometry.description, **self._parameters}
+        if self.material is not None:
+            params["material"] = dict(self.material)
+        return params
+
+    @property
+    def curvature_terms(self) -> tuple[str, ...]:
+        """The curvature couplings that are evaluated (empty on a flat surface)."""
+        if self.geometry.flat:
+            return ()
+        terms = ["curvature_tensor", "third_form"]  # weighted by 1 − ν > 0
+        if self.nu != 0:
+            terms += ["mean_curvature", "R"]
+        return tuple(terms)
+
+    @property
+    def active_terms(self) -> tuple[str, ...]:
+        """Names of the evaluated terms, in the order of Eq. (34)."""
+        p = self._parameters
+        terms = [
+            name
+            for name, key in (
+                ("laplace", "gamma0"),
+                ("bilaplace", "gamma2"),
+                ("linear", "a"),
+                ("quadratic", "b"),
+                ("cubic", "c"),
+            )
+            if p[key] != 0 or (self.material is not None and key != "gamma2")
+        ]
+        return tuple(terms) + self.curvature_terms
+
+    @property
+    def expression(self) -> str:
+        """The right-hand side with only the active terms (human-readable, Eq. 34)."""
+        pieces = {
+            "laplace": "∇·(γ0∇u)" if self.material else f"{self._parameters['gamma0']!r}*Δu",
+            "bilaplace": f"-{self._parameters['gamma2']!r}*Δ²u",
+            "linear": "-a(x)*u" if self.material else f"-{self._parameters['a']!r}*u",
+            "quadratic": "-b(x)*u²" if self.material else f"-{self._parameters['b']!r}*u²",
+            "cubic": "-c(x)*u³" if self.material else f"-{self._parameters['c']!r}*u³",
+            "curvature_tensor": f"{(self.nu - 1) / 2!r}*[b^ab ∂a u ∂b u + 2u ∇b(b^ab ∇a u)]",
+            "third_form": f"{(1 - self.nu) / 2!r}*u ∇b(u c^ab ∇a u)",
+            "mean_curvature": f"{self.nu!r}*[H(∇u)² - 2∇·(Hu∇u)]",
+            "R": f"{self.nu / 2!r}*[∇·(Ru²∇u) - Ru(∇u)²]",
+        }
+        return " + ".join(pieces[t] for t in self.active_terms)
+
+    def __repr__(self) -> str:
+        args = ", ".join(f"{k}={v!r}" for k, v in self.parameters.items())
+        return f"{type(self).__name__}({args})"
+
+    # --- fields on a grid, built once per grid ----------------------------------------------
+    def _fields(self, grid) -> dict[str, Array]:
+        if grid.geometry != self.geometry:
+            msg = f"{type(self).__name__} is for {self.geometry!r}, not {grid.geometry!r}"
+            raise ValueError(msg)
+        key = grid._cache_hash()
+        if key not in self._grid_data:
+            t1, t2 = grid.coordinate_arrays
+            data: dict[str, Array] = {}
+            if "mean_curvature" in self.curvature_terms or self.material is not None:
+                invariants = self.geometry.curvature_invariants(t1, t2)
+                data["H"], data["R"] = invariants["H"], invariants["R"]
+            if self.material is not None:
+                laplace_R = grid.operators.laplace(np.array(data["R"]))
+                local = self._local_coefficients(
+                    self.geometry, t1, t2, self.nu, self.material, laplace_R=laplace_R
+                )
+                for name in ("gamma0", "a", "b", "c"):
+                    data[name] = np.broadcast_to(local[name], grid.shape)
+            self._grid_data[key] = data
+        return self._grid_data[key]
+
+    # --- the L + N split ----------------------------------------------------------------------
+    @property
+    def linear_coefficients(self) -> tuple[float, float, float]:
+        """(γ0, γ2, a) of L; for local coefficients their area means."""
+        p = self._parameters
+        return p["gamma0"], p["gamma2"], p["a"]
+
+    def nonlinear_rate(self, state_array: Array, grid, laplace_u: Array | None = None) -> Array:
+        """N(u) = ∂t u − L u: the polynomial, curvature and coefficient-variation terms."""
+        operators = grid.operators
+        fields = self._fields(grid)
+        u = np.asarray(state_array, dtype=float)
+        p, nu = self._parameters, self.nu
+        gamma0, _, a = self.linear_coefficients
+        out = np.zeros(u.shape)
+        weight = None  # of the divergence form ∇·(w∇u) collecting all such terms
+        if self.material is not None:  # spatial variation about the constants of L
+            weight = fields["gamma0"] - gamma0
+            out -= (fields["a"] - a) * u + fields["b"] * u**2 + fields["c"] * u**3
+        else:
+            if p["b"] != 0:
+                out -= p["b"] * u**2
+            if p["c"] != 0:
+                out -= p["c"] * u**3
+        terms = self.curvature_terms
+        if "curvature_tensor" in terms:
+            b_form = operators.quadratic_form(u, "curvature")
+            b_divergence = operators.divergence_form(u, "curvature")
+            out += 0.5 * (nu - 1) * (b_form + 2 * u * b_divergence)
+            out += 0.5 * (1 - nu) * u * operators.divergence_form(u, "third_form", weight=u)
+        if "mean_curvature" in terms:
+            H, R = fields["H"], fields["R"]
+            gradient_squared = operators.gradient_squared(u)
+            out += nu * H * gradient_squared - 0.5 * nu * R * u * gradient_squared
+            curvature_weight = -2 * nu * H * u + 0.5 * nu * R * u**2
+            weight = curvature_weight if weight is None else weight + curvature_weight
+        if weight is not None:
+            out += operators.divergence_form(u, "metric", weight=weight)
+        return out
+
+    # --- the energy ---------------------------------------------------------------------------
+    def energy(self, state: pde.ScalarField) -> float:
+        """Ē of Eq. (33b) as a surface integral with the grid's cell volumes.
+
+        For constant γ0 the term is evaluated as −(γ0/2)∫uΔu dω (equal on closed and
+        periodic surfaces), consistent with the discrete Δ of the rate.
+        """
+        grid = state.grid
+        operators = grid.operators
+        fields = self._fields(grid)
+        u = np.asarray(state.data, dtype=float)
+        p, nu = self._parameters, self.nu
+        laplace_u = operators.laplace(u)
+        density = 0.5 * p["gamma2"] * laplace_u**2
+        coefficients = fields if self.material is not None else p
+        need_gradient = self.material is not None or "mean_curvature" in self.curvature_terms
+        gradient_squared = operators.gradient_squared(u) if need_gradient else None
+        if self.material is not None:
+            density += 0.5 * coefficients["gamma0"] * gradient_squared
+        else:
+            density -= 0.5 * p["gamma0"] * u * laplace_u
+        density += (
+            0.5 * coefficients["a"] * u**2
+            + coefficients["b"] / 3 * u**3
+            + 0.25 * coefficients["c"] * u**4
+        )
+        terms = self.curvature_terms
+        if "curvature_tensor" in terms:
+            density -= 0.5 * (1 - nu) * operators.quadratic_form(u, "curvature") * u
+            density += 0.25 * (1 - nu) * operators.quadratic_form(u, "third_form") * u**2
+        if "mean_curvature" in terms:
+            H, R = fields["H"], fields["R"]
+            density -= nu * H * gradient_squared * u
+            density += 0.25 * nu * R * gradient_squared * u**2
+        return self.integrate(grid, density)
