@@ -193,3 +193,26 @@ def test_missing_material_and_wrong_grid_are_clear_errors():
     other = geometries.Torus(3.0, 1.5).make_grid((16, 8))
     with pytest.raises(ValueError, match="not"):
         model.evolution_rate(pde.ScalarField(other, 0.0))
+
+
+def test_linear_part_in_the_form_each_grid_allows():
+    """L u from the blocks (spectral torus) and the sparse matrix (finite volumes)."""
+    torus = geometries.Torus(3.0, 1.0)
+    model = SurfaceWrinklingPDE(torus, **S2)
+    for method in ("spectral", "fd"):
+        grid = torus.make_grid((48, 32), method=method)
+        u = smooth_periodic_field(grid, 8)
+        expected = model.linear_rate(u, grid)
+        if method == "spectral":
+            basis, blocks = model.linear_blocks(grid)
+            result = basis.apply(u, blocks)
+        else:
+            result = (model.linear_matrix(grid) @ u.ravel()).reshape(grid.shape)
+        assert np.abs(result - expected).max() <= 1e-11 * np.abs(expected).max()
+    sphere = geometries.Sphere(5.0)
+    grid = sphere.make_grid((32, 16), method="fd")
+    u = np.cos(grid.coordinate_arrays[1])
+    result = (model.linear_matrix(grid) @ u.ravel()).reshape(grid.shape)
+    # the pole rings' Δ² entries are ~1e4 × the equator's: round-off of the sparse
+    # product order shows there at ~1e-10 relative
+    assert np.abs(result - model.linear_rate(u, grid)).max() < 1e-9 * np.abs(result).max()

@@ -34,6 +34,8 @@ from typing import TYPE_CHECKING, ClassVar
 import numpy as np
 
 if TYPE_CHECKING:
+    from scipy.sparse import csr_matrix
+
     from ..base import Geometry
 
 Array = np.ndarray
@@ -61,6 +63,32 @@ class DiagonalBasis:
     def apply(self, symbol: Array, u: Array) -> Array:
         """The operator with eigenvalues ``symbol`` applied to grid values ``u``."""
         return self.backward(symbol * self.forward(u))
+
+
+@dataclass(frozen=True)
+class BlockDiagonalBasis:
+    """A basis in which Δ is block diagonal: Fourier along θ1, grid values along θ2.
+
+    Where the metric does not depend on θ1, Δ commutes with θ1 translations, so after a
+    real FFT along θ1 it acts on each θ1 mode separately as an (n2 × n2) matrix on the θ2
+    grid values; a stiff solver factors one small matrix per mode.
+
+    Attributes:
+        kind: 'fourier_theta1'.
+        forward: grid values ``(n1, n2)`` → θ1 modes ``(n1//2 + 1, n2)`` (``rfft`` along θ1).
+        backward: θ1 modes → grid values ``(n1, n2)`` (``irfft`` along θ1, ``n = n1``).
+        blocks: ``(n1//2 + 1, n2, n2)`` complex; ``blocks[k]`` is Δ on θ1 mode k.
+    """
+
+    kind: str
+    forward: Callable[[Array], Array]
+    backward: Callable[[Array], Array]
+    blocks: Array
+
+    def apply(self, u: Array, blocks: Array | None = None) -> Array:
+        """The block operator ``blocks`` (Δ if omitted) applied to grid values ``u``."""
+        blocks = self.blocks if blocks is None else blocks
+        return self.backward(np.einsum("kij,kj->ki", blocks, self.forward(u)))
 
 
 class OperatorFamily(ABC):
@@ -127,6 +155,40 @@ class OperatorFamily(ABC):
     def diagonal_basis(self) -> DiagonalBasis | None:
         """The basis in which this family's Δ is diagonal, or None where there is none."""
         return None
+
+    def laplace_matrix(self) -> csr_matrix:
+        """Δ as a sparse matrix on ``u.ravel()``; only finite volumes have one.
+
+        Raises:
+            ValueError: always here; the message names the representation to use.
+        """
+        msg = (
+            f"{type(self).__name__} on {self.geometry!r} has no sparse Laplacian matrix; "
+            f"{self._representation_hint()}"
+        )
+        raise ValueError(msg)
+
+    def laplace_blocks(self) -> BlockDiagonalBasis:
+        """Δ block diagonal in θ1 Fourier modes; only Fourier families on θ1-invariant metrics.
+
+        Raises:
+            ValueError: always here; the message names the representation to use.
+        """
+        msg = (
+            f"{type(self).__name__} on {self.geometry!r} has no block-diagonal Laplacian; "
+            f"{self._representation_hint()}"
+        )
+        raise ValueError(msg)
+
+    def _representation_hint(self) -> str:
+        """Which representation of Δ this family does offer, for error messages."""
+        if self.diagonal_basis() is not None:
+            return "use diagonal_basis(), in which Δ is diagonal"
+        if type(self).laplace_matrix is not OperatorFamily.laplace_matrix:
+            return "use laplace_matrix() (sparse, finite volumes)"
+        if type(self).laplace_blocks is not OperatorFamily.laplace_blocks:
+            return "use laplace_blocks() (block diagonal in θ1 Fourier modes)"
+        return "use a grid with method='fd', whose laplace_matrix() works on every surface"
 
     def cell_volumes(self) -> Array:
         """Quadrature weights: Σ cell_volumes × f ≈ ∫ f dω."""

@@ -29,6 +29,7 @@ from typing import ClassVar
 
 import numba as nb
 import numpy as np
+import scipy.sparse
 
 from .base import Array, OperatorFamily
 
@@ -229,3 +230,44 @@ class FiniteVolumeOperators(OperatorFamily):
             out,
         )
         return out
+
+    def laplace_matrix(self) -> scipy.sparse.csr_matrix:
+        """Δ as a sparse (N × N) matrix, N = n1 n2, acting on ``u.ravel()`` (index i n2 + j).
+
+        The 5-point flux balance of :meth:`laplace` (= ``divergence_form(u, "metric")``)
+        with the same face coefficients and inverse volumes: ``laplace_matrix() @
+        u.ravel()`` equals ``laplace(u).ravel()`` to round-off, and its square is
+        :meth:`bilaplace`. No flux crosses a pole face; θ1 is periodic, and θ2 on tori.
+        Rows sum to zero (constants are in the kernel), and ``diag(V) L`` is symmetric for
+        the cell volumes V (fluxes cancel pairwise). Built on first use and cached: the
+        same matrix is returned on every call, so do not modify it in place.
+        """
+        cached = getattr(self, "_laplace_matrix", None)
+        if cached is not None:
+            return cached
+        n1, n2 = self.shape
+        coeff1, coeff2 = self._coefficients("metric")
+        index = np.arange(n1 * n2).reshape(n1, n2)
+        east, west = np.roll(index, -1, axis=0), np.roll(index, 1, axis=0)
+        north, south = np.roll(index, -1, axis=1), np.roll(index, 1, axis=1)
+        # face coefficients seen from cell (i, j), as in _flux_balance
+        c_east = coeff1
+        c_west = np.roll(coeff1, 1, axis=0)  # face (i − ½, j) = coeff1[i − 1, j]
+        c_north = coeff2[:, 1:].copy()  # face (i, j + ½); j = n2 − 1 uses coeff2[i, n2]
+        c_south = coeff2[:, :-1].copy()  # face (i, j − ½); j = 0 uses coeff2[i, 0]
+        if self.poles:  # the faces on the axis carry no flux
+            c_north[:, -1] = 0.0
+            c_south[:, 0] = 0.0
+        inverse_volume = self._inverse_volume
+        diagonal = -(c_east + c_west + c_north + c_south)
+        rows = np.tile(index.ravel(), 5)
+        columns = np.concatenate([a.ravel() for a in (index, east, west, north, south)])
+        values = np.concatenate(
+            [(c * inverse_volume).ravel() for c in (diagonal, c_east, c_west, c_north, c_south)]
+        )
+        matrix = scipy.sparse.coo_matrix((values, (rows, columns)), shape=(n1 * n2, n1 * n2))
+        matrix = matrix.tocsr()  # sums duplicates (n1 = 2, n2 = 2)
+        matrix.eliminate_zeros()  # the pole faces
+        matrix.sort_indices()
+        self._laplace_matrix = matrix
+        return matrix

@@ -13,7 +13,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from .base import Array, DiagonalBasis, OperatorFamily
+from .base import Array, BlockDiagonalBasis, DiagonalBasis, OperatorFamily
 
 
 class FourierOperators(OperatorFamily):
@@ -73,3 +73,74 @@ class FourierOperators(OperatorFamily):
             scale = self.scale_factors[0].flat[0] ** 4
             return self._inverse(self._k_squared**2 * self._transform(u)) / scale
         return super().bilaplace(u)
+
+    def laplace_blocks(self) -> BlockDiagonalBasis:
+        """Δ block diagonal in θ1 Fourier modes, for metrics that do not depend on θ1.
+
+        After ``rfft`` along θ1, Δ acts on θ1 mode k (k = 0 … n1//2) as the (n2 × n2)
+        matrix on the θ2 grid values, derived from :meth:`laplace` as discretised here,
+
+            L_k = diag(1/√a) [(ik1)² W11 + D2 W22 D2],
+
+        with W_αα = diag(√a a^{αα}) along θ2 (the family's parametrisation is orthogonal),
+        k1 the θ1 wavenumber and D2 the spectral θ2 derivative, both with the Nyquist
+        wavenumber zeroed as in the first derivatives of :meth:`covariant_gradient` (so
+        the θ1 part of Δ vanishes on the θ1 Nyquist mode). The blocks are real (stored
+        complex, imaginary part exactly zero); D2 is antisymmetric, so diag(√a) L_k is
+        Hermitian.
+        Where the metric is constant (the plane) the blocks are those of the diagonal
+        Δ = −|k|²/h² that :meth:`laplace` applies, Nyquist wavenumbers kept:
+        L_k = −(k1² + K2)/h² with K2 = −∂²_θ2 spectrally. Built on first use and cached
+        (n1/2 · n2² complex numbers: 270 MB at 512 × 256).
+
+        Raises:
+            ValueError: where the metric depends on θ1.
+        """
+        cached = getattr(self, "_laplace_blocks", None)
+        if cached is not None:
+            return cached
+        n1, n2 = self.shape
+        modes = n1 // 2 + 1
+        identity = np.eye(n2)
+        if self.constant_metric:
+            k1_squared = self._k_squared[:modes, 0]
+            k2_squared = self._k_squared[0, :]
+            second = np.fft.irfft(k2_squared[:, None] * np.fft.rfft(identity, axis=0), n2, axis=0)
+            scale = self.scale_factors[0].flat[0] ** 2
+            blocks = -(k1_squared[:, None, None] * identity + second) / scale
+            blocks = blocks.astype(complex)
+        else:
+            if self._metric_depends_on_theta1():
+                msg = (
+                    f"{self.geometry!r}: laplace_blocks needs a metric independent of "
+                    "theta1; use a grid with method='fd' and its laplace_matrix()"
+                )
+                raise ValueError(msg)
+            upper = self.tensor("metric")
+            root = self.sqrt_det[0]
+            w11, w22 = root * upper[0, 0, 0], root * upper[1, 1, 0]
+            ik1 = self._ik[0][:modes, 0]  # Nyquist zeroed, as in the first derivatives
+            d2 = np.fft.irfft(self._ik[1][0][:, None] * np.fft.rfft(identity, axis=0), n2, axis=0)
+            theta2_part = d2 @ (w22[:, None] * d2)
+            blocks = (ik1[:, None, None] ** 2 * np.diag(w11) + theta2_part) / root[:, None]
+        basis = BlockDiagonalBasis(
+            "fourier_theta1",
+            lambda u: np.fft.rfft(u, axis=0),
+            lambda modes_: np.fft.irfft(modes_, n1, axis=0),
+            blocks,
+        )
+        self._laplace_blocks = basis
+        return basis
+
+    def _metric_depends_on_theta1(self) -> bool:
+        """Whether √a or a^{αβ} varies along θ1 (beyond 1e-12 relative)."""
+        upper = self.tensor("metric")
+        fields = [self.sqrt_det, *(upper[a, b] for a in range(2) for b in range(2))]
+        return any(
+            np.max(np.abs(field - field[:1])) > 1e-12 * np.max(np.abs(field)) for field in fields
+        )
+
+    def _representation_hint(self) -> str:
+        if not self.constant_metric and self._metric_depends_on_theta1():
+            return "use a grid with method='fd', whose laplace_matrix() works on every surface"
+        return super()._representation_hint()

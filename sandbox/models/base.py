@@ -6,7 +6,11 @@ All models of the sandbox are gradient flows ∂t u = −δE/δu of an energy E 
     ∂t u = L u + N(u),    L = γ0 Δ − γ2 Δ² − a  with constant γ0, γ2, a,
 
 where L is the stiff linear part a stiff solver treats exactly or implicitly, and N the
-rest (nonlinear terms, and any spatial variation of γ0 and a). A subclass provides
+rest (nonlinear terms, and any spatial variation of γ0 and a). L comes in the form each
+grid allows: eigenvalues in a diagonal basis (spectral sphere and plane,
+:meth:`WrinklingPDE.linear_symbol`), blocks per θ1 mode (spectral torus,
+:meth:`WrinklingPDE.linear_blocks`), or a sparse matrix (finite volumes,
+:meth:`WrinklingPDE.linear_matrix`). A subclass provides
 :attr:`linear_coefficients`, :meth:`nonlinear_rate` and :meth:`energy`; this class turns
 them into a py-pde PDE (numpy and numba backends) and gives L in the grid's basis.
 """
@@ -79,6 +83,28 @@ class WrinklingPDE(PDEBase):
         eigenvalues = spectral_basis(grid).laplacian_eigenvalues
         return gamma0 * eigenvalues - gamma2 * eigenvalues**2 - a
 
+    def linear_blocks(self, grid) -> tuple[Any, Array]:
+        """L per θ1 Fourier mode on grids whose Δ is block diagonal (the spectral torus).
+
+        Returns the grid's :class:`~geometries.operators.base.BlockDiagonalBasis` and the
+        blocks L_k = γ0 Δ_k − γ2 Δ_k² − a, shape ``(n1//2 + 1, n2, n2)``; apply them with
+        ``basis.apply(u, blocks)``.
+        """
+        gamma0, gamma2, a = self.linear_coefficients
+        basis = grid.operators.laplace_blocks()
+        laplace = basis.blocks
+        identity = np.eye(laplace.shape[-1])
+        return basis, gamma0 * laplace - gamma2 * (laplace @ laplace) - a * identity
+
+    def linear_matrix(self, grid) -> Any:
+        """L = γ0 M − γ2 M² − a as a sparse matrix on ``u.ravel()`` (finite-volume grids)."""
+        import scipy.sparse
+
+        gamma0, gamma2, a = self.linear_coefficients
+        laplace = grid.operators.laplace_matrix()
+        identity = scipy.sparse.identity(laplace.shape[0], format="csr")
+        return (gamma0 * laplace - gamma2 * (laplace @ laplace) - a * identity).tocsr()
+
     # --- the right-hand side ------------------------------------------------------------------
     def _rate_array(self, u: Array, grid) -> Array:
         """∂t u = L u + N(u) on grid values, with Δu computed at most once."""
@@ -92,8 +118,9 @@ class WrinklingPDE(PDEBase):
         if not isinstance(state, pde.ScalarField):
             msg = f"{type(self).__name__} evolves a ScalarField, not {type(state).__name__}"
             raise TypeError(msg)
-        return pde.ScalarField(state.grid, self._rate_array(state.data, state.grid),
-                               label="evolution rate")
+        return pde.ScalarField(
+            state.grid, self._rate_array(state.data, state.grid), label="evolution rate"
+        )
 
     def make_evolution_rate(self, state: pde.ScalarField, backend: Any) -> Callable:
         """``rhs(state_data, t)`` for py-pde's numpy or numba backend.
