@@ -52,8 +52,8 @@ class WrinklingPDE(PDEBase):
     def energy(self, state: pde.ScalarField) -> float:
         """The energy whose gradient flow the model is."""
 
-    def _needs_laplace(self) -> bool:
-        """Whether the rate uses Δu beyond the γ0 term (then it is computed once)."""
+    def nonlinear_uses_laplace(self) -> bool:
+        """Whether :meth:`nonlinear_rate` uses Δu (callers may then pass it in)."""
         return False
 
     # --- the linear part ------------------------------------------------------------------------
@@ -110,7 +110,8 @@ class WrinklingPDE(PDEBase):
         """∂t u = L u + N(u) on grid values, with Δu computed at most once."""
         u = np.asarray(u, dtype=float)
         gamma0 = self.linear_coefficients[0]
-        laplace_u = grid.operators.laplace(u) if gamma0 != 0 or self._needs_laplace() else None
+        needs_laplace = gamma0 != 0 or self.nonlinear_uses_laplace()
+        laplace_u = grid.operators.laplace(u) if needs_laplace else None
         return self.linear_rate(u, grid, laplace_u) + self.nonlinear_rate(u, grid, laplace_u)
 
     def evolution_rate(self, state: pde.ScalarField, t: float = 0) -> pde.ScalarField:

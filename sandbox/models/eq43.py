@@ -139,7 +139,7 @@ class SphereWrinklingPDE(WrinklingPDE):
         """(γ0, γ2, a) of the linear part L = γ0Δ − γ2Δ² − a."""
         return self.gamma0, self.gamma2, self.a
 
-    def _needs_laplace(self) -> bool:
+    def nonlinear_uses_laplace(self) -> bool:
         return self.Gamma1 != 0 or self.Gamma2 != 0
 
     def nonlinear_rate(self, state_array: Array, grid, laplace_u: Array | None = None) -> Array:

@@ -1,0 +1,31 @@
+"""Stiff solvers for the wrinkling models, registered with py-pde by name.
+
+Importing this package registers ``etd1``, ``etdrk2`` (adaptive with ``adaptive=True``),
+``etdrk4``, ``sbdf2`` and ``stabilized`` (energy-stable), so that
+``model.solve(state, t_range, dt, solver="etdrk4")`` works as for py-pde's own solvers.
+
+Modules: :mod:`.phi` (φ-functions), :mod:`.linear` (bases in which L is cheap),
+:mod:`.base` (stepping loop, dt control, blow-up guard), :mod:`.exponential`,
+:mod:`.imex`, :mod:`.stabilized`.
+"""
+
+from .base import NumericalBlowupError, StiffSolver
+from .exponential import ETD1Solver, ETDRK2Solver, ETDRK4Solver
+from .imex import SBDF2Solver
+from .stabilized import StabilizedSolver
+
+SOLVERS = {
+    cls.name: cls for cls in (ETD1Solver, ETDRK2Solver, ETDRK4Solver, SBDF2Solver, StabilizedSolver)
+}
+"""The sandbox's solvers by name."""
+
+__all__ = [
+    "SOLVERS",
+    "ETD1Solver",
+    "ETDRK2Solver",
+    "ETDRK4Solver",
+    "NumericalBlowupError",
+    "SBDF2Solver",
+    "StabilizedSolver",
+    "StiffSolver",
+]

@@ -1,0 +1,260 @@
+"""What the stiff solvers share: py-pde integration, stepping loop, dt control, blow-up guard.
+
+A :class:`StiffSolver` advances ∂t u = L u + N(u) of a
+:class:`~sandbox.models.base.WrinklingPDE` in the coordinates of a
+:class:`~sandbox.solvers.linear.LaplacianBasis` (spectral coefficients or finite-volume
+cell values): the state stays there between steps, N is evaluated on the grid, and only
+the result is transformed back. A scheme implements :meth:`StiffSolver.step`.
+
+Adaptive schemes return an error estimate with each step; the step size is then chosen
+from a geometric ladder dt0·2^(k/4), so the functions of hL that a scheme precomputes
+per step size are reused instead of recomputed after every change.
+
+A step that produces NaN, inf, or an amplitude above ``max_amplitude`` stops the run
+with :class:`NumericalBlowupError`, which names the time, the step, dt and a remedy; the
+state passed to the stepper keeps the last finite values.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import ClassVar
+
+import numpy as np
+from pde.solvers.base import SolverBase
+
+from .linear import LaplacianBasis, Polynomial, laplacian_basis
+
+Array = np.ndarray
+
+
+class NumericalBlowupError(RuntimeError):
+    """The solution stopped being finite or bounded; the last finite state is kept."""
+
+    def __init__(
+        self, message: str, *, t: float, step: int, dt: float, last_state: Array | None = None
+    ):
+        super().__init__(message)
+        self.t, self.step, self.dt = t, step, dt
+        self.last_state = last_state
+        """Grid values of the last finite state (also written into the stepped field)."""
+
+
+class StiffSolver(SolverBase):
+    """Base of the sandbox's stiff solvers (registered with py-pde by ``name``).
+
+    Args:
+        pde: a :class:`~sandbox.models.base.WrinklingPDE`.
+        adaptive: choose dt from an embedded error estimate (schemes that have one).
+        rtol, atol: tolerances of the error estimate (RMS over the surface).
+        dt_min, dt_max: bounds of the adaptive step.
+        max_amplitude: max |u| beyond which the run counts as blown up.
+    """
+
+    name: ClassVar[str] = ""
+    order: ClassVar[int] = 1
+    needs_diagonal: ClassVar[bool] = False
+    """True for schemes that need functions of hL (exponential integrators)."""
+    supports_adaptive: ClassVar[bool] = False
+
+    def __init__(
+        self,
+        pde,
+        *,
+        backend: str = "auto",
+        adaptive: bool = False,
+        rtol: float = 1e-4,
+        atol: float = 1e-8,
+        dt_min: float = 1e-10,
+        dt_max: float = math.inf,
+        max_amplitude: float = 1e6,
+    ):
+        super().__init__(pde, backend=backend)
+        from sandbox.models.base import WrinklingPDE
+
+        if not isinstance(pde, WrinklingPDE):
+            msg = (
+                f"solver {self.name!r} needs a sandbox model (WrinklingPDE) with a linear "
+                f"part L and a nonlinear rate N, not {type(pde).__name__}"
+            )
+            raise TypeError(msg)
+        if adaptive and not self.supports_adaptive:
+            adaptive_solvers = sorted(cls.name for cls in _registered() if cls.supports_adaptive)
+            msg = (
+                f"solver {self.name!r} has no error estimate for adaptive steps; adaptive "
+                f"solvers: {adaptive_solvers}"
+            )
+            raise ValueError(msg)
+        self.adaptive = bool(adaptive)
+        self.rtol, self.atol = float(rtol), float(atol)
+        self.dt_min, self.dt_max = float(dt_min), float(dt_max)
+        self.max_amplitude = float(max_amplitude)
+        self._cache: dict[float, dict[str, Array]] = {}
+
+    # --- what a scheme provides ---------------------------------------------------------------
+    def prepare(self, grid, basis: LaplacianBasis) -> None:
+        """Called once per stepper with the grid and its basis (precompute here)."""
+        self.grid, self.basis = grid, basis
+        gamma0, gamma2, a = self.pde.linear_coefficients
+        self.linear: Polynomial = (-a, gamma0, -gamma2)
+        if self.needs_diagonal and not basis.diagonal:
+            msg = (
+                f"solver {self.name!r} needs a basis in which Δ is diagonal (spectral grids); "
+                f"this {grid.method!r} grid of {grid.geometry!r} has none: use 'sbdf2' or "
+                "'stabilized', which solve (I − dt L) with a sparse factorisation"
+            )
+            raise ValueError(msg)
+
+    def step(self, coefficients: Array, dt: float) -> tuple[Array, Array | None]:
+        """One step of size dt: the new coefficients and an error estimate (or None)."""
+        raise NotImplementedError  # pragma: no cover - every registered scheme overrides
+
+    def reset(self) -> None:
+        """Forget history (multistep schemes): the next step starts afresh."""
+
+    # --- shared pieces -------------------------------------------------------------------------
+    def nonlinear(self, coefficients: Array) -> Array:
+        """N in basis coordinates: forward(N(backward(c))).
+
+        In a diagonal basis Δu is backward(μ c), which saves a transform."""
+        u = self.basis.backward(coefficients)
+        laplace_u = None
+        if self.basis.diagonal and self.pde.nonlinear_uses_laplace():
+            laplace_u = self.basis.backward(self.basis.eigenvalues * coefficients)
+        return self.basis.forward(self.pde.nonlinear_rate(u, self.grid, laplace_u))
+
+    def functions(self, dt: float) -> dict[str, Array]:
+        """Per-dt precomputed arrays (cached for ladder step sizes)."""
+        if dt not in self._cache:
+            if len(self._cache) >= 16:
+                self._cache.pop(next(iter(self._cache)))
+            self._cache[dt] = self.precompute(dt)
+        return self._cache[dt]
+
+    def precompute(self, dt: float) -> dict[str, Array]:
+        """Arrays a scheme needs for step size dt (override where useful)."""
+        return {}
+
+    def linear_eigenvalues(self) -> Array:
+        """Eigenvalues of L per coefficient (diagonal bases only)."""
+        return self.basis.values(self.linear)
+
+    def _error_norm(self, error: Array, coefficients: Array) -> float:
+        volumes = self.grid.cell_volumes
+        area = float(volumes.sum())
+        err = math.sqrt(float(np.sum(volumes * self.basis.backward(error) ** 2)) / area)
+        size = math.sqrt(float(np.sum(volumes * self.basis.backward(coefficients) ** 2)) / area)
+        return err / (self.atol + self.rtol * size)
+
+    # --- py-pde interface ----------------------------------------------------------------------
+    def make_stepper(self, state, dt: float | None = None):
+        """``stepper(state, t_start, t_end) -> t_reached`` for py-pde's controller."""
+        self.prepare(state.grid, laplacian_basis(state.grid))
+        self.dt_initial = float(dt) if dt is not None else 1e-2
+        self._dt_next = self.dt_initial
+        self._t_last: float | None = None
+        self.info.update(
+            {
+                "dt": self.dt_initial,
+                "steps": 0,
+                "rejected": 0,
+                "adaptive": self.adaptive,
+                "stochastic": False,
+            }
+        )
+        self.reset()
+
+        def stepper(state_, t_start: float, t_end: float) -> float:
+            if self._t_last is None or not math.isclose(self._t_last, t_start, abs_tol=1e-12):
+                self.reset()  # a new start (or a changed state): no multistep history
+            coefficients = self.basis.forward(state_.data)
+            with np.errstate(over="ignore", invalid="ignore"):  # the guard reports these
+                try:
+                    advance = self._advance_adaptive if self.adaptive else self._advance_fixed
+                    coefficients, t = advance(coefficients, t_start, t_end)
+                    u = self.basis.backward(coefficients)
+                    amplitude = float(np.max(np.abs(u)))
+                    if amplitude > self.max_amplitude:
+                        coefficients = self.basis.forward(state_.data)  # the interval's start
+                        self._blowup(
+                            f"max |u| = {amplitude:.3g} exceeds max_amplitude="
+                            f"{self.max_amplitude:g}",
+                            t,
+                            self._dt_next,
+                            coefficients,
+                            kept_t=t_start,
+                        )
+                except NumericalBlowupError as error:
+                    state_.data[...] = error.last_state
+                    raise
+            state_.data[...] = u
+            self._t_last = t
+            return t
+
+        return stepper
+
+    def _advance_fixed(self, coefficients: Array, t: float, t_end: float) -> tuple[Array, float]:
+        """Steps of dt_initial until t_end is reached (py-pde's convention: may overshoot)."""
+        dt = self.dt_initial
+        for _ in range(max(1, math.ceil((t_end - t) / dt - 1e-9))):
+            new, _ = self.step(coefficients, dt)
+            self.info["steps"] += 1
+            if not np.all(np.isfinite(new)):
+                self._blowup("the solution is no longer finite", t, dt, coefficients)
+            coefficients, t = new, t + dt
+        return coefficients, t
+
+    def _advance_adaptive(self, coefficients: Array, t: float, t_end: float) -> tuple[Array, float]:
+        """Error-controlled steps that end exactly at t_end."""
+        dt = self._dt_next
+        while t < t_end - 1e-12 * max(1.0, abs(t_end)):
+            step_size = min(dt, t_end - t)
+            new, error = self.step(coefficients, step_size)
+            finite = bool(np.all(np.isfinite(new)))
+            ratio = self._error_norm(error, coefficients) if finite else math.inf
+            if ratio <= 1.0:
+                coefficients, t = new, t + step_size
+                self.info["steps"] += 1
+            else:
+                self.info["rejected"] += 1
+                if step_size <= self.dt_min:
+                    self._blowup(
+                        f"the error estimate {ratio:.3g} stays above tolerance at "
+                        f"dt_min={self.dt_min:g}",
+                        t,
+                        step_size,
+                        coefficients,
+                    )
+            dt = self._next_dt(step_size, ratio)
+        self._dt_next = self.info["dt_last"] = dt
+        return coefficients, t
+
+    def _next_dt(self, dt: float, ratio: float) -> float:
+        """The ladder rung dt0·2^(k/4) nearest to the usual controller's proposal."""
+        factor = min(2.0, max(0.2, 0.9 * ratio ** (-1 / (self.order + 1))))
+        proposal = min(max(dt * factor, self.dt_min), self.dt_max)
+        rung = round(4 * math.log2(proposal / self.dt_initial))
+        return self.dt_initial * 2 ** (rung / 4)
+
+    def _blowup(
+        self, reason: str, t: float, dt: float, finite: Array, kept_t: float | None = None
+    ) -> None:
+        step = self.info["steps"]
+        kept_t = t if kept_t is None else kept_t
+        msg = (
+            f"numerical blow-up at t={t:.6g} (step {step}, dt={dt:.3g}): {reason}. "
+            f"Remedy: reduce dt (e.g. dt={dt / 4:.3g}), use adaptive=True with 'etdrk2', or "
+            f"the energy-stable 'stabilized' solver; the state holds the last finite values "
+            f"(t={kept_t:.6g})."
+        )
+        raise NumericalBlowupError(
+            msg, t=t, step=step, dt=dt, last_state=self.basis.backward(finite)
+        )
+
+
+def _registered() -> list[type[StiffSolver]]:
+    return [
+        cls
+        for cls in SolverBase._subclasses.values()
+        if isinstance(cls, type) and issubclass(cls, StiffSolver) and cls.name
+    ]

@@ -1,0 +1,42 @@
+"""Implicit–explicit multistep: L implicit, N extrapolated (Ascher, Ruuth & Wetton 1995).
+
+``sbdf2``:  (3u_{n+1} − 4u_n + u_{n−1}) / (2h) = L u_{n+1} + 2N_n − N_{n−1},
+i.e. u_{n+1} = (3 − 2hL)⁻¹ [4u_n − u_{n−1} + 2h(2N_n − N_{n−1})], started by one
+IMEX-Euler step u_1 = (1 − hL)⁻¹ (u_0 + hN_0). (3 − 2hL) is diagonal in spectral bases
+and one sparse LU factorisation, reused for every step, on finite-volume grids.
+"""
+
+from __future__ import annotations
+
+from typing import ClassVar
+
+from .base import Array, StiffSolver
+from .linear import Polynomial
+
+
+def _shifted(polynomial: Polynomial, shift: float, scale: float) -> Polynomial:
+    """shift − scale · p(Δ) as a polynomial."""
+    p0, p1, p2 = polynomial
+    return (shift - scale * p0, -scale * p1, -scale * p2)
+
+
+class SBDF2Solver(StiffSolver):
+    """Second-order semi-implicit backward differentiation (SBDF2), fixed dt."""
+
+    name: ClassVar[str] = "sbdf2"
+    order: ClassVar[int] = 2
+
+    def reset(self) -> None:
+        self._history: tuple[Array, Array, float] | None = None
+
+    def step(self, coefficients: Array, dt: float) -> tuple[Array, None]:
+        n_now = self.nonlinear(coefficients)
+        history = getattr(self, "_history", None)
+        if history is None or history[2] != dt:
+            new = self.basis.solve(_shifted(self.linear, 1.0, dt), coefficients + dt * n_now)
+        else:
+            previous, n_previous, _ = history
+            rhs = 4 * coefficients - previous + 2 * dt * (2 * n_now - n_previous)
+            new = self.basis.solve(_shifted(self.linear, 3.0, 2 * dt), rhs)
+        self._history = (coefficients, n_now, dt)
+        return new, None

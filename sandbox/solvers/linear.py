@@ -1,0 +1,140 @@
+"""Coordinates in which the stiff linear part is cheap: polynomials of Δ.
+
+Every model's linear part L = γ0Δ − γ2Δ² − a, and every implicit operator a scheme
+needs (1 − hL, 3 − 2hL, 1/h + S + P, …), is a polynomial p(Δ) = p0 + p1Δ + p2Δ² of the
+Laplace–Beltrami operator. A :class:`LaplacianBasis` applies and inverts such
+polynomials in the grid's best coordinates:
+
+- :class:`DiagonalLaplacian`: coordinates in which Δ is diagonal with eigenvalues μ, so
+  p(Δ) is the array p(μ) and any function f(hL) (the φ-functions of exponential
+  schemes) is f(hL(μ)). Spherical harmonics (sphere), the 2-D FFT (plane), and on the
+  torus the FFT along θ1 followed by the eigenvectors of each θ1-mode block: with
+  W = diag(√a), W L_k is symmetric, so W^{1/2} L_k W^{-1/2} = Q_k M_k Q_kᵀ with real
+  eigenvalues and orthogonal Q_k (computed once per grid).
+- :class:`SparseLaplacian`: the finite-volume matrix; p(Δ) is a sparse matrix and
+  p(Δ)⁻¹ a sparse LU factorisation, made once per polynomial and reused.
+"""
+
+from __future__ import annotations
+
+import weakref
+from abc import ABC, abstractmethod
+from collections.abc import Callable
+
+import numpy as np
+
+Array = np.ndarray
+Polynomial = tuple[float, float, float]
+"""(p0, p1, p2) of p(Δ) = p0 + p1Δ + p2Δ²."""
+
+
+class LaplacianBasis(ABC):
+    """Forward/backward maps to coordinates where polynomials of Δ are cheap."""
+
+    diagonal: bool = False
+
+    def __init__(self, forward: Callable[[Array], Array], backward: Callable[[Array], Array]):
+        self.forward = forward
+        self.backward = backward
+
+    @abstractmethod
+    def apply(self, polynomial: Polynomial, coefficients: Array) -> Array:
+        """p(Δ) c."""
+
+    @abstractmethod
+    def solve(self, polynomial: Polynomial, coefficients: Array) -> Array:
+        """p(Δ)⁻¹ c."""
+
+
+class DiagonalLaplacian(LaplacianBasis):
+    """Δ diagonal with ``eigenvalues`` μ in the coordinates of ``forward``."""
+
+    diagonal = True
+
+    def __init__(self, forward, backward, eigenvalues: Array):
+        super().__init__(forward, backward)
+        self.eigenvalues = np.asarray(eigenvalues, dtype=float)
+
+    def values(self, polynomial: Polynomial) -> Array:
+        """p(μ) per coefficient."""
+        p0, p1, p2 = polynomial
+        mu = self.eigenvalues
+        return p0 + mu * (p1 + p2 * mu)
+
+    def apply(self, polynomial: Polynomial, coefficients: Array) -> Array:
+        return self.values(polynomial) * coefficients
+
+    def solve(self, polynomial: Polynomial, coefficients: Array) -> Array:
+        return coefficients / self.values(polynomial)
+
+
+class SparseLaplacian(LaplacianBasis):
+    """The finite-volume Laplacian as a sparse matrix acting on ``u.ravel()``."""
+
+    def __init__(self, matrix, shape: tuple[int, int]):
+        super().__init__(lambda u: np.ravel(u).astype(float), lambda c: np.reshape(c, shape))
+        self.matrix = matrix.tocsr()
+        self._factorisations: dict[Polynomial, object] = {}
+
+    def apply(self, polynomial: Polynomial, coefficients: Array) -> Array:
+        p0, p1, p2 = polynomial
+        laplace_c = self.matrix @ coefficients
+        return p0 * coefficients + p1 * laplace_c + p2 * (self.matrix @ laplace_c)
+
+    def solve(self, polynomial: Polynomial, coefficients: Array) -> Array:
+        if polynomial not in self._factorisations:
+            import scipy.sparse
+            import scipy.sparse.linalg
+
+            p0, p1, p2 = polynomial
+            identity = scipy.sparse.identity(self.matrix.shape[0], format="csc")
+            operator = p0 * identity + p1 * self.matrix + p2 * (self.matrix @ self.matrix)
+            if len(self._factorisations) >= 8:  # adaptive dt: keep the recent ones
+                self._factorisations.pop(next(iter(self._factorisations)))
+            self._factorisations[polynomial] = scipy.sparse.linalg.splu(operator.tocsc())
+        return self._factorisations[polynomial].solve(coefficients)
+
+
+def _block_eigenbasis(operators) -> DiagonalLaplacian:
+    """Eigenvectors of each θ1-mode block of Δ (torus): see the module docstring."""
+    blocks = operators.laplace_blocks()
+    n1 = operators.shape[0]
+    root = np.sqrt(np.asarray(operators.sqrt_det[0], dtype=float))  # W^{1/2} along θ2
+    symmetric = root[None, :, None] * blocks.blocks.real / root[None, None, :]
+    symmetric = 0.5 * (symmetric + np.swapaxes(symmetric, 1, 2))
+    eigenvalues, vectors = np.linalg.eigh(symmetric)
+    vectors_t = np.ascontiguousarray(np.swapaxes(vectors, 1, 2))
+
+    def forward(u: Array) -> Array:
+        modes = np.fft.rfft(u, axis=0) * root  # (n1//2+1, n2)
+        return np.einsum("kij,kj->ki", vectors_t, modes)
+
+    def backward(c: Array) -> Array:
+        modes = np.einsum("kij,kj->ki", vectors, c) / root
+        return np.fft.irfft(modes, n1, axis=0)
+
+    return DiagonalLaplacian(forward, backward, eigenvalues)
+
+
+_BASES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()  # per operator family
+
+
+def laplacian_basis(grid) -> LaplacianBasis:
+    """The cheapest basis the grid offers: diagonal, block eigenbasis, or sparse.
+
+    Built once per grid (eigenvectors, factorisations are reused by every solver)."""
+    operators = grid.operators
+    if operators in _BASES:
+        return _BASES[operators]
+    diagonal = operators.diagonal_basis()
+    if diagonal is not None:
+        basis: LaplacianBasis = DiagonalLaplacian(
+            diagonal.forward, diagonal.backward, diagonal.laplacian_eigenvalues
+        )
+    else:
+        try:
+            basis = _block_eigenbasis(operators)
+        except ValueError:
+            basis = SparseLaplacian(operators.laplace_matrix(), grid.shape)
+    _BASES[operators] = basis
+    return basis

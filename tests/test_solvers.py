@@ -1,0 +1,154 @@
+"""The stiff solvers: exactness on the linear part, convergence orders, every basis
+(diagonal, torus block eigenbasis, sparse), energy stability, adaptivity, blow-up."""
+
+from __future__ import annotations
+
+import numpy as np
+import pde
+import pytest
+from scipy.special import sph_harm_y
+
+import geometries
+import sandbox.solvers  # noqa: F401  (registers the solvers with py-pde)
+from sandbox.models import SphereWrinklingPDE, SurfaceWrinklingPDE
+from sandbox.solvers import SOLVERS, NumericalBlowupError
+
+EXPONENTIAL = ["etd1", "etdrk2", "etdrk4"]
+SH = {
+    "gamma0": -0.08,
+    "gamma2": 1 / 12,
+    "a": 0.0151,
+    "b": 0.05,
+    "c": 0.0095,
+    "Gamma1": 0.02,
+    "Gamma2": 0.001,
+}
+
+
+def solve(model, state, t, dt, solver, **kwargs):
+    return model.solve(state, t_range=t, dt=dt, solver=solver, tracker=None, **kwargs)
+
+
+@pytest.mark.parametrize("solver", EXPONENTIAL)
+@pytest.mark.parametrize("dt", [0.1, 7.0, 1000.0])
+def test_exponential_schemes_are_exact_on_the_linear_equation(solver, dt):
+    """Y_l^m under ∂t u = L u grows as exp(σ_l t) at any dt (l near the critical 55)."""
+    radius, l, m = 80.0, 54, 3
+    grid = geometries.Sphere(radius).make_grid((256, 128))
+    t1, t2 = grid.coordinate_arrays
+    u0 = np.real(sph_harm_y(l, m, t2, t1))
+    model = SphereWrinklingPDE(SH["gamma0"], SH["gamma2"], SH["a"])
+    k2 = l * (l + 1) / radius**2
+    sigma = -SH["gamma0"] * k2 - SH["gamma2"] * k2**2 - SH["a"]
+    t_end = 3 * dt
+    result = solve(model, pde.ScalarField(grid, u0), t_end, dt, solver)
+    expected = u0 * np.exp(sigma * t_end)
+    assert np.abs(result.data - expected).max() <= 1e-10 * np.abs(expected).max()
+
+
+def plane_scene():
+    """A small periodic SH box with all nonlinear terms, from smooth random data."""
+    grid = geometries.Plane(40.0, 40.0).make_grid((32, 32))
+    state = pde.ScalarField.random_normal(grid, 0.3, rng=np.random.default_rng(0)).smooth(2.0)
+    return SphereWrinklingPDE(**SH), state
+
+
+def errors_against_reference(solver, dts, t_end=8.0):
+    model, state = plane_scene()
+    reference = solve(model, state.copy(), t_end, 1e-3, "etdrk4").data
+    return [
+        np.abs(solve(model, state.copy(), t_end, dt, solver).data - reference).max() for dt in dts
+    ]
+
+
+@pytest.mark.parametrize(
+    ("solver", "order"),
+    [("etd1", 1), ("etdrk2", 2), ("etdrk4", 4), ("sbdf2", 2), ("stabilized", 1)],
+)
+def test_convergence_at_the_designed_order(solver, order):
+    dts = [0.4, 0.2, 0.1] if order < 4 else [2.0, 1.0, 0.5]
+    errors = errors_against_reference(solver, dts)
+    orders = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
+    assert np.all(orders > order - 0.3), (errors, orders)
+
+
+@pytest.mark.parametrize("method", ["spectral", "fd"])
+def test_torus_and_finite_volume_bases(method):
+    """Spectral torus: block eigenbasis (all schemes); fd: sparse LU (implicit schemes)."""
+    torus = geometries.Torus(8.0, 4.0)
+    grid = torus.make_grid((48, 32), method=method)
+    model = SurfaceWrinklingPDE(torus, gamma0=-0.5, gamma2=1 / 12, a=0.2, c=0.5, nu=0.5, b=0.1)
+    rng = np.random.default_rng(1)
+    state = pde.ScalarField(grid, 0.2 * rng.normal(size=grid.shape)).smooth(1.0)
+    solvers = list(SOLVERS) if method == "spectral" else ["sbdf2", "stabilized"]
+    reference = solve(model, state.copy(), 2.0, 2e-3, "sbdf2" if method == "fd" else "etdrk4")
+    for name in solvers:
+        result = solve(model, state.copy(), 2.0, 0.05, name)
+        error = np.abs(result.data - reference.data).max() / np.abs(reference.data).max()
+        assert error < 2e-2, (name, error)
+    if method == "fd":
+        with pytest.raises(ValueError, match="sbdf2"):
+            solve(model, state.copy(), 1.0, 0.1, "etd1")
+
+
+@pytest.mark.parametrize("scene", ["sphere", "torus"])
+def test_stabilized_energy_never_increases_at_large_dt(scene):
+    if scene == "sphere":
+        geometry = geometries.Sphere(20.0)
+        grid = geometry.make_grid((64, 32))
+        model = SphereWrinklingPDE(-0.08, 1 / 12, 0.0151, 8.8e-6 * 64, 0.0095, 0.0375, 0.0019)
+    else:
+        geometry = geometries.Torus(20.0, 8.0)
+        grid = geometry.make_grid((64, 32))
+        model = SurfaceWrinklingPDE(
+            geometry, gamma0=-0.079, gamma2=1 / 12, a=0.007, c=0.075, nu=0.5
+        )
+    state = pde.ScalarField.random_normal(grid, 0.5, rng=np.random.default_rng(2))
+    storage = pde.MemoryStorage()
+    dt = 20.0  # ~10x the accuracy-limited dt of ETD1 on these scenes
+    model.solve(state, t_range=400.0, dt=dt, solver="stabilized", tracker=storage.tracker(dt))
+    energies = np.array([model.energy(field) for field in storage])
+    assert len(energies) == 21
+    assert np.all(np.diff(energies) <= 1e-12 * np.abs(energies[:-1])), np.diff(energies)
+    assert energies[-1] < energies[0]
+
+
+def test_adaptive_etdrk2_meets_its_tolerance_with_fewer_steps():
+    model, state = plane_scene()
+    reference = solve(model, state.copy(), 20.0, 1e-3, "etdrk4").data
+    result, info = model.solve(
+        state.copy(),
+        t_range=20.0,
+        dt=0.01,
+        solver="etdrk2",
+        adaptive=True,
+        rtol=1e-5,
+        atol=1e-9,
+        tracker=None,
+        ret_info=True,
+    )
+    error = np.abs(result.data - reference).max() / np.abs(reference).max()
+    assert error < 1e-3
+    assert info["solver"]["steps"] < 20.0 / 0.01 / 5
+    with pytest.raises(ValueError, match="etdrk2"):
+        solve(model, state.copy(), 1.0, 0.1, "etdrk4", adaptive=True)
+
+
+def test_blowup_stops_with_time_step_dt_and_remedy_and_keeps_a_finite_state():
+    grid = geometries.Plane(20.0, 20.0).make_grid((16, 16))
+    model = SphereWrinklingPDE(-0.5, 1 / 12, -1.0, c=-1.0)  # u³ drives finite-time blow-up
+    state = pde.ScalarField.random_normal(grid, 1.0, rng=np.random.default_rng(3))
+    with pytest.raises(NumericalBlowupError) as info:
+        model.solve(state, t_range=100.0, dt=0.1, solver="etd1", tracker=None)
+    message = str(info.value)
+    for needle in ("t=", "step", "dt=", "Remedy"):
+        assert needle in message
+    assert info.value.step > 0 and info.value.dt == 0.1
+    assert np.all(np.isfinite(info.value.last_state))
+
+
+def test_only_sandbox_models():
+    with pytest.raises(TypeError, match="WrinklingPDE"):
+        pde.DiffusionPDE().solve(
+            pde.ScalarField(pde.UnitGrid([8]), 1.0), t_range=1.0, dt=0.1, solver="etd1"
+        )
