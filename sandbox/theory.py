@@ -220,9 +220,7 @@ def table1_a2_tilde(
     """
     g0 = _check_nonzero("gamma0", gamma0)
     e = _check_positive("eta", eta)
-    return _out(
-        -(e ** (4 / 3)) * (_arr(c) + 3 * np.abs(g0) * _arr(Gamma2)) / (48 * g0**2)
-    )
+    return _out(-(e ** (4 / 3)) * (_arr(c) + 3 * np.abs(g0) * _arr(Gamma2)) / (48 * g0**2))
 
 
 def table1(
@@ -394,9 +392,7 @@ def local_coefficients(
 
 
 # ------------------------------------------------------------------------ Eq. (45)
-def to_physical(
-    coefficients: Mapping[str, ArrayLike], h: float
-) -> dict[str, FloatOrArray]:
+def to_physical(coefficients: Mapping[str, ArrayLike], h: float) -> dict[str, FloatOrArray]:
     """Eq. (45): dimensionless coefficients (units h = 1) -> physical units.
 
     γ0 -> h γ0, γ2 -> h³ γ2, a -> a/h, b -> b/h², c -> c/h³, Γ1 -> Γ1, Γ2 -> Γ2/h.
@@ -411,15 +407,11 @@ def to_physical(
         elif key in _H_INVARIANT:
             out[key] = _out(value)
         else:
-            raise ValueError(
-                f"unknown coefficient key {key!r} (expected {sorted(_H_POWER)})"
-            )
+            raise ValueError(f"unknown coefficient key {key!r} (expected {sorted(_H_POWER)})")
     return out
 
 
-def to_dimensionless(
-    coefficients: Mapping[str, ArrayLike], h: float
-) -> dict[str, FloatOrArray]:
+def to_dimensionless(coefficients: Mapping[str, ArrayLike], h: float) -> dict[str, FloatOrArray]:
     """Inverse of Eq. (45): physical coefficients -> units h = 1."""
     return to_physical(coefficients, 1.0 / float(_check_positive("h", h)))
 
@@ -438,9 +430,7 @@ def sphere_radius(kappa: ArrayLike, h: float) -> FloatOrArray:
 
 def physical_time(t: ArrayLike, h: float, mu: float) -> FloatOrArray:
     """Eq. (45): t -> μ h t, with μ = ρ(1−ν²)/(τ0 Ef) of Eq. (40b)."""
-    return _out(
-        _arr(t) * float(_check_positive("h", h)) * float(_check_positive("mu", mu))
-    )
+    return _out(_arr(t) * float(_check_positive("h", h)) * float(_check_positive("mu", mu)))
 
 
 # ------------------------------------------------------------- onset, Eqs. (47)-(58)
@@ -495,18 +485,10 @@ def critical_stress(
     In the units of Ef. With k_σ = 3/2 (default) it equals Eq. (53).
     """
     n = _check_nu(nu)
-    return _out(
-        -_arr(k_sigma)
-        / 6
-        * _arr(Ef)
-        / (1 - n**2)
-        * _check_positive("eta", eta) ** (2 / 3)
-    )
+    return _out(-_arr(k_sigma) / 6 * _arr(Ef) / (1 - n**2) * _check_positive("eta", eta) ** (2 / 3))
 
 
-def elastic_critical_stress(
-    Ef: ArrayLike, eta: ArrayLike, nu: ArrayLike
-) -> FloatOrArray:
+def elastic_critical_stress(Ef: ArrayLike, eta: ArrayLike, nu: ArrayLike) -> FloatOrArray:
     """Eq. (53): σ_c^el = −Ef/(4(1−ν²)) (3Es/Ef)^{2/3} (classical wrinkling)."""
     n = _check_nu(nu)
     return _out(-_arr(Ef) / (4 * (1 - n**2)) * _check_positive("eta", eta) ** (2 / 3))
@@ -553,9 +535,7 @@ def critical_strain(kappa: ArrayLike, eta: ArrayLike, nu: ArrayLike) -> FloatOrA
     return _out((_arr(curved_gamma0(k, eta, n)) - k**2 / 3) / (1 + n))
 
 
-def critical_strain_ratio(
-    kappa: ArrayLike, eta: ArrayLike, nu: ArrayLike
-) -> FloatOrArray:
+def critical_strain_ratio(kappa: ArrayLike, eta: ArrayLike, nu: ArrayLike) -> FloatOrArray:
     """Eq. (58): γ̄/γ̄_p = 1 + 12κ²(1+ν)(Ef/(3Es))^{4/3}, the expansion of (57) in κ²."""
     k = _check_kappa(kappa)
     e = _check_positive("eta", eta)
@@ -599,16 +579,12 @@ def u_star(
     """
     g0 = _check_nonzero("gamma0", gamma0)
     g2 = _check_positive("gamma2", gamma2)
-    cubic = _arr(
-        swift_hohenberg_coefficients(g0, 0.0, 0.0, c, 0.0, Gamma2, g2)["cubic"]
-    )
+    cubic = _arr(swift_hohenberg_coefficients(g0, 0.0, 0.0, c, 0.0, Gamma2, g2)["cubic"])
     _require("c", cubic, cubic > 0, "such that c + Gamma2*k_c**2/2 > 0")
     return _out(np.sqrt(g0**2 / (4 * g2 * cubic)))
 
 
-def normal_form_A(
-    a: ArrayLike, gamma0: ArrayLike, gamma2: ArrayLike = GAMMA2
-) -> FloatOrArray:
+def normal_form_A(a: ArrayLike, gamma0: ArrayLike, gamma2: ArrayLike = GAMMA2) -> FloatOrArray:
     """Eq. (66): A = a/a_c = 4aγ2/γ0² = a/(3γ0²) for γ2 = 1/12.
 
     Reading: the print continues "= 3a/γ0²"; with γ2 = 1/12, 4γ2 = 1/3, so the correct
@@ -634,9 +610,7 @@ def normal_form_B(
     g0 = _check_nonzero("gamma0", gamma0)
     g2 = _check_positive("gamma2", gamma2)
     sh = swift_hohenberg_coefficients(g0, 0.0, b, c, Gamma1, Gamma2, g2)
-    return _out(
-        4 * g2 * _arr(u_star(g0, c, Gamma2, g2)) * _arr(sh["quadratic"]) / g0**2
-    )
+    return _out(4 * g2 * _arr(u_star(g0, c, Gamma2, g2)) * _arr(sh["quadratic"]) / g0**2)
 
 
 def normal_form(
@@ -681,13 +655,7 @@ def normal_form_rate(
 ) -> FloatOrArray:
     """Eq. (65): ∂_T φ = −2Δ_X φ − Δ_X² φ − Aφ − Bφ² − φ³ (derivatives in X = k_c x)."""
     p = _arr(phi)
-    return _out(
-        -2 * _arr(laplace_phi)
-        - _arr(bilaplace_phi)
-        - _arr(A) * p
-        - _arr(B) * p**2
-        - p**3
-    )
+    return _out(-2 * _arr(laplace_phi) - _arr(bilaplace_phi) - _arr(A) * p - _arr(B) * p**2 - p**3)
 
 
 def classical_plane_wave_amplitude(sigma_e: ArrayLike) -> FloatOrArray:
@@ -703,9 +671,7 @@ def plane_wave_amplitude(u_star_: ArrayLike, A: ArrayLike) -> FloatOrArray:
     return _out(2 / np.sqrt(3) * _arr(u_star_) * _sqrt_or_nan(1 - _arr(A)))
 
 
-def normal_form_A_from_excess_stress(
-    sigma_e: ArrayLike, u_star_: ArrayLike
-) -> FloatOrArray:
+def normal_form_A_from_excess_stress(sigma_e: ArrayLike, u_star_: ArrayLike) -> FloatOrArray:
     """Eq. (69): A = a/a_c = 1 − 3Σe/(4u*²) (Eq. 68 equated with Eq. 67)."""
     us = _check_positive("u_star", u_star_)
     return _out(1 - 3 * _arr(sigma_e) / (4 * us**2))
@@ -763,24 +729,17 @@ def a2_tilde(
             raise ValueError("nu is required for matching='hexagon', got nu=None")
         n = _check_nu(nu)
         return _out(-15 * g2 * e43 / ((11 + 6 * n - 5 * n**2) * us**2))
-    raise ValueError(
-        f"matching must be 'plane-wave' or 'hexagon', got matching={matching!r}"
-    )
+    raise ValueError(f"matching must be 'plane-wave' or 'hexagon', got matching={matching!r}")
 
 
-def hexagon_field(
-    x: ArrayLike, y: ArrayLike, amplitude: ArrayLike, k_c: ArrayLike
-) -> FloatOrArray:
+def hexagon_field(x: ArrayLike, y: ArrayLike, amplitude: ArrayLike, k_c: ArrayLike) -> FloatOrArray:
     """Eq. (71): u_H = A [cos(k_c x) + 2 cos(k_c x/2) cos(√3 k_c y/2)].
 
     Its maximum is 3A (at the origin) and its minimum −3A/2, so max − min = 9A/2 (79).
     """
     kx = _arr(k_c) * _arr(x)
     ky = _arr(k_c) * _arr(y)
-    return _out(
-        _arr(amplitude)
-        * (np.cos(kx) + 2 * np.cos(kx / 2) * np.cos(np.sqrt(3) * ky / 2))
-    )
+    return _out(_arr(amplitude) * (np.cos(kx) + 2 * np.cos(kx / 2) * np.cos(np.sqrt(3) * ky / 2)))
 
 
 def hexagon_amplitude(B: ArrayLike, u_star_: ArrayLike, A: ArrayLike) -> FloatOrArray:
@@ -789,9 +748,7 @@ def hexagon_amplitude(B: ArrayLike, u_star_: ArrayLike, A: ArrayLike) -> FloatOr
     NaN where the square root has no real value (no hexagon branch).
     """
     bu = _arr(B) * _arr(u_star_)
-    return _out(
-        2 / 15 * (bu + _sqrt_or_nan(bu**2 + 15 * _arr(u_star_) ** 2 * (1 - _arr(A))))
-    )
+    return _out(2 / 15 * (bu + _sqrt_or_nan(bu**2 + 15 * _arr(u_star_) ** 2 * (1 - _arr(A)))))
 
 
 def classical_hexagon_amplitude(sigma_e: ArrayLike, nu: ArrayLike) -> FloatOrArray:
@@ -844,9 +801,7 @@ def predicted_phase_normal_form(A: ArrayLike, B: ArrayLike) -> str | np.ndarray:
     """
     x = 1 - _arr(A)
     bounds = normal_form_phase_boundaries(B)
-    return _classify(
-        x, _arr(bounds["hexagon_bistable"]), _arr(bounds["bistable_labyrinth"])
-    )
+    return _classify(x, _arr(bounds["hexagon_bistable"]), _arr(bounds["bistable_labyrinth"]))
 
 
 def rho(c1: ArrayLike = C1) -> FloatOrArray:
@@ -884,9 +839,7 @@ def phase_boundaries(kappa: ArrayLike, c1: ArrayLike = C1) -> dict[str, FloatOrA
     }
 
 
-def predicted_phase(
-    kappa: ArrayLike, sigma_e: ArrayLike, c1: ArrayLike = C1
-) -> str | np.ndarray:
+def predicted_phase(kappa: ArrayLike, sigma_e: ArrayLike, c1: ArrayLike = C1) -> str | np.ndarray:
     """Eq. (76): wrinkling phase at curvature κ = h/R and excess stress Σe, ρ = 1/c1².
 
     "flat"        Σe ≤ 0                   (76a)
@@ -907,9 +860,7 @@ def predicted_phase(
     k = _check_kappa(kappa)
     s = _arr(sigma_e)
     bounds = phase_boundaries(k, c1)
-    return _classify(
-        s, _arr(bounds["hexagon_bistable"]), _arr(bounds["bistable_labyrinth"])
-    )
+    return _classify(s, _arr(bounds["hexagon_bistable"]), _arr(bounds["bistable_labyrinth"]))
 
 
 def stable_states(kappa: float, sigma_e: float, c1: float = C1) -> tuple[str, ...]:
@@ -920,9 +871,7 @@ def stable_states(kappa: float, sigma_e: float, c1: float = C1) -> tuple[str, ..
     bistable phase. Scalars only.
     """
     if np.ndim(kappa) or np.ndim(sigma_e) or np.ndim(c1):
-        raise ValueError(
-            f"stable_states takes scalars, got kappa={kappa!r}, sigma_e={sigma_e!r}"
-        )
+        raise ValueError(f"stable_states takes scalars, got kappa={kappa!r}, sigma_e={sigma_e!r}")
     bounds = phase_boundaries(kappa, c1)
     s = float(sigma_e)
     states = []
@@ -935,9 +884,7 @@ def stable_states(kappa: float, sigma_e: float, c1: float = C1) -> tuple[str, ..
     return tuple(states)
 
 
-def hexagon_amplitude_from_excess_stress(
-    sigma_e: ArrayLike, B_u_star: ArrayLike
-) -> FloatOrArray:
+def hexagon_amplitude_from_excess_stress(sigma_e: ArrayLike, B_u_star: ArrayLike) -> FloatOrArray:
     """Eq. (78): A_H = (2/15) [B u* + sqrt((B u*)² + 45Σe/4)] (Eq. 72 with Eq. 69).
 
     NaN below Σe = −4(Bu*)²/45 (= −δΣe of Eq. 82 with Bu* of Eq. 81).

@@ -212,25 +212,39 @@ class OperatorFamily(ABC):
         """Surface divergence of a vector given in the orthonormal frame."""
         return self.divergence_contravariant(vector / self.scale_factors)
 
-    def contracted_gradient(self, u: Array, tensor: str = "metric") -> Array:
+    def _raised(self, tensor: str, du: Array) -> Array:
+        """T^{αβ} ∂_β u from the covariant gradient (explicit sums: faster than einsum)."""
+        t = self.tensor(tensor)
+        return np.array([t[0, 0] * du[0] + t[0, 1] * du[1], t[1, 0] * du[0] + t[1, 1] * du[1]])
+
+    # ``du`` passes a covariant gradient the caller has computed already, so that models
+    # using several of these forms transform u once.
+    def contracted_gradient(
+        self, u: Array, tensor: str = "metric", du: Array | None = None
+    ) -> Array:
         """The vector T^{αβ} ∂_β u in the orthonormal frame."""
-        raised = np.einsum("ab...,b...->a...", self.tensor(tensor), self.covariant_gradient(u))
-        return raised * self.scale_factors
+        du = self.covariant_gradient(u) if du is None else du
+        return self._raised(tensor, du) * self.scale_factors
 
-    def quadratic_form(self, u: Array, tensor: str = "metric") -> Array:
+    def quadratic_form(self, u: Array, tensor: str = "metric", du: Array | None = None) -> Array:
         """T^{αβ} ∂_α u ∂_β u; with the metric this is (∇u)²."""
-        du = self.covariant_gradient(u)
-        return np.einsum("a...,ab...,b...->...", du, self.tensor(tensor), du)
+        du = self.covariant_gradient(u) if du is None else du
+        raised = self._raised(tensor, du)
+        return du[0] * raised[0] + du[1] * raised[1]
 
-    def gradient_squared(self, u: Array) -> Array:
+    def gradient_squared(self, u: Array, du: Array | None = None) -> Array:
         """(∇u)² = a^{αβ} ∂_α u ∂_β u."""
-        return self.quadratic_form(u, "metric")
+        return self.quadratic_form(u, "metric", du)
 
     def divergence_form(
-        self, u: Array, tensor: str = "metric", weight: Array | None = None
+        self,
+        u: Array,
+        tensor: str = "metric",
+        weight: Array | None = None,
+        du: Array | None = None,
     ) -> Array:
         """∇_β(w T^{αβ} ∇_α u) for a weight field w (1 if omitted)."""
-        flux = np.einsum("ab...,b...->a...", self.tensor(tensor), self.covariant_gradient(u))
+        flux = self._raised(tensor, self.covariant_gradient(u) if du is None else du)
         if weight is not None:
             flux = flux * weight
         return self.divergence_contravariant(flux)

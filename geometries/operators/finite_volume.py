@@ -213,8 +213,13 @@ class FiniteVolumeOperators(OperatorFamily):
         return out
 
     def divergence_form(
-        self, u: Array, tensor: str = "metric", weight: Array | None = None
+        self,
+        u: Array,
+        tensor: str = "metric",
+        weight: Array | None = None,
+        du: Array | None = None,
     ) -> Array:
+        """Compact flux balance from u itself (``du`` is not needed and ignored)."""
         coeff1, coeff2 = self._coefficients(tensor)
         weight = (
             np.ones(self.shape) if weight is None else np.ascontiguousarray(weight, dtype=float)

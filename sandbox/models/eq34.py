@@ -239,19 +239,21 @@ class SurfaceWrinklingPDE(WrinklingPDE):
             if p["c"] != 0:
                 out -= p["c"] * u**3
         terms = self.curvature_terms
+        du = operators.covariant_gradient(u) if terms or weight is not None else None
         if "curvature_tensor" in terms:
-            b_form = operators.quadratic_form(u, "curvature")
-            b_divergence = operators.divergence_form(u, "curvature")
+            b_form = operators.quadratic_form(u, "curvature", du=du)
+            b_divergence = operators.divergence_form(u, "curvature", du=du)
             out += 0.5 * (nu - 1) * (b_form + 2 * u * b_divergence)
-            out += 0.5 * (1 - nu) * u * operators.divergence_form(u, "third_form", weight=u)
+            c_divergence = operators.divergence_form(u, "third_form", weight=u, du=du)
+            out += 0.5 * (1 - nu) * u * c_divergence
         if "mean_curvature" in terms:
             H, R = fields["H"], fields["R"]
-            gradient_squared = operators.gradient_squared(u)
+            gradient_squared = operators.gradient_squared(u, du=du)
             out += nu * H * gradient_squared - 0.5 * nu * R * u * gradient_squared
             curvature_weight = -2 * nu * H * u + 0.5 * nu * R * u**2
             weight = curvature_weight if weight is None else weight + curvature_weight
         if weight is not None:
-            out += operators.divergence_form(u, "metric", weight=weight)
+            out += operators.divergence_form(u, "metric", weight=weight, du=du)
         return out
 
     # --- the energy ---------------------------------------------------------------------------

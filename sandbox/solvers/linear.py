@@ -105,13 +105,17 @@ def _block_eigenbasis(operators) -> DiagonalLaplacian:
     eigenvalues, vectors = np.linalg.eigh(symmetric)
     vectors_t = np.ascontiguousarray(np.swapaxes(vectors, 1, 2))
 
+    def per_mode(matrices: Array, x: Array) -> Array:
+        # real matrices times complex vectors, batched over θ1 modes through BLAS
+        pair = np.stack([x.real, x.imag], axis=-1)
+        product = matrices @ pair
+        return product[..., 0] + 1j * product[..., 1]
+
     def forward(u: Array) -> Array:
-        modes = np.fft.rfft(u, axis=0) * root  # (n1//2+1, n2)
-        return np.einsum("kij,kj->ki", vectors_t, modes)
+        return per_mode(vectors_t, np.fft.rfft(u, axis=0) * root)  # (n1//2+1, n2)
 
     def backward(c: Array) -> Array:
-        modes = np.einsum("kij,kj->ki", vectors, c) / root
-        return np.fft.irfft(modes, n1, axis=0)
+        return np.fft.irfft(per_mode(vectors, c) / root, n1, axis=0)
 
     return DiagonalLaplacian(forward, backward, eigenvalues)
 
