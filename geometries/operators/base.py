@@ -59,6 +59,8 @@ class DiagonalBasis:
     forward: Callable[[Array], Array]
     backward: Callable[[Array], Array]
     laplacian_eigenvalues: Array
+    covariant_gradient: Callable[[Array], Array] | None = None
+    """coefficients → ∂_α u on the grid, without a forward transform (if the basis can)."""
 
     def apply(self, symbol: Array, u: Array) -> Array:
         """The operator with eigenvalues ``symbol`` applied to grid values ``u``."""
@@ -121,6 +123,7 @@ class OperatorFamily(ABC):
         """|a_α| = √a_αα at cell centres: physical component = |a_α| × contravariant."""
         self.sqrt_det = np.broadcast_to(geometry.sqrt_det_metric(t1, t2), self.shape)
         self._tensors: dict[str, Array] = {}
+        self._diagonal: dict[str, bool] = {}  # tensors with T^{12} = T^{21} = 0 exactly
 
     # --- geometric data, built on first use only ------------------------------------------
     def tensor(self, name: str) -> Array:
@@ -129,7 +132,9 @@ class OperatorFamily(ABC):
         Computed on first use, so a grid whose models never ask for curvature builds none.
         """
         if name not in self._tensors:
-            self._tensors[name] = self._compute_tensor(name)
+            tensor = self._compute_tensor(name)
+            self._tensors[name] = tensor
+            self._diagonal[name] = not np.any(tensor[0, 1]) and not np.any(tensor[1, 0])
         return self._tensors[name]
 
     def built_tensors(self) -> set[str]:
@@ -215,6 +220,8 @@ class OperatorFamily(ABC):
     def _raised(self, tensor: str, du: Array) -> Array:
         """T^{αβ} ∂_β u from the covariant gradient (explicit sums: faster than einsum)."""
         t = self.tensor(tensor)
+        if self._diagonal[tensor]:
+            return np.array([t[0, 0] * du[0], t[1, 1] * du[1]])
         return np.array([t[0, 0] * du[0] + t[0, 1] * du[1], t[1, 0] * du[0] + t[1, 1] * du[1]])
 
     # ``du`` passes a covariant gradient the caller has computed already, so that models
@@ -229,6 +236,9 @@ class OperatorFamily(ABC):
     def quadratic_form(self, u: Array, tensor: str = "metric", du: Array | None = None) -> Array:
         """T^{αβ} ∂_α u ∂_β u; with the metric this is (∇u)²."""
         du = self.covariant_gradient(u) if du is None else du
+        t = self.tensor(tensor)
+        if self._diagonal[tensor]:
+            return t[0, 0] * du[0] * du[0] + t[1, 1] * du[1] * du[1]
         raised = self._raised(tensor, du)
         return du[0] * raised[0] + du[1] * raised[1]
 
@@ -247,6 +257,14 @@ class OperatorFamily(ABC):
         flux = self._raised(tensor, self.covariant_gradient(u) if du is None else du)
         if weight is not None:
             flux = flux * weight
+        return self.divergence_contravariant(flux)
+
+    def divergence_form_sum(
+        self, u: Array, weights: dict[str, Array | float], du: Array | None = None
+    ) -> Array:
+        """Σ_T ∇_β(w_T T^{αβ} ∇_α u) over tensors T ∈ TENSORS: one divergence of the sum."""
+        du = self.covariant_gradient(u) if du is None else du
+        flux = sum(weight * self._raised(tensor, du) for tensor, weight in weights.items())
         return self.divergence_contravariant(flux)
 
     def laplace(self, u: Array) -> Array:

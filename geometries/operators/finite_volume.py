@@ -212,6 +212,15 @@ class FiniteVolumeOperators(OperatorFamily):
         )
         return out
 
+    def divergence_form_sum(
+        self, u: Array, weights: dict[str, Array | float], du: Array | None = None
+    ) -> Array:
+        """Σ_T of compact flux balances (each tensor has its own face coefficients)."""
+        return sum(
+            self.divergence_form(u, tensor, np.broadcast_to(weight, self.shape))
+            for tensor, weight in weights.items()
+        )
+
     def divergence_form(
         self,
         u: Array,

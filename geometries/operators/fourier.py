@@ -47,7 +47,9 @@ class FourierOperators(OperatorFamily):
         return np.fft.irfft2(coefficients, s=self.shape)
 
     def covariant_gradient(self, u: Array) -> Array:
-        coefficients = self._transform(u)
+        return self._gradient_of_coefficients(self._transform(u))
+
+    def _gradient_of_coefficients(self, coefficients: Array) -> Array:
         return np.array([self._inverse(ik * coefficients) for ik in self._ik])
 
     def divergence_contravariant(self, vector: Array) -> Array:
@@ -60,7 +62,13 @@ class FourierOperators(OperatorFamily):
         if not self.constant_metric:
             return None
         scale = self.scale_factors[0].flat[0] ** 2
-        return DiagonalBasis("fourier", self._transform, self._inverse, -self._k_squared / scale)
+        return DiagonalBasis(
+            "fourier",
+            self._transform,
+            self._inverse,
+            -self._k_squared / scale,
+            self._gradient_of_coefficients,
+        )
 
     def laplace(self, u: Array) -> Array:
         if self.constant_metric:

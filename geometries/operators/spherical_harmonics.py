@@ -52,7 +52,13 @@ class SphericalHarmonicOperators(OperatorFamily):
 
     def diagonal_basis(self) -> DiagonalBasis:
         """Spherical harmonics: Δ Y_l^m = −l(l+1)/R² Y_l^m (ducc0 ordering, m-major)."""
-        return DiagonalBasis("spherical_harmonics", self.analysis, self.synthesis, self.eigenvalues)
+        return DiagonalBasis(
+            "spherical_harmonics",
+            self.analysis,
+            self.synthesis,
+            self.eigenvalues,
+            self._covariant_gradient_of_coefficients,
+        )
 
     def cell_volumes(self) -> Array:
         ring = self._weights * self.radius**2 / self.shape[0]
@@ -84,7 +90,10 @@ class SphericalHarmonicOperators(OperatorFamily):
         return self._synthesis_gradient(self.analysis(u))
 
     def covariant_gradient(self, u: Array) -> Array:
-        return self.gradient(u) * self.scale_factors
+        return self._covariant_gradient_of_coefficients(self.analysis(u))
+
+    def _covariant_gradient_of_coefficients(self, coefficients: Array) -> Array:
+        return self._synthesis_gradient(coefficients) * self.scale_factors
 
     def divergence(self, vector: Array) -> Array:
         # spin-1 analysis of (V_θ, V_φ) gives gradient (E) and curl (B) parts, with

@@ -45,8 +45,13 @@ class WrinklingPDE(PDEBase):
         """(γ0, γ2, a) of the linear part L = γ0Δ − γ2Δ² − a (constants)."""
 
     @abstractmethod
-    def nonlinear_rate(self, state_array: Array, grid, laplace_u: Array | None = None) -> Array:
-        """N(u) = ∂t u − L u on grid values (``laplace_u`` reuses a computed Δu)."""
+    def nonlinear_rate(
+        self, state_array: Array, grid, laplace_u: Array | None = None, du: Array | None = None
+    ) -> Array:
+        """N(u) = ∂t u − L u on grid values.
+
+        ``laplace_u`` and ``du`` (the covariant gradient ∂_α u) pass values the caller
+        has already, e.g. a spectral solver that gets them from its coefficients."""
 
     @abstractmethod
     def energy(self, state: pde.ScalarField) -> float:
@@ -55,6 +60,10 @@ class WrinklingPDE(PDEBase):
     def nonlinear_uses_laplace(self) -> bool:
         """Whether :meth:`nonlinear_rate` uses Δu (callers may then pass it in)."""
         return False
+
+    def nonlinear_uses_gradient(self) -> bool:
+        """Whether :meth:`nonlinear_rate` uses ∂_α u (callers may then pass it in)."""
+        return True
 
     # --- the linear part ------------------------------------------------------------------------
     def linear_rate(self, state_array: Array, grid, laplace_u: Array | None = None) -> Array:

@@ -75,6 +75,8 @@ class SurfaceWrinklingPDE(WrinklingPDE):
         self.material: dict[str, float] | None = None
         self.nu = values["nu"]
         self._grid_data: dict[int, dict[str, Array]] = {}
+        self._last_grid: Any = None
+        self._last_fields: dict[str, Array] = {}
 
     @classmethod
     def with_local_coefficients(
@@ -194,6 +196,8 @@ class SurfaceWrinklingPDE(WrinklingPDE):
 
     # --- fields on a grid, built once per grid ----------------------------------------------
     def _fields(self, grid) -> dict[str, Array]:
+        if grid is self._last_grid:  # the hot path: the same grid at every step
+            return self._last_fields
         if grid.geometry != self.geometry:
             msg = f"{type(self).__name__} is for {self.geometry!r}, not {grid.geometry!r}"
             raise ValueError(msg)
@@ -212,7 +216,11 @@ class SurfaceWrinklingPDE(WrinklingPDE):
                 for name in ("gamma0", "a", "b", "c"):
                     data[name] = np.broadcast_to(local[name], grid.shape)
             self._grid_data[key] = data
-        return self._grid_data[key]
+        self._last_grid, self._last_fields = grid, self._grid_data[key]
+        return self._last_fields
+
+    def nonlinear_uses_gradient(self) -> bool:
+        return bool(self.curvature_terms) or self.material is not None
 
     # --- the L + N split ----------------------------------------------------------------------
     @property
@@ -221,7 +229,9 @@ class SurfaceWrinklingPDE(WrinklingPDE):
         p = self._parameters
         return p["gamma0"], p["gamma2"], p["a"]
 
-    def nonlinear_rate(self, state_array: Array, grid, laplace_u: Array | None = None) -> Array:
+    def nonlinear_rate(
+        self, state_array: Array, grid, laplace_u: Array | None = None, du: Array | None = None
+    ) -> Array:
         """N(u) = ∂t u − L u: the polynomial, curvature and coefficient-variation terms."""
         operators = grid.operators
         fields = self._fields(grid)
@@ -229,31 +239,36 @@ class SurfaceWrinklingPDE(WrinklingPDE):
         p, nu = self._parameters, self.nu
         gamma0, _, a = self.linear_coefficients
         out = np.zeros(u.shape)
-        weight = None  # of the divergence form ∇·(w∇u) collecting all such terms
+        # all divergence forms are collected into one Σ_T ∇·(w_T T∇u), using
+        # u∇·X = ∇·(uX) − X·∇u for the terms of Eq. (34) that carry a factor u outside
+        fluxes: dict[str, Array] = {}
         if self.material is not None:  # spatial variation about the constants of L
-            weight = fields["gamma0"] - gamma0
-            out -= (fields["a"] - a) * u + fields["b"] * u**2 + fields["c"] * u**3
+            fluxes["metric"] = fields["gamma0"] - gamma0
+            out -= u * ((fields["a"] - a) + u * (fields["b"] + fields["c"] * u))
         else:
             if p["b"] != 0:
-                out -= p["b"] * u**2
+                out -= p["b"] * u * u
             if p["c"] != 0:
-                out -= p["c"] * u**3
+                out -= p["c"] * u * u * u
         terms = self.curvature_terms
-        du = operators.covariant_gradient(u) if terms or weight is not None else None
+        if du is None and (terms or fluxes):
+            du = operators.covariant_gradient(u)
         if "curvature_tensor" in terms:
-            b_form = operators.quadratic_form(u, "curvature", du=du)
-            b_divergence = operators.divergence_form(u, "curvature", du=du)
-            out += 0.5 * (nu - 1) * (b_form + 2 * u * b_divergence)
-            c_divergence = operators.divergence_form(u, "third_form", weight=u, du=du)
-            out += 0.5 * (1 - nu) * u * c_divergence
+            # ½(ν−1)[q_b + 2u∇·(b∇u)] + ½(1−ν)u∇·(uc∇u)
+            #   = ½(1−ν)(q_b − u q_c) + ∇·([(ν−1)u b + ½(1−ν)u² c]∇u)
+            q_b = operators.quadratic_form(u, "curvature", du=du)
+            q_c = operators.quadratic_form(u, "third_form", du=du)
+            out += 0.5 * (1 - nu) * (q_b - u * q_c)
+            fluxes["curvature"] = (nu - 1) * u
+            fluxes["third_form"] = 0.5 * (1 - nu) * u * u
         if "mean_curvature" in terms:
+            # ν[H(∇u)² − 2∇·(Hu∇u)] + ½ν[∇·(Ru²∇u) − Ru(∇u)²]
             H, R = fields["H"], fields["R"]
-            gradient_squared = operators.gradient_squared(u, du=du)
-            out += nu * H * gradient_squared - 0.5 * nu * R * u * gradient_squared
-            curvature_weight = -2 * nu * H * u + 0.5 * nu * R * u**2
-            weight = curvature_weight if weight is None else weight + curvature_weight
-        if weight is not None:
-            out += operators.divergence_form(u, "metric", weight=weight, du=du)
+            out += nu * operators.gradient_squared(u, du=du) * (H - 0.5 * R * u)
+            weight = nu * u * (0.5 * R * u - 2 * H)
+            fluxes["metric"] = fluxes["metric"] + weight if "metric" in fluxes else weight
+        if fluxes:
+            out += operators.divergence_form_sum(u, fluxes, du=du)
         return out
 
     # --- the energy ---------------------------------------------------------------------------

@@ -142,7 +142,11 @@ class SphereWrinklingPDE(WrinklingPDE):
     def nonlinear_uses_laplace(self) -> bool:
         return self.Gamma1 != 0 or self.Gamma2 != 0
 
-    def nonlinear_rate(self, state_array: Array, grid, laplace_u: Array | None = None) -> Array:
+    nonlinear_uses_gradient = nonlinear_uses_laplace
+
+    def nonlinear_rate(
+        self, state_array: Array, grid, laplace_u: Array | None = None, du: Array | None = None
+    ) -> Array:
         """N(u) = −bu² − cu³ + Γ1[(∇u)² + 2uΔu] + Γ2[u(∇u)² + u²Δu] on grid values.
 
         ``L u + N(u)`` equals :meth:`evolution_rate`. Only active terms are evaluated;
@@ -158,7 +162,7 @@ class SphereWrinklingPDE(WrinklingPDE):
             operators = grid.operators
             if laplace_u is None:
                 laplace_u = operators.laplace(u)
-            grad2 = operators.gradient_squared(u)
+            grad2 = operators.gradient_squared(u, du=du)
             if self.Gamma1 != 0:
                 out += self.Gamma1 * (grad2 + 2 * u * laplace_u)
             if self.Gamma2 != 0:

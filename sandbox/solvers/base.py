@@ -116,12 +116,17 @@ class StiffSolver(SolverBase):
     def nonlinear(self, coefficients: Array) -> Array:
         """N in basis coordinates: forward(N(backward(c))).
 
-        In a diagonal basis Δu is backward(μ c), which saves a transform."""
+        In a diagonal basis Δu is backward(μ c) and ∂_α u comes from c where the basis
+        offers it, which saves forward transforms."""
         u = self.basis.backward(coefficients)
-        laplace_u = None
-        if self.basis.diagonal and self.pde.nonlinear_uses_laplace():
-            laplace_u = self.basis.backward(self.basis.eigenvalues * coefficients)
-        return self.basis.forward(self.pde.nonlinear_rate(u, self.grid, laplace_u))
+        laplace_u = du = None
+        if self.basis.diagonal:
+            if self.pde.nonlinear_uses_laplace():
+                laplace_u = self.basis.backward(self.basis.eigenvalues * coefficients)
+            if self.basis.covariant_gradient is not None and self.pde.nonlinear_uses_gradient():
+                du = self.basis.covariant_gradient(coefficients)
+        rate = self.pde.nonlinear_rate(u, self.grid, laplace_u=laplace_u, du=du)
+        return self.basis.forward(rate)
 
     def functions(self, dt: float) -> dict[str, Array]:
         """Per-dt precomputed arrays (cached for ladder step sizes)."""

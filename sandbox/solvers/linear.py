@@ -51,9 +51,11 @@ class DiagonalLaplacian(LaplacianBasis):
 
     diagonal = True
 
-    def __init__(self, forward, backward, eigenvalues: Array):
+    def __init__(self, forward, backward, eigenvalues: Array, covariant_gradient=None):
         super().__init__(forward, backward)
         self.eigenvalues = np.asarray(eigenvalues, dtype=float)
+        self.covariant_gradient = covariant_gradient
+        """coefficients → ∂_α u, where the basis offers it (else None)."""
 
     def values(self, polynomial: Polynomial) -> Array:
         """p(μ) per coefficient."""
@@ -95,27 +97,58 @@ class SparseLaplacian(LaplacianBasis):
         return self._factorisations[polynomial].solve(coefficients)
 
 
+def _per_mode(matrices: Array, x: Array) -> Array:
+    """Real matrices times complex vectors, batched over θ1 modes through BLAS."""
+    product = matrices @ np.stack([x.real, x.imag], axis=-1)
+    return product[..., 0] + 1j * product[..., 1]
+
+
 def _block_eigenbasis(operators) -> DiagonalLaplacian:
-    """Eigenvectors of each θ1-mode block of Δ (torus): see the module docstring."""
+    """Eigenvectors of each θ1-mode block of Δ (torus): see the module docstring.
+
+    Where the blocks commute with the reflection θ2 → −θ2 (the torus: its metric is even
+    in θ2) they split into even and odd halves, which halves the cost of each transform.
+    """
     blocks = operators.laplace_blocks()
-    n1 = operators.shape[0]
+    n1, n2 = operators.shape
     root = np.sqrt(np.asarray(operators.sqrt_det[0], dtype=float))  # W^{1/2} along θ2
     symmetric = root[None, :, None] * blocks.blocks.real / root[None, None, :]
     symmetric = 0.5 * (symmetric + np.swapaxes(symmetric, 1, 2))
-    eigenvalues, vectors = np.linalg.eigh(symmetric)
-    vectors_t = np.ascontiguousarray(np.swapaxes(vectors, 1, 2))
+    half = n2 // 2
+    reflected = symmetric[:, ::-1, ::-1]
+    if n2 % 2 or np.max(np.abs(reflected - symmetric)) > 1e-12 * np.max(np.abs(symmetric)):
+        eigenvalues, vectors = np.linalg.eigh(symmetric)
+        vectors_t = np.ascontiguousarray(np.swapaxes(vectors, 1, 2))
 
-    def per_mode(matrices: Array, x: Array) -> Array:
-        # real matrices times complex vectors, batched over θ1 modes through BLAS
-        pair = np.stack([x.real, x.imag], axis=-1)
-        product = matrices @ pair
-        return product[..., 0] + 1j * product[..., 1]
+        def forward(u: Array) -> Array:
+            return _per_mode(vectors_t, np.fft.rfft(u, axis=0) * root)
+
+        def backward(c: Array) -> Array:
+            return np.fft.irfft(_per_mode(vectors, c) / root, n1, axis=0)
+
+        return DiagonalLaplacian(forward, backward, eigenvalues)
+
+    # even/odd coordinates y± = (x_j ± x_{n2−1−j})/√2, j < n2/2, block-diagonalise S
+    top, flip = symmetric[:, :half, :half], symmetric[:, :half, ::-1][:, :, :half]
+    values_even, vectors_even = np.linalg.eigh(top + flip)
+    values_odd, vectors_odd = np.linalg.eigh(top - flip)
+    eigenvalues = np.concatenate([values_even, values_odd], axis=1)
+    even_t = np.ascontiguousarray(np.swapaxes(vectors_even, 1, 2))
+    odd_t = np.ascontiguousarray(np.swapaxes(vectors_odd, 1, 2))
+    scale = np.sqrt(0.5)
 
     def forward(u: Array) -> Array:
-        return per_mode(vectors_t, np.fft.rfft(u, axis=0) * root)  # (n1//2+1, n2)
+        x = np.fft.rfft(u, axis=0) * root
+        mirrored = x[:, ::-1][:, :half]
+        even = _per_mode(even_t, scale * (x[:, :half] + mirrored))
+        odd = _per_mode(odd_t, scale * (x[:, :half] - mirrored))
+        return np.concatenate([even, odd], axis=1)
 
     def backward(c: Array) -> Array:
-        return np.fft.irfft(per_mode(vectors, c) / root, n1, axis=0)
+        even = _per_mode(vectors_even, c[:, :half])
+        odd = _per_mode(vectors_odd, c[:, half:])
+        x = np.concatenate([even + odd, (even - odd)[:, ::-1]], axis=1) * scale
+        return np.fft.irfft(x / root, n1, axis=0)
 
     return DiagonalLaplacian(forward, backward, eigenvalues)
 
@@ -133,7 +166,10 @@ def laplacian_basis(grid) -> LaplacianBasis:
     diagonal = operators.diagonal_basis()
     if diagonal is not None:
         basis: LaplacianBasis = DiagonalLaplacian(
-            diagonal.forward, diagonal.backward, diagonal.laplacian_eigenvalues
+            diagonal.forward,
+            diagonal.backward,
+            diagonal.laplacian_eigenvalues,
+            diagonal.covariant_gradient,
         )
     else:
         try:
