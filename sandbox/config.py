@@ -1,0 +1,467 @@
+"""Scene files: the YAML schema, defaults, and validation with errors that say what to fix.
+
+A scene is a YAML mapping with the sections of ../shared/DESIGN.md::
+
+    geometry: {kind: sphere, radius: 80}
+    grid:     {shape: [256, 128], method: spectral}
+    model:    {equation: eq43, coefficients: {...}}   # or material: {...} (Table I)
+    initial:  {kind: random, amplitude: 0.01, seed: 1}
+    solver:   {name: etdrk2, dt: 1.0, adaptive: true, rtol: 1.0e-4}
+    time:     {t_end: 2000, save_every: 50}
+    trackers: {progress: true, steady_state: {tol: 1.0e-7}}
+    output:   {path: out/scene.nc}
+
+:func:`load_scene` reads a file, applies ``--set key.sub=value`` overrides, fills in
+defaults and checks everything before any work starts. All problems are reported
+together in one :class:`SceneError`, each naming the key, the value, what would be
+valid, and the file. Lengths are in units of the film thickness h.
+"""
+
+from __future__ import annotations
+
+import copy
+import difflib
+import inspect
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+EQUATIONS = ("eq43", "eq34", "normal-form")
+METHODS = ("spectral", "fd")
+INITIAL_KINDS = ("random", "expression", "file")
+POINTS_PER_WAVELENGTH = {"fd": 6.0, "spectral": 4.0}
+"""Fewest grid points per pattern wavelength λc. Finite volumes (second order) need ~6;
+a spectral basis resolves 2 per wavelength exactly, and 4 keep the first harmonic 2k_c
+that the quadratic terms create (Fig. S1: lmax = 127 for l_c ≈ 55, 4.6 per λc)."""
+
+EQ43_COEFFICIENTS = {
+    "gamma0": None,
+    "gamma2": 1 / 12,
+    "a": None,
+    "b": 0.0,
+    "c": 0.0,
+    "Gamma1": 0.0,
+    "Gamma2": 0.0,
+}
+EQ34_COEFFICIENTS = {"gamma0": None, "gamma2": 1 / 12, "a": None, "b": 0.0, "c": 0.0, "nu": 0.5}
+NORMAL_FORM_COEFFICIENTS = {"A": None, "B": None}
+MATERIAL = {"kappa": None, "eta": None, "nu": 0.5, "c1": 0.0188, "sigma_e": None}
+
+# section -> {key: default}; None marks a required key, dicts are open sub-mappings
+SCHEMA: dict[str, dict[str, Any]] = {
+    "geometry": {"kind": None},  # further keys: the geometry's parameters
+    "grid": {"shape": None, "method": "spectral"},
+    "model": {"equation": "eq43", "coefficients": None, "material": None},
+    "initial": {"kind": "random", "amplitude": 0.01, "seed": 0, "expression": None, "path": None},
+    "solver": {
+        "name": "etdrk2",
+        "dt": 1.0,
+        "adaptive": False,
+        "rtol": 1e-4,
+        "atol": 1e-8,
+        "dt_max": math.inf,
+        "max_amplitude": 1e6,
+    },
+    "time": {"t_end": None, "save_every": None},
+    "trackers": {"progress": True, "steady_state": None, "pattern": True},
+    "output": {"path": None},
+}
+TRACKER_KEYS = {"steady_state": {"tol": 1e-7}}
+
+
+class SceneError(ValueError):
+    """All problems found in a scene file, one line each."""
+
+    def __init__(self, problems: list[str], source: str):
+        self.problems = problems
+        self.source = source
+        lines = "\n".join(f"  - {p}" for p in problems)
+        super().__init__(f"{source}: {len(problems)} problem(s):\n{lines}")
+
+
+@dataclass
+class Scene:
+    """A validated scene: the resolved configuration with every default filled in."""
+
+    config: dict[str, Any]
+    source: str = "<scene>"
+    problems: list[str] = field(default_factory=list)
+
+    def __getitem__(self, key: str) -> Any:
+        return self.config[key]
+
+    def to_yaml(self) -> str:
+        """The resolved scene as YAML text (saved in every result file)."""
+        return yaml.safe_dump(self.config, sort_keys=False)
+
+
+# --- reading ------------------------------------------------------------------------------------
+def parse_override(text: str) -> tuple[list[str], Any]:
+    """``key.sub=value`` → (["key", "sub"], value parsed as YAML)."""
+    if "=" not in text:
+        msg = f"--set {text!r}: expected key.sub=value, e.g. --set solver.dt=0.5"
+        raise SceneError([msg], "--set")
+    key, _, value = text.partition("=")
+    return key.strip().split("."), yaml.safe_load(value)
+
+
+def load_scene(path: str | Path, overrides: list[str] | tuple[str, ...] = ()) -> Scene:
+    """Read, override, complete and validate a scene file (raises :class:`SceneError`)."""
+    source = str(path)
+    try:
+        text = Path(path).read_text()
+    except OSError as err:
+        raise SceneError([f"cannot read the scene file: {err.strerror}"], source) from None
+    try:
+        raw = yaml.safe_load(text)
+    except yaml.YAMLError as err:
+        raise SceneError([f"not valid YAML: {err}"], source) from None
+    if not isinstance(raw, dict):
+        raise SceneError(["the scene must be a mapping of sections"], source)
+    for override in overrides:
+        keys, value = parse_override(override)
+        target = raw
+        for key in keys[:-1]:
+            target = target.setdefault(key, {})
+            if not isinstance(target, dict):
+                raise SceneError([f"--set {override!r}: {key!r} is not a section"], source)
+        target[keys[-1]] = value
+    return validate(raw, source)
+
+
+def validate(raw: dict[str, Any], source: str = "<scene>") -> Scene:
+    """Complete ``raw`` with defaults and check it; raises :class:`SceneError`."""
+    problems: list[str] = []
+    config = _with_defaults(raw, problems)
+    if not problems:
+        _check(config, problems)
+    if problems:
+        raise SceneError(problems, source)
+    return Scene(config, source)
+
+
+# --- defaults and unknown keys -------------------------------------------------------------------
+def _unknown(key: str, where: str, valid: list[str]) -> str:
+    close = difflib.get_close_matches(key, valid, n=1)
+    hint = f"; did you mean {close[0]!r}?" if close else ""
+    return f"{where}{key}: unknown key; valid keys are {sorted(valid)}{hint}"
+
+
+def _with_defaults(raw: dict[str, Any], problems: list[str]) -> dict[str, Any]:
+    config: dict[str, Any] = {}
+    for key in raw:
+        if key not in SCHEMA:
+            problems.append(_unknown(key, "", list(SCHEMA)))
+    for section, defaults in SCHEMA.items():
+        given = raw.get(section, {})
+        if given is None:
+            given = {}
+        if not isinstance(given, dict):
+            problems.append(f"{section}: expected a mapping, got {given!r}")
+            continue
+        if section == "geometry":  # the geometry's parameters are checked against its class
+            config[section] = dict(given)
+            continue
+        for key in given:
+            if key not in defaults:
+                problems.append(_unknown(key, f"{section}.", list(defaults)))
+        merged = copy.deepcopy(defaults)
+        merged.update(given)
+        config[section] = merged
+    if "trackers" in config and isinstance(config["trackers"].get("steady_state"), dict):
+        steady = config["trackers"]["steady_state"]
+        for key in steady:
+            if key not in TRACKER_KEYS["steady_state"]:
+                problems.append(_unknown(key, "trackers.steady_state.", ["tol"]))
+        config["trackers"]["steady_state"] = {**TRACKER_KEYS["steady_state"], **steady}
+    return config
+
+
+# --- checks -------------------------------------------------------------------------------------
+def _number(
+    problems: list[str],
+    key: str,
+    value: Any,
+    *,
+    positive: bool = False,
+    minimum: float | None = None,
+    allow_inf: bool = False,
+) -> float | None:
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        problems.append(f"{key}: {value!r} is not a number")
+        return None
+    number = float(value)
+    if math.isnan(number) or (math.isinf(number) and not allow_inf):
+        problems.append(f"{key}: {value!r} is not a finite number")
+        return None
+    if positive and number <= 0:
+        problems.append(f"{key}: {value!r} must be > 0")
+        return None
+    if minimum is not None and number < minimum:
+        problems.append(f"{key}: {value!r} must be >= {minimum}")
+        return None
+    return number
+
+
+def _required(problems: list[str], key: str, value: Any) -> bool:
+    if value is None:
+        problems.append(f"{key}: required, but missing")
+        return False
+    return True
+
+
+def _check(config: dict[str, Any], problems: list[str]) -> None:
+    geometry = _check_geometry(config["geometry"], problems)
+    shape = _check_grid(config["grid"], geometry, problems)
+    wavelength = _check_model(config["model"], geometry, problems)
+    if geometry is not None and shape is not None and wavelength is not None:
+        _check_resolution(geometry, shape, config["grid"]["method"], wavelength, problems)
+    _check_initial(config["initial"], problems)
+    _check_solver(config["solver"], problems)
+    _check_time(config["time"], problems)
+    _check_trackers(config["trackers"], problems)
+    if config["output"]["path"] is not None and not isinstance(config["output"]["path"], str):
+        problems.append(f"output.path: {config['output']['path']!r} is not a path")
+
+
+def _check_geometry(section: dict[str, Any], problems: list[str]):
+    import geometries
+
+    kind = section.get("kind")
+    if not _required(problems, "geometry.kind", kind):
+        return None
+    try:
+        cls = geometries.geometry_class(kind)
+    except KeyError as err:
+        problems.append(f"geometry.kind: {err.args[0]}")
+        return None
+    parameters = {k: v for k, v in section.items() if k != "kind"}
+    accepted = [p for p in inspect.signature(cls.__init__).parameters if p != "self"]
+    unknown = [k for k in parameters if k not in accepted]
+    for key in unknown:
+        problems.append(_unknown(key, "geometry.", ["kind", *accepted]))
+    if unknown:
+        return None
+    try:
+        return cls(**parameters)
+    except TypeError as err:  # a missing parameter
+        problems.append(f"geometry: {err}; parameters of {kind!r}: {accepted}")
+    except ValueError as err:
+        problems.append(f"geometry.{_parameter_named(err, accepted)}{err}")
+    return None
+
+
+def _parameter_named(err: Exception, names: list[str]) -> str:
+    """The parameter an error message names, as ``name: `` (or nothing)."""
+    text = str(err)
+    found = [(text.find(f"{name}="), name) for name in names if f"{name}=" in text]
+    return f"{min(found)[1]}: " if found else ""
+
+
+def _check_grid(section: dict[str, Any], geometry, problems: list[str]):
+    shape = section["shape"]
+    method = section["method"]
+    if method not in METHODS:
+        problems.append(f"grid.method: {method!r} is not valid; choose one of {list(METHODS)}")
+    if not _required(problems, "grid.shape", shape):
+        return None
+    if (
+        not isinstance(shape, list | tuple)
+        or len(shape) != 2
+        or not all(isinstance(n, int) and not isinstance(n, bool) and n >= 4 for n in shape)
+    ):
+        problems.append(f"grid.shape: {shape!r} must be two integers >= 4, [n_theta1, n_theta2]")
+        return None
+    if geometry is not None and method in METHODS:
+        if method == "spectral" and geometry.spectral_family() is None:
+            problems.append(
+                f"grid.method: 'spectral' is not available for {geometry.kind!r}; use 'fd'"
+            )
+        if method == "fd" and geometry.theta2_ends == "poles" and shape[0] % 2:
+            problems.append(
+                f"grid.shape: n_theta1={shape[0]} must be even on {geometry.kind!r} "
+                "(finite volumes reach across the poles)"
+            )
+    return tuple(shape)
+
+
+def _check_coefficients(
+    section: Any, defaults: dict[str, Any], key: str, problems: list[str]
+) -> dict[str, float] | None:
+    if not isinstance(section, dict):
+        problems.append(f"{key}: expected a mapping of {sorted(defaults)}, got {section!r}")
+        return None
+    values: dict[str, Any] = {}
+    ok = True
+    for name in section:
+        if name not in defaults:
+            problems.append(_unknown(name, f"{key}.", list(defaults)))
+            ok = False
+    for name, default in defaults.items():
+        value = section.get(name, default)
+        if value is None:
+            problems.append(f"{key}.{name}: required, but missing")
+            ok = False
+            continue
+        number = _number(problems, f"{key}.{name}", value)
+        ok = ok and number is not None
+        values[name] = number
+    return values if ok else None
+
+
+def _check_model(section: dict[str, Any], geometry, problems: list[str]) -> float | None:
+    """Checks the model section; returns the pattern wavelength λc (None if unknown)."""
+    from sandbox import theory
+
+    equation = section["equation"]
+    if equation not in EQUATIONS:
+        close = difflib.get_close_matches(str(equation), EQUATIONS, n=1)
+        hint = f"; did you mean {close[0]!r}?" if close else ""
+        problems.append(
+            f"model.equation: {equation!r} is not valid; choose one of {list(EQUATIONS)}{hint}"
+        )
+        return None
+    coefficients, material = section["coefficients"], section["material"]
+    if (coefficients is None) == (material is None):
+        problems.append("model: give exactly one of 'coefficients' or 'material' (Table I)")
+        return None
+    if equation == "normal-form":
+        if material is not None:
+            problems.append("model.material: the normal form takes coefficients {A, B}")
+            return None
+        values = _check_coefficients(
+            coefficients, NORMAL_FORM_COEFFICIENTS, "model.coefficients", problems
+        )
+        return 2 * math.pi if values else None  # lengths in units of 1/k_c
+    if material is not None:
+        values = _check_coefficients(material, MATERIAL, "model.material", problems)
+        if values is None:
+            return None
+        for name in ("kappa", "eta", "c1"):
+            if values[name] <= 0:
+                problems.append(f"model.material.{name}: {values[name]!r} must be > 0")
+                return None
+        if geometry is not None and geometry.kind == "sphere":
+            kappa_sphere = 1.0 / geometry.radius
+            if not math.isclose(values["kappa"], kappa_sphere, rel_tol=1e-3):
+                problems.append(
+                    f"model.material.kappa: {values['kappa']!r} is not h/R = "
+                    f"{kappa_sphere:.6g} of the sphere (geometry.radius)"
+                )
+        gamma0 = theory.table1(
+            values["kappa"], values["eta"], values["nu"], values["c1"], values["sigma_e"]
+        )["gamma0"]
+        gamma2 = theory.GAMMA2
+    else:
+        defaults = EQ43_COEFFICIENTS if equation == "eq43" else EQ34_COEFFICIENTS
+        values = _check_coefficients(coefficients, defaults, "model.coefficients", problems)
+        if values is None:
+            return None
+        gamma0, gamma2 = values["gamma0"], values["gamma2"]
+        if gamma2 <= 0:
+            problems.append(
+                f"model.coefficients.gamma2: {gamma2!r} must be > 0 (the "
+                "equation is ill-posed otherwise)"
+            )
+            return None
+        if equation == "eq34" and not -1 < values["nu"] <= 0.5:
+            problems.append(f"model.coefficients.nu: {values['nu']!r} must lie in (-1, 0.5]")
+    if gamma0 >= 0:
+        return None  # no preferred wavelength: nothing to resolve
+    return theory.critical_wavelength(gamma0, gamma2)
+
+
+def _coarsest_spacing(geometry, shape: tuple[int, int]) -> float:
+    """Largest distance between neighbouring grid points (the coarsest spacing) in h."""
+    import numpy as np
+
+    (lo1, hi1), (lo2, hi2) = geometry.axes_bounds
+    t2 = np.linspace(lo2, hi2, 257)[1:-1]
+    t1 = np.zeros_like(t2)
+    metric = geometry.metric(t1, t2)
+    along1 = float(np.max(np.sqrt(metric[0, 0]))) * (hi1 - lo1) / shape[0]
+    along2 = float(np.max(np.sqrt(metric[1, 1]))) * (hi2 - lo2) / shape[1]
+    return max(along1, along2)
+
+
+def _check_resolution(geometry, shape, method: str, wavelength: float, problems: list[str]) -> None:
+    spacing = _coarsest_spacing(geometry, shape)
+    points = wavelength / spacing
+    needed = POINTS_PER_WAVELENGTH.get(method, 6.0)
+    if points < needed:
+        factor = math.ceil(needed / points * 8) / 8
+        suggestion = [int(2 * math.ceil(n * factor / 2)) for n in shape]
+        problems.append(
+            f"grid.shape: {list(shape)} gives {points:.1f} points per pattern wavelength "
+            f"λc = {wavelength:.3g} h (grid spacing up to {spacing:.3g} h); at least "
+            f"{needed:g} are needed with method {method!r}, e.g. shape: {suggestion}"
+        )
+
+
+def _check_initial(section: dict[str, Any], problems: list[str]) -> None:
+    kind = section["kind"]
+    if kind not in INITIAL_KINDS:
+        problems.append(f"initial.kind: {kind!r} is not valid; choose one of {list(INITIAL_KINDS)}")
+        return
+    if kind == "random":
+        _number(problems, "initial.amplitude", section["amplitude"], minimum=0.0)
+        seed = section["seed"]
+        if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+            problems.append(f"initial.seed: {seed!r} must be an integer >= 0")
+    elif kind == "expression":
+        if not isinstance(section["expression"], str | int | float):
+            problems.append(
+                f"initial.expression: {section['expression']!r} must be an expression "
+                "in the grid's axes, e.g. '0.1*cos(10*theta2)'"
+            )
+    elif not isinstance(section["path"], str) or not Path(section["path"]).exists():
+        problems.append(f"initial.path: {section['path']!r} is not an existing result file")
+
+
+def _check_solver(section: dict[str, Any], problems: list[str]) -> None:
+    from sandbox.solvers import SOLVERS
+
+    name = section["name"]
+    if name not in SOLVERS:
+        close = difflib.get_close_matches(str(name), SOLVERS, n=1)
+        hint = f"; did you mean {close[0]!r}?" if close else ""
+        problems.append(
+            f"solver.name: {name!r} is not a solver; choose one of {sorted(SOLVERS)}{hint}"
+        )
+    elif section["adaptive"] and not SOLVERS[name].supports_adaptive:
+        adaptive = sorted(n for n, cls in SOLVERS.items() if cls.supports_adaptive)
+        problems.append(
+            f"solver.adaptive: {name!r} has no error estimate; adaptive solvers: {adaptive}"
+        )
+    _number(problems, "solver.dt", section["dt"], positive=True)
+    if not isinstance(section["adaptive"], bool):
+        problems.append(f"solver.adaptive: {section['adaptive']!r} must be true or false")
+    for key in ("rtol", "atol", "max_amplitude"):
+        _number(problems, f"solver.{key}", section[key], positive=True)
+    _number(problems, "solver.dt_max", section["dt_max"], positive=True, allow_inf=True)
+
+
+def _check_time(section: dict[str, Any], problems: list[str]) -> None:
+    t_end = section["t_end"]
+    save_every = section["save_every"]
+    if _required(problems, "time.t_end", t_end):
+        t_end = _number(problems, "time.t_end", t_end, positive=True)
+    if save_every is not None:
+        save_every = _number(problems, "time.save_every", save_every, positive=True)
+        if isinstance(t_end, float) and isinstance(save_every, float) and save_every > t_end:
+            problems.append(f"time.save_every: {save_every!r} is longer than time.t_end={t_end!r}")
+
+
+def _check_trackers(section: dict[str, Any], problems: list[str]) -> None:
+    for key in ("progress", "pattern"):
+        if not isinstance(section[key], bool):
+            problems.append(f"trackers.{key}: {section[key]!r} must be true or false")
+    steady = section["steady_state"]
+    if steady is not None:
+        if not isinstance(steady, dict):
+            problems.append(f"trackers.steady_state: {steady!r} must be a mapping {{tol: ...}}")
+        else:
+            _number(problems, "trackers.steady_state.tol", steady["tol"], positive=True)

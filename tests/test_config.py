@@ -1,0 +1,156 @@
+"""Scene validation: every class of bad input is reported with key, value, what is valid."""
+
+from __future__ import annotations
+
+import copy
+
+import pytest
+import yaml
+
+from sandbox.config import SceneError, load_scene, validate
+
+GOOD = {
+    "geometry": {"kind": "sphere", "radius": 30},
+    "grid": {"shape": [128, 64], "method": "spectral"},
+    "model": {"equation": "eq43", "coefficients": {"gamma0": -0.08, "a": 0.0151, "c": 0.0095}},
+    "initial": {"kind": "random", "amplitude": 0.01, "seed": 1},
+    "solver": {"name": "etdrk2", "dt": 1.0, "adaptive": True},
+    "time": {"t_end": 100, "save_every": 10},
+    "output": {"path": "out/x.nc"},
+}
+
+
+def scene_with(**changes):
+    raw = copy.deepcopy(GOOD)
+    for path, value in changes.items():
+        *keys, last = path.split("__")
+        target = raw
+        for key in keys:
+            target = target.setdefault(key, {})
+        if value is DELETE:
+            target.pop(last, None)
+        else:
+            target[last] = value
+    return raw
+
+
+DELETE = object()
+
+
+def problems_of(raw) -> list[str]:
+    with pytest.raises(SceneError) as info:
+        validate(raw, "scene.yaml")
+    assert str(info.value).startswith("scene.yaml:")
+    return info.value.problems
+
+
+def test_a_good_scene_gets_its_defaults():
+    scene = validate(copy.deepcopy(GOOD), "scene.yaml")
+    assert scene["model"]["coefficients"]["gamma0"] == -0.08
+    assert scene["solver"]["rtol"] == 1e-4
+    assert scene["trackers"]["progress"] is True
+    assert yaml.safe_load(scene.to_yaml())["grid"]["shape"] == [128, 64]
+
+
+@pytest.mark.parametrize(
+    ("changes", "needles"),
+    [
+        ({"soler": {"name": "etd1"}}, ["soler", "did you mean 'solver'"]),
+        ({"solver__dtt": 1.0}, ["solver.dtt", "did you mean 'dt'"]),
+        ({"geometry__radiu": 3}, ["geometry.radiu", "did you mean 'radius'"]),
+        ({"model__coefficients__gama0": -0.1}, ["model.coefficients.gama0", "'gamma0'"]),
+    ],
+)
+def test_unknown_keys_get_a_did_you_mean(changes, needles):
+    problems = "\n".join(problems_of(scene_with(**changes)))
+    for needle in needles:
+        assert needle in problems
+
+
+@pytest.mark.parametrize(
+    ("changes", "needles"),
+    [
+        ({"solver__dt": "fast"}, ["solver.dt", "'fast'", "not a number"]),
+        ({"grid__shape": [128]}, ["grid.shape", "[128]", "two integers"]),
+        ({"grid__shape": [128.5, 64]}, ["grid.shape", "two integers"]),
+        ({"solver__adaptive": "yes"}, ["solver.adaptive", "'yes'", "true or false"]),
+        ({"time__t_end": DELETE}, ["time.t_end", "required"]),
+    ],
+)
+def test_wrong_types_and_missing_keys(changes, needles):
+    problems = "\n".join(problems_of(scene_with(**changes)))
+    for needle in needles:
+        assert needle in problems
+
+
+@pytest.mark.parametrize(
+    ("changes", "needles"),
+    [
+        ({"geometry__radius": -5}, ["geometry.radius", "-5", "> 0"]),
+        ({"geometry": {"kind": "torus", "R1": 16, "R2": 80}}, ["geometry.R2", "80", "smaller"]),
+        ({"geometry__kind": "shpere"}, ["geometry.kind", "'shpere'", "sphere"]),
+        ({"grid__shape": [32, 16]}, ["grid.shape", "points per pattern wavelength", "shape: ["]),
+        ({"solver__name": "rk45"}, ["solver.name", "'rk45'", "etdrk4"]),
+        ({"solver__name": "etdrk4", "solver__adaptive": True}, ["solver.adaptive", "etdrk2"]),
+        ({"time__save_every": 1000}, ["time.save_every", "longer"]),
+        ({"model__coefficients__gamma2": 0.0}, ["model.coefficients.gamma2", "> 0"]),
+        ({"model__equation": "eq33"}, ["model.equation", "'eq33'", "eq34"]),
+        ({"grid__method": "fd", "grid__shape": [127, 64]}, ["n_theta1=127", "even"]),
+        (
+            {
+                "geometry": {
+                    "kind": "surface_of_revolution",
+                    "r": "2*sin(theta2)",
+                    "z": "3*cos(theta2)",
+                }
+            },
+            ["grid.method", "'fd'"],
+        ),
+    ],
+)
+def test_out_of_range_and_impossible_values(changes, needles):
+    problems = "\n".join(problems_of(scene_with(**changes)))
+    for needle in needles:
+        assert needle in problems
+
+
+def test_material_and_coefficients_are_exclusive_and_kappa_matches_the_sphere():
+    both = scene_with(model__material={"kappa": 1 / 30, "eta": 0.329, "sigma_e": 0.6})
+    assert any("exactly one" in p for p in problems_of(both))
+    material = scene_with(
+        model__coefficients=DELETE, model__material={"kappa": 0.05, "eta": 0.329, "sigma_e": 0.6}
+    )
+    assert any("model.material.kappa" in p and "h/R" in p for p in problems_of(material))
+
+
+def test_all_problems_are_reported_together():
+    raw = scene_with(solver__dt=-1, geometry__radius=0, solver__name="nope", time__t_end=DELETE)
+    problems = problems_of(raw)
+    assert len(problems) >= 3
+    text = "\n".join(problems)
+    for needle in ("geometry.radius", "solver.dt", "solver.name", "time.t_end"):
+        assert needle in text
+
+
+def test_file_errors_and_overrides(tmp_path):
+    path = tmp_path / "scene.yaml"
+    path.write_text(yaml.safe_dump(GOOD))
+    scene = load_scene(path, ["solver.dt=0.25", "geometry.radius=40", "trackers.progress=false"])
+    assert scene["solver"]["dt"] == 0.25 and scene["geometry"]["radius"] == 40
+    assert scene["trackers"]["progress"] is False
+    with pytest.raises(SceneError, match=r"key\.sub=value"):
+        load_scene(path, ["solver.dt"])
+    with pytest.raises(SceneError, match="cannot read"):
+        load_scene(tmp_path / "missing.yaml")
+    (tmp_path / "bad.yaml").write_text("geometry: [unclosed")
+    with pytest.raises(SceneError, match="not valid YAML"):
+        load_scene(tmp_path / "bad.yaml")
+
+
+def test_the_shipped_experiments_validate():
+    import glob
+
+    files = sorted(glob.glob("experiments/*.yaml"))
+    assert len(files) >= 7
+    for path in files:
+        load_scene(path)
