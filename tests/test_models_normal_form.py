@@ -69,7 +69,7 @@ def test_normal_form_energy_decreases_and_parameters_round_trip():
     model = NormalFormPDE(A=0.8, B=0.3)
     assert NormalFormPDE(**model.parameters).parameters == model.parameters
     grid = geometries.Plane(8 * np.pi, 8 * np.pi).make_grid((32, 32))
-    state = pde.ScalarField.random_normal(grid, 0.1, rng=np.random.default_rng(1))
+    state = pde.ScalarField.random_normal(grid, std=0.1, rng=np.random.default_rng(1))
     storage = pde.MemoryStorage()
     model.solve(
         state, t_range=1.0, dt=1e-3, solver="euler", backend="numpy", tracker=storage.tracker(0.1)

@@ -49,7 +49,7 @@ def test_exponential_schemes_are_exact_on_the_linear_equation(solver, dt):
 def plane_scene():
     """A small periodic SH box with all nonlinear terms, from smooth random data."""
     grid = geometries.Plane(40.0, 40.0).make_grid((32, 32))
-    state = pde.ScalarField.random_normal(grid, 0.3, rng=np.random.default_rng(0)).smooth(2.0)
+    state = pde.ScalarField.random_normal(grid, std=0.3, rng=np.random.default_rng(0)).smooth(2.0)
     return SphereWrinklingPDE(**SH), state
 
 
@@ -103,7 +103,7 @@ def test_stabilized_energy_never_increases_at_large_dt(scene):
         model = SurfaceWrinklingPDE(
             geometry, gamma0=-0.079, gamma2=1 / 12, a=0.007, c=0.075, nu=0.5
         )
-    state = pde.ScalarField.random_normal(grid, 0.5, rng=np.random.default_rng(2))
+    state = pde.ScalarField.random_normal(grid, std=0.5, rng=np.random.default_rng(2))
     storage = pde.MemoryStorage()
     dt = 20.0  # ~10x the accuracy-limited dt of ETD1 on these scenes
     model.solve(state, t_range=400.0, dt=dt, solver="stabilized", tracker=storage.tracker(dt))
@@ -137,7 +137,7 @@ def test_adaptive_etdrk2_meets_its_tolerance_with_fewer_steps():
 def test_blowup_stops_with_time_step_dt_and_remedy_and_keeps_a_finite_state():
     grid = geometries.Plane(20.0, 20.0).make_grid((16, 16))
     model = SphereWrinklingPDE(-0.5, 1 / 12, -1.0, c=-1.0)  # u³ drives finite-time blow-up
-    state = pde.ScalarField.random_normal(grid, 1.0, rng=np.random.default_rng(3))
+    state = pde.ScalarField.random_normal(grid, std=1.0, rng=np.random.default_rng(3))
     with pytest.raises(NumericalBlowupError) as info:
         model.solve(state, t_range=100.0, dt=0.1, solver="etd1", tracker=None)
     message = str(info.value)

@@ -40,6 +40,10 @@ class NumericalBlowupError(RuntimeError):
         """Grid values of the last finite state (also written into the stepped field)."""
 
 
+class StepFailureError(ArithmeticError):
+    """Raised inside a step when its result cannot be used (the run is then stopped)."""
+
+
 class StiffSolver(SolverBase):
     """Base of the sandbox's stiff solvers (registered with py-pde by ``name``).
 
@@ -119,6 +123,10 @@ class StiffSolver(SolverBase):
         In a diagonal basis Δu is backward(μ c) and ∂_α u comes from c where the basis
         offers it, which saves forward transforms."""
         u = self.basis.backward(coefficients)
+        amplitude = float(np.max(np.abs(u)))
+        if not amplitude <= self.max_amplitude:  # also catches NaN
+            msg = f"max |u| = {amplitude:.3g} exceeds max_amplitude={self.max_amplitude:g}"
+            raise StepFailureError(msg)
         laplace_u = du = None
         if self.basis.diagonal:
             if self.pde.nonlinear_uses_laplace():
@@ -144,11 +152,18 @@ class StiffSolver(SolverBase):
         """Eigenvalues of L per coefficient (diagonal bases only)."""
         return self.basis.values(self.linear)
 
-    def _error_norm(self, error: Array, coefficients: Array) -> float:
+    def _error_norm(self, error: Array, new: Array) -> float:
+        """RMS error over the surface relative to atol + rtol × RMS of the new state.
+
+        inf for a new state that is not finite or exceeds max_amplitude: the step is then
+        rejected, so an accepted state is always in bounds."""
+        u = self.basis.backward(new)
+        if not float(np.max(np.abs(u))) <= self.max_amplitude:
+            return math.inf
         volumes = self.grid.cell_volumes
         area = float(volumes.sum())
         err = math.sqrt(float(np.sum(volumes * self.basis.backward(error) ** 2)) / area)
-        size = math.sqrt(float(np.sum(volumes * self.basis.backward(coefficients) ** 2)) / area)
+        size = math.sqrt(float(np.sum(volumes * u**2)) / area)
         return err / (self.atol + self.rtol * size)
 
     # --- py-pde interface ----------------------------------------------------------------------
@@ -201,8 +216,13 @@ class StiffSolver(SolverBase):
     def _advance_fixed(self, coefficients: Array, t: float, t_end: float) -> tuple[Array, float]:
         """Steps of dt_initial until t_end is reached (py-pde's convention: may overshoot)."""
         dt = self.dt_initial
+        previous, t_previous = coefficients, t  # in bounds when the next step fails
         for _ in range(max(1, math.ceil((t_end - t) / dt - 1e-9))):
-            new, _ = self.step(coefficients, dt)
+            try:
+                new, _ = self.step(coefficients, dt)
+            except StepFailureError as failure:  # a stage (maybe this state) is out of bounds
+                self._blowup(str(failure), t, dt, previous, kept_t=t_previous)
+            previous, t_previous = coefficients, t
             self.info["steps"] += 1
             if not np.all(np.isfinite(new)):
                 self._blowup("the solution is no longer finite", t, dt, coefficients)
@@ -214,9 +234,13 @@ class StiffSolver(SolverBase):
         dt = self._dt_next
         while t < t_end - 1e-12 * max(1.0, abs(t_end)):
             step_size = min(dt, t_end - t)
-            new, error = self.step(coefficients, step_size)
-            finite = bool(np.all(np.isfinite(new)))
-            ratio = self._error_norm(error, coefficients) if finite else math.inf
+            try:
+                new, error = self.step(coefficients, step_size)
+                ratio = self._error_norm(error, new)
+            except StepFailureError as failure:  # a stage left the bounds: retry smaller
+                if step_size <= self.dt_min:
+                    self._blowup(str(failure), t, step_size, coefficients, adaptive=True)
+                new, ratio = None, math.inf
             if ratio <= 1.0:
                 coefficients, t = new, t + step_size
                 self.info["steps"] += 1
@@ -229,6 +253,7 @@ class StiffSolver(SolverBase):
                         t,
                         step_size,
                         coefficients,
+                        adaptive=True,
                     )
             dt = self._next_dt(step_size, ratio)
         self._dt_next = self.info["dt_last"] = dt
@@ -242,14 +267,31 @@ class StiffSolver(SolverBase):
         return self.dt_initial * 2 ** (rung / 4)
 
     def _blowup(
-        self, reason: str, t: float, dt: float, finite: Array, kept_t: float | None = None
+        self,
+        reason: str,
+        t: float,
+        dt: float,
+        finite: Array,
+        *,
+        kept_t: float | None = None,
+        adaptive: bool = False,
     ) -> None:
-        step = self.info["steps"]
+        """Stop the run: the step from time t failed (``finite``: the state before it)."""
+        step = self.info["steps"] + 1
         kept_t = t if kept_t is None else kept_t
+        if adaptive:
+            remedy = (
+                "the solution leaves the model's range at every step size: check the "
+                "coefficients (c > 0 bounds the amplitude) and the resolution"
+            )
+        else:
+            remedy = (
+                f"reduce dt (e.g. dt={dt / 4:.3g}), use adaptive=True with 'etdrk2', or "
+                "the energy-stable 'stabilized' solver"
+            )
         msg = (
-            f"numerical blow-up at t={t:.6g} (step {step}, dt={dt:.3g}): {reason}. "
-            f"Remedy: reduce dt (e.g. dt={dt / 4:.3g}), use adaptive=True with 'etdrk2', or "
-            f"the energy-stable 'stabilized' solver; the state holds the last finite values "
+            f"numerical blow-up in the step from t={t:.6g} (step {step}, dt={dt:.3g}): "
+            f"{reason}. Remedy: {remedy}; the state holds the last finite values "
             f"(t={kept_t:.6g})."
         )
         raise NumericalBlowupError(

@@ -25,7 +25,7 @@ from typing import ClassVar
 import numpy as np
 import pde
 
-from .base import Array, NumericalBlowupError, StiffSolver
+from .base import Array, StepFailureError, StiffSolver
 
 MAX_RETRIES = 40
 
@@ -62,6 +62,8 @@ class StabilizedSolver(StiffSolver):
             if not np.all(np.isfinite(new)):
                 return new, None  # the base class reports the blow-up
             energy = self._energy_of(new)
+            if not np.isfinite(energy):
+                raise StepFailureError(f"the energy is no longer finite ({energy})")
             if energy <= self._energy + 1e-12 * max(1.0, abs(self._energy)):
                 self._energy = energy
                 self.stabilization *= 0.95
@@ -70,8 +72,5 @@ class StabilizedSolver(StiffSolver):
             lipschitz = np.linalg.norm(self.nonlinear(new) - n_u) / change if change else 0.0
             self.stabilization = max(4 * s, float(lipschitz), 1e-8)
             self.info["stabilization_raised"] = self.info.get("stabilization_raised", 0) + 1
-        msg = (
-            f"stabilized: no stabilisation up to s={self.stabilization:.3g} keeps the energy "
-            f"from rising at dt={dt:g}; reduce dt"
-        )
-        raise NumericalBlowupError(msg, t=float("nan"), step=self.info.get("steps", 0), dt=dt)
+        msg = f"no stabilisation up to s={self.stabilization:.3g} keeps the energy from rising"
+        raise StepFailureError(msg)
