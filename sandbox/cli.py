@@ -1,9 +1,8 @@
-"""The ``sandbox`` command line.
+"""The ``sandbox`` command line: run | validate | info | plot | bench.
 
-Commands so far: ``sandbox info`` (geometries, including plugins found through entry
-points, operator families and the py-pde operators of surface grids). ``run``,
-``validate``, ``plot``, ``sweep`` and ``bench`` arrive with the models, solvers and
-experiments (see README). Exit status: 0 ok, 2 bad input, 1 anything else.
+Exit status: 0 ok, 2 bad input (the message names the key, the value and the file; no
+traceback), 3 numerical failure (time, step, dt and a remedy; the result file keeps
+every frame saved so far), 1 anything else.
 """
 
 from __future__ import annotations
@@ -13,10 +12,45 @@ import sys
 
 from . import __version__
 
+EXIT_OK, EXIT_ERROR, EXIT_INPUT, EXIT_NUMERICAL = 0, 1, 2, 3
+
+
+def _fail(message: str, status: int) -> int:
+    print(f"sandbox: {message}", file=sys.stderr)
+    return status
+
+
+def _run(args: argparse.Namespace) -> int:
+    from .config import load_scene
+    from .experiment import run_scene
+
+    scene = load_scene(args.scene, args.set or [])
+    summary = run_scene(scene, args.output, resume=args.resume)
+    stopped = f" ({summary['stopped']})" if "stopped" in summary else ""
+    print(f"wrote {summary['path']}: t = {summary['t']:g}{stopped}")
+    return EXIT_OK
+
+
+def _validate(args: argparse.Namespace) -> int:
+    from .config import load_scene
+    from .experiment import build
+
+    scene = load_scene(args.scene, args.set or [])
+    built = build(scene)  # catches what only building reveals (e.g. a bad expression)
+    model = type(built.model).__name__
+    print(
+        f"{args.scene}: ok — {scene['geometry']['kind']} {list(built.grid.shape)} "
+        f"{scene['grid']['method']}, {model}, solver {scene['solver']['name']}, "
+        f"t_end {scene['time']['t_end']:g}"
+    )
+    return EXIT_OK
+
 
 def _info(args: argparse.Namespace) -> int:
     import geometries
     from geometries.grid import _OPERATORS, METHODS
+    from sandbox.config import EQUATIONS
+    from sandbox.solvers import SOLVERS
 
     print(f"wrinkling sandbox {__version__}")
     print("\ngeometries (entry-point group 'sandbox.geometries'):")
@@ -31,22 +65,106 @@ def _info(args: argparse.Namespace) -> int:
     print("  spectral: plane/torus 2-D FFT, sphere spherical harmonics (ducc0)")
     print("  fd:       finite volumes (numba), every orthogonal surface, poles included")
     print(f"\npy-pde operators on surface grids: {', '.join(_OPERATORS)}")
-    return 0
+    print("\nequations (model.equation): " + ", ".join(EQUATIONS))
+    print("  eq43: Eq. (43), constant coefficients (sphere; any grid)")
+    print("  eq34: Eq. (34), curvature fields of the geometry")
+    print("  normal-form: Eq. (65), lengths in units of 1/k_c")
+    print("\nsolvers (solver.name):")
+    for name, cls in SOLVERS.items():
+        doc = (cls.__doc__ or "").strip().splitlines()[0]
+        adaptive = " [adaptive]" if cls.supports_adaptive else ""
+        print(f"  {name:12s} order {cls.order}{adaptive}: {doc}")
+    print(
+        "\ntrackers (sandbox.trackers): ProgressTracker, StatisticsTracker, "
+        "SteadyStateTracker, BlowupGuard, PatternTracker, NetCDFWriter"
+    )
+    return EXIT_OK
+
+
+def _plot(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from .plotting import plot_result
+
+    if not Path(args.result).exists():
+        return _fail(f"plot: no result file {args.result!r}", EXIT_INPUT)
+    print(f"wrote {plot_result(args.result, args.output, time=args.time)}")
+    return EXIT_OK
+
+
+def _bench(args: argparse.Namespace) -> int:
+    from . import bench
+
+    return bench.main(args)
 
 
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="sandbox", description=__doc__.splitlines()[0])
     parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     commands = parser.add_subparsers(dest="command", required=True)
-    info = commands.add_parser("info", help="list geometries, operator families and operators")
+
+    run = commands.add_parser("run", help="run a scene file, writing a netCDF result")
+    run.add_argument("scene", help="scene file (YAML)")
+    run.add_argument("-o", "--output", help="result file (default: output.path of the scene)")
+    run.add_argument(
+        "--set",
+        action="append",
+        metavar="KEY.SUB=VALUE",
+        help="override a scene key, e.g. --set solver.dt=0.5 (repeatable)",
+    )
+    run.add_argument(
+        "--resume",
+        action="store_true",
+        help="continue from the last saved frame of the result file",
+    )
+    run.set_defaults(handler=_run)
+
+    validate = commands.add_parser("validate", help="check a scene file without running it")
+    validate.add_argument("scene")
+    validate.add_argument("--set", action="append", metavar="KEY.SUB=VALUE")
+    validate.set_defaults(handler=_validate)
+
+    info = commands.add_parser("info", help="geometries, methods, equations, solvers, trackers")
     info.set_defaults(handler=_info)
+
+    plot = commands.add_parser("plot", help="pictures of a result file (PNG)")
+    plot.add_argument("result", help="result file (netCDF)")
+    plot.add_argument("-o", "--output", help="image file (default: the result's name, .png)")
+    plot.add_argument("--time", type=float, help="time of the frame (default: the last)")
+    plot.set_defaults(handler=_plot)
+
+    bench = commands.add_parser(
+        "bench", help="error against wall time of the solvers (CSV, netCDF, plots)"
+    )
+    bench.add_argument("--quick", action="store_true", help="small grids, short runs (< 60 s)")
+    bench.add_argument("--scenes", help="comma-separated: plane,sphere_s1,torus_s2 (default all)")
+    bench.add_argument("--solvers", help="comma-separated solver names (default all)")
+    bench.add_argument("-o", "--out-dir", default="bench_out", help="output folder")
+    bench.add_argument("--budget", type=float, help="seconds per run before it is cut off")
+    bench.set_defaults(handler=_bench)
     return parser
 
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``sandbox`` console script."""
+    from .config import SceneError
+
     args = build_parser().parse_args(argv)
-    return int(args.handler(args))
+    try:
+        return int(args.handler(args))
+    except SceneError as error:
+        return _fail(str(error), EXIT_INPUT)
+    except KeyboardInterrupt:
+        return _fail("interrupted; the result file keeps every frame saved so far", EXIT_ERROR)
+    except Exception as error:
+        from sandbox.solvers import NumericalBlowupError
+
+        if isinstance(error, NumericalBlowupError):
+            return _fail(
+                f"{error} The result file keeps every saved frame and this last finite state.",
+                EXIT_NUMERICAL,
+            )
+        raise
 
 
 if __name__ == "__main__":

@@ -176,7 +176,8 @@ def test_linear_plus_nonlinear_is_rate(kind):
     model = SphereWrinklingPDE(**FULL)
     rate = model.evolution_rate(pde.ScalarField(grid, data)).data
     split = spectral_basis(grid).apply(model.linear_symbol(grid), data)
-    split += model.nonlinear_rate(data, grid)
+    # the discrete rate is L u + P N(u), P the projection onto the grid's basis
+    split += grid.operators.project(model.nonlinear_rate(data, grid))
     error = np.max(np.abs(split - rate)) / np.max(np.abs(rate))
     assert error < 1e-12, error
     assert model.linear_coefficients == (FULL["gamma0"], FULL["gamma2"], FULL["a"])

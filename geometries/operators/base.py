@@ -161,6 +161,14 @@ class OperatorFamily(ABC):
         """The basis in which this family's Δ is diagonal, or None where there is none."""
         return None
 
+    def project(self, values: Array) -> Array:
+        """The part of grid values the discretisation represents (identity by default).
+
+        A basis with fewer coefficients than grid points (spherical harmonics) drops the
+        rest; a rate computed pointwise on the grid must be projected to be the rate of
+        the discrete equation."""
+        return values
+
     def laplace_matrix(self) -> csr_matrix:
         """Δ as a sparse matrix on ``u.ravel()``; only finite volumes have one.
 

@@ -60,6 +60,10 @@ class SphericalHarmonicOperators(OperatorFamily):
             self._covariant_gradient_of_coefficients,
         )
 
+    def project(self, values: Array) -> Array:
+        """Band-limit to lmax: synthesis(analysis(values))."""
+        return self.synthesis(self.analysis(values))
+
     def cell_volumes(self) -> Array:
         ring = self._weights * self.radius**2 / self.shape[0]
         return np.broadcast_to(ring[None, :], self.shape).copy()

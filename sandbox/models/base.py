@@ -121,7 +121,10 @@ class WrinklingPDE(PDEBase):
         gamma0 = self.linear_coefficients[0]
         needs_laplace = gamma0 != 0 or self.nonlinear_uses_laplace()
         laplace_u = grid.operators.laplace(u) if needs_laplace else None
-        return self.linear_rate(u, grid, laplace_u) + self.nonlinear_rate(u, grid, laplace_u)
+        rate = self.linear_rate(u, grid, laplace_u) + self.nonlinear_rate(u, grid, laplace_u)
+        # the discrete equation lives in the grid's basis: products of resolved fields
+        # have unresolved parts (beyond lmax on the sphere), which it drops
+        return grid.operators.project(rate)
 
     def evolution_rate(self, state: pde.ScalarField, t: float = 0) -> pde.ScalarField:
         """∂t u as a ScalarField on the grid of ``state``."""

@@ -1,0 +1,121 @@
+"""Analysis of saved trajectories: functions that take an ``xarray.Dataset``.
+
+A result file (``sandbox run``) opens with ``xarray.open_dataset(path)``; its ``config``
+attribute holds the resolved scene, from which :func:`grid_of` rebuilds the geometry and
+grid, so every function here works from the file alone::
+
+    ds = xarray.open_dataset("out/fig_s1.nc")
+    wavelength(ds)                   # per saved time, in units of h
+    pattern(ds)                      # class and measures of the last frame
+    regional_statistics(ds)          # torus: inner (K < 0) against outer (K > 0)
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import xarray as xr
+import yaml
+
+from .config import validate
+
+
+def scene_of(ds: xr.Dataset) -> dict[str, Any]:
+    """The resolved scene stored in the file's ``config`` attribute."""
+    return yaml.safe_load(ds.attrs["config"])
+
+
+def grid_of(ds: xr.Dataset):
+    """The py-pde grid the data were computed on."""
+    import geometries
+
+    scene = validate(scene_of(ds), ds.encoding.get("source", "<dataset>"))
+    params = {k: v for k, v in scene["geometry"].items() if k != "kind"}
+    geometry = geometries.get(scene["geometry"]["kind"], **params)
+    return geometry.make_grid(tuple(scene["grid"]["shape"]), method=scene["grid"]["method"])
+
+
+def _frames(ds: xr.Dataset, time: Any) -> xr.DataArray:
+    return ds["u"] if time is None else ds["u"].sel(time=time, method="nearest")
+
+
+def wavelength(ds: xr.Dataset, time: Any = None) -> xr.DataArray:
+    """Pattern wavelength 2π/k from the mean-square wavenumber k² = ∫(∇u)²/∫u² (in h).
+
+    The Rayleigh quotient of the surface gradient needs no basis, so it works on every
+    geometry; for a single-wavelength pattern it is that wavelength exactly.
+    """
+    grid = grid_of(ds)
+    operators = grid.operators
+    volumes = grid.cell_volumes
+    frames = _frames(ds, time)
+    values = np.atleast_3d(frames.values) if frames.ndim == 2 else frames.values
+    result = []
+    for u in values.reshape(-1, *grid.shape):
+        u = u - np.sum(volumes * u) / np.sum(volumes)  # the mean carries no wavelength
+        power = np.sum(volumes * u * u)
+        k2 = np.sum(volumes * operators.gradient_squared(u)) / power if power > 0 else np.nan
+        result.append(2 * np.pi / np.sqrt(k2) if k2 > 0 else np.nan)
+    if frames.ndim == 2:
+        return xr.DataArray(result[0], name="wavelength", attrs={"units": "h"})
+    return xr.DataArray(
+        result,
+        coords={"time": frames["time"]},
+        dims="time",
+        name="wavelength",
+        attrs={"units": "h"},
+    )
+
+
+def curvature_regions(ds: xr.Dataset) -> dict[str, np.ndarray]:
+    """Masks of the regions of positive and negative Gaussian curvature (from ``K``)."""
+    if "K" not in ds:
+        grid = grid_of(ds)
+        ones = np.ones(grid.shape, dtype=bool)
+        return {"all": ones}
+    K = ds["K"].values
+    return {"outer (K > 0)": K > 0, "inner (K < 0)": K < 0}
+
+
+def regional_statistics(ds: xr.Dataset, time: Any = -1) -> dict[str, dict[str, Any]]:
+    """Per curvature region: area, amplitude (max − min), RMS of u, and pattern measures.
+
+    ``time`` is a saved time, or an index (default −1: the last frame).
+    """
+    from .trackers.classifier import classify
+
+    grid = grid_of(ds)
+    frame = (
+        ds["u"].isel(time=time)
+        if isinstance(time, int)
+        else ds["u"].sel(time=time, method="nearest")
+    )
+    u = frame.values
+    volumes = grid.cell_volumes
+    result: dict[str, dict[str, Any]] = {}
+    for name, mask in curvature_regions(ds).items():
+        area = float(np.sum(volumes[mask]))
+        values = u[mask]
+        report = classify(u, grid, mask=mask)
+        result[name] = {
+            "area": area,
+            "amplitude": float(values.max() - values.min()),
+            "rms": float(np.sqrt(np.sum(volumes[mask] * values**2) / area)),
+            "pattern": report.pattern,
+            "report": report,
+        }
+    return result
+
+
+def pattern(ds: xr.Dataset, time: Any = -1):
+    """Pattern class and measures (a ``PatternReport``) of one frame (default: the last)."""
+    from .trackers.classifier import classify
+
+    grid = grid_of(ds)
+    frame = (
+        ds["u"].isel(time=time)
+        if isinstance(time, int)
+        else ds["u"].sel(time=time, method="nearest")
+    )
+    return classify(frame.values, grid)

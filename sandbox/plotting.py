@@ -1,0 +1,115 @@
+"""Pictures of a result file: u on the surface in 3-D, a parameter-space map, time series.
+
+:func:`plot_result` draws one figure with the pattern on the actual surface (sphere,
+torus, any plugin: the grid's embedding, coloured by u, like the seed's Figs. S1 and
+S2), the equirectangular map of u over (θ1, θ2) (the box itself on the plane), and the
+time series of energy, amplitude and ‖∂t u‖ saved in the file. matplotlib only.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import xarray as xr
+
+
+def _frame(ds: xr.Dataset, time: Any) -> xr.DataArray:
+    if time is None:
+        return ds["u"].isel(time=-1)
+    return ds["u"].sel(time=time, method="nearest")
+
+
+def plot_surface(ax, ds: xr.Dataset, time: Any = None, cmap: str = "viridis") -> None:
+    """u on the embedded surface (a 3-D matplotlib axes)."""
+    from matplotlib import colormaps, colors
+
+    from .analysis import grid_of
+
+    grid = grid_of(ds)
+    u = _frame(ds, time).values
+    t1, t2 = grid.coordinate_arrays
+    # close the surface: repeat the first θ1 column (and the first θ2 row where periodic)
+    t1 = np.concatenate([t1, t1[:1] + 2 * np.pi], axis=0)
+    t2 = np.concatenate([t2, t2[:1]], axis=0)
+    values = np.concatenate([u, u[:1]], axis=0)
+    if grid.periodic[1]:
+        t1 = np.concatenate([t1, t1[:, :1]], axis=1)
+        t2 = np.concatenate([t2, t2[:, :1] + 2 * np.pi], axis=1)
+        values = np.concatenate([values, values[:, :1]], axis=1)
+    x, y, z = grid.geometry.embedding(t1, t2)
+    norm = colors.Normalize(vmin=float(u.min()), vmax=float(u.max()))
+    ax.plot_surface(
+        x,
+        y,
+        z,
+        facecolors=colormaps[cmap](norm(values)),
+        rstride=1,
+        cstride=1,
+        linewidth=0,
+        antialiased=False,
+        shade=False,
+    )
+    span = max(np.ptp(x), np.ptp(y), np.ptp(z)) / 2
+    centre = [(v.max() + v.min()) / 2 for v in (x, y, z)]
+    for setter, c in zip((ax.set_xlim, ax.set_ylim, ax.set_zlim), centre, strict=True):
+        setter(c - span, c + span)
+    ax.set_box_aspect((1, 1, 1))
+    ax.set_axis_off()
+    ax.view_init(elev=25, azim=-60)
+
+
+def plot_map(ax, ds: xr.Dataset, time: Any = None, cmap: str = "viridis") -> None:
+    """u over the parameter rectangle (equirectangular on sphere and torus)."""
+    frame = _frame(ds, time)
+    dim1, dim2 = frame.dims
+    extent = [
+        float(ds[dim1].min()),
+        float(ds[dim1].max()),
+        float(ds[dim2].min()),
+        float(ds[dim2].max()),
+    ]
+    image = ax.imshow(frame.values.T, origin="lower", extent=extent, aspect="auto", cmap=cmap)
+    ax.set_xlabel(dim1)
+    ax.set_ylabel(dim2)
+    ax.figure.colorbar(image, ax=ax, label="u / h")
+
+
+def plot_statistics(ax, ds: xr.Dataset) -> None:
+    """Energy, amplitude and the RMS rate against time (log scale for the rate)."""
+    time = ds["time"].values
+    ax.plot(time, ds["amplitude"].values, label="amplitude (max − min)")
+    ax.set_xlabel("t")
+    ax.set_ylabel("amplitude / h")
+    twin = ax.twinx()
+    twin.semilogy(time, np.abs(ds["rate_l2"].values) + 1e-300, "C1", label="‖∂t u‖ (RMS)")
+    twin.set_ylabel("‖∂t u‖")
+    lines = ax.get_lines() + twin.get_lines()
+    ax.legend(lines, [line.get_label() for line in lines], loc="best", fontsize="small")
+
+
+def plot_result(path: str | Path, output: str | Path | None = None, time: Any = None) -> Path:
+    """One PNG with the surface, the map and the time series; returns its path."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    path = Path(path)
+    output = Path(output) if output is not None else path.with_suffix(".png")
+    with xr.open_dataset(path) as ds:
+        curved = "K" in ds
+        fig = plt.figure(figsize=(15 if curved else 10, 4.8))
+        columns = 3 if curved else 2
+        if curved:
+            plot_surface(fig.add_subplot(1, columns, 1, projection="3d"), ds, time)
+        plot_map(fig.add_subplot(1, columns, columns - 1), ds, time)
+        plot_statistics(fig.add_subplot(1, columns, columns), ds)
+        t = float(_frame(ds, time)["time"])
+        pattern = str(ds["pattern"].sel(time=t).values) if "pattern" in ds else ""
+        fig.suptitle(f"{path.name}: t = {t:g} {pattern}")
+        fig.tight_layout()
+        fig.savefig(output, dpi=110)
+        plt.close(fig)
+    return output

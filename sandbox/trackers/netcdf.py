@@ -1,0 +1,325 @@
+"""Streaming netCDF writer for runs, and a reader of the last saved frame (for resume).
+
+:class:`NetCDFWriter` is a py-pde tracker that writes the result file of DESIGN.md while
+the run goes on, one record per saved frame, and flushes it after every frame, so that a
+run killed at any moment (even by SIGKILL) leaves a readable file holding every frame
+saved so far. ``xarray.open_dataset(path)`` opens the file without help.
+
+Layout (``theta1``, ``theta2`` are ``x``, ``y`` on the plane: the names of ``grid.axes``)::
+
+    dimensions   time (unlimited), theta1, theta2
+    coordinates  time(time)          units "tau_h"  (dimensionless time of Eq. 45)
+                 theta1(theta1)      units "radian" (plane: x, units "h")
+                 theta2(theta2)      units "radian" (plane: y, units "h")
+    variables    u(time, theta1, theta2)   units "h"   normal displacement
+                 energy(time)              E of the model (Eq. 37 / 33b)
+                 amplitude(time)           max u − min u, units "h"
+                 rate_l2(time)             sqrt(∫(∂t u)² dω / ∫dω), units "h / tau_h"
+                 pattern(time)             "flat" | "hexagons" | "labyrinths" | "mixed"
+                                           ("none" where not classified)
+                 pattern_<region>(time)    the same per named region (if regions given)
+                 H, K(theta1, theta2)      mean and Gaussian curvature (not on the plane)
+    attributes   config (the scene as YAML text), sandbox_version, created (ISO 8601,
+                 UTC), geometry and grid (JSON), model (repr), history (appends)
+
+``pattern`` is stored as text (a netCDF character array with ``_Encoding = "utf-8"``):
+xarray decodes it to Python strings, ``ds.pattern.values == array(['flat', ...])``.
+Its attribute ``flag_meanings`` lists the possible values.
+
+File format: the netCDF "64-bit offset" format (``NETCDF3_64BIT_OFFSET``) by default,
+written with the netCDF4 library. Its record count lives in the header and advances
+only when the file is synced, after a complete frame; the HDF5-based ``NETCDF4`` format
+(``format="NETCDF4"``, also supported) can be left unreadable by a kill during a write
+(measured: 1 of 120 kills in a tight write loop gave "NetCDF: HDF error", and another
+kill left a half-written frame; 0 of 150 with the 64-bit offset format, and 0 of 40
+kills at random moments of runs with this writer).
+"""
+
+from __future__ import annotations
+
+import datetime
+import json
+import math
+import os
+from collections.abc import Mapping
+from pathlib import Path
+
+import numpy as np
+from pde.trackers.base import InfoDict, TrackerBase
+from pde.trackers.interrupts import InterruptData
+
+from .classifier import FLAT_AMPLITUDE, PATTERNS, classify
+from .statistics import FrameStatistics
+
+__all__ = ["DEFAULT_FORMAT", "PATTERN_NONE", "NetCDFWriter", "read_last_frame"]
+
+DEFAULT_FORMAT = "NETCDF3_64BIT_OFFSET"
+"""Crash-safe netCDF format (the record count advances only at a sync)."""
+
+PATTERN_NONE = "none"
+"""Value of ``pattern`` for frames that were not classified (switched off, not finite)."""
+
+_PATTERN_LENGTH = 16  # characters per pattern name
+
+
+def _now() -> str:
+    return datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds")
+
+
+def _axis_attributes(geometry, axis: str) -> dict[str, str]:
+    flat = bool(getattr(geometry, "flat", False)) and axis in ("x", "y")
+    if flat:
+        return {"units": "h", "long_name": f"coordinate {axis} on the plane"}
+    names = {
+        ("sphere", "theta1"): "azimuthal angle",
+        ("sphere", "theta2"): "polar angle",
+        ("torus", "theta1"): "toroidal angle",
+        ("torus", "theta2"): "poloidal angle",
+    }
+    kind = getattr(geometry, "kind", "")
+    return {"units": "radian", "long_name": names.get((kind, axis), f"surface coordinate {axis}")}
+
+
+class NetCDFWriter(TrackerBase):
+    """Writes the run to a netCDF file, one record per frame, synced after every frame.
+
+    Args:
+        path: the file.
+        model: the PDE, for ``energy`` and ``rate_l2`` (None: both NaN).
+        config_text: the resolved scene as YAML text (global attribute ``config``).
+        interrupts: when to save a frame (py-pde interrupt data; default every 1 time
+            unit).
+        mode: ``"w"`` creates (or overwrites) the file at :meth:`initialize`;
+            ``"append"`` continues the time dimension of an existing file (for resume;
+            creates the file if it does not exist). In append mode frames at or before
+            the last saved time are skipped, so a resumed run that starts at that time
+            does not save it twice.
+        format: netCDF format, default :data:`DEFAULT_FORMAT` (see the module doc).
+        pattern: classify each frame (``pattern`` variable; else it holds "none").
+        regions: named masks (identifiers as names) classified into ``pattern_<name>``.
+        flat_amplitude: amplitude below which a surface is "flat" (classifier).
+        dtype: floating-point type of ``u`` on disk ("f8" or "f4").
+
+    Attributes:
+        frames_written: frames written by this writer.
+        path: the file's path.
+    """
+
+    def __init__(
+        self,
+        path: str | os.PathLike,
+        model=None,
+        config_text: str = "",
+        interrupts: InterruptData = 1,
+        *,
+        mode: str = "w",
+        format: str = DEFAULT_FORMAT,
+        pattern: bool = True,
+        regions: Mapping[str, np.ndarray] | None = None,
+        flat_amplitude: float = FLAT_AMPLITUDE,
+        dtype: str = "f8",
+    ):
+        if mode not in ("w", "append"):
+            msg = f"NetCDFWriter: mode={mode!r} must be 'w' or 'append'"
+            raise ValueError(msg)
+        super().__init__(interrupts=interrupts)
+        self.path = Path(path)
+        self.model = model
+        self.config_text = str(config_text or "")
+        self.mode = mode
+        self.format = format
+        self.pattern = bool(pattern)
+        self.regions = {str(k): np.asarray(v, dtype=bool) for k, v in (regions or {}).items()}
+        for name in self.regions:
+            if not name.isidentifier():
+                msg = f"NetCDFWriter: region name {name!r} must be an identifier"
+                raise ValueError(msg)
+        self.flat_amplitude = float(flat_amplitude)
+        self.dtype = dtype
+        self.frames_written = 0
+        self._ds = None
+        self._t_last = -math.inf
+
+    # --- file handling -------------------------------------------------------------------------
+    def initialize(self, field, info: InfoDict = None) -> float:
+        import netCDF4
+
+        grid = field.grid
+        if self.mode == "append" and self.path.exists():
+            ds = netCDF4.Dataset(self.path, "a")
+            self._check_layout(ds, grid)
+            n = len(ds.dimensions["time"])
+            self._t_last = float(ds["time"][n - 1]) if n else -math.inf
+            history = getattr(ds, "history", "")
+            ds.history = (history + "\n" if history else "") + f"{_now()} appended (resume)"
+            for name in self.regions:
+                if f"pattern_{name}" not in ds.variables:
+                    self._pattern_variable(ds, f"pattern_{name}", f"pattern in region {name}")
+            ds.sync()
+        else:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            ds = netCDF4.Dataset(self.path, "w", format=self.format)
+            self._create(ds, grid)
+            self._t_last = -math.inf
+        self._ds = ds
+        return super().initialize(field, info)
+
+    def _check_layout(self, ds, grid) -> None:
+        axes = list(grid.axes)
+        found = [ds["u"].dimensions[1], ds["u"].dimensions[2]] if "u" in ds.variables else []
+        shape = tuple(len(ds.dimensions[a]) for a in found)
+        if found != axes or shape != tuple(grid.shape):
+            ds.close()
+            msg = (
+                f"{self.path}: cannot append frames on axes {axes} of shape "
+                f"{tuple(grid.shape)} to u{tuple(found)} of shape {shape}"
+            )
+            raise ValueError(msg)
+
+    @staticmethod
+    def _pattern_variable(ds, name: str, long_name: str):
+        if "pattern_strlen" not in ds.dimensions:
+            ds.createDimension("pattern_strlen", _PATTERN_LENGTH)
+        var = ds.createVariable(name, "S1", ("time", "pattern_strlen"))
+        var._Encoding = "utf-8"
+        var.long_name = long_name
+        var.flag_meanings = " ".join(PATTERNS) + f" {PATTERN_NONE}"
+        return var
+
+    def _create(self, ds, grid) -> None:
+        import sandbox
+
+        geometry = grid.geometry
+        ds.set_fill_off()
+        ax1, ax2 = grid.axes
+        ds.createDimension("time", None)
+        ds.createDimension(ax1, grid.shape[0])
+        ds.createDimension(ax2, grid.shape[1])
+        time = ds.createVariable("time", "f8", ("time",))
+        time.units = "tau_h"
+        time.long_name = "time in units of tau_h (dimensionless time of Eq. 45)"
+        for axis, coords in zip((ax1, ax2), grid.axes_coords, strict=True):
+            var = ds.createVariable(axis, "f8", (axis,))
+            var[:] = np.asarray(coords, dtype=float)
+            for key, value in _axis_attributes(geometry, axis).items():
+                var.setncattr(key, value)
+        u = ds.createVariable("u", self.dtype, ("time", ax1, ax2))
+        u.units = "h"
+        u.long_name = "normal displacement u of the film"
+        for name, units, long_name in (
+            ("energy", "1", "energy E of the model (Eq. 37 / 33b)"),
+            ("amplitude", "h", "peak-to-peak amplitude max u - min u"),
+            ("rate_l2", "h / tau_h", "area-RMS of du/dt: sqrt(int (du/dt)^2 dw / int dw)"),
+        ):
+            var = ds.createVariable(name, "f8", ("time",))
+            var.units = units
+            var.long_name = long_name
+        self._pattern_variable(ds, "pattern", "pattern class (sandbox.trackers.classifier)")
+        for name in self.regions:
+            self._pattern_variable(ds, f"pattern_{name}", f"pattern in region {name}")
+        if not getattr(geometry, "flat", False) and hasattr(geometry, "curvature_fields"):
+            fields = geometry.curvature_fields(grid)
+            for name, units, long_name in (
+                ("H", "1/h", "mean curvature H (outward normal)"),
+                ("K", "1/h^2", "Gaussian curvature K"),
+            ):
+                var = ds.createVariable(name, "f8", (ax1, ax2))
+                var[:] = np.asarray(fields[name].data, dtype=float)
+                var.units = units
+                var.long_name = long_name
+        ds.Conventions = "CF-1.8"
+        ds.title = "wrinkling sandbox run"
+        ds.config = self.config_text
+        ds.sandbox_version = str(getattr(sandbox, "__version__", "unknown"))
+        ds.created = _now()
+        ds.geometry = json.dumps(getattr(geometry, "description", {"repr": repr(geometry)}))
+        state = getattr(grid, "state", None)
+        ds.grid = json.dumps(state if isinstance(state, dict) else {"shape": list(grid.shape)})
+        ds.model = repr(self.model) if self.model is not None else ""
+        ds.history = f"{_now()} created"
+        ds.sync()
+
+    # --- frames ------------------------------------------------------------------------------
+    def _classified(self, field, mask) -> str:
+        if not self.pattern:
+            return PATTERN_NONE
+        try:
+            report = classify(field.data, field.grid, mask, flat_amplitude=self.flat_amplitude)
+        except ValueError:
+            return PATTERN_NONE
+        return report.pattern
+
+    def handle(self, field, t: float) -> None:
+        ds = self._ds
+        if ds is None:
+            raise RuntimeError("NetCDFWriter.handle called before initialize")
+        t = float(t)
+        if t <= self._t_last + 1e-9 * max(1.0, abs(t)):
+            return  # already saved (a resumed run repeats its start time)
+        stats = FrameStatistics.compute(
+            self.model,
+            field,
+            t,
+            with_energy=self.model is not None,
+            with_rate=self.model is not None,
+        )
+        n = len(ds.dimensions["time"])
+        ds["u"][n, :, :] = np.asarray(field.data, dtype=float)
+        ds["energy"][n] = stats.energy
+        ds["amplitude"][n] = stats.amplitude
+        ds["rate_l2"][n] = stats.rate_l2
+        ds["pattern"][n] = self._classified(field, None)
+        for name, mask in self.regions.items():
+            ds[f"pattern_{name}"][n] = self._classified(field, mask)
+        ds["time"][n] = t  # last: a frame is complete once its time is there
+        ds.sync()
+        self._t_last = t
+        self.frames_written += 1
+
+    def finalize(self, info: InfoDict = None) -> None:
+        super().finalize(info)
+        self.close()
+
+    def close(self) -> None:
+        """Close the file (also done by :meth:`finalize`); safe to call twice."""
+        if self._ds is not None:
+            try:
+                self._ds.close()
+            finally:
+                self._ds = None
+
+    def __del__(self):  # a run ended by an exception never calls finalize
+        try:
+            self.close()
+        except Exception:  # pragma: no cover - interpreter shutdown
+            pass
+
+
+def read_last_frame(path: str | os.PathLike) -> tuple[float, np.ndarray, str]:
+    """The last complete frame of a result file: ``(t, u, config_text)``.
+
+    ``u`` is a float array of the grid's shape; ``config_text`` the ``config`` attribute
+    (the scene as YAML). Frames whose time is missing or not finite (a file written by
+    another program that was cut off) are skipped.
+
+    Raises:
+        FileNotFoundError: no such file.
+        ValueError: the file holds no complete frame.
+    """
+    import netCDF4
+
+    path = Path(path)
+    if not path.exists():
+        msg = f"{path}: no such result file"
+        raise FileNotFoundError(msg)
+    with netCDF4.Dataset(path, "r") as ds:
+        ds.set_auto_mask(False)
+        times = np.asarray(ds["time"][:], dtype=float)
+        good = np.nonzero(np.isfinite(times) & (np.abs(times) < 1e30))[0]
+        if len(good) == 0:
+            msg = f"{path}: the file holds no saved frame"
+            raise ValueError(msg)
+        last = int(good[-1])
+        u = np.array(ds["u"][last, :, :], dtype=float)
+        config = str(getattr(ds, "config", ""))
+        return float(times[last]), u, config
