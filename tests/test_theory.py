@@ -201,9 +201,7 @@ def test_critical_wavenumber_and_wavelength():
     rate = th.linear_growth_rate(k, -0.08, 0.0)
     assert k[np.argmax(rate)] == pytest.approx(th.critical_wavenumber(-0.08), abs=1e-4)
     kc = th.critical_wavenumber(-0.08)
-    assert th.linear_growth_rate(kc, -0.08, th.critical_a(-0.08)) == pytest.approx(
-        0.0, abs=1e-16
-    )
+    assert th.linear_growth_rate(kc, -0.08, th.critical_a(-0.08)) == pytest.approx(0.0, abs=1e-16)
     assert th.critical_a(-0.08) == pytest.approx(3 * 0.08**2, rel=1e-14)
 
 
@@ -211,9 +209,7 @@ def test_critical_wavenumber_and_wavelength():
 def test_elastic_wavelength_equals_lambda_c_of_eq49(eta):
     lam_el = th.elastic_wavelength(eta)
     assert lam_el == pytest.approx(2 * np.pi * (1 / eta) ** (1 / 3), rel=1e-14)
-    assert th.critical_wavelength(th.planar_gamma0(eta)) == pytest.approx(
-        lam_el, rel=1e-14
-    )
+    assert th.critical_wavelength(th.planar_gamma0(eta)) == pytest.approx(lam_el, rel=1e-14)
 
 
 def test_planar_strain_and_critical_stress():
@@ -289,17 +285,9 @@ def test_normal_form_eq65_is_eq64_rescaled():
     phi2 = sum(-(q**2) * m * np.cos(q * X + p) for m, q, p in modes)
     phi4 = sum(q**4 * m * np.cos(q * X + p) for m, q, p in modes)
     u, lap_u, bilap_u = us * phi, us * kc**2 * phi2, us * kc**4 * phi4
-    rate64 = (
-        g0 * lap_u
-        - th.GAMMA2 * bilap_u
-        - a * u
-        - sh["quadratic"] * u**2
-        - sh["cubic"] * u**3
-    )
+    rate64 = g0 * lap_u - th.GAMMA2 * bilap_u - a * u - sh["quadratic"] * u**2 - sh["cubic"] * u**3
     rate65 = th.normal_form_rate(phi, phi2, phi4, nf["A"], nf["B"])
-    np.testing.assert_allclose(
-        rate64, us * nf["time_scale"] * rate65, rtol=1e-12, atol=1e-18
-    )
+    np.testing.assert_allclose(rate64, us * nf["time_scale"] * rate65, rtol=1e-12, atol=1e-18)
     assert nf["time_scale"] == pytest.approx(3 * g0**2)  # T = gamma0^2 t/(4 gamma2)
     # the short forms printed in (66), A corrected to a/(3 gamma0^2)
     assert nf["A"] == pytest.approx(a / (3 * g0**2), rel=1e-14)
@@ -327,9 +315,7 @@ def test_fig_s1_table1_coefficients():
 def test_fig_s1_excess_stress_and_normal_form():
     t = th.table1(KAPPA_S1, ETA_S1, NU_S1, C1, 0.0)
     # Sigma_e from the printed a, gamma0, c through Table I's a(Sigma_e)
-    sigma_e = th.excess_stress_from_coefficients(
-        A_S1, GAMMA0_S1, C_S1, KAPPA_S1, ETA_S1, NU_S1
-    )
+    sigma_e = th.excess_stress_from_coefficients(A_S1, GAMMA0_S1, C_S1, KAPPA_S1, ETA_S1, NU_S1)
     assert abs(sigma_e - 0.60) < printed(2)
     nf = th.normal_form(GAMMA0_S1, A_S1, t["b"], C_S1, t["Gamma1"], t["Gamma2"])
     assert abs(nf["A"] - 0.79) < printed(2)
@@ -425,9 +411,7 @@ def test_eq76_is_leading_order_of_eq75_with_table1():
     rel_err = []
     for kappa in (2e-3, 1e-3):
         t = th.table1(kappa, eta, nu, C1, 0.0)
-        nf = th.normal_form(
-            t["gamma0"], t["a"], t["b"], t["c"], t["Gamma1"], t["Gamma2"]
-        )
+        nf = th.normal_form(t["gamma0"], t["a"], t["b"], t["c"], t["Gamma1"], t["Gamma2"])
         bu = nf["B"] * nf["u_star"]
         rel_err.append(abs(bu / th.b_u_star_leading_order(kappa, C1) - 1))  # (81)
         bounds75 = th.normal_form_phase_boundaries(nf["B"])
@@ -446,9 +430,7 @@ def test_amplitude_matching_eqs_67_to_74(u_star, sigma_e):
     assert th.plane_wave_amplitude(u_star, A) == pytest.approx(
         th.classical_plane_wave_amplitude(sigma_e), abs=1e-14
     )
-    assert th.excess_stress_from_normal_form(A, u_star) == pytest.approx(
-        sigma_e, abs=1e-14
-    )
+    assert th.excess_stress_from_normal_form(A, u_star) == pytest.approx(sigma_e, abs=1e-14)
     # (72) with (69) is (78); U_L of (80) is twice the plane-wave amplitude
     for bu in (0.0, 0.47):
         assert th.hexagon_amplitude(bu / u_star, u_star, A) == pytest.approx(

@@ -149,8 +149,9 @@ class SphereWrinklingPDE(WrinklingPDE):
     ) -> Array:
         """N(u) = −bu² − cu³ + Γ1[(∇u)² + 2uΔu] + Γ2[u(∇u)² + u²Δu] on grid values.
 
-        ``L u + P N(u)`` equals :meth:`evolution_rate` (P: the grid's projection). Only active terms are evaluated;
-        Δu and (∇u)² are computed only when Γ1 or Γ2 ≠ 0 (pass ``laplace_u`` to reuse Δu).
+        ``L u + P N(u)`` equals :meth:`evolution_rate` (P: the grid's projection). Only
+        active terms are evaluated; Δu and (∇u)² are computed only when Γ1 or Γ2 ≠ 0
+        (pass ``laplace_u``, ``du`` to reuse them).
         """
         u = np.asarray(state_array)
         out = np.zeros(u.shape, dtype=float)
