@@ -340,6 +340,7 @@ def _check_model(section: dict[str, Any], geometry, problems: list[str]) -> floa
         values = _check_coefficients(material, MATERIAL, "model.material", problems)
         if values is None:
             return None
+        section["material"] = values
         for name in ("kappa", "eta", "c1"):
             if values[name] <= 0:
                 problems.append(f"model.material.{name}: {values[name]!r} must be > 0")
@@ -360,6 +361,7 @@ def _check_model(section: dict[str, Any], geometry, problems: list[str]) -> floa
         values = _check_coefficients(coefficients, defaults, "model.coefficients", problems)
         if values is None:
             return None
+        section["coefficients"] = values
         gamma0, gamma2 = values["gamma0"], values["gamma2"]
         if gamma2 <= 0:
             problems.append(
