@@ -292,15 +292,14 @@ class SurfaceWrinklingPDE(WrinklingPDE):
             density += 0.5 * coefficients["gamma0"] * gradient_squared
         else:
             density -= 0.5 * p["gamma0"] * u * laplace_u
-        density += (
-            0.5 * coefficients["a"] * u**2
-            + coefficients["b"] / 3 * u**3
-            + 0.25 * coefficients["c"] * u**4
+        u2 = u * u  # products, not powers: numpy's u**3 is ~100x slower than u*u*u
+        density += u2 * (
+            0.5 * coefficients["a"] + u * (coefficients["b"] / 3 + 0.25 * coefficients["c"] * u)
         )
         terms = self.curvature_terms
         if "curvature_tensor" in terms:
             density -= 0.5 * (1 - nu) * operators.quadratic_form(u, "curvature") * u
-            density += 0.25 * (1 - nu) * operators.quadratic_form(u, "third_form") * u**2
+            density += 0.25 * (1 - nu) * operators.quadratic_form(u, "third_form") * u2
         if "mean_curvature" in terms:
             H, R = fields["H"], fields["R"]
             density -= nu * H * gradient_squared * u

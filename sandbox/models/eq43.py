@@ -186,12 +186,12 @@ class SphereWrinklingPDE(WrinklingPDE):
         if self.gamma0 != 0:
             density -= 0.5 * self.gamma0 * u * laplace_u
         if self.a != 0:
-            density += 0.5 * self.a * u**2
+            density += 0.5 * self.a * u * u
         if self.b != 0:
-            density += self.b / 3 * u**3
+            density += self.b / 3 * u * u * u
         if self.c != 0:
-            density += 0.25 * self.c * u**4
+            density += 0.25 * self.c * (u * u) ** 2
         if self.Gamma1 != 0 or self.Gamma2 != 0:
             grad2 = operators.gradient_squared(u)
-            density += grad2 * (self.Gamma1 * u + 0.5 * self.Gamma2 * u**2)
+            density += grad2 * (self.Gamma1 * u + 0.5 * self.Gamma2 * u * u)
         return self.integrate(grid, density)
