@@ -8,6 +8,6 @@ model:
   coefficients: {gamma0: -0.079, gamma2: 0.0833333333333333, a: 0.016, c: 0.075, nu: 0.5}
 initial: {kind: random, amplitude: 0.01, seed: 1}
 solver: {name: etdrk2, dt: 1.0, adaptive: true, rtol: 1.0e-3}
-time: {t_end: 3000, save_every: 100}
+time: {t_end: 20000, save_every: 500}
 trackers: {progress: true, steady_state: {tol: 2.0e-6}}
 output: {path: out/fig_s2_torus_b.nc}
