@@ -16,7 +16,6 @@ the ETD1 baseline and to the tightest adaptive run. Prints a table and writes
 from __future__ import annotations
 
 import argparse
-import csv
 import json
 import os
 import subprocess
@@ -25,7 +24,7 @@ import tempfile
 import time
 from pathlib import Path
 
-RESULTS = Path(__file__).resolve().parent / "results"
+from _results import write_rows
 
 
 def worker(args: argparse.Namespace) -> int:
@@ -163,14 +162,7 @@ def main(argv: list[str] | None = None) -> int:
         "RMS dtu: area-RMS of model.evolution_rate(state); RMS P dtu: of its projection on "
         "the spherical harmonics l <= 127 (what the spectral solvers evolve)"
     )
-    RESULTS.mkdir(exist_ok=True)
-    path = RESULTS / "fig_s1_to_1e4.csv"
-    fields = list(dict.fromkeys(key for row in rows for key in row))
-    with path.open("w", newline="") as stream:
-        writer = csv.DictWriter(stream, fieldnames=fields)
-        writer.writeheader()
-        writer.writerows(rows)
-    print(f"wrote {path}")
+    write_rows(rows, "fig_s1_to_1e4.csv")
     return 0
 
 

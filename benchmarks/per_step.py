@@ -15,17 +15,16 @@ a band-limited random field of standard deviation 0.5 (seed 1). Prints a table a
 from __future__ import annotations
 
 import argparse
-import csv
 import os
 import sys
 import time
-from pathlib import Path
+
+from _results import write_rows
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # reproducible timings on a shared machine
 
 import numpy as np
 
-RESULTS = Path(__file__).resolve().parent / "results"
 OURS = ("etd1", "etdrk2", "etdrk4", "sbdf2", "stabilized")
 PYPDE = ("euler", "runge-kutta")
 
@@ -130,13 +129,7 @@ def main(argv: list[str] | None = None) -> int:
                 f"{row['ms_per_step']:>9.2f}{note}",
                 flush=True,
             )
-    RESULTS.mkdir(exist_ok=True)
-    path = RESULTS / "per_step.csv"
-    with path.open("w", newline="") as stream:
-        writer = csv.DictWriter(stream, fieldnames=list(rows[0]))
-        writer.writeheader()
-        writer.writerows(rows)
-    print(f"wrote {path}")
+    write_rows(rows, "per_step.csv")
     return 0
 
 

@@ -19,19 +19,18 @@ states after one step from the same initial data are compared. Prints a table an
 from __future__ import annotations
 
 import argparse
-import csv
 import math
 import os
 import sys
 import time
-from pathlib import Path
+
+from _results import write_rows
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # reproducible timings on a shared machine
 
 import ducc0
 import numpy as np
 
-RESULTS = Path(__file__).resolve().parent / "results"
 RADIUS = 80.0
 DT = 1.0
 NTHREADS = 1
@@ -184,13 +183,7 @@ def main(argv: list[str] | None = None) -> int:
             f"{row['sandbox_ms_per_step']:>16.3f} {row['ratio_sandbox_over_yardstick']:>18.2f} "
             f"{row['one_step_relative_difference']:>17.2e}{flag}"
         )
-    RESULTS.mkdir(exist_ok=True)
-    path = RESULTS / "sphere_etd1_yardstick.csv"
-    with path.open("w", newline="") as stream:
-        writer = csv.DictWriter(stream, fieldnames=list(rows[0]))
-        writer.writeheader()
-        writer.writerows(rows)
-    print(f"wrote {path}")
+    write_rows(rows, "sphere_etd1_yardstick.csv")
     return 0
 
 
