@@ -9,6 +9,6 @@ model:
                  c: 0.0095, Gamma1: 0.009375, Gamma2: 0.00011718750000000001}
 initial: {kind: random, amplitude: 0.01, seed: 1}
 solver: {name: etdrk2, dt: 1.0, adaptive: true, rtol: 1.0e-3}
-time: {t_end: 2000, save_every: 100}
+time: {t_end: 20000, save_every: 1000}
 trackers: {progress: true, steady_state: {tol: 2.0e-6}}
 output: {path: out/fig_s1_sphere_hexagons.nc}

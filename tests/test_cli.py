@@ -227,3 +227,28 @@ def test_planar_normal_form_relaxes_to_the_hexagon_amplitude(tmp_path):
         assert str(ds["pattern"].values[-1]) == "hexagons"
         measured = float(ds["amplitude"].values[-1]) * float(nf["u_star"])
     assert measured == pytest.approx(expected, rel=0.02), (measured, expected)
+
+
+def test_fig_s1_scene_reaches_hexagons(tmp_path):
+    """Fig. S1 (R/h = 80, lmax 127) from random data: hexagons, >= 85 % six-fold, Σ(6-z) = 12."""
+    from sandbox.analysis import pattern
+
+    result = run_cli(
+        "run",
+        str(EXPERIMENTS / "fig_s1_sphere_hexagons.yaml"),
+        "-o",
+        "s1.nc",
+        "--set",
+        "time.save_every=5000",
+        "--set",
+        "trackers.progress=false",
+        cwd=tmp_path,
+    )
+    assert result.returncode == 0, result.stderr
+    with xr.open_dataset(tmp_path / "s1.nc") as ds:
+        assert float(ds["time"][-1]) == 20000
+        report = pattern(ds)
+        assert str(ds["pattern"].values[-1]) == "hexagons"
+    assert report.pattern == "hexagons"
+    assert report.six_fold_fraction >= 0.85, report.six_fold_fraction
+    assert report.defect_charge == 12
