@@ -157,19 +157,20 @@ class PatternReport:
     std: float
     skewness: float
     spot_sign: int
-    wavenumber: float
-    wavelength: float
-    euler_characteristic: float
-    n_components: int
-    euler_density: float
-    elongation: float
-    n_dimples: int
-    n_isolated: int
-    six_fold_fraction: float
-    defect_charge: int
-    n_defects: int
-    spacing: float
-    hex_area_fraction: float
+    # the measures below default to "undefined" (a flat field has none of them)
+    wavenumber: float = math.nan
+    wavelength: float = math.nan
+    euler_characteristic: float = 0
+    n_components: int = 0
+    euler_density: float = math.nan
+    elongation: float = math.nan
+    n_dimples: int = 0
+    n_isolated: int = 0
+    six_fold_fraction: float = math.nan
+    defect_charge: int = 0
+    n_defects: int = 0
+    spacing: float = math.nan
+    hex_area_fraction: float = 0.0
     coordination_counts: dict[int, int] = field(default_factory=dict)
     dimple_positions: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)), repr=False)
     dimple_theta: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)), repr=False)
@@ -751,19 +752,6 @@ def classify(
             std=std,
             skewness=0.0,
             spot_sign=spot_sign,
-            wavenumber=nan,
-            wavelength=nan,
-            euler_characteristic=0,
-            n_components=0,
-            euler_density=nan,
-            elongation=nan,
-            n_dimples=0,
-            n_isolated=0,
-            six_fold_fraction=nan,
-            defect_charge=0,
-            n_defects=0,
-            spacing=nan,
-            hex_area_fraction=0.0,
         )
     w = spot_field(data, spot_sign)
     wavenumber = _wavenumber(data, grid, region, weights)
