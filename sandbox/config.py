@@ -23,7 +23,7 @@ import copy
 import difflib
 import inspect
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -88,7 +88,6 @@ class Scene:
 
     config: dict[str, Any]
     source: str = "<scene>"
-    problems: list[str] = field(default_factory=list)
 
     def __getitem__(self, key: str) -> Any:
         return self.config[key]
