@@ -12,17 +12,22 @@ converged reference and the wall time of the whole run, and writes
 Scenes (``quick=True``: smaller grids, fewer dt, shorter horizons; see :func:`scene_config`):
 
 ``plane``
-    Eq. (43) with the Fig. S1 coefficients on a periodic square of 20 pattern wavelengths
-    (k_c = √(|γ0|/(2γ2)), L = 20·2π/k_c), 128², from band-limited random data of RMS 0.1
-    (seed 1) to t = 100. Our solvers run on the spectral grid, against ETDRK4 at a finer
-    dt on that grid. py-pde's ``euler`` (at its linear stability limit and below),
-    ``runge-kutta`` (adaptive) and ``scipy`` BDF (with the 13-point sparsity pattern of
-    I + Δ + Δ²) run on the ``method="fd"`` grid of the same shape, whose Jacobian is
-    sparse, against a DOP853 reference at rtol 1e-12 on that grid; ``sbdf2`` also runs
-    there, for a same-grid comparison. ``error_total`` is the error against ETDRK4 on the
-    spectral grid of twice the resolution (spatial + temporal error). A resolution study
-    (rows with ``study = "resolution"``) repeats runs at fixed dt or tolerance on coarser
-    and finer grids and compares them with that fine reference.
+    Planar Swift–Hohenberg: the normal form (65) of the Fig. S1 coefficients, ∂tφ =
+    −(1 + Δ)²φ + εφ − Bφ² − φ³ with ε = 1 − A = 0.213, B = 0.333, on a periodic square of
+    16 wavelengths 2π (k_c = 1), 128² (8 points per wavelength), from band-limited random
+    data of RMS 0.1 (seed 1) to t = 100 (about 20 growth times: hexagons and stripes
+    compete). Our solvers run on the spectral grid, against ETDRK4 at a finer dt on that
+    grid. py-pde's ``euler`` (at its linear stability limit and below), ``runge-kutta``
+    (adaptive) and ``scipy`` BDF (with the 13-point sparsity pattern of I + Δ + Δ²) run on
+    the ``method="fd"`` grid of the same shape, whose Jacobian is sparse, against a DOP853
+    reference at rtol 1e-12 on that grid; ``euler`` and ``runge-kutta`` also run on the
+    spectral grid (py-pde's solvers with our FFT operators), the only 128² grid on which
+    they can reach the converged answer. ``sbdf2`` also runs on the fd grid, for a
+    same-grid comparison. ``error_total`` is the error against ETDRK4 on the spectral
+    grid of twice the resolution (spatial + temporal error): the error the issue's target
+    is stated in. A resolution study (rows with ``study = "resolution"``) repeats runs at
+    fixed dt or tolerance on coarser and finer grids and compares them with that fine
+    reference.
 ``sphere_s1``
     Fig. S1: Eq. (43) on the sphere R = 80, lmax = 127 (256 × 128), same coefficients,
     from the pattern saturating at t = 1500 (reached from random data of amplitude 0.01,
@@ -135,11 +140,18 @@ class SceneConfig:
 
 
 def _plane_box(n: int) -> tuple[float, int]:
-    """Side length (20 wavelengths per 128 cells) and the number of wavelengths."""
-    gamma0, gamma2 = -0.08, 1 / 12
-    k_c = math.sqrt(abs(gamma0) / (2 * gamma2))
-    wavelengths = max(1, round(20 * n / 128))
-    return wavelengths * 2 * math.pi / k_c, wavelengths
+    """Side length (16 wavelengths 2π/k_c per 128 cells, k_c = 1) and the wavelengths."""
+    wavelengths = max(1, round(16 * n / 128))
+    return wavelengths * 2 * math.pi, wavelengths
+
+
+def planar_sh_model():
+    """Swift–Hohenberg in the normal form (65) of the Fig. S1 coefficients (A = 0.787,
+    B = 0.333, i.e. ε = 1 − A = 0.213): ∂tφ = −(1 + Δ)²φ + (1 − A)φ − Bφ² − φ³."""
+    from sandbox.models import NormalFormPDE
+
+    model, _ = NormalFormPDE.from_coefficients(**fig_s1_coefficients())
+    return model
 
 
 def scene_config(name: str, quick: bool = False) -> SceneConfig:
@@ -154,17 +166,18 @@ def scene_config(name: str, quick: bool = False) -> SceneConfig:
         return SceneConfig(
             name="plane",
             geometry=lambda: geometries.Plane(side, side),
-            model=lambda geometry: SphereWrinklingPDE(**coefficients),
+            model=lambda geometry: planar_sh_model(),
             shape=(n, n),
-            t_end=20.0 if quick else 100.0,
-            dts=(2.0, 1.0, 0.5) if quick else (4.0, 2.0, 1.0, 0.5, 0.25),
-            ref_dt=1 / 16,
+            t_end=10.0 if quick else 100.0,
+            dts=(1.0, 0.5, 0.25) if quick else (2.0, 1.0, 0.5, 0.25, 0.125),
+            ref_dt=1 / 32 if quick else 1 / 64,
             tolerances={
-                "etdrk2-adaptive": (1e-3, 1e-4) if quick else (1e-2, 1e-3, 1e-4, 1e-5),
-                "runge-kutta": (1e-4, 1e-6) if quick else (1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8),
+                "etdrk2-adaptive": (1e-3, 1e-4) if quick else (1e-3, 1e-4, 1e-5),
+                # on the spectral grid stability, not the tolerance, sets the step
+                "runge-kutta": (1e-4, 1e-6) if quick else (1e-3, 1e-5, 1e-7),
                 "scipy-bdf": (1e-4,) if quick else (1e-3, 1e-4, 1e-5, 1e-6),
             },
-            euler_halvings=3 if quick else 8,
+            euler_halvings=3,
             initial={
                 "kind": "band-limited random",
                 "rms": 0.1,
@@ -176,8 +189,9 @@ def scene_config(name: str, quick: bool = False) -> SceneConfig:
             fd_resolutions=(32, 48, 64) if quick else (64, 96, 128, 192, 256),
             fine_shape=(2 * n, 2 * n),
             description=(
-                f"Eq. 43, Fig. S1 coefficients, periodic {side:.4g}² box ({wavelengths} "
-                f"wavelengths 2π/k_c), {n}², t = 0..{20 if quick else 100}"
+                f"Swift-Hohenberg (Eq. 65, A = 0.787, B = 0.333), periodic {side:.4g}² box "
+                f"({wavelengths} wavelengths 2π/k_c, {n // wavelengths} points each), {n}², "
+                f"t = 0..{10 if quick else 100}"
             ),
         )
     if name == "sphere_s1":
@@ -609,26 +623,32 @@ def _specs(scene: SceneConfig, solvers: Sequence[str], quick: bool) -> list[list
     """Series of runs (each ordered from cheap to expensive, for the budget check)."""
     series: list[list[RunSpec]] = []
     shape = scene.shape
-    baseline_method = "fd" if scene.fd_baselines else "spectral"
+    # py-pde's solvers run on the fd grid (py-pde's own kind of discretisation) and, where
+    # that grid cannot reach the converged answer, on the spectral grid too
+    baseline_methods = ("fd", "spectral") if scene.fd_baselines else ("spectral",)
     for solver in solvers:
         if solver in ("etd1", "etdrk2", "etdrk4", "sbdf2", "stabilized"):
             series.append([RunSpec(solver, "spectral", shape, dt) for dt in scene.dts])
             if solver == "sbdf2" and scene.fd_baselines:  # ours on the baselines' grid
                 series.append([RunSpec(solver, "fd", shape, dt) for dt in scene.dts])
+        elif solver == "etdrk2-adaptive":
+            tolerances = scene.tolerances.get(solver, ())
+            series.append([RunSpec(solver, "spectral", shape, 1.0, tol) for tol in tolerances])
         elif solver in ADAPTIVE:
             tolerances = scene.tolerances.get(solver, ())
-            method = "spectral" if solver in OUR_SOLVERS else baseline_method
-            if solver == "scipy-bdf" and method == "spectral":
-                series.append([RunSpec(solver, method, shape, math.nan)])  # recorded as not run
-                continue
-            first = 1.0 if solver in OUR_SOLVERS else 0.1
-            series.append([RunSpec(solver, method, shape, first, tol) for tol in tolerances])
+            for method in baseline_methods:
+                if solver == "scipy-bdf" and method == "spectral":
+                    series.append([RunSpec(solver, method, shape, math.nan)])  # not run
+                    continue
+                series.append([RunSpec(solver, method, shape, 0.1, tol) for tol in tolerances])
         elif solver == "euler":
-            dt0 = _divides(scene.t_end, 0.9 * _stability_dt(scene, shape, baseline_method))
-            dts = [dt0 / 2**j for j in range(scene.euler_halvings + 1)]
-            series.append([RunSpec(solver, baseline_method, shape, dt) for dt in dts])
+            for method in baseline_methods:
+                dt0 = _divides(scene.t_end, 0.9 * _stability_dt(scene, shape, method))
+                dts = [dt0 / 2**j for j in range(scene.euler_halvings + 1)]
+                series.append([RunSpec(solver, method, shape, dt) for dt in dts])
             if not quick and scene.name == "plane":  # py-pde's numba backend, checked once
-                series.append([RunSpec(solver, baseline_method, shape, dt0, backend="numba")])
+                dt0 = _divides(scene.t_end, 0.9 * _stability_dt(scene, shape, "fd"))
+                series.append([RunSpec(solver, "fd", shape, dt0, backend="numba")])
     if scene.resolutions:  # the plane: resolution study at fixed dt / tolerance
         dt_fixed = min(scene.dts)
         for solver in solvers:
@@ -683,7 +703,9 @@ def _run_scene(
             if solver == "sbdf2" and scene.fd_baselines:
                 wanted.add(("fd", "grid"))
         else:
-            wanted.add(("fd", "grid") if scene.fd_baselines else ("spectral", "sandbox"))
+            wanted.add(("spectral", "sandbox"))
+            if scene.fd_baselines:
+                wanted.add(("fd", "grid"))
             if scene.grid_reference and not scene.fd_baselines:
                 wanted.add(("spectral", "grid"))
     if scene.fine_shape is None:  # error_total: against the sandbox reference on this grid
@@ -946,7 +968,7 @@ def run_bench(
         dts: step sizes of the fixed-step solvers (None: each scene's own range).
         out_dir: output folder (created).
         quick: small grids, few dt, short horizons, best of two timings.
-        budget_s: per-run time budget (default 5 s quick, 60 s full); runs predicted to
+        budget_s: per-run time budget (default 5 s quick, 180 s full); runs predicted to
             exceed it are recorded as skipped.
         target_error: error threshold of the speed-ratio summary.
         blas: OpenBLAS threads during the runs (1: reproducible timings on a shared
@@ -959,7 +981,7 @@ def run_bench(
         dts = tuple(float(dt) for dt in dts)
         if not dts or any(not (math.isfinite(dt) and dt > 0) for dt in dts):
             raise BenchInputError(f"dts must be positive numbers, not {list(dts)}")
-    budget = float(budget_s) if budget_s is not None else (5.0 if quick else 60.0)
+    budget = float(budget_s) if budget_s is not None else (5.0 if quick else 180.0)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
 

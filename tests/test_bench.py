@@ -61,13 +61,29 @@ def test_our_errors_are_finite_and_decrease_with_dt(quick_plane, solver):
     assert all(r["wall_time"] > 0 and r["steps"] > 0 for r in rows)
 
 
-def test_baseline_runs_on_the_fd_grid_and_converges(quick_plane):
+def test_baselines_run_on_both_grids_and_converge(quick_plane):
+    """py-pde's euler converges in dt on each grid; against the converged reference only the
+    spectral grid gets close, the fd grid keeps its O(h²) spatial error."""
     _, result = quick_plane
-    rows = [r for r in result.rows if r["solver"] == "euler" and r["study"] == "dt"]
-    assert rows and all(r["grid_method"] == "fd" for r in rows)
-    errors = [r["error"] for r in sorted(rows, key=lambda r: -r["dt"])]
-    assert all(math.isfinite(e) for e in errors)
-    assert errors[-1] < errors[0]
+    for method in ("fd", "spectral"):
+        rows = [
+            r
+            for r in result.rows
+            if r["solver"] == "euler"
+            and r["study"] == "dt"
+            and r["grid_method"] == method
+            and not r["notes"].startswith("skipped")
+        ]
+        assert len(rows) >= 2, method
+        rows.sort(key=lambda r: -r["dt"])
+        errors = [r["error"] for r in rows]
+        assert all(math.isfinite(e) for e in errors), (method, errors)
+        assert errors[-1] < errors[0], (method, errors)
+        if method == "fd":
+            spatial = min(r["error_total"] for r in rows)
+        else:
+            best_spectral = min(r["error_total"] for r in rows)
+    assert best_spectral < 0.1 * spatial
 
 
 def test_fourier_resample_is_exact_for_band_limited_data():
