@@ -130,22 +130,6 @@ def initial_state(grid, amplitude: float, seed: int = 0) -> pde.ScalarField:
     return smooth_periodic(grid, (4, 4), amplitude, seed)
 
 
-SPHERE_BLOWUP_AT_100X = pytest.mark.xfail(
-    strict=True,
-    raises=NumericalBlowupError,
-    reason=(
-        "genuine limitation: N is explicit in etd1/etdrk2/etdrk4/sbdf2, and on the sphere "
-        "(Table I, κ=1/12: Γ1=0.0625, Γ2=0.0052) the pattern saturates on the large branch "
-        "max|u|≈13.5≈R (small-dt reference), where the stiffness of the explicit terms "
-        "2Γ1uΔu, Γ2u²Δu, 3cu² far exceeds 1/dt at dt=100x the explicit limit (10.76). "
-        "Measured (96x48, smooth start max|u|=0.5): non-finite after 15 (etd1), 10 "
-        "(etdrk2), 6 (etdrk4), 10 (sbdf2) of 50 steps; 'stabilized' stays bounded "
-        "(max|u|=13.6). At 25x the limit etd1/etdrk2/etdrk4 stay bounded (max|u| "
-        "20.5/11.2/12.3), sbdf2 still blows up (step 25)"
-    ),
-)
-
-
 def test_explicit_limits_of_the_stiff_scenes():
     """The estimate 2/max|λ| uses the grid's Laplacian eigenvalues (brief's formulas)."""
     for scene, expected in (("sphere", 0.1076), ("plane", 0.1050)):
@@ -155,17 +139,10 @@ def test_explicit_limits_of_the_stiff_scenes():
         assert explicit_limit(coefficients, grid) == pytest.approx(expected, rel=1e-3)
 
 
-@pytest.mark.parametrize(
-    ("scene", "solver"),
-    [
-        pytest.param("sphere", name, marks=SPHERE_BLOWUP_AT_100X)
-        if name != "stabilized"
-        else ("sphere", name)
-        for name in STIFF
-    ]
-    + [("plane", name) for name in STIFF],
-)
+@pytest.mark.parametrize(("scene", "solver"), [(s, n) for s in ("sphere", "plane") for n in STIFF])
 def test_dt_100x_the_explicit_limit_stays_bounded(scene, solver):
+    """On the sphere (Table I, κ = 1/12) the pattern saturates at max|u| ≈ 13.5 ≈ R, where
+    N is stiff (σ0 ≈ 5, σ1 ≈ 0.4): bounded through the automatic stabilising shift."""
     model, grid, coefficients = stiff_scene(scene)
     dt = 100 * explicit_limit(coefficients, grid)
     # |u| > 2R would put the film through the far side of the sphere (and there the Γ2
@@ -178,6 +155,65 @@ def test_dt_100x_the_explicit_limit_stays_bounded(scene, solver):
     assert np.all(np.isfinite(result.data))
     assert max(amplitudes) < bound, (amplitudes, bound)
     assert amplitudes[-1] > 0.5, amplitudes  # a pattern grew (no spurious decay)
+    if scene == "sphere":  # etdrk4 at dt = 0.5 saturates at max|u| = 13.6 (t = 2000)
+        assert amplitudes[-1] == pytest.approx(13.6, rel=0.1), amplitudes
+
+
+def test_stabilization_shifts_the_split_only_where_n_is_stiff():
+    """At 100x the explicit limit the shift S = s0 − s1Δ switches on; at a small dt it
+    stays zero and the run is the unshifted scheme, bit for bit."""
+    model, grid, coefficients = stiff_scene("sphere")
+    limit = explicit_limit(coefficients, grid)
+    state = initial_state(grid, 0.5)
+    _, info = model.solve(
+        state.copy(), 20 * limit * 100, dt=100 * limit, solver="etdrk4", tracker=None, ret_info=True
+    )
+    s0, s1 = info["solver"]["stabilization"]
+    assert s0 > 1 and s1 > 0.1, (s0, s1)
+    results = {}
+    for mode in ("auto", "off"):
+        results[mode], info = model.solve(
+            state.copy(),
+            20 * limit,
+            dt=limit,
+            solver="etdrk4",
+            tracker=None,
+            ret_info=True,
+            stabilization=mode,
+        )
+        assert info["solver"]["stabilization"] == [0.0, 0.0]
+    np.testing.assert_array_equal(results["auto"].data, results["off"].data)
+
+
+@pytest.mark.parametrize("solver", ["etdrk4", "sbdf2"])
+def test_without_stabilization_explicit_n_blows_up_at_100x(solver):
+    """Why the shift exists: with N fully explicit the stiff saturated pattern explodes."""
+    model, grid, coefficients = stiff_scene("sphere")
+    dt = 100 * explicit_limit(coefficients, grid)
+    with pytest.raises(NumericalBlowupError):
+        run(model, initial_state(grid, 0.5), 50 * dt, dt, solver, stabilization="off")
+
+
+def test_fixed_stabilization_and_bad_values():
+    model, grid, coefficients = stiff_scene("sphere")
+    dt = 100 * explicit_limit(coefficients, grid)
+    result, info = model.solve(
+        initial_state(grid, 0.5),
+        50 * dt,
+        dt=dt,
+        solver="etd1",
+        tracker=None,
+        ret_info=True,
+        stabilization=(8.0, 1.0),
+    )
+    assert info["solver"]["stabilization"] == [8.0, 1.0]
+    # over-stabilised: bounded, but the growth slows (the price of a large S at large dt)
+    assert 0.5 < np.abs(result.data).max() < 2 * SPHERE_RADIUS
+    for bad in ("sometimes", (-1.0, 0.0), ("a", 1), (1.0,)):
+        with pytest.raises(ValueError, match="stabilization"):
+            model.solve(
+                initial_state(grid, 0.5), dt, dt=dt, solver="etd1", tracker=None, stabilization=bad
+            )
 
 
 def noise(grid, std: float) -> pde.ScalarField:
@@ -357,19 +393,19 @@ LARGE_SCENES = {
         SphereWrinklingPDE(**table1(0.0, 1.0)),
     ),
 }
-RELAX, BLOWUP = "relaxes", "blow-up error"
+RELAX, BOUNDED = "relaxes", "bounded"
 LARGE_SOLVERS = ("etd1", "etdrk2", "etdrk2-adaptive", "etdrk4", "sbdf2", "stabilized")
-# measured at dt = 0.5 (≈ 5x the explicit limit), t = 100, seed 7: the explicit nonlinear
-# terms (3c u² ~ 3·0.009·(4·std)²) make every fixed-dt scheme with explicit N blow up
-# within a few steps, except on the plane at std 5; adaptive etdrk2 and stabilized relax
-ONLY_ADAPTIVE_AND_STABILIZED = {
-    name: RELAX if name in ("etdrk2-adaptive", "stabilized") else BLOWUP for name in LARGE_SOLVERS
-}
+# measured at dt = 0.5 (≈ 5x the explicit limit), t = 100, seed 7. Without the stabilising
+# shift the explicit nonlinear terms (3c u² ~ 3·0.009·(4·std)²) made every fixed-dt scheme
+# with explicit N blow up within a few steps (except on the plane at std 5). With it all
+# relax, except etdrk4 on the sphere at std 20: bounded (max|u| 19.6 < 2R) but drifting
+# (E rises from 5.5e3 to 1.3e5 over t = 10..100; an etdrk4 run at dt = 0.02 relaxes to
+# E = 2.9e3, max|u| 14.8, as sbdf2 does at dt = 0.5: E = 2.9e3, max|u| 14.6)
 LARGE_OUTCOMES = {
-    ("sphere", 5.0): ONLY_ADAPTIVE_AND_STABILIZED,
-    ("sphere", 20.0): ONLY_ADAPTIVE_AND_STABILIZED,
+    ("sphere", 5.0): dict.fromkeys(LARGE_SOLVERS, RELAX),
+    ("sphere", 20.0): {**dict.fromkeys(LARGE_SOLVERS, RELAX), "etdrk4": BOUNDED},
     ("plane", 5.0): dict.fromkeys(LARGE_SOLVERS, RELAX),
-    ("plane", 20.0): ONLY_ADAPTIVE_AND_STABILIZED,
+    ("plane", 20.0): dict.fromkeys(LARGE_SOLVERS, RELAX),
 }
 
 
@@ -381,21 +417,13 @@ def test_large_random_initial_amplitude(scene, std):
     for name in LARGE_OUTCOMES[scene, std]:
         solver, _, variant = name.partition("-")
         options = {"adaptive": True} if variant else {}
-        try:
-            result, saved = run(model, state, 100.0, 0.5, solver, 10.0, **options)
-        except NumericalBlowupError as error:
-            observed[name] = BLOWUP
-            message = str(error)
-            assert all(needle in message for needle in BLOWUP_NEEDLES), message
-            assert f"step {error.step}" in message and error.dt == 0.5, message
-            assert 0 <= error.t < 100 and error.step > 0
-            assert error.last_state is not None and np.all(np.isfinite(error.last_state))
-            continue
-        observed[name] = RELAX
+        result, saved = run(model, state, 100.0, 0.5, solver, 10.0, **options)
         energy = energies(model, saved)
         assert np.all(np.isfinite(result.data)), name
         assert np.abs(result.data).max() < np.abs(state.data).max(), name
-        assert energy[-1] < 1e-2 * energy[0], (name, energy)
+        if scene == "sphere":
+            assert np.abs(result.data).max() < 2 * 12.0, name
+        observed[name] = RELAX if energy[-1] < 1e-2 * energy[0] else BOUNDED
         if solver == "stabilized":
             assert non_increasing(energy), (name, np.diff(energy))
     assert observed == LARGE_OUTCOMES[scene, std]

@@ -57,6 +57,17 @@ class WrinklingPDE(PDEBase):
     def energy(self, state: pde.ScalarField) -> float:
         """The energy whose gradient flow the model is."""
 
+    def nonlinear_stiffness(
+        self, state_array: Array, grid, laplace_u: Array | None = None, du: Array | None = None
+    ) -> tuple[float, float]:
+        """How stiff N is at u: (σ0, σ1) = (max(0, −min C), max(0, max D)).
+
+        For the linearisation N'(u)v = D(u)Δv + B(u)·∇v + C(u)v (D: the coefficient of the
+        principal part relative to Δ), the solvers shift their split by S = s0 − s1Δ with
+        s0 = σ0, s1 = σ1 where these exceed 1/dt (:mod:`sandbox.solvers.base`). A model
+        that does not override this is never shifted."""
+        return 0.0, 0.0
+
     def nonlinear_uses_laplace(self) -> bool:
         """Whether :meth:`nonlinear_rate` uses Δu (callers may then pass it in)."""
         return False

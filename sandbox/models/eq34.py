@@ -271,6 +271,60 @@ class SurfaceWrinklingPDE(WrinklingPDE):
             out += operators.divergence_form_sum(u, fluxes, du=du)
         return out
 
+    def nonlinear_stiffness(
+        self, state_array: Array, grid, laplace_u: Array | None = None, du: Array | None = None
+    ) -> tuple[float, float]:
+        """(max(0, −min C), max(0, max D)) of N'(u)v = D·(principal part) + B·∇v + Cv.
+
+        With the fluxes of :meth:`nonlinear_rate`, Σ_T ∇·(w_T(u) T∇u), the principal part
+        of N' is Σ_T w_T T^{αβ}∂_α∂_β v; D is its largest eigenvalue relative to the metric
+        (per point: the eigenvalues of the mixed tensor Σ_T w_T T^α_β). The zeroth-order
+        coefficient is C = N'(u)·1: the derivative of the polynomial, −½(1−ν)c^{αβ}∇_αu∇_βu
+        − ½νR(∇u)², and Σ_T ∇·(w_T'(u) T∇u)."""
+        operators = grid.operators
+        fields = self._fields(grid)
+        u = np.asarray(state_array, dtype=float)
+        nu = self.nu
+        if self.material is not None:
+            zeroth = -(fields["a"] - self.linear_coefficients[2]) - u * (
+                2 * fields["b"] + 3 * fields["c"] * u
+            )
+            weights = {"metric": fields["gamma0"] - self.linear_coefficients[0]}
+        else:
+            zeroth = -u * (2 * self._parameters["b"] + 3 * self._parameters["c"] * u)
+            weights = {}
+        derivatives: dict[str, Array] = {}  # w_T'(u)
+        terms = self.curvature_terms
+        if du is None and (terms or weights):
+            du = operators.covariant_gradient(u)
+        if "curvature_tensor" in terms:
+            zeroth = zeroth - 0.5 * (1 - nu) * operators.quadratic_form(u, "third_form", du=du)
+            weights["curvature"] = (nu - 1) * u
+            weights["third_form"] = 0.5 * (1 - nu) * u * u
+            derivatives["curvature"] = np.full(u.shape, nu - 1.0)
+            derivatives["third_form"] = (1 - nu) * u
+        if "mean_curvature" in terms:
+            H, R = fields["H"], fields["R"]
+            zeroth = zeroth - 0.5 * nu * R * operators.gradient_squared(u, du=du)
+            metric_weight = nu * u * (0.5 * R * u - 2 * H)
+            weights["metric"] = weights.get("metric", 0.0) + metric_weight
+            derivatives["metric"] = nu * (R * u - 2 * H)
+        if derivatives:
+            zeroth = zeroth + operators.divergence_form_sum(u, derivatives, du=du)
+        principal = self._largest_relative_eigenvalue(grid, weights) if weights else 0.0
+        return max(0.0, -float(np.min(zeroth))), max(0.0, principal)
+
+    def _largest_relative_eigenvalue(self, grid, weights: dict[str, Array]) -> float:
+        """max over the grid of the largest eigenvalue of Σ_T w_T T^α_β (mixed tensors)."""
+        mixed = np.zeros((2, 2, *grid.shape))
+        lower = self.geometry.metric(*grid.coordinate_arrays) * np.ones((2, 2, *grid.shape))
+        for name, weight in weights.items():
+            tensor = grid.operators.tensor(name)
+            mixed += np.einsum("ag...,gb...->ab...", tensor, lower) * weight
+        half_trace = 0.5 * (mixed[0, 0] + mixed[1, 1])
+        det = mixed[0, 0] * mixed[1, 1] - mixed[0, 1] * mixed[1, 0]
+        return float(np.max(half_trace + np.sqrt(np.maximum(half_trace**2 - det, 0.0))))
+
     # --- the energy ---------------------------------------------------------------------------
     def energy(self, state: pde.ScalarField) -> float:
         """Ē of Eq. (33b) as a surface integral with the grid's cell volumes.

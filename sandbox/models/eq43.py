@@ -170,6 +170,30 @@ class SphereWrinklingPDE(WrinklingPDE):
                 out += self.Gamma2 * u * (grad2 + u * laplace_u)
         return out
 
+    def nonlinear_stiffness(
+        self, state_array: Array, grid, laplace_u: Array | None = None, du: Array | None = None
+    ) -> tuple[float, float]:
+        """(max(0, −min C), max(0, max D)) of N'(u)v = DΔv + B·∇v + Cv, here
+
+        C = −2bu − 3cu² + 2Γ1Δu + Γ2[(∇u)² + 2uΔu],   D = 2Γ1u + Γ2u².
+        """
+        u = np.asarray(state_array)
+        zeroth = np.zeros(u.shape)
+        if self.b != 0:
+            zeroth -= 2 * self.b * u
+        if self.c != 0:
+            zeroth -= 3 * self.c * u * u
+        principal = 0.0
+        if self.Gamma1 != 0 or self.Gamma2 != 0:
+            operators = grid.operators
+            if laplace_u is None:
+                laplace_u = operators.laplace(u)
+            zeroth += 2 * self.Gamma1 * laplace_u
+            if self.Gamma2 != 0:
+                zeroth += self.Gamma2 * (operators.gradient_squared(u, du=du) + 2 * u * laplace_u)
+            principal = float(np.max(u * (2 * self.Gamma1 + self.Gamma2 * u)))
+        return max(0.0, -float(np.min(zeroth))), max(0.0, principal)
+
     # --- the energy ----------------------------------------------------------------------------
     def energy(self, state: pde.ScalarField) -> float:
         """E of Eq. (37): the surface integral with the grid's cell volumes.

@@ -10,6 +10,25 @@ Adaptive schemes return an error estimate with each step; the step size is then 
 from a geometric ladder dt0·2^(k/4), so the functions of hL that a scheme precomputes
 per step size are reused instead of recomputed after every change.
 
+Stiff nonlinearity (``stabilization="auto"``, the default): N is explicit in every scheme
+here, and where the pattern is large its linearisation N'(u)v = D(u)Δv + … + C(u)v can be
+far stiffer than 1/dt (on a sphere of R = 12h at |u| ≈ R: D ≈ 0.4, C ≈ −5). The split is
+then shifted by a stabilising operator S = s0 − s1Δ (s0, s1 ≥ 0),
+
+    ∂t u = (L − S) u + (N(u) + S u),
+
+exact in continuous time, so every scheme stays consistent and of its order, while the
+explicit part loses the stiffness that S absorbs (stabilised ETD and IMEX schemes, e.g.
+Du, Ju, Li & Qiao, SIAM Review 63, 2021). The model measures σ0 = max(0, −min C) and
+σ1 = max(0, max D) on the state
+(:meth:`~sandbox.models.base.WrinklingPDE.nonlinear_stiffness`) at the first stage of
+each step; s0 = σ0 is switched on once dt·σ0 > 4 and s1 = σ1 once dt·σ1·ρ(Δ) > 4 (ρ: the
+largest |eigenvalue| of the discrete Δ; :data:`STIFF_STEP`), rounded up to the ladder
+2^(k/2). A step whose start needs a larger S is repeated with it; S is lowered once 4×
+larger than needed, so the per-dt functions of hL are recomputed only a few times. Below
+the threshold S = 0 and the schemes are exactly the unshifted ones; a linear problem
+(N = 0) is never shifted and stays exact at any dt.
+
 A step that produces NaN, inf, or an amplitude above ``max_amplitude`` stops the run
 with :class:`NumericalBlowupError`, which names the time, the step, dt and a remedy; the
 state passed to the stepper keeps the last finite values.
@@ -17,6 +36,7 @@ state passed to the stepper keeps the last finite values.
 
 from __future__ import annotations
 
+import contextlib
 import math
 from typing import ClassVar
 
@@ -26,6 +46,12 @@ from pde.solvers.base import SolverBase
 from .linear import LaplacianBasis, Polynomial, laplacian_basis
 
 Array = np.ndarray
+
+STIFF_STEP = 4.0
+"""dt·σ above which the stabilising shift switches on. The shift costs accuracy where it
+is not needed (planar SH, σ0 ≈ 2: etdrk4 at dt = 1 has error 6.8e-4 unshifted, 1.2e-2
+shifted), and explicit N is still stable at dt·σ0 ≈ 4 there; the blow-ups it prevents
+start at dt·σ ≈ 5–70 (tests/test_solver_stability.py)."""
 
 
 class NumericalBlowupError(RuntimeError):
@@ -53,6 +79,8 @@ class StiffSolver(SolverBase):
         rtol, atol: tolerances of the error estimate (RMS over the surface).
         dt_min, dt_max: bounds of the adaptive step.
         max_amplitude: max |u| beyond which the run counts as blown up.
+        stabilization: "auto" (shift the split by S = s0 − s1Δ where N is stiff at the
+            step size, see the module docstring), "off", or a fixed pair (s0, s1) ≥ 0.
     """
 
     name: ClassVar[str] = ""
@@ -60,6 +88,8 @@ class StiffSolver(SolverBase):
     needs_diagonal: ClassVar[bool] = False
     """True for schemes that need functions of hL (exponential integrators)."""
     supports_adaptive: ClassVar[bool] = False
+    splits_stiffness: ClassVar[bool] = True
+    """Whether ``stabilization`` applies (schemes with their own safeguard opt out)."""
 
     def __init__(
         self,
@@ -72,6 +102,7 @@ class StiffSolver(SolverBase):
         dt_min: float = 1e-10,
         dt_max: float = math.inf,
         max_amplitude: float = 1e6,
+        stabilization: str | tuple[float, float] | None = "auto",
     ):
         super().__init__(pde, backend=backend)
         from sandbox.models.base import WrinklingPDE
@@ -93,14 +124,20 @@ class StiffSolver(SolverBase):
         self.rtol, self.atol = float(rtol), float(atol)
         self.dt_min, self.dt_max = float(dt_min), float(dt_max)
         self.max_amplitude = float(max_amplitude)
-        self._cache: dict[float, dict[str, Array]] = {}
+        self.auto_shift, self.fixed_shift = _parse_stabilization(self.name, stabilization)
+        if not self.splits_stiffness:
+            self.auto_shift, self.fixed_shift = False, (0.0, 0.0)
+        self._cache: dict[tuple[float, tuple[float, float]], dict[str, Array]] = {}
 
     # --- what a scheme provides ---------------------------------------------------------------
     def prepare(self, grid, basis: LaplacianBasis) -> None:
         """Called once per stepper with the grid and its basis (precompute here)."""
         self.grid, self.basis = grid, basis
         gamma0, gamma2, a = self.pde.linear_coefficients
-        self.linear: Polynomial = (-a, gamma0, -gamma2)
+        self.unshifted: Polynomial = (-a, gamma0, -gamma2)
+        self._set_shift(self.fixed_shift)
+        self._measure_stiffness = False
+        self._stiffness = (0.0, 0.0)
         if self.needs_diagonal and not basis.diagonal:
             msg = (
                 f"solver {self.name!r} needs a basis in which Δ is diagonal (spectral grids); "
@@ -116,12 +153,46 @@ class StiffSolver(SolverBase):
     def reset(self) -> None:
         """Forget history (multistep schemes): the next step starts afresh."""
 
+    # --- the stabilising shift S = s0 − s1Δ ------------------------------------------------------
+    def _set_shift(self, shift: tuple[float, float]) -> None:
+        """Split L − S and N + S: ``self.linear`` is what the schemes treat exactly."""
+        s0, s1 = self.shift = (float(shift[0]), float(shift[1]))
+        p0, p1, p2 = self.unshifted
+        self.linear = (p0 - s0, p1 + s1, p2)
+        self.info["stabilization"] = list(self.shift)
+
+    def _update_shift(self, dt: float) -> bool:
+        """Follow the stiffness measured at the step's start (auto mode): raise S at once
+        (True: the step is then repeated with the new S), lower it once it is 4× larger
+        than needed (hysteresis, so the per-dt functions are rarely recomputed)."""
+        if not self.auto_shift:
+            return False
+        sigma0, sigma1 = self._stiffness
+        wanted = (
+            _ladder(sigma0) if dt * sigma0 > STIFF_STEP else 0.0,
+            _ladder(sigma1) if dt * sigma1 * self.basis.spectral_radius > STIFF_STEP else 0.0,
+        )
+        raised = any(w > s for w, s in zip(wanted, self.shift, strict=True))
+        lowered = any(4 * w < s for w, s in zip(wanted, self.shift, strict=True))
+        if not (raised or lowered):
+            return False
+        self._set_shift(
+            tuple(
+                w if (w > s or 4 * w < s) else s for w, s in zip(wanted, self.shift, strict=True)
+            )
+        )
+        self.reset()  # multistep history holds N + S of the old shift
+        key = "stabilization_raised" if raised else "stabilization_lowered"
+        self.info[key] = self.info.get(key, 0) + 1
+        return raised
+
     # --- shared pieces -------------------------------------------------------------------------
     def nonlinear(self, coefficients: Array) -> Array:
-        """N in basis coordinates: forward(N(backward(c))).
+        """N + S in basis coordinates: forward(N(backward(c))) + S c.
 
         In a diagonal basis Δu is backward(μ c) and ∂_α u comes from c where the basis
-        offers it, which saves forward transforms."""
+        offers it, which saves forward transforms. At the first stage of a step (auto
+        stabilisation) the model also measures its stiffness on the same u, Δu, ∂u."""
         u = self.basis.backward(coefficients)
         amplitude = float(np.max(np.abs(u)))
         if not amplitude <= self.max_amplitude:  # also catches NaN
@@ -134,15 +205,22 @@ class StiffSolver(SolverBase):
             if self.basis.covariant_gradient is not None and self.pde.nonlinear_uses_gradient():
                 du = self.basis.covariant_gradient(coefficients)
         rate = self.pde.nonlinear_rate(u, self.grid, laplace_u=laplace_u, du=du)
-        return self.basis.forward(rate)
+        if self._measure_stiffness:
+            self._measure_stiffness = False
+            self._stiffness = self.pde.nonlinear_stiffness(u, self.grid, laplace_u, du)
+        result = self.basis.forward(rate)
+        if self.shift != (0.0, 0.0):
+            result = result + self.basis.apply((self.shift[0], -self.shift[1], 0.0), coefficients)
+        return result
 
     def functions(self, dt: float) -> dict[str, Array]:
-        """Per-dt precomputed arrays (cached for ladder step sizes)."""
-        if dt not in self._cache:
+        """Per-dt precomputed arrays (cached for ladder step sizes and shifts)."""
+        key = (dt, self.shift)
+        if key not in self._cache:
             if len(self._cache) >= 16:
                 self._cache.pop(next(iter(self._cache)))
-            self._cache[dt] = self.precompute(dt)
-        return self._cache[dt]
+            self._cache[key] = self.precompute(dt)
+        return self._cache[key]
 
     def precompute(self, dt: float) -> dict[str, Array]:
         """Arrays a scheme needs for step size dt (override where useful)."""
@@ -183,6 +261,11 @@ class StiffSolver(SolverBase):
             }
         )
         self.reset()
+        if self.auto_shift:  # S for the first step, from u(0)
+            self._measure_stiffness = True
+            with contextlib.suppress(StepFailureError):  # out of bounds: the first step says so
+                self.nonlinear(self.basis.forward(state.data))
+            self._update_shift(self.dt_initial)
 
         def stepper(state_, t_start: float, t_end: float) -> float:
             if self._t_last is None or not math.isclose(self._t_last, t_start, abs_tol=1e-12):
@@ -219,7 +302,10 @@ class StiffSolver(SolverBase):
         previous, t_previous = coefficients, t  # in bounds when the next step fails
         for _ in range(max(1, math.ceil((t_end - t) / dt - 1e-9))):
             try:
+                self._measure_stiffness = self.auto_shift
                 new, _ = self.step(coefficients, dt)
+                if self._update_shift(dt):  # N was stiffer at this state than S allowed for
+                    new, _ = self.step(coefficients, dt)
             except StepFailureError as failure:  # a stage (maybe this state) is out of bounds
                 self._blowup(str(failure), t, dt, previous, kept_t=t_previous)
             previous, t_previous = coefficients, t
@@ -235,7 +321,10 @@ class StiffSolver(SolverBase):
         while t < t_end - 1e-12 * max(1.0, abs(t_end)):
             step_size = min(dt, t_end - t)
             try:
+                self._measure_stiffness = self.auto_shift
                 new, error = self.step(coefficients, step_size)
+                if self._update_shift(step_size):  # N was stiffer than S allowed for
+                    new, error = self.step(coefficients, step_size)
                 ratio = self._error_norm(error, new)
             except StepFailureError as failure:  # a stage left the bounds: retry smaller
                 if step_size <= self.dt_min:
@@ -297,6 +386,34 @@ class StiffSolver(SolverBase):
         raise NumericalBlowupError(
             msg, t=t, step=step, dt=dt, last_state=self.basis.backward(finite)
         )
+
+
+def _ladder(value: float) -> float:
+    """The smallest 2^(k/2) ≥ value (0 for value ≤ 0)."""
+    if value <= 0:
+        return 0.0
+    return 2.0 ** (math.ceil(2 * math.log2(value) - 1e-12) / 2)
+
+
+def _parse_stabilization(
+    solver: str, value: str | tuple[float, float] | None
+) -> tuple[bool, tuple[float, float]]:
+    """(auto, fixed shift) from the ``stabilization`` argument, or a ValueError naming it."""
+    if value is None or value == "off":
+        return False, (0.0, 0.0)
+    if value == "auto":
+        return True, (0.0, 0.0)
+    try:
+        s0, s1 = (float(v) for v in value)  # type: ignore[union-attr]
+    except (TypeError, ValueError):
+        s0 = s1 = math.nan
+    if not (math.isfinite(s0) and math.isfinite(s1) and s0 >= 0 and s1 >= 0):
+        msg = (
+            f"solver {solver!r}: stabilization={value!r} is not valid; use 'auto', 'off' or "
+            "a pair [s0, s1] of non-negative numbers (S = s0 − s1Δ)"
+        )
+        raise ValueError(msg)
+    return False, (s0, s1)
 
 
 def _registered() -> list[type[StiffSolver]]:

@@ -37,6 +37,11 @@ class LaplacianBasis(ABC):
         self.forward = forward
         self.backward = backward
 
+    @property
+    @abstractmethod
+    def spectral_radius(self) -> float:
+        """The largest |eigenvalue| of Δ (or a bound on it)."""
+
     @abstractmethod
     def apply(self, polynomial: Polynomial, coefficients: Array) -> Array:
         """p(Δ) c."""
@@ -56,6 +61,11 @@ class DiagonalLaplacian(LaplacianBasis):
         self.eigenvalues = np.asarray(eigenvalues, dtype=float)
         self.covariant_gradient = covariant_gradient
         """coefficients → ∂_α u, where the basis offers it (else None)."""
+
+    @property
+    def spectral_radius(self) -> float:
+        """max |μ|."""
+        return float(np.max(np.abs(self.eigenvalues)))
 
     def values(self, polynomial: Polynomial) -> Array:
         """p(μ) per coefficient."""
@@ -77,6 +87,13 @@ class SparseLaplacian(LaplacianBasis):
         super().__init__(lambda u: np.ravel(u).astype(float), lambda c: np.reshape(c, shape))
         self.matrix = matrix.tocsr()
         self._factorisations: dict[Polynomial, object] = {}
+
+    @property
+    def spectral_radius(self) -> float:
+        """Gershgorin's bound max_i Σ_j |Δ_ij| on the largest |eigenvalue| of Δ."""
+        if not hasattr(self, "_spectral_radius"):
+            self._spectral_radius = float(abs(self.matrix).sum(axis=1).max())
+        return self._spectral_radius
 
     def apply(self, polynomial: Polynomial, coefficients: Array) -> Array:
         p0, p1, p2 = polynomial

@@ -35,6 +35,7 @@ class StabilizedSolver(StiffSolver):
 
     name: ClassVar[str] = "stabilized"
     order: ClassVar[int] = 1
+    splits_stiffness: ClassVar[bool] = False  # its own shift s keeps the energy in check
 
     def prepare(self, grid, basis) -> None:
         super().prepare(grid, basis)
@@ -43,7 +44,7 @@ class StabilizedSolver(StiffSolver):
         self.explicit = (max(-a, 0.0), gamma0 if gamma0 < 0 else 0.0, 0.0)
 
     def reset(self) -> None:
-        self.stabilization = 0.0
+        self.energy_shift = 0.0
         self._energy: float | None = None
 
     def _energy_of(self, coefficients: Array) -> float:
@@ -56,7 +57,7 @@ class StabilizedSolver(StiffSolver):
         explicit = self.basis.apply(self.explicit, coefficients)
         p0, p1, p2 = self.implicit
         for _ in range(MAX_RETRIES):
-            s = self.stabilization
+            s = self.energy_shift
             rhs = (1 / dt + s) * coefficients + explicit + n_u
             new = self.basis.solve((1 / dt + s + p0, p1, p2), rhs)
             if not np.all(np.isfinite(new)):
@@ -66,11 +67,11 @@ class StabilizedSolver(StiffSolver):
                 raise StepFailureError(f"the energy is no longer finite ({energy})")
             if energy <= self._energy + 1e-12 * max(1.0, abs(self._energy)):
                 self._energy = energy
-                self.stabilization *= 0.95
+                self.energy_shift *= 0.95
                 return new, None
             change = np.linalg.norm(new - coefficients)
             lipschitz = np.linalg.norm(self.nonlinear(new) - n_u) / change if change else 0.0
-            self.stabilization = max(4 * s, float(lipschitz), 1e-8)
+            self.energy_shift = max(4 * s, float(lipschitz), 1e-8)
             self.info["stabilization_raised"] = self.info.get("stabilization_raised", 0) + 1
-        msg = f"no stabilisation up to s={self.stabilization:.3g} keeps the energy from rising"
+        msg = f"no stabilisation up to s={self.energy_shift:.3g} keeps the energy from rising"
         raise StepFailureError(msg)
