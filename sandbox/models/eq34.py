@@ -317,13 +317,20 @@ class SurfaceWrinklingPDE(WrinklingPDE):
     def _largest_relative_eigenvalue(self, grid, weights: dict[str, Array]) -> float:
         """max over the grid of the largest eigenvalue of Σ_T w_T T^α_β (mixed tensors)."""
         mixed = np.zeros((2, 2, *grid.shape))
-        lower = self.geometry.metric(*grid.coordinate_arrays) * np.ones((2, 2, *grid.shape))
         for name, weight in weights.items():
-            tensor = grid.operators.tensor(name)
-            mixed += np.einsum("ag...,gb...->ab...", tensor, lower) * weight
+            mixed += self._mixed_tensor(grid, name) * weight
         half_trace = 0.5 * (mixed[0, 0] + mixed[1, 1])
         det = mixed[0, 0] * mixed[1, 1] - mixed[0, 1] * mixed[1, 0]
         return float(np.max(half_trace + np.sqrt(np.maximum(half_trace**2 - det, 0.0))))
+
+    def _mixed_tensor(self, grid, name: str) -> Array:
+        """T^α_β = T^{αγ} a_{γβ} at the cell centres (cached with the grid's fields)."""
+        fields = self._fields(grid)
+        key = f"mixed_{name}"
+        if key not in fields:
+            lower = self.geometry.metric(*grid.coordinate_arrays) * np.ones((2, 2, *grid.shape))
+            fields[key] = np.einsum("ag...,gb...->ab...", grid.operators.tensor(name), lower)
+        return fields[key]
 
     # --- the energy ---------------------------------------------------------------------------
     def energy(self, state: pde.ScalarField) -> float:

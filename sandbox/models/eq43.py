@@ -26,6 +26,7 @@ N(u) = −b u² − c u³ + Γ1[…] + Γ2[…] evaluated on the grid.
 
 from __future__ import annotations
 
+import numba as nb
 import numpy as np
 import pde
 
@@ -47,6 +48,19 @@ _TERMS = (
     ("Gamma1", "Gamma1", +1, "(gradient_squared(u) + 2 * u * laplace(u))"),
     ("Gamma2", "Gamma2", +1, "(u * gradient_squared(u) + u**2 * laplace(u))"),
 )
+
+
+@nb.njit(cache=True, fastmath=True)
+def _stiffness_bounds(u, laplace_u, grad2, b, c, gamma1, gamma2):  # pragma: no cover
+    """(min C, max D) of :meth:`SphereWrinklingPDE.nonlinear_stiffness` in one pass
+    (branch-free, so that it vectorises; the arrays are finite: the solvers check u)."""
+    min_c, max_d = 1e300, -1e300
+    for k in range(u.size):
+        x, lap = u[k], laplace_u[k]
+        zeroth = -x * (2 * b + 3 * c * x) + 2 * gamma1 * lap + gamma2 * (grad2[k] + 2 * x * lap)
+        min_c = min(min_c, zeroth)
+        max_d = max(max_d, x * (2 * gamma1 + gamma2 * x))
+    return min_c, max_d
 
 
 class SphereWrinklingPDE(WrinklingPDE):
@@ -175,24 +189,28 @@ class SphereWrinklingPDE(WrinklingPDE):
     ) -> tuple[float, float]:
         """(max(0, −min C), max(0, max D)) of N'(u)v = DΔv + B·∇v + Cv, here
 
-        C = −2bu − 3cu² + 2Γ1Δu + Γ2[(∇u)² + 2uΔu],   D = 2Γ1u + Γ2u².
+        C = −2bu − 3cu² + 2Γ1Δu + Γ2[(∇u)² + 2uΔu],   D = 2Γ1u + Γ2u²
+
+        (one fused pass over the grid: the solvers call this at every step).
         """
-        u = np.asarray(state_array)
-        zeroth = np.zeros(u.shape)
-        if self.b != 0:
-            zeroth -= 2 * self.b * u
-        if self.c != 0:
-            zeroth -= 3 * self.c * u * u
-        principal = 0.0
+        u = np.ascontiguousarray(state_array, dtype=float)
         if self.Gamma1 != 0 or self.Gamma2 != 0:
             operators = grid.operators
             if laplace_u is None:
                 laplace_u = operators.laplace(u)
-            zeroth += 2 * self.Gamma1 * laplace_u
-            if self.Gamma2 != 0:
-                zeroth += self.Gamma2 * (operators.gradient_squared(u, du=du) + 2 * u * laplace_u)
-            principal = float(np.max(u * (2 * self.Gamma1 + self.Gamma2 * u)))
-        return max(0.0, -float(np.min(zeroth))), max(0.0, principal)
+            grad2 = operators.gradient_squared(u, du=du) if self.Gamma2 != 0 else laplace_u
+        else:
+            laplace_u = grad2 = np.zeros_like(u)  # Γ1 = Γ2 = 0: their terms vanish
+        min_c, max_d = _stiffness_bounds(
+            u.ravel(),
+            np.ascontiguousarray(laplace_u, dtype=float).ravel(),
+            np.ascontiguousarray(grad2, dtype=float).ravel(),
+            self.b,
+            self.c,
+            self.Gamma1,
+            self.Gamma2,
+        )
+        return max(0.0, -min_c), max(0.0, max_d)
 
     # --- the energy ----------------------------------------------------------------------------
     def energy(self, state: pde.ScalarField) -> float:

@@ -21,13 +21,14 @@ exact in continuous time, so every scheme stays consistent and of its order, whi
 explicit part loses the stiffness that S absorbs (stabilised ETD and IMEX schemes, e.g.
 Du, Ju, Li & Qiao, SIAM Review 63, 2021). The model measures σ0 = max(0, −min C) and
 σ1 = max(0, max D) on the state
-(:meth:`~sandbox.models.base.WrinklingPDE.nonlinear_stiffness`) at the first stage of
-each step; s0 = σ0 is switched on once dt·σ0 > 4 and s1 = σ1 once dt·σ1·ρ(Δ) > 4 (ρ: the
-largest |eigenvalue| of the discrete Δ; :data:`STIFF_STEP`), rounded up to the ladder
-2^(k/2). A step whose start needs a larger S is repeated with it; S is lowered once 4×
-larger than needed, so the per-dt functions of hL are recomputed only a few times. Below
-the threshold S = 0 and the schemes are exactly the unshifted ones; a linear problem
-(N = 0) is never shifted and stays exact at any dt.
+(:meth:`~sandbox.models.base.WrinklingPDE.nonlinear_stiffness`) at the first stage of a
+step, whenever max|u| has moved by 5 % since the last time and every 20 steps. s0 = σ0
+is switched on once dt·σ0 > 4 and s1 = σ1 once dt·σ1·ρ(Δ) > 4 (ρ: the largest
+|eigenvalue| of the discrete Δ; :data:`STIFF_STEP`), rounded up to the ladder 2^(k/2). A
+step whose start needs a larger S is repeated with it; S is lowered once 4× larger than
+needed, so the per-dt functions of hL are recomputed only a few times. Below the
+threshold S = 0 and the schemes are exactly the unshifted ones; a linear problem (N = 0)
+is never shifted and stays exact at any dt.
 
 A step that produces NaN, inf, or an amplitude above ``max_amplitude`` stops the run
 with :class:`NumericalBlowupError`, which names the time, the step, dt and a remedy; the
@@ -138,6 +139,7 @@ class StiffSolver(SolverBase):
         self._set_shift(self.fixed_shift)
         self._measure_stiffness = False
         self._stiffness = (0.0, 0.0)
+        self._stiffness_measured: tuple[float, int] | None = None  # (max|u|, step)
         if self.needs_diagonal and not basis.diagonal:
             msg = (
                 f"solver {self.name!r} needs a basis in which Δ is diagonal (spectral grids); "
@@ -160,6 +162,19 @@ class StiffSolver(SolverBase):
         p0, p1, p2 = self.unshifted
         self.linear = (p0 - s0, p1 + s1, p2)
         self.info["stabilization"] = list(self.shift)
+
+    def _stiffness_stale(self, amplitude: float) -> bool:
+        """Whether to measure the stiffness again: it follows the amplitude of the pattern,
+        so it is re-measured when max|u| has moved by 5 % since the last measurement, and
+        every 20 steps regardless (measuring costs about one evaluation of N on Eq. 34)."""
+        last = self._stiffness_measured
+        if last is None or self.info["steps"] - last[1] >= 20:
+            stale = True
+        else:
+            stale = not (0.95 * last[0] <= amplitude <= 1.05 * last[0])
+        if stale:
+            self._stiffness_measured = (amplitude, self.info["steps"])
+        return stale
 
     def _update_shift(self, dt: float) -> bool:
         """Follow the stiffness measured at the step's start (auto mode): raise S at once
@@ -207,7 +222,8 @@ class StiffSolver(SolverBase):
         rate = self.pde.nonlinear_rate(u, self.grid, laplace_u=laplace_u, du=du)
         if self._measure_stiffness:
             self._measure_stiffness = False
-            self._stiffness = self.pde.nonlinear_stiffness(u, self.grid, laplace_u, du)
+            if self._stiffness_stale(amplitude):
+                self._stiffness = self.pde.nonlinear_stiffness(u, self.grid, laplace_u, du)
         result = self.basis.forward(rate)
         if self.shift != (0.0, 0.0):
             result = result + self.basis.apply((self.shift[0], -self.shift[1], 0.0), coefficients)
