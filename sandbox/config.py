@@ -64,6 +64,7 @@ SCHEMA: dict[str, dict[str, Any]] = {
         "atol": 1e-8,
         "dt_max": math.inf,
         "max_amplitude": 1e6,
+        "stabilization": "auto",
     },
     "time": {"t_end": None, "save_every": None},
     "trackers": {"progress": True, "steady_state": None, "pattern": True},
@@ -443,6 +444,26 @@ def _check_solver(section: dict[str, Any], problems: list[str]) -> None:
     for key in ("rtol", "atol", "max_amplitude"):
         _number(problems, f"solver.{key}", section[key], positive=True)
     _number(problems, "solver.dt_max", section["dt_max"], positive=True, allow_inf=True)
+    _check_stabilization(section["stabilization"], problems)
+
+
+def _check_stabilization(value: Any, problems: list[str]) -> None:
+    """'auto', 'off', or [s0, s1] with s0, s1 ≥ 0 (the shift S = s0 − s1Δ of the split)."""
+    if value in ("auto", "off"):
+        return
+    valid = (
+        isinstance(value, list | tuple)
+        and len(value) == 2
+        and all(
+            isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v) and v >= 0
+            for v in value
+        )
+    )
+    if not valid:
+        problems.append(
+            f"solver.stabilization: {value!r} is not valid; use auto (shift the split where N "
+            "is stiff at dt), off, or [s0, s1] with s0, s1 >= 0 (S = s0 - s1 Δ)"
+        )
 
 
 def _check_time(section: dict[str, Any], problems: list[str]) -> None:

@@ -183,7 +183,7 @@ def run_scene(
         )
         trackers.append(steady)
     solver = scene["solver"]
-    kwargs = {k: solver[k] for k in ("rtol", "atol", "dt_max", "max_amplitude")}
+    kwargs = {k: solver[k] for k in ("rtol", "atol", "dt_max", "max_amplitude", "stabilization")}
     if solver["adaptive"]:
         kwargs["adaptive"] = True
     try:

@@ -50,6 +50,13 @@ def test_a_good_scene_gets_its_defaults():
     assert scene["solver"]["rtol"] == 1e-4
     assert scene["trackers"]["progress"] is True
     assert yaml.safe_load(scene.to_yaml())["grid"]["shape"] == [128, 64]
+    assert scene["solver"]["stabilization"] == "auto"
+
+
+@pytest.mark.parametrize("value", ["off", [2.0, 0.5], [0, 1]])
+def test_valid_stabilization_values(value):
+    scene = validate(scene_with(solver__stabilization=value), "scene.yaml")
+    assert scene["solver"]["stabilization"] == value
 
 
 @pytest.mark.parametrize(
@@ -74,6 +81,9 @@ def test_unknown_keys_get_a_did_you_mean(changes, needles):
         ({"grid__shape": [128]}, ["grid.shape", "[128]", "two integers"]),
         ({"grid__shape": [128.5, 64]}, ["grid.shape", "two integers"]),
         ({"solver__adaptive": "yes"}, ["solver.adaptive", "'yes'", "true or false"]),
+        ({"solver__stabilization": "maybe"}, ["solver.stabilization", "'maybe'", "auto", "off"]),
+        ({"solver__stabilization": [1.0, -2.0]}, ["solver.stabilization", "s0, s1 >= 0"]),
+        ({"solver__stabilization": [1.0]}, ["solver.stabilization", "[1.0]"]),
         ({"time__t_end": DELETE}, ["time.t_end", "required"]),
     ],
 )
