@@ -2,9 +2,9 @@
 
 - sphere, spectral: real spherical harmonics are eigenfunctions of Δ and Δ², and
   ∇·∇ = Δ, to round-off;
-- sphere, finite volumes: second-order convergence away from the poles and in the
-  area-weighted L2 norm; at the poles the m = 1 harmonics converge at first order
-  only in the max norm (see :func:`test_sphere_fd_laplace_convergence`);
+- sphere, finite volumes: (at least) second-order convergence of Δ in the max norm
+  over the whole grid, the rings next to the poles included, for every m, and in the
+  area-weighted L2 norm (see :func:`test_sphere_fd_laplace_convergence`);
 - torus: manufactured solutions, with Δu and ∇u derived here with sympy from
   Δu = (1/√a) ∂_α(√a a^{αβ} ∂_β u), √a = R2 (R1 + R2 cos θ2);
 - plane: Fourier modes of a periodic box.
@@ -204,26 +204,31 @@ def test_sphere_spectral_gradient_squared():
 
 # --- sphere, finite volumes -----------------------------------------------------------
 FD_SPHERE_N = [16, 32, 64]  # shapes (32, 16), (64, 32), (128, 64)
-FD_SPHERE_CASES = [
-    # (l, m, radius)
-    (1, 0, 1.0),
-    (2, 0, 80.0),
-    (1, 1, 1.0),
-    (2, 1, 80.0),
-    (3, 1, 1.0),
-    (3, 2, 1.0),
+FD_SPHERE_HARMONICS = [
+    # (l, m): m = 1 and m = 3 are the hard cases at the poles (u ∝ sin^m θ2 there)
+    (1, 0),
+    (2, 0),
+    (1, 1),
+    (2, 1),
+    (3, 1),
+    (3, 2),
+    (3, 3),
+    (5, 5),
 ]
 POLE_RINGS = 2
 AWAY_FROM_POLES = 3 * np.pi / 8
 """|θ2 − π/2| ≤ this is the fixed band, away from the poles, of the 'band' error."""
-FIRST_ORDER_M1 = (0.8, 0.9)
-"""Bounds on the m = 1 max-norm orders at the poles, (all pairs, finest pair): first
-order, approached from below (measured 0.89–0.99 on the coarse pair, 0.97–1.00 on the
-fine one), see :func:`test_sphere_fd_laplace_convergence`."""
+SECOND_ORDER_FD_SPHERE = 1.9
+"""Smallest order accepted on the FD sphere, for every norm and every pair of grids."""
 
 
 def sphere_fd_errors(l: int, m: int, radius: float, n: int) -> dict[str, float]:
-    """Relative errors of the FD Laplacian of Re Y_l^m on the (2n, n) sphere grid."""
+    """Relative errors of the FD Laplacian of Re Y_l^m on the (2n, n) sphere grid.
+
+    Against the exact centre values −l(l+1)/R² Y_l^m; 'global' and 'pole' (the
+    ``POLE_RINGS`` rings next to each pole) in the max norm, 'band' in the max norm on
+    |θ2 − π/2| ≤ 3π/8, 'L2' area-weighted.
+    """
     u = harmonic_field(sphere_grid(radius, n, "fd"), l, m, "re")
     exact = -l * (l + 1) / radius**2 * u.data
     difference = apply(u, "laplace").data - exact
@@ -241,19 +246,20 @@ def sphere_fd_errors(l: int, m: int, radius: float, n: int) -> dict[str, float]:
     }
 
 
-@pytest.mark.parametrize("case", FD_SPHERE_CASES, ids=lambda c: f"Y{c[0]}_{c[1]}-R{c[2]:g}")
-def test_sphere_fd_laplace_convergence(case):
-    """Second order, except at the poles for m = 1, which is first order in the max norm.
+@pytest.mark.parametrize("radius", RADII, ids=lambda r: f"R{r:g}")
+@pytest.mark.parametrize("case", FD_SPHERE_HARMONICS, ids=lambda c: f"Y{c[0]}_{c[1]}")
+def test_sphere_fd_laplace_convergence(case, radius):
+    """Second order (or better) in the max norm everywhere, the poles included, for all m.
 
-    For m = 1, u ∝ sin θ2 near a pole, and the θ1 and θ2 parts of Δu are each
-    O(1/θ2) and cancel to O(θ2); their O(h²) relative truncation errors leave an
-    O(h²/θ2) error, i.e. O(h) in the rings next to a pole (this holds against the
-    cell averages of Δu as well as against the centre values). It is confined to
-    the pole caps: the error converges at second order on a fixed band away from
-    the poles and in the area-weighted L2 norm. For m = 0 and m ≥ 2 the poles are
-    second order too.
+    For m = 1, u ∝ sin θ2 near a pole: the θ1 and θ2 parts of Δu are each O(1/θ2) and
+    cancel to O(θ2), so any O(h²) relative error of either part would leave O(h²/θ2), i.e.
+    first order in the rings next to a pole (the compact 5-point scheme measured orders
+    0.97–0.99 there, for m = 1 and m = 3). The point-value scheme of pole grids (fourth
+    order away from the poles, pole blocks fitted to be exact on polynomials across the
+    pole) measures orders 2.6–4.2 on these grids; ``pytest -s`` prints the tables, whose
+    'pole' column is the largest error in the two rings next to each pole.
     """
-    l, m, radius = case
+    l, m = case
     measured = [sphere_fd_errors(l, m, radius, n) for n in FD_SPHERE_N]
     errors = {key: [e[key] for e in measured] for key in measured[0]}
     found = {key: orders(values) for key, values in errors.items()}
@@ -268,18 +274,8 @@ def test_sphere_fd_laplace_convergence(case):
     )
 
     assert all(np.diff(errors["global"]) < 0), "the error must fall with resolution"
-    assert np.all(found["band"] >= SECOND_ORDER)
-    assert np.all(found["L2"] >= SECOND_ORDER)
-    if m == 1:
-        lowest, finest = FIRST_ORDER_M1
-        for key in ("pole", "global"):
-            assert np.all(found[key] >= lowest)
-            assert found[key][-1] >= finest
-        # the global maximum sits in the pole rings
-        assert errors["global"] == errors["pole"]
-    else:
-        assert np.all(found["pole"] >= SECOND_ORDER)
-        assert np.all(found["global"] >= SECOND_ORDER)
+    for key in ("global", "pole", "band", "L2"):
+        assert np.all(found[key] >= SECOND_ORDER_FD_SPHERE), (key, found[key])
 
 
 # --- torus, manufactured solutions ----------------------------------------------------

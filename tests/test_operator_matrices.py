@@ -90,7 +90,8 @@ def test_fd_matrix_is_the_laplacian(fd_operators):
 def test_fd_matrix_structure(fd_operators):
     ops = fd_operators
     matrix = ops.laplace_matrix()
-    assert np.max(np.diff(matrix.indptr)) <= 5  # 5-point stencil
+    # 5-point stencil; on pole grids 9 points in a ring and 7 along θ2 (12 next to a pole)
+    assert np.max(np.diff(matrix.indptr)) <= (12 if ops.point_values else 5)
     volume_weighted = scipy.sparse.diags(ops.cell_volumes().ravel()) @ matrix
     asymmetry = abs(volume_weighted - volume_weighted.T).max()
     assert asymmetry <= ROUND_OFF * abs(volume_weighted).max()

@@ -1,26 +1,83 @@
 """Finite-volume operators in numba, for every orthogonal surface.
 
-Second order in the max norm on the plane and the torus, and on the sphere away from the
-poles and in the area-weighted L2 norm. In the two rings next to a pole, harmonics with
-m = 1 (u ∝ sin θ2 there) converge at first order in the max norm: the θ1 and θ2 parts of
-Δu are each O(1/θ2) and cancel to O(θ2), so their O(h²) relative errors leave O(h²/θ2)
-(measured orders 0.97–0.99; tests/test_operator_accuracy.py). The gradient is second
-order across the poles.
+Cells are the uniform, cell-centred (θ1, θ2) rectangles of the grid. θ1 is always
+periodic; θ2 is periodic on tori and ends on an axis at two poles on sphere-like surfaces
+(``theta2_ends == "poles"``), where the cell across a pole is the cell at θ1 + π in the
+same ring (n_theta1 must be even). Tensors must be diagonal in the coordinate basis (true
+for surfaces of revolution, whose coordinate lines are lines of curvature). Every
+divergence form ∇_β(w T^{αβ} ∂_α u) is a sum of fluxes that cancel pairwise, divided by
+the cell volume V: Σ V × (result) = 0 to round-off (discrete conservation), and for the
+metric diag(V) Δ is symmetric and negative semi-definite (Δ is self-adjoint in the
+volume-weighted product; the constants are its kernel).
 
-Cells are the uniform, cell-centred (θ1, θ2) rectangles of the grid. A cell's volume
-is √a dθ1 dθ2 at its centre on doubly periodic surfaces (the trapezoidal rule, spectrally
-accurate there) and its exact area ∫∫ √a dθ1 dθ2 (Gauss–Legendre in each cell) on
-surfaces with poles. Fluxes cancel pairwise, so Σ volume × Δu = 0 holds to round-off
-(discrete conservation). The divergence form is a flux balance,
+**Doubly periodic surfaces** (plane, torus) use the compact 5-point flux balance
 
-    ∇_β(w T^{αβ} ∂_α u) ≈ (1/A_ij) Σ_faces ± √a T^{αα} w (u_nb − u_ij)/dθ_α × face length,
+    ∇_β(w T^{αβ} ∂_α u) ≈ (1/V) Σ_faces ± √a T^{αα} w (u_nb − u_ij)/dθ_α × face length,
 
-with √a, T evaluated at face centres and w averaged across the face. On sphere-like
-surfaces (``theta2_ends == "poles"``) the faces on the axis have zero length, so no flux
-crosses a pole; gradients that need the neighbour across a pole use the cell at
-θ1 + π in the same ring (n_theta1 must be even). θ1 is always periodic; θ2 is periodic
-on tori. Tensors must be diagonal in the coordinate basis (true for surfaces of
-revolution, whose coordinate lines are lines of curvature).
+with √a and T at face centres, w averaged across the face, and V = √a dθ1 dθ2 at the
+centre (the trapezoidal rule, spectrally accurate there): second order in the max norm.
+
+**Surfaces with poles.** For m = 1 harmonics (u ∝ θ2 near a pole) the θ1 and θ2 parts of
+Δu are each O(1/θ2) and cancel to O(θ2), so an O(h²) *relative* error in either part
+leaves O(h²/θ2): O(h) in the rings next to a pole, decaying only like 1/ring. The compact
+scheme has three such errors (its θ1 second difference, the third-derivative term of its
+θ2 fluxes, cell averages against centre values) and is first order there for m = 1 and
+m = 3 (orders 0.95–0.99). No 5-point stencil does better: a ring-0 row that reaches
+only ring 1 cannot be exact on x² + y² and on both x and x(x² + y²). Pole grids with
+n_theta2 ≥ 8 and n_theta1 ≥ 6 therefore use a point-value scheme, fourth order away from
+the poles:
+
+- θ1: the fourth-order difference (−1, 16, −30, 16, −1)/12 in every ring, as pairwise
+  cancelling fluxes over one cell (weight 4/3) and over two cells (weight −1/12);
+- θ2: the symmetric form −Σ_faces C [(Du)(Dv) + (3/320)(δ³u)(δ³v)] with the four-point
+  face gradient D = (u_{j−1} − 27 u_j + 27 u_{j+1} − u_{j+2})/(24 h) and the third
+  difference δ³ on the same cells (7 points along θ2). The stencils of the faces next to
+  a pole reach the cells across it. The δ³ term is O(h⁴); it lets the pole blocks below
+  be exact to one more degree;
+- pole blocks: the faces on the axis carry no flux, and the kink of the face lengths
+  there breaks the four-point stencils across the pole. On rings 0–2 of each pair of
+  columns (i, i + n_theta1/2) a symmetric 6 × 6 block with zero row sums repairs them,
+  fitted per surface, pole and tensor (least squares, at construction) so that the
+  operator is exact on x, x², x³, x⁴ along the line through the pole. A second,
+  antisymmetric block enters with the difference of the two face coefficients next to
+  the pole, so that weights that differ across it stay consistent (exact for a weight
+  linear across the pole on linear u);
+- volumes: a fourth-order flux carries −h²F''/24, so conservation makes the cap sums
+  Σ V Δu need pole-end corrected volumes (Euler–Maclaurin): the volumes of rings 0–2 are
+  fitted with the metric's blocks (V/V_midpoint = 0.89, 1.009, 0.9995 on the sphere).
+  These point-value volumes are multiplied by area/midpoint = 1 + ε = 1 + O(h²), and
+  every face coefficient by 1 + ε averaged across the face: K stays symmetric with zero
+  row sums, Δ changes by O(h² ∇ε·∇u), not at all where ε is uniform (the sphere), and
+  away from the pole rings the volumes are the exact cell areas, so that Σ V f ≈ ∫ f
+  keeps the even second-order convergence of the cell areas.
+
+Laplacian of Re Y_l^m on the sphere (R = 1 and 80 alike), relative max-norm errors
+against the exact centre values on (32, 16) → (64, 32) → (128, 64)
+(tests/test_operator_accuracy.py; the compact scheme's in brackets):
+
+    case    largest error in the 2 rings at each pole      orders: grid     pole rings
+    Y_1^1   1.3e-4 2.1e-5 2.8e-6   (2.4e-2 1.2e-2 6.1e-3)      2.65 2.90      2.62 2.90
+    Y_2^1   2.3e-3 3.0e-4 3.8e-5   (7.9e-2 4.1e-2 2.0e-2)      2.94 2.99      2.94 2.99
+    Y_3^1   8.2e-3 1.1e-3 1.3e-4   (1.2e-1 6.4e-2 3.3e-2)      2.97 3.00      2.97 3.00
+    Y_3^3   2.4e-3 2.9e-4 3.6e-5   (3.1e-2 1.6e-2 8.2e-3)      3.02 3.02      3.02 3.02
+    Y_1^0   6.0e-5 5.2e-6 3.5e-7   (6.4e-3 1.6e-3 4.0e-4)      3.55 3.87      3.55 3.87
+    Y_2^0   2.0e-4 1.7e-5 1.2e-6   (2.1e-2 5.2e-3 1.3e-3)      3.55 3.86      3.55 3.86
+    Y_3^2   1.9e-4 1.5e-5 1.0e-6   (3.2e-2 8.3e-3 2.1e-3)      4.20 4.06      3.74 3.84
+
+m = 1, 3 converge at third order at the poles, m = 0, 2 at fourth. On spheroids Δ is
+second order over the grid (the O(h² ∇ε·∇u) term) and third or fourth at the poles; the
+curvature tensor and weights linear across a pole are second order, other weights first
+order at the poles (tests/test_fd_poles.py). A matrix row has 11 entries (12 next to a
+pole); ``laplace`` costs about 1.7 times the compact kernel (0.08 vs 0.05 ms on (256, 128)).
+
+Coarser pole grids keep the compact scheme, with the exact cell areas ∫∫ √a dθ1 dθ2
+(Gauss–Legendre) as volumes. The cell volumes are also the quadrature weights; on pole
+grids they are scaled to sum to the exact area. The gradient is central differences
+(second order, across the poles). The divergence of a vector on pole grids follows the
+θ2 scheme: face values by four-point interpolation, the fourth-order combination
+(−Φ_{f+1} + 26 Φ_f − Φ_{f−1})/24 of the face fluxes Φ, the rings next to a pole closed
+with point-value derivatives and a flux between the two cells that meet at the pole,
+and (−1, 7, 7, −1)/12 face values along θ1: second order, with Σ V ∇·V = 0.
 """
 
 from __future__ import annotations
@@ -35,7 +92,55 @@ from .base import Array, OperatorFamily
 
 _GAUSS_NODES, _GAUSS_WEIGHTS = np.polynomial.legendre.leggauss(4)
 
+_FACE_GRADIENT = np.array([1.0, -27.0, 27.0, -1.0]) / 24.0
+"""h ∂u/∂θ2 at a face from the four cells around it (fourth order)."""
+_THIRD_DIFFERENCE = np.array([-1.0, 3.0, -3.0, 1.0])
+_DAMPING = 3.0 / 320.0
+"""Weight of the squared third difference in the θ2 energy (see the module docstring)."""
+_MIN_RINGS, _MIN_COLUMNS = 8, 6
+"""Smallest pole grid for the point-value scheme (the blocks of both poles stay apart)."""
+_WINDOW_RING = np.array([2, 1, 0, 0, 1, 2])
+"""Ring, counted from the pole, of the cells of a pole block: column i + n1/2, then i."""
 
+
+def _coupling(a: int, b: int) -> np.ndarray:
+    """−(e_a − e_b)(e_a − e_b)ᵀ on the six cells of a pole block: symmetric, zero row sums."""
+    edge = np.zeros(6)
+    edge[a], edge[b] = 1.0, -1.0
+    return -np.outer(edge, edge)
+
+
+def _edge_bases(antisymmetric: bool) -> np.ndarray:
+    """Bases of the pole blocks on (ring 2, 1, 0 of column i + n1/2; ring 0, 1, 2 of i).
+
+    Each couples cells a and b plus (symmetric) or minus (antisymmetric) the mirror image
+    (5 − b, 5 − a) across the pole, over at most 4 cells along the line through the pole.
+    """
+    bases, seen = [], set()
+    for a in range(6):
+        for b in range(a + 1, min(a + 5, 6)):
+            mirror = (5 - b, 5 - a)
+            if (a, b) in seen or (antisymmetric and mirror == (a, b)):
+                continue
+            seen |= {(a, b), mirror}
+            basis = _coupling(a, b)
+            if mirror != (a, b):
+                basis = basis + (-1.0 if antisymmetric else 1.0) * _coupling(*mirror)
+            bases.append(basis)
+    return np.array(bases)
+
+
+_SYMMETRIC_BASES = _edge_bases(antisymmetric=False)  # 8 matrices
+_ANTISYMMETRIC_BASES = _edge_bases(antisymmetric=True)  # 6 matrices
+
+
+def _across_faces(values: Array) -> Array:
+    """Cell values averaged across the θ2 faces f = 0 … n2 (the end faces copy the end cells)."""
+    middle = 0.5 * (values[:, 1:] + values[:, :-1])
+    return np.concatenate([values[:, :1], middle, values[:, -1:]], axis=1)
+
+
+# --- numba kernels ------------------------------------------------------------------------
 @nb.njit(cache=True)
 def _neighbour_theta2(i: int, j: int, n1: int, n2: int, poles: bool) -> tuple[int, int]:
     """Index of the cell next to (i, j) along θ2, with j = −1 or n2 beyond the ends."""
@@ -84,6 +189,84 @@ def _flux_balance(u, weight, coeff1, coeff2, inverse_volume, poles, out):  # pra
 
 
 @nb.njit(cache=True)
+def _pole_balance(
+    u, near, far, theta, symmetric, antisymmetric, inverse_volume, out
+):  # pragma: no cover
+    """The point-value scheme of pole grids (module docstring): out = (1/V) K u.
+
+    Coefficients with the weight folded in (:meth:`FiniteVolumeOperators._pole_terms`):
+    near[i, j] of the θ1 flux between cells i and i + 1, far[i, j] of the one between i and
+    i + 2, theta[i, f] of the θ2 face (i, f − ½); symmetric/antisymmetric[pole, p] are the
+    blocks of the columns (p, p + n1/2) per unit mean and half difference of the two θ2
+    face coefficients next to the pole.
+    """
+    n1, n2 = u.shape
+    half = n1 // 2
+    # θ2: −Σ_faces C [(Du)(D·) + (3/320)(δ³u)(δ³·)]. Per face, C Du and (3/320) C δ³u,
+    # stored at f + 1 with two zero faces beyond each pole (the axis faces have C = 0)
+    gradient = np.zeros((n1, n2 + 3))
+    third = np.zeros((n1, n2 + 3))
+    for i in range(n1):
+        across = (i + half) % n1
+        ui, ci, g, t = u[i], theta[i], gradient[i], third[i]
+        for f in range(1, n2):
+            # rings −1 and n2 lie across the pole: extend u by the opposite column
+            u0 = ui[f - 2] if f >= 2 else u[across, 0]
+            u3 = ui[f + 1] if f + 1 < n2 else u[across, n2 - 1]
+            g[f + 1] = ci[f] * (u0 - 27.0 * ui[f - 1] + 27.0 * ui[f] - u3) / 24.0
+            t[f + 1] = ci[f] * _DAMPING * (-u0 + 3.0 * ui[f - 1] - 3.0 * ui[f] + u3)
+    for i in range(n1):
+        im, imm = (i - 1) % n1, (i - 2) % n1
+        ui, up, um = u[i], u[(i + 1) % n1], u[im]
+        upp, umm = u[(i + 2) % n1], u[imm]
+        east, west, far_east, far_west = near[i], near[im], far[i], far[imm]
+        g, t, volume = gradient[i], third[i], inverse_volume[i]
+        for j in range(n2):
+            # cell j is the 4th, 3rd, 2nd, 1st cell of the faces j − ½ … j + 5/2
+            theta2 = (
+                (27.0 / 24.0) * (g[j + 2] - g[j + 1])
+                + (g[j] - g[j + 3]) / 24.0
+                + 3.0 * (t[j + 1] - t[j + 2])
+                + t[j + 3]
+                - t[j]
+            )
+            theta1 = (
+                east[j] * (up[j] - ui[j])
+                - west[j] * (ui[j] - um[j])
+                - far_east[j] * (upp[j] - ui[j])
+                + far_west[j] * (ui[j] - umm[j])
+            )
+            out[i, j] = (theta2 + theta1) * volume[j]
+        # the faces next to a pole in the opposite column reach cell (i, 0) and (i, n2 − 1)
+        across = (i + half) % n1
+        out[i, 0] -= (gradient[across, 2] / 24.0 - third[across, 2]) * volume[0]
+        out[i, n2 - 1] += (gradient[across, n2] / 24.0 - third[across, n2]) * volume[n2 - 1]
+    # pole blocks on rings 0–2 of the columns p and p + n1/2 (cells ordered along the line)
+    columns = np.empty(6, dtype=np.int64)
+    rings = np.empty(6, dtype=np.int64)
+    values = np.empty(6)
+    for pole in range(2):
+        face = 1 if pole == 0 else n2 - 1
+        for k in range(3):
+            rings[2 - k] = rings[3 + k] = k if pole == 0 else n2 - 1 - k
+        for p in range(half):
+            q = p + half
+            for k in range(3):
+                columns[k], columns[3 + k] = q, p
+            mean = 0.5 * (theta[p, face] + theta[q, face])
+            difference = 0.5 * (theta[p, face] - theta[q, face])
+            for b in range(6):
+                values[b] = u[columns[b], rings[b]]
+            for a in range(6):
+                total = 0.0
+                for b in range(6):
+                    total += (
+                        mean * symmetric[pole, p, a, b] + difference * antisymmetric[pole, p, a, b]
+                    ) * values[b]
+                out[columns[a], rings[a]] += total * inverse_volume[columns[a], rings[a]]
+
+
+@nb.njit(cache=True)
 def _central_differences(u, spacing1, spacing2, poles, out):  # pragma: no cover
     """out[α] = ∂_α u by central differences, across the poles where needed."""
     n1, n2 = u.shape
@@ -124,6 +307,111 @@ def _face_divergence(
             out[i, j] = (east - west + north - south) * inverse_volume[i, j]
 
 
+@nb.njit(cache=True)
+def _pole_divergence(
+    vector, face_area1, face_area2, ring_scale, inverse_volume, out
+):  # pragma: no cover
+    """∇·V on pole grids: fourth-order fluxes, the rings next to each pole closed by
+    point-value derivatives and a flux between the two cells that meet at the pole."""
+    n1, n2 = out.shape
+    half = n1 // 2
+    # θ1: fourth-order face values (−V_{i−1} + 7 V_i + 7 V_{i+1} − V_{i+2})/12
+    v = vector[0]
+    for i in range(n1):
+        ip, im = (i + 1) % n1, (i - 1) % n1
+        ipp, imm = (i + 2) % n1, (i - 2) % n1
+        for j in range(n2):
+            east = (-v[im, j] + 7.0 * v[i, j] + 7.0 * v[ip, j] - v[ipp, j]) / 12.0
+            west = (-v[imm, j] + 7.0 * v[im, j] + 7.0 * v[i, j] - v[ip, j]) / 12.0
+            out[i, j] = face_area1[i, j] * 0.5 * (ring_scale[i, j] + ring_scale[ip, j]) * east
+            out[i, j] -= face_area1[im, j] * 0.5 * (ring_scale[im, j] + ring_scale[i, j]) * west
+    # θ2: face fluxes Φ from four-point interpolation; across a pole V^2 changes sign
+    # (the θ2 direction of the opposite column points the other way)
+    flux = np.zeros((n1, n2 + 1))
+    v = vector[1]
+    for i in range(n1):
+        across = (i + half) % n1
+        vi, area, phi = v[i], face_area2[i], flux[i]
+        for f in range(1, n2):
+            v0 = vi[f - 2] if f >= 2 else -v[across, 0]
+            v3 = vi[f + 1] if f + 1 < n2 else -v[across, n2 - 1]
+            phi[f] = area[f] * (-v0 + 9.0 * vi[f - 1] + 9.0 * vi[f] - v3) / 16.0
+    # fourth-order combination G = (−Φ_{f+1} + 26 Φ_f − Φ_{f−1})/24 away from the poles
+    total = np.zeros((n1, n2 + 1))
+    for i in range(n1):
+        for f in range(3, n2 - 2):
+            total[i, f] = (-flux[i, f + 1] + 26.0 * flux[i, f] - flux[i, f - 1]) / 24.0
+    # the three rings next to each pole: ring flux = V × (point-value derivative)
+    pole_flux = np.zeros((2, n1))
+    for i in range(n1):
+        ii = (i + half) % n1
+        for k in (2, 1, 0):  # north: G_k = G_{k+1} − ρ_k h ∂Φ(θ_k)
+            below = flux[ii, 1] if k == 0 else flux[i, k - 1]  # Φ across the pole
+            derivative = (below - 27.0 * flux[i, k] + 27.0 * flux[i, k + 1] - flux[i, k + 2]) / 24
+            total[i, k] = total[i, k + 1] - ring_scale[i, k] * derivative
+        pole_flux[0, i] = total[i, 0]
+        for k in range(n2 - 3, n2):  # south: G_{k+1} = G_k + ρ_k h ∂Φ(θ_k)
+            above = flux[ii, n2 - 1] if k == n2 - 1 else flux[i, k + 2]
+            derivative = (flux[i, k - 1] - 27.0 * flux[i, k] + 27.0 * flux[i, k + 1] - above) / 24
+            total[i, k + 1] = total[i, k] + ring_scale[i, k] * derivative
+        pole_flux[1, i] = total[i, n2]
+    for i in range(n1):  # the flux through a pole leaves one cell and enters the other
+        ii = (i + half) % n1
+        total[i, 0] = 0.5 * (pole_flux[0, i] - pole_flux[0, ii])
+        total[i, n2] = 0.5 * (pole_flux[1, i] - pole_flux[1, ii])
+    for i in range(n1):
+        for j in range(n2):
+            out[i, j] = (out[i, j] + total[i, j + 1] - total[i, j]) * inverse_volume[i, j]
+
+
+def _least_squares(rows: list[Array], rhs: list[Array], scale: Array) -> Array:
+    """Per pair p, the least-squares solution of the stacked rows[k][p] x = rhs[k][p]."""
+    matrix = np.concatenate(rows, axis=1) / scale[:, None, None]
+    vector = np.concatenate(rhs, axis=1) / scale[:, None]
+    return np.einsum("pij,pj->pi", np.linalg.pinv(matrix), vector)
+
+
+class _PoleEquations:
+    """Test functions u = x^k along the lines through a pole, and what K and Δ_T make of them.
+
+    ``x`` is the signed distance across the pole (θ2 units) on every column, ``slope``
+    = dx/dθ2 (±1) and ``cells`` the (columns, rings) of the six cells of each block.
+    """
+
+    def __init__(self, ops, tensor: str, coeff2: Array, x: Array, slope: Array, cells):
+        self.ops, self.coeff2, self.x, self.slope, self.cells = ops, coeff2, x, slope, cells
+        h, d1 = ops.spacing[1], ops.spacing[0]
+        self.sqrt_det = ops.sqrt_det * np.ones(ops.shape)
+        self.along = self.sqrt_det * ops.tensor(tensor)[1, 1]  # P = √a T^22, centres
+        faces = coeff2 * h / d1  # P on the faces: zero on the axis, odd across it
+        faces = np.concatenate([-faces[:, 1:2], faces, -faces[:, -2:-1]], axis=1)
+        self.slope_along = (
+            faces[:, :-3] - 27 * faces[:, 1:-2] + 27 * faces[:, 2:-1] - faces[:, 3:]
+        ) / (24 * h)  # dP/dθ2 at the centres, fourth order
+
+    def template(self, u: Array, weight: Array) -> Array:
+        """K u of the θ2 four-point faces alone (no θ1 part, no blocks, V = 1)."""
+        shape = self.ops.shape
+        none, blocks, out = np.zeros(shape), np.zeros((2, shape[0] // 2, 6, 6)), np.empty(shape)
+        theta = self.coeff2 * _across_faces(weight)
+        _pole_balance(u, none, none, theta, blocks, blocks, np.ones(shape), out)
+        return out
+
+    def terms(self, power: int, weighted: bool) -> tuple[Array, Array, Array]:
+        """(Δ_w u, K_w u without blocks, u) on the block cells, for u = x^power and the
+        weight w = x/h (weighted) or 1; Δ_w u = (1/√a) d/dθ2(w √a T^22 du/dθ2)."""
+        x, slope, h = self.x, self.slope, self.ops.spacing[1]
+        u = x**power
+        du = slope * power * x ** (power - 1)
+        ddu = power * (power - 1) * x ** (power - 2)
+        weight = x / h if weighted else np.ones_like(x)
+        flux_slope = weight * self.slope_along + (slope / h if weighted else 0.0) * self.along
+        exact = (flux_slope * du + weight * self.along * ddu) / self.sqrt_det
+        known = self.template(u, weight)
+        return exact[self.cells], known[self.cells], u[self.cells]
+
+
+# --- the family ---------------------------------------------------------------------------
 class FiniteVolumeOperators(OperatorFamily):
     """Conservative finite volumes on any orthogonal surface grid."""
 
@@ -136,6 +424,8 @@ class FiniteVolumeOperators(OperatorFamily):
         if self.poles and n1 % 2:
             msg = f"{geometry!r}: n_theta1={n1} must be even to reach across the poles"
             raise ValueError(msg)
+        self.point_values = self.poles and n1 >= _MIN_COLUMNS and n2 >= _MIN_RINGS
+        """Whether this grid uses the point-value scheme of pole grids (module docstring)."""
         d1, d2 = self.spacing
         (lo1, _), (lo2, _) = geometry.axes_bounds
         t1, t2 = axes_coords
@@ -149,11 +439,29 @@ class FiniteVolumeOperators(OperatorFamily):
             geometry.sqrt_det_metric(*self._faces1) * np.ones(self._faces1[0].shape),
             sqrt_det2,
         )
-        # periodic axes: the midpoint rule is the trapezoidal rule, spectrally accurate;
-        # towards a pole √a is not periodic, so there the cells get their exact areas
-        self._volumes = self._exact_cell_areas() if self.poles else super().cell_volumes()
-        self._inverse_volume = 1.0 / self._volumes
         self._face_coefficients: dict[str, tuple[Array, Array]] = {}
+        self._pole_cache: dict[str, tuple[Array, Array, Array]] = {}
+        midpoint = super().cell_volumes() * np.ones(self.shape)
+        if self.point_values:
+            areas = self._exact_cell_areas()
+            # the fitted point-value volumes (the midpoint rule away from the pole rings),
+            # times area/midpoint = 1 + O(h²); every face coefficient gets the same factor
+            # (see _face_factors), so Δ is unchanged where the factor is uniform (sphere)
+            *blocks, point_volumes = self._fit_blocks("metric", midpoint)
+            self._blocks = {"metric": tuple(blocks)}
+            self._ring_scale = point_volumes / midpoint
+            self._area_ratio = areas / midpoint
+            self._factors = self._face_factors()
+            design = self._ring_scale * areas
+            # quadrature weights ∝ V keep diag(weights) Δ symmetric; their sum is the area
+            self._volumes = design * (areas.sum() / design.sum())
+            self._inverse_volume = 1.0 / design
+        elif self.poles:  # towards a pole √a is not periodic: exact cell areas
+            self._volumes = self._exact_cell_areas()
+            self._inverse_volume = 1.0 / self._volumes
+        else:  # periodic axes: the midpoint rule is the trapezoidal rule, spectrally accurate
+            self._volumes = midpoint
+            self._inverse_volume = 1.0 / self._volumes
 
     def _exact_cell_areas(self) -> Array:
         """∫∫_cell √a dθ1 dθ2 by 4 × 4 Gauss–Legendre points in every cell."""
@@ -169,31 +477,128 @@ class FiniteVolumeOperators(OperatorFamily):
     def cell_volumes(self) -> Array:
         return self._volumes
 
-    def _coefficients(self, tensor: str) -> tuple[Array, Array]:
+    # --- face coefficients and pole blocks ----------------------------------------------------
+    def _flux_coefficients(self, tensor: str) -> tuple[Array, Array]:
         """Face coefficients √a T^{αα} × face length / dθ_α of the flux balance."""
+        compute = self.tensor_function(tensor)
+        d1, d2 = self.spacing
+        upper1 = compute(*self._faces1) * np.ones(self._faces1[0].shape)
+        with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+            upper2 = compute(*self._faces2) * np.ones(self._faces2[0].shape)
+        if self.poles:  # singular on the axis, where the face has no length anyway
+            upper2[..., 0] = upper2[..., -1] = 0.0
+        for upper in (upper1, upper2):
+            bound = 1e-10 * np.maximum(np.abs(upper[0, 0]), np.abs(upper[1, 1])) + 1e-300
+            if np.any(np.abs(upper[0, 1]) > bound):
+                msg = f"finite volumes need a diagonal {tensor} tensor on {self.geometry!r}"
+                raise ValueError(msg)
+        return (
+            np.ascontiguousarray(self._sqrt_det_faces[0] * upper1[0, 0] * d2 / d1),
+            np.ascontiguousarray(self._sqrt_det_faces[1] * upper2[1, 1] * d1 / d2),
+        )
+
+    def _face_factors(self) -> tuple[Array, Array]:
+        """Factors (1 + ε) of the θ1 and θ2 face coefficients of pole grids, ε = area/midpoint
+        − 1 averaged across each face.
+
+        Scaling every edge of K by 1 + ε (its mean over the two cells) keeps K symmetric
+        with zero row sums and turns V_midpoint⁻¹ K into ((1 + ε) V_midpoint)⁻¹ K (1 + ε)
+        = V_midpoint⁻¹ K + O(h² ∇ε·∇): second order, and exactly the fourth-order operator
+        where ε is uniform (the sphere). The volumes are then the exact cell areas away from
+        the pole rings, which makes their quadrature (Σ V f ≈ ∫ f) converge evenly.
+        """
+        ratio = self._area_ratio
+        return 0.5 * (ratio + np.roll(ratio, -1, axis=0)), _across_faces(ratio)
+
+    def _coefficients(self, tensor: str) -> tuple[Array, Array]:
+        """(θ1, θ2) face coefficients; on pole grids the θ1 ones carry V/V_midpoint, and
+        both the face factors of :meth:`_face_factors`."""
         if tensor not in self._face_coefficients:
-            compute = self.tensor_function(tensor)
-            d1, d2 = self.spacing
-            upper1 = compute(*self._faces1) * np.ones(self._faces1[0].shape)
-            with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
-                upper2 = compute(*self._faces2) * np.ones(self._faces2[0].shape)
-            if self.poles:  # singular on the axis, where the face has no length anyway
-                upper2[..., 0] = upper2[..., -1] = 0.0
-            for upper in (upper1, upper2):
-                bound = 1e-10 * np.maximum(np.abs(upper[0, 0]), np.abs(upper[1, 1])) + 1e-300
-                if np.any(np.abs(upper[0, 1]) > bound):
-                    msg = f"finite volumes need a diagonal {tensor} tensor on {self.geometry!r}"
-                    raise ValueError(msg)
-            coeff2 = self._sqrt_det_faces[1] * upper2[1, 1] * d1 / d2
+            coeff1, coeff2 = self._flux_coefficients(tensor)
+            if self.point_values:  # θ1 part of Δ at point values: scale with the volume
+                across1, across2 = self._factors
+                ring = self._ring_scale
+                coeff1 = coeff1 * across1 * 0.5 * (ring + np.roll(ring, -1, axis=0))
+                coeff2 = coeff2 * across2
             self._face_coefficients[tensor] = (
-                np.ascontiguousarray(self._sqrt_det_faces[0] * upper1[0, 0] * d2 / d1),
+                np.ascontiguousarray(coeff1),
                 np.ascontiguousarray(coeff2),
             )
         return self._face_coefficients[tensor]
 
+    def _fit_blocks(
+        self, tensor: str, midpoint: Array, volumes: Array | None = None
+    ) -> tuple[Array, Array, Array]:
+        """Fit the pole blocks of ``tensor`` (and, for the metric, the volumes of rings 0–2).
+
+        Along the line through a pole, x = ±(θ2 − θ2_pole) on the columns i and i + n1/2
+        (cells at x/h = ±½, ±3/2, …). Per pole and pair of columns, least squares on the six
+        cells of the block, the powers of x weighing as their Taylor terms do:
+
+        - the symmetric block (8 unknowns) so that K u = V Δ_T u for u = x, x², x³, x⁴
+          (constants are exact by construction). With ``volumes`` None (the metric) the
+          volumes of rings 0–2 are fitted too (3 unknowns; the residual is O(h⁴)
+          relative); otherwise they are given and u = x is fitted exactly;
+        - then the antisymmetric block (6 unknowns) so that the divergence form with the
+          weight w = x/h is exact for u = x, and as close as it gets for u = x², x³.
+
+        Returns (symmetric, antisymmetric, volumes): the blocks per unit mean face
+        coefficient, and the point-value volumes (the midpoint rule outside rings 0–2).
+        """
+        n2, half = self.shape[1], self.shape[0] // 2
+        pairs = np.arange(half)
+        # the cells of each block: rings 2, 1, 0 of column p + n1/2, then 0, 1, 2 of p
+        columns = np.concatenate([np.tile(pairs[:, None] + half, 3), np.tile(pairs[:, None], 3)], 1)
+        _, coeff2 = self._flux_coefficients(tensor)
+        side = np.where(np.arange(self.shape[0]) < half, 1.0, -1.0)[:, None]
+        blocks = np.zeros((2, 2, half, 6, 6))  # (symmetric/antisymmetric, pole, pair)
+        fit_volumes = volumes is None
+        volumes = midpoint.copy() if fit_volumes else volumes
+        ends = zip(self.geometry.axes_bounds[1], (1.0, -1.0), strict=True)
+        for pole, (end, direction) in enumerate(ends):
+            cells = (columns, _WINDOW_RING if pole == 0 else n2 - 1 - _WINDOW_RING)
+            face = 1 if pole == 0 else n2 - 1
+            x = side * direction * (self.coordinates[1] - end)  # signed distance
+            equations = _PoleEquations(self, tensor, coeff2, x, side * direction, cells)
+            mean = 0.5 * (coeff2[pairs, face] + coeff2[pairs + half, face])  # the scale of K
+            # 1. symmetric block (and volumes): K_t u + B u − δV Δu = V Δu
+            rows, rhs = [], []
+            for power in range(1, 5):
+                exact, known, window = equations.terms(power, weighted=False)
+                block = np.einsum("eab,pb->pae", _SYMMETRIC_BASES, window)
+                if fit_volumes:
+                    volume = -exact[..., None] * (_WINDOW_RING[None, :, None] == np.arange(3))
+                    block = np.concatenate([block, volume], axis=2)
+                emphasis = 1.0 if fit_volumes or power > 1 else 1e3
+                rows.append(emphasis * block)
+                rhs.append(emphasis * (volumes[cells] * exact - known))
+            solution = _least_squares(rows, rhs, mean)
+            symmetric = np.einsum("pe,eab->pab", solution[:, :8], _SYMMETRIC_BASES)
+            blocks[0, pole] = symmetric / mean[:, None, None]  # per unit mean coefficient
+            if fit_volumes:
+                for k in range(3):
+                    ring = cells[1][3 + k]
+                    volumes[pairs, ring] += solution[:, 8 + k]
+                    volumes[pairs + half, ring] += solution[:, 8 + k]
+            # 2. antisymmetric block for w = x/h: w̄ = ±1 on the two faces next to the pole,
+            # so the block enters with the mean of their coefficients (and the symmetric
+            # one with half their difference, zero on surfaces of revolution)
+            rows, rhs = [], []
+            for power, emphasis in ((1, 1e3), (2, 1.0), (3, 1.0)):
+                exact, known, window = equations.terms(power, weighted=True)
+                block = np.einsum("eab,pb->pae", _ANTISYMMETRIC_BASES, window)
+                rows.append(emphasis * mean[:, None, None] * block)
+                skew = 0.5 * (coeff2[pairs, face] - coeff2[pairs + half, face])
+                known = known + skew[:, None] * np.einsum("pab,pb->pa", blocks[0, pole], window)
+                rhs.append(emphasis * (volumes[cells] * exact - known))
+            solution = _least_squares(rows, rhs, mean)
+            blocks[1, pole] = np.einsum("pe,eab->pab", solution, _ANTISYMMETRIC_BASES)
+        return np.ascontiguousarray(blocks[0]), np.ascontiguousarray(blocks[1]), volumes
+
     def built_tensors(self) -> set[str]:
         return super().built_tensors() | set(self._face_coefficients)
 
+    # --- operators ------------------------------------------------------------------------
     def covariant_gradient(self, u: Array) -> Array:
         out = np.empty((2, *self.shape))
         _central_differences(np.ascontiguousarray(u, dtype=float), *self.spacing, self.poles, out)
@@ -202,20 +607,19 @@ class FiniteVolumeOperators(OperatorFamily):
     def divergence_contravariant(self, vector: Array) -> Array:
         d1, d2 = self.spacing
         out = np.empty(self.shape)
-        _face_divergence(
-            np.ascontiguousarray(vector, dtype=float),
-            self._sqrt_det_faces[0] * d2,
-            self._sqrt_det_faces[1] * d1,
-            self._inverse_volume,
-            self.poles,
-            out,
-        )
+        vector = np.ascontiguousarray(vector, dtype=float)
+        areas = (self._sqrt_det_faces[0] * d2, self._sqrt_det_faces[1] * d1)
+        if self.point_values:
+            areas = tuple(a * f for a, f in zip(areas, self._factors, strict=True))
+            _pole_divergence(vector, *areas, self._ring_scale, self._inverse_volume, out)
+        else:
+            _face_divergence(vector, *areas, self._inverse_volume, self.poles, out)
         return out
 
     def divergence_form_sum(
         self, u: Array, weights: dict[str, Array | float], du: Array | None = None
     ) -> Array:
-        """Σ_T of compact flux balances (each tensor has its own face coefficients)."""
+        """Σ_T of flux balances (each tensor has its own face coefficients)."""
         return sum(
             self.divergence_form(u, tensor, np.broadcast_to(weight, self.shape))
             for tensor, weight in weights.items()
@@ -228,37 +632,78 @@ class FiniteVolumeOperators(OperatorFamily):
         weight: Array | None = None,
         du: Array | None = None,
     ) -> Array:
-        """Compact flux balance from u itself (``du`` is not needed and ignored)."""
+        """Flux balance from u itself (``du`` is not needed and ignored)."""
+        u = np.ascontiguousarray(u, dtype=float)
+        out = np.empty(self.shape)
+        if self.point_values:
+            terms = self._pole_terms(tensor, weight)
+            _pole_balance(u, *terms, *self._pole_blocks(tensor), self._inverse_volume, out)
+            return out
         coeff1, coeff2 = self._coefficients(tensor)
         weight = (
             np.ones(self.shape) if weight is None else np.ascontiguousarray(weight, dtype=float)
         )
-        out = np.empty(self.shape)
-        _flux_balance(
-            np.ascontiguousarray(u, dtype=float),
-            weight,
-            coeff1,
-            coeff2,
-            self._inverse_volume,
-            self.poles,
-            out,
-        )
+        _flux_balance(u, weight, coeff1, coeff2, self._inverse_volume, self.poles, out)
         return out
+
+    def _pole_blocks(self, tensor: str) -> tuple[Array, Array]:
+        """(symmetric, antisymmetric) pole blocks of ``tensor``, fitted on first use with the
+        volumes of the metric (see :meth:`_fit_blocks`)."""
+        if tensor not in self._blocks:
+            midpoint = super().cell_volumes() * np.ones(self.shape)
+            *blocks, _ = self._fit_blocks(tensor, midpoint, midpoint * self._ring_scale)
+            self._blocks[tensor] = tuple(blocks)
+        return self._blocks[tensor]
+
+    def _pole_terms(self, tensor: str, weight: Array | None) -> tuple[Array, Array, Array]:
+        """(near, far, theta) coefficients of :func:`_pole_balance`, weight folded in.
+
+        θ1: the fluxes over one cell get 4/3 of the face coefficient times w averaged
+        across the face, those over two cells (between i and i + 2) −1/12 of the mean of
+        the two face coefficients around cell i + 1 times w there; θ2: the face
+        coefficient times w averaged across the face. Cached for w = 1.
+        """
+        if weight is None and tensor in self._pole_cache:
+            return self._pole_cache[tensor]
+        coeff1, coeff2 = self._coefficients(tensor)
+        ones = weight is None
+        w = np.ones(self.shape) if ones else np.asarray(weight, dtype=float)
+        w_next = np.roll(w, -1, axis=0)
+        near = 4.0 / 3.0 * coeff1 * 0.5 * (w + w_next)
+        far = 0.5 * (coeff1 + np.roll(coeff1, -1, axis=0)) * w_next / 12.0
+        terms = tuple(np.ascontiguousarray(c) for c in (near, far, coeff2 * _across_faces(w)))
+        if ones:
+            self._pole_cache[tensor] = terms
+        return terms
 
     def laplace_matrix(self) -> scipy.sparse.csr_matrix:
         """Δ as a sparse (N × N) matrix, N = n1 n2, acting on ``u.ravel()`` (index i n2 + j).
 
-        The 5-point flux balance of :meth:`laplace` (= ``divergence_form(u, "metric")``)
-        with the same face coefficients and inverse volumes: ``laplace_matrix() @
-        u.ravel()`` equals ``laplace(u).ravel()`` to round-off, and its square is
-        :meth:`bilaplace`. No flux crosses a pole face; θ1 is periodic, and θ2 on tori.
-        Rows sum to zero (constants are in the kernel), and ``diag(V) L`` is symmetric for
-        the cell volumes V (fluxes cancel pairwise). Built on first use and cached: the
+        The stencil of :meth:`laplace` (= ``divergence_form(u, "metric")``) with the same
+        coefficients and inverse volumes: ``laplace_matrix() @ u.ravel()`` equals
+        ``laplace(u).ravel()`` to round-off, and its square is :meth:`bilaplace`. Rows sum
+        to zero (constants are in the kernel), and ``diag(V) L`` is symmetric and negative
+        semi-definite for the cell volumes V. Rows have 5 entries on doubly periodic
+        surfaces and coarse pole grids; with the point-value scheme of pole grids 11 (7
+        along θ2, 5 along θ1), 12 next to the poles. Built on first use and cached: the
         same matrix is returned on every call, so do not modify it in place.
         """
         cached = getattr(self, "_laplace_matrix", None)
         if cached is not None:
             return cached
+        n1, n2 = self.shape
+        rows, columns, values = self._pole_entries() if self.point_values else self._entries()
+        matrix = scipy.sparse.coo_matrix(
+            (values * self._inverse_volume.ravel()[rows], (rows, columns)), shape=(n1 * n2,) * 2
+        )
+        matrix = matrix.tocsr()  # sums duplicates
+        matrix.eliminate_zeros()  # the pole faces
+        matrix.sort_indices()
+        self._laplace_matrix = matrix
+        return matrix
+
+    def _entries(self) -> tuple[Array, Array, Array]:
+        """(row, column, K value) of the compact 5-point flux balance of Δ."""
         n1, n2 = self.shape
         coeff1, coeff2 = self._coefficients("metric")
         index = np.arange(n1 * n2).reshape(n1, n2)
@@ -272,16 +717,55 @@ class FiniteVolumeOperators(OperatorFamily):
         if self.poles:  # the faces on the axis carry no flux
             c_north[:, -1] = 0.0
             c_south[:, 0] = 0.0
-        inverse_volume = self._inverse_volume
         diagonal = -(c_east + c_west + c_north + c_south)
         rows = np.tile(index.ravel(), 5)
         columns = np.concatenate([a.ravel() for a in (index, east, west, north, south)])
-        values = np.concatenate(
-            [(c * inverse_volume).ravel() for c in (diagonal, c_east, c_west, c_north, c_south)]
-        )
-        matrix = scipy.sparse.coo_matrix((values, (rows, columns)), shape=(n1 * n2, n1 * n2))
-        matrix = matrix.tocsr()  # sums duplicates (n1 = 2, n2 = 2)
-        matrix.eliminate_zeros()  # the pole faces
-        matrix.sort_indices()
-        self._laplace_matrix = matrix
-        return matrix
+        values = np.concatenate([c.ravel() for c in (diagonal, c_east, c_west, c_north, c_south)])
+        return rows, columns, values
+
+    def _pole_entries(self) -> tuple[Array, Array, Array]:
+        """(row, column, K value) of the point-value scheme of Δ, term by term as in
+        :func:`_pole_balance`."""
+        n1, n2 = self.shape
+        half = n1 // 2
+        near, far, theta = self._pole_terms("metric", None)
+        index = np.arange(n1 * n2).reshape(n1, n2)
+        rows, columns, values = [], [], []
+
+        def add(row: Array, column: Array, value: Array) -> None:
+            row, column, value = np.broadcast_arrays(row, column, value)
+            rows.append(row.ravel())
+            columns.append(column.ravel())
+            values.append(value.ravel())
+
+        # θ2 faces f = 1 … n2 − 1 and their four cells, across the poles where needed
+        i, f = np.meshgrid(np.arange(n1), np.arange(1, n2), indexing="ij")
+        cells = []
+        for offset in (-2, -1, 0, 1):
+            j = f + offset
+            ring = np.where(j < 0, -1 - j, np.where(j >= n2, 2 * n2 - 1 - j, j))
+            column = np.where((j < 0) | (j >= n2), (i + half) % n1, i)
+            cells.append(index[column, ring])
+        energy = np.outer(_FACE_GRADIENT, _FACE_GRADIENT)
+        energy += _DAMPING * np.outer(_THIRD_DIFFERENCE, _THIRD_DIFFERENCE)
+        for a in range(4):
+            for b in range(4):
+                add(cells[a], cells[b], -theta[:, 1:n2] * energy[a, b])
+        # θ1: fluxes between i and i ± 1 (near) and i ± 2 (far, with the opposite sign)
+        for shift, coefficient in ((1, near), (2, -far)):
+            for neighbour, c in ((-shift, coefficient), (shift, np.roll(coefficient, shift, 0))):
+                add(index, np.roll(index, neighbour, axis=0), c)
+                add(index, index, -c)
+        # pole blocks (mean and half difference of the two face coefficients)
+        pairs = np.arange(half)
+        column = np.concatenate([np.tile(pairs[:, None] + half, 3), np.tile(pairs[:, None], 3)], 1)
+        for pole in range(2):
+            ring = _WINDOW_RING if pole == 0 else n2 - 1 - _WINDOW_RING
+            face = 1 if pole == 0 else n2 - 1
+            cell = index[column, ring]  # (pairs, 6)
+            plus, minus = theta[pairs, face], theta[pairs + half, face]
+            symmetric, antisymmetric = self._pole_blocks("metric")
+            block = 0.5 * (plus + minus)[:, None, None] * symmetric[pole]
+            block += 0.5 * (plus - minus)[:, None, None] * antisymmetric[pole]
+            add(cell[:, :, None], cell[:, None, :], block)
+        return np.concatenate(rows), np.concatenate(columns), np.concatenate(values)
