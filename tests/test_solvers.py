@@ -152,3 +152,33 @@ def test_only_sandbox_models():
         pde.DiffusionPDE().solve(
             pde.ScalarField(pde.UnitGrid([8]), 1.0), t_range=1.0, dt=0.1, solver="etd1"
         )
+
+
+@pytest.mark.parametrize(
+    "polynomial",
+    [
+        (3.0, 0.16, 0.17),  # complex roots (sbdf2 at small dt)
+        (1.001, 20.0, 0.1),  # two real roots
+        (1.0, 0.5, 0.0),  # degree 1
+        (2.0, 0.0, 0.0),  # a number
+    ],
+)
+@pytest.mark.parametrize("geometry", [geometries.Sphere(5.0), geometries.Torus(6.0, 2.0)])
+def test_sparse_solve_through_linear_factors_is_p_of_laplace_inverse(geometry, polynomial):
+    """SparseLaplacian factors p(Δ) = p2(Δ − r1)(Δ − r2): the same as solving p(Δ) directly."""
+    import scipy.sparse
+    import scipy.sparse.linalg
+
+    from sandbox.solvers.linear import SparseLaplacian
+
+    grid = geometry.make_grid((24, 12), method="fd")
+    matrix = grid.operators.laplace_matrix()
+    basis = SparseLaplacian(matrix, grid.shape)
+    rhs = np.random.default_rng(0).standard_normal(matrix.shape[0])
+    p0, p1, p2 = polynomial
+    operator = p0 * scipy.sparse.identity(matrix.shape[0]) + p1 * matrix + p2 * matrix @ matrix
+    expected = scipy.sparse.linalg.spsolve(operator.tocsc(), rhs)
+    found = basis.solve(polynomial, rhs)
+    assert found.dtype == float
+    assert np.abs(found - expected).max() <= 1e-9 * np.abs(expected).max()
+    assert np.allclose(basis.apply(polynomial, found), rhs, rtol=0, atol=1e-9)
