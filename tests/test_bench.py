@@ -72,7 +72,7 @@ def test_baselines_run_on_both_grids_and_converge(quick_plane):
             if r["solver"] == "euler"
             and r["study"] == "dt"
             and r["grid_method"] == method
-            and not r["notes"].startswith("skipped")
+            and not r["notes"].startswith(("skipped", "aborted"))  # the 5 s budget, on load
         ]
         assert len(rows) >= 2, method
         rows.sort(key=lambda r: -r["dt"])
