@@ -185,8 +185,7 @@ def test_blocks_need_a_metric_independent_of_theta1():
 @pytest.mark.parametrize(
     ("make_geometry", "method", "name", "hint"),
     [
-        (lambda: geometries.Sphere(5.0), "fd", "laplace_blocks", "laplace_matrix"),
-        (lambda: geometries.Torus(3.0, 1.0), "fd", "laplace_blocks", "laplace_matrix"),
+        (lambda: WavyPlane(20.0, 30.0), "fd", "laplace_blocks", "laplace_matrix"),
         (lambda: geometries.Torus(3.0, 1.0), "spectral", "laplace_matrix", "laplace_blocks"),
         (lambda: geometries.Plane(20.0, 30.0), "spectral", "laplace_matrix", "diagonal_basis"),
         (lambda: geometries.Sphere(5.0), "spectral", "laplace_matrix", "diagonal_basis"),

@@ -74,21 +74,57 @@ def test_convergence_at_the_designed_order(solver, order):
 
 @pytest.mark.parametrize("method", ["spectral", "fd"])
 def test_torus_and_finite_volume_bases(method):
-    """Spectral torus: block eigenbasis (all schemes); fd: sparse LU (implicit schemes)."""
+    """The eigenvectors of the θ1-mode blocks of Δ serve every scheme: spectral torus and
+    finite volumes alike (the torus is θ1-invariant)."""
+    from sandbox.solvers.linear import DiagonalLaplacian, laplacian_basis
+
     torus = geometries.Torus(8.0, 4.0)
     grid = torus.make_grid((48, 32), method=method)
+    assert isinstance(laplacian_basis(grid), DiagonalLaplacian)
     model = SurfaceWrinklingPDE(torus, gamma0=-0.5, gamma2=1 / 12, a=0.2, c=0.5, nu=0.5, b=0.1)
     rng = np.random.default_rng(1)
     state = pde.ScalarField(grid, 0.2 * rng.normal(size=grid.shape)).smooth(1.0)
-    solvers = list(SOLVERS) if method == "spectral" else ["sbdf2", "stabilized"]
-    reference = solve(model, state.copy(), 2.0, 2e-3, "sbdf2" if method == "fd" else "etdrk4")
-    for name in solvers:
+    reference = solve(model, state.copy(), 2.0, 2e-3, "etdrk4")
+    for name in SOLVERS:
         result = solve(model, state.copy(), 2.0, 0.05, name)
         error = np.abs(result.data - reference.data).max() / np.abs(reference.data).max()
         assert error < 2e-2, (name, error)
-    if method == "fd":
-        with pytest.raises(ValueError, match="sbdf2"):
-            solve(model, state.copy(), 1.0, 0.1, "etd1")
+
+
+def test_sparse_lu_where_the_fd_laplacian_has_no_theta1_blocks(monkeypatch):
+    """Without θ1-mode blocks (a surface whose Δ varies along θ1) the fd grid falls back to
+    sparse LU: the implicit schemes run, the exponential ones say what to use instead."""
+    from geometries.operators.finite_volume import FiniteVolumeOperators
+    from sandbox.solvers.linear import SparseLaplacian, laplacian_basis
+
+    def no_blocks(self):
+        raise ValueError("varies along theta1")
+
+    monkeypatch.setattr(FiniteVolumeOperators, "laplace_blocks", no_blocks)
+    sphere = geometries.Sphere(6.0)
+    grid = sphere.make_grid((32, 16), method="fd")
+    assert isinstance(laplacian_basis(grid), SparseLaplacian)
+    model = SphereWrinklingPDE(-0.5, 1 / 12, 0.2, c=0.5)
+    state = pde.ScalarField(grid, 0.2 * np.random.default_rng(1).normal(size=grid.shape))
+    reference = solve(model, state.copy(), 2.0, 2e-3, "sbdf2")
+    for name, bound in (("sbdf2", 2e-2), ("stabilized", 0.1)):  # second / first order
+        result = solve(model, state.copy(), 2.0, 0.05, name)
+        error = np.abs(result.data - reference.data).max() / np.abs(reference.data).max()
+        assert error < bound, (name, error)
+    with pytest.raises(ValueError, match="sbdf2"):
+        solve(model, state.copy(), 1.0, 0.1, "etd1")
+
+
+def test_fd_theta1_blocks_reproduce_the_matrix():
+    for geometry, shape in [
+        (geometries.Sphere(5.0), (32, 16)),
+        (geometries.Torus(6.0, 2.0), (24, 12)),
+    ]:
+        ops = geometry.make_grid(shape, method="fd").operators
+        u = np.random.default_rng(2).standard_normal(shape)
+        expected = (ops.laplace_matrix() @ u.ravel()).reshape(shape)
+        found = ops.laplace_blocks().apply(u)
+        assert np.abs(found - expected).max() <= 1e-12 * np.abs(expected).max()
 
 
 @pytest.mark.parametrize("scene", ["sphere", "torus"])

@@ -88,7 +88,7 @@ import numba as nb
 import numpy as np
 import scipy.sparse
 
-from .base import Array, OperatorFamily
+from .base import Array, BlockDiagonalBasis, OperatorFamily
 
 _GAUSS_NODES, _GAUSS_WEIGHTS = np.polynomial.legendre.leggauss(4)
 
@@ -701,6 +701,53 @@ class FiniteVolumeOperators(OperatorFamily):
         matrix.sort_indices()
         self._laplace_matrix = matrix
         return matrix
+
+    def laplace_blocks(self) -> BlockDiagonalBasis:
+        """Δ block diagonal in θ1 Fourier modes, where the scheme is the same on every column.
+
+        On surfaces of revolution every coefficient and volume depends on θ2 only, so
+        (Δu)_{i,j} = Σ_{k,j'} A_k[j, j'] u_{i+k, j'} with the same A_k in every column i
+        (the cells across a pole are the offset k = n1/2), and after a real FFT along θ1
+        mode m sees the (n2 × n2) block Σ_k A_k e^{2πi mk/n1}. Built from the rows of
+        column 0 of :meth:`laplace_matrix`, checked against the whole matrix, and cached.
+
+        Raises:
+            ValueError: where the matrix or the volumes vary along θ1.
+        """
+        cached = getattr(self, "_laplace_blocks", None)
+        if cached is not None:
+            return cached
+        n1, n2 = self.shape
+        matrix = self.laplace_matrix()
+        first = matrix[:n2].tocoo()  # the rows of column i = 0
+        offsets, targets = np.divmod(first.col, n2)  # (k, j') of each entry
+        stencils = np.zeros((n1, n2, n2))  # A_k
+        np.add.at(stencils, (offsets, first.row, targets), first.data)
+        shift = scipy.sparse.csr_matrix(np.roll(np.eye(n1), 1, axis=1))  # (P u)_i = u_{i+1}
+        circulant = sum(
+            scipy.sparse.kron(shift**k, scipy.sparse.csr_matrix(stencils[k]))
+            for k in np.unique(offsets)
+        )
+        volumes = self.cell_volumes()
+        scale = abs(matrix).max()
+        if abs(matrix - circulant).max() > 1e-12 * scale or np.max(
+            np.abs(volumes - volumes[:1])
+        ) > 1e-12 * np.max(volumes):
+            msg = (
+                f"{self.geometry!r}: the finite-volume Δ varies along theta1, so it has no "
+                "θ1-mode blocks; use laplace_matrix()"
+            )
+            raise ValueError(msg)
+        phases = np.exp(2j * np.pi * np.outer(np.arange(n1 // 2 + 1), np.arange(n1)) / n1)
+        blocks = np.einsum("mk,kab->mab", phases, stencils)
+        basis = BlockDiagonalBasis(
+            "fourier_theta1",
+            lambda u: np.fft.rfft(u, axis=0),
+            lambda modes: np.fft.irfft(modes, n1, axis=0),
+            blocks,
+        )
+        self._laplace_blocks = basis
+        return basis
 
     def _entries(self) -> tuple[Array, Array, Array]:
         """(row, column, K value) of the compact 5-point flux balance of Δ."""

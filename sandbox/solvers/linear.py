@@ -7,12 +7,13 @@ polynomials in the grid's best coordinates:
 
 - :class:`DiagonalLaplacian`: coordinates in which Δ is diagonal with eigenvalues μ, so
   p(Δ) is the array p(μ) and any function f(hL) (the φ-functions of exponential
-  schemes) is f(hL(μ)). Spherical harmonics (sphere), the 2-D FFT (plane), and on the
-  torus the FFT along θ1 followed by the eigenvectors of each θ1-mode block: with
-  W = diag(√a), W L_k is symmetric, so W^{1/2} L_k W^{-1/2} = Q_k M_k Q_kᵀ with real
-  eigenvalues and orthogonal Q_k (computed once per grid).
-- :class:`SparseLaplacian`: the finite-volume matrix; p(Δ) is a sparse matrix and
-  p(Δ)⁻¹ a sparse LU factorisation, made once per polynomial and reused.
+  schemes) is f(hL(μ)). Spherical harmonics (sphere), the 2-D FFT (plane), and wherever
+  Δ commutes with θ1 translations — the spectral torus, and the finite volumes of every
+  surface of revolution — the FFT along θ1 followed by the eigenvectors of each θ1-mode
+  block: with W the cell volumes of a ring, W L_k is symmetric, so W^{1/2} L_k W^{-1/2} =
+  Q_k M_k Q_kᵀ with real eigenvalues and orthogonal Q_k (computed once per grid).
+- :class:`SparseLaplacian`: the finite-volume matrix, for fd grids whose Δ varies along
+  θ1; p(Δ)⁻¹ by a sparse LU factorisation, made once per polynomial and reused.
 """
 
 from __future__ import annotations
@@ -25,6 +26,9 @@ import numpy as np
 
 Array = np.ndarray
 Polynomial = tuple[float, float, float]
+
+COMPLEX_COST = 4
+"""About what an entry of a complex LU costs against a real one (flops per multiply-add)."""
 """(p0, p1, p2) of p(Δ) = p0 + p1Δ + p2Δ²."""
 
 
@@ -101,13 +105,16 @@ class SparseLaplacian(LaplacianBasis):
         return p0 * coefficients + p1 * laplace_c + p2 * (self.matrix @ laplace_c)
 
     def solve(self, polynomial: Polynomial, coefficients: Array) -> Array:
-        """p(Δ)⁻¹ c through the linear factors of p: p(Δ) = p2 (Δ − r1)(Δ − r2).
+        """p(Δ)⁻¹ c by a sparse LU of p(Δ), or of its linear factors p2(Δ − r1)(Δ − r2).
 
-        Each factor is a shifted Δ, as sparse as Δ; p(Δ) itself has the stencil of Δ², whose
-        LU fills in several times more (on the fd sphere 256 × 128, whose Δ has 11 entries
-        a row: 17 s against 0.3 s). For complex roots r2 = r̄1, and one complex
-        factorisation serves both, since (Δ − r̄)⁻¹z = conj((Δ − r)⁻¹ conj z) for a real Δ.
-        Factorisations are made once per polynomial and cached (8 at most).
+        p(Δ) has the stencil of Δ². For compact stencils (5 points: Δ² has 13) its real LU
+        is the cheaper; for wide ones (the pole grids' 11 points: Δ² has about 50) it fills
+        in far more than a shifted Δ, which is as sparse as Δ (256 × 128 fd sphere: 17 s
+        against 2.6 s); the factors are used where Δ² has over COMPLEX_COST times Δ's
+        entries. For complex roots r2 = r̄1 one complex factorisation serves both: for real
+        c, p(Δ)⁻¹c = Im[(Δ − r)⁻¹c] / (p2 Im r) (partial fractions; near a double root,
+        where that cancels, (Δ − r̄)⁻¹z = conj((Δ − r)⁻¹ conj z) in turn). Factorisations
+        are made once per polynomial and cached (8 at most).
         """
         if polynomial not in self._factorisations:
             if len(self._factorisations) >= 8:  # adaptive dt: keep the recent ones
@@ -118,6 +125,13 @@ class SparseLaplacian(LaplacianBasis):
         for solve in factors:
             result = solve(result)
         return np.real(result) / scale
+
+    @property
+    def _square(self):
+        """Δ² (cached: its sparsity decides how p(Δ) is factored)."""
+        if not hasattr(self, "_squared"):
+            self._squared = (self.matrix @ self.matrix).tocsr()
+        return self._squared
 
     def _factorise(self, polynomial: Polynomial) -> tuple[float, list]:
         """(scale, [solvers]) with p(Δ)⁻¹ = (1/scale) ∘ solvers applied in turn."""
@@ -136,11 +150,19 @@ class SparseLaplacian(LaplacianBasis):
             if p1 == 0:
                 return p0, []
             return 1.0, [shifted(-p0, p1)]
+        if self._square.nnz < COMPLEX_COST * self.matrix.nnz:  # compact stencils: p(Δ) itself
+            operator = p0 * identity + p1 * self.matrix + p2 * self._square
+            return 1.0, [scipy.sparse.linalg.splu(operator.tocsc()).solve]
         roots = np.roots([p2, p1, p0])
-        if abs(roots[0].imag) > 0:
-            first = shifted(complex(roots[0]))
+        root = complex(roots[0])
+        if abs(root.imag) > 1e-3 * abs(root):  # partial fractions, for real c:
+            # p(Δ)⁻¹c = Im[(Δ − r)⁻¹c] / (p2 Im r): one complex solve per step
+            factor = shifted(root)
+            return p2 * root.imag, [lambda c: factor(c.astype(complex)).imag]
+        if abs(root.imag) > 0:  # nearly a double root: the two conjugate factors in turn
+            first = shifted(root)
             return p2, [first, lambda z: np.conj(first(np.conj(z)))]
-        return p2, [shifted(float(root.real)) for root in roots]
+        return p2, [shifted(float(r.real)) for r in roots]
 
 
 def _per_mode(matrices: Array, x: Array) -> Array:
@@ -157,7 +179,8 @@ def _block_eigenbasis(operators) -> DiagonalLaplacian:
     """
     blocks = operators.laplace_blocks()
     n1, n2 = operators.shape
-    root = np.sqrt(np.asarray(operators.sqrt_det[0], dtype=float))  # W^{1/2} along θ2
+    # W^{1/2} along θ2: Δ is self-adjoint for the cell volumes (∝ √a on Fourier grids)
+    root = np.sqrt(np.asarray(operators.cell_volumes()[0], dtype=float))
     symmetric = root[None, :, None] * blocks.blocks.real / root[None, None, :]
     symmetric = 0.5 * (symmetric + np.swapaxes(symmetric, 1, 2))
     half = n2 // 2
