@@ -87,6 +87,16 @@ class BlockDiagonalBasis:
     backward: Callable[[Array], Array]
     blocks: Array
 
+    @classmethod
+    def along_theta1(cls, n1: int, blocks: Array) -> BlockDiagonalBasis:
+        """The basis of the real FFT along θ1 (n1 cells) with ``(n1//2 + 1, n2, n2)`` blocks."""
+        return cls(
+            "fourier_theta1",
+            lambda u: np.fft.rfft(u, axis=0),
+            lambda modes: np.fft.irfft(modes, n1, axis=0),
+            blocks,
+        )
+
     def apply(self, u: Array, blocks: Array | None = None) -> Array:
         """The block operator ``blocks`` (Δ if omitted) applied to grid values ``u``."""
         blocks = self.blocks if blocks is None else blocks

@@ -740,12 +740,7 @@ class FiniteVolumeOperators(OperatorFamily):
             raise ValueError(msg)
         phases = np.exp(2j * np.pi * np.outer(np.arange(n1 // 2 + 1), np.arange(n1)) / n1)
         blocks = np.einsum("mk,kab->mab", phases, stencils)
-        basis = BlockDiagonalBasis(
-            "fourier_theta1",
-            lambda u: np.fft.rfft(u, axis=0),
-            lambda modes: np.fft.irfft(modes, n1, axis=0),
-            blocks,
-        )
+        basis = BlockDiagonalBasis.along_theta1(n1, blocks)
         self._laplace_blocks = basis
         return basis
 

@@ -131,12 +131,7 @@ class FourierOperators(OperatorFamily):
             d2 = np.fft.irfft(self._ik[1][0][:, None] * np.fft.rfft(identity, axis=0), n2, axis=0)
             theta2_part = d2 @ (w22[:, None] * d2)
             blocks = (ik1[:, None, None] ** 2 * np.diag(w11) + theta2_part) / root[:, None]
-        basis = BlockDiagonalBasis(
-            "fourier_theta1",
-            lambda u: np.fft.rfft(u, axis=0),
-            lambda modes_: np.fft.irfft(modes_, n1, axis=0),
-            blocks,
-        )
+        basis = BlockDiagonalBasis.along_theta1(n1, blocks)
         self._laplace_blocks = basis
         return basis
 
