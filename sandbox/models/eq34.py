@@ -237,13 +237,10 @@ class SurfaceWrinklingPDE(WrinklingPDE):
         fields = self._fields(grid)
         u = np.asarray(state_array, dtype=float)
         p, nu = self._parameters, self.nu
-        gamma0, _, a = self.linear_coefficients
+        _, _, a = self.linear_coefficients
         out = np.zeros(u.shape)
-        # all divergence forms are collected into one Σ_T ∇·(w_T T∇u), using
-        # u∇·X = ∇·(uX) − X·∇u for the terms of Eq. (34) that carry a factor u outside
-        fluxes: dict[str, Array] = {}
+        fluxes = self._flux_weights(u, fields)
         if self.material is not None:  # spatial variation about the constants of L
-            fluxes["metric"] = fields["gamma0"] - gamma0
             out -= u * ((fields["a"] - a) + u * (fields["b"] + fields["c"] * u))
         else:
             if p["b"] != 0:
@@ -254,22 +251,37 @@ class SurfaceWrinklingPDE(WrinklingPDE):
         if du is None and (terms or fluxes):
             du = operators.covariant_gradient(u)
         if "curvature_tensor" in terms:
-            # ½(ν−1)[q_b + 2u∇·(b∇u)] + ½(1−ν)u∇·(uc∇u)
-            #   = ½(1−ν)(q_b − u q_c) + ∇·([(ν−1)u b + ½(1−ν)u² c]∇u)
             q_b = operators.quadratic_form(u, "curvature", du=du)
             q_c = operators.quadratic_form(u, "third_form", du=du)
             out += 0.5 * (1 - nu) * (q_b - u * q_c)
-            fluxes["curvature"] = (nu - 1) * u
-            fluxes["third_form"] = 0.5 * (1 - nu) * u * u
         if "mean_curvature" in terms:
-            # ν[H(∇u)² − 2∇·(Hu∇u)] + ½ν[∇·(Ru²∇u) − Ru(∇u)²]
             H, R = fields["H"], fields["R"]
             out += nu * operators.gradient_squared(u, du=du) * (H - 0.5 * R * u)
-            weight = nu * u * (0.5 * R * u - 2 * H)
-            fluxes["metric"] = fluxes["metric"] + weight if "metric" in fluxes else weight
         if fluxes:
             out += operators.divergence_form_sum(u, fluxes, du=du)
         return out
+
+    def _flux_weights(self, u: Array, fields: dict[str, Array]) -> dict[str, Array]:
+        """The weights w_T of Σ_T ∇·(w_T T∇u), into which N collects Eq. (34)'s divergence
+        terms, using u∇·X = ∇·(uX) − X·∇u for those with a factor u outside:
+
+            ½(ν−1)[q_b + 2u∇·(b∇u)] + ½(1−ν)u∇·(uc∇u)
+                = ½(1−ν)(q_b − u q_c) + ∇·([(ν−1)u b + ½(1−ν)u² c]∇u),
+            ν[H(∇u)² − 2∇·(Hu∇u)] + ½ν[∇·(Ru²∇u) − Ru(∇u)²]
+                = ν(∇u)²(H − ½Ru) + ∇·(νu(½Ru − 2H)∇u),
+
+        and for local coefficients γ0(θ) − γ0 on the metric (the variation about L's γ0)."""
+        weights: dict[str, Array] = {}
+        if self.material is not None:
+            weights["metric"] = fields["gamma0"] - self.linear_coefficients[0]
+        nu = self.nu
+        if "curvature_tensor" in self.curvature_terms:
+            weights["curvature"] = (nu - 1) * u
+            weights["third_form"] = 0.5 * (1 - nu) * u * u
+        if "mean_curvature" in self.curvature_terms:
+            weight = nu * u * (0.5 * fields["R"] * u - 2 * fields["H"])
+            weights["metric"] = weights["metric"] + weight if "metric" in weights else weight
+        return weights
 
     def nonlinear_stiffness(
         self, state_array: Array, grid, laplace_u: Array | None = None, du: Array | None = None
@@ -289,25 +301,20 @@ class SurfaceWrinklingPDE(WrinklingPDE):
             zeroth = -(fields["a"] - self.linear_coefficients[2]) - u * (
                 2 * fields["b"] + 3 * fields["c"] * u
             )
-            weights = {"metric": fields["gamma0"] - self.linear_coefficients[0]}
         else:
             zeroth = -u * (2 * self._parameters["b"] + 3 * self._parameters["c"] * u)
-            weights = {}
+        weights = self._flux_weights(u, fields)
         derivatives: dict[str, Array] = {}  # w_T'(u)
         terms = self.curvature_terms
         if du is None and (terms or weights):
             du = operators.covariant_gradient(u)
         if "curvature_tensor" in terms:
             zeroth = zeroth - 0.5 * (1 - nu) * operators.quadratic_form(u, "third_form", du=du)
-            weights["curvature"] = (nu - 1) * u
-            weights["third_form"] = 0.5 * (1 - nu) * u * u
             derivatives["curvature"] = np.full(u.shape, nu - 1.0)
             derivatives["third_form"] = (1 - nu) * u
         if "mean_curvature" in terms:
             H, R = fields["H"], fields["R"]
             zeroth = zeroth - 0.5 * nu * R * operators.gradient_squared(u, du=du)
-            metric_weight = nu * u * (0.5 * R * u - 2 * H)
-            weights["metric"] = weights.get("metric", 0.0) + metric_weight
             derivatives["metric"] = nu * (R * u - 2 * H)
         if derivatives:
             zeroth = zeroth + operators.divergence_form_sum(u, derivatives, du=du)
