@@ -449,21 +449,12 @@ def _check_solver(section: dict[str, Any], problems: list[str]) -> None:
 
 def _check_stabilization(value: Any, problems: list[str]) -> None:
     """'auto', 'off', or [s0, s1] with s0, s1 ≥ 0 (the shift S = s0 − s1Δ of the split)."""
-    if value in ("auto", "off"):
-        return
-    valid = (
-        isinstance(value, list | tuple)
-        and len(value) == 2
-        and all(
-            isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v) and v >= 0
-            for v in value
-        )
-    )
-    if not valid:
-        problems.append(
-            f"solver.stabilization: {value!r} is not valid; use auto (shift the split where N "
-            "is stiff at dt), off, or [s0, s1] with s0, s1 >= 0 (S = s0 - s1 Δ)"
-        )
+    from sandbox.solvers.base import parse_stabilization
+
+    try:
+        parse_stabilization(value)
+    except ValueError as error:
+        problems.append(f"solver.stabilization: {error}")
 
 
 def _check_time(section: dict[str, Any], problems: list[str]) -> None:

@@ -39,7 +39,7 @@ from __future__ import annotations
 
 import contextlib
 import math
-from typing import ClassVar
+from typing import Any, ClassVar
 
 import numpy as np
 from pde.solvers.base import SolverBase
@@ -103,7 +103,7 @@ class StiffSolver(SolverBase):
         dt_min: float = 1e-10,
         dt_max: float = math.inf,
         max_amplitude: float = 1e6,
-        stabilization: str | tuple[float, float] | None = "auto",
+        stabilization: str | tuple[float, float] = "auto",
     ):
         super().__init__(pde, backend=backend)
         from sandbox.models.base import WrinklingPDE
@@ -125,7 +125,10 @@ class StiffSolver(SolverBase):
         self.rtol, self.atol = float(rtol), float(atol)
         self.dt_min, self.dt_max = float(dt_min), float(dt_max)
         self.max_amplitude = float(max_amplitude)
-        self.auto_shift, self.fixed_shift = _parse_stabilization(self.name, stabilization)
+        try:
+            self.auto_shift, self.fixed_shift = parse_stabilization(stabilization)
+        except ValueError as error:
+            raise ValueError(f"solver {self.name!r}: stabilization={error}") from None
         if not self.splits_stiffness:
             self.auto_shift, self.fixed_shift = False, (0.0, 0.0)
         self._cache: dict[tuple[float, tuple[float, float]], dict[str, Array]] = {}
@@ -187,15 +190,12 @@ class StiffSolver(SolverBase):
             _ladder(sigma0) if dt * sigma0 > STIFF_STEP else 0.0,
             _ladder(sigma1) if dt * sigma1 * self.basis.spectral_radius > STIFF_STEP else 0.0,
         )
-        raised = any(w > s for w, s in zip(wanted, self.shift, strict=True))
-        lowered = any(4 * w < s for w, s in zip(wanted, self.shift, strict=True))
-        if not (raised or lowered):
+        old = self.shift
+        new = tuple(w if (w > s or 4 * w < s) else s for w, s in zip(wanted, old, strict=True))
+        if new == old:
             return False
-        self._set_shift(
-            tuple(
-                w if (w > s or 4 * w < s) else s for w, s in zip(wanted, self.shift, strict=True)
-            )
-        )
+        raised = any(n > s for n, s in zip(new, old, strict=True))
+        self._set_shift(new)
         self.reset()  # multistep history holds N + S of the old shift
         key = "stabilization_raised" if raised else "stabilization_lowered"
         self.info[key] = self.info.get(key, 0) + 1
@@ -411,25 +411,25 @@ def _ladder(value: float) -> float:
     return 2.0 ** (math.ceil(2 * math.log2(value) - 1e-12) / 2)
 
 
-def _parse_stabilization(
-    solver: str, value: str | tuple[float, float] | None
-) -> tuple[bool, tuple[float, float]]:
-    """(auto, fixed shift) from the ``stabilization`` argument, or a ValueError naming it."""
-    if value is None or value == "off":
+def parse_stabilization(value: Any) -> tuple[bool, tuple[float, float]]:
+    """(auto, fixed shift) from a ``stabilization`` value: "auto", "off" or [s0, s1] with
+    s0, s1 ≥ 0; a ValueError naming the value and what is valid otherwise (the solvers and
+    the scene validation share it)."""
+    if value == "off":
         return False, (0.0, 0.0)
     if value == "auto":
         return True, (0.0, 0.0)
-    try:
-        s0, s1 = (float(v) for v in value)  # type: ignore[union-attr]
-    except (TypeError, ValueError):
-        s0 = s1 = math.nan
-    if not (math.isfinite(s0) and math.isfinite(s1) and s0 >= 0 and s1 >= 0):
-        msg = (
-            f"solver {solver!r}: stabilization={value!r} is not valid; use 'auto', 'off' or "
-            "a pair [s0, s1] of non-negative numbers (S = s0 − s1Δ)"
-        )
-        raise ValueError(msg)
-    return False, (s0, s1)
+    pair = isinstance(value, list | tuple) and len(value) == 2
+    if pair and all(
+        isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v) and v >= 0
+        for v in value
+    ):
+        return False, (float(value[0]), float(value[1]))
+    msg = (
+        f"{value!r} is not valid; use auto (shift the split where N is stiff at dt), off, "
+        "or [s0, s1] with s0, s1 >= 0 (S = s0 - s1 Δ)"
+    )
+    raise ValueError(msg)
 
 
 def _registered() -> list[type[StiffSolver]]:
