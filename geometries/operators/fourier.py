@@ -31,6 +31,8 @@ class FourierOperators(OperatorFamily):
         k1 = 2 * np.pi * np.fft.fftfreq(n1, (hi1 - lo1) / n1)
         k2 = 2 * np.pi * np.fft.rfftfreq(n2, (hi2 - lo2) / n2)
         self._k_squared = k1[:, None] ** 2 + k2[None, :] ** 2
+        self._negative_k1 = (-np.arange(n1)) % n1
+        self._self_conjugate_columns = (0, n2 // 2) if n2 % 2 == 0 else (0,)
         if n1 % 2 == 0:
             k1[n1 // 2] = 0.0
         if n2 % 2 == 0:
@@ -41,7 +43,18 @@ class FourierOperators(OperatorFamily):
         self.constant_metric = bool(np.ptp(h) <= 1e-14 * np.max(h))
 
     def _transform(self, u: Array) -> Array:
-        return np.fft.rfft2(u)
+        """rfft2 with the k2 = 0 (and Nyquist) columns exactly Hermitian along k1.
+
+        The FFT leaves those columns Hermitian only to rounding, and the imbalance is
+        invisible to irfft2: a solver that keeps the coefficients between steps would let
+        it grow unseen with the unstable modes of L until it surfaces (a planar run of
+        Eq. 43 blew up after 2·10⁵ ETD1 steps). Exact symmetry survives every diagonal
+        operation, so it is restored here, once per transform (O(n1))."""
+        coefficients = np.fft.rfft2(u)
+        for column in self._self_conjugate_columns:
+            values = coefficients[:, column]
+            coefficients[:, column] = 0.5 * (values + np.conj(values[self._negative_k1]))
+        return coefficients
 
     def _inverse(self, coefficients: Array) -> Array:
         return np.fft.irfft2(coefficients, s=self.shape)

@@ -70,9 +70,16 @@ class SphericalHarmonicOperators(OperatorFamily):
 
     # --- transforms: our arrays are (θ1, θ2) = (φ, θ); ducc0 maps are (θ, φ) -------------
     def analysis(self, u: Array) -> Array:
-        """Spherical-harmonic coefficients a_lm of a grid function."""
+        """Spherical-harmonic coefficients a_lm of a grid function, with Im a_l0 = 0.
+
+        The m = 0 coefficients of a real function are real; ducc0 leaves a rounding-
+        level imaginary part, which synthesis ignores. A solver that keeps coefficients
+        between steps would let it grow unseen with the unstable modes of L, so it is
+        zeroed here (the m-major ordering puts the m = 0 coefficients first)."""
         maps = np.ascontiguousarray(u.T)[None]
-        return ducc0.sht.experimental.analysis_2d(map=maps, spin=0, **self._sht)[0]
+        coefficients = ducc0.sht.experimental.analysis_2d(map=maps, spin=0, **self._sht)[0]
+        coefficients[: self.lmax + 1].imag = 0.0
+        return coefficients
 
     def synthesis(self, coefficients: Array) -> Array:
         """Grid values of Σ a_lm Y_l^m."""
