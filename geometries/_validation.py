@@ -3,16 +3,26 @@
 from __future__ import annotations
 
 import math
+import numbers
 from typing import Any
+
+
+def real_number(owner: str, name: str, value: Any, expected: str = "a finite number") -> float:
+    """``value`` as a finite float, or a ValueError saying why not. Numbers only: a string
+    or a boolean is not read as one (``true`` is not a length, ``"5"`` is text)."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        msg = f"{owner}: {name}={value!r} is not a number; expected {expected}"
+        raise ValueError(msg)
+    number = float(value)
+    if not math.isfinite(number):
+        msg = f"{owner}: {name}={value!r} is invalid; expected {expected}"
+        raise ValueError(msg)
+    return number
 
 
 def positive_length(owner: str, name: str, value: Any) -> float:
     """``value`` as a float that is finite and > 0, or a ValueError saying why not."""
-    try:
-        number = float(value)
-    except (TypeError, ValueError):
-        msg = f"{owner}: {name}={value!r} is not a number; expected a length > 0"
-        raise ValueError(msg) from None
+    number = real_number(owner, name, value, "a finite length > 0")
     if not math.isfinite(number) or number <= 0:
         msg = f"{owner}: {name}={value!r} is invalid; expected a finite length > 0"
         raise ValueError(msg)

@@ -1,8 +1,10 @@
 """Surfaces of revolution Θ = (r(θ2) cos θ1, r(θ2) sin θ1, z(θ2)) from a profile curve.
 
-The profile (r, z) is given as two expressions in ``theta2`` (sympy syntax) with named
-constants, so a surface is serialisable and comparable; sympy differentiates the profile
-once, and everything else follows from the generic machinery of :class:`Geometry`.
+The profile (r, z) is given as two expressions in ``theta2`` with named constants, so a
+surface is serialisable and comparable. The expressions are data: they are parsed by the
+whitelist of :mod:`geometries.expressions` (numbers, ``theta2``, the constants, + − * /
+**, a fixed set of functions) and differentiated symbolically there, never evaluated
+as Python; everything else follows from the generic machinery of :class:`Geometry`.
 With r' = dr/dθ2 etc.:
 
     a_1 = (−r sin θ1, r cos θ1, 0),           a_2 = (r' cos θ1, r' sin θ1, z'),
@@ -18,11 +20,15 @@ spheroids, capsules). The sphere and the torus are instances (:meth:`sphere`,
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from typing import Any, ClassVar
 
 import numpy as np
 
+from ._validation import real_number
 from .base import Array, Geometry
+from .expressions import Expression, ExpressionError
+from .expressions import parse as parse_expression
 
 
 class SurfaceOfRevolution(Geometry):
@@ -45,43 +51,55 @@ class SurfaceOfRevolution(Geometry):
         theta2_range: tuple[float, float] = (0.0, math.pi),
         periodic: bool = False,
     ):
-        import sympy
-
-        self.r, self.z = str(r), str(z)
-        self.constants = {str(k): float(v) for k, v in (constants or {}).items()}
-        lo, hi = (float(v) for v in theta2_range)
-        if not hi > lo:
-            msg = f"surface_of_revolution: theta2_range={theta2_range!r} must be increasing"
+        owner = "surface_of_revolution"
+        if not isinstance(constants, Mapping | None):
+            msg = f"{owner}: constants={constants!r} must be a mapping of names to numbers"
             raise ValueError(msg)
+        self.constants = {
+            str(k): real_number(owner, f"constants.{k}", v) for k, v in (constants or {}).items()
+        }
+        if not (isinstance(theta2_range, list | tuple) and len(theta2_range) == 2):
+            msg = f"{owner}: theta2_range={theta2_range!r} must be two numbers [start, end]"
+            raise ValueError(msg)
+        lo, hi = (real_number(owner, "theta2_range", v) for v in theta2_range)
+        if not hi > lo:
+            msg = f"{owner}: theta2_range={theta2_range!r} must be increasing"
+            raise ValueError(msg)
+        if not isinstance(periodic, bool):
+            msg = f"{owner}: periodic={periodic!r} must be true or false"
+            raise ValueError(msg)
+        self.r, self.z = str(r), str(z)
         self.theta2_range = (lo, hi)
-        self.periodic = (True, bool(periodic))
+        self.periodic = (True, periodic)
         self.axes_bounds = ((0.0, 2 * math.pi), self.theta2_range)
         self.theta2_ends = "periodic" if periodic else "poles"
 
-        t = sympy.Symbol("theta2", real=True)
-        symbols = {name: sympy.Symbol(name) for name in self.constants} | {"theta2": t}
         profile = []
-        for name, text in (("r", self.r), ("z", self.z)):
+        for name, text in (("r", r), ("z", z)):
             try:
-                expr = sympy.sympify(text, locals=symbols)
-            except (sympy.SympifyError, SyntaxError, TypeError) as err:
-                msg = f"surface_of_revolution: {name}={text!r} is not an expression: {err}"
-                raise ValueError(msg) from None
-            expr = expr.subs({symbols[k]: v for k, v in self.constants.items()})
-            unknown = expr.free_symbols - {t}
-            if unknown:
-                msg = (
-                    f"surface_of_revolution: {name}={text!r} uses {sorted(map(str, unknown))} "
-                    "without a value; give them in 'constants'"
-                )
-                raise ValueError(msg)
-            profile.append([sympy.lambdify(t, sympy.diff(expr, t, k), "numpy") for k in range(3)])
+                expression = parse_expression(text, ("theta2",), self.constants)
+            except ExpressionError as err:
+                raise ValueError(f"{owner}: {name}={text!r}: {err}") from None
+            first = expression.derivative("theta2")
+            profile.append([expression, first, first.derivative("theta2")])
         self._r, self._z = profile
         self._check_profile()
 
     def _check_profile(self) -> None:
         lo, hi = self.theta2_range
         t = np.linspace(lo, hi, 257)[1:-1]
+        for name, derivatives in (("r", self._r), ("z", self._z)):
+            for order, expression in enumerate(derivatives):
+                values = self._eval(expression, t)
+                if not np.all(np.isfinite(values)):
+                    where = float(t[np.argmin(np.isfinite(values))])
+                    what = ("value", "first derivative", "second derivative")[order]
+                    msg = (
+                        f"surface_of_revolution: the {what} of {name}={getattr(self, name)!r} "
+                        f"is not finite at theta2={where:.6g} (the profile must be smooth "
+                        "inside theta2_range)"
+                    )
+                    raise ValueError(msg)
         if np.any(self._eval(self._r[0], t) <= 0):
             msg = f"surface_of_revolution: r={self.r!r} must be > 0 inside theta2_range"
             raise ValueError(msg)
@@ -96,9 +114,9 @@ class SurfaceOfRevolution(Geometry):
                 raise ValueError(msg)
 
     @staticmethod
-    def _eval(func: Any, theta2: Array) -> Array:
+    def _eval(expression: Expression, theta2: Array) -> Array:
         theta2 = np.asarray(theta2, dtype=float)
-        return np.broadcast_to(np.asarray(func(theta2), dtype=float), theta2.shape)
+        return np.broadcast_to(np.asarray(expression(theta2=theta2), dtype=float), theta2.shape)
 
     def parameters(self) -> dict[str, Any]:
         return {
