@@ -68,6 +68,17 @@ class WrinklingPDE(PDEBase):
         that does not override this is never shifted."""
         return 0.0, 0.0
 
+    def unbounded_growth(self) -> str | None:
+        """Why solutions of the model itself can grow without bound, or None.
+
+        The energies here are bounded below by their quartic term c u⁴/4; with c ≤ 0
+        nothing bounds them, and a blow-up is the equation's, not the time stepping's
+        (solvers say so in their remedy). Models without a coefficient ``c`` are bounded."""
+        c = getattr(self, "parameters", {}).get("c")
+        if c is not None and c <= 0:
+            return f"c = {c:g} <= 0: no quartic term bounds the energy from below"
+        return None
+
     def nonlinear_uses_laplace(self) -> bool:
         """Whether :meth:`nonlinear_rate` uses Δu (callers may then pass it in)."""
         return False

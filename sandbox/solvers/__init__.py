@@ -9,7 +9,7 @@ Modules: :mod:`.phi` (φ-functions), :mod:`.linear` (bases in which L is cheap),
 :mod:`.imex`, :mod:`.stabilized`.
 """
 
-from .base import NumericalBlowupError, StiffSolver
+from .base import NumericalBlowupError, RunInterrupted, StiffSolver
 from .exponential import ETD1Solver, ETDRK2Solver, ETDRK4Solver
 from .imex import SBDF2Solver
 from .stabilized import StabilizedSolver
@@ -25,6 +25,7 @@ __all__ = [
     "ETDRK2Solver",
     "ETDRK4Solver",
     "NumericalBlowupError",
+    "RunInterrupted",
     "SBDF2Solver",
     "StabilizedSolver",
     "StiffSolver",

@@ -39,6 +39,7 @@ from __future__ import annotations
 
 import contextlib
 import math
+from collections.abc import Callable
 from typing import Any, ClassVar
 
 import numpy as np
@@ -56,15 +57,39 @@ start at dt·σ ≈ 5–70 (tests/test_solver_stability.py)."""
 
 
 class NumericalBlowupError(RuntimeError):
-    """The solution stopped being finite or bounded; the last finite state is kept."""
+    """The solution stopped being finite or bounded; the last state within bounds is kept.
+
+    ``t``, ``step``, ``dt``: the step that failed (its start time, its number, its size);
+    ``last_state``, ``last_t``, ``last_step``: the grid values of the last state known to
+    be finite and within max_amplitude, with that state's own time and step number."""
 
     def __init__(
-        self, message: str, *, t: float, step: int, dt: float, last_state: Array | None = None
+        self,
+        message: str,
+        *,
+        t: float,
+        step: int,
+        dt: float,
+        last_state: Array | None = None,
+        last_t: float | None = None,
+        last_step: int | None = None,
     ):
         super().__init__(message)
         self.t, self.step, self.dt = t, step, dt
         self.last_state = last_state
-        """Grid values of the last finite state (also written into the stepped field)."""
+        self.last_t = t if last_t is None else last_t
+        self.last_step = step - 1 if last_step is None else last_step
+
+
+class RunInterrupted(Exception):  # noqa: N818 (a requested stop, not an error)
+    """A stop was requested (``should_stop``) and honoured between two steps.
+
+    ``t``, ``step`` and ``last_state``: the last completed step, whose state the stepped
+    field holds."""
+
+    def __init__(self, message: str, *, t: float, step: int, last_state: Array):
+        super().__init__(message)
+        self.t, self.step, self.last_state = t, step, last_state
 
 
 class StepFailureError(ArithmeticError):
@@ -82,10 +107,15 @@ class StiffSolver(SolverBase):
         max_amplitude: max |u| beyond which the run counts as blown up.
         stabilization: "auto" (shift the split by S = s0 − s1Δ where N is stiff at the
             step size, see the module docstring), "off", or a fixed pair (s0, s1) ≥ 0.
+        should_stop: called after every step; where it returns True the run stops there
+            with :class:`RunInterrupted` (the runner's SIGINT and SIGTERM handling).
     """
 
     name: ClassVar[str] = ""
     order: ClassVar[int] = 1
+    """Order of convergence of the scheme."""
+    error_order: ClassVar[int | None] = None
+    """Order of the embedded error estimate that adaptive steps follow (None: ``order``)."""
     needs_diagonal: ClassVar[bool] = False
     """True for schemes that need functions of hL (exponential integrators)."""
     supports_adaptive: ClassVar[bool] = False
@@ -104,6 +134,7 @@ class StiffSolver(SolverBase):
         dt_max: float = math.inf,
         max_amplitude: float = 1e6,
         stabilization: str | tuple[float, float] = "auto",
+        should_stop: Callable[[], bool] | None = None,
     ):
         super().__init__(pde, backend=backend)
         from sandbox.models.base import WrinklingPDE
@@ -131,7 +162,9 @@ class StiffSolver(SolverBase):
             raise ValueError(f"solver {self.name!r}: stabilization={error}") from None
         if not self.splits_stiffness:
             self.auto_shift, self.fixed_shift = False, (0.0, 0.0)
+        self.should_stop = should_stop
         self._cache: dict[tuple[float, tuple[float, float]], dict[str, Array]] = {}
+        self._transient_depth = 0
 
     # --- what a scheme provides ---------------------------------------------------------------
     def prepare(self, grid, basis: LaplacianBasis) -> None:
@@ -233,6 +266,8 @@ class StiffSolver(SolverBase):
         """Per-dt precomputed arrays (cached for ladder step sizes and shifts)."""
         key = (dt, self.shift)
         if key not in self._cache:
+            if self._transient_depth:  # an output step's size: not worth keeping
+                return self.precompute(dt)
             if len(self._cache) >= 16:
                 self._cache.pop(next(iter(self._cache)))
             self._cache[key] = self.precompute(dt)
@@ -262,11 +297,23 @@ class StiffSolver(SolverBase):
 
     # --- py-pde interface ----------------------------------------------------------------------
     def make_stepper(self, state, dt: float | None = None):
-        """``stepper(state, t_start, t_end) -> t_reached`` for py-pde's controller."""
+        """``stepper(state, t_start, t_end) -> t_reached`` for py-pde's controller.
+
+        The solver keeps its own sequence of steps (the *main* sequence: fixed dt from the
+        start time, or the adaptive controller's choices), which depends on the solver's
+        settings only. A call that asks for a time between two of its steps advances it to
+        the last step before ``t_end`` and reaches ``t_end`` itself by a *transient* step
+        from there, taken on a copy that leaves the solver as it was; the next call goes on
+        from the main sequence. Saving frames or showing progress therefore never changes
+        what is computed, and ``t_end`` is never overshot. If the state handed in is not
+        the one this stepper returned (a tracker changed it, or a new start), the main
+        sequence restarts from it."""
+        self._cache.clear()  # per-dt functions belong to one grid and one model
         self.prepare(state.grid, laplacian_basis(state.grid))
         self.dt_initial = float(dt) if dt is not None else 1e-2
         self._dt_next = self.dt_initial
-        self._t_last: float | None = None
+        self._main: _Sequence | None = None
+        self._returned: tuple[float, Array] | None = None  # what the stepper last handed out
         self.info.update(
             {
                 "dt": self.dt_initial,
@@ -284,70 +331,85 @@ class StiffSolver(SolverBase):
             self._update_shift(self.dt_initial)
 
         def stepper(state_, t_start: float, t_end: float) -> float:
-            if self._t_last is None or not math.isclose(self._t_last, t_start, abs_tol=1e-12):
+            returned = self._returned
+            if (
+                self._main is None
+                or returned is None
+                or returned[0] != t_start
+                or not np.array_equal(returned[1], state_.data)
+            ):
                 self.reset()  # a new start (or a changed state): no multistep history
-            coefficients = self.basis.forward(state_.data)
+                self._main = _Sequence(
+                    self.basis.forward(state_.data), float(t_start), self.info["steps"]
+                )
             with np.errstate(over="ignore", invalid="ignore"):  # the guard reports these
                 try:
-                    advance = self._advance_adaptive if self.adaptive else self._advance_fixed
-                    coefficients, t = advance(coefficients, t_start, t_end)
-                    u = self.basis.backward(coefficients)
-                    amplitude = float(np.max(np.abs(u)))
-                    if amplitude > self.max_amplitude:
-                        coefficients = self.basis.forward(state_.data)  # the interval's start
-                        self._blowup(
-                            f"max |u| = {amplitude:.3g} exceeds max_amplitude="
-                            f"{self.max_amplitude:g}",
-                            t,
-                            self._dt_next,
-                            coefficients,
-                            kept_t=t_start,
-                        )
-                except NumericalBlowupError as error:
-                    state_.data[...] = error.last_state
+                    if self.adaptive:
+                        self._advance_adaptive(self._main, t_end)
+                    else:
+                        self._advance_fixed(self._main, t_end)
+                    coefficients, t = self._reach(self._main, t_end)
+                except (NumericalBlowupError, RunInterrupted) as stop:
+                    state_.data[...] = stop.last_state
+                    self._main = None
                     raise
-            state_.data[...] = u
-            self._t_last = t
+            state_.data[...] = self.basis.backward(coefficients)
+            self._returned = (t, state_.data.copy())
             return t
 
         return stepper
 
-    def _advance_fixed(self, coefficients: Array, t: float, t_end: float) -> tuple[Array, float]:
-        """Steps of dt_initial until t_end is reached (py-pde's convention: may overshoot)."""
-        dt = self.dt_initial
-        previous, t_previous = coefficients, t  # in bounds when the next step fails
-        for _ in range(max(1, math.ceil((t_end - t) / dt - 1e-9))):
-            try:
-                self._measure_stiffness = self.auto_shift
-                new, _ = self.step(coefficients, dt)
-                if self._update_shift(dt):  # N was stiffer at this state than S allowed for
-                    new, _ = self.step(coefficients, dt)
-            except StepFailureError as failure:  # a stage (maybe this state) is out of bounds
-                self._blowup(str(failure), t, dt, previous, kept_t=t_previous)
-            previous, t_previous = coefficients, t
-            self.info["steps"] += 1
-            if not np.all(np.isfinite(new)):
-                self._blowup("the solution is no longer finite", t, dt, coefficients)
-            coefficients, t = new, t + dt
-        return coefficients, t
+    def _interrupted(self, main: _Sequence) -> None:
+        """Stop between two steps where ``should_stop`` asks for it (SIGINT, SIGTERM)."""
+        if self.should_stop is not None and self.should_stop():
+            raise RunInterrupted(
+                f"stopped on request after step {main.step} at t={main.t:.6g}",
+                t=main.t,
+                step=main.step,
+                last_state=self.basis.backward(main.coefficients),
+            )
 
-    def _advance_adaptive(self, coefficients: Array, t: float, t_end: float) -> tuple[Array, float]:
-        """Error-controlled steps that end exactly at t_end."""
-        dt = self._dt_next
-        while t < t_end - 1e-12 * max(1.0, abs(t_end)):
-            step_size = min(dt, t_end - t)
+    def _main_step(self, main: _Sequence, dt: float) -> tuple[Array, Array | None]:
+        """One step of the main sequence from its current state (the shift may change)."""
+        self._measure_stiffness = self.auto_shift
+        new, error = self.step(main.coefficients, dt)
+        if self._update_shift(dt):  # N was stiffer at this state than S allowed for
+            new, error = self.step(main.coefficients, dt)
+        return new, error
+
+    def _advance_fixed(self, main: _Sequence, t_end: float) -> None:
+        """Steps of dt_initial, at times t0 + k·dt, while they do not pass t_end."""
+        dt = self.dt_initial
+        tolerance = 1e-9 * dt
+        while True:
+            t_next = main.t0 + (main.fixed_steps + 1) * dt
+            if t_next > t_end + tolerance:
+                return
             try:
-                self._measure_stiffness = self.auto_shift
-                new, error = self.step(coefficients, step_size)
-                if self._update_shift(step_size):  # N was stiffer than S allowed for
-                    new, error = self.step(coefficients, step_size)
+                new, _ = self._main_step(main, dt)
+            except StepFailureError as failure:  # a stage (maybe this state) is out of bounds
+                self._blowup(str(failure), main, dt)
+            if not np.all(np.isfinite(new)):
+                self._blowup("the solution is no longer finite", main, dt, start_ok=True)
+            main.advance(new, t_next, fixed=True)
+            self.info["steps"] += 1
+            self._interrupted(main)
+
+    def _advance_adaptive(self, main: _Sequence, t_end: float) -> None:
+        """Error-controlled steps, each of the controller's size, while they fit before
+        t_end (a step is never shortened to land on t_end: :meth:`_reach` does that)."""
+        tolerance = 1e-9 * self._dt_next
+        while main.t + self._dt_next <= t_end + tolerance:
+            step_size = self._dt_next
+            try:
+                new, error = self._main_step(main, step_size)
                 ratio = self._error_norm(error, new)
             except StepFailureError as failure:  # a stage left the bounds: retry smaller
                 if step_size <= self.dt_min:
-                    self._blowup(str(failure), t, step_size, coefficients, adaptive=True)
+                    self._blowup(str(failure), main, step_size, adaptive=True)
                 new, ratio = None, math.inf
             if ratio <= 1.0:
-                coefficients, t = new, t + step_size
+                main.advance(new, main.t + step_size)
                 self.info["steps"] += 1
             else:
                 self.info["rejected"] += 1
@@ -355,36 +417,121 @@ class StiffSolver(SolverBase):
                     self._blowup(
                         f"the error estimate {ratio:.3g} stays above tolerance at "
                         f"dt_min={self.dt_min:g}",
-                        t,
+                        main,
                         step_size,
-                        coefficients,
                         adaptive=True,
                     )
-            dt = self._next_dt(step_size, ratio)
-        self._dt_next = self.info["dt_last"] = dt
-        return coefficients, t
+            self._dt_next = self.info["dt_last"] = self._next_dt(step_size, ratio)
+            if ratio <= 1.0:
+                self._interrupted(main)
+
+    def _reach(self, main: _Sequence, t_end: float) -> tuple[Array, float]:
+        """The state at t_end: the main sequence's own where it stands there, else a
+        transient step (adaptive: error-controlled transient sub-steps) from it."""
+        gap = t_end - main.t
+        if gap <= 1e-9 * max(self._dt_next, self.dt_initial):
+            return main.coefficients, (t_end if gap >= 0 else main.t)
+        with self._transient():
+            self._measure_stiffness = False
+            coefficients, t, step_size = main.coefficients, main.t, gap
+            for _ in range(64):
+                try:
+                    new, error = self.step(coefficients, step_size)
+                    ratio = self._error_norm(error, new) if self.adaptive else 0.0
+                except StepFailureError as failure:
+                    ratio, reason = math.inf, str(failure)
+                else:
+                    reason = "the solution is no longer finite"
+                if not math.isfinite(ratio) and not self.adaptive:
+                    ratio = math.inf
+                if ratio <= 1.0 and np.all(np.isfinite(new)):
+                    coefficients, t = new, t + step_size
+                    if t >= t_end - 1e-12 * max(1.0, abs(t_end)):
+                        break
+                    step_size = t_end - t
+                elif self.adaptive and step_size > self.dt_min:
+                    step_size = max(step_size / 2, self.dt_min)
+                else:
+                    self._blowup(reason, main, gap, start_ok=True, transient=True)
+            else:
+                self._blowup("no transient step reached the output time", main, gap)
+        return self._checked_output(coefficients, main, gap), t_end
+
+    def _checked_output(self, coefficients: Array, main: _Sequence, gap: float) -> Array:
+        u = self.basis.backward(coefficients)
+        amplitude = float(np.max(np.abs(u)))
+        if not amplitude <= self.max_amplitude:
+            self._blowup(
+                f"max |u| = {amplitude:.3g} exceeds max_amplitude={self.max_amplitude:g}",
+                main,
+                gap,
+                start_ok=True,
+                transient=True,
+            )
+        return coefficients
+
+    @contextlib.contextmanager
+    def _transient(self):
+        """Steps taken inside leave the solver exactly as it was (its shift, multistep
+        history, energy bookkeeping, counters): for output times between main steps."""
+        saved, info = dict(self.__dict__), dict(self.info)
+        self._transient_depth = saved.get("_transient_depth", 0) + 1
+        try:
+            yield
+        finally:
+            self.__dict__.clear()
+            self.__dict__.update(saved)
+            self.info.clear()
+            self.info.update(info)
 
     def _next_dt(self, dt: float, ratio: float) -> float:
         """The ladder rung dt0·2^(k/4) nearest to the usual controller's proposal."""
-        factor = min(2.0, max(0.2, 0.9 * ratio ** (-1 / (self.order + 1))))
+        error_order = self.order if self.error_order is None else self.error_order
+        factor = min(2.0, max(0.2, 0.9 * ratio ** (-1 / (error_order + 1))))
         proposal = min(max(dt * factor, self.dt_min), self.dt_max)
         rung = round(4 * math.log2(proposal / self.dt_initial))
         return self.dt_initial * 2 ** (rung / 4)
 
+    def _in_bounds(self, coefficients: Array) -> bool:
+        u = self.basis.backward(coefficients)
+        with np.errstate(invalid="ignore"):
+            return bool(np.all(np.isfinite(u)) and np.max(np.abs(u)) <= self.max_amplitude)
+
     def _blowup(
         self,
         reason: str,
-        t: float,
+        main: _Sequence,
         dt: float,
-        finite: Array,
         *,
-        kept_t: float | None = None,
+        start_ok: bool = False,
         adaptive: bool = False,
+        transient: bool = False,
     ) -> None:
-        """Stop the run: the step from time t failed (``finite``: the state before it)."""
-        step = self.info["steps"] + 1
-        kept_t = t if kept_t is None else kept_t
-        if adaptive:
+        """Stop the run: the step of size dt from the main sequence's state failed.
+
+        The error carries the failed step (its number and start time) and the last state
+        known to be finite and within max_amplitude, with that state's own time and step:
+        the main sequence's state, or the one before it where that was out of bounds."""
+        if start_ok or self._in_bounds(main.coefficients):
+            kept = (main.coefficients, main.t, main.step)
+        elif main.previous is not None:
+            kept = main.previous
+        else:  # the initial state itself is out of bounds
+            kept = (main.coefficients, main.t, main.step)
+        coefficients, kept_t, kept_step = kept
+        step = main.step + 1
+        what = "the output step" if transient else f"step {step}"
+        if main.previous is None and not self._in_bounds(main.coefficients):
+            remedy = (
+                "the initial state is already out of bounds: lower initial.amplitude, or "
+                "raise solver.max_amplitude"
+            )
+        elif (unbounded := self.pde.unbounded_growth()) is not None:
+            remedy = (
+                f"the model itself grows without bound ({unbounded}): the blow-up is in "
+                "the equation, not in the time stepping"
+            )
+        elif adaptive:
             remedy = (
                 "the solution leaves the model's range at every step size: check the "
                 "coefficients (c > 0 bounds the amplitude) and the resolution"
@@ -395,13 +542,38 @@ class StiffSolver(SolverBase):
                 "the energy-stable 'stabilized' solver"
             )
         msg = (
-            f"numerical blow-up in the step from t={t:.6g} (step {step}, dt={dt:.3g}): "
-            f"{reason}. Remedy: {remedy}; the state holds the last finite values "
-            f"(t={kept_t:.6g})."
+            f"numerical blow-up in {what} from t={main.t:.6g} (step {step}, dt={dt:.3g}): "
+            f"{reason}. Remedy: {remedy}. The last state within bounds is that of step "
+            f"{kept_step} at t={kept_t:.6g}."
         )
         raise NumericalBlowupError(
-            msg, t=t, step=step, dt=dt, last_state=self.basis.backward(finite)
+            msg,
+            t=main.t,
+            step=step,
+            dt=dt,
+            last_state=self.basis.backward(coefficients),
+            last_t=kept_t,
+            last_step=kept_step,
         )
+
+
+class _Sequence:
+    """The main sequence of steps: where it stands, and the state before that.
+
+    Fixed steps are counted from the start time t0, so their times t0 + k·dt do not
+    accumulate rounding."""
+
+    def __init__(self, coefficients: Array, t: float, step: int = 0):
+        self.coefficients, self.t, self.t0 = coefficients, t, t
+        self.step = step
+        self.fixed_steps = 0
+        self.previous: tuple[Array, float, int] | None = None
+
+    def advance(self, coefficients: Array, t: float, *, fixed: bool = False) -> None:
+        self.previous = (self.coefficients, self.t, self.step)
+        self.coefficients, self.t = coefficients, t
+        self.step += 1
+        self.fixed_steps += fixed
 
 
 def _ladder(value: float) -> float:

@@ -43,7 +43,8 @@ class ETDRK2Solver(StiffSolver):
     """Second-order exponential Runge–Kutta (ETDRK2), adaptive with the ETD1 embedding."""
 
     name: ClassVar[str] = "etdrk2"
-    order: ClassVar[int] = 1  # the error estimate is that of the embedded first-order step
+    order: ClassVar[int] = 2
+    error_order: ClassVar[int] = 1  # the estimate is that of the embedded first-order step
     needs_diagonal: ClassVar[bool] = True
     supports_adaptive: ClassVar[bool] = True
 
