@@ -38,6 +38,9 @@ from sandbox.trackers import (
     rate_l2,
     read_last_frame,
 )
+from sandbox.trackers.netcdf import (
+    ResultFileError,
+)
 
 COEFFICIENTS = {"gamma0": -0.08, "gamma2": 1 / 12, "a": 0.0151, "b": 0.01, "c": 0.0095}
 
@@ -298,7 +301,7 @@ def test_writer_append_rejects_other_grid(tmp_path, grid, model):
 
 
 def test_read_last_frame_errors(tmp_path):
-    with pytest.raises(FileNotFoundError):
+    with pytest.raises(ResultFileError, match="no such result file"):
         read_last_frame(tmp_path / "missing.nc")
 
 

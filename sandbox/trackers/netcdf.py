@@ -15,12 +15,28 @@ Layout (``theta1``, ``theta2`` are ``x``, ``y`` on the plane: the names of ``gri
                  energy(time)              E of the model (Eq. 37 / 33b)
                  amplitude(time)           max u − min u, units "h"
                  rate_l2(time)             sqrt(∫(∂t u)² dω / ∫dω), units "h / tau_h"
+                 spectral_tail(time)       share of ∫u² dω in the top third of the
+                                           resolved modes; frames above its attribute
+                                           ``warning_above`` are suspect (under-resolved)
                  pattern(time)             "flat" | "hexagons" | "labyrinths" | "mixed"
                                            ("none" where not classified)
                  pattern_<region>(time)    the same per named region (if regions given)
                  H, K(theta1, theta2)      mean and Gaussian curvature (not on the plane)
+                 checksum(time)            CRC-32 of the frame's time, u, energy,
+                                           amplitude and rate_l2 (little-endian bytes of
+                                           their stored values); the last variable of a
+                                           record, so a cut-off record never verifies
     attributes   config (the scene as YAML text), sandbox_version, created (ISO 8601,
-                 UTC), geometry and grid (JSON), model (repr), history (appends)
+                 UTC), geometry and grid (JSON), model (repr), history (appends), the
+                 versions of what computed the file (``<package>_version`` for py-pde,
+                 numba, numpy, scipy, ducc0, netCDF4, the netCDF library, Python) and
+                 ``platform``
+
+Reading (:func:`check_result_file`, :func:`read_last_frame`) is strict: a file that is
+not netCDF, not a sandbox result, holds no frame, or whose frames do not verify against
+their checksums (a truncated or damaged file) raises :class:`ResultFileError` naming
+what is wrong; nothing is ever read as u ≡ 0. A frame that cannot be written (a full
+disk) raises :class:`ResultWriteError`; the frames before it stay readable.
 
 ``pattern`` is stored as text (a netCDF character array with ``_Encoding = "utf-8"``):
 xarray decodes it to Python strings, ``ds.pattern.values == array(['flat', ...])``.
@@ -41,17 +57,32 @@ import datetime
 import json
 import math
 import os
+import platform
+import zlib
 from collections.abc import Mapping
+from importlib import metadata
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from pde.trackers.base import InfoDict, TrackerBase
 from pde.trackers.interrupts import InterruptData
 
 from .classifier import FLAT_AMPLITUDE, PATTERNS, classify
-from .statistics import FrameStatistics
+from .interrupts import called_early, scheduled
+from .resolution import TAIL_TOLERANCE
+from .statistics import FrameStatistics, spectral_tail
 
-__all__ = ["DEFAULT_FORMAT", "PATTERN_NONE", "NetCDFWriter", "read_last_frame"]
+__all__ = [
+    "DEFAULT_FORMAT",
+    "PATTERN_NONE",
+    "NetCDFWriter",
+    "ResultFileError",
+    "ResultWriteError",
+    "check_result_file",
+    "read_last_frame",
+    "versions",
+]
 
 DEFAULT_FORMAT = "NETCDF3_64BIT_OFFSET"
 """Crash-safe netCDF format (the record count advances only at a sync)."""
@@ -62,8 +93,47 @@ PATTERN_NONE = "none"
 _PATTERN_LENGTH = 16  # characters per pattern name
 
 
+VERSIONED = ("py-pde", "numba", "numpy", "scipy", "ducc0", "netCDF4", "xarray")
+"""Packages whose versions every result file records (read from their metadata: nothing
+is imported for it)."""
+
+
+class ResultFileError(ValueError):
+    """A file that cannot be read as a sandbox result; the message says what is wrong."""
+
+
+class ResultWriteError(OSError):
+    """A frame could not be written (a full disk, a file size limit); earlier frames stay."""
+
+
 def _now() -> str:
     return datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds")
+
+
+def versions() -> dict[str, str]:
+    """Versions of the sandbox, the packages of :data:`VERSIONED`, the netCDF library,
+    Python and the platform, as the result files' ``*_version`` and ``platform``."""
+    import sandbox
+
+    found = {"sandbox": str(getattr(sandbox, "__version__", "unknown"))}
+    for package in VERSIONED:
+        try:
+            found[package] = metadata.version(package)
+        except metadata.PackageNotFoundError:
+            found[package] = "not installed"
+    import netCDF4
+
+    found["netcdf_library"] = str(netCDF4.__netcdf4libversion__)
+    found["python"] = platform.python_version()
+    found["platform"] = platform.platform()
+    return found
+
+
+def _checksum(t: float, u: np.ndarray, statistics: tuple[float, float, float]) -> float:
+    """CRC-32 of a frame's stored values (little-endian bytes), as an exact float."""
+    scalars = np.array([t, *statistics], dtype="<f8")
+    value = zlib.crc32(np.ascontiguousarray(u).astype(u.dtype.newbyteorder("<")).tobytes())
+    return float(zlib.crc32(scalars.tobytes(), value))
 
 
 def _axis_attributes(geometry, axis: str) -> dict[str, str]:
@@ -87,8 +157,9 @@ class NetCDFWriter(TrackerBase):
         path: the file.
         model: the PDE, for ``energy`` and ``rate_l2`` (None: both NaN).
         config_text: the resolved scene as YAML text (global attribute ``config``).
-        interrupts: when to save a frame (py-pde interrupt data; default every 1 time
-            unit).
+        interrupts: when to save a frame: a number is an interval on the exact schedule
+            of :class:`~sandbox.trackers.interrupts.ScheduledInterrupts` (frames at
+            t0 + k·interval, never early); other py-pde interrupt data as py-pde reads it.
         mode: ``"w"`` creates (or overwrites) the file at :meth:`initialize`;
             ``"append"`` continues the time dimension of an existing file (for resume;
             creates the file if it does not exist). In append mode frames at or before
@@ -99,6 +170,8 @@ class NetCDFWriter(TrackerBase):
         regions: named masks (identifiers as names) classified into ``pattern_<name>``.
         flat_amplitude: amplitude below which a surface is "flat" (classifier).
         dtype: floating-point type of ``u`` on disk ("f8" or "f4").
+        tail_tolerance: the spectral tail above which a frame is suspect (stored as the
+            ``warning_above`` attribute of ``spectral_tail``).
 
     Attributes:
         frames_written: frames written by this writer.
@@ -118,11 +191,12 @@ class NetCDFWriter(TrackerBase):
         regions: Mapping[str, np.ndarray] | None = None,
         flat_amplitude: float = FLAT_AMPLITUDE,
         dtype: str = "f8",
+        tail_tolerance: float = TAIL_TOLERANCE,
     ):
         if mode not in ("w", "append"):
             msg = f"NetCDFWriter: mode={mode!r} must be 'w' or 'append'"
             raise ValueError(msg)
-        super().__init__(interrupts=interrupts)
+        super().__init__(interrupts=scheduled(interrupts))
         self.path = Path(path)
         self.model = model
         self.config_text = str(config_text or "")
@@ -136,6 +210,7 @@ class NetCDFWriter(TrackerBase):
                 raise ValueError(msg)
         self.flat_amplitude = float(flat_amplitude)
         self.dtype = dtype
+        self.tail_tolerance = float(tail_tolerance)
         self.frames_written = 0
         self._ds = None
         self._t_last = -math.inf
@@ -187,8 +262,6 @@ class NetCDFWriter(TrackerBase):
         return var
 
     def _create(self, ds, grid) -> None:
-        import sandbox
-
         geometry = grid.geometry
         ds.set_fill_off()
         ax1, ax2 = grid.axes
@@ -214,9 +287,16 @@ class NetCDFWriter(TrackerBase):
             var = ds.createVariable(name, "f8", ("time",))
             var.units = units
             var.long_name = long_name
+        tail = ds.createVariable("spectral_tail", "f8", ("time",))
+        tail.units = "1"
+        tail.long_name = "share of int u^2 dw in the top third of the resolved modes"
+        tail.warning_above = self.tail_tolerance
         self._pattern_variable(ds, "pattern", "pattern class (sandbox.trackers.classifier)")
         for name in self.regions:
             self._pattern_variable(ds, f"pattern_{name}", f"pattern in region {name}")
+        checksum = ds.createVariable("checksum", "f8", ("time",))
+        checksum.long_name = "CRC-32 of the frame's time, u, energy, amplitude, rate_l2"
+        checksum.comment = "the last variable of a record: a cut-off record never verifies"
         if not getattr(geometry, "flat", False) and hasattr(geometry, "curvature_fields"):
             fields = geometry.curvature_fields(grid)
             for name, units, long_name in (
@@ -230,7 +310,10 @@ class NetCDFWriter(TrackerBase):
         ds.Conventions = "CF-1.8"
         ds.title = "wrinkling sandbox run"
         ds.config = self.config_text
-        ds.sandbox_version = str(getattr(sandbox, "__version__", "unknown"))
+        for name, version in versions().items():
+            ds.setncattr(
+                name if name == "platform" else f"{name.replace('-', '_')}_version", version
+            )
         ds.created = _now()
         ds.geometry = json.dumps(getattr(geometry, "description", {"repr": repr(geometry)}))
         state = getattr(grid, "state", None)
@@ -250,9 +333,17 @@ class NetCDFWriter(TrackerBase):
         return report.pattern
 
     def handle(self, field, t: float) -> None:
+        if called_early(self, t):
+            return  # for another tracker: the frame comes at its own time
+        self.write_frame(field, t)
+
+    def write_frame(self, field, t: float) -> None:
+        """Append the frame (field, t) now, off the schedule too (the last finite state of
+        a blow-up, the state at an interruption). Frames at or before the last saved time
+        are skipped."""
         ds = self._ds
         if ds is None:
-            raise RuntimeError("NetCDFWriter.handle called before initialize")
+            raise RuntimeError("NetCDFWriter.write_frame called before initialize")
         t = float(t)
         if t <= self._t_last + 1e-9 * max(1.0, abs(t)):
             return  # already saved (a resumed run repeats its start time)
@@ -264,17 +355,38 @@ class NetCDFWriter(TrackerBase):
             with_rate=self.model is not None,
         )
         n = len(ds.dimensions["time"])
-        ds["u"][n, :, :] = np.asarray(field.data, dtype=float)
-        ds["energy"][n] = stats.energy
-        ds["amplitude"][n] = stats.amplitude
-        ds["rate_l2"][n] = stats.rate_l2
-        ds["pattern"][n] = self._classified(field, None)
-        for name, mask in self.regions.items():
-            ds[f"pattern_{name}"][n] = self._classified(field, mask)
-        ds["time"][n] = t  # last: a frame is complete once its time is there
-        ds.sync()
+        u = np.asarray(field.data, dtype=self.dtype)
+        summary = (stats.energy, stats.amplitude, stats.rate_l2)
+        try:
+            ds["u"][n, :, :] = u
+            ds["energy"][n], ds["amplitude"][n], ds["rate_l2"][n] = summary
+            if "spectral_tail" in ds.variables:
+                ds["spectral_tail"][n] = spectral_tail(field)
+            ds["pattern"][n] = self._classified(field, None)
+            for name, mask in self.regions.items():
+                ds[f"pattern_{name}"][n] = self._classified(field, mask)
+            if "checksum" in ds.variables:
+                ds["checksum"][n] = _checksum(t, u, summary)
+            ds["time"][n] = t  # last: a frame is complete once its time is there
+            ds.sync()
+        except (OSError, RuntimeError) as err:
+            self._abandon()
+            msg = (
+                f"{self.path}: cannot write frame {n} (t={t:g}): {err}; the file keeps the "
+                f"{n} frame(s) saved before (sandbox run --resume continues from the last)"
+            )
+            raise ResultWriteError(msg) from None
         self._t_last = t
         self.frames_written += 1
+
+    def _abandon(self) -> None:
+        """Let go of a file that can no longer be written, without closing it here.
+
+        netCDF4-python's ``close`` raises when the final flush fails, leaves the handle
+        marked open, and its destructor then closes the freed handle again — a segfault.
+        Dropping the last reference instead closes it once, unchecked; the header on
+        disk still counts only the frames synced before."""
+        self._ds = None
 
     def finalize(self, info: InfoDict = None) -> None:
         super().finalize(info)
@@ -295,31 +407,102 @@ class NetCDFWriter(TrackerBase):
             pass
 
 
-def read_last_frame(path: str | os.PathLike) -> tuple[float, np.ndarray, str]:
-    """The last complete frame of a result file: ``(t, u, config_text)``.
+def _record_bytes(ds) -> int:
+    """Bytes per record of a classic-format file (each variable padded to 4 bytes)."""
+    total = 0
+    for var in ds.variables.values():
+        if var.dimensions and var.dimensions[0] == "time":
+            size = int(np.prod([len(ds.dimensions[d]) for d in var.dimensions[1:]]))
+            total += -(-size * var.dtype.itemsize // 4) * 4
+    return total
 
-    ``u`` is a float array of the grid's shape; ``config_text`` the ``config`` attribute
-    (the scene as YAML). Frames whose time is missing or not finite (a file written by
-    another program that was cut off) are skipped.
+
+def check_result_file(
+    path: str | os.PathLike, frames: str = "last", *, allow_empty: bool = False
+) -> dict[str, Any]:
+    """Verify a result file before anything is read from it.
+
+    Checks that it is netCDF, that it is a sandbox result (``u(time, ·, ·)``, ``time``,
+    a ``config``), that it holds at least one frame (``allow_empty``: or none, as a run
+    killed before its first frame leaves it), that it is not shorter than its
+    records, and that the ``frames`` ("last" or "all") match their checksums (files
+    written before checksums existed are checked by their size only). Returns the
+    number of frames, the times, the axes, the shape, the config text and the grid
+    description (JSON-decoded, or None).
 
     Raises:
-        FileNotFoundError: no such file.
-        ValueError: the file holds no complete frame.
+        ResultFileError: what is wrong with the file.
     """
     import netCDF4
 
     path = Path(path)
     if not path.exists():
-        msg = f"{path}: no such result file"
-        raise FileNotFoundError(msg)
+        raise ResultFileError(f"{path}: no such result file")
+    if not path.is_file():
+        raise ResultFileError(f"{path}: not a regular file")
+    try:
+        ds = netCDF4.Dataset(path, "r")
+    except (OSError, RuntimeError) as err:
+        raise ResultFileError(f"{path}: not a readable netCDF file ({err})") from None
+    with ds:
+        ds.set_auto_mask(False)
+        if "u" not in ds.variables or "time" not in ds.variables:
+            raise ResultFileError(f"{path}: not a sandbox result file (no variables u, time)")
+        u = ds["u"]
+        if u.ndim != 3 or u.dimensions[0] != "time":
+            raise ResultFileError(f"{path}: u{u.dimensions} is not u(time, theta1, theta2)")
+        if "config" not in ds.ncattrs():
+            raise ResultFileError(f"{path}: not a sandbox result file (no config attribute)")
+        n = len(ds.dimensions["time"])
+        if n == 0 and not allow_empty:
+            raise ResultFileError(f"{path}: the file holds no saved frame")
+        if ds.data_model.startswith("NETCDF3") and path.stat().st_size < n * _record_bytes(ds):
+            msg = f"{path}: the file is shorter than its {n} frames: it was cut off"
+            raise ResultFileError(msg)
+        times = np.asarray(ds["time"][:], dtype=float)
+        if "checksum" in ds.variables:
+            stored = np.asarray(ds["checksum"][:], dtype=float)
+            for k in range(n) if frames == "all" else range(max(n - 1, 0), n):
+                summary = tuple(float(ds[v][k]) for v in ("energy", "amplitude", "rate_l2"))
+                frame = np.asarray(u[k, :, :])
+                if _checksum(float(times[k]), frame, summary) != stored[k]:
+                    msg = (
+                        f"{path}: frame {k} (of {n}) does not match its checksum: the "
+                        "file is damaged or was cut off"
+                    )
+                    raise ResultFileError(msg)
+        if not np.all(np.isfinite(times)):
+            raise ResultFileError(f"{path}: the saved times are not all finite")
+        grid = None
+        if "grid" in ds.ncattrs():
+            try:
+                grid = json.loads(str(ds.getncattr("grid")))
+            except ValueError:
+                raise ResultFileError(f"{path}: its grid attribute is not JSON") from None
+        return {
+            "frames": n,
+            "times": times,
+            "axes": list(u.dimensions[1:]),
+            "shape": tuple(int(s) for s in u.shape[1:]),
+            "config": str(ds.getncattr("config")),
+            "grid": grid,
+        }
+
+
+def read_last_frame(path: str | os.PathLike) -> tuple[float, np.ndarray, str]:
+    """The last frame of a verified result file: ``(t, u, config_text)``.
+
+    Raises:
+        ResultFileError: the file is missing, not a sandbox result, holds no frame, or
+            its last frame does not verify (see :func:`check_result_file`).
+    """
+    import netCDF4
+
+    info = check_result_file(path, frames="last")
     with netCDF4.Dataset(path, "r") as ds:
         ds.set_auto_mask(False)
-        times = np.asarray(ds["time"][:], dtype=float)
-        good = np.nonzero(np.isfinite(times) & (np.abs(times) < 1e30))[0]
-        if len(good) == 0:
-            msg = f"{path}: the file holds no saved frame"
-            raise ValueError(msg)
-        last = int(good[-1])
+        last = info["frames"] - 1
         u = np.array(ds["u"][last, :, :], dtype=float)
-        config = str(getattr(ds, "config", ""))
-        return float(times[last]), u, config
+    if not np.all(np.isfinite(u)):
+        raise ResultFileError(f"{path}: the last frame holds values that are not finite")
+    return float(info["times"][last]), u, info["config"]

@@ -8,6 +8,7 @@ the grid's cell volumes, so ``∫ f dω = Σ f · cell_volumes``.
     energy(model, field)      E of the model (Eq. 37 / 33b), ``model.energy(field)``
     amplitude(model, field)   max u − min u (peak to peak, in units of h)
     rate_l2(model, field)     sqrt(∫ (∂t u)² dω / ∫ dω), the area-RMS of the evolution rate
+    spectral_tail(field)      ∫ (P u)² dω / ∫ u² dω, P: the top third of the resolved modes
 """
 
 from __future__ import annotations
@@ -18,7 +19,18 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["FrameStatistics", "amplitude", "area_rms", "energy", "rate_l2"]
+__all__ = [
+    "TAIL_FRACTION",
+    "FrameStatistics",
+    "amplitude",
+    "area_rms",
+    "energy",
+    "rate_l2",
+    "spectral_tail",
+]
+
+TAIL_FRACTION = 2 / 3
+"""Modes with wavenumber above this fraction of the largest resolved one form the tail."""
 
 
 def _volumes(grid) -> np.ndarray:
@@ -65,6 +77,33 @@ def rate_l2(model, field, t: float = 0.0) -> float:
     with np.errstate(over="ignore", invalid="ignore"):
         rate = model.evolution_rate(field, t)
     return area_rms(field.grid, rate.data)
+
+
+def spectral_tail(field) -> float:
+    """Share of ∫u² dω held by the top third of the modes the grid resolves.
+
+    The modes are the eigenfunctions of the grid's discrete Laplacian (spherical
+    harmonics, Fourier modes, the θ1-mode eigenvectors of the torus and of finite
+    volumes on surfaces of revolution); the tail is the modes with wavenumber
+    k = √|μ| ≥ :data:`TAIL_FRACTION` · k_max. A resolved pattern keeps it small; an
+    under-resolved one piles energy up there (aliasing). NaN where the grid has no
+    eigenbasis (finite volumes whose Δ varies along θ1) or u is not finite or zero.
+    """
+    from sandbox.solvers.linear import laplacian_basis
+
+    data = np.asarray(field.data, dtype=float)
+    if not np.all(np.isfinite(data)):
+        return math.nan
+    basis = laplacian_basis(field.grid)
+    if not basis.diagonal:
+        return math.nan
+    wavenumber_squared = np.abs(basis.eigenvalues)
+    tail = wavenumber_squared >= TAIL_FRACTION**2 * float(wavenumber_squared.max())
+    coefficients = basis.forward(data)
+    high = basis.backward(np.where(tail, coefficients, 0))
+    volumes = _volumes(field.grid)
+    total = float(np.sum(volumes * data * data))
+    return float(np.sum(volumes * high * high)) / total if total > 0 else math.nan
 
 
 @dataclass(frozen=True)

@@ -32,6 +32,7 @@ from pde.trackers.base import FinishedSimulation, InfoDict, TrackerBase
 from pde.trackers.interrupts import InterruptData, RealtimeInterrupts
 
 from .classifier import FLAT_AMPLITUDE, PatternReport, classify
+from .interrupts import called_early, scheduled
 from .statistics import FrameStatistics, rate_l2
 
 __all__ = [
@@ -91,6 +92,7 @@ class ProgressTracker(TrackerBase):
         self.lines_written = 0
         self._last_write = -math.inf
         self._wall_start = _time.monotonic()
+        self._first: tuple[float, float] | None = None  # (wall time, t) of the first update
         self._t_start = 0.0
         self._t_end = math.nan
         self._last_field = None
@@ -106,16 +108,25 @@ class ProgressTracker(TrackerBase):
         self._t_start = float(controller.get("t_start", 0.0) or 0.0)
         self._t_end = float(controller.get("t_end", math.nan) or math.nan)
         self._wall_start = _time.monotonic()
+        self._first = None
         self._last_write = -math.inf
         return super().initialize(field, info)
 
     def line(self, field, t: float) -> str:
-        """The progress line for ``field`` at time ``t``."""
-        elapsed = _time.monotonic() - self._wall_start
+        """The progress line for ``field`` at time ``t``.
+
+        The ETA extrapolates the pace since the first update (the set-up before the
+        first step — compilation, factorisations — is not part of the pace)."""
+        now = _time.monotonic()
+        elapsed = now - self._wall_start
+        if self._first is None:
+            self._first = (now, float(t))
         span = self._t_end - self._t_start
         if math.isfinite(span) and span > 0:
             fraction = min(max((t - self._t_start) / span, 0.0), 1.0)
-            eta = elapsed * (1 - fraction) / fraction if fraction > 0 else math.inf
+            wall_first, t_first = self._first
+            pace = (now - wall_first) / (t - t_first) if t > t_first else math.nan
+            eta = pace * (self._t_end - t) if math.isfinite(pace) else math.inf
             head = (
                 f"t={t:.6g}/{self._t_end:g} ({100 * fraction:5.1f}%) "
                 f"elapsed {_format_duration(elapsed)} ETA {_format_duration(eta)}"
@@ -234,7 +245,8 @@ class SteadyStateTracker(TrackerBase):
     Args:
         model: the PDE (``evolution_rate``).
         tol: threshold on rate_l2.
-        interrupts: when to check (py-pde interrupt data; default every 1 time unit).
+        interrupts: when to check: a number is an interval of exact times
+            (:class:`~sandbox.trackers.interrupts.ScheduledInterrupts`); default 1.
     """
 
     def __init__(self, model, tol: float, interrupts: InterruptData = 1):
@@ -242,7 +254,7 @@ class SteadyStateTracker(TrackerBase):
         if not (math.isfinite(tol) and tol > 0):
             msg = f"SteadyStateTracker: tol={tol!r} must be a positive number"
             raise ValueError(msg)
-        super().__init__(interrupts=interrupts)
+        super().__init__(interrupts=scheduled(interrupts))
         self.model = model
         self.tol = tol
         self.t_stop: float | None = None
@@ -256,6 +268,8 @@ class SteadyStateTracker(TrackerBase):
         return self.t_stop is not None
 
     def handle(self, field, t: float) -> None:
+        if called_early(self, t):
+            return  # checks happen at their scheduled times only
         rate = rate_l2(self.model, field, t)
         self.times.append(float(t))
         self.rates.append(rate)
