@@ -27,7 +27,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import yaml
+from .resources import MAX_FRAMES, MAX_POINTS_PER_AXIS, MAX_STEPS
+from .yamlio import MAX_BYTES, YAMLError, dump_yaml, read_yaml
 
 EQUATIONS = ("eq43", "eq34", "normal-form")
 METHODS = ("spectral", "fd")
@@ -67,10 +68,11 @@ SCHEMA: dict[str, dict[str, Any]] = {
         "stabilization": "auto",
     },
     "time": {"t_end": None, "save_every": None},
-    "trackers": {"progress": True, "steady_state": None, "pattern": True},
+    "trackers": {"progress": True, "steady_state": None, "pattern": True, "resolution": True},
     "output": {"path": None},
 }
-TRACKER_KEYS = {"steady_state": {"tol": 1e-7}}
+TRACKER_KEYS = {"steady_state": {"tol": 1e-7}, "resolution": {"tol": 1e-2, "patience": 3}}
+"""Defaults of the trackers that take a mapping (resolution: true means these)."""
 
 
 class SceneError(ValueError):
@@ -95,32 +97,40 @@ class Scene:
 
     def to_yaml(self) -> str:
         """The resolved scene as YAML text (saved in every result file)."""
-        return yaml.safe_dump(self.config, sort_keys=False)
+        return dump_yaml(self.config)
 
 
 # --- reading ------------------------------------------------------------------------------------
 def parse_override(text: str) -> tuple[list[str], Any]:
-    """``key.sub=value`` → (["key", "sub"], value parsed as YAML)."""
-    if "=" not in text:
+    """``key.sub=value`` → (["key", "sub"], value read as YAML 1.2)."""
+    key, sep, value = str(text).partition("=")
+    keys = key.strip().split(".")
+    if not sep or not all(k.strip() and k.strip().isidentifier() for k in keys):
         msg = f"--set {text!r}: expected key.sub=value, e.g. --set solver.dt=0.5"
         raise SceneError([msg], "--set")
-    key, _, value = text.partition("=")
-    return key.strip().split("."), yaml.safe_load(value)
+    try:
+        return [k.strip() for k in keys], read_yaml(value)
+    except YAMLError as err:
+        raise SceneError([f"--set {text!r}: the value is {err}"], "--set") from None
 
 
-def load_scene(path: str | Path, overrides: list[str] | tuple[str, ...] = ()) -> Scene:
-    """Read, override, complete and validate a scene file (raises :class:`SceneError`)."""
+def read_scene_file(path: str | Path) -> Any:
+    """The YAML data of a scene (or sweep) file; SceneError if it cannot be read."""
     source = str(path)
     try:
-        text = Path(path).read_text()
+        with open(path, "rb") as file:
+            data = file.read(MAX_BYTES + 1)
     except OSError as err:
-        raise SceneError([f"cannot read the scene file: {err.strerror}"], source) from None
+        reason = err.strerror or type(err).__name__
+        raise SceneError([f"cannot read the file: {reason}"], source) from None
     try:
-        raw = yaml.safe_load(text)
-    except yaml.YAMLError as err:
-        raise SceneError([f"not valid YAML: {err}"], source) from None
-    if not isinstance(raw, dict):
-        raise SceneError(["the scene must be a mapping of sections"], source)
+        return read_yaml(data)
+    except YAMLError as err:
+        raise SceneError([str(err)], source) from None
+
+
+def apply_overrides(raw: dict[str, Any], overrides: list[str] | tuple[str, ...], source: str):
+    """Set each ``key.sub=value`` of ``overrides`` in ``raw`` (in place)."""
     for override in overrides:
         keys, value = parse_override(override)
         target = raw
@@ -129,29 +139,43 @@ def load_scene(path: str | Path, overrides: list[str] | tuple[str, ...] = ()) ->
             if not isinstance(target, dict):
                 raise SceneError([f"--set {override!r}: {key!r} is not a section"], source)
         target[keys[-1]] = value
+
+
+def load_scene(path: str | Path, overrides: list[str] | tuple[str, ...] = ()) -> Scene:
+    """Read, override, complete and validate a scene file (raises :class:`SceneError`)."""
+    source = str(path)
+    raw = read_scene_file(path)
+    if not isinstance(raw, dict):
+        raise SceneError(["the scene must be a mapping of sections"], source)
+    apply_overrides(raw, overrides, source)
     return validate(raw, source)
 
 
 def validate(raw: dict[str, Any], source: str = "<scene>") -> Scene:
-    """Complete ``raw`` with defaults and check it; raises :class:`SceneError`."""
+    """Complete ``raw`` with defaults and check it; raises :class:`SceneError`.
+
+    Every problem is reported, unknown keys and the problems of the known ones alike."""
     problems: list[str] = []
-    config = _with_defaults(raw, problems)
-    if not problems:
-        _check(config, problems)
+    if not isinstance(raw, dict):
+        raise SceneError(["the scene must be a mapping of sections"], source)
+    config, broken = _with_defaults(copy.deepcopy(raw), problems)
+    _check(config, broken, problems)
     if problems:
         raise SceneError(problems, source)
     return Scene(config, source)
 
 
 # --- defaults and unknown keys -------------------------------------------------------------------
-def _unknown(key: str, where: str, valid: list[str]) -> str:
-    close = difflib.get_close_matches(key, valid, n=1)
+def _unknown(key: Any, where: str, valid: list[str]) -> str:
+    close = difflib.get_close_matches(str(key), valid, n=1)
     hint = f"; did you mean {close[0]!r}?" if close else ""
     return f"{where}{key}: unknown key; valid keys are {sorted(valid)}{hint}"
 
 
-def _with_defaults(raw: dict[str, Any], problems: list[str]) -> dict[str, Any]:
+def _with_defaults(raw: dict[str, Any], problems: list[str]) -> tuple[dict[str, Any], set[str]]:
+    """The sections with their defaults, and the names of sections too broken to check."""
     config: dict[str, Any] = {}
+    broken: set[str] = set()
     for key in raw:
         if key not in SCHEMA:
             problems.append(_unknown(key, "", list(SCHEMA)))
@@ -161,6 +185,8 @@ def _with_defaults(raw: dict[str, Any], problems: list[str]) -> dict[str, Any]:
             given = {}
         if not isinstance(given, dict):
             problems.append(f"{section}: expected a mapping, got {given!r}")
+            config[section] = copy.deepcopy(defaults)
+            broken.add(section)
             continue
         if section == "geometry":  # the geometry's parameters are checked against its class
             config[section] = dict(given)
@@ -169,15 +195,19 @@ def _with_defaults(raw: dict[str, Any], problems: list[str]) -> dict[str, Any]:
             if key not in defaults:
                 problems.append(_unknown(key, f"{section}.", list(defaults)))
         merged = copy.deepcopy(defaults)
-        merged.update(given)
+        merged.update({k: v for k, v in given.items() if k in defaults})
         config[section] = merged
-    if "trackers" in config and isinstance(config["trackers"].get("steady_state"), dict):
-        steady = config["trackers"]["steady_state"]
-        for key in steady:
-            if key not in TRACKER_KEYS["steady_state"]:
-                problems.append(_unknown(key, "trackers.steady_state.", ["tol"]))
-        config["trackers"]["steady_state"] = {**TRACKER_KEYS["steady_state"], **steady}
-    return config
+    trackers = config["trackers"]
+    if trackers.get("resolution") is True:
+        trackers["resolution"] = dict(TRACKER_KEYS["resolution"])
+    for name, defaults in TRACKER_KEYS.items():
+        given = trackers.get(name)
+        if isinstance(given, dict):
+            for key in given:
+                if key not in defaults:
+                    problems.append(_unknown(key, f"trackers.{name}.", list(defaults)))
+            trackers[name] = {**defaults, **{k: v for k, v in given.items() if k in defaults}}
+    return config, broken
 
 
 # --- checks -------------------------------------------------------------------------------------
@@ -213,18 +243,31 @@ def _required(problems: list[str], key: str, value: Any) -> bool:
     return True
 
 
-def _check(config: dict[str, Any], problems: list[str]) -> None:
-    geometry = _check_geometry(config["geometry"], problems)
-    shape = _check_grid(config["grid"], geometry, problems)
-    wavelength = _check_model(config["model"], geometry, problems)
+def _check(config: dict[str, Any], broken: set[str], problems: list[str]) -> None:
+    """Check every section that is a mapping; sections depend on each other only where
+    a check needs another's value (the resolution: geometry, grid and model)."""
+    geometry = shape = wavelength = None
+    if "geometry" not in broken:
+        geometry = _check_geometry(config["geometry"], problems)
+    if "grid" not in broken:
+        shape = _check_grid(config["grid"], geometry, problems)
+    if "model" not in broken:
+        wavelength = _check_model(config["model"], geometry, problems)
     if geometry is not None and shape is not None and wavelength is not None:
         _check_resolution(geometry, shape, config["grid"]["method"], wavelength, problems)
-    _check_initial(config["initial"], problems)
-    _check_solver(config["solver"], problems)
-    _check_time(config["time"], problems)
-    _check_trackers(config["trackers"], problems)
-    if config["output"]["path"] is not None and not isinstance(config["output"]["path"], str):
-        problems.append(f"output.path: {config['output']['path']!r} is not a path")
+    if "initial" not in broken:
+        _check_initial(config["initial"], geometry, problems)
+    if "solver" not in broken:
+        _check_solver(config["solver"], problems)
+    if "time" not in broken:
+        _check_time(config["time"], config["solver"], problems)
+    if "trackers" not in broken:
+        _check_trackers(config["trackers"], problems)
+    path = config["output"]["path"]
+    if path is not None and (not isinstance(path, str) or not path.strip()):
+        problems.append(f"output.path: {path!r} is not a path")
+    if shape is not None and "solver" not in broken and not problems:
+        _check_memory(geometry, shape, config["grid"]["method"], problems)
 
 
 def _check_geometry(section: dict[str, Any], problems: list[str]):
@@ -233,10 +276,16 @@ def _check_geometry(section: dict[str, Any], problems: list[str]):
     kind = section.get("kind")
     if not _required(problems, "geometry.kind", kind):
         return None
+    if not isinstance(kind, str):
+        problems.append(f"geometry.kind: {kind!r} is not a name; `sandbox info` lists them")
+        return None
     try:
         cls = geometries.geometry_class(kind)
     except KeyError as err:
         problems.append(f"geometry.kind: {err.args[0]}")
+        return None
+    except Exception as err:  # a plugin that cannot be loaded
+        problems.append(f"geometry.kind: the plugin {kind!r} cannot be loaded: {err}")
         return None
     parameters = {k: v for k, v in section.items() if k != "kind"}
     accepted = [p for p in inspect.signature(cls.__init__).parameters if p != "self"]
@@ -251,6 +300,8 @@ def _check_geometry(section: dict[str, Any], problems: list[str]):
         problems.append(f"geometry: {err}; parameters of {kind!r}: {accepted}")
     except ValueError as err:
         problems.append(f"geometry.{_parameter_named(err, accepted)}{err}")
+    except Exception as err:  # plugins are code: whatever they raise names the geometry
+        problems.append(f"geometry: {kind!r} cannot be built: {type(err).__name__}: {err}")
     return None
 
 
@@ -264,8 +315,9 @@ def _parameter_named(err: Exception, names: list[str]) -> str:
 def _check_grid(section: dict[str, Any], geometry, problems: list[str]):
     shape = section["shape"]
     method = section["method"]
-    if method not in METHODS:
+    if not isinstance(method, str) or method not in METHODS:
         problems.append(f"grid.method: {method!r} is not valid; choose one of {list(METHODS)}")
+        method = None
     if not _required(problems, "grid.shape", shape):
         return None
     if (
@@ -275,7 +327,12 @@ def _check_grid(section: dict[str, Any], geometry, problems: list[str]):
     ):
         problems.append(f"grid.shape: {shape!r} must be two integers >= 4, [n_theta1, n_theta2]")
         return None
-    if geometry is not None and method in METHODS:
+    if max(shape) > MAX_POINTS_PER_AXIS:
+        problems.append(
+            f"grid.shape: {list(shape)} has more than {MAX_POINTS_PER_AXIS} points along an axis"
+        )
+        return None
+    if geometry is not None and method is not None:
         if method == "spectral" and geometry.spectral_family() is None:
             problems.append(
                 f"grid.method: 'spectral' is not available for {geometry.kind!r}; use 'fd'"
@@ -285,7 +342,7 @@ def _check_grid(section: dict[str, Any], geometry, problems: list[str]):
                 f"grid.shape: n_theta1={shape[0]} must be even on {geometry.kind!r} "
                 "(finite volumes reach across the poles)"
             )
-    return tuple(shape)
+    return tuple(shape) if method is not None else None
 
 
 def _check_coefficients(
@@ -317,7 +374,7 @@ def _check_model(section: dict[str, Any], geometry, problems: list[str]) -> floa
     from sandbox import theory
 
     equation = section["equation"]
-    if equation not in EQUATIONS:
+    if not isinstance(equation, str) or equation not in EQUATIONS:
         close = difflib.get_close_matches(str(equation), EQUATIONS, n=1)
         hint = f"; did you mean {close[0]!r}?" if close else ""
         problems.append(
@@ -345,6 +402,9 @@ def _check_model(section: dict[str, Any], geometry, problems: list[str]) -> floa
             if values[name] <= 0:
                 problems.append(f"model.material.{name}: {values[name]!r} must be > 0")
                 return None
+        if not -1 < values["nu"] <= 0.5:
+            problems.append(f"model.material.nu: {values['nu']!r} must lie in (-1, 0.5]")
+            return None
         if geometry is not None and geometry.kind == "sphere":
             kappa_sphere = 1.0 / geometry.radius
             if not math.isclose(values["kappa"], kappa_sphere, rel_tol=1e-3):
@@ -352,10 +412,18 @@ def _check_model(section: dict[str, Any], geometry, problems: list[str]) -> floa
                     f"model.material.kappa: {values['kappa']!r} is not h/R = "
                     f"{kappa_sphere:.6g} of the sphere (geometry.radius)"
                 )
-        gamma0 = theory.table1(
-            values["kappa"], values["eta"], values["nu"], values["c1"], values["sigma_e"]
-        )["gamma0"]
-        gamma2 = theory.GAMMA2
+        try:
+            table = theory.table1(
+                values["kappa"], values["eta"], values["nu"], values["c1"], values["sigma_e"]
+            )
+        except (ArithmeticError, ValueError) as err:
+            problems.append(f"model.material: Table I cannot be evaluated for {values}: {err}")
+            return None
+        bad = sorted(k for k, v in table.items() if not math.isfinite(float(v)))
+        if bad:
+            problems.append(f"model.material: Table I gives non-finite {bad} for {values}")
+            return None
+        gamma0, gamma2 = float(table["gamma0"]), theory.GAMMA2
     else:
         defaults = EQ43_COEFFICIENTS if equation == "eq43" else EQ34_COEFFICIENTS
         values = _check_coefficients(coefficients, defaults, "model.coefficients", problems)
@@ -373,7 +441,8 @@ def _check_model(section: dict[str, Any], geometry, problems: list[str]) -> floa
             problems.append(f"model.coefficients.nu: {values['nu']!r} must lie in (-1, 0.5]")
     if gamma0 >= 0:
         return None  # no preferred wavelength: nothing to resolve
-    return theory.critical_wavelength(gamma0, gamma2)
+    wavelength = theory.critical_wavelength(gamma0, gamma2)
+    return wavelength if math.isfinite(wavelength) and wavelength > 0 else None
 
 
 def _coarsest_spacing(geometry, shape: tuple[int, int]) -> float:
@@ -389,8 +458,25 @@ def _coarsest_spacing(geometry, shape: tuple[int, int]) -> float:
     return max(along1, along2)
 
 
+def _check_memory(geometry, shape: tuple[int, int], method: str, problems: list[str]) -> None:
+    """Refuse a grid whose estimated memory exceeds the machine's."""
+    from .resources import gib, machine_memory, memory_estimate
+
+    blocks = method == "fd" or getattr(geometry, "kind", None) not in ("sphere", "plane")
+    needed, available = memory_estimate(shape, blocks), machine_memory()
+    if needed > available:
+        problems.append(
+            f"grid.shape: {list(shape)} needs about {gib(needed)} of memory; this machine "
+            f"has {gib(available)} (choose a smaller grid.shape)"
+        )
+
+
 def _check_resolution(geometry, shape, method: str, wavelength: float, problems: list[str]) -> None:
-    spacing = _coarsest_spacing(geometry, shape)
+    try:
+        spacing = _coarsest_spacing(geometry, shape)
+    except Exception as err:  # a plugin's metric: its failure names the geometry
+        problems.append(f"geometry: the metric of {geometry.kind!r} fails: {err}")
+        return
     points = wavelength / spacing
     needed = POINTS_PER_WAVELENGTH.get(method, 6.0)
     if points < needed:
@@ -403,37 +489,41 @@ def _check_resolution(geometry, shape, method: str, wavelength: float, problems:
         )
 
 
-def _check_initial(section: dict[str, Any], problems: list[str]) -> None:
+def _check_initial(section: dict[str, Any], geometry, problems: list[str]) -> None:
     kind = section["kind"]
-    if kind not in INITIAL_KINDS:
+    if not isinstance(kind, str) or kind not in INITIAL_KINDS:
         problems.append(f"initial.kind: {kind!r} is not valid; choose one of {list(INITIAL_KINDS)}")
         return
     if kind == "random":
         _number(problems, "initial.amplitude", section["amplitude"], minimum=0.0)
         seed = section["seed"]
-        if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-            problems.append(f"initial.seed: {seed!r} must be an integer >= 0")
+        if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2**63:
+            problems.append(f"initial.seed: {seed!r} must be an integer >= 0 (and < 2**63)")
     elif kind == "expression":
-        if not isinstance(section["expression"], str | int | float):
-            problems.append(
-                f"initial.expression: {section['expression']!r} must be an expression "
-                "in the grid's axes, e.g. '0.1*cos(10*theta2)'"
-            )
-    elif not isinstance(section["path"], str) or not Path(section["path"]).exists():
-        problems.append(f"initial.path: {section['path']!r} is not an existing result file")
+        from geometries.expressions import ExpressionError, parse
+
+        axes = geometry.axes if geometry is not None else ("theta1", "theta2", "x", "y")
+        try:
+            parse(section["expression"], axes)
+        except ExpressionError as err:
+            problems.append(f"initial.expression: {err}")
+    else:
+        path = section["path"]
+        if not isinstance(path, str) or not path or not Path(path).is_file():
+            problems.append(f"initial.path: {path!r} is not an existing result file")
 
 
 def _check_solver(section: dict[str, Any], problems: list[str]) -> None:
     from sandbox.solvers import SOLVERS
 
     name = section["name"]
-    if name not in SOLVERS:
+    if not isinstance(name, str) or name not in SOLVERS:
         close = difflib.get_close_matches(str(name), SOLVERS, n=1)
         hint = f"; did you mean {close[0]!r}?" if close else ""
         problems.append(
             f"solver.name: {name!r} is not a solver; choose one of {sorted(SOLVERS)}{hint}"
         )
-    elif section["adaptive"] and not SOLVERS[name].supports_adaptive:
+    elif section["adaptive"] is True and not SOLVERS[name].supports_adaptive:
         adaptive = sorted(n for n, cls in SOLVERS.items() if cls.supports_adaptive)
         problems.append(
             f"solver.adaptive: {name!r} has no error estimate; adaptive solvers: {adaptive}"
@@ -457,7 +547,7 @@ def _check_stabilization(value: Any, problems: list[str]) -> None:
         problems.append(f"solver.stabilization: {error}")
 
 
-def _check_time(section: dict[str, Any], problems: list[str]) -> None:
+def _check_time(section: dict[str, Any], solver: dict[str, Any], problems: list[str]) -> None:
     t_end = section["t_end"]
     save_every = section["save_every"]
     if _required(problems, "time.t_end", t_end):
@@ -466,6 +556,22 @@ def _check_time(section: dict[str, Any], problems: list[str]) -> None:
         save_every = _number(problems, "time.save_every", save_every, positive=True)
         if isinstance(t_end, float) and isinstance(save_every, float) and save_every > t_end:
             problems.append(f"time.save_every: {save_every!r} is longer than time.t_end={t_end!r}")
+    if not isinstance(t_end, float):
+        return
+    frames = t_end / save_every if isinstance(save_every, float) else 20
+    if frames > MAX_FRAMES:
+        problems.append(
+            f"time.save_every: {save_every!r} gives {frames:.3g} frames up to t_end={t_end:g}; "
+            f"at most {MAX_FRAMES} are saved (raise time.save_every)"
+        )
+    dt = solver.get("dt")
+    fixed = solver.get("adaptive") is not True
+    if fixed and isinstance(dt, int | float) and not isinstance(dt, bool) and dt > 0:
+        if t_end / dt > MAX_STEPS:
+            problems.append(
+                f"solver.dt: {dt!r} needs {t_end / dt:.3g} steps to t_end={t_end:g}; at most "
+                f"{MAX_STEPS:.0e} (raise dt, or use adaptive steps)"
+            )
 
 
 def _check_trackers(section: dict[str, Any], problems: list[str]) -> None:
@@ -478,3 +584,20 @@ def _check_trackers(section: dict[str, Any], problems: list[str]) -> None:
             problems.append(f"trackers.steady_state: {steady!r} must be a mapping {{tol: ...}}")
         else:
             _number(problems, "trackers.steady_state.tol", steady["tol"], positive=True)
+    resolution = section["resolution"]
+    if resolution is not False:
+        if not isinstance(resolution, dict):
+            problems.append(
+                f"trackers.resolution: {resolution!r} must be true, false or a mapping "
+                "{tol: ..., patience: ...}"
+            )
+        else:
+            tol = _number(problems, "trackers.resolution.tol", resolution["tol"], positive=True)
+            if tol is not None and tol >= 1:
+                problems.append(f"trackers.resolution.tol: {tol!r} must be < 1 (a share)")
+            patience = resolution["patience"]
+            if isinstance(patience, bool) or not isinstance(patience, int) or patience < 0:
+                problems.append(
+                    f"trackers.resolution.patience: {patience!r} must be an integer >= 0 "
+                    "(0: warn only)"
+                )

@@ -5,9 +5,9 @@ from __future__ import annotations
 import copy
 
 import pytest
-import yaml
 
 from sandbox.config import SceneError, load_scene, validate
+from sandbox.yamlio import dump_yaml, read_yaml
 
 GOOD = {
     "geometry": {"kind": "sphere", "radius": 30},
@@ -49,7 +49,7 @@ def test_a_good_scene_gets_its_defaults():
     assert scene["model"]["coefficients"]["gamma0"] == -0.08
     assert scene["solver"]["rtol"] == 1e-4
     assert scene["trackers"]["progress"] is True
-    assert yaml.safe_load(scene.to_yaml())["grid"]["shape"] == [128, 64]
+    assert read_yaml(scene.to_yaml())["grid"]["shape"] == [128, 64]
     assert scene["solver"]["stabilization"] == "auto"
 
 
@@ -144,7 +144,7 @@ def test_all_problems_are_reported_together():
 
 def test_file_errors_and_overrides(tmp_path):
     path = tmp_path / "scene.yaml"
-    path.write_text(yaml.safe_dump(GOOD))
+    path.write_text(dump_yaml(GOOD))
     scene = load_scene(path, ["solver.dt=0.25", "geometry.radius=40", "trackers.progress=false"])
     assert scene["solver"]["dt"] == 0.25 and scene["geometry"]["radius"] == 40
     assert scene["trackers"]["progress"] is False

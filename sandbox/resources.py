@@ -1,0 +1,78 @@
+"""What a scene will need, estimated before it starts: memory, disk, steps and frames.
+
+The limits keep a typing error (a grid of 10⁵ × 10⁵, dt = 1e-12, save_every = 1e-9)
+from becoming a frozen machine or a full disk: validation compares the estimates with
+the machine and refuses, with the numbers, what cannot fit.
+
+Memory (:func:`memory_estimate`), per grid point of the (n1, n2) grid, in float64 words:
+the state, the stages and transforms of a step and the statistics of a frame
+(:data:`WORK_ARRAYS`), and the per-dt functions of hL that the solvers cache (16 step
+sizes × up to 6 arrays); grids whose Laplacian is block diagonal in θ1 modes (the
+spectral torus, finite volumes on surfaces of revolution) add the blocks and their
+eigenvectors, (n1/2 + 1) · n2² words each, four times. Measured peak resident memory
+(``benchmarks/memory.py``) stays below the estimate.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+from pathlib import Path
+
+WORK_ARRAYS = 48
+"""Grid-sized float64 arrays a step and a frame need at most (states, stages, transforms,
+gradients, statistics), with headroom."""
+CACHED_FUNCTIONS = 16 * 6
+"""Grid-sized arrays of φ-functions the solvers keep (16 step sizes × 6 arrays)."""
+BLOCK_COPIES = 4
+"""Copies of the θ1-mode blocks: the blocks, their eigenvectors, and transposes."""
+BASELINE_BYTES = 400 * 2**20
+"""The interpreter with numpy, numba, scipy and py-pde loaded."""
+
+MAX_STEPS = 10**9
+"""Most fixed steps a run may ask for (t_end / dt)."""
+MAX_FRAMES = 100_000
+"""Most frames a run may save (t_end / save_every)."""
+MAX_POINTS_PER_AXIS = 1 << 16
+"""Most grid points along one axis."""
+
+
+def memory_estimate(shape: tuple[int, int], blocks: bool) -> int:
+    """Bytes a run on a grid of ``shape`` needs at most (see the module docstring)."""
+    n1, n2 = (int(n) for n in shape)
+    words = n1 * n2 * (WORK_ARRAYS + CACHED_FUNCTIONS)
+    if blocks:
+        words += BLOCK_COPIES * (n1 // 2 + 1) * n2 * n2
+    return BASELINE_BYTES + 8 * words
+
+
+def machine_memory() -> int:
+    """Bytes of memory this process may use: physical memory, or a smaller cgroup limit."""
+    total = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    for limit_file in ("/sys/fs/cgroup/memory.max", "/sys/fs/cgroup/memory/memory.limit_in_bytes"):
+        try:
+            text = Path(limit_file).read_text().strip()
+        except OSError:
+            continue
+        if text.isdigit():
+            total = min(total, int(text))
+    return total
+
+
+def file_estimate(shape: tuple[int, int], frames: int) -> int:
+    """Bytes of a result file of ``frames`` float64 frames on a grid of ``shape``."""
+    n1, n2 = (int(n) for n in shape)
+    return 8 * n1 * n2 * (frames + 2) + 64 * 1024
+
+
+def free_disk(path: str | os.PathLike) -> int:
+    """Free bytes on the file system that holds ``path`` (or its nearest existing folder)."""
+    folder = Path(path).absolute()
+    while not folder.exists() and folder != folder.parent:
+        folder = folder.parent
+    return shutil.disk_usage(folder).free
+
+
+def gib(n_bytes: float) -> str:
+    """A byte count in GiB (or MiB below 1 GiB), for messages."""
+    return f"{n_bytes / 2**30:.1f} GiB" if n_bytes >= 2**30 else f"{n_bytes / 2**20:.0f} MiB"
