@@ -12,28 +12,61 @@ grid, so every function here works from the file alone::
 
 from __future__ import annotations
 
+import json
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 import xarray as xr
-import yaml
 
-from .config import validate
+from .trackers.netcdf import ResultFileError, check_result_file
+from .yamlio import YAMLError, read_yaml
+
+
+def open_result(path: str | Path, frames: str = "all") -> xr.Dataset:
+    """``xarray.open_dataset`` of a result file, after :func:`check_result_file` has
+    verified it (``frames``: "all" or "last" checked against their checksums).
+
+    Raises:
+        ResultFileError: the file is not a readable, complete sandbox result.
+    """
+    check_result_file(path, frames=frames)
+    return xr.open_dataset(path)
+
+
+def _source(ds: xr.Dataset) -> str:
+    return str(ds.encoding.get("source", "<dataset>"))
 
 
 def scene_of(ds: xr.Dataset) -> dict[str, Any]:
-    """The resolved scene stored in the file's ``config`` attribute."""
-    return yaml.safe_load(ds.attrs["config"])
+    """The resolved scene stored in the file's ``config`` attribute (read as data)."""
+    try:
+        scene = read_yaml(str(ds.attrs["config"]))
+    except (KeyError, YAMLError) as err:
+        raise ResultFileError(f"{_source(ds)}: no readable config attribute ({err})") from None
+    if not isinstance(scene, dict):
+        raise ResultFileError(f"{_source(ds)}: the config attribute is not a scene")
+    return scene
 
 
 def grid_of(ds: xr.Dataset):
-    """The py-pde grid the data were computed on."""
-    import geometries
+    """The py-pde grid the data were computed on (from the file's ``grid`` attribute, or
+    the geometry and grid sections of its config)."""
+    from geometries.grid import SurfaceGrid
 
-    scene = validate(scene_of(ds), ds.encoding.get("source", "<dataset>"))
-    params = {k: v for k, v in scene["geometry"].items() if k != "kind"}
-    geometry = geometries.get(scene["geometry"]["kind"], **params)
-    return geometry.make_grid(tuple(scene["grid"]["shape"]), method=scene["grid"]["method"])
+    try:
+        if "grid" in ds.attrs:
+            state = json.loads(str(ds.attrs["grid"]))
+        else:
+            scene = scene_of(ds)
+            state = {"geometry": scene["geometry"], **scene["grid"]}
+        if "u" in ds and list(state["shape"]) != list(ds["u"].shape[1:]):
+            msg = f"{_source(ds)}: the grid {state['shape']} is not the shape of u"
+            raise ResultFileError(msg)
+        return SurfaceGrid.from_state(state)
+    except (KeyError, TypeError, ValueError) as err:
+        msg = f"{_source(ds)}: the grid cannot be rebuilt from the file: {err}"
+        raise ResultFileError(msg) from None
 
 
 def _frames(ds: xr.Dataset, time: Any) -> xr.DataArray:

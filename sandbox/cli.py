@@ -2,7 +2,9 @@
 
 Exit status: 0 ok, 2 bad input (the message names the key, the value and the file; no
 traceback), 3 numerical failure (time, step, dt and a remedy; the result file keeps
-every frame saved so far), 1 anything else.
+every frame saved so far), 130 / 143 stopped by SIGINT / SIGTERM (the state reached is
+saved; the message says how to resume), 1 anything else (a full disk: a message, and
+the frames saved before stay resumable).
 """
 
 from __future__ import annotations
@@ -12,7 +14,7 @@ import sys
 
 from . import __version__
 
-EXIT_OK, EXIT_ERROR, EXIT_INPUT, EXIT_NUMERICAL = 0, 1, 2, 3
+EXIT_OK, EXIT_ERROR, EXIT_INPUT, EXIT_NUMERICAL, EXIT_SIGINT = 0, 1, 2, 3, 130
 
 
 def _fail(message: str, status: int) -> int:
@@ -25,7 +27,7 @@ def _run(args: argparse.Namespace) -> int:
     from .experiment import run_scene
 
     scene = load_scene(args.scene, args.set or [])
-    summary = run_scene(scene, args.output, resume=args.resume)
+    summary = run_scene(scene, args.output, resume=args.resume, overwrite=args.overwrite)
     stopped = f" ({summary['stopped']})" if "stopped" in summary else ""
     print(f"wrote {summary['path']}: t = {summary['t']:g}{stopped}")
     return EXIT_OK
@@ -86,9 +88,16 @@ def _plot(args: argparse.Namespace) -> int:
 
     from .plotting import plot_result
 
-    if not Path(args.result).exists():
-        return _fail(f"plot: no result file {args.result!r}", EXIT_INPUT)
-    print(f"wrote {plot_result(args.result, args.output, time=args.time)}")
+    result = Path(args.result)
+    image = Path(args.output) if args.output else result.with_suffix(".png")
+    if image.exists() and result.exists() and image.resolve() == result.resolve():
+        return _fail(f"plot: the image {str(image)!r} would replace the result file", EXIT_INPUT)
+    if image.exists() and not args.overwrite:
+        msg = f"plot: {str(image)!r} exists; use --overwrite to replace it, or -o another file"
+        return _fail(msg, EXIT_INPUT)
+    if image.exists() and not image.is_file():
+        return _fail(f"plot: {str(image)!r} is not a regular file", EXIT_INPUT)
+    print(f"wrote {plot_result(result, image, time=args.time)}")
     return EXIT_OK
 
 
@@ -117,6 +126,11 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="continue from the last saved frame of the result file",
     )
+    run.add_argument(
+        "--overwrite",
+        action="store_true",
+        help="replace an existing result file (without it, an existing file is an error)",
+    )
     run.set_defaults(handler=_run)
 
     validate = commands.add_parser("validate", help="check a scene file without running it")
@@ -131,6 +145,7 @@ def build_parser() -> argparse.ArgumentParser:
     plot.add_argument("result", help="result file (netCDF)")
     plot.add_argument("-o", "--output", help="image file (default: the result's name, .png)")
     plot.add_argument("--time", type=float, help="time of the frame (default: the last)")
+    plot.add_argument("--overwrite", action="store_true", help="replace an existing image")
     plot.set_defaults(handler=_plot)
 
     bench = commands.add_parser(
@@ -145,26 +160,48 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _user_errors() -> tuple[type[Exception], ...]:
+    """Exceptions that are the user's to fix: exit 2, the message, no traceback."""
+    from .config import SceneError
+    from .locking import LockedError
+    from .trackers.netcdf import ResultFileError
+
+    return SceneError, LockedError, ResultFileError
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``sandbox`` console script."""
-    from .config import SceneError
-
     args = build_parser().parse_args(argv)
     try:
         return int(args.handler(args))
-    except SceneError as error:
-        return _fail(str(error), EXIT_INPUT)
-    except KeyboardInterrupt:
-        return _fail("interrupted; the result file keeps every frame saved so far", EXIT_ERROR)
     except Exception as error:
-        from sandbox.solvers import NumericalBlowupError
+        from .experiment import Stopped
+        from .solvers import NumericalBlowupError
+        from .trackers.netcdf import ResultWriteError
+        from .trackers.resolution import UnderResolvedError
 
+        if isinstance(error, _user_errors()):
+            return _fail(str(error), EXIT_INPUT)
+        if isinstance(error, Stopped):
+            return _fail(str(error), error.exit_status)
         if isinstance(error, NumericalBlowupError):
             return _fail(
-                f"{error} The result file keeps every saved frame and this last finite state.",
+                f"{error} The result file keeps every saved frame and this last state.",
                 EXIT_NUMERICAL,
             )
+        if isinstance(error, UnderResolvedError):
+            return _fail(str(error), EXIT_NUMERICAL)
+        if isinstance(error, ResultWriteError):
+            return _fail(str(error), EXIT_ERROR)
+        if isinstance(error, MemoryError):
+            return _fail(
+                "out of memory while setting up or running the scene: choose a smaller "
+                "grid.shape (sandbox validate estimates the memory a scene needs)",
+                EXIT_INPUT,
+            )
         raise
+    except KeyboardInterrupt:
+        return _fail("interrupted before the run started; nothing was written", EXIT_SIGINT)
 
 
 if __name__ == "__main__":

@@ -96,9 +96,11 @@ def plot_result(path: str | Path, output: str | Path | None = None, time: Any = 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from .analysis import open_result
+
     path = Path(path)
     output = Path(output) if output is not None else path.with_suffix(".png")
-    with xr.open_dataset(path) as ds:
+    with open_result(path) as ds:
         curved = "K" in ds
         fig = plt.figure(figsize=(15 if curved else 10, 4.8))
         columns = 3 if curved else 2

@@ -11,9 +11,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 import xarray as xr
-import yaml
 
 from sandbox import theory
+from sandbox.yamlio import dump_yaml, read_yaml
 
 EXPERIMENTS = Path(__file__).resolve().parents[1] / "experiments"
 
@@ -50,7 +50,7 @@ def run_cli(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess:
 
 
 def write_scene(tmp_path: Path, name: str = "scene.yaml", **changes) -> Path:
-    scene = yaml.safe_load(yaml.safe_dump(PLANE))
+    scene = read_yaml(dump_yaml(PLANE))
     for path, value in changes.items():
         *keys, last = path.split("__")
         target = scene
@@ -58,7 +58,7 @@ def write_scene(tmp_path: Path, name: str = "scene.yaml", **changes) -> Path:
             target = target[key]
         target[last] = value
     file = tmp_path / name
-    file.write_text(yaml.safe_dump(scene))
+    file.write_text(dump_yaml(scene))
     return file
 
 
@@ -135,7 +135,7 @@ def test_run_writes_the_documented_file_and_plot(tmp_path):
         for name in ("energy", "amplitude", "rate_l2", "pattern"):
             assert ds[name].dims == ("time",)
         assert np.all(np.diff(ds["energy"].values) <= 1e-12)
-        assert yaml.safe_load(ds.attrs["config"])["solver"]["name"] == "etd1"
+        assert read_yaml(ds.attrs["config"])["solver"]["name"] == "etd1"
         assert ds.attrs["sandbox_version"] and ds.attrs["created"]
     result = run_cli("plot", "out/plane.nc", "-o", "plane.png", cwd=tmp_path)
     assert result.returncode == 0, result.stderr
@@ -188,7 +188,7 @@ def test_blowup_exits_3_and_keeps_the_frames(tmp_path):
 
 
 def test_sigkill_leaves_a_readable_file(tmp_path):
-    scene = write_scene(tmp_path, grid__shape=[64, 64], time={"t_end": 1e6, "save_every": 2.0})
+    scene = write_scene(tmp_path, grid__shape=[64, 64], time={"t_end": 1e5, "save_every": 2.0})
     process = subprocess.Popen(
         [sys.executable, "-m", "sandbox.cli", "run", str(scene)],
         cwd=tmp_path,
