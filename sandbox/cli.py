@@ -35,7 +35,7 @@ def _run(args: argparse.Namespace) -> int:
 
 def _validate(args: argparse.Namespace) -> int:
     from .config import load_scene
-    from .experiment import build
+    from .experiment import build, scene_estimates
 
     scene = load_scene(args.scene, args.set or [])
     built = build(scene)  # catches what only building reveals (e.g. a bad expression)
@@ -45,6 +45,8 @@ def _validate(args: argparse.Namespace) -> int:
         f"{scene['grid']['method']}, {model}, solver {scene['solver']['name']}, "
         f"t_end {scene['time']['t_end']:g}"
     )
+    print(f"grid.shape: {list(built.grid.shape)}")
+    print(f"estimates: {scene_estimates(scene)}")
     return EXIT_OK
 
 

@@ -462,8 +462,8 @@ def _check_memory(geometry, shape: tuple[int, int], method: str, problems: list[
     """Refuse a grid whose estimated memory exceeds the machine's."""
     from .resources import gib, machine_memory, memory_estimate
 
-    blocks = method == "fd" or getattr(geometry, "kind", None) not in ("sphere", "plane")
-    needed, available = memory_estimate(shape, blocks), machine_memory()
+    kind = getattr(geometry, "kind", None)
+    needed, available = memory_estimate(shape, method, kind), machine_memory()
     if needed > available:
         problems.append(
             f"grid.shape: {list(shape)} needs about {gib(needed)} of memory; this machine "

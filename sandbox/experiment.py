@@ -30,6 +30,7 @@ from geometries.expressions import parse as parse_expression
 
 from .config import TRACKER_KEYS, Scene, SceneError
 from .locking import ResultLock
+from .resources import file_estimate, free_disk, gib, machine_memory, memory_estimate
 from .signals import RunSignals
 from .trackers.interrupts import ScheduledInterrupts
 from .trackers.netcdf import ResultFileError, check_result_file, read_last_frame
@@ -213,8 +214,33 @@ def check_output(
         problems.append(f"output {str(path)!r}: cannot write in {str(folder)!r}")
     if resume and not path.exists():
         problems.append(f"--resume: no result file {str(path)!r} to continue")
+    if not problems:
+        frames = _frames(scene)
+        needed, free = file_estimate(scene["grid"]["shape"], frames), free_disk(path)
+        if needed > free:
+            problems.append(
+                f"output {str(path)!r}: {frames} frames of {scene['grid']['shape']} need "
+                f"about {gib(needed)}; the disk has {gib(free)} free (raise time.save_every)"
+            )
     if problems:
         raise SceneError(problems, scene.source)
+
+
+def _frames(scene: Scene) -> int:
+    """Frames a run of ``scene`` saves (the regular ones, the start and the end)."""
+    t_end, save_every = scene["time"]["t_end"], scene["time"]["save_every"]
+    return math.ceil(t_end / save_every) + 1 if save_every else 21
+
+
+def scene_estimates(scene: Scene) -> str:
+    """Memory, frames and result-file size of a run of ``scene``, in words."""
+    shape, method = scene["grid"]["shape"], scene["grid"]["method"]
+    memory = memory_estimate(shape, method, scene["geometry"]["kind"])
+    frames = _frames(scene)
+    return (
+        f"memory about {gib(memory)} (of {gib(machine_memory())}), "
+        f"{frames} frames, result file about {gib(file_estimate(shape, frames))}"
+    )
 
 
 def _existing_ancestor(folder: Path) -> Path:
@@ -240,7 +266,8 @@ def _resume_point(path: Path, scene: Scene) -> tuple[float, np.ndarray] | None:
         info = check_result_file(path, allow_empty=True)
         stored = read_yaml(info["config"])
     except (ResultFileError, YAMLError) as err:
-        raise SceneError([f"--resume: {err}"], scene.source) from None
+        msg = f"--resume: {err}; to start the run again instead, use --overwrite"
+        raise SceneError([msg], scene.source) from None
     if not isinstance(stored, dict) or _comparable(stored) != _comparable(scene.config):
         msg = (
             f"--resume: {str(path)!r} was computed from a different scene "
@@ -277,12 +304,20 @@ def run_scene(
     """
     path = output_path(scene, output)
     check_output(path, scene, resume=resume, overwrite=overwrite)
+    built = build(scene)
     with ResultLock(path), RunSignals() as signals:
-        return _run_locked(scene, path, resume, signals, stream)
+        # again under the lock: another run may have written the file meanwhile
+        check_output(path, scene, resume=resume, overwrite=overwrite)
+        return _run_locked(scene, built, path, resume, signals, stream)
 
 
 def _run_locked(
-    scene: Scene, path: Path, resume: bool, signals: RunSignals, stream: IO[str] | None
+    scene: Scene,
+    built: Built,
+    path: Path,
+    resume: bool,
+    signals: RunSignals,
+    stream: IO[str] | None,
 ) -> dict[str, Any]:
     import sandbox.solvers  # noqa: F401  (registers the solvers with py-pde)
     from sandbox.solvers import NumericalBlowupError, RunInterrupted
@@ -292,7 +327,6 @@ def _run_locked(
 
     stream = sys.stderr if stream is None else stream
     resolution = scene["trackers"]["resolution"]
-    built = build(scene)
     t_start, t_end = 0.0, float(scene["time"]["t_end"])
     state, mode = built.state, "w"
     point = _resume_point(path, scene) if resume else None

@@ -37,11 +37,14 @@ MAX_POINTS_PER_AXIS = 1 << 16
 """Most grid points along one axis."""
 
 
-def memory_estimate(shape: tuple[int, int], blocks: bool) -> int:
-    """Bytes a run on a grid of ``shape`` needs at most (see the module docstring)."""
+def memory_estimate(shape: tuple[int, int], method: str, kind: str | None) -> int:
+    """Bytes a run on a grid of ``shape`` needs at most (see the module docstring).
+
+    Spectral spheres and planes have a diagonal Laplacian; every other grid (the
+    spectral torus, finite volumes) is counted with θ1-mode blocks."""
     n1, n2 = (int(n) for n in shape)
     words = n1 * n2 * (WORK_ARRAYS + CACHED_FUNCTIONS)
-    if blocks:
+    if method == "fd" or kind not in ("sphere", "plane"):
         words += BLOCK_COPIES * (n1 // 2 + 1) * n2 * n2
     return BASELINE_BYTES + 8 * words
 
