@@ -67,10 +67,10 @@ def initial_data(make_geometry, shape) -> np.ndarray:
 def make_solver(name: str, model):
     import pde
 
-    from sandbox.solvers import SOLVERS
+    from sandbox.solvers import registered
 
     if name in OURS:
-        return SOLVERS[name](model), 1.0
+        return registered()[name](model), 1.0
     if name == "euler":
         return pde.solvers.EulerSolver(model, backend="numpy"), 1e-3
     return pde.solvers.RungeKuttaSolver(model, backend="numpy"), 1e-3

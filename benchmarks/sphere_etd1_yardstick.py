@@ -10,7 +10,7 @@ The yardstick keeps the spherical-harmonic coefficients a_lm between steps, on d
     a' = e^{hσ} a + h φ1(hσ) analysis(N),    σ_l = −γ0 l(l+1)/R² − γ2 (l(l+1)/R²)² − a
 
 (four transforms per step, e^{hσ} and hφ1 precomputed). It is timed against the sandbox's
-``etd1`` (``SOLVERS["etd1"](model).make_stepper(state, dt)``, then ``stepper(state, t,
+``etd1`` (``registered()["etd1"](model).make_stepper(state, dt)``, then ``stepper(state, t,
 t + n·dt)`` over n steps) in the same process, both with ducc0 on one thread, and the
 states after one step from the same initial data are compared. Prints a table and writes
 ``benchmarks/results/sphere_etd1_yardstick.csv``.
@@ -111,7 +111,7 @@ def measure(lmax: int, steps: int, repeats: int) -> dict[str, float]:
     import geometries
     from sandbox.bench import fig_s1_coefficients
     from sandbox.models import SphereWrinklingPDE
-    from sandbox.solvers import SOLVERS
+    from sandbox.solvers import registered
 
     coefficients = fig_s1()
     expected = fig_s1_coefficients()
@@ -131,7 +131,7 @@ def measure(lmax: int, steps: int, repeats: int) -> dict[str, float]:
     alm1 = yard.step(yard.analysis(u0_maps))
     yard_state = yard.synthesis(alm1).T
     state = pde.ScalarField(grid, u0_grid.copy())
-    stepper = SOLVERS["etd1"](model).make_stepper(state, DT)
+    stepper = registered()["etd1"](model).make_stepper(state, DT)
     stepper(state, 0.0, DT)
     difference = float(np.linalg.norm(state.data - yard_state) / np.linalg.norm(yard_state))
 

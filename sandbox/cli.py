@@ -50,18 +50,22 @@ def _validate(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _first_line(cls: type) -> str:
+    return ((cls.__doc__ or "").strip().splitlines() or [""])[0]
+
+
 def _info(args: argparse.Namespace) -> int:
     import geometries
     from geometries.grid import _OPERATORS, METHODS
-    from sandbox.config import EQUATIONS
-    from sandbox.solvers import SOLVERS
+    from sandbox.models.registry import available as available_models
+    from sandbox.models.registry import model_class
+    from sandbox.solvers import registered
 
     print(f"wrinkling sandbox {__version__}")
     print("\ngeometries (entry-point group 'sandbox.geometries'):")
     for name, target in geometries.available().items():
         try:
-            cls = geometries.geometry_class(name)
-            doc = (cls.__doc__ or "").strip().splitlines()[0]
+            doc = _first_line(geometries.geometry_class(name))
         except Exception as err:  # a broken plugin must not hide the others
             doc = f"cannot be loaded: {err}"
         print(f"  {name:24s} {target:45s} {doc}")
@@ -69,15 +73,22 @@ def _info(args: argparse.Namespace) -> int:
     print("  spectral: plane/torus 2-D FFT, sphere spherical harmonics (ducc0)")
     print("  fd:       finite volumes (numba), every orthogonal surface, poles included")
     print(f"\npy-pde operators on surface grids: {', '.join(_OPERATORS)}")
-    print("\nequations (model.equation): " + ", ".join(EQUATIONS))
-    print("  eq43: Eq. (43), constant coefficients (sphere; any grid)")
-    print("  eq34: Eq. (34), curvature fields of the geometry")
-    print("  normal-form: Eq. (65), lengths in units of 1/k_c")
+    print("\nmodels (model.equation; entry-point group 'sandbox.models'):")
+    for name, target in available_models().items():
+        try:
+            cls = model_class(name)
+        except Exception as err:  # a broken plugin must not hide the others
+            print(f"  {name:24s} {target:45s} cannot be loaded: {err}")
+            continue
+        table1 = "; or model.material (Table I)" if cls.takes_table1 else ""
+        print(f"  {name:24s} {target:45s} {_first_line(cls)}")
+        print(f"    model.coefficients{table1}:")
+        for line in cls.Coefficients.describe():
+            print(f"      {line}")
     print("\nsolvers (solver.name):")
-    for name, cls in SOLVERS.items():
-        doc = (cls.__doc__ or "").strip().splitlines()[0]
+    for name, cls in registered().items():
         adaptive = " [adaptive]" if cls.supports_adaptive else ""
-        print(f"  {name:12s} order {cls.order}{adaptive}: {doc}")
+        print(f"  {name:12s} order {cls.order}{adaptive}: {_first_line(cls)}")
     print(
         "\ntrackers (sandbox.trackers): ProgressTracker, StatisticsTracker, "
         "SteadyStateTracker, BlowupGuard, PatternTracker, NetCDFWriter"

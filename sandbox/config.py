@@ -30,26 +30,12 @@ from typing import Any
 from .resources import MAX_FRAMES, MAX_POINTS_PER_AXIS, MAX_STEPS
 from .yamlio import MAX_BYTES, YAMLError, dump_yaml, read_yaml
 
-EQUATIONS = ("eq43", "eq34", "normal-form")
 METHODS = ("spectral", "fd")
 INITIAL_KINDS = ("random", "expression", "file")
 POINTS_PER_WAVELENGTH = {"fd": 6.0, "spectral": 4.0}
 """Fewest grid points per pattern wavelength λc. Finite volumes (second order) need ~6;
 a spectral basis resolves 2 per wavelength exactly, and 4 keep the first harmonic 2k_c
 that the quadratic terms create (Fig. S1: lmax = 127 for l_c ≈ 55, 4.6 per λc)."""
-
-EQ43_COEFFICIENTS = {
-    "gamma0": None,
-    "gamma2": 1 / 12,
-    "a": None,
-    "b": 0.0,
-    "c": 0.0,
-    "Gamma1": 0.0,
-    "Gamma2": 0.0,
-}
-EQ34_COEFFICIENTS = {"gamma0": None, "gamma2": 1 / 12, "a": None, "b": 0.0, "c": 0.0, "nu": 0.5}
-NORMAL_FORM_COEFFICIENTS = {"A": None, "B": None}
-MATERIAL = {"kappa": None, "eta": None, "nu": 0.5, "c1": 0.0188, "sigma_e": None}
 
 # section -> {key: default}; None marks a required key, dicts are open sub-mappings
 SCHEMA: dict[str, dict[str, Any]] = {
@@ -345,104 +331,30 @@ def _check_grid(section: dict[str, Any], geometry, problems: list[str]):
     return tuple(shape) if method is not None else None
 
 
-def _check_coefficients(
-    section: Any, defaults: dict[str, Any], key: str, problems: list[str]
-) -> dict[str, float] | None:
-    if not isinstance(section, dict):
-        problems.append(f"{key}: expected a mapping of {sorted(defaults)}, got {section!r}")
-        return None
-    values: dict[str, Any] = {}
-    ok = True
-    for name in section:
-        if name not in defaults:
-            problems.append(_unknown(name, f"{key}.", list(defaults)))
-            ok = False
-    for name, default in defaults.items():
-        value = section.get(name, default)
-        if value is None:
-            problems.append(f"{key}.{name}: required, but missing")
-            ok = False
-            continue
-        number = _number(problems, f"{key}.{name}", value)
-        ok = ok and number is not None
-        values[name] = number
-    return values if ok else None
-
-
 def _check_model(section: dict[str, Any], geometry, problems: list[str]) -> float | None:
-    """Checks the model section; returns the pattern wavelength λc (None if unknown)."""
-    from sandbox import theory
+    """Check the model section through the model's own declaration (its registered class
+    and its coefficients); returns the pattern wavelength λc (None if there is none)."""
+    from sandbox.models.registry import model_class
 
     equation = section["equation"]
-    if not isinstance(equation, str) or equation not in EQUATIONS:
-        close = difflib.get_close_matches(str(equation), EQUATIONS, n=1)
-        hint = f"; did you mean {close[0]!r}?" if close else ""
-        problems.append(
-            f"model.equation: {equation!r} is not valid; choose one of {list(EQUATIONS)}{hint}"
-        )
+    try:
+        cls = model_class(equation)
+    except KeyError as err:
+        problems.append(f"model.equation: {err.args[0]}")
         return None
-    coefficients, material = section["coefficients"], section["material"]
-    if (coefficients is None) == (material is None):
-        problems.append("model: give exactly one of 'coefficients' or 'material' (Table I)")
+    except Exception as err:  # a plugin that cannot be loaded
+        problems.append(f"model.equation: the model {equation!r} cannot be loaded: {err}")
         return None
-    if equation == "normal-form":
-        if material is not None:
-            problems.append("model.material: the normal form takes coefficients {A, B}")
-            return None
-        values = _check_coefficients(
-            coefficients, NORMAL_FORM_COEFFICIENTS, "model.coefficients", problems
-        )
-        return 2 * math.pi if values else None  # lengths in units of 1/k_c
-    if material is not None:
-        values = _check_coefficients(material, MATERIAL, "model.material", problems)
-        if values is None:
-            return None
-        section["material"] = values
-        for name in ("kappa", "eta", "c1"):
-            if values[name] <= 0:
-                problems.append(f"model.material.{name}: {values[name]!r} must be > 0")
-                return None
-        if not -1 < values["nu"] <= 0.5:
-            problems.append(f"model.material.nu: {values['nu']!r} must lie in (-1, 0.5]")
-            return None
-        if geometry is not None and geometry.kind == "sphere":
-            kappa_sphere = 1.0 / geometry.radius
-            if not math.isclose(values["kappa"], kappa_sphere, rel_tol=1e-3):
-                problems.append(
-                    f"model.material.kappa: {values['kappa']!r} is not h/R = "
-                    f"{kappa_sphere:.6g} of the sphere (geometry.radius)"
-                )
-        try:
-            table = theory.table1(
-                values["kappa"], values["eta"], values["nu"], values["c1"], values["sigma_e"]
-            )
-        except (ArithmeticError, ValueError) as err:
-            problems.append(f"model.material: Table I cannot be evaluated for {values}: {err}")
-            return None
-        bad = sorted(k for k, v in table.items() if not math.isfinite(float(v)))
-        if bad:
-            problems.append(f"model.material: Table I gives non-finite {bad} for {values}")
-            return None
-        gamma0, gamma2 = float(table["gamma0"]), theory.GAMMA2
+    coefficients = cls.scene_coefficients(section, geometry, problems)
+    if coefficients is None:
+        return None
+    # the resolved scene stores what was used: every default filled in
+    if section["material"] is not None:
+        section["material"] = cls.table1_inputs(section["material"], geometry, []).as_dict()
     else:
-        defaults = EQ43_COEFFICIENTS if equation == "eq43" else EQ34_COEFFICIENTS
-        values = _check_coefficients(coefficients, defaults, "model.coefficients", problems)
-        if values is None:
-            return None
-        section["coefficients"] = values
-        gamma0, gamma2 = values["gamma0"], values["gamma2"]
-        if gamma2 <= 0:
-            problems.append(
-                f"model.coefficients.gamma2: {gamma2!r} must be > 0 (the "
-                "equation is ill-posed otherwise)"
-            )
-            return None
-        if equation == "eq34" and not -1 < values["nu"] <= 0.5:
-            problems.append(f"model.coefficients.nu: {values['nu']!r} must lie in (-1, 0.5]")
-    if gamma0 >= 0:
-        return None  # no preferred wavelength: nothing to resolve
-    wavelength = theory.critical_wavelength(gamma0, gamma2)
-    return wavelength if math.isfinite(wavelength) and wavelength > 0 else None
+        section["coefficients"] = coefficients.as_dict()
+    wavelength = cls.pattern_wavelength(coefficients)
+    return wavelength if wavelength is not None and math.isfinite(wavelength) else None
 
 
 def _coarsest_spacing(geometry, shape: tuple[int, int]) -> float:
@@ -514,17 +426,18 @@ def _check_initial(section: dict[str, Any], geometry, problems: list[str]) -> No
 
 
 def _check_solver(section: dict[str, Any], problems: list[str]) -> None:
-    from sandbox.solvers import SOLVERS
+    from sandbox.solvers import registered
 
+    solvers = registered()
     name = section["name"]
-    if not isinstance(name, str) or name not in SOLVERS:
-        close = difflib.get_close_matches(str(name), SOLVERS, n=1)
+    if not isinstance(name, str) or name not in solvers:
+        close = difflib.get_close_matches(str(name), solvers, n=1)
         hint = f"; did you mean {close[0]!r}?" if close else ""
         problems.append(
-            f"solver.name: {name!r} is not a solver; choose one of {sorted(SOLVERS)}{hint}"
+            f"solver.name: {name!r} is not a solver; choose one of {sorted(solvers)}{hint}"
         )
-    elif section["adaptive"] is True and not SOLVERS[name].supports_adaptive:
-        adaptive = sorted(n for n, cls in SOLVERS.items() if cls.supports_adaptive)
+    elif section["adaptive"] is True and not solvers[name].supports_adaptive:
+        adaptive = sorted(n for n, cls in solvers.items() if cls.supports_adaptive)
         problems.append(
             f"solver.adaptive: {name!r} has no error estimate; adaptive solvers: {adaptive}"
         )

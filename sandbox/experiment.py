@@ -48,37 +48,10 @@ class Built:
 
 
 def make_model(model: dict[str, Any], geometry: Any):
-    """The PDE of the ``model`` section on ``geometry``."""
-    from sandbox import theory
-    from sandbox.models import NormalFormPDE, SphereWrinklingPDE, SurfaceWrinklingPDE
+    """The PDE of a validated ``model`` section on ``geometry`` (its registered class)."""
+    from sandbox.models.registry import model_class
 
-    equation = model["equation"]
-    if equation == "normal-form":
-        return NormalFormPDE(**model["coefficients"])
-    if model["material"] is not None:
-        m = model["material"]
-        coefficients = theory.table1(m["kappa"], m["eta"], m["nu"], m["c1"], m["sigma_e"])
-        coefficients = {
-            k: float(coefficients[k])
-            for k in ("gamma0", "gamma2", "a", "b", "c", "Gamma1", "Gamma2")
-        }
-        if equation == "eq43":
-            return SphereWrinklingPDE(**coefficients)
-        # Eq. (34) takes its curvature couplings from the geometry, not from Table I's κ
-        return SurfaceWrinklingPDE(
-            geometry,
-            coefficients["gamma0"],
-            coefficients["gamma2"],
-            coefficients["a"],
-            coefficients["c"],
-            m["nu"],
-        )
-    c = model["coefficients"]
-    if equation == "eq43":
-        return SphereWrinklingPDE(**c)
-    return SurfaceWrinklingPDE(
-        geometry, c["gamma0"], c["gamma2"], c["a"], c["c"], c["nu"], b=c["b"]
-    )
+    return model_class(model["equation"]).from_scene(model, geometry)
 
 
 def initial_state(

@@ -545,15 +545,19 @@ def critical_strain_ratio(kappa: ArrayLike, eta: ArrayLike, nu: ArrayLike) -> Fl
 
 # --------------------------------------------------- SH reduction, Eqs. (59)-(74)
 def swift_hohenberg_coefficients(
+    *,
     gamma0: ArrayLike,
-    a: ArrayLike,
-    b: ArrayLike,
-    c: ArrayLike,
-    Gamma1: ArrayLike,
-    Gamma2: ArrayLike,
     gamma2: ArrayLike = GAMMA2,
+    a: ArrayLike = 0.0,
+    b: ArrayLike = 0.0,
+    c: ArrayLike = 0.0,
+    Gamma1: ArrayLike = 0.0,
+    Gamma2: ArrayLike = 0.0,
 ) -> dict[str, FloatOrArray]:
     """Eqs. (63a,b) and (64): the standard SH equation that approximates Eq. (43).
+
+    Keyword-only, in the canonical order of Eq. (43)'s coefficients (γ0, γ2, a, b, c,
+    Γ1, Γ2), as :func:`normal_form` and the models take them.
 
     Γ1[(∇u)² + 2uΔu] ≈ −Γ1 k_c² u² (63a),  Γ2[u(∇u)² + u²Δu] ≈ −½ Γ2 k_c² u³ (63b), so
     ∂t u = γ0Δu − γ2Δ²u − a u − (b + Γ1 k_c²) u² − (c + Γ2 k_c²/2) u³         (64)
@@ -579,7 +583,7 @@ def u_star(
     """
     g0 = _check_nonzero("gamma0", gamma0)
     g2 = _check_positive("gamma2", gamma2)
-    cubic = _arr(swift_hohenberg_coefficients(g0, 0.0, 0.0, c, 0.0, Gamma2, g2)["cubic"])
+    cubic = _arr(swift_hohenberg_coefficients(gamma0=g0, gamma2=g2, c=c, Gamma2=Gamma2)["cubic"])
     _require("c", cubic, cubic > 0, "such that c + Gamma2*k_c**2/2 > 0")
     return _out(np.sqrt(g0**2 / (4 * g2 * cubic)))
 
@@ -609,20 +613,24 @@ def normal_form_B(
     """
     g0 = _check_nonzero("gamma0", gamma0)
     g2 = _check_positive("gamma2", gamma2)
-    sh = swift_hohenberg_coefficients(g0, 0.0, b, c, Gamma1, Gamma2, g2)
+    sh = swift_hohenberg_coefficients(gamma0=g0, gamma2=g2, b=b, c=c, Gamma1=Gamma1, Gamma2=Gamma2)
     return _out(4 * g2 * _arr(u_star(g0, c, Gamma2, g2)) * _arr(sh["quadratic"]) / g0**2)
 
 
 def normal_form(
+    *,
     gamma0: ArrayLike,
-    a: ArrayLike,
-    b: ArrayLike,
-    c: ArrayLike,
-    Gamma1: ArrayLike,
-    Gamma2: ArrayLike,
     gamma2: ArrayLike = GAMMA2,
+    a: ArrayLike = 0.0,
+    b: ArrayLike = 0.0,
+    c: ArrayLike = 0.0,
+    Gamma1: ArrayLike = 0.0,
+    Gamma2: ArrayLike = 0.0,
 ) -> dict[str, FloatOrArray]:
     """Eq. (66): the rescaling of the SH equation (64) to the normal form (65).
+
+    Keyword-only, in the canonical order of Eq. (43)'s coefficients (γ0, γ2, a, b, c,
+    Γ1, Γ2).
 
     ∂_T φ = −2Δ_X φ − Δ_X² φ − A φ − B φ² − φ³                                 (65)
     with φ = u/u*, Δ_X = Δ/k_c² (X = k_c x), T = γ0² t/(4γ2) = 3γ0² t, and

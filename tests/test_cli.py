@@ -221,7 +221,9 @@ def test_planar_normal_form_relaxes_to_the_hexagon_amplitude(tmp_path):
     """Eq. (64)/(65) from Eq. (71) on a commensurate box: U within 2 % of Eqs. (79), (72)."""
     result = run_cli("run", str(EXPERIMENTS / "planar_hexagons.yaml"), "-o", "hex.nc", cwd=tmp_path)
     assert result.returncode == 0, result.stderr
-    nf = theory.normal_form(-0.08, 0.0151, 8.7890625e-06, 0.0095, 0.009375, 0.000117)
+    nf = theory.normal_form(
+        gamma0=-0.08, a=0.0151, b=8.7890625e-06, c=0.0095, Gamma1=0.009375, Gamma2=0.000117
+    )
     expected = theory.hexagon_peak_to_peak(theory.hexagon_amplitude(nf["B"], nf["u_star"], nf["A"]))
     with xr.open_dataset(tmp_path / "hex.nc") as ds:
         assert str(ds["pattern"].values[-1]) == "hexagons"

@@ -52,7 +52,7 @@ def test_hexagon_amplitude_72_is_the_one_mode_fixed_point_of_eq64():
     """Projected on the hexagon of Eq. (71), the rate of Eq. (64) vanishes at −A_H (72)
     and has the sign that restores it on either side (B > 0: hexagons of dimples)."""
     sh = swift_hohenberg_pde(**FIG_S1)
-    nf = theory.normal_form(*(FIG_S1[k] for k in ("gamma0", "a", "b", "c", "Gamma1", "Gamma2")))
+    nf = theory.normal_form(**FIG_S1)
     amplitude = theory.hexagon_amplitude(nf["B"], nf["u_star"], nf["A"])
     grid = hexagon_box(float(nf["k_c"]))
     x, y = grid.coordinate_arrays

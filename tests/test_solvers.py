@@ -11,7 +11,7 @@ from scipy.special import sph_harm_y
 import geometries
 import sandbox.solvers  # noqa: F401  (registers the solvers with py-pde)
 from sandbox.models import SphereWrinklingPDE, SurfaceWrinklingPDE
-from sandbox.solvers import SOLVERS, NumericalBlowupError
+from sandbox.solvers import NumericalBlowupError, registered
 
 EXPONENTIAL = ["etd1", "etdrk2", "etdrk4"]
 SH = {
@@ -85,7 +85,7 @@ def test_torus_and_finite_volume_bases(method):
     rng = np.random.default_rng(1)
     state = pde.ScalarField(grid, 0.2 * rng.normal(size=grid.shape)).smooth(1.0)
     reference = solve(model, state.copy(), 2.0, 2e-3, "etdrk4")
-    for name in SOLVERS:
+    for name in registered():
         result = solve(model, state.copy(), 2.0, 0.05, name)
         error = np.abs(result.data - reference.data).max() / np.abs(reference.data).max()
         assert error < 2e-2, (name, error)

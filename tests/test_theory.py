@@ -268,7 +268,7 @@ def test_averages_eq60_eq62():
     ux, uxx = -amp * kc * np.sin(kc * x), -(kc**2) * u
     gamma1_term = G1 * (ux**2 + 2 * u * uxx)
     assert gamma1_term.mean() == pytest.approx(-0.5 * G1 * amp**2 * kc**2, rel=1e-12)
-    sh = th.swift_hohenberg_coefficients(-(kc**2) / 6, 0.0, 0.0, 0.0, G1, 0.0)
+    sh = th.swift_hohenberg_coefficients(gamma0=-(kc**2) / 6, Gamma1=G1)
     # (63a): the equivalent quadratic force has the same wavelength average (62)
     assert (-sh["quadratic"] * u**2).mean() == pytest.approx(gamma1_term.mean())
 
@@ -276,8 +276,8 @@ def test_averages_eq60_eq62():
 def test_normal_form_eq65_is_eq64_rescaled():
     """u = u* phi(k_c x) in Eq. (64) equals u* dT/dt times Eq. (65), pointwise."""
     g0, a, b, c, G1, G2 = -0.0803, 0.0154, 8.8e-6, 0.009, 9.4e-3, 1.2e-4
-    nf = th.normal_form(g0, a, b, c, G1, G2)
-    sh = th.swift_hohenberg_coefficients(g0, a, b, c, G1, G2)
+    nf = th.normal_form(gamma0=g0, a=a, b=b, c=c, Gamma1=G1, Gamma2=G2)
+    sh = th.swift_hohenberg_coefficients(gamma0=g0, a=a, b=b, c=c, Gamma1=G1, Gamma2=G2)
     kc, us = nf["k_c"], nf["u_star"]
     X = np.linspace(0, 20, 57)
     modes = [(0.3, 1.0, 0.1), (0.2, 0.7, 1.3), (0.15, 1.9, -0.4)]
@@ -317,7 +317,9 @@ def test_fig_s1_excess_stress_and_normal_form():
     # Sigma_e from the printed a, gamma0, c through Table I's a(Sigma_e)
     sigma_e = th.excess_stress_from_coefficients(A_S1, GAMMA0_S1, C_S1, KAPPA_S1, ETA_S1, NU_S1)
     assert abs(sigma_e - 0.60) < printed(2)
-    nf = th.normal_form(GAMMA0_S1, A_S1, t["b"], C_S1, t["Gamma1"], t["Gamma2"])
+    nf = th.normal_form(
+        gamma0=GAMMA0_S1, a=A_S1, b=t["b"], c=C_S1, Gamma1=t["Gamma1"], Gamma2=t["Gamma2"]
+    )
     assert abs(nf["A"] - 0.79) < printed(2)
     assert abs(nf["B"] - 0.33) < printed(2)
     assert abs(nf["u_star"] - 1.42) < printed(2)
@@ -411,7 +413,7 @@ def test_eq76_is_leading_order_of_eq75_with_table1():
     rel_err = []
     for kappa in (2e-3, 1e-3):
         t = th.table1(kappa, eta, nu, C1, 0.0)
-        nf = th.normal_form(t["gamma0"], t["a"], t["b"], t["c"], t["Gamma1"], t["Gamma2"])
+        nf = th.normal_form(**{k: t[k] for k in ("gamma0", "a", "b", "c", "Gamma1", "Gamma2")})
         bu = nf["B"] * nf["u_star"]
         rel_err.append(abs(bu / th.b_u_star_leading_order(kappa, C1) - 1))  # (81)
         bounds75 = th.normal_form_phase_boundaries(nf["B"])
@@ -520,6 +522,6 @@ def test_other_functions_reject_out_of_range():
     with pytest.raises(ValueError, match=re.escape("kappa=-0.5")):
         th.hysteresis_shifts(-0.5)
     with pytest.raises(ValueError, match=re.escape("gamma0=0.0")):
-        th.normal_form(0.0, 0.01, 0.0, 0.01, 0.0, 0.0)
+        th.normal_form(gamma0=0.0, a=0.01, c=0.01)
     with pytest.raises(ValueError, match="matching"):
         th.a2_tilde(1.0, 0.3, matching="labyrinth")

@@ -30,7 +30,7 @@ import geometries
 import sandbox.solvers  # noqa: F401  (registers the solvers)
 from sandbox.cli import main
 from sandbox.models import SphereWrinklingPDE
-from sandbox.solvers import SOLVERS, NumericalBlowupError
+from sandbox.solvers import NumericalBlowupError, registered
 from sandbox.yamlio import dump_yaml, read_yaml
 
 PLANE = {
@@ -425,7 +425,7 @@ def test_dt_longer_than_t_end_stops_at_t_end(tmp_path, capsys, monkeypatch):
 
 def test_a_reused_solver_equals_a_fresh_one_on_another_grid():
     model = SphereWrinklingPDE(-0.08, 1 / 12, 0.0151, c=0.0095)
-    solver = SOLVERS["etd1"](model)
+    solver = registered()["etd1"](model)
     results = {}
     for n in (32, 48):
         grid = geometries.Plane(40.0, 40.0).make_grid((n, n))
@@ -433,7 +433,7 @@ def test_a_reused_solver_equals_a_fresh_one_on_another_grid():
         reused = state.copy()
         solver.make_stepper(reused, 1.0)(reused, 0.0, 50.0)
         fresh = state.copy()
-        SOLVERS["etd1"](model).make_stepper(fresh, 1.0)(fresh, 0.0, 50.0)
+        registered()["etd1"](model).make_stepper(fresh, 1.0)(fresh, 0.0, 50.0)
         np.testing.assert_array_equal(reused.data, fresh.data)
         results[n] = reused.data
     assert results[32].shape != results[48].shape

@@ -1,26 +1,40 @@
 """PDE models of the wrinkling sandbox (py-pde PDE classes with energies and L + N splits).
 
+Models are plugins (entry-point group ``sandbox.models``, :mod:`.registry`); each
+declares its scene name and its coefficients (:mod:`.coefficients`).
+
 Modules:
     base            :class:`WrinklingPDE`, the gradient flow ∂t u = L u + N(u) they share
     eq43            :class:`SphereWrinklingPDE`, Eq. (43) with its energy (37)
     eq34            :class:`SurfaceWrinklingPDE`, Eq. (34) with its energy (33b)
     normal_form     :func:`swift_hohenberg_pde` (Eq. 64) and :class:`NormalFormPDE` (Eq. 65)
+    coefficients    :class:`Coefficients`, :func:`coefficient`: declared coefficients;
+                    :class:`TableI`, the material route of Table I
+    registry        :func:`model_class`, :func:`available`: models by name
     spectral_basis  :func:`spectral_basis`, the basis in which Δ of a grid is diagonal
-    coefficients    :func:`real_coefficient`, validation of model coefficients
 """
 
 from .base import WrinklingPDE
-from .eq34 import SurfaceWrinklingPDE
-from .eq43 import SphereWrinklingPDE
-from .normal_form import NormalFormPDE, swift_hohenberg_pde
-from .spectral_basis import SpectralBasis, spectral_basis
+from .coefficients import Coefficients, TableI, coefficient
+from .eq34 import Eq34Coefficients, SurfaceWrinklingPDE
+from .eq43 import Eq43Coefficients, SphereWrinklingPDE
+from .normal_form import NormalFormCoefficients, NormalFormPDE, swift_hohenberg_pde
+from .registry import available, model_class
+from .spectral_basis import spectral_basis
 
 __all__ = [
+    "Coefficients",
+    "Eq34Coefficients",
+    "Eq43Coefficients",
+    "NormalFormCoefficients",
     "NormalFormPDE",
-    "SpectralBasis",
     "SphereWrinklingPDE",
     "SurfaceWrinklingPDE",
+    "TableI",
     "WrinklingPDE",
+    "available",
+    "coefficient",
+    "model_class",
     "spectral_basis",
     "swift_hohenberg_pde",
 ]

@@ -13,13 +13,20 @@ grid allows: eigenvalues in a diagonal basis (spectral sphere and plane,
 :meth:`WrinklingPDE.linear_matrix`). A subclass provides
 :attr:`linear_coefficients`, :meth:`nonlinear_rate` and :meth:`energy`; this class turns
 them into a py-pde PDE (numpy and numba backends) and gives L in the grid's basis.
+
+A model is also a plugin (entry-point group ``sandbox.models``, :mod:`.registry`): it
+declares the name scenes give it (:attr:`WrinklingPDE.equation`), its coefficients (a
+:class:`~sandbox.models.coefficients.Coefficients` dataclass) and how it is built from
+them and a geometry (:meth:`WrinklingPDE.build`); scene validation,
+``sandbox info``, the runner and the result files all read that one declaration.
 """
 
 from __future__ import annotations
 
+import math
 from abc import abstractmethod
-from collections.abc import Callable
-from typing import Any
+from collections.abc import Callable, Mapping
+from typing import Any, ClassVar
 
 import numpy as np
 import pde
@@ -27,6 +34,7 @@ from pde.pdes.base import PDEBase
 
 from geometries.grid import compiled_shell
 
+from .coefficients import Coefficients, TableI
 from .spectral_basis import spectral_basis
 
 Array = np.ndarray
@@ -37,6 +45,105 @@ class WrinklingPDE(PDEBase):
 
     explicit_time_dependence = False
     complex_valued = False
+
+    # --- the plugin declaration -------------------------------------------------------------
+    equation: ClassVar[str] = ""
+    """The name of the model in scenes (``model.equation``) and in ``sandbox info``."""
+    Coefficients: ClassVar[type[Coefficients]]
+    """The declaration of the coefficients a scene gives in ``model.coefficients``."""
+    takes_table1: ClassVar[bool] = False
+    """Whether ``model.material`` (Table I: κ, η, ν, c1, Σe) may replace the coefficients."""
+
+    @classmethod
+    @abstractmethod
+    def build(cls, coefficients: Coefficients, geometry: Any) -> WrinklingPDE:
+        """The model with these coefficients on ``geometry``."""
+
+    @classmethod
+    def coefficients_from_table1(cls, table: TableI) -> dict[str, float]:
+        """The model's coefficients from Table I (those of the seven it declares)."""
+        values = table.coefficients()
+        return {name: values[name] for name in cls.Coefficients.names() if name in values}
+
+    @classmethod
+    def pattern_wavelength(cls, coefficients: Coefficients) -> float | None:
+        """λc = 2π/k_c, k_c² = −γ0/(2γ2) (Eq. 47), in the model's length unit; None where
+        there is no preferred wavelength (γ0 ≥ 0) — grids are checked against it."""
+        gamma0 = getattr(coefficients, "gamma0", None)
+        gamma2 = getattr(coefficients, "gamma2", None)
+        if gamma0 is None or gamma2 is None or gamma0 >= 0 or gamma2 <= 0:
+            return None
+        return 2 * math.pi / math.sqrt(-gamma0 / (2 * gamma2))
+
+    @classmethod
+    def scene_coefficients(
+        cls, section: Mapping[str, Any], geometry: Any, problems: list[str]
+    ) -> Coefficients | None:
+        """The coefficients of a scene's ``model`` section (``coefficients``, or Table I's
+        ``material`` where the model takes it), or None with the problems appended.
+
+        On a sphere ``material.kappa`` defaults to h/R and, when given, must equal it."""
+        coefficients, material = section.get("coefficients"), section.get("material")
+        if (coefficients is None) == (material is None):
+            problems.append("model: give exactly one of 'coefficients' or 'material' (Table I)")
+            return None
+        if coefficients is not None:
+            return cls.Coefficients.from_mapping(coefficients, "model.coefficients", problems)
+        if not cls.takes_table1:
+            problems.append(
+                f"model.material: {cls.equation!r} takes model.coefficients "
+                f"{list(cls.Coefficients.names())}, not Table I"
+            )
+            return None
+        table = cls.table1_inputs(material, geometry, problems)
+        if table is None:
+            return None
+        try:
+            values = cls.coefficients_from_table1(table)
+        except ValueError as err:
+            problems.append(f"model.material: {err}")
+            return None
+        return cls.Coefficients.from_mapping(values, "model.material (Table I)", problems)
+
+    @staticmethod
+    def table1_inputs(material: Any, geometry: Any, problems: list[str]) -> TableI | None:
+        """The Table I inputs of ``model.material``, completed: on a sphere κ defaults to
+        h/R and, when given, must equal it (None with the problems appended)."""
+        if isinstance(material, Mapping) and getattr(geometry, "kind", None) == "sphere":
+            curvature = 1.0 / geometry.radius
+            kappa = material.get("kappa", curvature)
+            if isinstance(kappa, int | float) and not math.isclose(kappa, curvature, rel_tol=1e-3):
+                problems.append(
+                    f"model.material.kappa: {kappa!r} is not h/R = {curvature:.6g} of the "
+                    "sphere (geometry.radius); leave it out to use h/R"
+                )
+                return None
+            material = {**material, "kappa": kappa}
+        return TableI.from_mapping(material, "model.material", problems)
+
+    @classmethod
+    def from_scene(cls, section: Mapping[str, Any], geometry: Any) -> WrinklingPDE:
+        """The model of a validated scene's ``model`` section on ``geometry``."""
+        problems: list[str] = []
+        coefficients = cls.scene_coefficients(section, geometry, problems)
+        if coefficients is None:
+            raise ValueError("; ".join(problems))
+        return cls.build(coefficients, geometry)
+
+    @property
+    def description(self) -> dict[str, Any]:
+        """What the result files record: the equation, the class and the coefficients."""
+        cls = type(self)
+        return {
+            "equation": cls.equation,
+            "class": f"{cls.__module__}:{cls.__qualname__}",
+            "coefficients": self.coefficients.as_dict(),
+        }
+
+    @property
+    @abstractmethod
+    def coefficients(self) -> Coefficients:
+        """The model's coefficients (an instance of :attr:`Coefficients`)."""
 
     # --- what a model provides ----------------------------------------------------------------
     @property

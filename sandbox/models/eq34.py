@@ -26,7 +26,8 @@ all curvature terms, and no curvature field is computed for an inactive term.
 
 from __future__ import annotations
 
-from typing import Any
+from dataclasses import dataclass
+from typing import Any, ClassVar
 
 import numpy as np
 import pde
@@ -34,12 +35,28 @@ import pde
 from sandbox import theory
 
 from .base import WrinklingPDE
-from .coefficients import real_coefficient, require_positive_gamma2
+from .coefficients import Coefficients, TableI, coefficient, real_coefficient
+from .eq43 import ILL_POSED
 
 Array = np.ndarray
 
 MATERIAL_PARAMETERS = ("gamma_bar", "a_tilde", "a2_tilde", "sigma_e", "c_tilde", "Es_over_Ef")
 """Inputs of the local coefficients of Eq. (33c) besides ν and the curvature."""
+
+
+@dataclass(frozen=True, kw_only=True)
+class Eq34Coefficients(Coefficients):
+    """Constant coefficients of Eq. (34) (lengths in h, times in τ_h); the curvature
+    couplings come from the geometry, weighted by the film's Poisson ratio ν."""
+
+    gamma0: float = coefficient(doc="γ0, coefficient of Δu (negative: wrinkling)")
+    gamma2: float = coefficient(1 / 12, "γ2, coefficient of −Δ²u", greater_than=0.0, why=ILL_POSED)
+    a: float = coefficient(doc="coefficient of −u")
+    b: float = coefficient(0.0, "coefficient of −u²", units="1/h")
+    c: float = coefficient(0.0, "coefficient of −u³", units="1/h²")
+    nu: float = coefficient(
+        0.5, "Poisson ratio ν of the film", greater_than=-1.0, at_most=0.5, why="a Poisson ratio"
+    )
 
 
 class SurfaceWrinklingPDE(WrinklingPDE):
@@ -52,6 +69,10 @@ class SurfaceWrinklingPDE(WrinklingPDE):
         nu: the film's Poisson ratio ν, which weighs the curvature couplings.
     """
 
+    equation: ClassVar[str] = "eq34"
+    Coefficients: ClassVar[type[Coefficients]] = Eq34Coefficients
+    takes_table1: ClassVar[bool] = True
+
     def __init__(
         self,
         geometry: Any,
@@ -63,13 +84,8 @@ class SurfaceWrinklingPDE(WrinklingPDE):
         b: float = 0.0,
     ):
         super().__init__()
-        owner = type(self).__name__
-        given = {"gamma0": gamma0, "gamma2": gamma2, "a": a, "b": b, "c": c, "nu": nu}
-        values = {name: real_coefficient(owner, name, v) for name, v in given.items()}
-        require_positive_gamma2(owner, values["gamma2"])
-        if not -1 < values["nu"] <= 0.5:
-            msg = f"{owner}: nu={nu!r} is invalid; a Poisson ratio lies in (-1, 0.5]"
-            raise ValueError(msg)
+        self._coefficients = Eq34Coefficients(gamma0=gamma0, gamma2=gamma2, a=a, b=b, c=c, nu=nu)
+        values = self._coefficients.as_dict()
         self.geometry = geometry
         self._parameters = values
         self.material: dict[str, float] | None = None
@@ -138,7 +154,32 @@ class SurfaceWrinklingPDE(WrinklingPDE):
             for k in ("gamma0", "a", "b", "c")
         }
 
+    @classmethod
+    def build(cls, coefficients: Coefficients, geometry: Any) -> SurfaceWrinklingPDE:
+        """Eq. (34) with constant coefficients and the curvature fields of ``geometry``."""
+        values = coefficients.as_dict()
+        return cls(geometry, **values)
+
+    @classmethod
+    def coefficients_from_table1(cls, table: TableI) -> dict[str, float]:
+        """γ0, γ2, a, c of Table I and its ν; b and the Γ couplings are not taken: Eq. (34)
+        gets its curvature couplings from the geometry, not from Table I's κ."""
+        values = table.coefficients()
+        return {**{k: values[k] for k in ("gamma0", "gamma2", "a", "c")}, "nu": table.nu}
+
     # --- description ------------------------------------------------------------------------
+    @property
+    def coefficients(self) -> Eq34Coefficients:
+        """The constant coefficients (for local ones, Eq. 33c, their area means)."""
+        return self._coefficients
+
+    @property
+    def description(self) -> dict[str, Any]:
+        description = super().description
+        if self.material is not None:
+            description["local_coefficients"] = dict(self.material)
+        return description
+
     @property
     def parameters(self) -> dict[str, Any]:
         """Geometry, constants and (for local coefficients) the material parameters."""

@@ -26,16 +26,35 @@ N(u) = −b u² − c u³ + Γ1[…] + Γ2[…] evaluated on the grid.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+from typing import Any, ClassVar
+
 import numba as nb
 import numpy as np
 import pde
 
 from .base import WrinklingPDE
-from .coefficients import real_coefficient, require_positive_gamma2
+from .coefficients import Coefficients, coefficient
 
 Array = np.ndarray
 
-COEFFICIENTS = ("gamma0", "gamma2", "a", "b", "c", "Gamma1", "Gamma2")
+ILL_POSED = "with gamma2 <= 0 the equation is ill-posed: nothing damps short wavelengths"
+
+
+@dataclass(frozen=True, kw_only=True)
+class Eq43Coefficients(Coefficients):
+    """Coefficients of Eq. (43), in its canonical order (lengths in h, times in τ_h)."""
+
+    gamma0: float = coefficient(doc="γ0, coefficient of Δu (negative: wrinkling)")
+    gamma2: float = coefficient(1 / 12, "γ2, coefficient of −Δ²u", greater_than=0.0, why=ILL_POSED)
+    a: float = coefficient(doc="coefficient of −u")
+    b: float = coefficient(0.0, "coefficient of −u²", units="1/h")
+    c: float = coefficient(0.0, "coefficient of −u³", units="1/h²")
+    Gamma1: float = coefficient(0.0, "Γ1, coefficient of (∇u)² + 2uΔu", units="1/h")
+    Gamma2: float = coefficient(0.0, "Γ2, coefficient of u(∇u)² + u²Δu", units="1/h²")
+
+
+COEFFICIENTS = Eq43Coefficients.names()
 """Names of the coefficients of Eq. (43), in the order of the constructor."""
 
 # name of each term, the coefficient that switches it on, and its piece of the expression
@@ -87,6 +106,10 @@ class SphereWrinklingPDE(WrinklingPDE):
             names the coefficient and its value.
     """
 
+    equation: ClassVar[str] = "eq43"
+    Coefficients: ClassVar[type[Coefficients]] = Eq43Coefficients
+    takes_table1: ClassVar[bool] = True
+
     def __init__(
         self,
         gamma0: float,
@@ -98,18 +121,10 @@ class SphereWrinklingPDE(WrinklingPDE):
         Gamma2: float = 0.0,
     ):
         super().__init__()
-        given = {
-            "gamma0": gamma0,
-            "gamma2": gamma2,
-            "a": a,
-            "b": b,
-            "c": c,
-            "Gamma1": Gamma1,
-            "Gamma2": Gamma2,
-        }
-        values = {name: real_coefficient(type(self).__name__, name, v) for name, v in given.items()}
-        require_positive_gamma2(type(self).__name__, values["gamma2"])
-        self._parameters = values
+        self._coefficients = Eq43Coefficients(
+            gamma0=gamma0, gamma2=gamma2, a=a, b=b, c=c, Gamma1=Gamma1, Gamma2=Gamma2
+        )
+        values = self._parameters = self._coefficients.as_dict()
         self.gamma0 = values["gamma0"]
         self.gamma2 = values["gamma2"]
         self.a = values["a"]
@@ -118,7 +133,16 @@ class SphereWrinklingPDE(WrinklingPDE):
         self.Gamma1 = values["Gamma1"]
         self.Gamma2 = values["Gamma2"]
 
+    @classmethod
+    def build(cls, coefficients: Coefficients, geometry: Any) -> SphereWrinklingPDE:
+        """Eq. (43) with constant coefficients: the geometry only provides the grid."""
+        return cls(**coefficients.as_dict())
+
     # --- description ------------------------------------------------------------------------
+    @property
+    def coefficients(self) -> Eq43Coefficients:
+        return self._coefficients
+
     @property
     def parameters(self) -> dict[str, float]:
         """The coefficients as a dict: ``SphereWrinklingPDE(**parameters)`` is a copy."""

@@ -16,23 +16,30 @@ A, B, u*, k_c come from :func:`sandbox.theory.normal_form` (Eq. 66).
 
 from __future__ import annotations
 
+import math
+from dataclasses import dataclass
+from typing import Any, ClassVar
+
 from sandbox import theory
 
-from .eq43 import SphereWrinklingPDE
+from .coefficients import Coefficients, coefficient
+from .eq43 import Eq43Coefficients, SphereWrinklingPDE
 
 
-def swift_hohenberg_pde(
-    gamma0: float,
-    gamma2: float,
-    a: float,
-    b: float = 0.0,
-    c: float = 0.0,
-    Gamma1: float = 0.0,
-    Gamma2: float = 0.0,
-) -> SphereWrinklingPDE:
-    """Eq. (64): the SH equation approximating Eq. (43) with these coefficients."""
-    sh = theory.swift_hohenberg_coefficients(gamma0, a, b, c, Gamma1, Gamma2, gamma2)
-    return SphereWrinklingPDE(gamma0, gamma2, a, b=sh["quadratic"], c=sh["cubic"])
+def swift_hohenberg_pde(**coefficients: float) -> SphereWrinklingPDE:
+    """Eq. (64): the SH equation approximating Eq. (43) with these coefficients
+    (keywords of :class:`~sandbox.models.eq43.Eq43Coefficients`)."""
+    eq43 = Eq43Coefficients(**coefficients)
+    sh = theory.swift_hohenberg_coefficients(**eq43.as_dict())
+    return SphereWrinklingPDE(eq43.gamma0, eq43.gamma2, eq43.a, b=sh["quadratic"], c=sh["cubic"])
+
+
+@dataclass(frozen=True, kw_only=True)
+class NormalFormCoefficients(Coefficients):
+    """Coefficients of the normal form (65) (lengths in units of 1/k_c)."""
+
+    A: float = coefficient(doc="reduced linear coefficient a/a_c (flat state stable for A > 1)")
+    B: float = coefficient(doc="reduced quadratic coefficient (B > 0: hexagons of dimples)")
 
 
 class NormalFormPDE(SphereWrinklingPDE):
@@ -43,9 +50,27 @@ class NormalFormPDE(SphereWrinklingPDE):
         B: the reduced quadratic coefficient (B > 0 selects hexagons of dimples).
     """
 
+    equation: ClassVar[str] = "normal-form"
+    Coefficients: ClassVar[type[Coefficients]] = NormalFormCoefficients
+    takes_table1: ClassVar[bool] = False
+
     def __init__(self, A: float, B: float):
+        self._normal_form = NormalFormCoefficients(A=A, B=B)
         super().__init__(gamma0=-2.0, gamma2=1.0, a=A, b=B, c=1.0)
         self.A, self.B = self.a, self.b
+
+    @classmethod
+    def build(cls, coefficients: Coefficients, geometry: Any) -> NormalFormPDE:
+        return cls(**coefficients.as_dict())
+
+    @classmethod
+    def pattern_wavelength(cls, coefficients: Coefficients) -> float:
+        """2π: lengths are in units of 1/k_c."""
+        return 2 * math.pi
+
+    @property
+    def coefficients(self) -> NormalFormCoefficients:
+        return self._normal_form
 
     @property
     def parameters(self) -> dict[str, float]:
@@ -56,21 +81,13 @@ class NormalFormPDE(SphereWrinklingPDE):
         return f"{type(self).__name__}(A={self.A!r}, B={self.B!r})"
 
     @classmethod
-    def from_coefficients(
-        cls,
-        gamma0: float,
-        gamma2: float,
-        a: float,
-        b: float = 0.0,
-        c: float = 0.0,
-        Gamma1: float = 0.0,
-        Gamma2: float = 0.0,
-    ) -> tuple[NormalFormPDE, dict[str, float]]:
-        """The normal form of Eq. (43) and its scales (Eq. 66).
+    def from_coefficients(cls, **coefficients: float) -> tuple[NormalFormPDE, dict[str, float]]:
+        """The normal form of Eq. (43) with these coefficients (keywords of
+        :class:`~sandbox.models.eq43.Eq43Coefficients`) and its scales (Eq. 66).
 
         Returns the model and a dict with ``u_star`` (u = u*φ), ``k_c`` (X = k_c x) and
         ``time_scale`` (dT/dt = γ0²/(4γ2)).
         """
-        nf = theory.normal_form(gamma0, a, b, c, Gamma1, Gamma2, gamma2)
+        nf = theory.normal_form(**Eq43Coefficients(**coefficients).as_dict())
         scales = {key: float(nf[key]) for key in ("u_star", "k_c", "time_scale")}
         return cls(float(nf["A"]), float(nf["B"])), scales

@@ -9,12 +9,12 @@ depending on θ2) and finite-volume grids have none, and :func:`spectral_basis` 
 
 from __future__ import annotations
 
-from geometries.operators.base import DiagonalBasis as SpectralBasis
+from geometries.operators.base import DiagonalBasis
 
-__all__ = ["SpectralBasis", "spectral_basis"]
+__all__ = ["spectral_basis"]
 
 
-def spectral_basis(grid) -> SpectralBasis:
+def spectral_basis(grid) -> DiagonalBasis:
     """The basis of ``grid`` in which Δ is diagonal, or a ValueError if it has none."""
     basis = grid.operators.diagonal_basis()
     if basis is None:

@@ -9,18 +9,12 @@ Modules: :mod:`.phi` (φ-functions), :mod:`.linear` (bases in which L is cheap),
 :mod:`.imex`, :mod:`.stabilized`.
 """
 
-from .base import NumericalBlowupError, RunInterrupted, StiffSolver
+from .base import NumericalBlowupError, RunInterrupted, StiffSolver, registered
 from .exponential import ETD1Solver, ETDRK2Solver, ETDRK4Solver
 from .imex import SBDF2Solver
 from .stabilized import StabilizedSolver
 
-SOLVERS = {
-    cls.name: cls for cls in (ETD1Solver, ETDRK2Solver, ETDRK4Solver, SBDF2Solver, StabilizedSolver)
-}
-"""The sandbox's solvers by name."""
-
 __all__ = [
-    "SOLVERS",
     "ETD1Solver",
     "ETDRK2Solver",
     "ETDRK4Solver",
@@ -29,4 +23,5 @@ __all__ = [
     "SBDF2Solver",
     "StabilizedSolver",
     "StiffSolver",
+    "registered",
 ]

@@ -146,7 +146,7 @@ class StiffSolver(SolverBase):
             )
             raise TypeError(msg)
         if adaptive and not self.supports_adaptive:
-            adaptive_solvers = sorted(cls.name for cls in _registered() if cls.supports_adaptive)
+            adaptive_solvers = sorted(n for n, c in registered().items() if c.supports_adaptive)
             msg = (
                 f"solver {self.name!r} has no error estimate for adaptive steps; adaptive "
                 f"solvers: {adaptive_solvers}"
@@ -604,9 +604,13 @@ def parse_stabilization(value: Any) -> tuple[bool, tuple[float, float]]:
     raise ValueError(msg)
 
 
-def _registered() -> list[type[StiffSolver]]:
-    return [
-        cls
-        for cls in SolverBase._subclasses.values()
-        if isinstance(cls, type) and issubclass(cls, StiffSolver) and cls.name
-    ]
+def registered() -> dict[str, type[StiffSolver]]:
+    """The stiff solvers in py-pde's solver registry, by name (in registration order).
+
+    py-pde's registry is the only one: a scheme subclasses :class:`StiffSolver` with a
+    ``name`` and is known everywhere (scenes, ``sandbox info``, ``sandbox bench``)."""
+    return {
+        name: cls
+        for name, cls in SolverBase._subclasses.items()
+        if isinstance(cls, type) and issubclass(cls, StiffSolver) and cls.name == name
+    }

@@ -27,7 +27,8 @@ Layout (``theta1``, ``theta2`` are ``x``, ``y`` on the plane: the names of ``gri
                                            their stored values); the last variable of a
                                            record, so a cut-off record never verifies
     attributes   config (the scene as YAML text), sandbox_version, created (ISO 8601,
-                 UTC), geometry and grid (JSON), model (repr), history (appends), the
+                 UTC), geometry, grid and model (JSON: equation, class, coefficients),
+                 history (appends), the
                  versions of what computed the file (``<package>_version`` for py-pde,
                  numba, numpy, scipy, ducc0, netCDF4, the netCDF library, Python) and
                  ``platform``
@@ -318,7 +319,8 @@ class NetCDFWriter(TrackerBase):
         ds.geometry = json.dumps(getattr(geometry, "description", {"repr": repr(geometry)}))
         state = getattr(grid, "state", None)
         ds.grid = json.dumps(state if isinstance(state, dict) else {"shape": list(grid.shape)})
-        ds.model = repr(self.model) if self.model is not None else ""
+        description = getattr(self.model, "description", None)
+        ds.model = json.dumps(description) if description else repr(self.model or "")
         ds.history = f"{_now()} created"
         ds.sync()
 
