@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
+from .patterns import classify, pattern_wavelength
 from .trackers.netcdf import ResultFileError, check_result_file
 from .yamlio import YAMLError, read_yaml
 
@@ -80,16 +81,9 @@ def wavelength(ds: xr.Dataset, time: Any = None) -> xr.DataArray:
     geometry; for a single-wavelength pattern it is that wavelength exactly.
     """
     grid = grid_of(ds)
-    operators = grid.operators
-    volumes = grid.cell_volumes
     frames = _frames(ds, time)
     values = np.atleast_3d(frames.values) if frames.ndim == 2 else frames.values
-    result = []
-    for u in values.reshape(-1, *grid.shape):
-        u = u - np.sum(volumes * u) / np.sum(volumes)  # the mean carries no wavelength
-        power = np.sum(volumes * u * u)
-        k2 = np.sum(volumes * operators.gradient_squared(u)) / power if power > 0 else np.nan
-        result.append(2 * np.pi / np.sqrt(k2) if k2 > 0 else np.nan)
+    result = [pattern_wavelength(u, grid) for u in values.reshape(-1, *grid.shape)]
     if frames.ndim == 2:
         return xr.DataArray(result[0], name="wavelength", attrs={"units": "h"})
     return xr.DataArray(
@@ -116,8 +110,6 @@ def regional_statistics(ds: xr.Dataset, time: Any = -1) -> dict[str, dict[str, A
 
     ``time`` is a saved time, or an index (default −1: the last frame).
     """
-    from .trackers.classifier import classify
-
     grid = grid_of(ds)
     frame = (
         ds["u"].isel(time=time)
@@ -143,8 +135,6 @@ def regional_statistics(ds: xr.Dataset, time: Any = -1) -> dict[str, dict[str, A
 
 def pattern(ds: xr.Dataset, time: Any = -1):
     """Pattern class and measures (a ``PatternReport``) of one frame (default: the last)."""
-    from .trackers.classifier import classify
-
     grid = grid_of(ds)
     frame = (
         ds["u"].isel(time=time)

@@ -89,11 +89,20 @@ def _info(args: argparse.Namespace) -> int:
     for name, cls in registered().items():
         adaptive = " [adaptive]" if cls.supports_adaptive else ""
         print(f"  {name:12s} order {cls.order}{adaptive}: {_first_line(cls)}")
-    print(
-        "\ntrackers (sandbox.trackers): ProgressTracker, StatisticsTracker, "
-        "SteadyStateTracker, BlowupGuard, PatternTracker, NetCDFWriter"
-    )
+    print("\ntrackers (sandbox.trackers):")
+    for cls in _trackers():
+        print(f"  {cls.__name__:18s} {_first_line(cls)}")
     return EXIT_OK
+
+
+def _trackers() -> list[type]:
+    """The tracker classes that ``sandbox.trackers`` exports."""
+    from pde.trackers.base import TrackerBase
+
+    from . import trackers
+
+    exported = (getattr(trackers, name) for name in trackers.__all__)
+    return [obj for obj in exported if isinstance(obj, type) and issubclass(obj, TrackerBase)]
 
 
 def _plot(args: argparse.Namespace) -> int:

@@ -295,7 +295,7 @@ def _run_locked(
     import sandbox.solvers  # noqa: F401  (registers the solvers with py-pde)
     from sandbox.solvers import NumericalBlowupError, RunInterrupted
 
-    from .trackers import NetCDFWriter, ProgressTracker, SteadyStateTracker
+    from .trackers import NetCDFWriter, ProgressLine, SteadyStateStop
     from .trackers.resolution import ResolutionGuard
 
     stream = sys.stderr if stream is None else stream
@@ -326,7 +326,7 @@ def _run_locked(
     )
     trackers: list[Any] = [writer]
     if scene["trackers"]["progress"]:
-        trackers.append(ProgressTracker(built.model, stream=stream))
+        trackers.append(ProgressLine(built.model, stream=stream))
     if resolution is not False:
         trackers.append(
             ResolutionGuard(
@@ -338,7 +338,7 @@ def _run_locked(
         )
     steady = None
     if scene["trackers"]["steady_state"] is not None:
-        steady = SteadyStateTracker(
+        steady = SteadyStateStop(
             built.model,
             tol=scene["trackers"]["steady_state"]["tol"],
             interrupts=ScheduledInterrupts(save_every, start=0.0),

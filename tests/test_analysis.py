@@ -34,7 +34,9 @@ def test_wavelength_of_a_single_mode_and_the_grid_from_the_file(tmp_path):
         lengths = analysis.wavelength(ds)
         assert lengths.dims == ("time",)
         np.testing.assert_allclose(lengths.values, 12.0, rtol=1e-10)  # 60/5
-        assert analysis.pattern(ds).pattern == "labyrinths"  # stripes
+        report = analysis.pattern(ds)
+        assert report.pattern == "labyrinths"  # stripes
+        assert report.wavelength == lengths.values[-1]  # one wavelength routine for both
 
 
 def test_regional_statistics_split_the_torus_by_gaussian_curvature(tmp_path):

@@ -10,16 +10,10 @@ import pytest
 
 import geometries
 from sandbox import theory
-from sandbox.trackers import classifier
-from sandbox.trackers.classifier import (
-    PATTERNS,
-    PatternReport,
-    cell_complex,
-    classify,
-    coordination_numbers,
-    euler_characteristic,
-    find_dimples,
-)
+from sandbox.patterns import PATTERNS, PatternReport, classify, thresholds
+from sandbox.patterns.dimples import find_dimples
+from sandbox.patterns.lattice import coordination_numbers
+from sandbox.patterns.topology import cell_complex, euler_characteristic
 
 KC = theory.critical_wavenumber(-0.08)  # k_c = sqrt(6 |γ0|) ≈ 0.69
 
@@ -109,9 +103,9 @@ def test_stripes(plane):
 def test_random_labyrinth(plane, seed):
     report = classify(band_passed_noise(plane, seed), plane)
     assert report.pattern == "labyrinths", report.reason
-    assert abs(report.skewness) < classifier.SKEW_LABYRINTHS
-    assert report.euler_density < classifier.EULER_LABYRINTHS
-    assert report.hex_area_fraction < classifier.HEX_AREA_LABYRINTHS
+    assert abs(report.skewness) < thresholds.SKEW_LABYRINTHS
+    assert report.euler_density < thresholds.EULER_LABYRINTHS
+    assert report.hex_area_fraction < thresholds.HEX_AREA_LABYRINTHS
 
 
 def test_flat(plane):
@@ -120,7 +114,7 @@ def test_flat(plane):
     tiny = 1e-3 * theory.hexagon_field(x, y, -0.4, KC)
     report = classify(tiny, plane)
     assert report.pattern == "flat"
-    assert report.amplitude < classifier.FLAT_AMPLITUDE
+    assert report.amplitude < thresholds.FLAT_AMPLITUDE
     # the other measures do not depend on the scale
     assert classify(tiny, plane, flat_amplitude=1e-4).pattern == "hexagons"
 
@@ -130,7 +124,7 @@ def test_mixed_and_regions(plane, stripes_along):
     u, hexagon_half = half_and_half(plane, stripes_along)
     report = classify(u, plane)
     assert report.pattern == "mixed", report.reason
-    assert 0.25 < report.hex_area_fraction < classifier.HEX_AREA_HEXAGONS
+    assert 0.25 < report.hex_area_fraction < thresholds.HEX_AREA_HEXAGONS
     inside = classify(u, plane, mask=hexagon_half)
     assert inside.pattern == "hexagons", inside.reason
     outside = classify(u, plane, mask=~hexagon_half)

@@ -26,13 +26,12 @@ from sandbox.solvers import NumericalBlowupError
 from sandbox.trackers import (
     PATTERNS,
     BlowupGuard,
-    EnergyTracker,
     FrameStatistics,
     NetCDFWriter,
     PatternTracker,
-    ProgressTracker,
+    ProgressLine,
     StatisticsTracker,
-    SteadyStateTracker,
+    SteadyStateStop,
     amplitude,
     energy,
     rate_l2,
@@ -84,7 +83,6 @@ def test_statistics_functions(grid, model):
 
 # ----------------------------------------------------------------------------- trackers
 def test_statistics_tracker_time_series(grid, model):
-    assert EnergyTracker is StatisticsTracker
     tracker = StatisticsTracker(model, interrupts=0.5)
     result = model.solve(
         random_state(grid), t_range=60, dt=0.5, solver="etdrk2", adaptive=True, tracker=[tracker]
@@ -104,7 +102,7 @@ def test_statistics_tracker_time_series(grid, model):
 
 def test_progress_tracker_line(grid, model):
     stream = io.StringIO()
-    progress = ProgressTracker(model, interrupts=10, stream=stream, min_interval=0.0)
+    progress = ProgressLine(model, interrupts=10, stream=stream, min_interval=0.0)
     model.solve(random_state(grid), t_range=50, dt=0.5, solver="etdrk2", tracker=[progress])
     lines = stream.getvalue().splitlines()
     assert len(lines) == 7  # t = 0, 10, ..., 50 and the final line
@@ -116,7 +114,7 @@ def test_progress_tracker_line(grid, model):
 
 
 def test_progress_tracker_is_throttled_and_uses_stderr(grid, model, capsys):
-    progress = ProgressTracker(model, interrupts=1, min_interval=3600.0)
+    progress = ProgressLine(model, interrupts=1, min_interval=3600.0)
     model.solve(random_state(grid), t_range=20, dt=0.5, solver="etdrk2", tracker=[progress])
     assert progress.lines_written == 2  # the first update and the final line
     err = capsys.readouterr().err
@@ -125,14 +123,14 @@ def test_progress_tracker_is_throttled_and_uses_stderr(grid, model, capsys):
 
 def test_progress_tracker_without_model(grid, model):
     stream = io.StringIO()
-    progress = ProgressTracker(interrupts=5, stream=stream, min_interval=0.0)
+    progress = ProgressLine(interrupts=5, stream=stream, min_interval=0.0)
     model.solve(random_state(grid), t_range=10, dt=0.5, solver="etdrk2", tracker=[progress])
     assert "amp=" in stream.getvalue() and "E=" not in stream.getvalue()
 
 
 def test_steady_state_tracker_stops_the_run(grid):
     decaying = SphereWrinklingPDE(gamma0=-0.08, gamma2=1 / 12, a=1.0)  # u = 0 is stable
-    steady = SteadyStateTracker(decaying, tol=1e-6, interrupts=1)
+    steady = SteadyStateStop(decaying, tol=1e-6, interrupts=1)
     result, info = decaying.solve(
         random_state(grid), t_range=1000, dt=0.5, solver="etdrk2", tracker=[steady], ret_info=True
     )
@@ -146,11 +144,11 @@ def test_steady_state_tracker_stops_the_run(grid):
     assert "steady state" in info["controller"]["stop_reason"]
     assert rate_l2(decaying, result) < 1e-6
     with pytest.raises(ValueError, match="tol"):
-        SteadyStateTracker(decaying, tol=0)
+        SteadyStateStop(decaying, tol=0)
 
 
 def test_steady_state_tracker_keeps_going_when_not_steady(grid, model):
-    steady = SteadyStateTracker(model, tol=1e-12, interrupts=5)
+    steady = SteadyStateStop(model, tol=1e-12, interrupts=5)
     model.solve(random_state(grid), t_range=20, dt=0.5, solver="etdrk2", tracker=[steady])
     assert not steady.converged and steady.t_stop is None
     assert steady.times == [0.0, 5.0, 10.0, 15.0, 20.0]

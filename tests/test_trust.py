@@ -722,9 +722,9 @@ def test_the_disk_estimate_refuses_a_file_that_cannot_fit(tmp_path, capsys, monk
 
 
 def test_the_eta_extrapolates_the_pace_after_set_up():
-    from sandbox.trackers import ProgressTracker
+    from sandbox.trackers import ProgressLine
 
-    tracker = ProgressTracker(stream=open(os.devnull, "w"))
+    tracker = ProgressLine(stream=open(os.devnull, "w"))
     grid = geometries.Plane(10.0, 10.0).make_grid((8, 8))
     field = pde.ScalarField(grid, 0.0)
     tracker.initialize(field, {"controller": {"t_start": 0.0, "t_end": 100.0}})

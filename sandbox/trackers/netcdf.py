@@ -69,7 +69,7 @@ import numpy as np
 from pde.trackers.base import InfoDict, TrackerBase
 from pde.trackers.interrupts import InterruptData
 
-from .classifier import FLAT_AMPLITUDE, PATTERNS, classify
+from ..patterns import FLAT_AMPLITUDE, PATTERNS, classify
 from .interrupts import called_early, scheduled
 from .resolution import TAIL_TOLERANCE
 from .statistics import FrameStatistics, spectral_tail
@@ -292,7 +292,7 @@ class NetCDFWriter(TrackerBase):
         tail.units = "1"
         tail.long_name = "share of int u^2 dw in the top third of the resolved modes"
         tail.warning_above = self.tail_tolerance
-        self._pattern_variable(ds, "pattern", "pattern class (sandbox.trackers.classifier)")
+        self._pattern_variable(ds, "pattern", "pattern class (sandbox.patterns.classify)")
         for name in self.regions:
             self._pattern_variable(ds, f"pattern_{name}", f"pattern in region {name}")
         checksum = ds.createVariable("checksum", "f8", ("time",))

@@ -7,10 +7,10 @@ real-time string such as ``"0:05"``. A tracker gets the live state: everything k
 copied. None of them is registered under a py-pde tracker name (py-pde's own
 ``"progress"`` and ``"steady_state"`` stay what they are).
 
-    ProgressTracker(model=None)   one progress line: t, percent, ETA, E, amplitude, rate_l2
+    ProgressLine(model=None)   one progress line: t, percent, ETA, E, amplitude, rate_l2
     StatisticsTracker(model)      time series .times, .energy, .amplitude, .rate_l2 in memory
     EnergyTracker                 the same class (an alias)
-    SteadyStateTracker(model, tol)  ends the run once rate_l2 < tol; records .t_stop
+    SteadyStateStop(model, tol)  ends the run once rate_l2 < tol; records .t_stop
     BlowupGuard(max_amplitude)    raises NumericalBlowupError naming t if u is not finite
                                   or max|u| > max_amplitude
     PatternTracker()              the pattern class per frame (and per region)
@@ -31,17 +31,16 @@ import numpy as np
 from pde.trackers.base import FinishedSimulation, InfoDict, TrackerBase
 from pde.trackers.interrupts import InterruptData, RealtimeInterrupts
 
-from .classifier import FLAT_AMPLITUDE, PatternReport, classify
+from ..patterns import FLAT_AMPLITUDE, PatternReport, classify
 from .interrupts import called_early, scheduled
 from .statistics import FrameStatistics, rate_l2
 
 __all__ = [
     "BlowupGuard",
-    "EnergyTracker",
     "PatternTracker",
-    "ProgressTracker",
+    "ProgressLine",
     "StatisticsTracker",
-    "SteadyStateTracker",
+    "SteadyStateStop",
 ]
 
 
@@ -58,7 +57,7 @@ def _format_duration(seconds: float) -> str:
     return f"{hours}:{minutes:02d}:{secs:02d}" if hours else f"{minutes:02d}:{secs:02d}"
 
 
-class ProgressTracker(TrackerBase):
+class ProgressLine(TrackerBase):
     """A progress line with t, percent done, ETA and live statistics of the state.
 
     The line reads ``t=… / t_end (…%) elapsed … ETA … | E=… amp=… rate=…`` with E the
@@ -228,11 +227,7 @@ class StatisticsTracker(TrackerBase):
         return {name: np.asarray(getattr(self, name), dtype=float) for name in names}
 
 
-EnergyTracker = StatisticsTracker
-"""Alias of :class:`StatisticsTracker` (it records the energy with the other series)."""
-
-
-class SteadyStateTracker(TrackerBase):
+class SteadyStateStop(TrackerBase):
     """Ends the run once the area-RMS of ∂t u falls below ``tol``.
 
     rate_l2 = sqrt(∫(∂t u)² dω / ∫dω) is absolute (units h/τ_h); for the gradient flows of
@@ -252,7 +247,7 @@ class SteadyStateTracker(TrackerBase):
     def __init__(self, model, tol: float, interrupts: InterruptData = 1):
         tol = float(tol)
         if not (math.isfinite(tol) and tol > 0):
-            msg = f"SteadyStateTracker: tol={tol!r} must be a positive number"
+            msg = f"SteadyStateStop: tol={tol!r} must be a positive number"
             raise ValueError(msg)
         super().__init__(interrupts=scheduled(interrupts))
         self.model = model
@@ -345,10 +340,10 @@ class BlowupGuard(TrackerBase):
 
 
 class PatternTracker(TrackerBase):
-    """Records the pattern class (:func:`~sandbox.trackers.classifier.classify`) per frame.
+    """Records the pattern class (:func:`~sandbox.patterns.classify`) per frame.
 
     Attributes: ``times``, ``patterns`` (class names), ``reports`` (the full
-    :class:`~sandbox.trackers.classifier.PatternReport` per frame, if ``keep_reports``),
+    :class:`~sandbox.patterns.PatternReport` per frame, if ``keep_reports``),
     and ``regional[name]`` (class names per region, for the masks in ``regions``).
 
     Args:
