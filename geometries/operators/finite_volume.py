@@ -10,6 +10,14 @@ the cell volume V: Σ V × (result) = 0 to round-off (discrete conservation), an
 metric diag(V) Δ is symmetric and negative semi-definite (Δ is self-adjoint in the
 volume-weighted product; the constants are its kernel).
 
+There are two schemes, one class each: :class:`CompactFiniteVolumes` (plane, torus and
+coarse pole grids) and :class:`PointValueFiniteVolumes` (pole grids of at least 8 rings
+and 6 columns). Their base :class:`FiniteVolumeOperators` holds what both share: the face
+geometry and coefficients, the cell volumes, the gradient, the divergence forms, the
+sparse matrix of Δ and its θ1-mode blocks. The grids call
+``FiniteVolumeOperators(geometry, axes_coords)``, which builds the scheme that
+:meth:`FiniteVolumeOperators.scheme_for` picks.
+
 **Doubly periodic surfaces** (plane, torus) use the compact 5-point flux balance
 
     ∇_β(w T^{αβ} ∂_α u) ≈ (1/V) Σ_faces ± √a T^{αα} w (u_nb − u_ij)/dθ_α × face length,
@@ -71,10 +79,11 @@ order at the poles (tests/test_fd_poles.py). A matrix row has 11 entries (12 nex
 pole); ``laplace`` costs about 1.7 times the compact kernel (0.08 vs 0.05 ms on (256, 128)).
 
 Coarser pole grids keep the compact scheme, with the exact cell areas ∫∫ √a dθ1 dθ2
-(Gauss–Legendre) as volumes. The cell volumes are also the quadrature weights; on pole
-grids they are scaled to sum to the exact area. The gradient is central differences
-(second order, across the poles). The divergence of a vector on pole grids follows the
-θ2 scheme: face values by four-point interpolation, the fourth-order combination
+(Gauss–Legendre) as volumes. The cell volumes are also the quadrature weights; with the
+point-value scheme they are scaled to sum to the exact area. The gradient is central
+differences in both schemes (second order, across the poles). The divergence of a vector
+in the point-value scheme follows its θ2 scheme (the compact one averages V^α across the
+faces): face values by four-point interpolation, the fourth-order combination
 (−Φ_{f+1} + 26 Φ_f − Φ_{f−1})/24 of the face fluxes Φ, the rings next to a pole closed
 with point-value derivatives and a flux between the two cells that meet at the pole,
 and (−1, 7, 7, −1)/12 face values along θ1: second order, with Σ V ∇·V = 0.
@@ -82,7 +91,10 @@ and (−1, 7, 7, −1)/12 face values along θ1: second order, with Σ V ∇·V 
 
 from __future__ import annotations
 
-from typing import ClassVar
+from abc import abstractmethod
+from collections.abc import Callable
+from functools import cached_property, partial
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numba as nb
 import numpy as np
@@ -90,15 +102,385 @@ import scipy.sparse
 
 from .base import Array, BlockDiagonalBasis, OperatorFamily
 
-_GAUSS_NODES, _GAUSS_WEIGHTS = np.polynomial.legendre.leggauss(4)
+if TYPE_CHECKING:
+    from ..base import Geometry
 
+_GAUSS_NODES, _GAUSS_WEIGHTS = np.polynomial.legendre.leggauss(4)
+_MIN_RINGS, _MIN_COLUMNS = 8, 6
+"""Smallest pole grid for the point-value scheme (the blocks of both poles stay apart)."""
+
+
+class _PerTensor(dict):
+    """Values per tensor name, built by ``build(name)`` on first use: a grid builds the
+    coefficients and pole blocks only of the tensors its models use."""
+
+    def __init__(self, build: Callable[[str], Any]):
+        super().__init__()
+        self._build = build
+
+    def __missing__(self, tensor: str) -> Any:
+        value = self[tensor] = self._build(tensor)
+        return value
+
+
+@nb.njit(cache=True)
+def _neighbour_theta2(i: int, j: int, n1: int, n2: int, poles: bool) -> tuple[int, int]:
+    """Index of the cell next to (i, j) along θ2, with j = −1 or n2 beyond the ends."""
+    if 0 <= j < n2:
+        return i, j
+    if poles:  # across a pole: same ring, opposite meridian
+        return (i + n1 // 2) % n1, (0 if j < 0 else n2 - 1)
+    return i, j % n2
+
+
+@nb.njit(cache=True)
+def _central_differences(u, spacing1, spacing2, poles, out):  # pragma: no cover
+    """out[α] = ∂_α u by central differences, across the poles where needed."""
+    n1, n2 = u.shape
+    for i in range(n1):
+        ip = (i + 1) % n1
+        im = (i - 1) % n1
+        for j in range(n2):
+            out[0, i, j] = (u[ip, j] - u[im, j]) / (2 * spacing1)
+            iu, ju = _neighbour_theta2(i, j + 1, n1, n2, poles)
+            il, jl = _neighbour_theta2(i, j - 1, n1, n2, poles)
+            out[1, i, j] = (u[iu, ju] - u[il, jl]) / (2 * spacing2)
+
+
+# --- what both schemes share --------------------------------------------------------------
+class FiniteVolumeOperators(OperatorFamily):
+    """Conservative finite volumes on any orthogonal surface grid: the common base.
+
+    Calling this class builds the scheme :meth:`scheme_for` picks for the grid (a
+    :class:`CompactFiniteVolumes` or a :class:`PointValueFiniteVolumes`). A scheme
+    supplies its cell volumes (``_volumes``, ``_inverse_volume``, set in its
+    ``__init__``), its flux balance (:meth:`_balance`), its divergence of vectors
+    (:meth:`_divergence`) and the entries of its matrix (:meth:`_entries`).
+    """
+
+    method: ClassVar[str] = "fd"
+    point_values: ClassVar[bool]
+    """Whether this is the point-value scheme of pole grids (module docstring)."""
+    _volumes: Array
+    _inverse_volume: Array
+
+    def __new__(cls, *args: Any, **kwargs: Any) -> FiniteVolumeOperators:
+        # the grids call the base class: build the scheme of the grid. A scheme's own class
+        # builds itself, also without arguments (as unpickling and copy do)
+        if cls is FiniteVolumeOperators:
+            cls = cls.scheme_for(*args, **kwargs)
+        return super().__new__(cls)
+
+    @staticmethod
+    def scheme_for(
+        geometry: Geometry, axes_coords: tuple[Array, Array]
+    ) -> type[FiniteVolumeOperators]:
+        """The scheme of a grid: point values on pole grids with n_theta2 ≥ 8 and n_theta1 ≥
+        6, where the pole blocks fit; the compact scheme on coarser pole grids and on doubly
+        periodic surfaces."""
+        n1, n2 = (len(c) for c in axes_coords)
+        if geometry.theta2_ends == "poles" and n1 >= _MIN_COLUMNS and n2 >= _MIN_RINGS:
+            return PointValueFiniteVolumes
+        return CompactFiniteVolumes
+
+    def __init__(self, geometry: Geometry, axes_coords: tuple[Array, Array]):
+        super().__init__(geometry, axes_coords)
+        n1, n2 = self.shape
+        self.poles = geometry.theta2_ends == "poles"
+        if self.poles and n1 % 2:
+            msg = f"{geometry!r}: n_theta1={n1} must be even to reach across the poles"
+            raise ValueError(msg)
+        d1, d2 = self.spacing
+        (lo1, _), (lo2, _) = geometry.axes_bounds
+        t1, t2 = axes_coords
+        # face centres: θ1 faces at i + ½ (periodic), θ2 faces at j − ½ for j = 0 … n2
+        self._faces1 = np.meshgrid(lo1 + (np.arange(n1) + 1.0) * d1, t2, indexing="ij")
+        self._faces2 = np.meshgrid(t1, lo2 + np.arange(n2 + 1) * d2, indexing="ij")
+        sqrt_det2 = geometry.sqrt_det_metric(*self._faces2) * np.ones(self._faces2[0].shape)
+        if self.poles:
+            sqrt_det2[:, 0] = sqrt_det2[:, -1] = 0.0  # the faces on the axis have no length
+        self._sqrt_det_faces = (
+            geometry.sqrt_det_metric(*self._faces1) * np.ones(self._faces1[0].shape),
+            sqrt_det2,
+        )
+        # √a dθ1 dθ2 at the centres (OperatorFamily's volumes): what each scheme starts from
+        self._midpoint_volumes = super().cell_volumes() * np.ones(self.shape)
+        self._face_coefficients = _PerTensor(self._scheme_coefficients)
+        """(θ1, θ2) face coefficients of the scheme per tensor (:meth:`_scheme_coefficients`)."""
+
+    def _exact_cell_areas(self) -> Array:
+        """∫∫_cell √a dθ1 dθ2 by 4 × 4 Gauss–Legendre points in every cell."""
+        d1, d2 = self.spacing
+        area = np.zeros(self.shape)
+        for x1, w1 in zip(_GAUSS_NODES, _GAUSS_WEIGHTS, strict=True):
+            for x2, w2 in zip(_GAUSS_NODES, _GAUSS_WEIGHTS, strict=True):
+                t1 = self.coordinates[0] + 0.5 * x1 * d1
+                t2 = self.coordinates[1] + 0.5 * x2 * d2
+                area += w1 * w2 * self.geometry.sqrt_det_metric(t1, t2)
+        return area * d1 * d2 / 4
+
+    def cell_volumes(self) -> Array:
+        return self._volumes
+
+    def built_tensors(self) -> set[str]:
+        return super().built_tensors() | set(self._face_coefficients)
+
+    # --- face coefficients --------------------------------------------------------------------
+    def _flux_coefficients(self, tensor: str) -> tuple[Array, Array]:
+        """Face coefficients √a T^{αα} × face length / dθ_α of the flux balance."""
+        compute = self.tensor_function(tensor)
+        d1, d2 = self.spacing
+        upper1 = compute(*self._faces1) * np.ones(self._faces1[0].shape)
+        with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+            upper2 = compute(*self._faces2) * np.ones(self._faces2[0].shape)
+        if self.poles:  # singular on the axis, where the face has no length anyway
+            upper2[..., 0] = upper2[..., -1] = 0.0
+        for upper in (upper1, upper2):
+            bound = 1e-10 * np.maximum(np.abs(upper[0, 0]), np.abs(upper[1, 1])) + 1e-300
+            if np.any(np.abs(upper[0, 1]) > bound):
+                msg = f"finite volumes need a diagonal {tensor} tensor on {self.geometry!r}"
+                raise ValueError(msg)
+        return (
+            np.ascontiguousarray(self._sqrt_det_faces[0] * upper1[0, 0] * d2 / d1),
+            np.ascontiguousarray(self._sqrt_det_faces[1] * upper2[1, 1] * d1 / d2),
+        )
+
+    def _scheme_coefficients(self, tensor: str) -> tuple[Array, Array]:
+        """The face coefficients the scheme's kernels use: those of the flux balance."""
+        return self._flux_coefficients(tensor)
+
+    # --- operators ------------------------------------------------------------------------
+    def covariant_gradient(self, u: Array) -> Array:
+        out = np.empty((2, *self.shape))
+        _central_differences(np.ascontiguousarray(u, dtype=float), *self.spacing, self.poles, out)
+        return out
+
+    def divergence_contravariant(self, vector: Array) -> Array:
+        d1, d2 = self.spacing
+        out = np.empty(self.shape)
+        areas = (self._sqrt_det_faces[0] * d2, self._sqrt_det_faces[1] * d1)
+        self._divergence(np.ascontiguousarray(vector, dtype=float), areas, out)
+        return out
+
+    def divergence_form_sum(
+        self, u: Array, weights: dict[str, Array | float], du: Array | None = None
+    ) -> Array:
+        """Σ_T of flux balances (each tensor has its own face coefficients)."""
+        return sum(
+            self.divergence_form(u, tensor, np.broadcast_to(weight, self.shape))
+            for tensor, weight in weights.items()
+        )
+
+    def divergence_form(
+        self,
+        u: Array,
+        tensor: str = "metric",
+        weight: Array | None = None,
+        du: Array | None = None,
+    ) -> Array:
+        """Flux balance from u itself (``du`` is not needed and ignored)."""
+        out = np.empty(self.shape)
+        self._balance(np.ascontiguousarray(u, dtype=float), tensor, weight, out)
+        return out
+
+    @abstractmethod
+    def _balance(self, u: Array, tensor: str, weight: Array | None, out: Array) -> None:
+        """out = ∇_β(w T^{αβ} ∇_α u) for contiguous u (w = 1 where ``weight`` is None)."""
+
+    @abstractmethod
+    def _divergence(self, vector: Array, face_areas: tuple[Array, Array], out: Array) -> None:
+        """out = ∇_α V^α from contiguous V^α and the face areas √a × length (θ1, θ2 faces)."""
+
+    # --- Δ as a matrix --------------------------------------------------------------------
+    def laplace_matrix(self) -> scipy.sparse.csr_matrix:
+        """Δ as a sparse (N × N) matrix, N = n1 n2, acting on ``u.ravel()`` (index i n2 + j).
+
+        The stencil of :meth:`laplace` (= ``divergence_form(u, "metric")``) with the same
+        coefficients and inverse volumes: ``laplace_matrix() @ u.ravel()`` equals
+        ``laplace(u).ravel()`` to round-off, and its square is :meth:`bilaplace`. Rows sum
+        to zero (constants are in the kernel), and ``diag(V) L`` is symmetric and negative
+        semi-definite for the cell volumes V. Rows have 5 entries on doubly periodic
+        surfaces and coarse pole grids; with the point-value scheme of pole grids 11 (7
+        along θ2, 5 along θ1), 12 next to the poles. Built on first use and cached: the
+        same matrix is returned on every call, so do not modify it in place.
+        """
+        return self._laplace_matrix
+
+    @cached_property
+    def _laplace_matrix(self) -> scipy.sparse.csr_matrix:
+        n1, n2 = self.shape
+        rows, columns, values = self._entries()
+        matrix = scipy.sparse.coo_matrix(
+            (values * self._inverse_volume.ravel()[rows], (rows, columns)), shape=(n1 * n2,) * 2
+        )
+        matrix = matrix.tocsr()  # sums duplicates
+        matrix.eliminate_zeros()  # the pole faces
+        matrix.sort_indices()
+        return matrix
+
+    @abstractmethod
+    def _entries(self) -> tuple[Array, Array, Array]:
+        """(row, column, K value) of Δ = V⁻¹ K, duplicates summed, zeros dropped."""
+
+    def laplace_blocks(self) -> BlockDiagonalBasis:
+        """Δ block diagonal in θ1 Fourier modes, where the scheme is the same on every column.
+
+        On surfaces of revolution every coefficient and volume depends on θ2 only, so
+        (Δu)_{i,j} = Σ_{k,j'} A_k[j, j'] u_{i+k, j'} with the same A_k in every column i
+        (the cells across a pole are the offset k = n1/2), and after a real FFT along θ1
+        mode m sees the (n2 × n2) block Σ_k A_k e^{2πi mk/n1}. Built from the rows of
+        column 0 of :meth:`laplace_matrix`, checked against the whole matrix, and cached.
+
+        Raises:
+            ValueError: where the matrix or the volumes vary along θ1.
+        """
+        return self._laplace_blocks
+
+    @cached_property
+    def _laplace_blocks(self) -> BlockDiagonalBasis:
+        n1, n2 = self.shape
+        matrix = self.laplace_matrix()
+        first = matrix[:n2].tocoo()  # the rows of column i = 0
+        offsets, targets = np.divmod(first.col, n2)  # (k, j') of each entry
+        stencils = np.zeros((n1, n2, n2))  # A_k
+        np.add.at(stencils, (offsets, first.row, targets), first.data)
+        shift = scipy.sparse.csr_matrix(np.roll(np.eye(n1), 1, axis=1))  # (P u)_i = u_{i+1}
+        circulant = sum(
+            scipy.sparse.kron(shift**k, scipy.sparse.csr_matrix(stencils[k]))
+            for k in np.unique(offsets)
+        )
+        volumes = self.cell_volumes()
+        scale = abs(matrix).max()
+        if abs(matrix - circulant).max() > 1e-12 * scale or np.max(
+            np.abs(volumes - volumes[:1])
+        ) > 1e-12 * np.max(volumes):
+            msg = (
+                f"{self.geometry!r}: the finite-volume Δ varies along theta1, so it has no "
+                "θ1-mode blocks; use laplace_matrix()"
+            )
+            raise ValueError(msg)
+        phases = np.exp(2j * np.pi * np.outer(np.arange(n1 // 2 + 1), np.arange(n1)) / n1)
+        blocks = np.einsum("mk,kab->mab", phases, stencils)
+        return BlockDiagonalBasis.along_theta1(n1, blocks)
+
+
+# --- the compact scheme -------------------------------------------------------------------
+@nb.njit(cache=True)
+def _flux_balance(u, weight, coeff1, coeff2, inverse_volume, poles, out):  # pragma: no cover
+    """out = (1/A) Σ fluxes; coeff1[i, j] belongs to face (i+½, j), coeff2[i, j] to (i, j−½)."""
+    n1, n2 = u.shape
+    for i in range(n1):
+        ip = (i + 1) % n1
+        im = (i - 1) % n1
+        for j in range(n2):
+            east = coeff1[i, j] * 0.5 * (weight[i, j] + weight[ip, j]) * (u[ip, j] - u[i, j])
+            west = coeff1[im, j] * 0.5 * (weight[im, j] + weight[i, j]) * (u[i, j] - u[im, j])
+            if j + 1 < n2:
+                north = (
+                    coeff2[i, j + 1]
+                    * 0.5
+                    * (weight[i, j] + weight[i, j + 1])
+                    * (u[i, j + 1] - u[i, j])
+                )
+            elif poles:
+                north = 0.0
+            else:
+                north = coeff2[i, n2] * 0.5 * (weight[i, j] + weight[i, 0]) * (u[i, 0] - u[i, j])
+            if j > 0:
+                south = (
+                    coeff2[i, j] * 0.5 * (weight[i, j - 1] + weight[i, j]) * (u[i, j] - u[i, j - 1])
+                )
+            elif poles:
+                south = 0.0
+            else:
+                south = (
+                    coeff2[i, 0]
+                    * 0.5
+                    * (weight[i, n2 - 1] + weight[i, j])
+                    * (u[i, j] - u[i, n2 - 1])
+                )
+            out[i, j] = (east - west + north - south) * inverse_volume[i, j]
+
+
+@nb.njit(cache=True)
+def _face_divergence(
+    vector, face_area1, face_area2, inverse_volume, poles, out
+):  # pragma: no cover
+    """(1/A) Σ √a V^α × face length, V^α averaged across each face (zero on the axis)."""
+    n1, n2 = out.shape
+    for i in range(n1):
+        ip = (i + 1) % n1
+        im = (i - 1) % n1
+        for j in range(n2):
+            east = face_area1[i, j] * 0.5 * (vector[0, i, j] + vector[0, ip, j])
+            west = face_area1[im, j] * 0.5 * (vector[0, im, j] + vector[0, i, j])
+            if j + 1 < n2:
+                north = face_area2[i, j + 1] * 0.5 * (vector[1, i, j] + vector[1, i, j + 1])
+            elif poles:
+                north = 0.0
+            else:
+                north = face_area2[i, n2] * 0.5 * (vector[1, i, j] + vector[1, i, 0])
+            if j > 0:
+                south = face_area2[i, j] * 0.5 * (vector[1, i, j - 1] + vector[1, i, j])
+            elif poles:
+                south = 0.0
+            else:
+                south = face_area2[i, 0] * 0.5 * (vector[1, i, n2 - 1] + vector[1, i, j])
+            out[i, j] = (east - west + north - south) * inverse_volume[i, j]
+
+
+class CompactFiniteVolumes(FiniteVolumeOperators):
+    """The compact 5-point flux balance: plane, torus and pole grids too coarse for the
+    point-value scheme (module docstring)."""
+
+    point_values: ClassVar[bool] = False
+
+    def __init__(self, geometry: Geometry, axes_coords: tuple[Array, Array]):
+        super().__init__(geometry, axes_coords)
+        if self.poles:  # towards a pole √a is not periodic: exact cell areas
+            self._volumes = self._exact_cell_areas()
+        else:  # periodic axes: the midpoint rule is the trapezoidal rule, spectrally accurate
+            self._volumes = self._midpoint_volumes
+        self._inverse_volume = 1.0 / self._volumes
+
+    def _balance(self, u: Array, tensor: str, weight: Array | None, out: Array) -> None:
+        coeff1, coeff2 = self._face_coefficients[tensor]
+        weight = (
+            np.ones(self.shape) if weight is None else np.ascontiguousarray(weight, dtype=float)
+        )
+        _flux_balance(u, weight, coeff1, coeff2, self._inverse_volume, self.poles, out)
+
+    def _divergence(self, vector: Array, face_areas: tuple[Array, Array], out: Array) -> None:
+        _face_divergence(vector, *face_areas, self._inverse_volume, self.poles, out)
+
+    def _entries(self) -> tuple[Array, Array, Array]:
+        """(row, column, K value) of the compact 5-point flux balance of Δ."""
+        n1, n2 = self.shape
+        coeff1, coeff2 = self._face_coefficients["metric"]
+        index = np.arange(n1 * n2).reshape(n1, n2)
+        east, west = np.roll(index, -1, axis=0), np.roll(index, 1, axis=0)
+        north, south = np.roll(index, -1, axis=1), np.roll(index, 1, axis=1)
+        # face coefficients seen from cell (i, j), as in _flux_balance
+        c_east = coeff1
+        c_west = np.roll(coeff1, 1, axis=0)  # face (i − ½, j) = coeff1[i − 1, j]
+        c_north = coeff2[:, 1:].copy()  # face (i, j + ½); j = n2 − 1 uses coeff2[i, n2]
+        c_south = coeff2[:, :-1].copy()  # face (i, j − ½); j = 0 uses coeff2[i, 0]
+        if self.poles:  # the faces on the axis carry no flux
+            c_north[:, -1] = 0.0
+            c_south[:, 0] = 0.0
+        diagonal = -(c_east + c_west + c_north + c_south)
+        rows = np.tile(index.ravel(), 5)
+        columns = np.concatenate([a.ravel() for a in (index, east, west, north, south)])
+        values = np.concatenate([c.ravel() for c in (diagonal, c_east, c_west, c_north, c_south)])
+        return rows, columns, values
+
+
+# --- the point-value scheme of pole grids ----------------------------------------------------
 _FACE_GRADIENT = np.array([1.0, -27.0, 27.0, -1.0]) / 24.0
 """h ∂u/∂θ2 at a face from the four cells around it (fourth order)."""
 _THIRD_DIFFERENCE = np.array([-1.0, 3.0, -3.0, 1.0])
 _DAMPING = 3.0 / 320.0
 """Weight of the squared third difference in the θ2 energy (see the module docstring)."""
-_MIN_RINGS, _MIN_COLUMNS = 8, 6
-"""Smallest pole grid for the point-value scheme (the blocks of both poles stay apart)."""
 _WINDOW_RING = np.array([2, 1, 0, 0, 1, 2])
 """Ring, counted from the pole, of the cells of a pole block: column i + n1/2, then i."""
 
@@ -140,61 +522,13 @@ def _across_faces(values: Array) -> Array:
     return np.concatenate([values[:, :1], middle, values[:, -1:]], axis=1)
 
 
-# --- numba kernels ------------------------------------------------------------------------
-@nb.njit(cache=True)
-def _neighbour_theta2(i: int, j: int, n1: int, n2: int, poles: bool) -> tuple[int, int]:
-    """Index of the cell next to (i, j) along θ2, with j = −1 or n2 beyond the ends."""
-    if 0 <= j < n2:
-        return i, j
-    if poles:  # across a pole: same ring, opposite meridian
-        return (i + n1 // 2) % n1, (0 if j < 0 else n2 - 1)
-    return i, j % n2
-
-
-@nb.njit(cache=True)
-def _flux_balance(u, weight, coeff1, coeff2, inverse_volume, poles, out):  # pragma: no cover
-    """out = (1/A) Σ fluxes; coeff1[i, j] belongs to face (i+½, j), coeff2[i, j] to (i, j−½)."""
-    n1, n2 = u.shape
-    for i in range(n1):
-        ip = (i + 1) % n1
-        im = (i - 1) % n1
-        for j in range(n2):
-            east = coeff1[i, j] * 0.5 * (weight[i, j] + weight[ip, j]) * (u[ip, j] - u[i, j])
-            west = coeff1[im, j] * 0.5 * (weight[im, j] + weight[i, j]) * (u[i, j] - u[im, j])
-            if j + 1 < n2:
-                north = (
-                    coeff2[i, j + 1]
-                    * 0.5
-                    * (weight[i, j] + weight[i, j + 1])
-                    * (u[i, j + 1] - u[i, j])
-                )
-            elif poles:
-                north = 0.0
-            else:
-                north = coeff2[i, n2] * 0.5 * (weight[i, j] + weight[i, 0]) * (u[i, 0] - u[i, j])
-            if j > 0:
-                south = (
-                    coeff2[i, j] * 0.5 * (weight[i, j - 1] + weight[i, j]) * (u[i, j] - u[i, j - 1])
-                )
-            elif poles:
-                south = 0.0
-            else:
-                south = (
-                    coeff2[i, 0]
-                    * 0.5
-                    * (weight[i, n2 - 1] + weight[i, j])
-                    * (u[i, j] - u[i, n2 - 1])
-                )
-            out[i, j] = (east - west + north - south) * inverse_volume[i, j]
-
-
 @nb.njit(cache=True)
 def _pole_balance(
     u, near, far, theta, symmetric, antisymmetric, inverse_volume, out
 ):  # pragma: no cover
     """The point-value scheme of pole grids (module docstring): out = (1/V) K u.
 
-    Coefficients with the weight folded in (:meth:`FiniteVolumeOperators._pole_terms`):
+    Coefficients with the weight folded in (:meth:`PointValueFiniteVolumes._pole_terms`):
     near[i, j] of the θ1 flux between cells i and i + 1, far[i, j] of the one between i and
     i + 2, theta[i, f] of the θ2 face (i, f − ½); symmetric/antisymmetric[pole, p] are the
     blocks of the columns (p, p + n1/2) per unit mean and half difference of the two θ2
@@ -264,47 +598,6 @@ def _pole_balance(
                         mean * symmetric[pole, p, a, b] + difference * antisymmetric[pole, p, a, b]
                     ) * values[b]
                 out[columns[a], rings[a]] += total * inverse_volume[columns[a], rings[a]]
-
-
-@nb.njit(cache=True)
-def _central_differences(u, spacing1, spacing2, poles, out):  # pragma: no cover
-    """out[α] = ∂_α u by central differences, across the poles where needed."""
-    n1, n2 = u.shape
-    for i in range(n1):
-        ip = (i + 1) % n1
-        im = (i - 1) % n1
-        for j in range(n2):
-            out[0, i, j] = (u[ip, j] - u[im, j]) / (2 * spacing1)
-            iu, ju = _neighbour_theta2(i, j + 1, n1, n2, poles)
-            il, jl = _neighbour_theta2(i, j - 1, n1, n2, poles)
-            out[1, i, j] = (u[iu, ju] - u[il, jl]) / (2 * spacing2)
-
-
-@nb.njit(cache=True)
-def _face_divergence(
-    vector, face_area1, face_area2, inverse_volume, poles, out
-):  # pragma: no cover
-    """(1/A) Σ √a V^α × face length, V^α averaged across each face (zero on the axis)."""
-    n1, n2 = out.shape
-    for i in range(n1):
-        ip = (i + 1) % n1
-        im = (i - 1) % n1
-        for j in range(n2):
-            east = face_area1[i, j] * 0.5 * (vector[0, i, j] + vector[0, ip, j])
-            west = face_area1[im, j] * 0.5 * (vector[0, im, j] + vector[0, i, j])
-            if j + 1 < n2:
-                north = face_area2[i, j + 1] * 0.5 * (vector[1, i, j] + vector[1, i, j + 1])
-            elif poles:
-                north = 0.0
-            else:
-                north = face_area2[i, n2] * 0.5 * (vector[1, i, j] + vector[1, i, 0])
-            if j > 0:
-                south = face_area2[i, j] * 0.5 * (vector[1, i, j - 1] + vector[1, i, j])
-            elif poles:
-                south = 0.0
-            else:
-                south = face_area2[i, 0] * 0.5 * (vector[1, i, n2 - 1] + vector[1, i, j])
-            out[i, j] = (east - west + north - south) * inverse_volume[i, j]
 
 
 @nb.njit(cache=True)
@@ -378,7 +671,15 @@ class _PoleEquations:
     = dx/dθ2 (±1) and ``cells`` the (columns, rings) of the six cells of each block.
     """
 
-    def __init__(self, ops, tensor: str, coeff2: Array, x: Array, slope: Array, cells):
+    def __init__(
+        self,
+        ops: PointValueFiniteVolumes,
+        tensor: str,
+        coeff2: Array,
+        x: Array,
+        slope: Array,
+        cells: tuple[Array, Array],
+    ):
         self.ops, self.coeff2, self.x, self.slope, self.cells = ops, coeff2, x, slope, cells
         h, d1 = ops.spacing[1], ops.spacing[0]
         self.sqrt_det = ops.sqrt_det * np.ones(ops.shape)
@@ -411,92 +712,43 @@ class _PoleEquations:
         return exact[self.cells], known[self.cells], u[self.cells]
 
 
-# --- the family ---------------------------------------------------------------------------
-class FiniteVolumeOperators(OperatorFamily):
-    """Conservative finite volumes on any orthogonal surface grid."""
+class PointValueFiniteVolumes(FiniteVolumeOperators):
+    """The point-value scheme of pole grids with fitted pole blocks (module docstring).
 
-    method: ClassVar[str] = "fd"
+    The blocks and the volumes of the rings next to the poles are fitted at construction
+    with the metric; the blocks of the other tensors when they are first used.
+    """
 
-    def __init__(self, geometry, axes_coords):
+    point_values: ClassVar[bool] = True
+
+    def __init__(self, geometry: Geometry, axes_coords: tuple[Array, Array]):
         super().__init__(geometry, axes_coords)
-        n1, n2 = self.shape
-        self.poles = geometry.theta2_ends == "poles"
-        if self.poles and n1 % 2:
-            msg = f"{geometry!r}: n_theta1={n1} must be even to reach across the poles"
+        if self.scheme_for(geometry, axes_coords) is not PointValueFiniteVolumes:
+            msg = (
+                f"{geometry!r}: the point-value scheme needs poles, n_theta1 >= {_MIN_COLUMNS} "
+                f"and n_theta2 >= {_MIN_RINGS}, not {self.shape}"
+            )
             raise ValueError(msg)
-        self.point_values = self.poles and n1 >= _MIN_COLUMNS and n2 >= _MIN_RINGS
-        """Whether this grid uses the point-value scheme of pole grids (module docstring)."""
-        d1, d2 = self.spacing
-        (lo1, _), (lo2, _) = geometry.axes_bounds
-        t1, t2 = axes_coords
-        # face centres: θ1 faces at i + ½ (periodic), θ2 faces at j − ½ for j = 0 … n2
-        self._faces1 = np.meshgrid(lo1 + (np.arange(n1) + 1.0) * d1, t2, indexing="ij")
-        self._faces2 = np.meshgrid(t1, lo2 + np.arange(n2 + 1) * d2, indexing="ij")
-        sqrt_det2 = geometry.sqrt_det_metric(*self._faces2) * np.ones(self._faces2[0].shape)
-        if self.poles:
-            sqrt_det2[:, 0] = sqrt_det2[:, -1] = 0.0  # the faces on the axis have no length
-        self._sqrt_det_faces = (
-            geometry.sqrt_det_metric(*self._faces1) * np.ones(self._faces1[0].shape),
-            sqrt_det2,
-        )
-        self._face_coefficients: dict[str, tuple[Array, Array]] = {}
-        self._pole_cache: dict[str, tuple[Array, Array, Array]] = {}
-        midpoint = super().cell_volumes() * np.ones(self.shape)
-        if self.point_values:
-            areas = self._exact_cell_areas()
-            # the fitted point-value volumes (the midpoint rule away from the pole rings),
-            # times area/midpoint = 1 + O(h²); every face coefficient gets the same factor
-            # (see _face_factors), so Δ is unchanged where the factor is uniform (sphere)
-            *blocks, point_volumes = self._fit_blocks("metric", midpoint)
-            self._blocks = {"metric": tuple(blocks)}
-            self._ring_scale = point_volumes / midpoint
-            self._area_ratio = areas / midpoint
-            self._factors = self._face_factors()
-            design = self._ring_scale * areas
-            # quadrature weights ∝ V keep diag(weights) Δ symmetric; their sum is the area
-            self._volumes = design * (areas.sum() / design.sum())
-            self._inverse_volume = 1.0 / design
-        elif self.poles:  # towards a pole √a is not periodic: exact cell areas
-            self._volumes = self._exact_cell_areas()
-            self._inverse_volume = 1.0 / self._volumes
-        else:  # periodic axes: the midpoint rule is the trapezoidal rule, spectrally accurate
-            self._volumes = midpoint
-            self._inverse_volume = 1.0 / self._volumes
-
-    def _exact_cell_areas(self) -> Array:
-        """∫∫_cell √a dθ1 dθ2 by 4 × 4 Gauss–Legendre points in every cell."""
-        d1, d2 = self.spacing
-        area = np.zeros(self.shape)
-        for x1, w1 in zip(_GAUSS_NODES, _GAUSS_WEIGHTS, strict=True):
-            for x2, w2 in zip(_GAUSS_NODES, _GAUSS_WEIGHTS, strict=True):
-                t1 = self.coordinates[0] + 0.5 * x1 * d1
-                t2 = self.coordinates[1] + 0.5 * x2 * d2
-                area += w1 * w2 * self.geometry.sqrt_det_metric(t1, t2)
-        return area * d1 * d2 / 4
-
-    def cell_volumes(self) -> Array:
-        return self._volumes
+        midpoint = self._midpoint_volumes
+        areas = self._exact_cell_areas()
+        # the fitted point-value volumes (the midpoint rule away from the pole rings),
+        # times area/midpoint = 1 + O(h²); every face coefficient gets the same factor
+        # (see _face_factors), so Δ is unchanged where the factor is uniform (sphere)
+        *blocks, point_volumes = self._fit_blocks("metric")
+        self._ring_scale = point_volumes / midpoint
+        self._area_ratio = areas / midpoint
+        self._factors = self._face_factors()
+        design = self._ring_scale * areas
+        # quadrature weights ∝ V keep diag(weights) Δ symmetric; their sum is the area
+        self._volumes = design * (areas.sum() / design.sum())
+        self._inverse_volume = 1.0 / design
+        self._blocks = _PerTensor(self._fit_tensor_blocks)
+        """(symmetric, antisymmetric) pole blocks per tensor (see :meth:`_fit_blocks`)."""
+        self._blocks["metric"] = tuple(blocks)
+        self._unit_terms = _PerTensor(partial(self._fold_weight, weight=None))
+        """The coefficients of :func:`_pole_balance` per tensor for w = 1 (as in Δ)."""
 
     # --- face coefficients and pole blocks ----------------------------------------------------
-    def _flux_coefficients(self, tensor: str) -> tuple[Array, Array]:
-        """Face coefficients √a T^{αα} × face length / dθ_α of the flux balance."""
-        compute = self.tensor_function(tensor)
-        d1, d2 = self.spacing
-        upper1 = compute(*self._faces1) * np.ones(self._faces1[0].shape)
-        with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
-            upper2 = compute(*self._faces2) * np.ones(self._faces2[0].shape)
-        if self.poles:  # singular on the axis, where the face has no length anyway
-            upper2[..., 0] = upper2[..., -1] = 0.0
-        for upper in (upper1, upper2):
-            bound = 1e-10 * np.maximum(np.abs(upper[0, 0]), np.abs(upper[1, 1])) + 1e-300
-            if np.any(np.abs(upper[0, 1]) > bound):
-                msg = f"finite volumes need a diagonal {tensor} tensor on {self.geometry!r}"
-                raise ValueError(msg)
-        return (
-            np.ascontiguousarray(self._sqrt_det_faces[0] * upper1[0, 0] * d2 / d1),
-            np.ascontiguousarray(self._sqrt_det_faces[1] * upper2[1, 1] * d1 / d2),
-        )
-
     def _face_factors(self) -> tuple[Array, Array]:
         """Factors (1 + ε) of the θ1 and θ2 face coefficients of pole grids, ε = area/midpoint
         − 1 averaged across each face.
@@ -510,25 +762,17 @@ class FiniteVolumeOperators(OperatorFamily):
         ratio = self._area_ratio
         return 0.5 * (ratio + np.roll(ratio, -1, axis=0)), _across_faces(ratio)
 
-    def _coefficients(self, tensor: str) -> tuple[Array, Array]:
-        """(θ1, θ2) face coefficients; on pole grids the θ1 ones carry V/V_midpoint, and
-        both the face factors of :meth:`_face_factors`."""
-        if tensor not in self._face_coefficients:
-            coeff1, coeff2 = self._flux_coefficients(tensor)
-            if self.point_values:  # θ1 part of Δ at point values: scale with the volume
-                across1, across2 = self._factors
-                ring = self._ring_scale
-                coeff1 = coeff1 * across1 * 0.5 * (ring + np.roll(ring, -1, axis=0))
-                coeff2 = coeff2 * across2
-            self._face_coefficients[tensor] = (
-                np.ascontiguousarray(coeff1),
-                np.ascontiguousarray(coeff2),
-            )
-        return self._face_coefficients[tensor]
+    def _scheme_coefficients(self, tensor: str) -> tuple[Array, Array]:
+        """(θ1, θ2) face coefficients with the face factors of :meth:`_face_factors`, the θ1
+        ones also with V/V_midpoint (the θ1 part of Δ at point values)."""
+        coeff1, coeff2 = self._flux_coefficients(tensor)
+        across1, across2 = self._factors
+        ring = self._ring_scale
+        coeff1 = coeff1 * across1 * 0.5 * (ring + np.roll(ring, -1, axis=0))
+        coeff2 = coeff2 * across2
+        return np.ascontiguousarray(coeff1), np.ascontiguousarray(coeff2)
 
-    def _fit_blocks(
-        self, tensor: str, midpoint: Array, volumes: Array | None = None
-    ) -> tuple[Array, Array, Array]:
+    def _fit_blocks(self, tensor: str, volumes: Array | None = None) -> tuple[Array, Array, Array]:
         """Fit the pole blocks of ``tensor`` (and, for the metric, the volumes of rings 0–2).
 
         Along the line through a pole, x = ±(θ2 − θ2_pole) on the columns i and i + n1/2
@@ -553,7 +797,7 @@ class FiniteVolumeOperators(OperatorFamily):
         side = np.where(np.arange(self.shape[0]) < half, 1.0, -1.0)[:, None]
         blocks = np.zeros((2, 2, half, 6, 6))  # (symmetric/antisymmetric, pole, pair)
         fit_volumes = volumes is None
-        volumes = midpoint.copy() if fit_volumes else volumes
+        volumes = self._midpoint_volumes.copy() if fit_volumes else volumes
         ends = zip(self.geometry.axes_bounds[1], (1.0, -1.0), strict=True)
         for pole, (end, direction) in enumerate(ends):
             cells = (columns, _WINDOW_RING if pole == 0 else n2 - 1 - _WINDOW_RING)
@@ -595,177 +839,39 @@ class FiniteVolumeOperators(OperatorFamily):
             blocks[1, pole] = np.einsum("pe,eab->pab", solution, _ANTISYMMETRIC_BASES)
         return np.ascontiguousarray(blocks[0]), np.ascontiguousarray(blocks[1]), volumes
 
-    def built_tensors(self) -> set[str]:
-        return super().built_tensors() | set(self._face_coefficients)
-
-    # --- operators ------------------------------------------------------------------------
-    def covariant_gradient(self, u: Array) -> Array:
-        out = np.empty((2, *self.shape))
-        _central_differences(np.ascontiguousarray(u, dtype=float), *self.spacing, self.poles, out)
-        return out
-
-    def divergence_contravariant(self, vector: Array) -> Array:
-        d1, d2 = self.spacing
-        out = np.empty(self.shape)
-        vector = np.ascontiguousarray(vector, dtype=float)
-        areas = (self._sqrt_det_faces[0] * d2, self._sqrt_det_faces[1] * d1)
-        if self.point_values:
-            areas = tuple(a * f for a, f in zip(areas, self._factors, strict=True))
-            _pole_divergence(vector, *areas, self._ring_scale, self._inverse_volume, out)
-        else:
-            _face_divergence(vector, *areas, self._inverse_volume, self.poles, out)
-        return out
-
-    def divergence_form_sum(
-        self, u: Array, weights: dict[str, Array | float], du: Array | None = None
-    ) -> Array:
-        """Σ_T of flux balances (each tensor has its own face coefficients)."""
-        return sum(
-            self.divergence_form(u, tensor, np.broadcast_to(weight, self.shape))
-            for tensor, weight in weights.items()
-        )
-
-    def divergence_form(
-        self,
-        u: Array,
-        tensor: str = "metric",
-        weight: Array | None = None,
-        du: Array | None = None,
-    ) -> Array:
-        """Flux balance from u itself (``du`` is not needed and ignored)."""
-        u = np.ascontiguousarray(u, dtype=float)
-        out = np.empty(self.shape)
-        if self.point_values:
-            terms = self._pole_terms(tensor, weight)
-            _pole_balance(u, *terms, *self._pole_blocks(tensor), self._inverse_volume, out)
-            return out
-        coeff1, coeff2 = self._coefficients(tensor)
-        weight = (
-            np.ones(self.shape) if weight is None else np.ascontiguousarray(weight, dtype=float)
-        )
-        _flux_balance(u, weight, coeff1, coeff2, self._inverse_volume, self.poles, out)
-        return out
-
-    def _pole_blocks(self, tensor: str) -> tuple[Array, Array]:
-        """(symmetric, antisymmetric) pole blocks of ``tensor``, fitted on first use with the
-        volumes of the metric (see :meth:`_fit_blocks`)."""
-        if tensor not in self._blocks:
-            midpoint = super().cell_volumes() * np.ones(self.shape)
-            *blocks, _ = self._fit_blocks(tensor, midpoint, midpoint * self._ring_scale)
-            self._blocks[tensor] = tuple(blocks)
-        return self._blocks[tensor]
+    def _fit_tensor_blocks(self, tensor: str) -> tuple[Array, Array]:
+        """(symmetric, antisymmetric) pole blocks of ``tensor`` with the volumes of the
+        metric (see :meth:`_fit_blocks`)."""
+        *blocks, _ = self._fit_blocks(tensor, self._midpoint_volumes * self._ring_scale)
+        return tuple(blocks)
 
     def _pole_terms(self, tensor: str, weight: Array | None) -> tuple[Array, Array, Array]:
-        """(near, far, theta) coefficients of :func:`_pole_balance`, weight folded in.
+        """(near, far, theta) coefficients of :func:`_pole_balance`, weight folded in
+        (cached for w = 1)."""
+        return self._unit_terms[tensor] if weight is None else self._fold_weight(tensor, weight)
 
-        θ1: the fluxes over one cell get 4/3 of the face coefficient times w averaged
+    def _fold_weight(self, tensor: str, weight: Array | None) -> tuple[Array, Array, Array]:
+        """θ1: the fluxes over one cell get 4/3 of the face coefficient times w averaged
         across the face, those over two cells (between i and i + 2) −1/12 of the mean of
         the two face coefficients around cell i + 1 times w there; θ2: the face
-        coefficient times w averaged across the face. Cached for w = 1.
-        """
-        if weight is None and tensor in self._pole_cache:
-            return self._pole_cache[tensor]
-        coeff1, coeff2 = self._coefficients(tensor)
-        ones = weight is None
-        w = np.ones(self.shape) if ones else np.asarray(weight, dtype=float)
+        coefficient times w averaged across the face."""
+        coeff1, coeff2 = self._face_coefficients[tensor]
+        w = np.ones(self.shape) if weight is None else np.asarray(weight, dtype=float)
         w_next = np.roll(w, -1, axis=0)
         near = 4.0 / 3.0 * coeff1 * 0.5 * (w + w_next)
         far = 0.5 * (coeff1 + np.roll(coeff1, -1, axis=0)) * w_next / 12.0
-        terms = tuple(np.ascontiguousarray(c) for c in (near, far, coeff2 * _across_faces(w)))
-        if ones:
-            self._pole_cache[tensor] = terms
-        return terms
+        return tuple(np.ascontiguousarray(c) for c in (near, far, coeff2 * _across_faces(w)))
 
-    def laplace_matrix(self) -> scipy.sparse.csr_matrix:
-        """Δ as a sparse (N × N) matrix, N = n1 n2, acting on ``u.ravel()`` (index i n2 + j).
+    # --- operators ------------------------------------------------------------------------
+    def _balance(self, u: Array, tensor: str, weight: Array | None, out: Array) -> None:
+        terms = self._pole_terms(tensor, weight)
+        _pole_balance(u, *terms, *self._blocks[tensor], self._inverse_volume, out)
 
-        The stencil of :meth:`laplace` (= ``divergence_form(u, "metric")``) with the same
-        coefficients and inverse volumes: ``laplace_matrix() @ u.ravel()`` equals
-        ``laplace(u).ravel()`` to round-off, and its square is :meth:`bilaplace`. Rows sum
-        to zero (constants are in the kernel), and ``diag(V) L`` is symmetric and negative
-        semi-definite for the cell volumes V. Rows have 5 entries on doubly periodic
-        surfaces and coarse pole grids; with the point-value scheme of pole grids 11 (7
-        along θ2, 5 along θ1), 12 next to the poles. Built on first use and cached: the
-        same matrix is returned on every call, so do not modify it in place.
-        """
-        cached = getattr(self, "_laplace_matrix", None)
-        if cached is not None:
-            return cached
-        n1, n2 = self.shape
-        rows, columns, values = self._pole_entries() if self.point_values else self._entries()
-        matrix = scipy.sparse.coo_matrix(
-            (values * self._inverse_volume.ravel()[rows], (rows, columns)), shape=(n1 * n2,) * 2
-        )
-        matrix = matrix.tocsr()  # sums duplicates
-        matrix.eliminate_zeros()  # the pole faces
-        matrix.sort_indices()
-        self._laplace_matrix = matrix
-        return matrix
-
-    def laplace_blocks(self) -> BlockDiagonalBasis:
-        """Δ block diagonal in θ1 Fourier modes, where the scheme is the same on every column.
-
-        On surfaces of revolution every coefficient and volume depends on θ2 only, so
-        (Δu)_{i,j} = Σ_{k,j'} A_k[j, j'] u_{i+k, j'} with the same A_k in every column i
-        (the cells across a pole are the offset k = n1/2), and after a real FFT along θ1
-        mode m sees the (n2 × n2) block Σ_k A_k e^{2πi mk/n1}. Built from the rows of
-        column 0 of :meth:`laplace_matrix`, checked against the whole matrix, and cached.
-
-        Raises:
-            ValueError: where the matrix or the volumes vary along θ1.
-        """
-        cached = getattr(self, "_laplace_blocks", None)
-        if cached is not None:
-            return cached
-        n1, n2 = self.shape
-        matrix = self.laplace_matrix()
-        first = matrix[:n2].tocoo()  # the rows of column i = 0
-        offsets, targets = np.divmod(first.col, n2)  # (k, j') of each entry
-        stencils = np.zeros((n1, n2, n2))  # A_k
-        np.add.at(stencils, (offsets, first.row, targets), first.data)
-        shift = scipy.sparse.csr_matrix(np.roll(np.eye(n1), 1, axis=1))  # (P u)_i = u_{i+1}
-        circulant = sum(
-            scipy.sparse.kron(shift**k, scipy.sparse.csr_matrix(stencils[k]))
-            for k in np.unique(offsets)
-        )
-        volumes = self.cell_volumes()
-        scale = abs(matrix).max()
-        if abs(matrix - circulant).max() > 1e-12 * scale or np.max(
-            np.abs(volumes - volumes[:1])
-        ) > 1e-12 * np.max(volumes):
-            msg = (
-                f"{self.geometry!r}: the finite-volume Δ varies along theta1, so it has no "
-                "θ1-mode blocks; use laplace_matrix()"
-            )
-            raise ValueError(msg)
-        phases = np.exp(2j * np.pi * np.outer(np.arange(n1 // 2 + 1), np.arange(n1)) / n1)
-        blocks = np.einsum("mk,kab->mab", phases, stencils)
-        basis = BlockDiagonalBasis.along_theta1(n1, blocks)
-        self._laplace_blocks = basis
-        return basis
+    def _divergence(self, vector: Array, face_areas: tuple[Array, Array], out: Array) -> None:
+        areas = tuple(a * f for a, f in zip(face_areas, self._factors, strict=True))
+        _pole_divergence(vector, *areas, self._ring_scale, self._inverse_volume, out)
 
     def _entries(self) -> tuple[Array, Array, Array]:
-        """(row, column, K value) of the compact 5-point flux balance of Δ."""
-        n1, n2 = self.shape
-        coeff1, coeff2 = self._coefficients("metric")
-        index = np.arange(n1 * n2).reshape(n1, n2)
-        east, west = np.roll(index, -1, axis=0), np.roll(index, 1, axis=0)
-        north, south = np.roll(index, -1, axis=1), np.roll(index, 1, axis=1)
-        # face coefficients seen from cell (i, j), as in _flux_balance
-        c_east = coeff1
-        c_west = np.roll(coeff1, 1, axis=0)  # face (i − ½, j) = coeff1[i − 1, j]
-        c_north = coeff2[:, 1:].copy()  # face (i, j + ½); j = n2 − 1 uses coeff2[i, n2]
-        c_south = coeff2[:, :-1].copy()  # face (i, j − ½); j = 0 uses coeff2[i, 0]
-        if self.poles:  # the faces on the axis carry no flux
-            c_north[:, -1] = 0.0
-            c_south[:, 0] = 0.0
-        diagonal = -(c_east + c_west + c_north + c_south)
-        rows = np.tile(index.ravel(), 5)
-        columns = np.concatenate([a.ravel() for a in (index, east, west, north, south)])
-        values = np.concatenate([c.ravel() for c in (diagonal, c_east, c_west, c_north, c_south)])
-        return rows, columns, values
-
-    def _pole_entries(self) -> tuple[Array, Array, Array]:
         """(row, column, K value) of the point-value scheme of Δ, term by term as in
         :func:`_pole_balance`."""
         n1, n2 = self.shape
@@ -806,7 +912,7 @@ class FiniteVolumeOperators(OperatorFamily):
             face = 1 if pole == 0 else n2 - 1
             cell = index[column, ring]  # (pairs, 6)
             plus, minus = theta[pairs, face], theta[pairs + half, face]
-            symmetric, antisymmetric = self._pole_blocks("metric")
+            symmetric, antisymmetric = self._blocks["metric"]
             block = 0.5 * (plus + minus)[:, None, None] * symmetric[pole]
             block += 0.5 * (plus - minus)[:, None, None] * antisymmetric[pole]
             add(cell[:, :, None], cell[:, None, :], block)
