@@ -452,7 +452,7 @@ def _check_solver(section: dict[str, Any], problems: list[str]) -> None:
 
 def _check_stabilization(value: Any, problems: list[str]) -> None:
     """'auto', 'off', or [s0, s1] with s0, s1 ≥ 0 (the shift S = s0 − s1Δ of the split)."""
-    from sandbox.solvers.base import parse_stabilization
+    from sandbox.solvers.shift import parse_stabilization
 
     try:
         parse_stabilization(value)

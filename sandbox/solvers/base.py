@@ -4,35 +4,18 @@ A :class:`StiffSolver` advances ∂t u = L u + N(u) of a
 :class:`~sandbox.models.base.WrinklingPDE` in the coordinates of a
 :class:`~sandbox.solvers.linear.LaplacianBasis` (spectral coefficients or finite-volume
 cell values): the state stays there between steps, N is evaluated on the grid, and only
-the result is transformed back. A scheme implements :meth:`StiffSolver.step`.
+the result is transformed back. A scheme implements :meth:`StiffSolver.step`, which gets
+N at the step's start from the stepping loop (where the stiffness is measured on the
+same u, Δu, ∇u and the stabilising shift of :mod:`.shift` is chosen before the step).
 
-Adaptive schemes return an error estimate with each step; the step size is then chosen
-from a geometric ladder dt0·2^(k/4), so the functions of hL that a scheme precomputes
-per step size are reused instead of recomputed after every change.
-
-Stiff nonlinearity (``stabilization="auto"``, the default): N is explicit in every scheme
-here, and where the pattern is large its linearisation N'(u)v = D(u)Δv + … + C(u)v can be
-far stiffer than 1/dt (on a sphere of R = 12h at |u| ≈ R: D ≈ 0.4, C ≈ −5). The split is
-then shifted by a stabilising operator S = s0 − s1Δ (s0, s1 ≥ 0),
-
-    ∂t u = (L − S) u + (N(u) + S u),
-
-exact in continuous time, so every scheme stays consistent and of its order, while the
-explicit part loses the stiffness that S absorbs (stabilised ETD and IMEX schemes, e.g.
-Du, Ju, Li & Qiao, SIAM Review 63, 2021). The model measures σ0 = max(0, −min C) and
-σ1 = max(0, max D) on the state
-(:meth:`~sandbox.models.base.WrinklingPDE.nonlinear_stiffness`) at the first stage of a
-step, whenever max|u| has moved by 5 % since the last time and every 20 steps. s0 = σ0
-is switched on once dt·σ0 > 4 and s1 = σ1 once dt·σ1·ρ(Δ) > 4 (ρ: the largest
-|eigenvalue| of the discrete Δ; :data:`STIFF_STEP`), rounded up to the ladder 2^(k/2). A
-step whose start needs a larger S is repeated with it; S is lowered once 4× larger than
-needed, so the per-dt functions of hL are recomputed only a few times. Below the
-threshold S = 0 and the schemes are exactly the unshifted ones; a linear problem (N = 0)
-is never shifted and stays exact at any dt.
+The loop keeps a main sequence of steps (:mod:`.sequence`) that depends on the solver's
+settings only; output times between two steps are reached by transient steps that
+leave the solver as it was. Adaptive schemes return an error estimate with each step;
+the step size follows the ladder dt0·2^(k/4) of :class:`~.sequence.StepLadder`.
 
 A step that produces NaN, inf, or an amplitude above ``max_amplitude`` stops the run
 with :class:`NumericalBlowupError`, which names the time, the step, dt and a remedy; the
-state passed to the stepper keeps the last finite values.
+state passed to the stepper keeps the last state within bounds.
 """
 
 from __future__ import annotations
@@ -46,14 +29,10 @@ import numpy as np
 from pde.solvers.base import SolverBase
 
 from .linear import LaplacianBasis, Polynomial, laplacian_basis
+from .sequence import MainSequence, StepLadder
+from .shift import StabilizingShift
 
 Array = np.ndarray
-
-STIFF_STEP = 4.0
-"""dt·σ above which the stabilising shift switches on. The shift costs accuracy where it
-is not needed (planar SH, σ0 ≈ 2: etdrk4 at dt = 1 has error 6.8e-4 unshifted, 1.2e-2
-shifted), and explicit N is still stable at dt·σ0 ≈ 4 there; the blow-ups it prevents
-start at dt·σ ≈ 5–70 (tests/test_solver_stability.py)."""
 
 
 class NumericalBlowupError(RuntimeError):
@@ -106,7 +85,7 @@ class StiffSolver(SolverBase):
         dt_min, dt_max: bounds of the adaptive step.
         max_amplitude: max |u| beyond which the run counts as blown up.
         stabilization: "auto" (shift the split by S = s0 − s1Δ where N is stiff at the
-            step size, see the module docstring), "off", or a fixed pair (s0, s1) ≥ 0.
+            step size, :mod:`.shift`), "off", or a fixed pair (s0, s1) ≥ 0.
         should_stop: called after every step; where it returns True the run stops there
             with :class:`RunInterrupted` (the runner's SIGINT and SIGTERM handling).
     """
@@ -157,25 +136,27 @@ class StiffSolver(SolverBase):
         self.dt_min, self.dt_max = float(dt_min), float(dt_max)
         self.max_amplitude = float(max_amplitude)
         try:
-            self.auto_shift, self.fixed_shift = parse_stabilization(stabilization)
+            self.stabilization = StabilizingShift(stabilization, enabled=self.splits_stiffness)
         except ValueError as error:
             raise ValueError(f"solver {self.name!r}: stabilization={error}") from None
-        if not self.splits_stiffness:
-            self.auto_shift, self.fixed_shift = False, (0.0, 0.0)
         self.should_stop = should_stop
+        # set per stepper (make_stepper → prepare):
+        self.grid: Any = None
+        self.basis: LaplacianBasis | None = None
+        self.unshifted: Polynomial = (0.0, 0.0, 0.0)
+        """L = p(Δ) without the shift."""
+        self.linear: Polynomial = (0.0, 0.0, 0.0)
+        """L − S: what the schemes treat exactly."""
+        self.dt_initial = 0.0
+        self.ladder: StepLadder | None = None
+        self._main: MainSequence | None = None
+        self._returned: tuple[float, Array] | None = None  # what the stepper last handed out
         self._cache: dict[tuple[float, tuple[float, float]], dict[str, Array]] = {}
         self._transient_depth = 0
 
     # --- what a scheme provides ---------------------------------------------------------------
     def prepare(self, grid, basis: LaplacianBasis) -> None:
         """Called once per stepper with the grid and its basis (precompute here)."""
-        self.grid, self.basis = grid, basis
-        gamma0, gamma2, a = self.pde.linear_coefficients
-        self.unshifted: Polynomial = (-a, gamma0, -gamma2)
-        self._set_shift(self.fixed_shift)
-        self._measure_stiffness = False
-        self._stiffness = (0.0, 0.0)
-        self._stiffness_measured: tuple[float, int] | None = None  # (max|u|, step)
         if self.needs_diagonal and not basis.diagonal:
             msg = (
                 f"solver {self.name!r} needs a basis in which Δ is diagonal (spectral grids); "
@@ -183,64 +164,48 @@ class StiffSolver(SolverBase):
                 "'stabilized', which solve (I − dt L) with a sparse factorisation"
             )
             raise ValueError(msg)
+        self.grid, self.basis = grid, basis
+        gamma0, gamma2, a = self.pde.linear_coefficients
+        self.unshifted = (-a, gamma0, -gamma2)
+        self.stabilization.restart()
+        self._apply_shift()
 
-    def step(self, coefficients: Array, dt: float) -> tuple[Array, Array | None]:
-        """One step of size dt: the new coefficients and an error estimate (or None)."""
+    def step(self, coefficients: Array, dt: float, n_u: Array) -> tuple[Array, Array | None]:
+        """One step of size dt from ``coefficients``, given ``n_u`` = N + S there (the loop
+        evaluates it): the new coefficients and an error estimate (or None)."""
         raise NotImplementedError  # pragma: no cover - every registered scheme overrides
 
     def reset(self) -> None:
         """Forget history (multistep schemes): the next step starts afresh."""
 
     # --- the stabilising shift S = s0 − s1Δ ------------------------------------------------------
-    def _set_shift(self, shift: tuple[float, float]) -> None:
+    @property
+    def shift(self) -> tuple[float, float]:
+        """(s0, s1) of the shift S = s0 − s1Δ in use."""
+        return self.stabilization.value
+
+    def _apply_shift(self) -> None:
         """Split L − S and N + S: ``self.linear`` is what the schemes treat exactly."""
-        s0, s1 = self.shift = (float(shift[0]), float(shift[1]))
+        s0, s1 = self.shift
         p0, p1, p2 = self.unshifted
         self.linear = (p0 - s0, p1 + s1, p2)
         self.info["stabilization"] = list(self.shift)
 
-    def _stiffness_stale(self, amplitude: float) -> bool:
-        """Whether to measure the stiffness again: it follows the amplitude of the pattern,
-        so it is re-measured when max|u| has moved by 5 % since the last measurement, and
-        every 20 steps regardless (measuring costs about one evaluation of N on Eq. 34)."""
-        last = self._stiffness_measured
-        if last is None or self.info["steps"] - last[1] >= 20:
-            stale = True
-        else:
-            stale = not (0.95 * last[0] <= amplitude <= 1.05 * last[0])
-        if stale:
-            self._stiffness_measured = (amplitude, self.info["steps"])
-        return stale
-
-    def _update_shift(self, dt: float) -> bool:
-        """Follow the stiffness measured at the step's start (auto mode): raise S at once
-        (True: the step is then repeated with the new S), lower it once it is 4× larger
-        than needed (hysteresis, so the per-dt functions are rarely recomputed)."""
-        if not self.auto_shift:
-            return False
-        sigma0, sigma1 = self._stiffness
-        wanted = (
-            _ladder(sigma0) if dt * sigma0 > STIFF_STEP else 0.0,
-            _ladder(sigma1) if dt * sigma1 * self.basis.spectral_radius > STIFF_STEP else 0.0,
-        )
-        old = self.shift
-        new = tuple(w if (w > s or 4 * w < s) else s for w, s in zip(wanted, old, strict=True))
-        if new == old:
-            return False
-        raised = any(n > s for n, s in zip(new, old, strict=True))
-        self._set_shift(new)
-        self.reset()  # multistep history holds N + S of the old shift
-        key = "stabilization_raised" if raised else "stabilization_lowered"
-        self.info[key] = self.info.get(key, 0) + 1
-        return raised
+    def _follow_stiffness(self, dt: float) -> None:
+        """The shift the measured stiffness needs at dt (auto mode), before the step."""
+        if self.stabilization.follow(dt, self.basis.spectral_radius):
+            self._apply_shift()
+            self.reset()  # multistep history holds N + S of the old shift
+            self.info["stabilization_raised"] = self.stabilization.raised
+            self.info["stabilization_lowered"] = self.stabilization.lowered
 
     # --- shared pieces -------------------------------------------------------------------------
-    def nonlinear(self, coefficients: Array) -> Array:
-        """N + S in basis coordinates: forward(N(backward(c))) + S c.
+    def _nonlinear_unshifted(self, coefficients: Array, *, measure: bool = False) -> Array:
+        """forward(N(backward(c))); with ``measure``, the model's stiffness on the same u,
+        Δu, ∂u as well (where :class:`~.shift.StabilizingShift` wants it).
 
         In a diagonal basis Δu is backward(μ c) and ∂_α u comes from c where the basis
-        offers it, which saves forward transforms. At the first stage of a step (auto
-        stabilisation) the model also measures its stiffness on the same u, Δu, ∂u."""
+        offers it, which saves forward transforms."""
         u = self.basis.backward(coefficients)
         amplitude = float(np.max(np.abs(u)))
         if not amplitude <= self.max_amplitude:  # also catches NaN
@@ -253,14 +218,21 @@ class StiffSolver(SolverBase):
             if self.basis.covariant_gradient is not None and self.pde.nonlinear_uses_gradient():
                 du = self.basis.covariant_gradient(coefficients)
         rate = self.pde.nonlinear_rate(u, self.grid, laplace_u=laplace_u, du=du)
-        if self._measure_stiffness:
-            self._measure_stiffness = False
-            if self._stiffness_stale(amplitude):
-                self._stiffness = self.pde.nonlinear_stiffness(u, self.grid, laplace_u, du)
-        result = self.basis.forward(rate)
-        if self.shift != (0.0, 0.0):
-            result = result + self.basis.apply((self.shift[0], -self.shift[1], 0.0), coefficients)
-        return result
+        if measure and self.stabilization.wants_measurement(amplitude, self.info["steps"]):
+            stiffness = self.pde.nonlinear_stiffness(u, self.grid, laplace_u, du)
+            self.stabilization.stiffness = stiffness
+        return self.basis.forward(rate)
+
+    def _shifted(self, unshifted: Array, coefficients: Array) -> Array:
+        """N + S c from N."""
+        if self.shift == (0.0, 0.0):
+            return unshifted
+        s0, s1 = self.shift
+        return unshifted + self.basis.apply((s0, -s1, 0.0), coefficients)
+
+    def nonlinear(self, coefficients: Array) -> Array:
+        """N + S in basis coordinates: forward(N(backward(c))) + S c (the schemes' stages)."""
+        return self._shifted(self._nonlinear_unshifted(coefficients), coefficients)
 
     def functions(self, dt: float) -> dict[str, Array]:
         """Per-dt precomputed arrays (cached for ladder step sizes and shifts)."""
@@ -309,26 +281,19 @@ class StiffSolver(SolverBase):
         the one this stepper returned (a tracker changed it, or a new start), the main
         sequence restarts from it."""
         self._cache.clear()  # per-dt functions belong to one grid and one model
+        self.info.update({"steps": 0, "rejected": 0, "adaptive": self.adaptive})
+        self.info["stochastic"] = False
         self.prepare(state.grid, laplacian_basis(state.grid))
         self.dt_initial = float(dt) if dt is not None else 1e-2
-        self._dt_next = self.dt_initial
-        self._main: _Sequence | None = None
-        self._returned: tuple[float, Array] | None = None  # what the stepper last handed out
-        self.info.update(
-            {
-                "dt": self.dt_initial,
-                "steps": 0,
-                "rejected": 0,
-                "adaptive": self.adaptive,
-                "stochastic": False,
-            }
-        )
+        self.info["dt"] = self.dt_initial
+        error_order = self.order if self.error_order is None else self.error_order
+        self.ladder = StepLadder(self.dt_initial, self.dt_min, self.dt_max, error_order)
+        self._main, self._returned = None, None
         self.reset()
-        if self.auto_shift:  # S for the first step, from u(0)
-            self._measure_stiffness = True
+        if self.stabilization.auto:  # S for the first step, from u(0)
             with contextlib.suppress(StepFailureError):  # out of bounds: the first step says so
-                self.nonlinear(self.basis.forward(state.data))
-            self._update_shift(self.dt_initial)
+                self._nonlinear_unshifted(self.basis.forward(state.data), measure=True)
+            self._follow_stiffness(self.dt_initial)
 
         def stepper(state_, t_start: float, t_end: float) -> float:
             returned = self._returned
@@ -339,7 +304,7 @@ class StiffSolver(SolverBase):
                 or not np.array_equal(returned[1], state_.data)
             ):
                 self.reset()  # a new start (or a changed state): no multistep history
-                self._main = _Sequence(
+                self._main = MainSequence(
                     self.basis.forward(state_.data), float(t_start), self.info["steps"]
                 )
             with np.errstate(over="ignore", invalid="ignore"):  # the guard reports these
@@ -359,7 +324,7 @@ class StiffSolver(SolverBase):
 
         return stepper
 
-    def _interrupted(self, main: _Sequence) -> None:
+    def _interrupted(self, main: MainSequence) -> None:
         """Stop between two steps where ``should_stop`` asks for it (SIGINT, SIGTERM)."""
         if self.should_stop is not None and self.should_stop():
             raise RunInterrupted(
@@ -369,15 +334,22 @@ class StiffSolver(SolverBase):
                 last_state=self.basis.backward(main.coefficients),
             )
 
-    def _main_step(self, main: _Sequence, dt: float) -> tuple[Array, Array | None]:
-        """One step of the main sequence from its current state (the shift may change)."""
-        self._measure_stiffness = self.auto_shift
-        new, error = self.step(main.coefficients, dt)
-        if self._update_shift(dt):  # N was stiffer at this state than S allowed for
-            new, error = self.step(main.coefficients, dt)
-        return new, error
+    def _main_step(
+        self, main: MainSequence, dt: float, unshifted: Array | None = None
+    ) -> tuple[Array, Array | None, Array]:
+        """One step of the main sequence from its current state: N at the start (measuring
+        the stiffness there), the shift it needs at dt, then the scheme's step. Returns
+        the new state, the error estimate and N at the start (for a retry from there)."""
+        if unshifted is None:
+            unshifted = self._nonlinear_unshifted(
+                main.coefficients, measure=self.stabilization.auto
+            )
+        self._follow_stiffness(dt)
+        n_u = self._shifted(unshifted, main.coefficients)
+        new, error = self.step(main.coefficients, dt, n_u)
+        return new, error, unshifted
 
-    def _advance_fixed(self, main: _Sequence, t_end: float) -> None:
+    def _advance_fixed(self, main: MainSequence, t_end: float) -> None:
         """Steps of dt_initial, at times t0 + k·dt, while they do not pass t_end."""
         dt = self.dt_initial
         tolerance = 1e-9 * dt
@@ -386,7 +358,7 @@ class StiffSolver(SolverBase):
             if t_next > t_end + tolerance:
                 return
             try:
-                new, _ = self._main_step(main, dt)
+                new, _, _ = self._main_step(main, dt)
             except StepFailureError as failure:  # a stage (maybe this state) is out of bounds
                 self._blowup(str(failure), main, dt)
             if not np.all(np.isfinite(new)):
@@ -395,14 +367,16 @@ class StiffSolver(SolverBase):
             self.info["steps"] += 1
             self._interrupted(main)
 
-    def _advance_adaptive(self, main: _Sequence, t_end: float) -> None:
+    def _advance_adaptive(self, main: MainSequence, t_end: float) -> None:
         """Error-controlled steps, each of the controller's size, while they fit before
-        t_end (a step is never shortened to land on t_end: :meth:`_reach` does that)."""
-        tolerance = 1e-9 * self._dt_next
-        while main.t + self._dt_next <= t_end + tolerance:
-            step_size = self._dt_next
+        t_end (a step is never shortened to land on t_end: :meth:`_reach` does that).
+        A rejected step is retried from the same state with N there reused."""
+        ladder = self.ladder
+        unshifted = None
+        while main.t + ladder.next <= t_end + 1e-9 * ladder.next:
+            step_size = ladder.next
             try:
-                new, error = self._main_step(main, step_size)
+                new, error, unshifted = self._main_step(main, step_size, unshifted)
                 ratio = self._error_norm(error, new)
             except StepFailureError as failure:  # a stage left the bounds: retry smaller
                 if step_size <= self.dt_min:
@@ -410,6 +384,7 @@ class StiffSolver(SolverBase):
                 new, ratio = None, math.inf
             if ratio <= 1.0:
                 main.advance(new, main.t + step_size)
+                unshifted = None
                 self.info["steps"] += 1
             else:
                 self.info["rejected"] += 1
@@ -421,29 +396,26 @@ class StiffSolver(SolverBase):
                         step_size,
                         adaptive=True,
                     )
-            self._dt_next = self.info["dt_last"] = self._next_dt(step_size, ratio)
+            self.info["dt_last"] = ladder.propose(step_size, ratio)
             if ratio <= 1.0:
                 self._interrupted(main)
 
-    def _reach(self, main: _Sequence, t_end: float) -> tuple[Array, float]:
+    def _reach(self, main: MainSequence, t_end: float) -> tuple[Array, float]:
         """The state at t_end: the main sequence's own where it stands there, else a
         transient step (adaptive: error-controlled transient sub-steps) from it."""
         gap = t_end - main.t
-        if gap <= 1e-9 * max(self._dt_next, self.dt_initial):
+        if gap <= 1e-9 * max(self.ladder.next, self.dt_initial):
             return main.coefficients, (t_end if gap >= 0 else main.t)
         with self._transient():
-            self._measure_stiffness = False
             coefficients, t, step_size = main.coefficients, main.t, gap
             for _ in range(64):
                 try:
-                    new, error = self.step(coefficients, step_size)
+                    new, error = self.step(coefficients, step_size, self.nonlinear(coefficients))
                     ratio = self._error_norm(error, new) if self.adaptive else 0.0
                 except StepFailureError as failure:
                     ratio, reason = math.inf, str(failure)
                 else:
                     reason = "the solution is no longer finite"
-                if not math.isfinite(ratio) and not self.adaptive:
-                    ratio = math.inf
                 if ratio <= 1.0 and np.all(np.isfinite(new)):
                     coefficients, t = new, t + step_size
                     if t >= t_end - 1e-12 * max(1.0, abs(t_end)):
@@ -457,7 +429,7 @@ class StiffSolver(SolverBase):
                 self._blowup("no transient step reached the output time", main, gap)
         return self._checked_output(coefficients, main, gap), t_end
 
-    def _checked_output(self, coefficients: Array, main: _Sequence, gap: float) -> Array:
+    def _checked_output(self, coefficients: Array, main: MainSequence, gap: float) -> Array:
         u = self.basis.backward(coefficients)
         amplitude = float(np.max(np.abs(u)))
         if not amplitude <= self.max_amplitude:
@@ -472,10 +444,11 @@ class StiffSolver(SolverBase):
 
     @contextlib.contextmanager
     def _transient(self):
-        """Steps taken inside leave the solver exactly as it was (its shift, multistep
-        history, energy bookkeeping, counters): for output times between main steps."""
+        """Steps taken inside leave the solver exactly as it was (its multistep history,
+        energy bookkeeping, counters): for output times between main steps. The shift
+        is not touched inside (no stiffness is measured there)."""
         saved, info = dict(self.__dict__), dict(self.info)
-        self._transient_depth = saved.get("_transient_depth", 0) + 1
+        self._transient_depth = saved["_transient_depth"] + 1
         try:
             yield
         finally:
@@ -483,14 +456,6 @@ class StiffSolver(SolverBase):
             self.__dict__.update(saved)
             self.info.clear()
             self.info.update(info)
-
-    def _next_dt(self, dt: float, ratio: float) -> float:
-        """The ladder rung dt0·2^(k/4) nearest to the usual controller's proposal."""
-        error_order = self.order if self.error_order is None else self.error_order
-        factor = min(2.0, max(0.2, 0.9 * ratio ** (-1 / (error_order + 1))))
-        proposal = min(max(dt * factor, self.dt_min), self.dt_max)
-        rung = round(4 * math.log2(proposal / self.dt_initial))
-        return self.dt_initial * 2 ** (rung / 4)
 
     def _in_bounds(self, coefficients: Array) -> bool:
         u = self.basis.backward(coefficients)
@@ -500,7 +465,7 @@ class StiffSolver(SolverBase):
     def _blowup(
         self,
         reason: str,
-        main: _Sequence,
+        main: MainSequence,
         dt: float,
         *,
         start_ok: bool = False,
@@ -556,52 +521,6 @@ class StiffSolver(SolverBase):
             last_step=kept_step,
         )
 
-
-class _Sequence:
-    """The main sequence of steps: where it stands, and the state before that.
-
-    Fixed steps are counted from the start time t0, so their times t0 + k·dt do not
-    accumulate rounding."""
-
-    def __init__(self, coefficients: Array, t: float, step: int = 0):
-        self.coefficients, self.t, self.t0 = coefficients, t, t
-        self.step = step
-        self.fixed_steps = 0
-        self.previous: tuple[Array, float, int] | None = None
-
-    def advance(self, coefficients: Array, t: float, *, fixed: bool = False) -> None:
-        self.previous = (self.coefficients, self.t, self.step)
-        self.coefficients, self.t = coefficients, t
-        self.step += 1
-        self.fixed_steps += fixed
-
-
-def _ladder(value: float) -> float:
-    """The smallest 2^(k/2) ≥ value (0 for value ≤ 0)."""
-    if value <= 0:
-        return 0.0
-    return 2.0 ** (math.ceil(2 * math.log2(value) - 1e-12) / 2)
-
-
-def parse_stabilization(value: Any) -> tuple[bool, tuple[float, float]]:
-    """(auto, fixed shift) from a ``stabilization`` value: "auto", "off" or [s0, s1] with
-    s0, s1 ≥ 0; a ValueError naming the value and what is valid otherwise (the solvers and
-    the scene validation share it)."""
-    if value == "off":
-        return False, (0.0, 0.0)
-    if value == "auto":
-        return True, (0.0, 0.0)
-    pair = isinstance(value, list | tuple) and len(value) == 2
-    if pair and all(
-        isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v) and v >= 0
-        for v in value
-    ):
-        return False, (float(value[0]), float(value[1]))
-    msg = (
-        f"{value!r} is not valid; use auto (shift the split where N is stiff at dt), off, "
-        "or [s0, s1] with s0, s1 >= 0 (S = s0 - s1 Δ)"
-    )
-    raise ValueError(msg)
 
 
 def registered() -> dict[str, type[StiffSolver]]:

@@ -34,9 +34,9 @@ class ETD1Solver(StiffSolver):
         z = dt * self.linear_eigenvalues()
         return {"E": phi(z, 0), "phi1": dt * phi(z, 1)}
 
-    def step(self, coefficients: Array, dt: float) -> tuple[Array, None]:
+    def step(self, coefficients: Array, dt: float, n_u: Array) -> tuple[Array, None]:
         f = self.functions(dt)
-        return f["E"] * coefficients + f["phi1"] * self.nonlinear(coefficients), None
+        return f["E"] * coefficients + f["phi1"] * n_u, None
 
 
 class ETDRK2Solver(StiffSolver):
@@ -52,9 +52,8 @@ class ETDRK2Solver(StiffSolver):
         z = dt * self.linear_eigenvalues()
         return {"E": phi(z, 0), "phi1": dt * phi(z, 1), "phi2": dt * phi(z, 2)}
 
-    def step(self, coefficients: Array, dt: float) -> tuple[Array, Array]:
+    def step(self, coefficients: Array, dt: float, n_u: Array) -> tuple[Array, Array]:
         f = self.functions(dt)
-        n_u = self.nonlinear(coefficients)
         a = f["E"] * coefficients + f["phi1"] * n_u
         correction = f["phi2"] * (self.nonlinear(a) - n_u)
         return a + correction, correction
@@ -79,10 +78,9 @@ class ETDRK4Solver(StiffSolver):
             "f3": dt * (4 * phi3 - phi2),
         }
 
-    def step(self, coefficients: Array, dt: float) -> tuple[Array, None]:
+    def step(self, coefficients: Array, dt: float, n_u: Array) -> tuple[Array, None]:
         f = self.functions(dt)
         u = coefficients
-        n_u = self.nonlinear(u)
         half = f["E2"] * u
         a = half + f["q"] * n_u
         n_a = self.nonlinear(a)

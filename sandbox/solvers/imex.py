@@ -26,17 +26,21 @@ class SBDF2Solver(StiffSolver):
     name: ClassVar[str] = "sbdf2"
     order: ClassVar[int] = 2
 
-    def reset(self) -> None:
+    def __init__(self, pde, **options):
+        super().__init__(pde, **options)
         self._history: tuple[Array, Array, float] | None = None
+        """(u_{n−1}, N_{n−1}, dt) of the previous step."""
 
-    def step(self, coefficients: Array, dt: float) -> tuple[Array, None]:
-        n_now = self.nonlinear(coefficients)
-        history = getattr(self, "_history", None)
+    def reset(self) -> None:
+        self._history = None
+
+    def step(self, coefficients: Array, dt: float, n_u: Array) -> tuple[Array, None]:
+        history = self._history
         if history is None or history[2] != dt:
-            new = self.basis.solve(_shifted(self.linear, 1.0, dt), coefficients + dt * n_now)
+            new = self.basis.solve(_shifted(self.linear, 1.0, dt), coefficients + dt * n_u)
         else:
             previous, n_previous, _ = history
-            rhs = 4 * coefficients - previous + 2 * dt * (2 * n_now - n_previous)
+            rhs = 4 * coefficients - previous + 2 * dt * (2 * n_u - n_previous)
             new = self.basis.solve(_shifted(self.linear, 3.0, 2 * dt), rhs)
-        self._history = (coefficients, n_now, dt)
+        self._history = (coefficients, n_u, dt)
         return new, None

@@ -37,6 +37,14 @@ class StabilizedSolver(StiffSolver):
     order: ClassVar[int] = 1
     splits_stiffness: ClassVar[bool] = False  # its own shift s keeps the energy in check
 
+    def __init__(self, pde, **options):
+        super().__init__(pde, **options)
+        self.implicit: tuple[float, float, float] = (0.0, 0.0, 0.0)
+        self.explicit: tuple[float, float, float] = (0.0, 0.0, 0.0)
+        self.energy_shift = 0.0
+        """The stabilisation s of the energy safeguard (raised where E would rise)."""
+        self._energy: float | None = None
+
     def prepare(self, grid, basis) -> None:
         super().prepare(grid, basis)
         gamma0, gamma2, a = self.pde.linear_coefficients
@@ -50,10 +58,9 @@ class StabilizedSolver(StiffSolver):
     def _energy_of(self, coefficients: Array) -> float:
         return self.pde.energy(pde.ScalarField(self.grid, self.basis.backward(coefficients)))
 
-    def step(self, coefficients: Array, dt: float) -> tuple[Array, None]:
+    def step(self, coefficients: Array, dt: float, n_u: Array) -> tuple[Array, None]:
         if self._energy is None:
             self._energy = self._energy_of(coefficients)
-        n_u = self.nonlinear(coefficients)
         explicit = self.basis.apply(self.explicit, coefficients)
         p0, p1, p2 = self.implicit
         for _ in range(MAX_RETRIES):

@@ -1,0 +1,63 @@
+"""The solver's own sequence of steps, and the ladder its adaptive step sizes stand on.
+
+:class:`MainSequence` is where the main sequence stands (state, time, step number) and
+the state before it, so that a failed step can hand back the last state within bounds
+with its own time. Fixed steps are counted from the start time t0, so their times
+t0 + k·dt do not accumulate rounding.
+
+:class:`StepLadder` chooses adaptive step sizes on the geometric ladder dt0·2^(k/4): the
+usual controller's proposal 0.9·ratio^(−1/(p+1)) (clipped to [0.2, 2]) rounded to the
+nearest rung, so the functions of hL that a scheme precomputes per step size are reused
+instead of recomputed after every change.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+Array = np.ndarray
+
+__all__ = ["MainSequence", "StepLadder"]
+
+
+class MainSequence:
+    """Where the main sequence of steps stands, and the state before that."""
+
+    def __init__(self, coefficients: Array, t: float, step: int = 0):
+        self.coefficients, self.t, self.t0 = coefficients, t, t
+        self.step = step
+        self.fixed_steps = 0
+        self.previous: tuple[Array, float, int] | None = None
+
+    def advance(self, coefficients: Array, t: float, *, fixed: bool = False) -> None:
+        self.previous = (self.coefficients, self.t, self.step)
+        self.coefficients, self.t = coefficients, t
+        self.step += 1
+        self.fixed_steps += fixed
+
+
+class StepLadder:
+    """Adaptive step sizes dt0·2^(k/4) within [dt_min, dt_max].
+
+    Args:
+        dt0: the first step (the ladder's origin).
+        dt_min, dt_max: bounds of the step.
+        error_order: order p of the embedded error estimate.
+    """
+
+    def __init__(self, dt0: float, dt_min: float, dt_max: float, error_order: int):
+        self.dt0, self.dt_min, self.dt_max = float(dt0), float(dt_min), float(dt_max)
+        self.error_order = int(error_order)
+        self.next = self.dt0
+        """The step size the next step tries."""
+
+    def propose(self, dt: float, ratio: float) -> float:
+        """After a step of size dt with error ratio ``ratio`` (≤ 1: accepted), the rung
+        nearest to the controller's proposal; it becomes :attr:`next`."""
+        factor = min(2.0, max(0.2, 0.9 * ratio ** (-1 / (self.error_order + 1))))
+        proposal = min(max(dt * factor, self.dt_min), self.dt_max)
+        rung = round(4 * math.log2(proposal / self.dt0))
+        self.next = self.dt0 * 2 ** (rung / 4)
+        return self.next
