@@ -1,6 +1,6 @@
 """Scene files: the YAML schema, defaults, and validation with errors that say what to fix.
 
-A scene is a YAML mapping with the sections of ../shared/DESIGN.md::
+A scene is a YAML mapping with these sections (README.md, "Scene files")::
 
     geometry: {kind: sphere, radius: 80}
     grid:     {shape: [256, 128], method: spectral}

@@ -1,16 +1,16 @@
 """From a validated scene to a result file: build the pieces, run, stream the frames.
 
 :func:`build` turns a :class:`~sandbox.config.Scene` into a geometry, a py-pde grid, a
-model (Eq. 43, Eq. 34 or the normal form; coefficients given or from Table I) and the
-initial state; :func:`run_scene` solves with the scene's solver and trackers and writes
-the netCDF file of DESIGN.md frame by frame, so that nothing computed is lost: a killed
-run leaves every saved frame readable, a numerical blow-up adds the last state within
-bounds as a final frame (at its own time) before the error propagates, SIGINT/SIGTERM
-save the state reached and stop, and ``resume=True`` continues from the last saved
-frame of an earlier run of the same scene. Nothing is overwritten unasked: an existing
-output needs ``resume`` or ``overwrite``, and one process at a time writes a file.
+model (its registered class, from coefficients or Table I) and the initial state;
+:func:`run_scene` solves with the scene's solver and trackers and writes the netCDF
+result file (README.md, "Result files") frame by frame, so that nothing computed is
+lost: a killed run leaves every saved frame readable, a numerical blow-up adds the last
+state within bounds as a final frame (at its own time) before the error propagates,
+SIGINT/SIGTERM save the state reached and stop, and ``resume=True`` continues from the
+last saved frame of an earlier run of the same scene. Nothing is overwritten unasked:
+an existing output needs ``resume`` or ``overwrite``, and one process at a time writes
+a file.
 """
-
 from __future__ import annotations
 
 import json

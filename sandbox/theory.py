@@ -1,7 +1,7 @@
 """Analytic results of the seed theory (supplement of Stoop et al., Nat. Mater. 2015).
 
 Plain functions, numpy only, for equations (33c), (44)-(82) and Table I of the seed
-(``shared/seed/000_a1266f48093172cc.txt``, read with ``shared/seed/NOTES.md``).
+(read with the corrections of ``docs/seed_conventions.md``).
 Everything is dimensionless, with lengths in units of the film thickness h (κ = h/R,
 η = 3Es/Ef, γ2 = 1/12), unless a function says otherwise. Functions accept floats and
 numpy arrays (broadcasting); a 0-d result is returned as a Python ``float``.
@@ -312,7 +312,7 @@ def sphere_coefficients(
 
 
 def curvature_invariants(H: ArrayLike, K: ArrayLike) -> dict[str, FloatOrArray]:
-    """Eqs. (26c)-(26e) (as corrected in NOTES.md): R, S, T from H and K.
+    """Eqs. (26c)-(26e) (as corrected in docs/seed_conventions.md): R, S, T from H and K.
 
     R = b^α_β b^β_α = 4H² − 2K = k1² + k2²
     S = 2H(4H² − 3K) = k1³ + k2³
@@ -352,7 +352,8 @@ def local_coefficients(
     b  = −(3/2) [(1−ν) S + 2ν H R]
     c  = (1/2) [(1−ν) T + ν R²] + 2 (Es/Ef)(1−ν²) c̃
 
-    H, K are the mean and Gaussian curvature (outward normal, NOTES.md), in units 1/h;
+    H, K are the mean and Gaussian curvature (outward normal, docs/seed_conventions.md),
+    in units 1/h;
     R, S, T default to Eqs. (26c-e) from H and K (``curvature_invariants``); ΔR is the
     Laplace–Beltrami of the field R (zero where R is constant, as on the sphere).
 

@@ -9,7 +9,7 @@ import pytest
 
 from sandbox import theory as th
 
-# Fig. S1 (NOTES.md): R/h = 80, Ef = 2100 kPa, Es = 230 kPa, elastomer nu = 0.5.
+# Fig. S1 (docs/seed_conventions.md): R/h = 80, Ef = 2100 kPa, Es = 230 kPa, elastomer nu = 0.5.
 KAPPA_S1 = 1 / 80
 ETA_S1 = 3 * 230 / 2100  # 0.3286
 NU_S1 = 0.5

@@ -1,6 +1,6 @@
 """Streaming netCDF writer for runs, and a reader of the last saved frame (for resume).
 
-:class:`NetCDFWriter` is a py-pde tracker that writes the result file of DESIGN.md while
+:class:`NetCDFWriter` is a py-pde tracker that writes the result file below while
 the run goes on, one record per saved frame, and flushes it after every frame, so that a
 run killed at any moment (even by SIGKILL) leaves a readable file holding every frame
 saved so far. ``xarray.open_dataset(path)`` opens the file without help.
