@@ -1,10 +1,78 @@
 """Wrinkling sandbox: generalized Swift-Hohenberg theory on curved surfaces.
 
-Importing the package registers the stiff solvers with py-pde by name (``etd1``,
-``etdrk2``, ``etdrk4``, ``sbdf2``, ``stabilized``), so that ``model.solve(state, ...,
-solver="etdrk4")`` works wherever a model comes from.
+The names a notebook needs, without deep imports::
+
+    import sandbox
+    scene = sandbox.load_scene("experiments/quickstart.yaml")
+    sandbox.run_scene(scene, "out/q.nc")
+    ds = sandbox.open_result("out/q.nc")            # verified, then xarray.open_dataset
+    sandbox.pattern(ds), sandbox.wavelength(ds)
+
+models      SphereWrinklingPDE (Eq. 43), SurfaceWrinklingPDE (Eq. 34), NormalFormPDE
+            (Eq. 65), model_class, theory
+solvers     ETD1Solver, ETDRK2Solver, ETDRK4Solver, SBDF2Solver, StabilizedSolver
+            (also by name through py-pde: solver="etdrk4"), NumericalBlowupError
+trackers    NetCDFWriter, ProgressLine, StatisticsTracker, SteadyStateStop,
+            ResolutionGuard, PatternTracker, BlowupGuard
+scenes      load_scene, validate, run_scene, build, SceneError
+analysis    open_result, wavelength, pattern, regional_statistics, grid_of, classify
+
+Importing the package registers the stiff solvers with py-pde by name; everything else
+is imported on first use, so ``import sandbox`` stays light.
 """
+
+from __future__ import annotations
+
+from importlib import import_module
+from typing import Any
 
 __version__ = "0.1.0"
 
 from . import solvers  # noqa: F401  (registers the solvers with py-pde)
+
+_LAZY = {
+    "SphereWrinklingPDE": "sandbox.models",
+    "SurfaceWrinklingPDE": "sandbox.models",
+    "NormalFormPDE": "sandbox.models",
+    "model_class": "sandbox.models",
+    "theory": "sandbox.theory",
+    "ETD1Solver": "sandbox.solvers",
+    "ETDRK2Solver": "sandbox.solvers",
+    "ETDRK4Solver": "sandbox.solvers",
+    "SBDF2Solver": "sandbox.solvers",
+    "StabilizedSolver": "sandbox.solvers",
+    "NumericalBlowupError": "sandbox.solvers",
+    "NetCDFWriter": "sandbox.trackers",
+    "ProgressLine": "sandbox.trackers",
+    "StatisticsTracker": "sandbox.trackers",
+    "SteadyStateStop": "sandbox.trackers",
+    "ResolutionGuard": "sandbox.trackers",
+    "PatternTracker": "sandbox.trackers",
+    "BlowupGuard": "sandbox.trackers",
+    "load_scene": "sandbox.config",
+    "validate": "sandbox.config",
+    "SceneError": "sandbox.config",
+    "run_scene": "sandbox.experiment",
+    "build": "sandbox.experiment",
+    "open_result": "sandbox.analysis",
+    "wavelength": "sandbox.analysis",
+    "pattern": "sandbox.analysis",
+    "regional_statistics": "sandbox.analysis",
+    "grid_of": "sandbox.analysis",
+    "classify": "sandbox.patterns",
+}
+
+__all__ = ["__version__", *sorted(_LAZY)]
+
+
+def __getattr__(name: str) -> Any:
+    if name not in _LAZY:
+        raise AttributeError(f"module 'sandbox' has no attribute {name!r}")
+    module = import_module(_LAZY[name])
+    value = module if name == "theory" else getattr(module, name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_LAZY))

@@ -156,3 +156,15 @@ def test_solvers_are_registered_in_a_fresh_interpreter():
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert result.returncode == 0, result.stderr
     assert float(result.stdout) > 0
+
+
+def test_import_sandbox_gives_the_public_names_and_stays_light():
+    code = (
+        "import sys, sandbox\n"
+        "heavy = [m for m in ('xarray', 'netCDF4', 'matplotlib', 'dask') if m in sys.modules]\n"
+        "names = [n for n in sandbox.__all__ if getattr(sandbox, n) is None]\n"
+        "print(heavy, names, sandbox.open_result.__module__, sandbox.run_scene.__module__)\n"
+    )
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.split() == ["[]", "[]", "sandbox.analysis", "sandbox.experiment"]
