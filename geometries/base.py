@@ -17,18 +17,22 @@ Plugins with closed forms (sphere, torus) override the derived quantities with t
 printed formulas; the tests check that both routes agree. All methods take coordinate
 arrays θ1, θ2 that broadcast against each other; tensor results carry their indices in
 front: ``metric(t1, t2)[α, β]`` is a_{αβ}, ``christoffel(t1, t2)[σ, α, β]`` is Γ^σ_{αβ}.
+
+Layers (imports run one way, tests/test_pde_contract.py): operator families ←
+:mod:`geometries.grid` ← this module ← the surfaces ← :mod:`geometries.registry` ←
+``geometries``. The grid takes a geometry duck-typed and never imports this module, so
+:meth:`Geometry.make_grid` imports the grid class directly.
 """
 
 from __future__ import annotations
 
 import functools
 from abc import ABC, abstractmethod
-from typing import TYPE_CHECKING, Any, ClassVar, Literal
+from typing import Any, ClassVar, Literal
 
 import numpy as np
 
-if TYPE_CHECKING:
-    from .grid import SurfaceGrid
+from .grid import SurfaceGrid
 
 Array = np.ndarray
 Theta2Ends = Literal["periodic", "poles"]
@@ -234,8 +238,6 @@ class Geometry(ABC):
             shape: number of cells along θ1 and θ2.
             method: 'spectral' (the surface's spectral basis) or 'fd' (finite volume).
         """
-        from .grid import SurfaceGrid
-
         return SurfaceGrid(self, shape, method=method)
 
     def curvature_fields(self, grid: SurfaceGrid) -> dict[str, Any]:

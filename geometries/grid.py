@@ -31,28 +31,68 @@ py-pde compares grids, and caches compiled operators, by class, shape, bounds an
 periodicity only; here equality and the cache key also include the geometry's
 parameters and the operator method, so spheres of different radii never share
 operators.
+
+py-pde's generic field and grid calls, as they behave on a surface grid
+(tests/test_pde_contract.py checks each):
+
+- ``grid.get_random_point`` is uniform over the surface *area* (rejection sampling by
+  the area element √a), in "grid" (θ1, θ2), "cell" or "cartesian" (Θ ∈ R³) coordinates;
+- ``grid.contains_point``: (θ1, θ2) within the domain (periodic axes always, θ2 within
+  its bounds, poles included); Cartesian points within ``rtol`` × the surface's size
+  (the diagonal of its bounding box) of the surface;
+- ``grid.transform(points, "cartesian", ...)`` takes points in R³ and projects them on
+  the nearest point of the surface (the foot point);
+- ``grid.get_line_data``: a cut along one axis at the middle cell of the other, or the
+  area-weighted average over one axis; by default the average over θ1 as a function of
+  θ2 (the azimuthal average on surfaces of revolution);
+- ``field.smooth(sigma)`` is the surface heat kernel exp(σ²Δ/2) in the grid's basis
+  (:meth:`SurfaceGrid.heat_kernel`), not py-pde's filter in index space;
+- ``ScalarField.from_expression`` (and the vector and tensor versions) would evaluate the
+  text with sympy, which runs Python; on surface grids they raise and name
+  :meth:`SurfaceGrid.field_from_expression`, which parses with
+  :mod:`geometries.expressions`.
+
+Layers: this module needs only the geometry object (duck-typed,
+:class:`~geometries.operators.base.SurfaceGeometry`) and the operator families below it;
+it imports neither :mod:`geometries.base` nor the registry. :meth:`SurfaceGrid.from_state`
+rebuilds the geometry through the factory that :mod:`geometries.registry` installs with
+:func:`set_geometry_factory` when it is imported.
 """
 
 from __future__ import annotations
 
+import functools
 import json
-from typing import TYPE_CHECKING, Any
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Any, Literal
 
 import numba as nb
 import numpy as np
 from pde.backends.numba.backend import NumbaBackend
 from pde.backends.numpy.backend import NumpyBackend
 from pde.grids.base import GridBase
-from pde.grids.coordinates.base import CoordinatesBase
+from pde.grids.coordinates.base import CoordinatesBase, DimensionError
 
-from .operators.base import OperatorFamily
+from .expressions import parse as parse_expression
+from .operators.base import OperatorFamily, SurfaceGeometry
 
 if TYPE_CHECKING:
-    from collections.abc import Callable
-
-    from .base import Geometry
+    from pde import ScalarField
+    from pde.fields.datafield_base import DataFieldBase
 
 METHODS = ("spectral", "fd")
+COORDS = ("cartesian", "cell", "grid")
+
+_geometry_factory: list[Callable[..., SurfaceGeometry]] = []
+
+
+def set_geometry_factory(factory: Callable[..., SurfaceGeometry]) -> None:
+    """Install ``factory(kind, **parameters)``, through which grids rebuild their geometry.
+
+    :mod:`geometries.registry` installs :func:`geometries.get` when it is imported (which
+    ``import geometries`` always does), so :meth:`SurfaceGrid.from_state` can find plugin
+    geometries without this module importing the registry above it."""
+    _geometry_factory[:] = [factory]
 
 
 class SurfaceCoordinates(CoordinatesBase):
@@ -60,7 +100,7 @@ class SurfaceCoordinates(CoordinatesBase):
 
     dim = 2
 
-    def __init__(self, geometry: Geometry):
+    def __init__(self, geometry: SurfaceGeometry):
         self.geometry = geometry
         self.axes = list(geometry.axes)
         self.coordinate_limits = list(geometry.axes_bounds)
@@ -93,7 +133,7 @@ class SurfaceGrid(GridBase):
 
     cell_volume_data = None
 
-    def __init__(self, geometry: Geometry, shape: tuple[int, int], method: str = "spectral"):
+    def __init__(self, geometry: SurfaceGeometry, shape: tuple[int, int], method: str = "spectral"):
         if method not in METHODS:
             msg = f"method={method!r} is not valid; choose one of {list(METHODS)}"
             raise ValueError(msg)
@@ -118,6 +158,8 @@ class SurfaceGrid(GridBase):
         )
         super().__init__()
         self._operators: OperatorFamily | None = None
+        self._fallback: OperatorFamily | None = None  # finite volumes, for heat kernels
+        self._samples: dict[str, Any] | None = None  # of the surface, for points
         if method == "spectral":
             self._family = geometry.spectral_family()
             if self._family is None:
@@ -160,13 +202,20 @@ class SurfaceGrid(GridBase):
 
     @classmethod
     def from_state(cls, state: str | dict[str, Any]) -> SurfaceGrid:  # type: ignore[override]
-        from .registry import get
-
+        """The grid of a :attr:`state`; the geometry is rebuilt by the registry's factory
+        (:func:`set_geometry_factory`), so plugin geometries come back too."""
         if isinstance(state, str):
             state = json.loads(state)
         state = dict(state)
         state.pop("class", None)
-        return get(**state["geometry"]).make_grid(tuple(state["shape"]), method=state["method"])
+        if not _geometry_factory:
+            msg = (
+                "no geometry factory is installed to rebuild the grid's geometry; "
+                "import geometries (its registry installs geometries.get)"
+            )
+            raise RuntimeError(msg)
+        geometry = _geometry_factory[0](**state["geometry"])
+        return geometry.make_grid(tuple(state["shape"]), method=state["method"])
 
     def copy(self) -> SurfaceGrid:
         return SurfaceGrid(self.geometry, self.shape, self.method)
@@ -211,6 +260,424 @@ class SurfaceGrid(GridBase):
             "label_x": self.axes[0],
             "label_y": self.axes[1],
         }
+
+    # --- line cuts -------------------------------------------------------------------------
+    def get_line_data(self, data: np.ndarray, extract: str = "auto") -> dict[str, Any]:
+        """A 1-D representation of ``data`` for py-pde's line plots.
+
+        Args:
+            data: values at the cells, shape ``(..., n_theta1, n_theta2)``.
+            extract: ``"cut_AXIS"``: the values along AXIS (a name, e.g. ``"theta2"``, or
+                an index) in the middle cell of the other axis (py-pde's convention,
+                index ``n // 2``); ``"project_AXIS"``: the area-weighted average over the
+                other axis, Σ V u / Σ V with the cell volumes V, as a function of AXIS;
+                ``"auto"``: ``"project_"`` + the second axis: the average over θ1 as a
+                function of θ2 (on surfaces of revolution the azimuthal average: a
+                function of the polar angle on the sphere, of the poloidal angle on the
+                torus; on the plane the average over x as a function of y).
+
+        Returns:
+            dict with ``data_x`` (cell centres along AXIS), ``data_y`` (shape
+            ``(..., n_AXIS)``), ``extent_x`` (the bounds of AXIS), ``label_x``, ``label_y``.
+        """
+        data = np.asarray(data)
+        if data.shape[-2:] != self.shape:
+            msg = f"data of shape {data.shape} does not fit grid shape {self.shape}"
+            raise ValueError(msg)
+        if extract == "auto":
+            extract = f"project_{self.axes[1]}"
+        kind, _, key = str(extract).partition("_")
+        axis = self._axis_of(key, extract)
+        other = 1 - axis
+        if kind == "cut":
+            index = self.shape[other] // 2
+            data_y = np.take(data, index, axis=other - 2)
+            at = self.axes_coords[other][index]
+            label = f"Cut along {self.axes[axis]} at {self.axes[other]} = {at:.4g}"
+        elif kind == "project":
+            volumes = self.cell_volumes
+            data_y = np.sum(data * volumes, axis=other - 2) / np.sum(volumes, axis=other)
+            label = f"Average over {self.axes[other]}"
+        else:
+            msg = (
+                f"extract={extract!r} is not valid; use 'auto', 'cut_AXIS' or "
+                f"'project_AXIS' with AXIS in {self.axes} or 0, 1"
+            )
+            raise ValueError(msg)
+        return {
+            "data_x": self.axes_coords[axis],
+            "data_y": data_y,
+            "extent_x": self.axes_bounds[axis],
+            "label_x": self.axes[axis],
+            "label_y": label,
+        }
+
+    def _axis_of(self, key: str, extract: str) -> int:
+        if key in self.axes:
+            return self.axes.index(key)
+        if key in ("0", "1"):
+            return int(key)
+        msg = f"extract={extract!r}: unknown axis {key!r}; the axes are {self.axes} (or 0, 1)"
+        raise ValueError(msg)
+
+    # --- points ------------------------------------------------------------------------------
+    def _surface_samples(self) -> dict[str, Any]:
+        """A sample of the surface (built on first use): a k-d tree of points Θ for
+        nearest-point searches, a bound on the area element, and the surface's size."""
+        if self._samples is not None:
+            return self._samples
+        from scipy.spatial import cKDTree
+
+        geometry, bounds = self.geometry, self.axes_bounds
+        # sample both axes about equally densely in length: 256 points along the longer
+        coarse = np.meshgrid(*(np.linspace(lo, hi, 33) for lo, hi in bounds), indexing="ij")
+        metric = np.broadcast_to(geometry.metric(*coarse), (2, 2, *coarse[0].shape))
+        lengths = [
+            float(np.sqrt(np.max(metric[a, a]))) * (hi - lo) for a, (lo, hi) in enumerate(bounds)
+        ]
+        spacing = max(lengths) / 256
+        counts = [int(np.clip(np.ceil(length / spacing), 8, 512)) + 1 for length in lengths]
+        t1, t2 = np.meshgrid(
+            *(np.linspace(lo, hi, n) for (lo, hi), n in zip(bounds, counts, strict=True)),
+            indexing="ij",
+        )
+        points = self._embed(t1.ravel(), t2.ravel())
+        area = np.broadcast_to(geometry.sqrt_det_metric(t1, t2), t1.shape)
+        self._samples = {
+            "tree": cKDTree(points),
+            "parameters": np.stack([t1.ravel(), t2.ravel()], axis=-1),
+            # the largest area element, with a margin for the maximum between samples
+            "area_bound": 1.01 * float(np.max(area)),
+            "size": float(np.linalg.norm(points.max(axis=0) - points.min(axis=0))),
+        }
+        return self._samples
+
+    def _embed(self, theta1: np.ndarray, theta2: np.ndarray) -> np.ndarray:
+        """Θ of N parameter points, shape ``(N, 3)``."""
+        shape = np.broadcast(theta1, theta2).shape
+        return np.moveaxis(
+            np.broadcast_to(self.geometry.embedding(theta1, theta2), (3, *shape)), 0, -1
+        )
+
+    def _normalize_parameters(self, theta1: np.ndarray, theta2: np.ndarray) -> np.ndarray:
+        """(θ1, θ2) in the domain: periodic axes wrapped, θ2 past a pole reflected
+        (the point at θ1 + half a turn), other axes clipped; shape ``(..., 2)``."""
+        (lo1, hi1), (lo2, hi2) = self.axes_bounds
+        theta1, theta2 = np.broadcast_arrays(np.asarray(theta1, float), np.asarray(theta2, float))
+        theta1, theta2 = theta1.copy(), theta2.copy()
+        if self.periodic[1]:
+            theta2 = lo2 + np.mod(theta2 - lo2, hi2 - lo2)
+        else:
+            if self.geometry.theta2_ends == "poles":
+                half_turn = 0.5 * (hi1 - lo1)
+                for end, beyond in ((lo2, theta2 < lo2), (hi2, theta2 > hi2)):
+                    theta2 = np.where(beyond, 2 * end - theta2, theta2)
+                    theta1 = np.where(beyond, theta1 + half_turn, theta1)
+            theta2 = np.clip(theta2, lo2, hi2)
+        if self.periodic[0]:
+            theta1 = lo1 + np.mod(theta1 - lo1, hi1 - lo1)
+        else:
+            theta1 = np.clip(theta1, lo1, hi1)
+        return np.stack([theta1, theta2], axis=-1)
+
+    def _closest_points(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Foot points (θ1, θ2), shape ``(N, 2)``, of points ``(N, 3)`` in R³ on the surface,
+        and their distances ``(N,)``.
+
+        From the nearest sample, Newton steps on |Θ(θ) − p|² (Gauss–Newton where the
+        Hessian is not positive definite), each halved until the distance decreases: the
+        distance returned is that of a point on the surface, never more than the nearest
+        sample's, and converges quadratically for points on or near the surface."""
+        geometry = self.geometry
+        points = np.asarray(points, dtype=float).reshape(-1, 3)
+        finite = np.all(np.isfinite(points), axis=-1)
+        parameters = np.zeros((len(points), 2))
+        distance = np.full(len(points), np.inf)
+        if not np.any(finite):
+            return parameters, distance
+        samples = self._surface_samples()
+        target = points[finite]
+        t = samples["parameters"][samples["tree"].query(target)[1]].copy()
+        d = np.linalg.norm(self._embed(t[:, 0], t[:, 1]) - target, axis=-1)
+        active = np.ones(len(t), dtype=bool)
+        for _ in range(60):
+            index = np.flatnonzero(active)
+            if not len(index):
+                break
+            t1, t2, goal = t[index, 0], t[index, 1], target[index]
+            residual = self._embed(t1, t2) - goal
+            n = len(index)
+            a = np.broadcast_to(geometry.tangents(t1, t2), (2, 3, n))
+            gradient = np.einsum("ain,ni->an", a, residual)
+            gauss = np.einsum("ain,bin->abn", a, a)
+            second = np.broadcast_to(geometry.second_derivatives(t1, t2), (2, 2, 3, n))
+            hessian = gauss + np.einsum("abin,ni->abn", second, residual)
+            trace = hessian[0, 0] + hessian[1, 1]
+            det = hessian[0, 0] * hessian[1, 1] - hessian[0, 1] * hessian[1, 0]
+            newton = (hessian[0, 0] > 0) & (det > 1e-12 * trace**2)
+            m = np.where(newton, hessian, gauss)
+            damping = 1e-12 * (m[0, 0] + m[1, 1]) + 1e-300  # the metric is singular at poles
+            m00, m11, m01 = m[0, 0] + damping, m[1, 1] + damping, 0.5 * (m[0, 1] + m[1, 0])
+            det = m00 * m11 - m01 * m01
+            step0 = (m01 * gradient[1] - m11 * gradient[0]) / det
+            step = np.stack([step0, (m01 * gradient[0] - m00 * gradient[1]) / det], axis=-1)
+            length = np.ones(n)
+            moved = np.zeros(n, dtype=bool)
+            for _ in range(40):  # halve each step until the distance decreases
+                pending = np.flatnonzero(~moved & (length > 1e-12))
+                if not len(pending):
+                    break
+                trial = self._normalize_parameters(
+                    t1[pending] + length[pending] * step[pending, 0],
+                    t2[pending] + length[pending] * step[pending, 1],
+                )
+                trial_d = np.linalg.norm(
+                    self._embed(trial[:, 0], trial[:, 1]) - goal[pending], axis=-1
+                )
+                better = trial_d < d[index[pending]]
+                t[index[pending[better]]] = trial[better]
+                d[index[pending[better]]] = trial_d[better]
+                moved[pending[better]] = True
+                length[pending[~better]] *= 0.5
+            taken = length * np.max(np.abs(step), axis=-1)
+            active[index[~moved | (taken < 1e-13)]] = False
+        parameters[finite] = t
+        distance[finite] = d
+        return parameters, distance
+
+    def point_from_cartesian(self, points: np.ndarray) -> np.ndarray:
+        """(θ1, θ2) of the point of the surface nearest to each point in R³ (the foot point).
+
+        Args:
+            points: shape ``(..., 3)``.
+
+        Returns:
+            shape ``(..., 2)``, wrapped into the domain.
+        """
+        points = np.asarray(points, dtype=float)
+        if points.shape[-1:] != (3,):
+            msg = f"Cartesian points on a surface have 3 coordinates, not shape {points.shape}"
+            raise DimensionError(msg)
+        parameters, _ = self._closest_points(points.reshape(-1, 3))
+        return parameters.reshape((*points.shape[:-1], 2))
+
+    def distance_to_surface(self, points: np.ndarray) -> np.ndarray:
+        """Euclidean distance in R³ of points ``(..., 3)`` from the surface (its nearest point)."""
+        points = np.asarray(points, dtype=float)
+        if points.shape[-1:] != (3,):
+            msg = f"Cartesian points on a surface have 3 coordinates, not shape {points.shape}"
+            raise DimensionError(msg)
+        return self._closest_points(points.reshape(-1, 3))[1].reshape(points.shape[:-1])
+
+    def transform(self, coordinates: np.ndarray, source: str, target: str) -> np.ndarray:
+        """py-pde's coordinate conversion; "cartesian" points are points in R³.
+
+        "grid" = (θ1, θ2), "cell" = (θ − lower bound)/spacing (cell i spans [i, i + 1)),
+        "cartesian" = Θ(θ1, θ2) ∈ R³. From "cartesian" a point is first projected on
+        the surface (:meth:`point_from_cartesian`)."""
+        if source == "cartesian":
+            if target not in COORDS:
+                msg = f"Unknown target coordinates `{target}`"
+                raise ValueError(msg)
+            if target == "cartesian":
+                return coordinates
+            grid_coords = self.point_from_cartesian(coordinates)
+            if target == "grid":
+                return grid_coords
+            lower = np.array(self.axes_bounds)[:, 0]
+            return (grid_coords - lower) / self.discretization
+        return super().transform(coordinates, source, target)
+
+    def contains_point(
+        self,
+        points: np.ndarray,
+        *,
+        coords: Literal["cartesian", "cell", "grid"] = "cartesian",
+        rtol: float = 1e-6,
+    ) -> np.ndarray:
+        """Whether points lie in the grid's domain, i.e. on the surface.
+
+        Args:
+            points: shape ``(..., 2)`` in "grid" or "cell" coordinates, ``(..., 3)`` in
+                "cartesian" ones.
+            coords: the coordinates of ``points`` ("cartesian", "cell" or "grid").
+            rtol: for Cartesian points: the largest distance from the surface, relative
+                to the surface's size (the diagonal of its bounding box in R³).
+
+        Returns:
+            booleans of shape ``points.shape[:-1]``. "grid"/"cell": True where every
+            coordinate is finite and each non-periodic axis within its closed bounds
+            (the poles, θ2 = 0 and π on a sphere, are points of the surface); periodic
+            axes take any value. "cartesian": True where the point lies within
+            ``rtol`` × size of the surface (any point of the plane z = 0 belongs to the
+            periodic plane).
+        """
+        if coords not in COORDS:
+            msg = f"coords={coords!r} is not valid; choose one of {list(COORDS)}"
+            raise ValueError(msg)
+        points = np.asarray(points, dtype=float)
+        if coords == "cartesian":
+            tolerance = float(rtol) * self._surface_samples()["size"]
+            return self.distance_to_surface(points) <= tolerance
+        if points.shape[-1:] != (2,):
+            msg = f"points in {coords!r} coordinates have 2 components, not shape {points.shape}"
+            raise DimensionError(msg)
+        grid_points = self.transform(points, coords, "grid")
+        inside = np.all(np.isfinite(grid_points), axis=-1)
+        for axis, (lo, hi) in enumerate(self.axes_bounds):
+            if not self.periodic[axis]:
+                inside &= (grid_points[..., axis] >= lo) & (grid_points[..., axis] <= hi)
+        return inside
+
+    def _random_parameters(self, count: int, rng: np.random.Generator) -> np.ndarray:
+        """``count`` points (θ1, θ2), shape ``(count, 2)``, uniform over the surface area:
+        uniform in the parameter rectangle, kept with probability √a / max √a."""
+        (lo1, hi1), (lo2, hi2) = self.axes_bounds
+        bound = self._surface_samples()["area_bound"]
+        chosen: list[np.ndarray] = []
+        found = 0
+        while found < count:
+            batch = max(2 * (count - found), 16)
+            t1 = rng.uniform(lo1, hi1, batch)
+            t2 = rng.uniform(lo2, hi2, batch)
+            area = np.broadcast_to(self.geometry.sqrt_det_metric(t1, t2), t1.shape)
+            keep = rng.uniform(0.0, bound, batch) < area
+            chosen.append(np.stack([t1[keep], t2[keep]], axis=-1))
+            found += int(np.count_nonzero(keep))
+        return np.concatenate(chosen)[:count]
+
+    def get_random_point(
+        self,
+        *,
+        boundary_distance: float = 0,
+        coords: Literal["cartesian", "cell", "grid"] = "cartesian",
+        rng: np.random.Generator | None = None,
+    ) -> np.ndarray:
+        """A random point uniformly distributed over the surface area.
+
+        Args:
+            boundary_distance: the smallest distance from a boundary (py-pde's argument).
+                Surface grids have no boundary (their axes are periodic or end at poles,
+                which are points of the surface), so every value >= 0 holds for every
+                point; negative values are an error.
+            coords: "cartesian" (Θ ∈ R³, shape (3,)), "grid" ((θ1, θ2)) or "cell".
+            rng: random number generator (default: ``np.random.default_rng()``).
+
+        Returns:
+            the point's coordinates. On the sphere cos θ2 is uniform in [−1, 1]; on the
+            torus θ2 has the density (R1 + R2 cos θ2)/(2π R1).
+        """
+        boundary_distance = float(boundary_distance)
+        if not (np.isfinite(boundary_distance) and boundary_distance >= 0):
+            msg = f"boundary_distance={boundary_distance!r} must be a finite number >= 0"
+            raise ValueError(msg)
+        if coords not in COORDS:
+            msg = f"coords={coords!r} is not valid; choose one of {list(COORDS)}"
+            raise ValueError(msg)
+        rng = np.random.default_rng() if rng is None else rng
+        point = self._random_parameters(1, rng)[0]
+        return self.transform(point, "grid", coords)
+
+    # --- smoothing: the heat kernel ----------------------------------------------------------
+    def heat_kernel(self, data: np.ndarray, time: float) -> np.ndarray:
+        """exp(time Δ) applied to cell values ``data``, shape ``(..., n1, n2)``.
+
+        Δ is the grid's Laplace–Beltrami operator in its own basis
+        (:meth:`~geometries.operators.base.OperatorFamily.heat_kernel`): spherical
+        harmonics on spectral spheres, the 2-D FFT on spectral planes, the eigenvectors
+        of the θ1-mode blocks on spectral tori and on finite-volume grids of surfaces of
+        revolution and planes, and ``expm_multiply`` of the sparse finite-volume
+        Laplacian elsewhere (a spectral family without either form uses the
+        finite-volume Laplacian of the same cells). ∫ u dω is kept (the constants are
+        the kernel of Δ). ``time`` is in units of h², h the grid's length unit.
+        """
+        data = np.asarray(data)
+        if data.shape[-2:] != self.shape:
+            msg = f"data of shape {data.shape} does not fit grid shape {self.shape}"
+            raise ValueError(msg)
+        if np.iscomplexobj(data):
+            return self.heat_kernel(data.real, time) + 1j * self.heat_kernel(data.imag, time)
+        family = self.operators
+        if (
+            family.laplacian_eigenbasis() is None
+            and type(family).laplace_matrix is OperatorFamily.laplace_matrix
+        ):
+            family = self._finite_volumes()
+        result = np.empty(data.shape)
+        for index in np.ndindex(*data.shape[:-2]):
+            result[index] = family.heat_kernel(data[index], time)
+        return result
+
+    def _finite_volumes(self) -> OperatorFamily:
+        if self.method == "fd":
+            return self.operators
+        if self._fallback is None:
+            from .operators.finite_volume import FiniteVolumeOperators
+
+            self._fallback = FiniteVolumeOperators(self.geometry, self._axes_coords)
+        return self._fallback
+
+    def smooth_field(
+        self,
+        field: DataFieldBase,
+        sigma: float = 1,
+        *,
+        out: DataFieldBase | None = None,
+        label: str | None = None,
+    ) -> DataFieldBase:
+        """Gaussian smoothing of width ``sigma`` on the surface: exp(σ²Δ/2) (the heat
+        kernel at time σ²/2, :meth:`heat_kernel`); what ``field.smooth(sigma)`` calls.
+
+        ``sigma`` is a length in units of h. On the sphere Y_l^m is multiplied by
+        exp(−σ² l(l+1)/(2R²)), on the plane a Fourier mode by exp(−σ²k²/2).
+        Vector and tensor fields are smoothed component by component only on flat
+        surfaces (where the orthonormal frame is parallel); on curved ones their heat
+        kernel needs the connection Laplacian, which the grids do not have.
+        """
+        sigma = float(sigma)
+        if not (np.isfinite(sigma) and sigma >= 0):
+            msg = f"smooth: sigma={sigma!r} must be a finite length >= 0 (in units of h)"
+            raise ValueError(msg)
+        if field.rank > 0 and not getattr(self.geometry, "flat", False):
+            msg = (
+                f"smooth: a rank-{field.rank} field on the curved {self.geometry!r} has no "
+                "component-wise heat kernel (it needs the connection Laplacian); smooth "
+                "scalar fields (e.g. a potential) and take their gradient instead"
+            )
+            raise ValueError(msg)
+        data = self.heat_kernel(field.data, 0.5 * sigma**2)
+        if out is None:
+            out = field.copy()
+        else:
+            field.assert_field_compatible(out)
+        out.data[...] = data
+        if label:
+            out.label = label
+        return out
+
+    # --- fields from expressions ---------------------------------------------------------------
+    def field_from_expression(
+        self,
+        expression: str | float,
+        constants: dict[str, float] | None = None,
+        *,
+        label: str | None = None,
+    ) -> ScalarField:
+        """A scalar field from an expression in the grid's axes, parsed by the whitelist of
+        :mod:`geometries.expressions` (never evaluated as Python), e.g.
+        ``grid.field_from_expression("0.1*cos(12*theta2)")``.
+
+        Args:
+            expression: text in the grammar of :mod:`geometries.expressions`, in the
+                variables ``grid.axes`` (θ1, θ2 or x, y).
+            constants: values of further names in the expression.
+            label: the field's label.
+        """
+        from pde import ScalarField
+
+        parsed = parse_expression(expression, self.axes, constants)
+        values = parsed(**dict(zip(self.axes, self.coordinate_arrays, strict=True)))
+        return ScalarField(self, values, label=label)
 
 
 # --- registration with py-pde ---------------------------------------------------------------
@@ -277,3 +744,59 @@ for _name, (_rank_in, _rank_out, _apply) in _OPERATORS.items():
     NumbaBackend.register_operator(
         SurfaceGrid, _name, _numba_factory(_apply), rank_in=_rank_in, rank_out=_rank_out
     )
+
+
+# --- py-pde field calls that must not run their flat, index-space versions -----------------
+_EXPRESSION_HINT = (
+    "{name}.from_expression evaluates its text with sympy, which runs Python code, and "
+    "is refused on surface grids: expressions are parsed by geometries.expressions. Use "
+    "grid.field_from_expression({example!r}) for a scalar field (variables {axes}), or "
+    "geometries.expressions.parse(text, grid.axes)(**dict(zip(grid.axes, "
+    "grid.coordinate_arrays))) for the values of each component"
+)
+
+
+def _install_field_hooks() -> None:
+    """Make py-pde's ``smooth`` and ``from_expression`` right on surface grids.
+
+    ``DataFieldBase.smooth`` filters each index axis with ``scipy.ndimage`` (a Gaussian in
+    (θ1, θ2), wrong wherever the metric is not the identity, e.g. at a sphere's poles) and
+    asks the grid for nothing, so it is wrapped: on a :class:`SurfaceGrid` it calls
+    :meth:`SurfaceGrid.smooth_field`, on every other grid py-pde's own. The
+    ``from_expression`` class methods of scalar, vector and tensor fields raise on surface
+    grids (see ``_EXPRESSION_HINT``). Idempotent: the originals are kept on the wrappers.
+    """
+    from pde.fields import ScalarField, Tensor2Field, VectorField
+    from pde.fields.datafield_base import DataFieldBase
+
+    smooth = getattr(DataFieldBase.smooth, "_pypde_original", DataFieldBase.smooth)
+
+    @functools.wraps(smooth)
+    def surface_smooth(self, sigma: float = 1, *, out=None, label=None):
+        if isinstance(self.grid, SurfaceGrid):
+            return self.grid.smooth_field(self, sigma, out=out, label=label)
+        return smooth(self, sigma, out=out, label=label)
+
+    surface_smooth._pypde_original = smooth  # type: ignore[attr-defined]
+    DataFieldBase.smooth = surface_smooth  # type: ignore[method-assign]
+
+    for cls in (ScalarField, VectorField, Tensor2Field):
+        function = cls.__dict__["from_expression"].__func__
+        function = getattr(function, "_pypde_original", function)
+
+        def from_expression(klass, *args, _original=function, **kwargs):
+            grid = args[0] if args else kwargs.get("grid")
+            if isinstance(grid, SurfaceGrid):
+                example = "0.1*cos(12*theta2)" if "theta2" in grid.axes else "0.1*cos(x)"
+                msg = _EXPRESSION_HINT.format(
+                    name=klass.__name__, example=example, axes=", ".join(grid.axes)
+                )
+                raise ValueError(msg)
+            return _original(klass, *args, **kwargs)
+
+        functools.update_wrapper(from_expression, function)
+        from_expression._pypde_original = function  # type: ignore[attr-defined]
+        cls.from_expression = classmethod(from_expression)  # type: ignore[method-assign]
+
+
+_install_field_hooks()

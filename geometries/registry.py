@@ -7,56 +7,40 @@ A plugin package declares, in its pyproject.toml,
 
 and ``geometries.get("spheroid", a=40, c=60)`` builds it; nothing in this repository is
 edited. The built-in surfaces are declared the same way; they are also known without
-installation so that a source checkout works.
+installation so that a source checkout works (:class:`~geometries.plugins.PluginRegistry`,
+which the sandbox's models use too).
 """
 
 from __future__ import annotations
 
-import difflib
-from importlib import import_module
-from importlib.metadata import entry_points
 from typing import Any
 
 from .base import Geometry
+from .grid import set_geometry_factory
+from .plugins import PluginRegistry
 
 GROUP = "sandbox.geometries"
-_BUILTIN = {
-    "plane": "geometries.plane:Plane",
-    "sphere": "geometries.sphere:Sphere",
-    "torus": "geometries.torus:Torus",
-    "surface_of_revolution": "geometries.revolution:SurfaceOfRevolution",
-}
-
-
-def _targets() -> dict[str, str]:
-    targets = dict(_BUILTIN)
-    targets.update({ep.name: ep.value for ep in entry_points(group=GROUP)})
-    return targets
-
-
-def _load(target: str) -> type[Geometry]:
-    module, _, attr = target.partition(":")
-    cls = getattr(import_module(module), attr)
-    if not (isinstance(cls, type) and issubclass(cls, Geometry)):
-        msg = f"entry point {target!r} of group {GROUP!r} is not a Geometry subclass"
-        raise TypeError(msg)
-    return cls
+GEOMETRIES = PluginRegistry(
+    GROUP,
+    {
+        "plane": "geometries.plane:Plane",
+        "sphere": "geometries.sphere:Sphere",
+        "torus": "geometries.torus:Torus",
+        "surface_of_revolution": "geometries.revolution:SurfaceOfRevolution",
+    },
+    Geometry,
+    "geometry kind",
+)
 
 
 def available() -> dict[str, str]:
     """Names of all known geometries and the ``module:Class`` that implements each."""
-    return dict(sorted(_targets().items()))
+    return GEOMETRIES.targets()
 
 
 def geometry_class(kind: str) -> type[Geometry]:
-    """The Geometry subclass registered as ``kind``."""
-    targets = _targets()
-    if kind not in targets:
-        close = difflib.get_close_matches(str(kind), targets, n=1)
-        hint = f" Did you mean {close[0]!r}?" if close else ""
-        msg = f"unknown geometry kind {kind!r}; available: {sorted(targets)}.{hint}"
-        raise KeyError(msg)
-    return _load(targets[kind])
+    """The Geometry subclass registered as ``kind`` (KeyError with a did-you-mean)."""
+    return GEOMETRIES.load(kind)
 
 
 def get(kind: str, **parameters: Any) -> Geometry:
@@ -67,3 +51,8 @@ def get(kind: str, **parameters: Any) -> Geometry:
     except TypeError as err:
         msg = f"geometry {kind!r}: {err}"
         raise TypeError(msg) from None
+
+
+# SurfaceGrid.from_state rebuilds geometries through this registry; the grid layer, below
+# this one, gets the lookup here instead of importing it
+set_geometry_factory(get)

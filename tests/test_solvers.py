@@ -83,7 +83,9 @@ def test_torus_and_finite_volume_bases(method):
     assert isinstance(laplacian_basis(grid), DiagonalLaplacian)
     model = SurfaceWrinklingPDE(torus, gamma0=-0.5, gamma2=1 / 12, a=0.2, c=0.5, nu=0.5, b=0.1)
     rng = np.random.default_rng(1)
-    state = pde.ScalarField(grid, 0.2 * rng.normal(size=grid.shape)).smooth(1.0)
+    # smooth random data: a Gaussian of width 3 h on the surface (smooth is the heat
+    # kernel exp(σ²Δ/2); it was a filter of 1 cell in index space, 4–12 h here)
+    state = pde.ScalarField(grid, 0.2 * rng.normal(size=grid.shape)).smooth(3.0)
     reference = solve(model, state.copy(), 2.0, 2e-3, "etdrk4")
     for name in registered():
         result = solve(model, state.copy(), 2.0, 0.05, name)

@@ -22,6 +22,15 @@ Vectors handed to and returned from the py-pde layer use the orthonormal frame
 e_α = a_α/|a_α| (physical components, as py-pde's curvilinear grids do). This needs an
 orthogonal parametrisation (a_12 = 0), which every built-in surface has and which
 :class:`OperatorFamily` checks.
+
+The heat semigroup exp(tΔ) (:meth:`OperatorFamily.heat_kernel`, behind ``field.smooth``)
+is applied in the family's own basis of Δ: the diagonal one where there is one (spherical
+harmonics, the plane's FFT), else the eigenvectors of the θ1-mode blocks
+(:meth:`BlockDiagonalBasis.eigenbasis`), else the action of the sparse matrix exponential.
+
+This module is the bottom layer of :mod:`geometries`: it imports nothing of the package.
+A family needs only what :class:`SurfaceGeometry` lists, so it takes any geometry object
+(duck-typed) and never imports :mod:`geometries.base`.
 """
 
 from __future__ import annotations
@@ -29,16 +38,41 @@ from __future__ import annotations
 from abc import ABC, abstractmethod
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar, Protocol
 
 import numpy as np
 
 if TYPE_CHECKING:
     from scipy.sparse import csr_matrix
 
-    from ..base import Geometry
-
 Array = np.ndarray
+
+
+class SurfaceGeometry(Protocol):
+    """What operator families and grids use of a geometry (:class:`geometries.Geometry`).
+
+    Stated here, in the bottom layer, so that families and :mod:`geometries.grid` take
+    any such object without importing :mod:`geometries.base` (imports run one way)."""
+
+    axes: tuple[str, str]
+    axes_bounds: tuple[tuple[float, float], tuple[float, float]]
+    periodic: tuple[bool, bool]
+    theta2_ends: str
+    flat: bool
+
+    @property
+    def description(self) -> dict[str, Any]: ...
+    def spectral_family(self) -> type | None: ...
+    def make_grid(self, shape: tuple[int, int], method: str = ...) -> Any: ...
+    def embedding(self, theta1: Array, theta2: Array) -> Array: ...
+    def tangents(self, theta1: Array, theta2: Array) -> Array: ...
+    def second_derivatives(self, theta1: Array, theta2: Array) -> Array: ...
+    def metric(self, theta1: Array, theta2: Array) -> Array: ...
+    def inverse_metric(self, theta1: Array, theta2: Array) -> Array: ...
+    def sqrt_det_metric(self, theta1: Array, theta2: Array) -> Array: ...
+    def curvature_upper(self, theta1: Array, theta2: Array) -> Array: ...
+    def third_form_upper(self, theta1: Array, theta2: Array) -> Array: ...
+
 
 TENSORS = ("metric", "curvature", "third_form")
 """Names of the contravariant tensors: a^{αβ}, b^{αβ}, c^{αβ}."""
@@ -102,6 +136,78 @@ class BlockDiagonalBasis:
         blocks = self.blocks if blocks is None else blocks
         return self.backward(np.einsum("kij,kj->ki", blocks, self.forward(u)))
 
+    def eigenbasis(self, weights: Array, rtol: float = 1e-8) -> DiagonalBasis | None:
+        """Δ diagonalised: the eigenvectors of every θ1-mode block, or None.
+
+        Δ is self-adjoint for the quadrature weights w (the cell volumes of a ring), so
+        each real block L_k becomes symmetric under S_k = W^{1/2} L_k W^{-1/2},
+        W = diag(w along θ2), with real eigenvalues and orthogonal Q_k (S_k = Q_k M_k Q_kᵀ).
+        Then forward = Qᵀ W^{1/2} rfft_θ1 and backward = irfft_θ1 W^{-1/2} Q, orthonormal for
+        the weights: the constant (k = 0, μ = 0) stays separate from every other
+        eigenvector. Where the blocks commute with the reflection θ2 → −θ2 (the torus: its
+        metric is even in θ2) they split into even and odd halves, which halves the cost
+        of each transform. Solvers (L exactly) and the heat kernel (``smooth``) share it.
+
+        Args:
+            weights: the (n2,) positive weights along θ2.
+            rtol: largest relative imaginary or non-symmetric part of S_k accepted (else
+                None: Δ is not self-adjoint for these weights).
+        """
+        weights = np.asarray(weights, dtype=float)
+        n2 = self.blocks.shape[1]
+        if weights.shape != (n2,) or not np.all(weights > 0):
+            return None
+        root = np.sqrt(weights)
+        similar = root[None, :, None] * self.blocks / root[None, None, :]
+        symmetric = 0.5 * (similar.real + np.swapaxes(similar.real, 1, 2))
+        scale = float(np.max(np.abs(symmetric))) or 1.0
+        if np.max(np.abs(similar - symmetric)) > rtol * scale:
+            return None
+        forward_modes, backward_modes = self.forward, self.backward
+        half = n2 // 2
+        reflected = symmetric[:, ::-1, ::-1]
+        if n2 % 2 or np.max(np.abs(reflected - symmetric)) > 1e-12 * scale:
+            eigenvalues, vectors = np.linalg.eigh(symmetric)
+            vectors_t = np.ascontiguousarray(np.swapaxes(vectors, 1, 2))
+
+            def forward(u: Array) -> Array:
+                return _per_mode(vectors_t, forward_modes(u) * root)
+
+            def backward(coefficients: Array) -> Array:
+                return backward_modes(_per_mode(vectors, coefficients) / root)
+
+            return DiagonalBasis(f"{self.kind}_eigenvectors", forward, backward, eigenvalues)
+
+        # even/odd coordinates y± = (x_j ± x_{n2−1−j})/√2, j < n2/2, block-diagonalise S
+        top, flip = symmetric[:, :half, :half], symmetric[:, :half, ::-1][:, :, :half]
+        values_even, vectors_even = np.linalg.eigh(top + flip)
+        values_odd, vectors_odd = np.linalg.eigh(top - flip)
+        eigenvalues = np.concatenate([values_even, values_odd], axis=1)
+        even_t = np.ascontiguousarray(np.swapaxes(vectors_even, 1, 2))
+        odd_t = np.ascontiguousarray(np.swapaxes(vectors_odd, 1, 2))
+        scale_half = np.sqrt(0.5)
+
+        def forward(u: Array) -> Array:
+            x = forward_modes(u) * root
+            mirrored = x[:, ::-1][:, :half]
+            even = _per_mode(even_t, scale_half * (x[:, :half] + mirrored))
+            odd = _per_mode(odd_t, scale_half * (x[:, :half] - mirrored))
+            return np.concatenate([even, odd], axis=1)
+
+        def backward(coefficients: Array) -> Array:
+            even = _per_mode(vectors_even, coefficients[:, :half])
+            odd = _per_mode(vectors_odd, coefficients[:, half:])
+            x = np.concatenate([even + odd, (even - odd)[:, ::-1]], axis=1) * scale_half
+            return backward_modes(x / root)
+
+        return DiagonalBasis(f"{self.kind}_eigenvectors", forward, backward, eigenvalues)
+
+
+def _per_mode(matrices: Array, x: Array) -> Array:
+    """Real matrices times complex vectors, batched over θ1 modes through BLAS."""
+    product = matrices @ np.stack([x.real, x.imag], axis=-1)
+    return product[..., 0] + 1j * product[..., 1]
+
 
 class OperatorFamily(ABC):
     """Discrete surface operators of one kind on one grid.
@@ -114,7 +220,7 @@ class OperatorFamily(ABC):
     method: ClassVar[str]
     """The name under which grids ask for this family ('spectral' or 'fd')."""
 
-    def __init__(self, geometry: Geometry, axes_coords: tuple[Array, Array]):
+    def __init__(self, geometry: SurfaceGeometry, axes_coords: tuple[Array, Array]):
         self.geometry = geometry
         self.axes_coords = axes_coords
         self.shape = (len(axes_coords[0]), len(axes_coords[1]))
@@ -134,6 +240,7 @@ class OperatorFamily(ABC):
         self.sqrt_det = np.broadcast_to(geometry.sqrt_det_metric(t1, t2), self.shape)
         self._tensors: dict[str, Array] = {}
         self._diagonal: dict[str, bool] = {}  # tensors with T^{12} = T^{21} = 0 exactly
+        self._heat: dict[str, Any] = {}  # the eigenbasis of Δ, built on first use
 
     # --- geometric data, built on first use only ------------------------------------------
     def tensor(self, name: str) -> Array:
@@ -170,6 +277,67 @@ class OperatorFamily(ABC):
     def diagonal_basis(self) -> DiagonalBasis | None:
         """The basis in which this family's Δ is diagonal, or None where there is none."""
         return None
+
+    def laplacian_eigenbasis(self) -> DiagonalBasis | None:
+        """A basis in which this family's Δ is diagonal, or None; built once and cached.
+
+        :meth:`diagonal_basis` where the family has one (spherical harmonics, the plane's
+        FFT); else the eigenvectors of the θ1-mode blocks of :meth:`laplace_blocks`
+        (surfaces of revolution, the torus), which are self-adjoint for the cell volumes
+        (:meth:`BlockDiagonalBasis.eigenbasis`); None where Δ has neither form."""
+        cache = self.__dict__.setdefault("_heat", {})
+        if "basis" in cache:
+            return cache["basis"]
+        basis = self.diagonal_basis()
+        if basis is None:
+            volumes = np.asarray(self.cell_volumes(), dtype=float) * np.ones(self.shape)
+            try:
+                blocks = self.laplace_blocks()
+            except ValueError:
+                blocks = None
+            uniform = np.max(np.abs(volumes - volumes[:1])) <= 1e-12 * np.max(volumes)
+            if blocks is not None and uniform:
+                basis = blocks.eigenbasis(volumes[0])
+        cache["basis"] = basis
+        return basis
+
+    def heat_kernel(self, u: Array, time: float) -> Array:
+        """exp(time Δ) u: the heat semigroup of this family's Δ, in its own basis.
+
+        In the basis of :meth:`laplacian_eigenbasis` the symbol exp(time λ); otherwise
+        the action of the matrix exponential of :meth:`laplace_matrix`
+        (``scipy.sparse.linalg.expm_multiply``). exp(σ²Δ/2) is the surface's Gaussian
+        filter of width σ (the plane: a Fourier mode k is multiplied by exp(−σ²k²/2)).
+
+        Args:
+            u: real grid values ``(n1, n2)``.
+            time: t ≥ 0 in units of h² (the grid's length unit squared).
+
+        Raises:
+            ValueError: for t < 0, or where the family has neither an eigenbasis of Δ nor
+                a sparse Laplacian (the grid then falls back to finite volumes).
+        """
+        time = float(time)
+        if not (np.isfinite(time) and time >= 0):
+            msg = f"heat kernel time={time!r} must be a finite number >= 0"
+            raise ValueError(msg)
+        u = np.asarray(u, dtype=float)
+        if time == 0:
+            return u.copy()
+        basis = self.laplacian_eigenbasis()
+        if basis is not None:
+            return np.asarray(basis.apply(np.exp(time * basis.laplacian_eigenvalues), u))
+        try:
+            matrix = self.laplace_matrix()
+        except ValueError as err:
+            msg = (
+                f"{type(self).__name__} on {self.geometry!r} has no eigenbasis of Δ and no "
+                "sparse Laplacian for the heat kernel"
+            )
+            raise ValueError(msg) from err
+        from scipy.sparse.linalg import expm_multiply
+
+        return expm_multiply(time * matrix, u.ravel()).reshape(self.shape)
 
     def project(self, values: Array) -> Array:
         """The part of grid values the discretisation represents (identity by default).

@@ -94,16 +94,13 @@ from __future__ import annotations
 from abc import abstractmethod
 from collections.abc import Callable
 from functools import cached_property, partial
-from typing import TYPE_CHECKING, Any, ClassVar
+from typing import Any, ClassVar
 
 import numba as nb
 import numpy as np
 import scipy.sparse
 
-from .base import Array, BlockDiagonalBasis, OperatorFamily
-
-if TYPE_CHECKING:
-    from ..base import Geometry
+from .base import Array, BlockDiagonalBasis, OperatorFamily, SurfaceGeometry
 
 _GAUSS_NODES, _GAUSS_WEIGHTS = np.polynomial.legendre.leggauss(4)
 _MIN_RINGS, _MIN_COLUMNS = 8, 6
@@ -173,7 +170,7 @@ class FiniteVolumeOperators(OperatorFamily):
 
     @staticmethod
     def scheme_for(
-        geometry: Geometry, axes_coords: tuple[Array, Array]
+        geometry: SurfaceGeometry, axes_coords: tuple[Array, Array]
     ) -> type[FiniteVolumeOperators]:
         """The scheme of a grid: point values on pole grids with n_theta2 ≥ 8 and n_theta1 ≥
         6, where the pole blocks fit; the compact scheme on coarser pole grids and on doubly
@@ -183,7 +180,7 @@ class FiniteVolumeOperators(OperatorFamily):
             return PointValueFiniteVolumes
         return CompactFiniteVolumes
 
-    def __init__(self, geometry: Geometry, axes_coords: tuple[Array, Array]):
+    def __init__(self, geometry: SurfaceGeometry, axes_coords: tuple[Array, Array]):
         super().__init__(geometry, axes_coords)
         n1, n2 = self.shape
         self.poles = geometry.theta2_ends == "poles"
@@ -435,7 +432,7 @@ class CompactFiniteVolumes(FiniteVolumeOperators):
 
     point_values: ClassVar[bool] = False
 
-    def __init__(self, geometry: Geometry, axes_coords: tuple[Array, Array]):
+    def __init__(self, geometry: SurfaceGeometry, axes_coords: tuple[Array, Array]):
         super().__init__(geometry, axes_coords)
         if self.poles:  # towards a pole √a is not periodic: exact cell areas
             self._volumes = self._exact_cell_areas()
@@ -721,7 +718,7 @@ class PointValueFiniteVolumes(FiniteVolumeOperators):
 
     point_values: ClassVar[bool] = True
 
-    def __init__(self, geometry: Geometry, axes_coords: tuple[Array, Array]):
+    def __init__(self, geometry: SurfaceGeometry, axes_coords: tuple[Array, Array]):
         super().__init__(geometry, axes_coords)
         if self.scheme_for(geometry, axes_coords) is not PointValueFiniteVolumes:
             msg = (

@@ -26,6 +26,7 @@ import numpy as np
 
 Array = np.ndarray
 Polynomial = tuple[float, float, float]
+_BASES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()  # per operator family
 
 COMPLEX_COST = 4
 """About what an entry of a complex LU costs against a real one (flops per multiply-add)."""
@@ -165,85 +166,26 @@ class SparseLaplacian(LaplacianBasis):
         return p2, [shifted(float(r.real)) for r in roots]
 
 
-def _per_mode(matrices: Array, x: Array) -> Array:
-    """Real matrices times complex vectors, batched over θ1 modes through BLAS."""
-    product = matrices @ np.stack([x.real, x.imag], axis=-1)
-    return product[..., 0] + 1j * product[..., 1]
-
-
-def _block_eigenbasis(operators) -> DiagonalLaplacian:
-    """Eigenvectors of each θ1-mode block of Δ (torus): see the module docstring.
-
-    Where the blocks commute with the reflection θ2 → −θ2 (the torus: its metric is even
-    in θ2) they split into even and odd halves, which halves the cost of each transform.
-    """
-    blocks = operators.laplace_blocks()
-    n1, n2 = operators.shape
-    # W^{1/2} along θ2: Δ is self-adjoint for the cell volumes (∝ √a on Fourier grids)
-    root = np.sqrt(np.asarray(operators.cell_volumes()[0], dtype=float))
-    symmetric = root[None, :, None] * blocks.blocks.real / root[None, None, :]
-    symmetric = 0.5 * (symmetric + np.swapaxes(symmetric, 1, 2))
-    half = n2 // 2
-    reflected = symmetric[:, ::-1, ::-1]
-    if n2 % 2 or np.max(np.abs(reflected - symmetric)) > 1e-12 * np.max(np.abs(symmetric)):
-        eigenvalues, vectors = np.linalg.eigh(symmetric)
-        vectors_t = np.ascontiguousarray(np.swapaxes(vectors, 1, 2))
-
-        def forward(u: Array) -> Array:
-            return _per_mode(vectors_t, np.fft.rfft(u, axis=0) * root)
-
-        def backward(c: Array) -> Array:
-            return np.fft.irfft(_per_mode(vectors, c) / root, n1, axis=0)
-
-        return DiagonalLaplacian(forward, backward, eigenvalues)
-
-    # even/odd coordinates y± = (x_j ± x_{n2−1−j})/√2, j < n2/2, block-diagonalise S
-    top, flip = symmetric[:, :half, :half], symmetric[:, :half, ::-1][:, :, :half]
-    values_even, vectors_even = np.linalg.eigh(top + flip)
-    values_odd, vectors_odd = np.linalg.eigh(top - flip)
-    eigenvalues = np.concatenate([values_even, values_odd], axis=1)
-    even_t = np.ascontiguousarray(np.swapaxes(vectors_even, 1, 2))
-    odd_t = np.ascontiguousarray(np.swapaxes(vectors_odd, 1, 2))
-    scale = np.sqrt(0.5)
-
-    def forward(u: Array) -> Array:
-        x = np.fft.rfft(u, axis=0) * root
-        mirrored = x[:, ::-1][:, :half]
-        even = _per_mode(even_t, scale * (x[:, :half] + mirrored))
-        odd = _per_mode(odd_t, scale * (x[:, :half] - mirrored))
-        return np.concatenate([even, odd], axis=1)
-
-    def backward(c: Array) -> Array:
-        even = _per_mode(vectors_even, c[:, :half])
-        odd = _per_mode(vectors_odd, c[:, half:])
-        x = np.concatenate([even + odd, (even - odd)[:, ::-1]], axis=1) * scale
-        return np.fft.irfft(x / root, n1, axis=0)
-
-    return DiagonalLaplacian(forward, backward, eigenvalues)
-
-
-_BASES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()  # per operator family
-
-
 def laplacian_basis(grid) -> LaplacianBasis:
     """The cheapest basis the grid offers: diagonal, block eigenbasis, or sparse.
 
-    Built once per grid (eigenvectors, factorisations are reused by every solver)."""
+    The grid's operator family builds the eigenbasis once and keeps it
+    (:meth:`~geometries.operators.base.OperatorFamily.laplacian_eigenbasis`: spherical
+    harmonics, the plane's FFT, or the θ1-mode eigenvectors of the torus and of finite
+    volumes on surfaces of revolution), and this wrapper once per family, so every solver
+    and the heat kernel reuse the same eigenvectors and factorisations."""
     operators = grid.operators
     if operators in _BASES:
         return _BASES[operators]
-    diagonal = operators.diagonal_basis()
-    if diagonal is not None:
+    eigenbasis = operators.laplacian_eigenbasis()
+    if eigenbasis is not None:
         basis: LaplacianBasis = DiagonalLaplacian(
-            diagonal.forward,
-            diagonal.backward,
-            diagonal.laplacian_eigenvalues,
-            diagonal.covariant_gradient,
+            eigenbasis.forward,
+            eigenbasis.backward,
+            eigenbasis.laplacian_eigenvalues,
+            eigenbasis.covariant_gradient,
         )
     else:
-        try:
-            basis = _block_eigenbasis(operators)
-        except ValueError:
-            basis = SparseLaplacian(operators.laplace_matrix(), grid.shape)
+        basis = SparseLaplacian(operators.laplace_matrix(), grid.shape)
     _BASES[operators] = basis
     return basis
