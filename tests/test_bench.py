@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import csv
 import itertools
 import math
 import subprocess
@@ -30,14 +31,14 @@ def quick_plane(tmp_path_factory):
 
 
 def test_quick_plane_writes_csv_netcdf_and_plot(quick_plane):
-    import pandas as pd
     import xarray as xr
 
     out, result = quick_plane
     for name in ("bench.csv", "bench.nc", "bench_plane.png", "summary.txt"):
         assert (out / name).is_file(), name
     assert (out / "bench_plane.png").stat().st_size > 1000
-    table = pd.read_csv(out / "bench.csv")
+    with open(out / "bench.csv", newline="") as file:
+        table = list(csv.DictReader(file))
     with xr.open_dataset(out / "bench.nc") as dataset:
         assert "run" in dataset.dims
         for name in ("scene", "solver", "dt", "shape", "error", "wall_time", "steps"):
@@ -113,3 +114,63 @@ def test_cli_bad_solver_is_exit_status_2_without_traceback(tmp_path):
     assert result.returncode == 2
     assert "leapfrog" in result.stderr and "etdrk4" in result.stderr
     assert "Traceback" not in result.stderr + result.stdout
+
+
+def test_scenes_are_read_from_the_experiment_files():
+    from sandbox.bench import scenes
+    from sandbox.config import load_scene
+    from sandbox.models import NormalFormPDE
+
+    files = {"plane": "bench_plane.yaml", "sphere_s1": "fig_s1_sphere_hexagons.yaml"}
+    files["torus_s2"] = "fig_s2_torus_b.yaml"
+    for name, file in files.items():
+        full = scenes.load(name)
+        assert full.scene.source == str(scenes.EXPERIMENTS / file)
+        assert full.scene.config == load_scene(scenes.EXPERIMENTS / file).config
+        quick = scenes.load(name, quick=True)
+        assert quick.scene["model"] == full.scene["model"]
+        assert quick.shape[0] < full.shape[0]
+    # the plane's normal form is that of the Fig. S1 coefficients (Eq. 66)
+    model, _ = NormalFormPDE.from_coefficients(**scenes.fig_s1_coefficients())
+    plane = scenes.load("plane").scene["model"]["coefficients"]
+    assert plane["A"] == pytest.approx(model.A, rel=1e-12)
+    assert plane["B"] == pytest.approx(model.B, rel=1e-12)
+
+
+def test_our_solvers_are_the_registered_ones():
+    from sandbox.bench.solvers import BASELINES, sandbox_solvers, solver_names
+    from sandbox.solvers import registered
+
+    ours = sandbox_solvers()
+    derived = [f"{n}-adaptive" for n, cls in registered().items() if cls.supports_adaptive]
+    assert set(ours) == set(registered()) | set(derived)
+    assert "etdrk2-adaptive" in ours
+    assert solver_names() == (*ours, *BASELINES)
+
+
+def test_csv_is_what_pandas_would_write(quick_plane, tmp_path):
+    pd = pytest.importorskip("pandas")
+    from sandbox.bench.report import write_csv
+    from sandbox.bench.study import COLUMNS
+
+    _, result = quick_plane
+    rows = [*result.rows, {**result.rows[0], "notes": 'a "quoted", comma', "error": math.inf}]
+    write_csv(rows, tmp_path / "ours.csv")
+    pd.DataFrame(rows, columns=list(COLUMNS)).to_csv(tmp_path / "pandas.csv", index=False)
+    assert (tmp_path / "ours.csv").read_text() == (tmp_path / "pandas.csv").read_text()
+
+
+def test_blas_threads_are_limited_or_the_summary_says_why(monkeypatch):
+    from sandbox.bench.harness import NO_THREADPOOLCTL, blas_threads
+
+    try:
+        import threadpoolctl  # noqa: F401
+    except ImportError:
+        pass
+    else:
+        with blas_threads(1) as (threads, note):
+            assert note == "" and threads and all(n == 1 for n in threads)
+    monkeypatch.setitem(sys.modules, "threadpoolctl", None)  # as if not installed
+    with blas_threads(1) as (threads, note):
+        assert threads == [] and note == NO_THREADPOOLCTL
+    assert "threadpoolctl" in NO_THREADPOOLCTL
