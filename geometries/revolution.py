@@ -25,10 +25,10 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from ._validation import real_number
 from .base import Array, Geometry
 from .expressions import Expression, ExpressionError
 from .expressions import parse as parse_expression
+from .validation import real_number
 
 
 class SurfaceOfRevolution(Geometry):

@@ -12,8 +12,8 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from ._validation import positive_length
 from .base import Array, Geometry
+from .validation import positive_length
 
 
 class Sphere(Geometry):

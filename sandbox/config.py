@@ -23,6 +23,7 @@ import copy
 import difflib
 import inspect
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -262,16 +263,8 @@ def _check_geometry(section: dict[str, Any], problems: list[str]):
     kind = section.get("kind")
     if not _required(problems, "geometry.kind", kind):
         return None
-    if not isinstance(kind, str):
-        problems.append(f"geometry.kind: {kind!r} is not a name; `sandbox info` lists them")
-        return None
-    try:
-        cls = geometries.geometry_class(kind)
-    except KeyError as err:
-        problems.append(f"geometry.kind: {err.args[0]}")
-        return None
-    except Exception as err:  # a plugin that cannot be loaded
-        problems.append(f"geometry.kind: the plugin {kind!r} cannot be loaded: {err}")
+    cls = _plugin(geometries.geometry_class, kind, "geometry.kind", problems)
+    if cls is None:
         return None
     parameters = {k: v for k, v in section.items() if k != "kind"}
     accepted = [p for p in inspect.signature(cls.__init__).parameters if p != "self"]
@@ -288,6 +281,19 @@ def _check_geometry(section: dict[str, Any], problems: list[str]):
         problems.append(f"geometry.{_parameter_named(err, accepted)}{err}")
     except Exception as err:  # plugins are code: whatever they raise names the geometry
         problems.append(f"geometry: {kind!r} cannot be built: {type(err).__name__}: {err}")
+    return None
+
+
+def _plugin(load: Callable[[str], type], name: Any, key: str, problems: list[str]) -> type | None:
+    """The plugin class ``load(name)`` (a geometry, a model), or None with a problem naming
+    ``key``: an unknown name gets the registry's did-you-mean, a plugin that cannot be
+    imported says why (plugins are code: whatever they raise is reported, not raised)."""
+    try:
+        return load(name)
+    except KeyError as err:
+        problems.append(f"{key}: {err.args[0]}")
+    except Exception as err:
+        problems.append(f"{key}: the plugin {name!r} cannot be loaded: {type(err).__name__}: {err}")
     return None
 
 
@@ -336,14 +342,8 @@ def _check_model(section: dict[str, Any], geometry, problems: list[str]) -> floa
     and its coefficients); returns the pattern wavelength λc (None if there is none)."""
     from sandbox.models.registry import model_class
 
-    equation = section["equation"]
-    try:
-        cls = model_class(equation)
-    except KeyError as err:
-        problems.append(f"model.equation: {err.args[0]}")
-        return None
-    except Exception as err:  # a plugin that cannot be loaded
-        problems.append(f"model.equation: the model {equation!r} cannot be loaded: {err}")
+    cls = _plugin(model_class, section["equation"], "model.equation", problems)
+    if cls is None:
         return None
     coefficients = cls.scene_coefficients(section, geometry, problems)
     if coefficients is None:

@@ -2,6 +2,11 @@
 
 from __future__ import annotations
 
+import importlib
+import sys
+import textwrap
+from pathlib import Path
+
 import matplotlib
 import pytest
 
@@ -24,3 +29,34 @@ def surface_grid(request):
     """A grid of each geometry with each operator family."""
     make_geometry, shape, method = GRIDS[request.param]
     return make_geometry().make_grid(shape, method=method)
+
+
+def install_plugin(
+    folder: Path, monkeypatch, module: str, source: str, group: str, entry: str
+) -> None:
+    """Install a plugin distribution on sys.path: ``module``.py and, in its dist-info, the
+    entry point ``entry`` (``name = module:Class``) of ``group`` — as ``pip install`` would.
+    The caller removes ``module`` from ``sys.modules`` afterwards."""
+    (folder / f"{module}.py").write_text(textwrap.dedent(source))
+    dist = folder / f"{module}-0.1.dist-info"
+    dist.mkdir()
+    name = module.replace("_", "-")
+    (dist / "METADATA").write_text(f"Metadata-Version: 2.1\nName: {name}\nVersion: 0.1\n")
+    (dist / "entry_points.txt").write_text(f"[{group}]\n{entry}\n")
+    monkeypatch.syspath_prepend(str(folder))
+    importlib.invalidate_caches()
+
+
+@pytest.fixture
+def plugins(tmp_path, monkeypatch):
+    """``plugins(module, source, group, entry)`` installs an outside plugin for one test."""
+    installed: list[str] = []
+
+    def install(module: str, source: str, group: str, entry: str) -> Path:
+        install_plugin(tmp_path, monkeypatch, module, source, group, entry)
+        installed.append(module)
+        return tmp_path
+
+    yield install
+    for module in installed:
+        sys.modules.pop(module, None)

@@ -3,12 +3,10 @@ from a scene file without editing the package."""
 
 from __future__ import annotations
 
-import importlib
 import math
 import os
 import subprocess
 import sys
-import textwrap
 
 import numpy as np
 import pytest
@@ -76,17 +74,9 @@ SCENE = {
 
 
 @pytest.fixture
-def drift_plugin(tmp_path, monkeypatch):
-    """Install a plugin distribution on sys.path: a module and its entry point."""
-    (tmp_path / "drift_plugin.py").write_text(textwrap.dedent(DRIFT))
-    dist = tmp_path / "drift_plugin-0.1.dist-info"
-    dist.mkdir()
-    (dist / "METADATA").write_text("Metadata-Version: 2.1\nName: drift-plugin\nVersion: 0.1\n")
-    (dist / "entry_points.txt").write_text("[sandbox.models]\ndrift43 = drift_plugin:DriftPDE\n")
-    monkeypatch.syspath_prepend(str(tmp_path))
-    importlib.invalidate_caches()
-    yield tmp_path
-    sys.modules.pop("drift_plugin", None)
+def drift_plugin(plugins):
+    """Eq. (43) with a drift, installed as an outside plugin distribution."""
+    return plugins("drift_plugin", DRIFT, "sandbox.models", "drift43 = drift_plugin:DriftPDE")
 
 
 def test_an_outside_model_runs_from_a_scene_and_drifts_exactly(drift_plugin, tmp_path):

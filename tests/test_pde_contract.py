@@ -163,7 +163,8 @@ LAYERS = [
         "geometries.operators",
         "geometries.operators.base",
         "geometries.expressions",
-        "geometries._validation",
+        "geometries.validation",
+        "geometries.plugins",
     },
     {
         "geometries.operators.fourier",

@@ -2,10 +2,6 @@
 
 from __future__ import annotations
 
-import importlib
-import sys
-import textwrap
-
 import numpy as np
 import pde
 import pytest
@@ -30,19 +26,11 @@ class Spheroid(SurfaceOfRevolution):
 
 
 @pytest.fixture
-def spheroid_plugin(tmp_path, monkeypatch):
-    """Install a plugin distribution on sys.path: a module and its entry point."""
-    (tmp_path / "spheroid_plugin.py").write_text(textwrap.dedent(SPHEROID))
-    dist = tmp_path / "spheroid_plugin-0.1.dist-info"
-    dist.mkdir()
-    (dist / "METADATA").write_text("Metadata-Version: 2.1\nName: spheroid-plugin\nVersion: 0.1\n")
-    (dist / "entry_points.txt").write_text(
-        "[sandbox.geometries]\nspheroid = spheroid_plugin:Spheroid\n"
+def spheroid_plugin(plugins):
+    """The spheroid installed as an outside plugin distribution."""
+    plugins(
+        "spheroid_plugin", SPHEROID, "sandbox.geometries", "spheroid = spheroid_plugin:Spheroid"
     )
-    monkeypatch.syspath_prepend(str(tmp_path))
-    importlib.invalidate_caches()
-    yield
-    sys.modules.pop("spheroid_plugin", None)
 
 
 def prolate_spheroid_area(a: float, c: float) -> float:

@@ -19,31 +19,15 @@ from __future__ import annotations
 import dataclasses
 import difflib
 import math
-import numbers
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
+from geometries.validation import real_number
 from sandbox import theory
 
 REQUIRED = dataclasses.MISSING
 """Default of a coefficient that has none (a scene must give it)."""
-
-
-def real_coefficient(owner: str, name: str, value: Any) -> float:
-    """``value`` as a Python float, or a ValueError naming ``name`` and ``value``.
-
-    Accepted are real numbers (int, float, numpy integer and floating scalars); bools,
-    strings, complex numbers and None are rejected, and so are NaN and ±inf.
-    """
-    if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        msg = f"{owner}: {name}={value!r} is not a real number"
-        raise ValueError(msg)
-    number = float(value)
-    if not math.isfinite(number):
-        msg = f"{owner}: {name}={value!r} is not finite; expected a finite real number"
-        raise ValueError(msg)
-    return number
 
 
 def coefficient(
@@ -95,7 +79,7 @@ class Coefficients:
     def __post_init__(self) -> None:
         owner = type(self).__name__
         for field in dataclasses.fields(self):
-            value = real_coefficient(owner, field.name, getattr(self, field.name))
+            value = real_number(owner, field.name, getattr(self, field.name))
             problem = self._range_problem(field, value)
             if problem:
                 raise ValueError(f"{owner}: {field.name}={value!r} is invalid; {problem}")
@@ -155,7 +139,7 @@ class Coefficients:
                 continue
             value = values[field.name]
             try:
-                number = real_coefficient(key, field.name, value)
+                number = real_number(key, field.name, value)
             except ValueError:
                 problems.append(f"{key}.{field.name}: {value!r} is not a finite number")
                 continue

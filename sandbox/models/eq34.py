@@ -32,10 +32,11 @@ from typing import Any, ClassVar
 import numpy as np
 import pde
 
+from geometries.validation import real_number
 from sandbox import theory
 
 from .base import WrinklingPDE
-from .coefficients import Coefficients, TableI, coefficient, real_coefficient
+from .coefficients import Coefficients, TableI, coefficient
 from .eq43 import ILL_POSED
 
 Array = np.ndarray
@@ -114,7 +115,7 @@ class SurfaceWrinklingPDE(WrinklingPDE):
                 f"{unknown}; expected {list(MATERIAL_PARAMETERS)}"
             )
             raise ValueError(msg)
-        values = {k: real_coefficient(cls.__name__, k, v) for k, v in material.items()}
+        values = {k: real_number(cls.__name__, k, v) for k, v in material.items()}
         means = cls._area_means(geometry, nu, values)
         model = cls(
             geometry, means["gamma0"], theory.GAMMA2, means["a"], means["c"], nu, b=means["b"]
