@@ -76,7 +76,8 @@ m = 1, 3 converge at third order at the poles, m = 0, 2 at fourth. On spheroids 
 second order over the grid (the O(h² ∇ε·∇u) term) and third or fourth at the poles; the
 curvature tensor and weights linear across a pole are second order, other weights first
 order at the poles (tests/test_fd_poles.py). A matrix row has 11 entries (12 next to a
-pole); ``laplace`` costs about 1.7 times the compact kernel (0.08 vs 0.05 ms on (256, 128)).
+pole); ``laplace`` costs more than the compact kernel (README.md, "Accuracy of the
+operator families", has the measurements).
 
 Coarser pole grids keep the compact scheme, with the exact cell areas ∫∫ √a dθ1 dθ2
 (Gauss–Legendre) as volumes. The cell volumes are also the quadrature weights; with the

@@ -110,12 +110,13 @@ class SparseLaplacian(LaplacianBasis):
 
         p(Δ) has the stencil of Δ². For compact stencils (5 points: Δ² has 13) its real LU
         is the cheaper; for wide ones (the pole grids' 11 points: Δ² has about 50) it fills
-        in far more than a shifted Δ, which is as sparse as Δ (256 × 128 fd sphere: 17 s
-        against 2.6 s); the factors are used where Δ² has over COMPLEX_COST times Δ's
-        entries. For complex roots r2 = r̄1 one complex factorisation serves both: for real
-        c, p(Δ)⁻¹c = Im[(Δ − r)⁻¹c] / (p2 Im r) (partial fractions; near a double root,
-        where that cancels, (Δ − r̄)⁻¹z = conj((Δ − r)⁻¹ conj z) in turn). Factorisations
-        are made once per polynomial and cached (8 at most).
+        in far more than a shifted Δ, which is as sparse as Δ (measured in README.md,
+        "Accuracy of the operator families"); the factors are used where Δ² has over
+        COMPLEX_COST times Δ's entries. For complex roots r2 = r̄1 one complex
+        factorisation serves both: for real c, p(Δ)⁻¹c = Im[(Δ − r)⁻¹c] / (p2 Im r)
+        (partial fractions; near a double root, where that cancels, (Δ − r̄)⁻¹z =
+        conj((Δ − r)⁻¹ conj z) in turn). Factorisations are made once per polynomial and
+        cached (8 at most).
         """
         if polynomial not in self._factorisations:
             if len(self._factorisations) >= 8:  # adaptive dt: keep the recent ones

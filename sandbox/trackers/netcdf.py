@@ -47,9 +47,7 @@ File format: the netCDF "64-bit offset" format (``NETCDF3_64BIT_OFFSET``) by def
 written with the netCDF4 library. Its record count lives in the header and advances
 only when the file is synced, after a complete frame; the HDF5-based ``NETCDF4`` format
 (``format="NETCDF4"``, also supported) can be left unreadable by a kill during a write
-(measured: 1 of 120 kills in a tight write loop gave "NetCDF: HDF error", and another
-kill left a half-written frame; 0 of 150 with the 64-bit offset format, and 0 of 40
-kills at random moments of runs with this writer).
+(the kill loops that decided it are in README.md, "Result files").
 """
 
 from __future__ import annotations
