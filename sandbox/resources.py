@@ -9,8 +9,9 @@ the state, the stages and transforms of a step and the statistics of a frame
 (:data:`WORK_ARRAYS`), and the per-dt functions of hL that the solvers cache (16 step
 sizes × up to 6 arrays); grids whose Laplacian is block diagonal in θ1 modes (the
 spectral torus, finite volumes on surfaces of revolution) add the blocks and their
-eigenvectors, (n1/2 + 1) · n2² words each, four times. Measured peak resident memory
-(``benchmarks/memory.py``) stays below the estimate.
+eigenvectors, (n1/2 + 1) · n2² words each, :data:`BLOCK_COPIES` times. Measured peak
+resident memory (``benchmarks/memory.py``, six scenes up to the 1024 × 256 torus) stays
+below the estimate.
 """
 
 from __future__ import annotations
@@ -24,10 +25,12 @@ WORK_ARRAYS = 48
 gradients, statistics), with headroom."""
 CACHED_FUNCTIONS = 16 * 6
 """Grid-sized arrays of φ-functions the solvers keep (16 step sizes × 6 arrays)."""
-BLOCK_COPIES = 4
-"""Copies of the θ1-mode blocks: the blocks, their eigenvectors, and transposes."""
-BASELINE_BYTES = 400 * 2**20
-"""The interpreter with numpy, numba, scipy and py-pde loaded."""
+BLOCK_COPIES = 10
+"""float64 copies of the θ1-mode blocks alive at the peak: the complex blocks (2), their
+symmetrised real form, the eigenvectors and their transposes, LAPACK's workspace
+(measured: 7.6 on the 1024 × 256 torus)."""
+BASELINE_BYTES = 250 * 2**20
+"""The interpreter with numpy, numba, scipy, xarray and py-pde loaded (measured 230 MiB)."""
 
 MAX_STEPS = 10**9
 """Most fixed steps a run may ask for (t_end / dt)."""
