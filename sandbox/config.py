@@ -33,10 +33,6 @@ from .yamlio import MAX_BYTES, YAMLError, dump_yaml, read_yaml
 
 METHODS = ("spectral", "fd")
 INITIAL_KINDS = ("random", "expression", "file")
-POINTS_PER_WAVELENGTH = {"fd": 6.0, "spectral": 4.0}
-"""Fewest grid points per pattern wavelength λc. Finite volumes (second order) need ~6;
-a spectral basis resolves 2 per wavelength exactly, and 4 keep the first harmonic 2k_c
-that the quadratic terms create (Fig. S1: lmax = 127 for l_c ≈ 55, 4.6 per λc)."""
 
 # section -> {key: default}; None marks a required key, dicts are open sub-mappings
 SCHEMA: dict[str, dict[str, Any]] = {
@@ -58,7 +54,7 @@ SCHEMA: dict[str, dict[str, Any]] = {
     "trackers": {"progress": True, "steady_state": None, "pattern": True, "resolution": True},
     "output": {"path": None},
 }
-TRACKER_KEYS = {"steady_state": {"tol": 1e-7}, "resolution": {"tol": 1e-2, "patience": 3}}
+TRACKER_KEYS = {"steady_state": {"tol": 1e-7}, "resolution": {"tol": 5e-2, "patience": 3}}
 """Defaults of the trackers that take a mapping (resolution: true means these)."""
 
 
@@ -233,15 +229,15 @@ def _required(problems: list[str], key: str, value: Any) -> bool:
 def _check(config: dict[str, Any], broken: set[str], problems: list[str]) -> None:
     """Check every section that is a mapping; sections depend on each other only where
     a check needs another's value (the resolution: geometry, grid and model)."""
-    geometry = shape = wavelength = None
+    geometry = shape = model = None
     if "geometry" not in broken:
         geometry = _check_geometry(config["geometry"], problems)
     if "grid" not in broken:
         shape = _check_grid(config["grid"], geometry, problems)
     if "model" not in broken:
-        wavelength = _check_model(config["model"], geometry, problems)
-    if geometry is not None and shape is not None and wavelength is not None:
-        _check_resolution(geometry, shape, config["grid"]["method"], wavelength, problems)
+        model = _check_model(config["model"], geometry, problems)
+    if geometry is not None and shape is not None and model is not None:
+        _check_resolution(geometry, shape, config["grid"]["method"], model, problems)
     if "initial" not in broken:
         _check_initial(config["initial"], geometry, problems)
     if "solver" not in broken:
@@ -337,9 +333,9 @@ def _check_grid(section: dict[str, Any], geometry, problems: list[str]):
     return tuple(shape) if method is not None else None
 
 
-def _check_model(section: dict[str, Any], geometry, problems: list[str]) -> float | None:
+def _check_model(section: dict[str, Any], geometry, problems: list[str]):
     """Check the model section through the model's own declaration (its registered class
-    and its coefficients); returns the pattern wavelength λc (None if there is none)."""
+    and its coefficients); returns (class, coefficients), or None."""
     from sandbox.models.registry import model_class
 
     cls = _plugin(model_class, section["equation"], "model.equation", problems)
@@ -353,21 +349,7 @@ def _check_model(section: dict[str, Any], geometry, problems: list[str]) -> floa
         section["material"] = cls.table1_inputs(section["material"], geometry, []).as_dict()
     else:
         section["coefficients"] = coefficients.as_dict()
-    wavelength = cls.pattern_wavelength(coefficients)
-    return wavelength if wavelength is not None and math.isfinite(wavelength) else None
-
-
-def _coarsest_spacing(geometry, shape: tuple[int, int]) -> float:
-    """Largest distance between neighbouring grid points (the coarsest spacing) in h."""
-    import numpy as np
-
-    (lo1, hi1), (lo2, hi2) = geometry.axes_bounds
-    t2 = np.linspace(lo2, hi2, 257)[1:-1]
-    t1 = np.zeros_like(t2)
-    metric = geometry.metric(t1, t2)
-    along1 = float(np.max(np.sqrt(metric[0, 0]))) * (hi1 - lo1) / shape[0]
-    along2 = float(np.max(np.sqrt(metric[1, 1]))) * (hi2 - lo2) / shape[1]
-    return max(along1, along2)
+    return cls, coefficients
 
 
 def _check_memory(geometry, shape: tuple[int, int], method: str, problems: list[str]) -> None:
@@ -383,21 +365,30 @@ def _check_memory(geometry, shape: tuple[int, int], method: str, problems: list[
         )
 
 
-def _check_resolution(geometry, shape, method: str, wavelength: float, problems: list[str]) -> None:
+def _check_resolution(geometry, shape, method: str, model, problems: list[str]) -> None:
+    """At least the points per λc that :mod:`sandbox.resolution`'s calibrated rule asks
+    for at the model's nonlinearity B (on the coarsest grid spacing)."""
+    from .resolution import coarsest_spacing, points_needed, suggested_shape
+
+    cls, coefficients = model
+    wavelength = cls.pattern_wavelength(coefficients)
+    if wavelength is None or not math.isfinite(wavelength):
+        return  # no preferred wavelength: nothing to resolve
     try:
-        spacing = _coarsest_spacing(geometry, shape)
-    except Exception as err:  # a plugin's metric: its failure names the geometry
-        problems.append(f"geometry: the metric of {geometry.kind!r} fails: {err}")
+        spacing = coarsest_spacing(geometry, shape)
+        nonlinearity = cls.nonlinearity(coefficients, geometry)
+    except Exception as err:  # a plugin's metric or model: its failure names it
+        problems.append(f"geometry: the resolution of {geometry.kind!r} cannot be checked: {err}")
         return
     points = wavelength / spacing
-    needed = POINTS_PER_WAVELENGTH.get(method, 6.0)
+    needed = points_needed(method, nonlinearity)
     if points < needed:
-        factor = math.ceil(needed / points * 8) / 8
-        suggestion = [int(2 * math.ceil(n * factor / 2)) for n in shape]
         problems.append(
             f"grid.shape: {list(shape)} gives {points:.1f} points per pattern wavelength "
-            f"λc = {wavelength:.3g} h (grid spacing up to {spacing:.3g} h); at least "
-            f"{needed:g} are needed with method {method!r}, e.g. shape: {suggestion}"
+            f"λc = {wavelength:.3g} h (grid spacing up to {spacing:.3g} h); the pattern "
+            f"(normal-form B = {nonlinearity:.2f}) needs at least {needed:.1f} with method "
+            f"{method!r} (README, 'Resolution'), e.g. shape: "
+            f"{suggested_shape(shape, points, needed)}"
         )
 
 

@@ -33,6 +33,7 @@ import pde
 from pde.pdes.base import PDEBase
 
 from geometries.grid import compiled_shell
+from sandbox import theory
 
 from .coefficients import Coefficients, TableI
 from .spectral_basis import spectral_basis
@@ -74,6 +75,19 @@ class WrinklingPDE(PDEBase):
         if gamma0 is None or gamma2 is None or gamma0 >= 0 or gamma2 <= 0:
             return None
         return 2 * math.pi / math.sqrt(-gamma0 / (2 * gamma2))
+
+    @classmethod
+    def nonlinearity(cls, coefficients: Coefficients, geometry: Any) -> float:
+        """|B| of the normal form (Eq. 66) of the model's Eq. (43) coefficients: how
+        strongly the quadratic couplings shape the pattern (the resolution a grid needs
+        grows with it, :mod:`sandbox.resolution`); 0 where the normal form is undefined
+        (γ0 ≥ 0, or no cubic saturation)."""
+        values = coefficients.as_dict()
+        eq43 = {k: values.get(k, 0.0) for k in ("gamma0", "gamma2", "b", "c", "Gamma1", "Gamma2")}
+        try:
+            return abs(float(theory.normal_form_B(**eq43)))
+        except (ArithmeticError, ValueError):
+            return 0.0
 
     @classmethod
     def scene_coefficients(

@@ -162,6 +162,27 @@ class SurfaceWrinklingPDE(WrinklingPDE):
         return cls(geometry, **values)
 
     @classmethod
+    def nonlinearity(cls, coefficients: Coefficients, geometry: Any) -> float:
+        """|B| of Eq. (66) with the couplings of the surface's largest principal curvature
+        κ in the roles of Eq. (43)'s: Γ1 = (1+ν)κ/2, Γ2 = (1+ν)κ²/2 (what Eq. 34 reduces
+        to on a sphere of that curvature)."""
+        (lo1, hi1), (lo2, hi2) = geometry.axes_bounds
+        t1, t2 = np.meshgrid(np.linspace(lo1, hi1, 33), np.linspace(lo2, hi2, 129)[1:-1])
+        invariants = geometry.curvature_invariants(t1, t2)
+        H, K = np.asarray(invariants["H"]), np.asarray(invariants["K"])
+        kappa = float(np.max(np.abs(H) + np.sqrt(np.maximum(H * H - K, 0.0))))
+        values = coefficients.as_dict()
+        eq43 = {
+            **{k: values[k] for k in ("gamma0", "gamma2", "b", "c")},
+            "Gamma1": (1 + values["nu"]) * kappa / 2,
+            "Gamma2": (1 + values["nu"]) * kappa**2 / 2,
+        }
+        try:
+            return abs(float(theory.normal_form_B(**eq43)))
+        except (ArithmeticError, ValueError):
+            return 0.0
+
+    @classmethod
     def coefficients_from_table1(cls, table: TableI) -> dict[str, float]:
         """γ0, γ2, a, c of Table I and its ν; b and the Γ couplings are not taken: Eq. (34)
         gets its curvature couplings from the geometry, not from Table I's κ."""

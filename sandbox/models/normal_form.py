@@ -68,6 +68,11 @@ class NormalFormPDE(SphereWrinklingPDE):
         """2π: lengths are in units of 1/k_c."""
         return 2 * math.pi
 
+    @classmethod
+    def nonlinearity(cls, coefficients: Coefficients, geometry: Any) -> float:
+        """|B| itself."""
+        return abs(coefficients.B)
+
     @property
     def coefficients(self) -> NormalFormCoefficients:
         return self._normal_form

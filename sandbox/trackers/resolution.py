@@ -7,10 +7,15 @@ grids agree on hexagons of U = 6.1 h). :class:`ResolutionGuard` measures at ever
 frame the share of ∫u² dω in the top third of the resolved modes
 (:func:`~sandbox.trackers.statistics.spectral_tail`; the result file stores it per frame
 as ``spectral_tail``, with ``tol`` as its ``warning_above`` attribute). Above ``tol`` it
-warns on the stream; if the tail stays above ``tol`` and grows over ``patience`` frames
-in a row, it stops the run with :class:`UnderResolvedError`. The default ``tol`` comes from
-``benchmarks/resolution_calibration.py``: resolved final states keep the tail below
-about 2e-3, unresolved ones reach 1e-2 while the pattern forms and 0.1–0.5 after.
+warns on the stream; if the tail stays above ``tol`` for ``patience`` frames in a row and
+has grown over them, it stops the run with :class:`UnderResolvedError`. The default
+``tol`` comes from ``benchmarks/resolution_calibration.py``: resolved final states on
+spectral spheres keep the tail below 2.6e-2 (0 of 85 above 0.03), and 75 of the 76 grids
+whose amplitude is more than 10 % off reach 0.21 or more. The tail measures aliasing: it
+stays small where an error is not aliasing — finite volumes (8 % off at a tail of 5e-4),
+and the torus, whose top modes are set by the fine inner equator while the outer one is
+the under-resolved part — so there the validation rule (:mod:`sandbox.resolution`) is
+the safeguard.
 """
 
 from __future__ import annotations
@@ -27,7 +32,7 @@ from .statistics import spectral_tail
 
 __all__ = ["TAIL_TOLERANCE", "ResolutionGuard", "UnderResolvedError"]
 
-TAIL_TOLERANCE = 1e-2
+TAIL_TOLERANCE = 5e-2
 """Spectral tail above which a frame counts as under-resolved (see the module docstring)."""
 
 
@@ -49,8 +54,8 @@ class ResolutionGuard(TrackerBase):
 
     Args:
         tol: tolerance on the share of ∫u² dω in the top third of the resolved modes.
-        patience: frames in a row above ``tol``, each with a larger tail than the one
-            before, after which the run stops (0: never stop, only warn).
+        patience: frames in a row above ``tol``, the last with a larger tail than the
+            first, after which the run stops (0: never stop, only warn).
         interrupts: when to check (a number: exact times, as the writer's frames).
         stream: where warnings go (default ``sys.stderr``).
 
@@ -75,10 +80,11 @@ class ResolutionGuard(TrackerBase):
         self.times: list[float] = []
         self.tails: list[float] = []
         self.warnings: list[str] = []
-        self._growing = 0
+        self._above = 0  # frames in a row above tol
+        self._t_first: float | None = None  # the initial frame, which is not checked
 
     def initialize(self, field, info=None) -> float:
-        self._t_first: float | None = None
+        self._t_first, self._above = None, 0
         return super().initialize(field, info)
 
     def handle(self, field, t: float) -> None:
@@ -88,26 +94,25 @@ class ResolutionGuard(TrackerBase):
             self._t_first = float(t)
             return
         tail = spectral_tail(field)
-        previous = self.tails[-1] if self.tails else math.nan
         self.times.append(float(t))
         self.tails.append(tail)
         if not tail > self.tol:  # NaN (no eigenbasis) is not a warning
-            self._growing = 0
+            self._above = 0
             return
-        self._growing = self._growing + 1 if not tail <= previous else 1
+        self._above += 1
         if not self.warnings:
             self._warn(
                 f"under-resolved? at t={t:.6g} the top third of the resolved modes holds "
                 f"{tail:.2g} of ∫u² (tolerance {self.tol:g}): refine grid.shape"
             )
-        if self.patience and self._growing >= self.patience:
-            recent = list(zip(self.times, self.tails, strict=True))[-self.patience :]
+        recent = list(zip(self.times, self.tails, strict=True))[-self.patience :]
+        if self.patience and self._above >= self.patience and recent[-1][1] > recent[0][1]:
             history = ", ".join(f"{value:.2g} at t={time:.6g}" for time, value in recent)
             msg = (
-                f"under-resolved: the spectral tail grew above {self.tol:g} over "
+                f"under-resolved: the spectral tail stayed above {self.tol:g} and grew over "
                 f"{self.patience} frames ({history}). Remedy: a finer grid.shape (about "
-                "1.5× the points along each axis), or a smaller radius of curvature "
-                "relative to the pattern wavelength; the result file keeps every frame."
+                "1.5× the points along each axis; README, 'Resolution'); the result file "
+                "keeps every frame."
             )
             raise UnderResolvedError(msg, t=float(t), tails=recent)
 
