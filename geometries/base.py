@@ -5,12 +5,12 @@ and second derivatives of Θ. Everything else is derived here, once, for every s
 
 - tangent vectors a_α = ∂_α Θ (Eq. 2), metric a_{αβ} = a_α · a_β (Eq. 1), its inverse
   a^{αβ} and the area element √|a| (Eq. 4);
-- the unit normal n (Eq. 3), oriented outward (seed NOTES.md): the side for which the
+- the unit normal n (Eq. 3), oriented outward (docs/seed_conventions.md): the side for which the
   enclosed volume (1/3)∮ Θ · n dω is positive, so a sphere has H = −1/R;
 - the curvature tensor b_{αβ} = n · a_{α,β} (Eq. 5a) and the third fundamental form
   c_{αβ} = b_{αγ} a^{γδ} b_{δβ} (Eqs. 5b, 7b);
 - the Christoffel symbols Γ^σ_{αβ} = a^{σγ} a_γ · a_{α,β} (equivalent to Eq. 6);
-- H, K, R, S, T of Eq. (26), with the corrections of NOTES.md:
+- H, K, R, S, T of Eq. (26), with the corrections of docs/seed_conventions.md:
   H = b^γ_γ / 2, K = det b / det a, R = 4H² − 2K, S = 2H(4H² − 3K), T = 16H²(H² − K) + 2K².
 
 Plugins with closed forms (sphere, torus) override the derived quantities with the
@@ -199,7 +199,7 @@ class Geometry(ABC):
         return 0.5 * np.einsum("ab...,ab...->...", inv, self.curvature_tensor(theta1, theta2))
 
     def gaussian_curvature(self, theta1: Array, theta2: Array) -> Array:
-        """K = det(b_{αβ}) / det(a_{αβ}) (Eq. 26b, corrected in NOTES.md)."""
+        """K = det(b_{αβ}) / det(a_{αβ}) (Eq. 26b, corrected in docs/seed_conventions.md)."""
         b = self.curvature_tensor(theta1, theta2)
         m = self.metric(theta1, theta2)
         det_b = b[0, 0] * b[1, 1] - b[0, 1] * b[1, 0]

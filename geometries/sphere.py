@@ -1,7 +1,7 @@
 """The sphere of radius R: Θ = R (sin θ2 cos θ1, sin θ2 sin θ1, cos θ2).
 
 θ1 ∈ [0, 2π) is the azimuth, θ2 ∈ (0, π) the polar angle. Closed forms of the seed:
-metric (Eq. 35) diag((R sin θ2)², R²); with the outward normal (NOTES.md: a1 × a2
+metric (Eq. 35) diag((R sin θ2)², R²); with the outward normal (docs/seed_conventions.md: a1 × a2
 points inward here and is flipped) b_{αβ} = −a_{αβ}/R, H = −1/R, K = 1/R², and
 R = 2/R², S = −2/R³, T = 2/R⁴ (Eq. 36).
 """
