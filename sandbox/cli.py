@@ -129,6 +129,30 @@ def _bench(args: argparse.Namespace) -> int:
     return bench.main(args)
 
 
+def _sweep(args: argparse.Namespace) -> int:
+    """Run a sweep file (sandbox.sweep): 0 when every run has an outcome (ok, blowup or
+    error: failed runs are results of the sweep), 1 when runs are left pending because the
+    executor failed, 2 bad input, 130/143 stopped (the combined file is written)."""
+    from . import sweep
+    from .config import SceneError
+    from .sweep.executors import dask_executor
+
+    for option in ("workers", "dask_workers"):
+        value = getattr(args, option)
+        if value is not None and value < 1:
+            flag = "--" + option.replace("_", "-")
+            raise SceneError([f"{flag}: {value} must be an integer >= 1"], args.sweep)
+    spec = sweep.load(args.sweep)  # every problem of the file, before a cluster starts
+    if args.scheduler or args.dask_workers:
+        with dask_executor(args.scheduler, args.dask_workers) as executor:
+            result = sweep.run(spec, executor, workers=args.workers, resume=args.resume)
+    else:
+        result = sweep.run(spec, workers=args.workers, resume=args.resume)
+    if bool((result["status"] == "pending").any()):
+        return _fail(f"sweep: runs are left pending; {args.sweep} --resume runs them", EXIT_ERROR)
+    return EXIT_OK
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="sandbox", description=__doc__.splitlines()[0])
     parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
@@ -179,6 +203,30 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("-o", "--out-dir", default="bench_out", help="output folder")
     bench.add_argument("--budget", type=float, help="seconds per run before it is cut off")
     bench.set_defaults(handler=_bench)
+
+    sweep = commands.add_parser(
+        "sweep", help="run a sweep file: many runs, one combined netCDF (sandbox.sweep)"
+    )
+    sweep.add_argument("sweep", help="sweep file (YAML; keys in sandbox/sweep/__init__.py)")
+    sweep.add_argument(
+        "--workers",
+        type=int,
+        help="runs at a time (default: every core; with dask: the cluster's threads)",
+    )
+    cluster = sweep.add_mutually_exclusive_group()
+    cluster.add_argument("--scheduler", metavar="ADDRESS", help="run on a dask cluster (tcp://...)")
+    cluster.add_argument(
+        "--dask-workers",
+        type=int,
+        metavar="N",
+        help="run on a dask LocalCluster of N single-threaded worker processes",
+    )
+    sweep.add_argument(
+        "--resume",
+        action="store_true",
+        help="continue the sweep in its run folder: nothing finished is recomputed",
+    )
+    sweep.set_defaults(handler=_sweep)
     return parser
 
 

@@ -37,7 +37,7 @@ INITIAL_KINDS = ("random", "expression", "file")
 # section -> {key: default}; None marks a required key, dicts are open sub-mappings
 SCHEMA: dict[str, dict[str, Any]] = {
     "geometry": {"kind": None},  # further keys: the geometry's parameters
-    "grid": {"shape": None, "method": "spectral"},
+    "grid": {"shape": None, "method": "spectral", "resolution_check": True},
     "model": {"equation": "eq43", "coefficients": None, "material": None},
     "initial": {"kind": "random", "amplitude": 0.01, "seed": 0, "expression": None, "path": None},
     "solver": {
@@ -155,6 +155,12 @@ def _unknown(key: Any, where: str, valid: list[str]) -> str:
     return f"{where}{key}: unknown key; valid keys are {sorted(valid)}{hint}"
 
 
+def with_defaults(raw: dict[str, Any]) -> dict[str, Any]:
+    """``raw`` completed with the schema's defaults, unchecked (for comparing a stored
+    scene of an older version, which lacks keys added since, with a current one)."""
+    return _with_defaults(copy.deepcopy(raw), [])[0]
+
+
 def _with_defaults(raw: dict[str, Any], problems: list[str]) -> tuple[dict[str, Any], set[str]]:
     """The sections with their defaults, and the names of sections too broken to check."""
     config: dict[str, Any] = {}
@@ -236,7 +242,10 @@ def _check(config: dict[str, Any], broken: set[str], problems: list[str]) -> Non
         shape = _check_grid(config["grid"], geometry, problems)
     if "model" not in broken:
         model = _check_model(config["model"], geometry, problems)
-    if geometry is not None and shape is not None and model is not None:
+    check = config["grid"]["resolution_check"]
+    if not isinstance(check, bool):
+        problems.append(f"grid.resolution_check: {check!r} must be true or false")
+    elif check and geometry is not None and shape is not None and model is not None:
         _check_resolution(geometry, shape, config["grid"]["method"], model, problems)
     if "initial" not in broken:
         _check_initial(config["initial"], geometry, problems)

@@ -28,7 +28,7 @@ import pde
 from geometries.expressions import ExpressionError
 from geometries.expressions import parse as parse_expression
 
-from .config import TRACKER_KEYS, Scene, SceneError
+from .config import TRACKER_KEYS, Scene, SceneError, with_defaults
 from .locking import ResultLock
 from .resources import file_estimate, free_disk, gib, machine_memory, memory_estimate
 from .signals import RunSignals
@@ -224,8 +224,9 @@ def _existing_ancestor(folder: Path) -> Path:
 
 
 def _comparable(config: dict[str, Any]) -> dict[str, Any]:
-    """What must agree between a run and its resumption (the end time may grow)."""
-    config = read_yaml(dump_yaml(config))
+    """What must agree between a run and its resumption (the end time may grow); keys
+    added to the schema since the stored scene was written count with their defaults."""
+    config = with_defaults(read_yaml(dump_yaml(config)))
     config["time"].pop("t_end", None)
     config.pop("output", None)
     config["trackers"].pop("progress", None)

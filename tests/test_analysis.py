@@ -42,7 +42,7 @@ def test_wavelength_of_a_single_mode_and_the_grid_from_the_file(tmp_path):
 def test_regional_statistics_split_the_torus_by_gaussian_curvature(tmp_path):
     scene = {
         "geometry": {"kind": "torus", "R1": 20.0, "R2": 8.0},
-        "grid": {"shape": [128, 64]},
+        "grid": {"shape": [160, 64]},  # B = 1.19 at κ = 1/8: 7.1 points per λc
         "model": {
             "equation": "eq34",
             "coefficients": {"gamma0": -0.079, "a": 0.007, "c": 0.075, "nu": 0.5},

@@ -754,3 +754,22 @@ def test_results_record_the_versions_and_the_platform(result_file):
         assert attributes.get(name), name
     assert attributes["numpy_version"] == np.__version__
     assert attributes["python_version"] == ".".join(map(str, sys.version_info[:3]))
+
+
+def test_resume_accepts_a_file_of_an_older_version_without_the_newer_keys(
+    tmp_path, capsys, monkeypatch
+):
+    from sandbox.config import load_scene
+
+    scene = scene_file(tmp_path)
+    assert run_main(capsys, monkeypatch, tmp_path, "run", str(scene))[0] == 0
+    older = load_scene(scene).config
+    older["trackers"].pop("resolution")
+    older["grid"].pop("resolution_check")
+    set_attributes(tmp_path / "out/plane.nc", config=dump_yaml(older))
+    status, err = run_main(
+        capsys, monkeypatch, tmp_path, "run", str(scene), "--resume", "--set", "time.t_end=80"
+    )
+    assert status == 0, err
+    with xr.open_dataset(tmp_path / "out/plane.nc") as ds:
+        assert float(ds["time"][-1]) == 80
