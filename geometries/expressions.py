@@ -1314,5 +1314,13 @@ def parse(
     source = _source_text(text)
     names = _check_variables(variables)
     values = _check_constants(constants, names)
-    tree = _Parser(source, names, values).parse()
-    return Expression(tree, names, source)
+    try:
+        tree = _Parser(source, names, values).parse()
+    except ExpressionError as err:
+        failure = err
+    else:
+        return Expression(tree, names, source)
+    # raised afresh, outside the handler: the error then carries a shallow traceback and
+    # no context, not a chain through every level of the descent, so that it pickles
+    # cheaply across processes (dask's workers pickle tracebacks too)
+    raise ExpressionError(str(failure), failure.position)
