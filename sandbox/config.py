@@ -37,7 +37,12 @@ INITIAL_KINDS = ("random", "expression", "file")
 # section -> {key: default}; None marks a required key, dicts are open sub-mappings
 SCHEMA: dict[str, dict[str, Any]] = {
     "geometry": {"kind": None},  # further keys: the geometry's parameters
-    "grid": {"shape": None, "method": "spectral", "resolution_check": True},
+    "grid": {
+        "shape": None,
+        "method": "spectral",
+        "resolution_check": True,
+        "points_per_wavelength": None,
+    },
     "model": {"equation": "eq43", "coefficients": None, "material": None},
     "initial": {"kind": "random", "amplitude": 0.01, "seed": 0, "expression": None, "path": None},
     "solver": {
@@ -242,6 +247,8 @@ def _check(config: dict[str, Any], broken: set[str], problems: list[str]) -> Non
         shape = _check_grid(config["grid"], geometry, problems)
     if "model" not in broken:
         model = _check_model(config["model"], geometry, problems)
+    if shape == "auto":
+        shape = _auto_shape(config["grid"], geometry, model, problems)
     check = config["grid"]["resolution_check"]
     if not isinstance(check, bool):
         problems.append(f"grid.resolution_check: {check!r} must be true or false")
@@ -317,6 +324,15 @@ def _check_grid(section: dict[str, Any], geometry, problems: list[str]):
         method = None
     if not _required(problems, "grid.shape", shape):
         return None
+    points = section["points_per_wavelength"]
+    if points is not None:
+        if shape != "auto":
+            problems.append(
+                f"grid.points_per_wavelength: {points!r} is only used with grid.shape: auto"
+            )
+        _number(problems, "grid.points_per_wavelength", points, positive=True)
+    if shape == "auto":
+        return "auto" if method is not None else None
     if (
         not isinstance(shape, list | tuple)
         or len(shape) != 2
@@ -372,6 +388,34 @@ def _check_memory(geometry, shape: tuple[int, int], method: str, problems: list[
             f"grid.shape: {list(shape)} needs about {gib(needed)} of memory; this machine "
             f"has {gib(available)} (choose a smaller grid.shape)"
         )
+
+
+def _auto_shape(section: dict[str, Any], geometry, model, problems: list[str]):
+    """``grid.shape: auto``: the shape of :func:`sandbox.resolution.auto_shape` for the
+    model's λc at ``points_per_wavelength`` (default: the calibrated rule × AUTO_MARGIN);
+    it replaces ``auto`` in the resolved scene."""
+    from .resolution import AUTO_MARGIN, auto_shape, points_needed
+
+    if geometry is None or model is None:
+        return None
+    cls, coefficients = model
+    wavelength = cls.pattern_wavelength(coefficients)
+    if wavelength is None or not math.isfinite(wavelength):
+        problems.append(
+            "grid.shape: auto needs a pattern wavelength (γ0 < 0); give the shape instead"
+        )
+        return None
+    points = section["points_per_wavelength"]
+    if not isinstance(points, int | float) or isinstance(points, bool):
+        points = AUTO_MARGIN * points_needed(
+            section["method"], cls.nonlinearity(coefficients, geometry)
+        )
+    shape = auto_shape(geometry, wavelength, float(points))
+    if max(shape) > MAX_POINTS_PER_AXIS:
+        problems.append(f"grid.shape: auto needs {list(shape)}, over {MAX_POINTS_PER_AXIS} points")
+        return None
+    section["shape"] = list(shape)
+    return shape
 
 
 def _check_resolution(geometry, shape, method: str, model, problems: list[str]) -> None:

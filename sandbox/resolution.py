@@ -30,7 +30,14 @@ import math
 
 import numpy as np
 
-__all__ = ["RULE", "coarsest_spacing", "points_needed", "suggested_shape"]
+__all__ = [
+    "AUTO_MARGIN",
+    "RULE",
+    "auto_shape",
+    "coarsest_spacing",
+    "points_needed",
+    "suggested_shape",
+]
 
 RULE = {"spectral": (4.4, 5.9, 0.1), "fd": (6.0, 13.1, 3.0)}
 """method → (floor, slope, intercept) of points per λc ≥ max(floor, slope·B + intercept)."""
@@ -42,15 +49,56 @@ def points_needed(method: str, nonlinearity: float) -> float:
     return max(floor, slope * abs(nonlinearity) + intercept)
 
 
-def coarsest_spacing(geometry, shape: tuple[int, int]) -> float:
-    """Largest distance between neighbouring grid points (the coarsest spacing) in h."""
+AUTO_MARGIN = 1.5
+"""``grid.shape: auto`` asks this many times the rule's points per λc: the rule marks the
+edge where a grid jumps to a spurious state, and the amplitude U = max u − min u read off
+the grid points still under-samples the dimples near it (a Table I sphere of R = 40 h
+from one smooth start, t = 3000, against 320 × 160: 1.4 % low at 1.25× (160 × 80), 0.1 %
+at 1.5× (192 × 96); R = 24 h: 0.1 % at 160 × 80)."""
+
+
+def _lengths(geometry) -> tuple[float, float]:
+    """The longest coordinate line along θ1 and along θ2 (max √a_αα × the axis' span)."""
     (lo1, hi1), (lo2, hi2) = geometry.axes_bounds
     t2 = np.linspace(lo2, hi2, 257)[1:-1]
-    t1 = np.zeros_like(t2)
-    metric = geometry.metric(t1, t2)
-    along1 = float(np.max(np.sqrt(metric[0, 0]))) * (hi1 - lo1) / shape[0]
-    along2 = float(np.max(np.sqrt(metric[1, 1]))) * (hi2 - lo2) / shape[1]
-    return max(along1, along2)
+    metric = geometry.metric(np.zeros_like(t2), t2)
+    return (
+        float(np.max(np.sqrt(metric[0, 0]))) * (hi1 - lo1),
+        float(np.max(np.sqrt(metric[1, 1]))) * (hi2 - lo2),
+    )
+
+
+def coarsest_spacing(geometry, shape: tuple[int, int]) -> float:
+    """Largest distance between neighbouring grid points (the coarsest spacing) in h."""
+    length1, length2 = _lengths(geometry)
+    return max(length1 / shape[0], length2 / shape[1])
+
+
+def _friendly(n: float) -> int:
+    """The smallest even m ≥ n whose prime factors are 2, 3 and 5 (fast FFT lengths)."""
+    m = max(4, math.ceil(n))
+    while True:
+        rest = m
+        for prime in (2, 3, 5):
+            while rest % prime == 0:
+                rest //= prime
+        if rest == 1 and m % 2 == 0:
+            return m
+        m += 1
+
+
+def auto_shape(geometry, wavelength: float, points: float) -> tuple[int, int]:
+    """The smallest transform-friendly shape with ``points`` per λc on its coarsest spacing
+    along both axes; surfaces with poles get n_theta1 = 2 n_theta2 (the spherical-harmonic
+    grid of lmax = n_theta2 − 1; finite volumes there need an even n_theta1)."""
+    length1, length2 = _lengths(geometry)
+    n1, n2 = length1 * points / wavelength, length2 * points / wavelength
+    if getattr(geometry, "theta2_ends", None) == "poles":
+        n2 = _friendly(max(n2, n1 / 2))
+        while _friendly(2 * n2) != 2 * n2:
+            n2 = _friendly(n2 + 1)
+        return 2 * n2, n2
+    return _friendly(n1), _friendly(n2)
 
 
 def suggested_shape(shape: tuple[int, int], points: float, needed: float) -> list[int]:

@@ -165,3 +165,109 @@ def test_an_under_resolved_run_exits_3_with_the_frames(tmp_path, capsys, monkeyp
     assert "warning: under-resolved?" in err and "under-resolved: the spectral tail" in err
     with xr.open_dataset(tmp_path / "r24.nc") as ds:
         assert ds.sizes["time"] >= 10
+
+
+# --- grid.shape: auto ---------------------------------------------------------------------
+def _friendly(n: int) -> bool:
+    for prime in (2, 3, 5):
+        while n % prime == 0:
+            n //= prime
+    return n == 1
+
+
+AUTO_CASES = [
+    *({"kind": "sphere", "radius": r} for r in (20, 40, 80, 200, 400)),
+    {"kind": "torus", "R1": 80, "R2": 16},
+    {"kind": "torus", "R1": 30, "R2": 20},
+    {"kind": "plane", "Lx": 100, "Ly": 60},
+]
+
+
+@pytest.mark.parametrize("geometry", AUTO_CASES, ids=lambda g: "-".join(map(str, g.values())))
+@pytest.mark.parametrize("points", [None, 10.0])
+def test_auto_shapes_resolve_lambda_c_with_the_fewest_friendly_points(geometry, points):
+    from sandbox.models import model_class
+    from sandbox.resolution import AUTO_MARGIN, coarsest_spacing, points_needed
+
+    if geometry["kind"] == "torus":
+        model = {"equation": "eq34", "coefficients": {"gamma0": -0.079, "a": 0.016, "c": 0.075}}
+    elif geometry["kind"] == "plane":
+        model = {"equation": "eq43", "coefficients": {"gamma0": -0.08, "a": 0.0151, "c": 0.0095}}
+    else:
+        model = {"equation": "eq43", "material": {"eta": 0.329, "sigma_e": 0.6}}
+    grid = {"shape": "auto", "points_per_wavelength": points}
+    scene = validate({"geometry": geometry, "grid": grid, "model": model, "time": {"t_end": 1}})
+    shape = tuple(scene["grid"]["shape"])
+    assert all(n % 2 == 0 and _friendly(n) for n in shape), shape
+    cls = model_class(model["equation"])
+    coefficients = cls.scene_coefficients(scene["model"], _geometry(scene), [])
+    wavelength = cls.pattern_wavelength(coefficients)
+    wanted = points or AUTO_MARGIN * points_needed(
+        "spectral", cls.nonlinearity(coefficients, _geometry(scene))
+    )
+    spacing = coarsest_spacing(_geometry(scene), shape)
+    assert wavelength / spacing >= wanted * (1 - 1e-12)
+    if geometry["kind"] == "sphere":
+        assert shape[0] == 2 * shape[1]
+        smaller = max(n for n in range(4, shape[1]) if _friendly(n) and _friendly(2 * n))
+        assert wavelength / coarsest_spacing(_geometry(scene), (2 * smaller, smaller)) < wanted
+
+
+def _geometry(scene):
+    import geometries
+
+    parameters = {k: v for k, v in scene["geometry"].items() if k != "kind"}
+    return geometries.get(scene["geometry"]["kind"], **parameters)
+
+
+def test_auto_needs_a_wavelength_and_points_need_auto():
+    flat = {"equation": "eq43", "coefficients": {"gamma0": 0.1, "a": 0.1}}
+    with pytest.raises(SceneError, match="auto needs a pattern wavelength"):
+        validate(r24(model=flat) | {"grid": {"shape": "auto"}})
+    with pytest.raises(SceneError, match=r"only used with grid\.shape: auto"):
+        validate(r24() | {"grid": {"shape": [128, 64], "points_per_wavelength": 8}})
+
+
+def test_validate_prints_the_chosen_shape(tmp_path, capsys, monkeypatch):
+    (tmp_path / "auto.yaml").write_text(dump_yaml(r24() | {"grid": {"shape": "auto"}}))
+    monkeypatch.chdir(tmp_path)
+    assert main(["validate", "auto.yaml"]) == 0
+    assert "grid.shape: [192, 96]" in capsys.readouterr().out.splitlines()
+
+
+def test_a_run_at_the_auto_shape_agrees_with_twice_the_resolution():
+    """Table I sphere R = 40 h from one smooth start (12 waves of k_c, random directions):
+    U at the auto shape within 1 % of U on a grid twice as fine in each direction."""
+    from sandbox.experiment import build
+
+    rng = np.random.default_rng(1)
+    terms = []
+    for _ in range(12):
+        n = rng.normal(size=3)
+        n *= 0.69 * 40 / np.linalg.norm(n)
+        phase = rng.uniform(0, 2 * np.pi)
+        terms.append(
+            f"cos({n[0]:.4f}*sin(theta2)*cos(theta1) + {n[1]:.4f}*sin(theta2)*sin(theta1)"
+            f" + {n[2]:.4f}*cos(theta2) + {phase:.4f})"
+        )
+    scene = r24(
+        geometry={"kind": "sphere", "radius": 40},
+        model={"equation": "eq43", "material": {"eta": 0.329, "sigma_e": 0.6}},
+        initial={"kind": "expression", "expression": "0.003*(" + " + ".join(terms) + ")"},
+    )
+    scene["grid"] = {"shape": "auto"}
+    amplitudes = []
+    for factor in (1, 2):
+        resolved = validate(copy.deepcopy(scene))
+        if factor == 2:
+            resolved = validate(
+                copy.deepcopy(scene) | {"grid": {"shape": [2 * n for n in amplitudes[0][0]]}}
+            )
+        built = build(resolved)
+        final = built.model.solve(
+            built.state, 3000.0, dt=1.0, solver="etdrk2", adaptive=True, rtol=1e-3, tracker=None
+        )
+        amplitudes.append((resolved["grid"]["shape"], float(np.ptp(final.data))))
+    (shape, coarse), (_, fine) = amplitudes
+    assert shape == [192, 96]
+    assert abs(coarse - fine) <= 0.01 * fine, amplitudes
