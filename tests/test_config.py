@@ -160,7 +160,8 @@ def test_file_errors_and_overrides(tmp_path):
 def test_the_shipped_experiments_validate():
     import glob
 
-    files = sorted(glob.glob("experiments/*.yaml"))
+    # sweep files (names with "sweep") are checked by tests/test_sweep.py
+    files = sorted(f for f in glob.glob("experiments/*.yaml") if "sweep" not in f)
     assert len(files) >= 7
     for path in files:
         load_scene(path)
