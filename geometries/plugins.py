@@ -12,9 +12,10 @@ source checkout works. Loading a name imports only that plugin's module.
 
 from __future__ import annotations
 
-import difflib
 from importlib import import_module
 from importlib.metadata import entry_points
+
+from .validation import did_you_mean
 
 __all__ = ["PluginRegistry"]
 
@@ -43,9 +44,8 @@ class PluginRegistry:
         TypeError if the entry point is not a subclass of ``base``)."""
         targets = self.targets()
         if not isinstance(name, str) or name not in targets:
-            close = difflib.get_close_matches(str(name), targets, n=1)
-            hint = f" Did you mean {close[0]!r}?" if close else ""
-            msg = f"unknown {self.what} {name!r}; available: {sorted(targets)}.{hint}"
+            hint = did_you_mean(name, targets)
+            msg = f"unknown {self.what} {name!r}; available: {sorted(targets)}{hint}"
             raise KeyError(msg)
         module, _, attribute = targets[name].partition(":")
         cls = getattr(import_module(module), attribute)

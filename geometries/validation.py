@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import difflib
 import math
 import numbers
+from collections.abc import Iterable
 from typing import Any
 
 
@@ -27,3 +29,16 @@ def positive_length(owner: str, name: str, value: Any) -> float:
         msg = f"{owner}: {name}={value!r} is invalid; expected a finite length > 0"
         raise ValueError(msg)
     return number
+
+
+def did_you_mean(name: Any, valid: Iterable[str]) -> str:
+    """``"; did you mean 'x'?"`` for the closest valid name, or "" (every unknown-name
+    message of the geometries and the sandbox ends this way)."""
+    close = difflib.get_close_matches(str(name), list(valid), n=1)
+    return f"; did you mean {close[0]!r}?" if close else ""
+
+
+def unknown_key(key: Any, where: str, valid: Iterable[str]) -> str:
+    """The message for an unknown key ``where + key``: the valid keys and a did-you-mean."""
+    valid = list(valid)
+    return f"{where}{key}: unknown key; valid keys are {sorted(valid)}{did_you_mean(key, valid)}"

@@ -20,13 +20,14 @@ valid, and the file. Lengths are in units of the film thickness h.
 from __future__ import annotations
 
 import copy
-import difflib
 import inspect
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
+
+from geometries.validation import did_you_mean, unknown_key
 
 from .resources import MAX_FRAMES, MAX_POINTS_PER_AXIS, MAX_STEPS
 from .yamlio import MAX_BYTES, YAMLError, dump_yaml, read_yaml
@@ -154,12 +155,6 @@ def validate(raw: dict[str, Any], source: str = "<scene>") -> Scene:
 
 
 # --- defaults and unknown keys -------------------------------------------------------------------
-def _unknown(key: Any, where: str, valid: list[str]) -> str:
-    close = difflib.get_close_matches(str(key), valid, n=1)
-    hint = f"; did you mean {close[0]!r}?" if close else ""
-    return f"{where}{key}: unknown key; valid keys are {sorted(valid)}{hint}"
-
-
 def with_defaults(raw: dict[str, Any]) -> dict[str, Any]:
     """``raw`` completed with the schema's defaults, unchecked (for comparing a stored
     scene of an older version, which lacks keys added since, with a current one)."""
@@ -172,7 +167,7 @@ def _with_defaults(raw: dict[str, Any], problems: list[str]) -> tuple[dict[str, 
     broken: set[str] = set()
     for key in raw:
         if key not in SCHEMA:
-            problems.append(_unknown(key, "", list(SCHEMA)))
+            problems.append(unknown_key(key, "", list(SCHEMA)))
     for section, defaults in SCHEMA.items():
         given = raw.get(section, {})
         if given is None:
@@ -187,7 +182,7 @@ def _with_defaults(raw: dict[str, Any], problems: list[str]) -> tuple[dict[str, 
             continue
         for key in given:
             if key not in defaults:
-                problems.append(_unknown(key, f"{section}.", list(defaults)))
+                problems.append(unknown_key(key, f"{section}.", list(defaults)))
         merged = copy.deepcopy(defaults)
         merged.update({k: v for k, v in given.items() if k in defaults})
         config[section] = merged
@@ -199,7 +194,7 @@ def _with_defaults(raw: dict[str, Any], problems: list[str]) -> tuple[dict[str, 
         if isinstance(given, dict):
             for key in given:
                 if key not in defaults:
-                    problems.append(_unknown(key, f"trackers.{name}.", list(defaults)))
+                    problems.append(unknown_key(key, f"trackers.{name}.", list(defaults)))
             trackers[name] = {**defaults, **{k: v for k, v in given.items() if k in defaults}}
     return config, broken
 
@@ -282,7 +277,7 @@ def _check_geometry(section: dict[str, Any], problems: list[str]):
     accepted = [p for p in inspect.signature(cls.__init__).parameters if p != "self"]
     unknown = [k for k in parameters if k not in accepted]
     for key in unknown:
-        problems.append(_unknown(key, "geometry.", ["kind", *accepted]))
+        problems.append(unknown_key(key, "geometry.", ["kind", *accepted]))
     if unknown:
         return None
     try:
@@ -475,10 +470,9 @@ def _check_solver(section: dict[str, Any], problems: list[str]) -> None:
     solvers = registered()
     name = section["name"]
     if not isinstance(name, str) or name not in solvers:
-        close = difflib.get_close_matches(str(name), solvers, n=1)
-        hint = f"; did you mean {close[0]!r}?" if close else ""
         problems.append(
-            f"solver.name: {name!r} is not a solver; choose one of {sorted(solvers)}{hint}"
+            f"solver.name: {name!r} is not a solver; choose one of {sorted(solvers)}"
+            f"{did_you_mean(name, solvers)}"
         )
     elif section["adaptive"] is True and not solvers[name].supports_adaptive:
         adaptive = sorted(n for n, cls in solvers.items() if cls.supports_adaptive)

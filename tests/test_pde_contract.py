@@ -164,9 +164,9 @@ LAYERS = [
         "geometries.operators.base",
         "geometries.expressions",
         "geometries.validation",
-        "geometries.plugins",
     },
     {
+        "geometries.plugins",
         "geometries.operators.fourier",
         "geometries.operators.spherical_harmonics",
         "geometries.operators.finite_volume",

@@ -17,13 +17,12 @@ coefficients of Eqs. (43)/(64) through :func:`sandbox.theory.table1`.
 from __future__ import annotations
 
 import dataclasses
-import difflib
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
-from geometries.validation import real_number
+from geometries.validation import real_number, unknown_key
 from sandbox import theory
 
 REQUIRED = dataclasses.MISSING
@@ -128,9 +127,7 @@ class Coefficients:
         found = len(problems)
         for name in values:
             if name not in names:
-                close = difflib.get_close_matches(str(name), names, n=1)
-                hint = f"; did you mean {close[0]!r}?" if close else ""
-                problems.append(f"{key}.{name}: unknown key; valid keys are {sorted(names)}{hint}")
+                problems.append(unknown_key(name, f"{key}.", names))
         given: dict[str, float] = {}
         for field in dataclasses.fields(cls):
             if field.name not in values:
