@@ -160,6 +160,6 @@ def test_bad_parameters_name_the_parameter_and_value(kind, params, needle):
 
 
 def test_unknown_geometry_suggests_a_name():
-    with pytest.raises(KeyError, match="Did you mean 'sphere'"):
+    with pytest.raises(KeyError, match="did you mean 'sphere'"):
         geometries.get("shpere", radius=1)
     assert {"plane", "sphere", "torus", "surface_of_revolution"} <= set(geometries.available())
