@@ -40,7 +40,11 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, ClassVar, Protocol
 
+import numba as nb
 import numpy as np
+import scipy.fft
+
+from . import threads
 
 if TYPE_CHECKING:
     from scipy.sparse import csr_matrix
@@ -63,7 +67,7 @@ class SurfaceGeometry(Protocol):
     @property
     def description(self) -> dict[str, Any]: ...
     def spectral_family(self) -> type | None: ...
-    def make_grid(self, shape: tuple[int, int], method: str = ...) -> Any: ...
+    def make_grid(self, shape: tuple[int, int], method: str = ..., nodes: str = ...) -> Any: ...
     def embedding(self, theta1: Array, theta2: Array) -> Array: ...
     def tangents(self, theta1: Array, theta2: Array) -> Array: ...
     def second_derivatives(self, theta1: Array, theta2: Array) -> Array: ...
@@ -95,10 +99,24 @@ class DiagonalBasis:
     laplacian_eigenvalues: Array
     covariant_gradient: Callable[[Array], Array] | None = None
     """coefficients → ∂_α u on the grid, without a forward transform (if the basis can)."""
+    synthesize: Callable[[Array, bool, bool], tuple] | None = None
+    """coefficients → :meth:`fields` where the basis computes them better together."""
 
     def apply(self, symbol: Array, u: Array) -> Array:
         """The operator with eigenvalues ``symbol`` applied to grid values ``u``."""
         return self.backward(symbol * self.forward(u))
+
+    def fields(self, coefficients: Array, laplace: bool, gradient: bool) -> tuple:
+        """(u, Δu, ∂_α u) on the grid from the coefficients; Δu, ∂_α u only where asked
+        (and ∂_α u where the basis offers it), else None."""
+        if self.synthesize is not None:
+            return self.synthesize(coefficients, laplace, gradient)
+        u = self.backward(coefficients)
+        laplace_u = self.backward(self.laplacian_eigenvalues * coefficients) if laplace else None
+        du = None
+        if gradient and self.covariant_gradient is not None:
+            du = self.covariant_gradient(coefficients)
+        return u, laplace_u, du
 
 
 @dataclass(frozen=True)
@@ -126,8 +144,8 @@ class BlockDiagonalBasis:
         """The basis of the real FFT along θ1 (n1 cells) with ``(n1//2 + 1, n2, n2)`` blocks."""
         return cls(
             "fourier_theta1",
-            lambda u: np.fft.rfft(u, axis=0),
-            lambda modes: np.fft.irfft(modes, n1, axis=0),
+            lambda u: scipy.fft.rfft(u, axis=0, workers=threads.count()),
+            lambda modes: scipy.fft.irfft(modes, n1, axis=0, workers=threads.count()),
             blocks,
         )
 
@@ -185,28 +203,106 @@ class BlockDiagonalBasis:
         eigenvalues = np.concatenate([values_even, values_odd], axis=1)
         even_t = np.ascontiguousarray(np.swapaxes(vectors_even, 1, 2))
         odd_t = np.ascontiguousarray(np.swapaxes(vectors_odd, 1, 2))
+        vectors_even, vectors_odd = (np.ascontiguousarray(v) for v in (vectors_even, vectors_odd))
         scale_half = np.sqrt(0.5)
 
         def forward(u: Array) -> Array:
-            x = forward_modes(u) * root
-            mirrored = x[:, ::-1][:, :half]
-            even = _per_mode(even_t, scale_half * (x[:, :half] + mirrored))
-            odd = _per_mode(odd_t, scale_half * (x[:, :half] - mirrored))
-            return np.concatenate([even, odd], axis=1)
+            halves = np.empty((self.blocks.shape[0], n2), dtype=complex)
+            _fold(forward_modes(u), root, scale_half, halves)
+            out = np.empty_like(halves)
+            _per_mode_into(even_t, halves, 0, out)
+            _per_mode_into(odd_t, halves, half, out)
+            return out
 
         def backward(coefficients: Array) -> Array:
-            even = _per_mode(vectors_even, coefficients[:, :half])
-            odd = _per_mode(vectors_odd, coefficients[:, half:])
-            x = np.concatenate([even + odd, (even - odd)[:, ::-1]], axis=1) * scale_half
-            return backward_modes(x / root)
+            halves = np.empty_like(coefficients)
+            coefficients = np.ascontiguousarray(coefficients)
+            _per_mode_into(vectors_even, coefficients, 0, halves)
+            _per_mode_into(vectors_odd, coefficients, half, halves)
+            x = np.empty_like(halves)
+            _unfold(halves, root, scale_half, x)
+            return backward_modes(x)
 
         return DiagonalBasis(f"{self.kind}_eigenvectors", forward, backward, eigenvalues)
 
 
+@nb.njit(cache=True, parallel=True, fastmath=True)
+def _per_mode_into(matrices, x, start, out):  # pragma: no cover - compiled
+    """out[k, start + i] = Σ_j matrices[k, i, j] x[k, start + j]: real matrices times
+    complex vectors (a column range of contiguous arrays: unit strides, so that the sums
+    vectorise), the θ1 modes in parallel (each product by one thread in a fixed order:
+    the thread count changes no bit)."""
+    modes, rows, columns = matrices.shape
+    for k in nb.prange(modes):
+        for i in range(rows):
+            real = 0.0
+            imag = 0.0
+            for j in range(columns):
+                entry = matrices[k, i, j]
+                real += entry * x[k, start + j].real
+                imag += entry * x[k, start + j].imag
+            out[k, start + i] = complex(real, imag)
+
+
 def _per_mode(matrices: Array, x: Array) -> Array:
-    """Real matrices times complex vectors, batched over θ1 modes through BLAS."""
-    product = matrices @ np.stack([x.real, x.imag], axis=-1)
-    return product[..., 0] + 1j * product[..., 1]
+    """Real matrices times complex vectors, batched over θ1 modes."""
+    out = np.empty(matrices.shape[:2], dtype=complex)
+    _per_mode_into(matrices, np.ascontiguousarray(x, dtype=complex), 0, out)
+    return out
+
+
+@nb.njit(cache=True, parallel=True)
+def _fold(x, root, scale, out):  # pragma: no cover - compiled
+    """out = [y+ | y−], y± = scale (root x)_j ± (root x)_{n2−1−j}, j < n2/2, per mode."""
+    modes, n2 = x.shape
+    half = n2 // 2
+    for k in nb.prange(modes):
+        for j in range(half):
+            near = x[k, j] * root[j]
+            far = x[k, n2 - 1 - j] * root[n2 - 1 - j]
+            out[k, j] = scale * (near + far)
+            out[k, half + j] = scale * (near - far)
+
+
+@nb.njit(cache=True, parallel=True)
+def _unfold(halves, root, scale, out):  # pragma: no cover - compiled
+    """The inverse of :func:`_fold` (without the root: out = x, root x unfolded / root)."""
+    modes, n2 = halves.shape
+    half = n2 // 2
+    for k in nb.prange(modes):
+        for j in range(half):
+            even, odd = halves[k, j], halves[k, half + j]
+            out[k, j] = (even + odd) * scale / root[j]
+            out[k, n2 - 1 - j] = (even - odd) * scale / root[n2 - 1 - j]
+
+
+def along_theta2(values: Array) -> Array:
+    """``values`` (..., n1, n2) as one θ1 column broadcast along θ1 where every column is the
+    same (a read-only view: the pointwise kernels then read n2 values, not n1 n2), else
+    as they are."""
+    first = values[..., :1, :]
+    if np.array_equal(np.broadcast_to(first, values.shape), values):
+        return np.broadcast_to(first, values.shape)
+    return values
+
+
+@nb.njit(cache=True, parallel=True)
+def _diagonal_quadratic(t11, t22, d1, d2, out):  # pragma: no cover - compiled
+    """out = T^{11} (∂_1 u)² + T^{22} (∂_2 u)² (rows in parallel)."""
+    n1, n2 = out.shape
+    for i in nb.prange(n1):
+        for j in range(n2):
+            out[i, j] = t11[i, j] * d1[i, j] * d1[i, j] + t22[i, j] * d2[i, j] * d2[i, j]
+
+
+@nb.njit(cache=True, parallel=True)
+def _add_diagonal_flux(t11, t22, weight, d1, d2, out):  # pragma: no cover - compiled
+    """out[α] += w T^{αα} ∂_α u (rows in parallel)."""
+    n1, n2 = weight.shape
+    for i in nb.prange(n1):
+        for j in range(n2):
+            out[0, i, j] += weight[i, j] * (t11[i, j] * d1[i, j])
+            out[1, i, j] += weight[i, j] * (t22[i, j] * d2[i, j])
 
 
 class OperatorFamily(ABC):
@@ -219,9 +315,20 @@ class OperatorFamily(ABC):
 
     method: ClassVar[str]
     """The name under which grids ask for this family ('spectral' or 'fd')."""
+    node_kinds: ClassVar[tuple[str, ...]] = ("uniform",)
+    """The θ2 points the family works on: "uniform" (cell centres) and any of its own."""
 
-    def __init__(self, geometry: SurfaceGeometry, axes_coords: tuple[Array, Array]):
+    def __init__(
+        self, geometry: SurfaceGeometry, axes_coords: tuple[Array, Array], nodes: str = "uniform"
+    ):
+        if nodes not in self.node_kinds:
+            msg = (
+                f"{type(self).__name__}: nodes={nodes!r} is not valid; choose one of "
+                f"{list(self.node_kinds)}"
+            )
+            raise ValueError(msg)
         self.geometry = geometry
+        self.nodes = nodes
         self.axes_coords = axes_coords
         self.shape = (len(axes_coords[0]), len(axes_coords[1]))
         self.spacing = tuple(float(c[1] - c[0]) for c in axes_coords)
@@ -235,21 +342,33 @@ class OperatorFamily(ABC):
                 "surface grids need orthogonal coordinates"
             )
             raise ValueError(msg)
-        self.scale_factors = np.sqrt(np.array([metric[0, 0], metric[1, 1]]))
+        self.scale_factors = along_theta2(np.sqrt(np.array([metric[0, 0], metric[1, 1]])))
         """|a_α| = √a_αα at cell centres: physical component = |a_α| × contravariant."""
-        self.sqrt_det = np.broadcast_to(geometry.sqrt_det_metric(t1, t2), self.shape)
+        self.sqrt_det = along_theta2(np.broadcast_to(geometry.sqrt_det_metric(t1, t2), self.shape))
         self._tensors: dict[str, Array] = {}
         self._diagonal: dict[str, bool] = {}  # tensors with T^{12} = T^{21} = 0 exactly
         self._heat: dict[str, Any] = {}  # the eigenbasis of Δ, built on first use
+
+    @classmethod
+    def theta2_nodes(cls, n2: int, nodes: str) -> Array:
+        """The θ2 of the n2 rings of a grid of ``nodes`` other than "uniform" (ascending).
+
+        Raises:
+            ValueError: the family has no such grid.
+        """
+        msg = f"{cls.__name__} has no {nodes!r} nodes; choose one of {list(cls.node_kinds)}"
+        raise ValueError(msg)
 
     # --- geometric data, built on first use only ------------------------------------------
     def tensor(self, name: str) -> Array:
         """Contravariant tensor ``name`` ∈ TENSORS at the cell centres, ``(2, 2, n1, n2)``.
 
-        Computed on first use, so a grid whose models never ask for curvature builds none.
+        Computed on first use, so a grid whose models never ask for curvature builds none;
+        where it does not vary along θ1 (surfaces of revolution) it is one θ1 column seen
+        along all of them (:func:`along_theta2`, read-only).
         """
         if name not in self._tensors:
-            tensor = self._compute_tensor(name)
+            tensor = along_theta2(self._compute_tensor(name))
             self._tensors[name] = tensor
             self._diagonal[name] = not np.any(tensor[0, 1]) and not np.any(tensor[1, 0])
         return self._tensors[name]
@@ -424,7 +543,9 @@ class OperatorFamily(ABC):
         du = self.covariant_gradient(u) if du is None else du
         t = self.tensor(tensor)
         if self._diagonal[tensor]:
-            return t[0, 0] * du[0] * du[0] + t[1, 1] * du[1] * du[1]
+            out = np.empty(self.shape)
+            _diagonal_quadratic(t[0, 0], t[1, 1], du[0], du[1], out)
+            return out
         raised = self._raised(tensor, du)
         return du[0] * raised[0] + du[1] * raised[1]
 
@@ -450,7 +571,14 @@ class OperatorFamily(ABC):
     ) -> Array:
         """Σ_T ∇_β(w_T T^{αβ} ∇_α u) over tensors T ∈ TENSORS: one divergence of the sum."""
         du = self.covariant_gradient(u) if du is None else du
-        flux = sum(weight * self._raised(tensor, du) for tensor, weight in weights.items())
+        flux = np.zeros((2, *self.shape))
+        for tensor, weight in weights.items():
+            t = self.tensor(tensor)
+            if self._diagonal[tensor]:
+                w = np.broadcast_to(np.asarray(weight, dtype=float), self.shape)
+                _add_diagonal_flux(t[0, 0], t[1, 1], w, du[0], du[1], flux)
+            else:
+                flux += weight * self._raised(tensor, du)
         return self.divergence_contravariant(flux)
 
     def laplace(self, u: Array) -> Array:

@@ -1,5 +1,9 @@
 """Finite-volume operators in numba, for every orthogonal surface.
 
+The kernels run over the θ1 columns in parallel (numba's threads,
+:mod:`~geometries.operators.threads`); every cell value is computed by one thread in the
+same order, so the results do not depend on the thread count.
+
 Cells are the uniform, cell-centred (θ1, θ2) rectangles of the grid. θ1 is always
 periodic; θ2 is periodic on tori and ends on an axis at two poles on sphere-like surfaces
 (``theta2_ends == "poles"``), where the cell across a pole is the cell at θ1 + π in the
@@ -131,11 +135,12 @@ def _neighbour_theta2(i: int, j: int, n1: int, n2: int, poles: bool) -> tuple[in
     return i, j % n2
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, parallel=True)
 def _central_differences(u, spacing1, spacing2, poles, out):  # pragma: no cover
     """out[α] = ∂_α u by central differences, across the poles where needed."""
     n1, n2 = u.shape
-    for i in range(n1):
+    for column in nb.prange(n1):
+        i = np.int64(column)  # prange's index is unsigned: the neighbours' need a sign
         ip = (i + 1) % n1
         im = (i - 1) % n1
         for j in range(n2):
@@ -363,11 +368,11 @@ class FiniteVolumeOperators(OperatorFamily):
 
 
 # --- the compact scheme -------------------------------------------------------------------
-@nb.njit(cache=True)
+@nb.njit(cache=True, parallel=True)
 def _flux_balance(u, weight, coeff1, coeff2, inverse_volume, poles, out):  # pragma: no cover
     """out = (1/A) Σ fluxes; coeff1[i, j] belongs to face (i+½, j), coeff2[i, j] to (i, j−½)."""
     n1, n2 = u.shape
-    for i in range(n1):
+    for i in nb.prange(n1):
         ip = (i + 1) % n1
         im = (i - 1) % n1
         for j in range(n2):
@@ -400,13 +405,13 @@ def _flux_balance(u, weight, coeff1, coeff2, inverse_volume, poles, out):  # pra
             out[i, j] = (east - west + north - south) * inverse_volume[i, j]
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, parallel=True)
 def _face_divergence(
     vector, face_area1, face_area2, inverse_volume, poles, out
 ):  # pragma: no cover
     """(1/A) Σ √a V^α × face length, V^α averaged across each face (zero on the axis)."""
     n1, n2 = out.shape
-    for i in range(n1):
+    for i in nb.prange(n1):
         ip = (i + 1) % n1
         im = (i - 1) % n1
         for j in range(n2):
@@ -520,7 +525,7 @@ def _across_faces(values: Array) -> Array:
     return np.concatenate([values[:, :1], middle, values[:, -1:]], axis=1)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, parallel=True)
 def _pole_balance(
     u, near, far, theta, symmetric, antisymmetric, inverse_volume, out
 ):  # pragma: no cover
@@ -538,7 +543,7 @@ def _pole_balance(
     # stored at f + 1 with two zero faces beyond each pole (the axis faces have C = 0)
     gradient = np.zeros((n1, n2 + 3))
     third = np.zeros((n1, n2 + 3))
-    for i in range(n1):
+    for i in nb.prange(n1):
         across = (i + half) % n1
         ui, ci, g, t = u[i], theta[i], gradient[i], third[i]
         for f in range(1, n2):
@@ -547,7 +552,7 @@ def _pole_balance(
             u3 = ui[f + 1] if f + 1 < n2 else u[across, n2 - 1]
             g[f + 1] = ci[f] * (u0 - 27.0 * ui[f - 1] + 27.0 * ui[f] - u3) / 24.0
             t[f + 1] = ci[f] * _DAMPING * (-u0 + 3.0 * ui[f - 1] - 3.0 * ui[f] + u3)
-    for i in range(n1):
+    for i in nb.prange(n1):
         im, imm = (i - 1) % n1, (i - 2) % n1
         ui, up, um = u[i], u[(i + 1) % n1], u[im]
         upp, umm = u[(i + 2) % n1], u[imm]
@@ -598,7 +603,7 @@ def _pole_balance(
                 out[columns[a], rings[a]] += total * inverse_volume[columns[a], rings[a]]
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, parallel=True)
 def _pole_divergence(
     vector, face_area1, face_area2, ring_scale, inverse_volume, out
 ):  # pragma: no cover
@@ -608,7 +613,7 @@ def _pole_divergence(
     half = n1 // 2
     # θ1: fourth-order face values (−V_{i−1} + 7 V_i + 7 V_{i+1} − V_{i+2})/12
     v = vector[0]
-    for i in range(n1):
+    for i in nb.prange(n1):
         ip, im = (i + 1) % n1, (i - 1) % n1
         ipp, imm = (i + 2) % n1, (i - 2) % n1
         for j in range(n2):
@@ -620,7 +625,7 @@ def _pole_divergence(
     # (the θ2 direction of the opposite column points the other way)
     flux = np.zeros((n1, n2 + 1))
     v = vector[1]
-    for i in range(n1):
+    for i in nb.prange(n1):
         across = (i + half) % n1
         vi, area, phi = v[i], face_area2[i], flux[i]
         for f in range(1, n2):
@@ -629,12 +634,12 @@ def _pole_divergence(
             phi[f] = area[f] * (-v0 + 9.0 * vi[f - 1] + 9.0 * vi[f] - v3) / 16.0
     # fourth-order combination G = (−Φ_{f+1} + 26 Φ_f − Φ_{f−1})/24 away from the poles
     total = np.zeros((n1, n2 + 1))
-    for i in range(n1):
+    for i in nb.prange(n1):
         for f in range(3, n2 - 2):
             total[i, f] = (-flux[i, f + 1] + 26.0 * flux[i, f] - flux[i, f - 1]) / 24.0
     # the three rings next to each pole: ring flux = V × (point-value derivative)
     pole_flux = np.zeros((2, n1))
-    for i in range(n1):
+    for i in nb.prange(n1):
         ii = (i + half) % n1
         for k in (2, 1, 0):  # north: G_k = G_{k+1} − ρ_k h ∂Φ(θ_k)
             below = flux[ii, 1] if k == 0 else flux[i, k - 1]  # Φ across the pole
@@ -646,11 +651,11 @@ def _pole_divergence(
             derivative = (flux[i, k - 1] - 27.0 * flux[i, k] + 27.0 * flux[i, k + 1] - above) / 24
             total[i, k + 1] = total[i, k] + ring_scale[i, k] * derivative
         pole_flux[1, i] = total[i, n2]
-    for i in range(n1):  # the flux through a pole leaves one cell and enters the other
+    for i in nb.prange(n1):  # the flux through a pole leaves one cell and enters the other
         ii = (i + half) % n1
         total[i, 0] = 0.5 * (pole_flux[0, i] - pole_flux[0, ii])
         total[i, n2] = 0.5 * (pole_flux[1, i] - pole_flux[1, ii])
-    for i in range(n1):
+    for i in nb.prange(n1):
         for j in range(n2):
             out[i, j] = (out[i, j] + total[i, j + 1] - total[i, j]) * inverse_volume[i, j]
 

@@ -1,9 +1,11 @@
 """Pseudo-spectral operators for doubly periodic surfaces: the plane and the torus.
 
 Derivatives are exact for trigonometric polynomials: ∂_α u = F⁻¹[i k_α F u] with the
-2-D real FFT; the Nyquist mode is dropped from first derivatives (its derivative is not
-representable). Metric factors are applied pointwise, Δu = (1/√a) ∂_α(√a a^{αα} ∂_α u),
-so the torus (metric depending on θ2) is handled in the same basis. Where the metric is
+2-D real FFT (scipy's, on :func:`~.threads.count` workers, which split it by lines: the
+result does not depend on their number); the Nyquist mode is dropped from first
+derivatives (its derivative is not representable). Metric factors are applied pointwise,
+Δu = (1/√a) ∂_α(√a a^{αα} ∂_α u), so the torus (metric depending on θ2) is handled in the
+same basis. Where the metric is
 constant (the plane) Δ and Δ² are diagonal, −|k|² and |k|⁴, with no transform between.
 """
 
@@ -12,7 +14,9 @@ from __future__ import annotations
 from typing import ClassVar
 
 import numpy as np
+import scipy.fft
 
+from . import threads
 from .base import Array, BlockDiagonalBasis, DiagonalBasis, OperatorFamily
 
 
@@ -38,36 +42,39 @@ class FourierOperators(OperatorFamily):
         if n2 % 2 == 0:
             k2[-1] = 0.0
         self._ik = (1j * k1[:, None], 1j * k2[None, :])
+        self._ik_both = np.array(np.broadcast_arrays(*self._ik))  # both at once: one FFT call
         # the plane: one constant scale factor, so Δ and Δ² are diagonal in k
         h = self.scale_factors
         self.constant_metric = bool(np.ptp(h) <= 1e-14 * np.max(h))
 
     def _transform(self, u: Array) -> Array:
-        """rfft2 with the k2 = 0 (and Nyquist) columns exactly Hermitian along k1.
+        """rfft2 (over the last two axes) with the k2 = 0 (and Nyquist) columns exactly
+        Hermitian along k1.
 
         The FFT leaves those columns Hermitian only to rounding, and the imbalance is
         invisible to irfft2: a solver that keeps the coefficients between steps would let
         it grow unseen with the unstable modes of L until it surfaces (a planar run of
         Eq. 43 blew up after 2·10⁵ ETD1 steps). Exact symmetry survives every diagonal
         operation, so it is restored here, once per transform (O(n1))."""
-        coefficients = np.fft.rfft2(u)
+        coefficients = scipy.fft.rfft2(u, workers=threads.count())
         for column in self._self_conjugate_columns:
-            values = coefficients[:, column]
-            coefficients[:, column] = 0.5 * (values + np.conj(values[self._negative_k1]))
+            values = coefficients[..., column]
+            coefficients[..., column] = 0.5 * (values + np.conj(values[..., self._negative_k1]))
         return coefficients
 
     def _inverse(self, coefficients: Array) -> Array:
-        return np.fft.irfft2(coefficients, s=self.shape)
+        """irfft2 over the last two axes."""
+        return scipy.fft.irfft2(coefficients, s=self.shape, workers=threads.count())
 
     def covariant_gradient(self, u: Array) -> Array:
         return self._gradient_of_coefficients(self._transform(u))
 
     def _gradient_of_coefficients(self, coefficients: Array) -> Array:
-        return np.array([self._inverse(ik * coefficients) for ik in self._ik])
+        return self._inverse(self._ik_both * coefficients)
 
     def divergence_contravariant(self, vector: Array) -> Array:
-        flux = self.sqrt_det * vector
-        total = self._ik[0] * self._transform(flux[0]) + self._ik[1] * self._transform(flux[1])
+        spectra = self._transform(self.sqrt_det * vector)
+        total = self._ik[0] * spectra[0] + self._ik[1] * spectra[1]
         return self._inverse(total) / self.sqrt_det
 
     def diagonal_basis(self) -> DiagonalBasis | None:

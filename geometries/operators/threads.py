@@ -1,0 +1,142 @@
+"""How many threads the operators of a run use: one setting for ducc0, FFTs, numba and BLAS.
+
+The operator families compute with four thread pools: ducc0's spherical-harmonic
+transforms (``nthreads`` per call), scipy's FFTs (``workers`` per call), numba's parallel
+kernels (finite volumes, the per-mode products of the θ1-mode eigenbases, the fused
+pointwise terms; ``numba.set_num_threads``) and the BLAS libraries that numpy and scipy
+load (threadpoolctl). :func:`using` sets all of them for a block and restores them after;
+the families read :func:`count` at every call, so a grid built before the block computes
+with the setting in force when it computes. Outside a block each library keeps its own
+default: one thread for ducc0 and the FFTs (as the operators ran before the setting
+existed), numba's and the BLAS' pools as they are (every core unless limited).
+
+numba cannot start more threads than ``NUMBA_NUM_THREADS``, which it fixes at its import
+(the cores of the machine, 1 in the workers of a sweep): a larger count is capped there
+for numba's kernels only.
+
+Transforms that do not depend on each other (the syntheses of u, Δu and ∇u of a spectral
+sphere) can also run at once, each on a share of the threads (:func:`concurrently`): ducc0
+scales better over two transforms on one core each than over one on two cores.
+
+Every parallel piece splits its work so that each number is computed by one thread in a
+fixed order (rings and m of ducc0's transforms, lines of the FFTs, θ1 columns and modes
+of the kernels, whole transforms), so results do not depend on the count
+(tests/test_threads.py). The setting belongs to the thread that made it (a run in a
+worker thread of its own sets its own).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import threading
+from collections.abc import Callable, Iterator
+from concurrent.futures import ThreadPoolExecutor
+from typing import Any
+
+__all__ = ["AUTO", "available", "concurrently", "count", "in_force", "resolve", "using"]
+
+AUTO = "auto"
+"""The setting that means every core this process may use (:func:`available`)."""
+
+# numba's OpenMP threads (GNU libgomp) spin 300 000 times after each kernel before they
+# sleep: on a machine with as many cores as threads they take the cores from ducc0's and
+# the FFTs' threads, which start next (a 2-thread sphere step took 1.5x as long). Read
+# when libgomp starts, at numba's first parallel kernel, which this module precedes.
+os.environ.setdefault("GOMP_SPINCOUNT", "10000")
+
+_local = threading.local()  # .count: the setting of this thread (1 where none was made)
+_pools: dict[int, ThreadPoolExecutor] = {}
+
+
+def available() -> int:
+    """The cores this process may use: ``os.process_cpu_count()`` (Python ≥ 3.13), else
+    the CPU affinity ``os.sched_getaffinity(0)`` where the platform has one, else
+    ``os.cpu_count()``."""
+    counter = getattr(os, "process_cpu_count", None)
+    if counter is not None:
+        cores = counter()
+    elif hasattr(os, "sched_getaffinity"):
+        cores = len(os.sched_getaffinity(0))
+    else:
+        cores = os.cpu_count()
+    return max(1, cores or 1)
+
+
+def resolve(value: Any) -> int:
+    """The thread count of a setting: a positive integer, or ``"auto"`` (every core).
+
+    Raises:
+        ValueError: naming the value and what is valid.
+    """
+    if value == AUTO:
+        return available()
+    if isinstance(value, int) and not isinstance(value, bool) and value >= 1:
+        return value
+    msg = f"{value!r} is not valid; use a positive integer or {AUTO!r} (every core)"
+    raise ValueError(msg)
+
+
+def count() -> int:
+    """The threads the operators of this thread use now (1 outside :func:`using`)."""
+    return getattr(_local, "count", 1)
+
+
+def concurrently(*calls: Callable[[], Any]) -> list[Any]:
+    """The results of the zero-argument ``calls``. With more than one thread they run at
+    once on a pool, each with its share of the threads (:func:`count` // len(calls), at
+    least 1): for calls that release the GIL and start no numba kernel (numba's
+    workqueue layer may not be entered from two threads at once), such as ducc0's
+    transforms. With one thread they run one after another here."""
+    total = count()
+    if total == 1 or len(calls) == 1:
+        return [call() for call in calls]
+    share = max(1, total // len(calls))
+    others = len(calls) - 1  # the first call runs here
+    if others not in _pools:
+        _pools[others] = ThreadPoolExecutor(others, "sandbox-transforms")
+
+    def with_share(call: Callable[[], Any]) -> Any:
+        _local.count = share
+        return call()
+
+    futures = [_pools[others].submit(with_share, call) for call in calls[1:]]
+    _local.count = share
+    try:
+        first = calls[0]()
+    finally:
+        _local.count = total
+    return [first, *(future.result() for future in futures)]
+
+
+@contextlib.contextmanager
+def using(threads: Any) -> Iterator[int]:
+    """Inside the block ducc0, the FFTs, numba and the BLAS use ``threads`` (a positive
+    integer or ``"auto"``); yields the count. Nested blocks restore the outer setting."""
+    import numba
+    import scipy.linalg  # noqa: F401  (loads scipy's BLAS, so that threadpoolctl sees it)
+    from threadpoolctl import threadpool_limits
+
+    threads = resolve(threads)
+    saved, saved_numba = count(), numba.get_num_threads()
+    with threadpool_limits(limits=threads):
+        _local.count = threads
+        numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
+        try:
+            yield threads
+        finally:
+            _local.count = saved
+            numba.set_num_threads(saved_numba)
+
+
+def in_force() -> dict[str, Any]:
+    """The threads each library would use now: ``operators`` (ducc0 and the FFTs,
+    :func:`count`), ``numba`` (``numba.get_num_threads``) and ``blas`` (the distinct
+    ``num_threads`` of the BLAS libraries threadpoolctl finds loaded)."""
+    import numba
+    from threadpoolctl import threadpool_info
+
+    blas = sorted(
+        {int(lib["num_threads"]) for lib in threadpool_info() if lib["user_api"] == "blas"}
+    )
+    return {"operators": count(), "numba": numba.get_num_threads(), "blas": blas}
