@@ -231,14 +231,18 @@ class Geometry(ABC):
             return FourierOperators
         return None
 
-    def make_grid(self, shape: tuple[int, int], method: str = "spectral") -> SurfaceGrid:
+    def make_grid(
+        self, shape: tuple[int, int], method: str = "spectral", nodes: str = "uniform"
+    ) -> SurfaceGrid:
         """py-pde grid of ``shape = (n_theta1, n_theta2)`` cell-centred points.
 
         Args:
             shape: number of cells along θ1 and θ2.
             method: 'spectral' (the surface's spectral basis) or 'fd' (finite volume).
+            nodes: 'uniform', or a θ2 rule of the spectral family ('gauss_legendre' on
+                spheres; :class:`~geometries.grid.SurfaceGrid`).
         """
-        return SurfaceGrid(self, shape, method=method)
+        return SurfaceGrid(self, shape, method=method, nodes=nodes)
 
     def curvature_fields(self, grid: SurfaceGrid) -> dict[str, Any]:
         """The curvature of the surface on ``grid`` as py-pde fields.

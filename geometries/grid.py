@@ -81,6 +81,8 @@ if TYPE_CHECKING:
     from pde.fields.datafield_base import DataFieldBase
 
 METHODS = ("spectral", "fd")
+NODES = ("uniform", "gauss_legendre")
+"""θ2 points of a grid: cell centres, or the Gauss–Legendre rings of spectral spheres."""
 COORDS = ("cartesian", "cell", "grid")
 
 _geometry_factory: list[Callable[..., SurfaceGeometry]] = []
@@ -129,13 +131,28 @@ class SurfaceGrid(GridBase):
         geometry: the surface.
         shape: cells along θ1 and θ2.
         method: 'spectral' (the surface's spectral basis) or 'fd' (finite volume).
+        nodes: 'uniform' (cell centres along θ2) or a θ2 rule of the spectral family:
+            'gauss_legendre' on spheres (ducc0's GL rings). Such a grid's cells are the
+            rings of the rule, its cell volumes the rule's weights (so ``integral`` stays
+            exact), and py-pde's cell coordinate along θ2 is piecewise linear through the
+            rings (ring j at j + ½, the poles at 0 and n_theta2): ``interpolate`` and
+            ``insert`` are linear between rings, ``transform`` maps through it.
     """
 
     cell_volume_data = None
 
-    def __init__(self, geometry: SurfaceGeometry, shape: tuple[int, int], method: str = "spectral"):
+    def __init__(
+        self,
+        geometry: SurfaceGeometry,
+        shape: tuple[int, int],
+        method: str = "spectral",
+        nodes: str = "uniform",
+    ):
         if method not in METHODS:
             msg = f"method={method!r} is not valid; choose one of {list(METHODS)}"
+            raise ValueError(msg)
+        if nodes not in NODES:
+            msg = f"nodes={nodes!r} is not valid; choose one of {list(NODES)}"
             raise ValueError(msg)
         try:
             shape = tuple(int(n) for n in shape)
@@ -146,20 +163,14 @@ class SurfaceGrid(GridBase):
             raise ValueError(msg)
         self.geometry = geometry
         self.method = method
+        self.nodes = nodes
         self.c = SurfaceCoordinates(geometry)
         self._shape = shape
         self._periodic = list(geometry.periodic)
         self._axes_bounds = tuple(tuple(float(v) for v in b) for b in geometry.axes_bounds)
+        # py-pde's discretization: the mean spacing (the cell coordinate maps the rest)
         spacing = [(hi - lo) / n for (lo, hi), n in zip(self._axes_bounds, shape, strict=True)]
         self._discretization = np.array(spacing)
-        self._axes_coords = tuple(
-            lo + (np.arange(n) + 0.5) * d
-            for (lo, _), n, d in zip(self._axes_bounds, shape, spacing, strict=True)
-        )
-        super().__init__()
-        self._operators: OperatorFamily | None = None
-        self._fallback: OperatorFamily | None = None  # finite volumes, for heat kernels
-        self._samples: dict[str, Any] | None = None  # of the surface, for points
         if method == "spectral":
             self._family = geometry.spectral_family()
             if self._family is None:
@@ -172,13 +183,31 @@ class SurfaceGrid(GridBase):
             from .operators.finite_volume import FiniteVolumeOperators
 
             self._family = FiniteVolumeOperators
+        if nodes not in self._family.node_kinds:
+            msg = (
+                f"nodes={nodes!r} is not available with method={method!r} on {geometry!r}; "
+                f"it has {list(self._family.node_kinds)}"
+            )
+            raise ValueError(msg)
+        self._axes_coords = tuple(
+            lo + (np.arange(n) + 0.5) * d
+            for (lo, _), n, d in zip(self._axes_bounds, shape, spacing, strict=True)
+        )
+        if nodes != "uniform":
+            self._axes_coords = (self._axes_coords[0], self._family.theta2_nodes(shape[1], nodes))
+        super().__init__()
+        self._operators: OperatorFamily | None = None
+        self._fallback: OperatorFamily | None = None  # finite volumes, for heat kernels
+        self._samples: dict[str, Any] | None = None  # of the surface, for points
 
     # --- the operator family, made on first use -----------------------------------------
     @property
     def operators(self) -> OperatorFamily:
         """The discrete operators of this grid (built on first use)."""
         if self._operators is None:
-            self._operators = self._family(self.geometry, self._axes_coords)
+            # only families with rules of their own take ``nodes`` (checked in __init__)
+            rule = {} if self.nodes == "uniform" else {"nodes": self.nodes}
+            self._operators = self._family(self.geometry, self._axes_coords, **rule)
         return self._operators
 
     @property
@@ -194,11 +223,16 @@ class SurfaceGrid(GridBase):
     # --- identity and serialisation -----------------------------------------------------
     @property
     def state(self) -> dict[str, Any]:
-        return {
+        """Geometry, shape, method, and ``nodes`` where they are not uniform (files written
+        before the setting existed have uniform nodes)."""
+        state = {
             "geometry": self.geometry.description,
             "shape": list(self.shape),
             "method": self.method,
         }
+        if self.nodes != "uniform":
+            state["nodes"] = self.nodes
+        return state
 
     @classmethod
     def from_state(cls, state: str | dict[str, Any]) -> SurfaceGrid:  # type: ignore[override]
@@ -215,15 +249,16 @@ class SurfaceGrid(GridBase):
             )
             raise RuntimeError(msg)
         geometry = _geometry_factory[0](**state["geometry"])
-        return geometry.make_grid(tuple(state["shape"]), method=state["method"])
+        nodes = state.get("nodes", "uniform")
+        return SurfaceGrid(geometry, tuple(state["shape"]), state["method"], nodes)
 
     def copy(self) -> SurfaceGrid:
-        return SurfaceGrid(self.geometry, self.shape, self.method)
+        return SurfaceGrid(self.geometry, self.shape, self.method, self.nodes)
 
     __copy__ = copy
 
     def __reduce__(self) -> tuple[Any, ...]:
-        return (SurfaceGrid, (self.geometry, self.shape, self.method))
+        return (SurfaceGrid, (self.geometry, self.shape, self.method, self.nodes))
 
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, SurfaceGrid):
@@ -232,19 +267,71 @@ class SurfaceGrid(GridBase):
             self.geometry == other.geometry
             and self.shape == other.shape
             and self.method == other.method
+            and self.nodes == other.nodes
         )
 
     __hash__ = None  # type: ignore[assignment]  # mutable caches; use _cache_hash
 
     def _cache_hash(self) -> int:
-        return hash((type(self).__name__, self.geometry, self.shape, self.method))
+        return hash((type(self).__name__, self.geometry, self.shape, self.method, self.nodes))
 
     def compatible_with(self, other: GridBase) -> bool:
         return (
             isinstance(other, SurfaceGrid)
             and self.geometry == other.geometry
             and self.shape == other.shape
+            and self.nodes == other.nodes
         )
+
+    # --- py-pde's cell coordinates --------------------------------------------------------
+    @functools.cached_property
+    def _theta2_knots(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """(θ2, cell coordinate) through which the cell coordinate of a non-uniform θ2 axis
+        is linear: the bounds at 0 and n_theta2, ring j at j + ½ (None: uniform)."""
+        if self.nodes == "uniform":
+            return None
+        (lo, hi), n = self.axes_bounds[1], self.shape[1]
+        theta = np.concatenate([[lo], self.axes_coords[1], [hi]])
+        return theta, np.concatenate([[0.0], np.arange(n) + 0.5, [float(n)]])
+
+    def cell_widths(self, axis: int) -> np.ndarray:
+        """The width along ``axis`` (in its coordinate) of the cell of each index: the
+        uniform spacing, or on a non-uniform θ2 axis the distance between the midpoints
+        of the neighbouring rings (the bounds at the ends)."""
+        n = self.shape[axis]
+        if axis == 0 or self._theta2_knots is None:
+            return np.full(n, self.discretization[axis])
+        theta = self._theta2_knots[0]
+        faces = np.concatenate([theta[:1], 0.5 * (theta[1:-2] + theta[2:-1]), theta[-1:]])
+        return np.diff(faces)
+
+    def _cells(self, grid_coords: np.ndarray) -> np.ndarray:
+        """py-pde's cell coordinates of points in grid coordinates (θ1, θ2)."""
+        lower = np.array(self.axes_bounds)[:, 0]
+        cells = (np.asarray(grid_coords, dtype=float) - lower) / self.discretization
+        if self._theta2_knots is not None:
+            theta, index = self._theta2_knots
+            cells[..., 1] = np.interp(grid_coords[..., 1], theta, index)
+        return cells
+
+    def _from_cells(self, cells: np.ndarray) -> np.ndarray:
+        """Grid coordinates (θ1, θ2) of points in py-pde's cell coordinates."""
+        lower = np.array(self.axes_bounds)[:, 0]
+        grid_coords = lower + np.asarray(cells, dtype=float) * self.discretization
+        if self._theta2_knots is not None:
+            theta, index = self._theta2_knots
+            grid_coords[..., 1] = np.interp(cells[..., 1], index, theta)
+        return grid_coords
+
+    def uniform_equivalent(self, points: np.ndarray) -> np.ndarray:
+        """Points in the grid coordinates of the uniform grid with the same cell coordinates:
+        what py-pde's interpolation and ``insert`` (which assume uniform cells) must get on
+        a non-uniform θ2 axis; unchanged on uniform grids."""
+        points = np.asarray(points, dtype=float)
+        if self._theta2_knots is None:
+            return points
+        lower = np.array(self.axes_bounds)[:, 0]
+        return lower + self._cells(points) * self.discretization
 
     # --- plotting -------------------------------------------------------------------------
     def get_image_data(self, data: np.ndarray) -> dict[str, Any]:
@@ -472,21 +559,30 @@ class SurfaceGrid(GridBase):
     def transform(self, coordinates: np.ndarray, source: str, target: str) -> np.ndarray:
         """py-pde's coordinate conversion; "cartesian" points are points in R³.
 
-        "grid" = (θ1, θ2), "cell" = (θ − lower bound)/spacing (cell i spans [i, i + 1)),
-        "cartesian" = Θ(θ1, θ2) ∈ R³. From "cartesian" a point is first projected on
-        the surface (:meth:`point_from_cartesian`)."""
-        if source == "cartesian":
-            if target not in COORDS:
-                msg = f"Unknown target coordinates `{target}`"
+        "grid" = (θ1, θ2), "cell" = py-pde's cell coordinates (cell i spans [i, i + 1),
+        its centre at i + ½: (θ − lower bound)/spacing on uniform axes, piecewise linear
+        through the rings on a non-uniform θ2 axis), "cartesian" = Θ(θ1, θ2) ∈ R³. From
+        "cartesian" a point is first projected on the surface (:meth:`point_from_cartesian`).
+        """
+        for kind, name in ((source, "source"), (target, "target")):
+            if kind not in COORDS:
+                msg = f"Unknown {name} coordinates `{kind}`"
                 raise ValueError(msg)
-            if target == "cartesian":
-                return coordinates
+        if source == target:
+            return coordinates
+        if source == "cartesian":
             grid_coords = self.point_from_cartesian(coordinates)
-            if target == "grid":
-                return grid_coords
-            lower = np.array(self.axes_bounds)[:, 0]
-            return (grid_coords - lower) / self.discretization
-        return super().transform(coordinates, source, target)
+        else:
+            points = np.atleast_1d(np.asarray(coordinates, dtype=float))
+            if points.shape[-1] != self.num_axes:
+                msg = f"Require {self.num_axes} {source} coordinates"
+                raise DimensionError(msg)
+            grid_coords = self._from_cells(points) if source == "cell" else points
+        if target == "grid":
+            return grid_coords
+        if target == "cell":
+            return self._cells(grid_coords)
+        return self.point_to_cartesian(grid_coords)
 
     def contains_point(
         self,
@@ -757,14 +853,18 @@ _EXPRESSION_HINT = (
 
 
 def _install_field_hooks() -> None:
-    """Make py-pde's ``smooth`` and ``from_expression`` right on surface grids.
+    """Make py-pde's ``smooth``, ``interpolate``, ``insert`` and ``from_expression`` right on
+    surface grids.
 
     ``DataFieldBase.smooth`` filters each index axis with ``scipy.ndimage`` (a Gaussian in
     (θ1, θ2), wrong wherever the metric is not the identity, e.g. at a sphere's poles) and
     asks the grid for nothing, so it is wrapped: on a :class:`SurfaceGrid` it calls
-    :meth:`SurfaceGrid.smooth_field`, on every other grid py-pde's own. The
-    ``from_expression`` class methods of scalar, vector and tensor fields raise on surface
-    grids (see ``_EXPRESSION_HINT``). Idempotent: the originals are kept on the wrappers.
+    :meth:`SurfaceGrid.smooth_field`, on every other grid py-pde's own. ``interpolate`` and
+    ``insert`` find the cells of a point from a uniform spacing; on a surface grid they get
+    the point's :meth:`SurfaceGrid.uniform_equivalent` (the same point on uniform grids).
+    The ``from_expression`` class methods of scalar, vector and tensor fields raise on
+    surface grids (see ``_EXPRESSION_HINT``). Idempotent: the originals are kept on the
+    wrappers.
     """
     from pde.fields import ScalarField, Tensor2Field, VectorField
     from pde.fields.datafield_base import DataFieldBase
@@ -779,6 +879,19 @@ def _install_field_hooks() -> None:
 
     surface_smooth._pypde_original = smooth  # type: ignore[attr-defined]
     DataFieldBase.smooth = surface_smooth  # type: ignore[method-assign]
+
+    for name in ("interpolate", "insert"):
+        method = getattr(DataFieldBase, name)
+        method = getattr(method, "_pypde_original", method)
+
+        def at_point(self, point, *args, _original=method, **kwargs):
+            if isinstance(self.grid, SurfaceGrid):
+                point = self.grid.uniform_equivalent(point)
+            return _original(self, point, *args, **kwargs)
+
+        functools.update_wrapper(at_point, method)
+        at_point._pypde_original = method  # type: ignore[attr-defined]
+        setattr(DataFieldBase, name, at_point)
 
     for cls in (ScalarField, VectorField, Tensor2Field):
         function = cls.__dict__["from_expression"].__func__
