@@ -29,20 +29,69 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
+import numba as nb
 import numpy as np
 import pde
 
+from geometries.operators.base import along_theta2
 from geometries.validation import real_number
 from sandbox import theory
 
 from .base import WrinklingPDE
 from .coefficients import Coefficients, TableI, coefficient
-from .eq43 import ILL_POSED
+from .eq43 import ILL_POSED, in_memory_order
 
 Array = np.ndarray
 
 MATERIAL_PARAMETERS = ("gamma_bar", "a_tilde", "a2_tilde", "sigma_e", "c_tilde", "Es_over_Ef")
 """Inputs of the local coefficients of Eq. (33c) besides ν and the curvature."""
+
+
+@nb.njit(cache=True, parallel=True)
+def _pointwise_terms(
+    u,
+    q_b,
+    q_c,
+    q_a,
+    H,
+    R,
+    a_variation,
+    b,
+    c,
+    gamma0_variation,
+    out,
+    w_metric,
+    w_curvature,
+    w_third,
+    nu,
+    tensor_terms,
+    mean_terms,
+):  # pragma: no cover - compiled
+    """Eq. (34) without its divergences, and the weights of those
+    (:meth:`SurfaceWrinklingPDE._pointwise`), rows in parallel:
+
+        out = −u[(a − ā) + u(b + cu)] + t ½(1−ν)(q_b − u q_c) + m ν q_a (H − ½Ru),
+        w_metric = (γ0 − γ̄0) + m νu(½Ru − 2H),  w_curvature = (ν−1)u,  w_third = ½(1−ν)u²,
+
+    with q_T = T^{αβ}∂_αu∂_βu, t, m the switches of the curvature-tensor and the mean-
+    curvature terms (the weights of switched-off terms are not written)."""
+    n1, n2 = u.shape
+    half_stiff = 0.5 * (1.0 - nu)
+    for i in nb.prange(n1):
+        for j in range(n2):
+            x = u[i, j]
+            value = -x * (a_variation[i, j] + x * (b[i, j] + c[i, j] * x))
+            weight = gamma0_variation[i, j]
+            if tensor_terms:
+                value += half_stiff * (q_b[i, j] - x * q_c[i, j])
+                w_curvature[i, j] = (nu - 1.0) * x
+                w_third[i, j] = half_stiff * x * x
+            if mean_terms:
+                h, r = H[i, j], R[i, j]
+                value += nu * q_a[i, j] * (h - 0.5 * r * x)
+                weight += nu * x * (0.5 * r * x - 2.0 * h)
+            out[i, j] = value
+            w_metric[i, j] = weight
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -270,7 +319,9 @@ class SurfaceWrinklingPDE(WrinklingPDE):
             data: dict[str, Array] = {}
             if "mean_curvature" in self.curvature_terms or self.material is not None:
                 invariants = self.geometry.curvature_invariants(t1, t2)
-                data["H"], data["R"] = invariants["H"], invariants["R"]
+                for name in ("H", "R"):
+                    field = np.broadcast_to(invariants[name], grid.shape)
+                    data[name] = along_theta2(field)  # one θ1 column where that is all
             if self.material is not None:
                 laplace_R = grid.operators.laplace(np.array(data["R"]))
                 local = self._local_coefficients(
@@ -278,6 +329,9 @@ class SurfaceWrinklingPDE(WrinklingPDE):
                 )
                 for name in ("gamma0", "a", "b", "c"):
                     data[name] = np.broadcast_to(local[name], grid.shape)
+                gamma0, _, a = self.linear_coefficients
+                data["gamma0_variation"] = data["gamma0"] - gamma0
+                data["a_variation"] = data["a"] - a
             self._grid_data[key] = data
         self._last_grid, self._last_fields = grid, self._grid_data[key]
         return self._last_fields
@@ -296,55 +350,54 @@ class SurfaceWrinklingPDE(WrinklingPDE):
         self, state_array: Array, grid, laplace_u: Array | None = None, du: Array | None = None
     ) -> Array:
         """N(u) = ∂t u − L u: the polynomial, curvature and coefficient-variation terms."""
-        operators = grid.operators
-        fields = self._fields(grid)
         u = np.asarray(state_array, dtype=float)
-        p, nu = self._parameters, self.nu
-        _, _, a = self.linear_coefficients
-        out = np.zeros(u.shape)
-        fluxes = self._flux_weights(u, fields)
-        if self.material is not None:  # spatial variation about the constants of L
-            out -= u * ((fields["a"] - a) + u * (fields["b"] + fields["c"] * u))
-        else:
-            if p["b"] != 0:
-                out -= p["b"] * u * u
-            if p["c"] != 0:
-                out -= p["c"] * u * u * u
-        terms = self.curvature_terms
-        if du is None and (terms or fluxes):
-            du = operators.covariant_gradient(u)
-        if "curvature_tensor" in terms:
-            q_b = operators.quadratic_form(u, "curvature", du=du)
-            q_c = operators.quadratic_form(u, "third_form", du=du)
-            out += 0.5 * (1 - nu) * (q_b - u * q_c)
-        if "mean_curvature" in terms:
-            H, R = fields["H"], fields["R"]
-            out += nu * operators.gradient_squared(u, du=du) * (H - 0.5 * R * u)
-        if fluxes:
-            out += operators.divergence_form_sum(u, fluxes, du=du)
+        if du is None and self.nonlinear_uses_gradient():
+            du = grid.operators.covariant_gradient(u)
+        out, weights = self._pointwise(u, grid, du)
+        if weights:
+            out += grid.operators.divergence_form_sum(u, weights, du=du)
         return out
 
-    def _flux_weights(self, u: Array, fields: dict[str, Array]) -> dict[str, Array]:
-        """The weights w_T of Σ_T ∇·(w_T T∇u), into which N collects Eq. (34)'s divergence
-        terms, using u∇·X = ∇·(uX) − X·∇u for those with a factor u outside:
+    def _pointwise(self, u: Array, grid, du: Array | None) -> tuple[Array, dict[str, Array]]:
+        """N without its divergences, and the weights w_T of Σ_T ∇·(w_T T∇u) into which N
+        collects them, in one pass over the grid (:func:`_pointwise_terms`). The weights
+        follow from u∇·X = ∇·(uX) − X·∇u for the terms with a factor u outside:
 
             ½(ν−1)[q_b + 2u∇·(b∇u)] + ½(1−ν)u∇·(uc∇u)
                 = ½(1−ν)(q_b − u q_c) + ∇·([(ν−1)u b + ½(1−ν)u² c]∇u),
             ν[H(∇u)² − 2∇·(Hu∇u)] + ½ν[∇·(Ru²∇u) − Ru(∇u)²]
                 = ν(∇u)²(H − ½Ru) + ∇·(νu(½Ru − 2H)∇u),
 
-        and for local coefficients γ0(θ) − γ0 on the metric (the variation about L's γ0)."""
+        and for local coefficients γ0(θ) − γ0 on the metric (the variation about L's γ0);
+        only the tensors of active terms get a weight."""
+        operators, fields, p = grid.operators, self._fields(grid), self._parameters
+        tensor_terms = "curvature_tensor" in self.curvature_terms
+        mean_terms = "mean_curvature" in self.curvature_terms
+        local = self.material is not None
+
+        def field(value: Any) -> Array:
+            return np.broadcast_to(np.asarray(value, dtype=float), u.shape)
+
+        zero = field(0.0)
+        q_b = operators.quadratic_form(u, "curvature", du=du) if tensor_terms else zero
+        q_c = operators.quadratic_form(u, "third_form", du=du) if tensor_terms else zero
+        q_a = operators.gradient_squared(u, du=du) if mean_terms else zero
+        H, R = (field(fields["H"]), field(fields["R"])) if mean_terms else (zero, zero)
+        if local:  # the spatial variation about the constants of L
+            polynomial = [field(fields[k]) for k in ("a_variation", "b", "c", "gamma0_variation")]
+        else:
+            polynomial = [zero, field(p["b"]), field(p["c"]), zero]
+        out, w_metric, w_curvature, w_third = (np.empty_like(u) for _ in range(4))
+        arrays = in_memory_order(
+            u, q_b, q_c, q_a, H, R, *polynomial, out, w_metric, w_curvature, w_third
+        )
+        _pointwise_terms(*arrays, self.nu, tensor_terms, mean_terms)
         weights: dict[str, Array] = {}
-        if self.material is not None:
-            weights["metric"] = fields["gamma0"] - self.linear_coefficients[0]
-        nu = self.nu
-        if "curvature_tensor" in self.curvature_terms:
-            weights["curvature"] = (nu - 1) * u
-            weights["third_form"] = 0.5 * (1 - nu) * u * u
-        if "mean_curvature" in self.curvature_terms:
-            weight = nu * u * (0.5 * fields["R"] * u - 2 * fields["H"])
-            weights["metric"] = weights["metric"] + weight if "metric" in weights else weight
-        return weights
+        if local or mean_terms:
+            weights["metric"] = w_metric
+        if tensor_terms:
+            weights["curvature"], weights["third_form"] = w_curvature, w_third
+        return out, weights
 
     def nonlinear_stiffness(
         self, state_array: Array, grid, laplace_u: Array | None = None, du: Array | None = None
@@ -361,16 +414,14 @@ class SurfaceWrinklingPDE(WrinklingPDE):
         u = np.asarray(state_array, dtype=float)
         nu = self.nu
         if self.material is not None:
-            zeroth = -(fields["a"] - self.linear_coefficients[2]) - u * (
-                2 * fields["b"] + 3 * fields["c"] * u
-            )
+            zeroth = -fields["a_variation"] - u * (2 * fields["b"] + 3 * fields["c"] * u)
         else:
             zeroth = -u * (2 * self._parameters["b"] + 3 * self._parameters["c"] * u)
-        weights = self._flux_weights(u, fields)
-        derivatives: dict[str, Array] = {}  # w_T'(u)
         terms = self.curvature_terms
-        if du is None and (terms or weights):
+        if du is None and self.nonlinear_uses_gradient():
             du = operators.covariant_gradient(u)
+        _, weights = self._pointwise(u, grid, du)
+        derivatives: dict[str, Array] = {}  # w_T'(u)
         if "curvature_tensor" in terms:
             zeroth = zeroth - 0.5 * (1 - nu) * operators.quadratic_form(u, "third_form", du=du)
             derivatives["curvature"] = np.full(u.shape, nu - 1.0)
@@ -390,8 +441,10 @@ class SurfaceWrinklingPDE(WrinklingPDE):
         for name, weight in weights.items():
             mixed += self._mixed_tensor(grid, name) * weight
         half_trace = 0.5 * (mixed[0, 0] + mixed[1, 1])
-        det = mixed[0, 0] * mixed[1, 1] - mixed[0, 1] * mixed[1, 0]
-        return float(np.max(half_trace + np.sqrt(np.maximum(half_trace**2 - det, 0.0))))
+        # (trace/2)² − det without its cancellation: exactly 0 for isotropic tensors (the
+        # sphere), where the square root would turn rounding into a relative 1e-8
+        discriminant = 0.25 * (mixed[0, 0] - mixed[1, 1]) ** 2 + mixed[0, 1] * mixed[1, 0]
+        return float(np.max(half_trace + np.sqrt(np.maximum(discriminant, 0.0))))
 
     def _mixed_tensor(self, grid, name: str) -> Array:
         """T^α_β = T^{αγ} a_{γβ} at the cell centres (cached with the grid's fields)."""

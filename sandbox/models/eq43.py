@@ -69,16 +69,44 @@ _TERMS = (
 )
 
 
+def in_memory_order(*arrays: Array) -> list[Array]:
+    """The 2-D arrays, transposed together where the first is stored column-major (as the
+    transforms of spherical-harmonic grids give them): a pointwise kernel looping over the
+    last index then runs through memory in order. Pointwise results are unchanged."""
+    arrays = [np.asarray(a, dtype=float) for a in arrays]
+    if arrays[0].flags.f_contiguous and not arrays[0].flags.c_contiguous:
+        return [a.T for a in arrays]
+    return arrays
+
+
+@nb.njit(cache=True, parallel=True)
+def _nonlinear_terms(u, laplace_u, grad2, out, b, c, gamma1, gamma2):  # pragma: no cover
+    """out = −bu² − cu³ + Γ1[(∇u)² + 2uΔu] + Γ2 u[(∇u)² + uΔu] in one pass (rows in
+    parallel: each value is computed by one thread, so the result does not depend on the
+    thread count)."""
+    n1, n2 = u.shape
+    for i in nb.prange(n1):
+        for j in range(n2):
+            x, lap, g = u[i, j], laplace_u[i, j], grad2[i, j]
+            out[i, j] = (
+                -x * x * (b + c * x) + gamma1 * (g + 2.0 * x * lap) + gamma2 * x * (g + x * lap)
+            )
+
+
 @nb.njit(cache=True, fastmath=True)
 def _stiffness_bounds(u, laplace_u, grad2, b, c, gamma1, gamma2):  # pragma: no cover
     """(min C, max D) of :meth:`SphereWrinklingPDE.nonlinear_stiffness` in one pass
     (branch-free, so that it vectorises; the arrays are finite: the solvers check u)."""
     min_c, max_d = 1e300, -1e300
-    for k in range(u.size):
-        x, lap = u[k], laplace_u[k]
-        zeroth = -x * (2 * b + 3 * c * x) + 2 * gamma1 * lap + gamma2 * (grad2[k] + 2 * x * lap)
-        min_c = min(min_c, zeroth)
-        max_d = max(max_d, x * (2 * gamma1 + gamma2 * x))
+    n1, n2 = u.shape
+    for i in range(n1):
+        for j in range(n2):
+            x, lap = u[i, j], laplace_u[i, j]
+            zeroth = (
+                -x * (2 * b + 3 * c * x) + 2 * gamma1 * lap + gamma2 * (grad2[i, j] + 2 * x * lap)
+            )
+            min_c = min(min_c, zeroth)
+            max_d = max(max_d, x * (2 * gamma1 + gamma2 * x))
     return min_c, max_d
 
 
@@ -87,8 +115,9 @@ class SphereWrinklingPDE(WrinklingPDE):
 
     A py-pde PDE for a :class:`~pde.ScalarField` u on any surface grid (the Γ terms are
     the sphere's constant-curvature couplings, but nothing here needs the sphere).
-    Terms whose coefficient is zero are never evaluated: with Γ1 = Γ2 = 0 no gradient is
-    computed, with b = 0 no u² is formed, and so on (:attr:`active_terms`).
+    Terms whose coefficient is zero cost nothing: with Γ1 = Γ2 = 0 neither Δu nor the
+    gradient is computed, and the rest is one fused pass over the grid
+    (:attr:`active_terms` names the terms in use).
 
     Args:
         gamma0: coefficient γ0 of Δu (negative in the wrinkling regime).
@@ -187,26 +216,33 @@ class SphereWrinklingPDE(WrinklingPDE):
     ) -> Array:
         """N(u) = −bu² − cu³ + Γ1[(∇u)² + 2uΔu] + Γ2[u(∇u)² + u²Δu] on grid values.
 
-        ``L u + P N(u)`` equals :meth:`evolution_rate` (P: the grid's projection). Only
-        active terms are evaluated; Δu and (∇u)² are computed only when Γ1 or Γ2 ≠ 0
-        (pass ``laplace_u``, ``du`` to reuse them).
+        ``L u + P N(u)`` equals :meth:`evolution_rate` (P: the grid's projection). One
+        fused pass over the grid, in the layout of ``state_array``; Δu and (∇u)² are
+        computed only when Γ1 or Γ2 ≠ 0 (pass ``laplace_u``, ``du`` to reuse them).
         """
-        u = np.asarray(state_array)
-        out = np.zeros(u.shape, dtype=float)
-        if self.b != 0:
-            out -= self.b * u * u
-        if self.c != 0:
-            out -= self.c * u * u * u
-        if self.Gamma1 != 0 or self.Gamma2 != 0:
-            operators = grid.operators
-            if laplace_u is None:
-                laplace_u = operators.laplace(u)
-            grad2 = operators.gradient_squared(u, du=du)
-            if self.Gamma1 != 0:
-                out += self.Gamma1 * (grad2 + 2 * u * laplace_u)
-            if self.Gamma2 != 0:
-                out += self.Gamma2 * u * (grad2 + u * laplace_u)
+        u = np.asarray(state_array, dtype=float)
+        laplace_u, grad2 = self._gamma_fields(u, grid, laplace_u, du)
+        out = np.empty_like(u)
+        _nonlinear_terms(
+            *in_memory_order(u, laplace_u, grad2, out),
+            self.b,
+            self.c,
+            self.Gamma1,
+            self.Gamma2,
+        )
         return out
+
+    def _gamma_fields(
+        self, u: Array, grid, laplace_u: Array | None, du: Array | None
+    ) -> tuple[Array, Array]:
+        """(Δu, (∇u)²) for the Γ terms; with Γ1 = Γ2 = 0 u itself stands in for both (the
+        terms vanish, nothing is computed)."""
+        if self.Gamma1 == 0 and self.Gamma2 == 0:
+            return u, u
+        operators = grid.operators
+        if laplace_u is None:
+            laplace_u = operators.laplace(u)
+        return laplace_u, operators.gradient_squared(u, du=du)
 
     def nonlinear_stiffness(
         self, state_array: Array, grid, laplace_u: Array | None = None, du: Array | None = None
@@ -217,22 +253,10 @@ class SphereWrinklingPDE(WrinklingPDE):
 
         (one fused pass over the grid: the solvers call this at every step).
         """
-        u = np.ascontiguousarray(state_array, dtype=float)
-        if self.Gamma1 != 0 or self.Gamma2 != 0:
-            operators = grid.operators
-            if laplace_u is None:
-                laplace_u = operators.laplace(u)
-            grad2 = operators.gradient_squared(u, du=du) if self.Gamma2 != 0 else laplace_u
-        else:
-            laplace_u = grad2 = np.zeros_like(u)  # Γ1 = Γ2 = 0: their terms vanish
+        u = np.asarray(state_array, dtype=float)
+        laplace_u, grad2 = self._gamma_fields(u, grid, laplace_u, du)
         min_c, max_d = _stiffness_bounds(
-            u.ravel(),
-            np.ascontiguousarray(laplace_u, dtype=float).ravel(),
-            np.ascontiguousarray(grad2, dtype=float).ravel(),
-            self.b,
-            self.c,
-            self.Gamma1,
-            self.Gamma2,
+            *in_memory_order(u, laplace_u, grad2), self.b, self.c, self.Gamma1, self.Gamma2
         )
         return max(0.0, -min_c), max(0.0, max_d)
 

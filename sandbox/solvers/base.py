@@ -25,6 +25,7 @@ import math
 from collections.abc import Callable
 from typing import Any, ClassVar
 
+import numba as nb
 import numpy as np
 from pde.solvers.base import SolverBase
 
@@ -33,6 +34,26 @@ from .sequence import MainSequence, StepLadder
 from .shift import StabilizingShift
 
 Array = np.ndarray
+
+
+@nb.njit(cache=True)
+def _largest_magnitude(u):  # pragma: no cover - compiled
+    """max |u| of a 2-D array in one pass without a temporary (NaN where u has one)."""
+    largest = 0.0
+    n1, n2 = u.shape
+    for i in range(n1):
+        for j in range(n2):
+            magnitude = abs(u[i, j])
+            if magnitude != magnitude:
+                return magnitude
+            largest = max(largest, magnitude)
+    return largest
+
+
+def largest_magnitude(u: Array) -> float:
+    """max |u| of grid values (NaN where u has one), read in the order of their layout."""
+    u = np.asarray(u, dtype=float)
+    return float(_largest_magnitude(u.T if u.flags.f_contiguous else u))
 
 
 class NumericalBlowupError(RuntimeError):
@@ -205,18 +226,18 @@ class StiffSolver(SolverBase):
         Δu, ∂u as well (where :class:`~.shift.StabilizingShift` wants it).
 
         In a diagonal basis Δu is backward(μ c) and ∂_α u comes from c where the basis
-        offers it, which saves forward transforms."""
-        u = self.basis.backward(coefficients)
-        amplitude = float(np.max(np.abs(u)))
+        offers it, which saves forward transforms (and the basis may compute the three at
+        once)."""
+        if self.basis.diagonal:
+            u, laplace_u, du = self.basis.fields(
+                coefficients, self.pde.nonlinear_uses_laplace(), self.pde.nonlinear_uses_gradient()
+            )
+        else:
+            u, laplace_u, du = self.basis.backward(coefficients), None, None
+        amplitude = largest_magnitude(u)
         if not amplitude <= self.max_amplitude:  # also catches NaN
             msg = f"max |u| = {amplitude:.3g} exceeds max_amplitude={self.max_amplitude:g}"
             raise StepFailureError(msg)
-        laplace_u = du = None
-        if self.basis.diagonal:
-            if self.pde.nonlinear_uses_laplace():
-                laplace_u = self.basis.backward(self.basis.eigenvalues * coefficients)
-            if self.basis.covariant_gradient is not None and self.pde.nonlinear_uses_gradient():
-                du = self.basis.covariant_gradient(coefficients)
         rate = self.pde.nonlinear_rate(u, self.grid, laplace_u=laplace_u, du=du)
         if measure and self.stabilization.wants_measurement(amplitude, self.info["steps"]):
             stiffness = self.pde.nonlinear_stiffness(u, self.grid, laplace_u, du)
@@ -259,7 +280,7 @@ class StiffSolver(SolverBase):
         inf for a new state that is not finite or exceeds max_amplitude: the step is then
         rejected, so an accepted state is always in bounds."""
         u = self.basis.backward(new)
-        if not float(np.max(np.abs(u))) <= self.max_amplitude:
+        if not largest_magnitude(u) <= self.max_amplitude:
             return math.inf
         volumes = self.grid.cell_volumes
         area = float(volumes.sum())
@@ -431,7 +452,7 @@ class StiffSolver(SolverBase):
 
     def _checked_output(self, coefficients: Array, main: MainSequence, gap: float) -> Array:
         u = self.basis.backward(coefficients)
-        amplitude = float(np.max(np.abs(u)))
+        amplitude = largest_magnitude(u)
         if not amplitude <= self.max_amplitude:
             self._blowup(
                 f"max |u| = {amplitude:.3g} exceeds max_amplitude={self.max_amplitude:g}",
@@ -520,7 +541,6 @@ class StiffSolver(SolverBase):
             last_t=kept_t,
             last_step=kept_step,
         )
-
 
 
 def registered() -> dict[str, type[StiffSolver]]:

@@ -19,8 +19,34 @@ from __future__ import annotations
 
 from typing import ClassVar
 
+import numba as nb
+import numpy as np
+
 from .base import Array, StiffSolver
 from .phi import phi
+
+
+@nb.njit(cache=True)
+def _exponential_euler(e, phi1, coefficients, n_u, out):  # pragma: no cover - compiled
+    """out = e c + φ1 N for real e, φ1 and complex c, N (flat arrays), in one pass: the
+    products of a real and a complex number, as numpy forms them, bit for bit."""
+    for k in range(out.size):
+        c, n = coefficients[k], n_u[k]
+        out[k] = complex(
+            e[k] * c.real + phi1[k] * n.real,
+            e[k] * c.imag + phi1[k] * n.imag,
+        )
+
+
+def exponential_euler(e: Array, phi1: Array, coefficients: Array, n_u: Array) -> Array:
+    """e c + φ1 N (the ETD1 update; real e, φ1 per coefficient)."""
+    coefficients, n_u = np.asarray(coefficients), np.asarray(n_u)
+    if not (np.iscomplexobj(coefficients) and np.iscomplexobj(n_u)):
+        return e * coefficients + phi1 * n_u  # real bases (finite volumes' eigenvectors)
+    out = np.empty(coefficients.shape, dtype=complex)
+    flat = (np.ascontiguousarray(a).reshape(-1) for a in (e, phi1, coefficients, n_u))
+    _exponential_euler(*flat, out.reshape(-1))
+    return out
 
 
 class ETD1Solver(StiffSolver):
@@ -36,7 +62,7 @@ class ETD1Solver(StiffSolver):
 
     def step(self, coefficients: Array, dt: float, n_u: Array) -> tuple[Array, None]:
         f = self.functions(dt)
-        return f["E"] * coefficients + f["phi1"] * n_u, None
+        return exponential_euler(f["E"], f["phi1"], coefficients, n_u), None
 
 
 class ETDRK2Solver(StiffSolver):
@@ -54,7 +80,7 @@ class ETDRK2Solver(StiffSolver):
 
     def step(self, coefficients: Array, dt: float, n_u: Array) -> tuple[Array, Array]:
         f = self.functions(dt)
-        a = f["E"] * coefficients + f["phi1"] * n_u
+        a = exponential_euler(f["E"], f["phi1"], coefficients, n_u)
         correction = f["phi2"] * (self.nonlinear(a) - n_u)
         return a + correction, correction
 

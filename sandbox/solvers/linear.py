@@ -57,20 +57,24 @@ class LaplacianBasis(ABC):
 
 
 class DiagonalLaplacian(LaplacianBasis):
-    """Δ diagonal with ``eigenvalues`` μ in the coordinates of ``forward``."""
+    """Δ diagonal with eigenvalues μ: an operator family's eigenbasis
+    (:class:`~geometries.operators.base.DiagonalBasis`)."""
 
     diagonal = True
 
-    def __init__(self, forward, backward, eigenvalues: Array, covariant_gradient=None):
-        super().__init__(forward, backward)
-        self.eigenvalues = np.asarray(eigenvalues, dtype=float)
-        self.covariant_gradient = covariant_gradient
+    def __init__(self, eigenbasis):
+        super().__init__(eigenbasis.forward, eigenbasis.backward)
+        self.eigenvalues = np.asarray(eigenbasis.laplacian_eigenvalues, dtype=float)
+        self.covariant_gradient = eigenbasis.covariant_gradient
         """coefficients → ∂_α u, where the basis offers it (else None)."""
+        self.fields = eigenbasis.fields
+        """coefficients → (u, Δu, ∂_α u) (``DiagonalBasis.fields`` of the family)."""
+        self._spectral_radius = float(np.max(np.abs(self.eigenvalues)))  # asked every step
 
     @property
     def spectral_radius(self) -> float:
         """max |μ|."""
-        return float(np.max(np.abs(self.eigenvalues)))
+        return self._spectral_radius
 
     def values(self, polynomial: Polynomial) -> Array:
         """p(μ) per coefficient."""
@@ -180,12 +184,7 @@ def laplacian_basis(grid) -> LaplacianBasis:
         return _BASES[operators]
     eigenbasis = operators.laplacian_eigenbasis()
     if eigenbasis is not None:
-        basis: LaplacianBasis = DiagonalLaplacian(
-            eigenbasis.forward,
-            eigenbasis.backward,
-            eigenbasis.laplacian_eigenvalues,
-            eigenbasis.covariant_gradient,
-        )
+        basis: LaplacianBasis = DiagonalLaplacian(eigenbasis)
     else:
         basis = SparseLaplacian(operators.laplace_matrix(), grid.shape)
     _BASES[operators] = basis
