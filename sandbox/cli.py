@@ -26,7 +26,10 @@ def _run(args: argparse.Namespace) -> int:
     from .config import load_scene
     from .experiment import run_scene
 
-    scene = load_scene(args.scene, args.set or [])
+    overrides = list(args.set or [])
+    if args.threads is not None:
+        overrides.append(f"solver.threads={args.threads}")
+    scene = load_scene(args.scene, overrides)
     summary = run_scene(scene, args.output, resume=args.resume, overwrite=args.overwrite)
     stopped = f" ({summary['stopped']})" if "stopped" in summary else ""
     print(f"wrote {summary['path']}: t = {summary['t']:g}{stopped}")
@@ -168,6 +171,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="override a scene key, e.g. --set solver.dt=0.5 (repeatable)",
     )
     run.add_argument(
+        "--threads",
+        metavar="N",
+        help="threads of the run: a positive integer or auto (every core); overrides "
+        "solver.threads of the scene (default there: auto)",
+    )
+    run.add_argument(
         "--resume",
         action="store_true",
         help="continue from the last saved frame of the result file",
@@ -198,7 +207,11 @@ def build_parser() -> argparse.ArgumentParser:
         "bench", help="error against wall time of the solvers (CSV, netCDF, plots)"
     )
     bench.add_argument("--quick", action="store_true", help="small grids, short runs (< 60 s)")
-    bench.add_argument("--scenes", help="comma-separated: plane,sphere_s1,torus_s2 (default all)")
+    bench.add_argument(
+        "--scenes",
+        help="comma-separated: plane,sphere_s1,torus_s2 (the default), and the large "
+        "sphere_r400,torus_1024 (each run in a fresh process: its peak memory)",
+    )
     bench.add_argument("--solvers", help="comma-separated solver names (default all)")
     bench.add_argument("-o", "--out-dir", default="bench_out", help="output folder")
     bench.add_argument("--budget", type=float, help="seconds per run before it is cut off")

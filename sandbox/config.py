@@ -41,6 +41,7 @@ SCHEMA: dict[str, dict[str, Any]] = {
     "grid": {
         "shape": None,
         "method": "spectral",
+        "nodes": "uniform",
         "resolution_check": True,
         "points_per_wavelength": None,
     },
@@ -55,6 +56,7 @@ SCHEMA: dict[str, dict[str, Any]] = {
         "dt_max": math.inf,
         "max_amplitude": 1e6,
         "stabilization": "auto",
+        "threads": "auto",
     },
     "time": {"t_end": None, "save_every": None},
     "trackers": {"progress": True, "steady_state": None, "pattern": True, "resolution": True},
@@ -317,6 +319,8 @@ def _check_grid(section: dict[str, Any], geometry, problems: list[str]):
     if not isinstance(method, str) or method not in METHODS:
         problems.append(f"grid.method: {method!r} is not valid; choose one of {list(METHODS)}")
         method = None
+    if geometry is not None and method is not None:
+        _check_nodes(section["nodes"], geometry, method, problems)
     if not _required(problems, "grid.shape", shape):
         return None
     points = section["points_per_wavelength"]
@@ -351,6 +355,21 @@ def _check_grid(section: dict[str, Any], geometry, problems: list[str]):
                 "(finite volumes reach across the poles)"
             )
     return tuple(shape) if method is not None else None
+
+
+def _check_nodes(nodes: Any, geometry, method: str, problems: list[str]) -> None:
+    """'uniform' everywhere; another θ2 rule where the grid's spectral family has it."""
+    from geometries.grid import NODES
+
+    if not isinstance(nodes, str) or nodes not in NODES:
+        problems.append(f"grid.nodes: {nodes!r} is not valid; choose one of {list(NODES)}")
+        return
+    family = geometry.spectral_family() if method == "spectral" else None
+    if nodes != "uniform" and (family is None or nodes not in family.node_kinds):
+        problems.append(
+            f"grid.nodes: {nodes!r} needs method 'spectral' on a surface whose spectral basis "
+            f"has it (the sphere); {geometry.kind!r} with method {method!r} has 'uniform'"
+        )
 
 
 def _check_model(section: dict[str, Any], geometry, problems: list[str]):
@@ -486,6 +505,17 @@ def _check_solver(section: dict[str, Any], problems: list[str]) -> None:
         _number(problems, f"solver.{key}", section[key], positive=True)
     _number(problems, "solver.dt_max", section["dt_max"], positive=True, allow_inf=True)
     _check_stabilization(section["stabilization"], problems)
+    _check_threads(section["threads"], problems)
+
+
+def _check_threads(value: Any, problems: list[str]) -> None:
+    """A positive integer, or 'auto' (every core of the machine the run runs on)."""
+    from geometries.operators.threads import resolve
+
+    try:
+        resolve(value)
+    except ValueError as error:
+        problems.append(f"solver.threads: {error}")
 
 
 def _check_stabilization(value: Any, problems: list[str]) -> None:

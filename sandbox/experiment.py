@@ -11,6 +11,7 @@ last saved frame of an earlier run of the same scene. Nothing is overwritten una
 an existing output needs ``resume`` or ``overwrite``, and one process at a time writes
 a file.
 """
+
 from __future__ import annotations
 
 import json
@@ -27,6 +28,7 @@ import pde
 
 from geometries.expressions import ExpressionError
 from geometries.expressions import parse as parse_expression
+from geometries.operators import threads
 
 from .config import TRACKER_KEYS, Scene, SceneError, with_defaults
 from .locking import ResultLock
@@ -135,7 +137,9 @@ def build(scene: Scene) -> Built:
 
     parameters = {k: v for k, v in scene["geometry"].items() if k != "kind"}
     geometry = geometries.get(scene["geometry"]["kind"], **parameters)
-    grid = geometry.make_grid(tuple(scene["grid"]["shape"]), method=scene["grid"]["method"])
+    grid = geometry.make_grid(
+        tuple(scene["grid"]["shape"]), method=scene["grid"]["method"], nodes=scene["grid"]["nodes"]
+    )
     model = make_model(scene["model"], geometry)
     state = initial_state(
         scene["initial"], grid, scene.source, max_amplitude=scene["solver"]["max_amplitude"]
@@ -228,6 +232,7 @@ def _comparable(config: dict[str, Any]) -> dict[str, Any]:
     added to the schema since the stored scene was written count with their defaults."""
     config = with_defaults(read_yaml(dump_yaml(config)))
     config["time"].pop("t_end", None)
+    config["solver"].pop("threads", None)  # results do not depend on it
     config.pop("output", None)
     config["trackers"].pop("progress", None)
     return config
@@ -262,11 +267,16 @@ def run_scene(
     overwrite: bool = False,
     stream: IO[str] | None = None,
 ) -> dict[str, Any]:
-    """Run a scene, writing its result file; returns a summary of the run.
+    """Run a scene, writing its result file; returns a summary of the run (``path``, the
+    time ``t`` reached, the ``amplitude`` max u − min u, the ``threads`` each library ran
+    with: :func:`geometries.operators.threads.in_force`, and ``stopped`` where a steady
+    state ended it).
 
     The output is checked and locked before any work (:func:`check_output`,
     :class:`~sandbox.locking.ResultLock`); SIGINT and SIGTERM end the run between two
-    steps with the state saved (:class:`Stopped`).
+    steps with the state saved (:class:`Stopped`). The run computes with
+    ``solver.threads`` threads (:func:`geometries.operators.threads.using`: ducc0, the
+    FFTs, numba and the BLAS); the results do not depend on it.
 
     Raises:
         SceneError: bad input found before the run (output, build, resume mismatch).
@@ -279,7 +289,7 @@ def run_scene(
     path = output_path(scene, output)
     check_output(path, scene, resume=resume, overwrite=overwrite)
     built = build(scene)
-    with ResultLock(path), RunSignals() as signals:
+    with ResultLock(path), RunSignals() as signals, threads.using(scene["solver"]["threads"]):
         # again under the lock: another run may have written the file meanwhile
         check_output(path, scene, resume=resume, overwrite=overwrite)
         return _run_locked(scene, built, path, resume, signals, stream)
@@ -327,7 +337,10 @@ def _run_locked(
     )
     trackers: list[Any] = [writer]
     if scene["trackers"]["progress"]:
-        trackers.append(ProgressLine(built.model, stream=stream))
+        # at the frames' times: a time between two steps costs a transient step, and
+        # py-pde's real-time interrupts shrink towards such times where a step is slow
+        frames = ScheduledInterrupts(save_every, times=(t_end,), start=0.0)
+        trackers.append(ProgressLine(built.model, interrupts=frames, stream=stream))
     if resolution is not False:
         trackers.append(
             ResolutionGuard(
@@ -378,6 +391,7 @@ def _run_locked(
         "path": str(path),
         "t": read_last_frame(path)[0],
         "amplitude": float(np.ptp(final.data)),
+        "threads": threads.in_force(),
     }
     if steady is not None and steady.t_stop is not None:
         summary["stopped"] = f"steady state at t={steady.t_stop:g}"

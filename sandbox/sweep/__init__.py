@@ -36,10 +36,11 @@ key                meaning; what is valid
 ``vary`` [none]    ``{dotted.key: values}``: the runs are the Cartesian product of the
                    values. A key is a scene key (README.md, "Scene files"): one of the
                    validated base scene, a parameter of its geometry, or any key with
-                   which the scene validates; not ``output.*`` or ``trackers.progress``
-                   (the sweep sets them). Values: a non-empty list without repeats, or
-                   ``{linspace: [a, b, n]}`` / ``{logspace: [a, b, n]}`` (numpy's, so
-                   logspace takes base-10 exponents; kept to 12 significant digits).
+                   which the scene validates; not ``output.*``, ``trackers.progress``
+                   or ``solver.threads`` (the sweep sets them). Values: a non-empty list
+                   without repeats, or ``{linspace: [a, b, n]}`` / ``{logspace: [a, b,
+                   n]}`` (numpy's, so logspace takes base-10 exponents; kept to 12
+                   significant digits).
 ``zip`` [none]     groups of keys of ``vary`` that vary together instead of crossed:
                    ``[[key1, key2], ...]``, at least two keys each, equal numbers of
                    values, each key in one group at most.
@@ -51,11 +52,11 @@ key                meaning; what is valid
 =================  ========================================================================
 
 Every point's scene is the base + ``set`` + the point's values (+ ``initial.seed``, + the
-run's ``output.path``, + ``trackers.progress: false``) and is validated with
-:func:`sandbox.config.validate` before any run starts; so ``model.material.kappa``,
-omitted, follows each point's sphere radius. All problems, of the sweep file and of every
-point (``point {sigma_e: 0.2, radius: -40}: geometry.radius: -40 must be > 0``), come in
-one :class:`~sandbox.config.SceneError`.
+run's ``output.path``, + ``trackers.progress: false``, + ``solver.threads: 1``) and is
+validated with :func:`sandbox.config.validate` before any run starts; so
+``model.material.kappa``, omitted, follows each point's sphere radius. All problems, of
+the sweep file and of every point (``point {sigma_e: 0.2, radius: -40}: geometry.radius:
+-40 must be > 0``), come in one :class:`~sandbox.config.SceneError`.
 
 Dimensions and files: a varied key is a dimension named after its last part (``sigma_e``,
 ``radius``; the whole key with ``_`` where that part is shared, or the name of a variable),

@@ -10,11 +10,13 @@ futures). Two are built here:
   processes. dask is imported only here, and only when asked for.
 
 A run uses one thread (the workers already run in parallel; more threads per run would
-oversubscribe the cores): ``OMP_NUM_THREADS``, ``OPENBLAS_NUM_THREADS``,
-``MKL_NUM_THREADS`` and ``NUMBA_NUM_THREADS`` are 1 in a worker's environment before it
-imports anything (libraries read them once, at load time), and every run is wrapped in
-``threadpoolctl.threadpool_limits(1)`` (:func:`single_threaded`) for workers started by
-someone else. ducc0 runs single-threaded already.
+oversubscribe the cores): every run's scene has ``solver.threads: 1`` (:mod:`.spec`),
+which the run applies to ducc0, the FFTs, numba and the BLAS
+(:func:`geometries.operators.threads.using`); besides, ``OMP_NUM_THREADS``,
+``OPENBLAS_NUM_THREADS``, ``MKL_NUM_THREADS`` and ``NUMBA_NUM_THREADS`` are 1 in a worker's
+environment before it imports anything (libraries read them once, at load time), and
+every run is wrapped in ``threadpoolctl.threadpool_limits(1)`` (:func:`single_threaded`)
+for workers started by someone else.
 """
 
 from __future__ import annotations
@@ -43,10 +45,10 @@ THREAD_VARIABLES = (
 
 
 def default_workers() -> int:
-    """The cores this process may use (``os.process_cpu_count``, Python >= 3.13, else
-    ``os.cpu_count``)."""
-    count = getattr(os, "process_cpu_count", os.cpu_count)()
-    return max(1, count or 1)
+    """The cores this process may use (:func:`geometries.operators.threads.available`)."""
+    from geometries.operators.threads import available
+
+    return available()
 
 
 @contextlib.contextmanager

@@ -115,6 +115,7 @@ def execute(task: RunTask) -> dict[str, Any]:
             summary = run_scene(scene, path, resume=resume, overwrite=not resume, stream=log)
             outcome["status"] = "ok"
             outcome["message"] = summary.get("stopped", "")
+            outcome["threads"] = summary.get("threads")  # None: it was complete before
             outcome["steady"] = outcome["message"].startswith("steady state")
         except NumericalBlowupError as err:
             outcome.update(status="blowup", message=str(err))

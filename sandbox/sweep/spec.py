@@ -32,8 +32,9 @@ KEYS = ("base", "set", "vary", "zip", "repeat", "output")
 """Top-level keys of a sweep file."""
 RANGES = ("linspace", "logspace")
 """Generated value lists: ``{linspace: [a, b, n]}``, ``{logspace: [a, b, n]}`` (numpy)."""
-OWNED = ("output", "trackers.progress")
-"""Scene keys the sweep sets for every run (the run's file; progress is the sweep's)."""
+OWNED = ("output", "trackers.progress", "solver.threads")
+"""Scene keys the sweep sets for every run (the run's file; progress is the sweep's; one
+thread, since the workers run in parallel)."""
 SEED_KEY, SEED_DIM = "initial.seed", "seed"
 DIGITS = 12
 """Significant digits kept of generated values: linspace gives 0.6, not 0.6000000000000001,
@@ -356,11 +357,14 @@ def _output(value: Any, problems: list[str]) -> Path | None:
 
 # --- the base scene and the varied keys ----------------------------------------------------------
 def _run_scene_raw(raw: dict[str, Any], output: str | None) -> dict[str, Any]:
-    """``raw`` as one run of the sweep sees it: its own output, no progress line."""
+    """``raw`` as one run of the sweep sees it: its own output, no progress line, one
+    thread (the workers run in parallel; :mod:`.executors`)."""
     raw = copy.deepcopy(raw)
     raw["output"] = {"path": output}
     trackers = raw.get("trackers")
     raw["trackers"] = {**(trackers if isinstance(trackers, dict) else {}), "progress": False}
+    solver = raw.get("solver")
+    raw["solver"] = {**(solver if isinstance(solver, dict) else {}), "threads": 1}
     return raw
 
 
@@ -580,7 +584,7 @@ def identity(
     zip groups and whether seeds are repeated. Values may be added or removed, and the
     number of seeds changed: the runs that exist stay valid."""
     scene = _run_scene_raw(base, None)
-    removed = [*axes, "output", "trackers.progress", "time.t_end"]
+    removed = [*axes, "output", "trackers.progress", "solver.threads", "time.t_end"]
     if repeat is not None:
         removed.append(SEED_KEY)
     for key in removed:
