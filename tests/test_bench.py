@@ -174,3 +174,20 @@ def test_blas_threads_are_limited_or_the_summary_says_why(monkeypatch):
     with blas_threads(1) as (threads, note):
         assert threads == [] and note == NO_THREADPOOLCTL
     assert "threadpoolctl" in NO_THREADPOOLCTL
+
+
+def test_large_scenes_are_named_only_and_report_the_memory_of_each_run():
+    """sphere_r400 and torus_1024: scene files of experiments/, not in the default set, and
+    each run in a fresh process whose peak resident set size its outcome carries."""
+    from sandbox.bench import ALL_SCENES, SCENES, scenes
+    from sandbox.bench.harness import RunSpec, measure
+
+    assert set(ALL_SCENES) - set(SCENES) == {"sphere_r400", "torus_1024"}
+    sphere = scenes.load("sphere_r400")
+    assert sphere.shape == (1920, 960) and sphere.scene["grid"]["nodes"] == "gauss_legendre"
+    assert scenes.load("torus_1024").shape == (1024, 256)
+    quick = scenes.load("torus_1024", quick=True)
+    initial = quick.build(quick.shape, "spectral").state.data
+    outcome = measure(quick, RunSpec("etd1", "spectral", quick.shape, 1.0), initial)
+    assert outcome.data is not None and outcome.data.shape == quick.shape
+    assert 50 * 2**20 < outcome.peak_rss < 4 * 2**30 and outcome.steps == quick.t_end

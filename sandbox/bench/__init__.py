@@ -36,6 +36,7 @@ from .harness import blas_threads, fourier_resample, relative_error
 from .plots import plot_scene
 from .report import TARGET_ERROR, attributes, speed_ratios, summary, write_csv, write_netcdf
 from .scenes import (
+    ALL_SCENES,
     SCENES,
     BenchInputError,
     BenchScene,
@@ -49,6 +50,7 @@ from .solvers import BASELINES, solver_names
 from .study import run_scene
 
 __all__ = [
+    "ALL_SCENES",
     "BASELINES",
     "SCENES",
     "TARGET_ERROR",
@@ -108,7 +110,8 @@ def run_bench(
     """Benchmark solvers on scenes; write CSV, netCDF, plots and a summary to ``out_dir``.
 
     Args:
-        scenes: names from :data:`SCENES` (list or comma-separated; None: all).
+        scenes: names from :data:`ALL_SCENES` (list or comma-separated; None: the default
+            set :data:`SCENES`, without the large scenes).
         solvers: names from :func:`solver_names` (None: all).
         dts: step sizes of the fixed-step solvers (None: each scene's own range).
         out_dir: output folder (created).
@@ -125,7 +128,7 @@ def run_bench(
         BenchInputError: an unknown scene or solver, or bad ``dts``.
         sandbox.config.SceneError: a scene file that does not validate.
     """
-    scene_names = parse_names(scenes, SCENES, "scene")
+    scene_names = parse_names(scenes, ALL_SCENES, "scene") if scenes is not None else list(SCENES)
     names = parse_names(solvers, solver_names(), "solver")
     if dts is not None:
         dts = tuple(float(dt) for dt in dts)

@@ -12,6 +12,11 @@ not started. The error of a run is the area-weighted relative L2 distance of its
 state to a reference (:func:`relative_error`), on the reference's grid by trigonometric
 interpolation where that is finer (:func:`fourier_resample`). :func:`blas_threads` holds
 the BLAS libraries at one thread during the runs (reproducible timings on a shared machine).
+
+The runs of scenes marked ``isolated`` (the large ones) each run in a fresh process, whose
+peak resident set size (``getrusage``'s maxrss, as ``benchmarks/memory.py`` takes it from
+a fresh ``sandbox run``) the row reports; runs in the bench's own process share its memory
+and report none.
 """
 
 from __future__ import annotations
@@ -68,6 +73,8 @@ class Outcome:
     steps: float = math.nan
     t_final: float = math.nan
     notes: str = ""
+    peak_rss: float = math.nan
+    """Peak resident set size of the run's own process in bytes (isolated runs only)."""
 
 
 class _OverBudget(BaseException):
@@ -133,7 +140,10 @@ def measure(
     """Run ``repeats`` times, each on fresh objects of the scene; the best wall time.
 
     A run still going after ``budget_s`` is stopped and recorded without numbers; a run
-    that raises is recorded with its message."""
+    that raises is recorded with its message. The runs of an ``isolated`` scene run in a
+    fresh process each (:func:`_in_fresh_process`)."""
+    if scene.entry.isolated:
+        return _in_fresh_process(scene, spec, initial, repeats, budget_s)
     best: Outcome | None = None
     for _ in range(repeats):
         start = time.perf_counter()
@@ -161,6 +171,37 @@ def measure(
         if best is None or outcome.wall_time < best.wall_time:
             best = outcome
     assert best is not None
+    return best
+
+
+def _measured_here(
+    scene: BenchScene, spec: RunSpec, initial: np.ndarray, budget_s: float | None
+) -> Outcome:
+    """One run in this process (a fresh one), with its peak resident set size."""
+    import resource
+
+    scene = dataclasses.replace(scene, entry=dataclasses.replace(scene.entry, isolated=False))
+    outcome = measure(scene, spec, initial, 1, budget_s)
+    outcome.peak_rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024.0  # KiB
+    return outcome
+
+
+def _in_fresh_process(
+    scene: BenchScene, spec: RunSpec, initial: np.ndarray, repeats: int, budget_s: float | None
+) -> Outcome:
+    """The best of ``repeats`` runs, each in a fresh (spawned) process, with the largest
+    peak resident set size among them."""
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    outcomes = []
+    for _ in range(repeats):
+        context = multiprocessing.get_context("spawn")
+        with ProcessPoolExecutor(1, mp_context=context) as pool:
+            outcomes.append(pool.submit(_measured_here, scene, spec, initial, budget_s).result())
+    finished = [o for o in outcomes if o.data is not None]
+    best = min(finished, key=lambda o: o.wall_time) if finished else outcomes[0]
+    best.peak_rss = max(o.peak_rss for o in outcomes)
     return best
 
 

@@ -35,6 +35,10 @@ COLUMN_NOTES = {
         "interpolation); sphere, torus: against the etdrk4 reference on the same grid"
     ),
     "wall_time": "time.perf_counter around the whole run including its own setup",
+    "peak_rss_mib": (
+        "peak resident set size of the run's own fresh process (getrusage maxrss; isolated "
+        "scenes only, NaN where runs share the bench's process)"
+    ),
     "dt": "fixed step; adaptive rows: t_end / accepted steps (scipy-bdf: initial step)",
 }
 """What the columns mean (netCDF attributes)."""

@@ -21,8 +21,17 @@ the adaptive ones, and which studies and references it makes.
     Fig. S2(b): Eq. (34) on the torus R1 = 80, R2 = 16 (512 × 128, spectral), a = 0.016,
     from t = 2000 (prepared likewise), benched over 50 time units.
 
+``sphere_r400`` (``experiments/large_sphere_R400.yaml``), ``torus_1024``
+(``experiments/large_torus_1024x256.yaml``)
+    The large scenes: a Table I sphere of R = 400 h (1920 × 960, lmax = 959, Gauss–Legendre
+    rings) and the Fig. S2(b) torus twice its size (1024 × 256), from t = 2000, benched
+    over 20 time units, our solvers and py-pde's euler only (its adaptive solvers take
+    hours there). Not in the default set; each run in a fresh process, whose peak
+    resident set size the row reports.
+
 Quick mode: plane 64² (8 wavelengths), sphere R = 20 (64 × 32), torus R1 = 20, R2 = 4
-(128 × 32); 10 time units each, fewer dt.
+(128 × 32); 10 time units each, fewer dt (the large scenes: 480 × 240 and 256 × 64, 4
+time units).
 """
 
 from __future__ import annotations
@@ -116,6 +125,10 @@ class Entry:
     another semi-discretisation, so it gets its own reference."""
     fine_reference: bool = False
     """``error_total`` against ETDRK4 on the spectral grid of twice the resolution."""
+    default: bool = True
+    """Whether the bench runs the scene when no scenes are named (the large ones: no)."""
+    isolated: bool = False
+    """Each run in a fresh process, whose peak resident set size its row reports."""
 
 
 def _plane_side(wavelengths: int) -> str:
@@ -223,11 +236,64 @@ TABLE: dict[str, Entry] = {
         ),
         t_pre=2000.0,
     ),
+    "sphere_r400": Entry(
+        file="large_sphere_R400.yaml",
+        full=Settings(
+            t_end=20.0,
+            dts=(4.0, 2.0, 1.0),
+            ref_dt=1 / 4,
+            tolerances={"sandbox": (1e-3, 1e-4), "runge-kutta": (), "scipy-bdf": ()},
+            euler_halvings=0,
+        ),
+        quick=Settings(
+            t_end=4.0,
+            dts=(2.0, 1.0),
+            ref_dt=1 / 4,
+            tolerances={"sandbox": (1e-3,), "runge-kutta": (), "scipy-bdf": ()},
+            euler_halvings=0,
+            overrides=("grid.shape=[480, 240]", "grid.resolution_check=false"),
+        ),
+        description=(
+            "Eq. 43, Table I sphere R = {radius:g}, lmax = {lmax} {shape} on Gauss-Legendre "
+            "rings, from t = {t_pre:g} (saturating pattern) over {t_end:g} time units"
+        ),
+        t_pre=2000.0,
+        default=False,
+        isolated=True,
+    ),
+    "torus_1024": Entry(
+        file="large_torus_1024x256.yaml",
+        full=Settings(
+            t_end=20.0,
+            dts=(2.0, 1.0, 0.5),
+            ref_dt=1 / 8,
+            tolerances={"sandbox": (1e-3, 1e-4), "runge-kutta": (), "scipy-bdf": ()},
+            euler_halvings=0,
+        ),
+        quick=Settings(
+            t_end=4.0,
+            dts=(1.0, 0.5),
+            ref_dt=1 / 8,
+            tolerances={"sandbox": (1e-3,), "runge-kutta": (), "scipy-bdf": ()},
+            euler_halvings=0,
+            overrides=("grid.shape=[256, 64]", "grid.resolution_check=false"),
+        ),
+        description=(
+            "Eq. 34, Fig. S2(b) scaled twice, torus R1 = {R1:g}, R2 = {R2:g}, {shape} "
+            "spectral, from t = {t_pre:g} (saturating pattern) over {t_end:g} time units"
+        ),
+        t_pre=2000.0,
+        default=False,
+        isolated=True,
+    ),
 }
 """The bench's scenes by name."""
 
-SCENES = tuple(TABLE)
-"""Scene names of :func:`sandbox.bench.run_bench`."""
+ALL_SCENES = tuple(TABLE)
+"""Every scene name :func:`sandbox.bench.run_bench` takes."""
+SCENES = tuple(name for name, entry in TABLE.items() if entry.default)
+"""The scenes :func:`sandbox.bench.run_bench` runs when none are named; the large ones
+(each run in a fresh process, minutes per run) only when named."""
 
 
 # --- a loaded scene -------------------------------------------------------------------------------
@@ -335,7 +401,7 @@ def load(name: str, quick: bool = False) -> BenchScene:
     """The scene ``name`` of :data:`TABLE` in full or quick mode (SceneError if its file
     does not validate)."""
     if name not in TABLE:
-        raise BenchInputError(unknown("scene", name, SCENES))
+        raise BenchInputError(unknown("scene", name, ALL_SCENES))
     entry = TABLE[name]
     settings = entry.quick if quick else entry.full
     scene = load_scene(EXPERIMENTS / entry.file, list(settings.overrides))

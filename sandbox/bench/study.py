@@ -53,6 +53,7 @@ COLUMNS: dict[str, type] = {
     "wall_time": float,
     "setup_time": float,
     "steps": float,
+    "peak_rss_mib": float,
     "notes": str,
 }
 """The columns of a row (of ``bench.csv`` and ``bench.nc``) and their types."""
@@ -94,6 +95,7 @@ def _new_row(scene: BenchScene, spec: RunSpec) -> Row:
         "wall_time": math.nan,
         "setup_time": math.nan,
         "steps": math.nan,
+        "peak_rss_mib": math.nan,
         "notes": "",
     }
 
@@ -250,6 +252,7 @@ def run_scene(
                 wall_time=outcome.wall_time,
                 setup_time=outcome.setup_time,
                 steps=outcome.steps,
+                peak_rss_mib=outcome.peak_rss / 2**20,
                 notes=_join(spec.note, outcome.notes),
             )
             if outcome.data is not None:
@@ -260,9 +263,10 @@ def run_scene(
                     row["dt"] = scene.t_end / outcome.steps  # the mean accepted step
                 if not math.isfinite(row["error"]) and spec.study == "dt":
                     row["notes"] = _join(row["notes"], "not finite")
+            memory = f" rss={row['peak_rss_mib']:.0f} MiB" if scene.entry.isolated else ""
             log(
                 f"  {label(row):34s} dt={row['dt']:<9.4g} tol={row['tolerance']:<8.2g} "
                 f"err={row['error']:<10.3e} total={row['error_total']:<10.3e} "
-                f"wall={row['wall_time']:8.3f} s steps={row['steps']:<7.0f} {row['notes']}"
+                f"wall={row['wall_time']:8.3f} s steps={row['steps']:<7.0f}{memory} {row['notes']}"
             )
     return rows, meta
