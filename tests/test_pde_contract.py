@@ -159,6 +159,7 @@ def _describe(found: list[list[str]]) -> str:
 
 LAYERS = [
     # bottom first: a module may import only modules of lower layers (same layer: no)
+    {"geometries.operators.threads"},
     {
         "geometries.operators",
         "geometries.operators.base",
