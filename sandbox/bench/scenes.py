@@ -23,11 +23,11 @@ the adaptive ones, and which studies and references it makes.
 
 ``sphere_r400`` (``experiments/large_sphere_R400.yaml``), ``torus_1024``
 (``experiments/large_torus_1024x256.yaml``)
-    The large scenes: a Table I sphere of R = 400 h (1920 × 960, lmax = 959, Gauss–Legendre
-    rings) and the Fig. S2(b) torus twice its size (1024 × 256), from t = 2000, benched
-    over 20 time units, our solvers and py-pde's euler only (its adaptive solvers take
-    hours there). Not in the default set; each run in a fresh process, whose peak
-    resident set size the row reports.
+    The large scenes: a sphere of R = 400 h with Fig. S1's coefficients (1920 × 960,
+    lmax = 959, Gauss–Legendre rings) and the Fig. S2(b) torus twice its size
+    (1024 × 256), from t = 2000, benched over 20 time units, our solvers and py-pde's
+    euler only (its adaptive solvers take hours there). Not in the default set; each run
+    in a fresh process, whose peak resident set size the row reports.
 
 Quick mode: plane 64² (8 wavelengths), sphere R = 20 (64 × 32), torus R1 = 20, R2 = 4
 (128 × 32); 10 time units each, fewer dt (the large scenes: 480 × 240 and 256 × 64, 4
@@ -254,8 +254,9 @@ TABLE: dict[str, Entry] = {
             overrides=("grid.shape=[480, 240]", "grid.resolution_check=false"),
         ),
         description=(
-            "Eq. 43, Table I sphere R = {radius:g}, lmax = {lmax} {shape} on Gauss-Legendre "
-            "rings, from t = {t_pre:g} (saturating pattern) over {t_end:g} time units"
+            "Eq. 43 with Fig. S1 coefficients, sphere R = {radius:g}, lmax = {lmax} {shape} "
+            "on Gauss-Legendre rings, from t = {t_pre:g} (saturating pattern) over "
+            "{t_end:g} time units"
         ),
         t_pre=2000.0,
         default=False,
