@@ -315,6 +315,10 @@ class OperatorFamily(ABC):
 
     method: ClassVar[str]
     """The name under which grids ask for this family ('spectral' or 'fd')."""
+    fluxes_at_centres: ClassVar[bool] = True
+    """Whether :meth:`divergence_form_sum` is :meth:`divergence_contravariant` of the flux
+    Σ_T w_T T^{αβ}∂_βu formed at the cell centres, so that a model may form that flux in a
+    pass of its own (finite volumes form theirs on the faces)."""
     node_kinds: ClassVar[tuple[str, ...]] = ("uniform",)
     """The θ2 points the family works on: "uniform" (cell centres) and any of its own."""
 

@@ -162,6 +162,7 @@ class FiniteVolumeOperators(OperatorFamily):
     """
 
     method: ClassVar[str] = "fd"
+    fluxes_at_centres: ClassVar[bool] = False
     point_values: ClassVar[bool]
     """Whether this is the point-value scheme of pole grids (module docstring)."""
     _volumes: Array

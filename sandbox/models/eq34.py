@@ -47,12 +47,20 @@ MATERIAL_PARAMETERS = ("gamma_bar", "a_tilde", "a2_tilde", "sigma_e", "c_tilde",
 """Inputs of the local coefficients of Eq. (33c) besides ν and the curvature."""
 
 
+@nb.njit(cache=True, inline="always")
+def _form(t11, t12, t22, d1, d2):  # pragma: no cover - compiled
+    """T^{αβ} ∂_αu ∂_βu of a symmetric tensor."""
+    return t11 * d1 * d1 + 2.0 * t12 * d1 * d2 + t22 * d2 * d2
+
+
 @nb.njit(cache=True, parallel=True)
 def _pointwise_terms(
     u,
-    q_b,
-    q_c,
-    q_a,
+    d1,
+    d2,
+    metric,
+    curvature,
+    third,
     H,
     R,
     a_variation,
@@ -60,38 +68,59 @@ def _pointwise_terms(
     c,
     gamma0_variation,
     out,
-    w_metric,
-    w_curvature,
-    w_third,
+    weights,
+    flux,
     nu,
     tensor_terms,
     mean_terms,
+    fluxes,
 ):  # pragma: no cover - compiled
-    """Eq. (34) without its divergences, and the weights of those
-    (:meth:`SurfaceWrinklingPDE._pointwise`), rows in parallel:
+    """Eq. (34) without its divergences, the weights of those and, with ``fluxes``, their
+    flux (:meth:`SurfaceWrinklingPDE._pointwise`), rows in parallel, in one pass:
 
         out = −u[(a − ā) + u(b + cu)] + t ½(1−ν)(q_b − u q_c) + m ν q_a (H − ½Ru),
         w_metric = (γ0 − γ̄0) + m νu(½Ru − 2H),  w_curvature = (ν−1)u,  w_third = ½(1−ν)u²,
+        flux^α = Σ_T w_T T^{αβ} ∂_βu   (T: metric, then the curvature tensor, the third form),
 
     with q_T = T^{αβ}∂_αu∂_βu, t, m the switches of the curvature-tensor and the mean-
-    curvature terms (the weights of switched-off terms are not written)."""
+    curvature terms (the weights of switched-off terms are not written). The tensors come
+    as their components (T^{11}, T^{12}, T^{22}), the weights as rows of ``weights``."""
     n1, n2 = u.shape
     half_stiff = 0.5 * (1.0 - nu)
+    a11, a12, a22 = metric
+    b11, b12, b22 = curvature
+    c11, c12, c22 = third
     for i in nb.prange(n1):
         for j in range(n2):
-            x = u[i, j]
+            x, g1, g2 = u[i, j], d1[i, j], d2[i, j]
             value = -x * (a_variation[i, j] + x * (b[i, j] + c[i, j] * x))
-            weight = gamma0_variation[i, j]
+            w_metric = gamma0_variation[i, j]
+            w_curvature = 0.0
+            w_third = 0.0
             if tensor_terms:
-                value += half_stiff * (q_b[i, j] - x * q_c[i, j])
-                w_curvature[i, j] = (nu - 1.0) * x
-                w_third[i, j] = half_stiff * x * x
+                q_b = _form(b11[i, j], b12[i, j], b22[i, j], g1, g2)
+                q_c = _form(c11[i, j], c12[i, j], c22[i, j], g1, g2)
+                value += half_stiff * (q_b - x * q_c)
+                w_curvature = (nu - 1.0) * x
+                w_third = half_stiff * x * x
+                weights[1, i, j] = w_curvature
+                weights[2, i, j] = w_third
             if mean_terms:
                 h, r = H[i, j], R[i, j]
-                value += nu * q_a[i, j] * (h - 0.5 * r * x)
-                weight += nu * x * (0.5 * r * x - 2.0 * h)
+                value += nu * _form(a11[i, j], a12[i, j], a22[i, j], g1, g2) * (h - 0.5 * r * x)
+                w_metric += nu * x * (0.5 * r * x - 2.0 * h)
             out[i, j] = value
-            w_metric[i, j] = weight
+            weights[0, i, j] = w_metric
+            if fluxes:
+                f1 = w_metric * (a11[i, j] * g1 + a12[i, j] * g2)
+                f2 = w_metric * (a12[i, j] * g1 + a22[i, j] * g2)
+                if tensor_terms:
+                    f1 += w_curvature * (b11[i, j] * g1 + b12[i, j] * g2)
+                    f2 += w_curvature * (b12[i, j] * g1 + b22[i, j] * g2)
+                    f1 += w_third * (c11[i, j] * g1 + c12[i, j] * g2)
+                    f2 += w_third * (c12[i, j] * g1 + c22[i, j] * g2)
+                flux[0, i, j] = f1
+                flux[1, i, j] = f2
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -353,15 +382,23 @@ class SurfaceWrinklingPDE(WrinklingPDE):
         u = np.asarray(state_array, dtype=float)
         if du is None and self.nonlinear_uses_gradient():
             du = grid.operators.covariant_gradient(u)
-        out, weights = self._pointwise(u, grid, du)
+        operators = grid.operators
+        centred = operators.fluxes_at_centres
+        out, weights, flux = self._pointwise(u, grid, du, flux=centred)
         if weights:
-            out += grid.operators.divergence_form_sum(u, weights, du=du)
+            if centred:  # the kernel formed Σ_T w_T T∇u: one divergence of it
+                out += operators.divergence_contravariant(flux)
+            else:
+                out += operators.divergence_form_sum(u, weights, du=du)
         return out
 
-    def _pointwise(self, u: Array, grid, du: Array | None) -> tuple[Array, dict[str, Array]]:
-        """N without its divergences, and the weights w_T of Σ_T ∇·(w_T T∇u) into which N
-        collects them, in one pass over the grid (:func:`_pointwise_terms`). The weights
-        follow from u∇·X = ∇·(uX) − X·∇u for the terms with a factor u outside:
+    def _pointwise(
+        self, u: Array, grid, du: Array | None, flux: bool = False
+    ) -> tuple[Array, dict[str, Array], Array | None]:
+        """N without its divergences, the weights w_T of Σ_T ∇·(w_T T∇u) into which N
+        collects them and, with ``flux``, the flux Σ_T w_T T∇u of those, in one pass over
+        the grid (:func:`_pointwise_terms`). The weights follow from u∇·X = ∇·(uX) − X·∇u
+        for the terms with a factor u outside:
 
             ½(ν−1)[q_b + 2u∇·(b∇u)] + ½(1−ν)u∇·(uc∇u)
                 = ½(1−ν)(q_b − u q_c) + ∇·([(ν−1)u b + ½(1−ν)u² c]∇u),
@@ -370,7 +407,7 @@ class SurfaceWrinklingPDE(WrinklingPDE):
 
         and for local coefficients γ0(θ) − γ0 on the metric (the variation about L's γ0);
         only the tensors of active terms get a weight."""
-        operators, fields, p = grid.operators, self._fields(grid), self._parameters
+        fields, p = self._fields(grid), self._parameters
         tensor_terms = "curvature_tensor" in self.curvature_terms
         mean_terms = "mean_curvature" in self.curvature_terms
         local = self.material is not None
@@ -379,25 +416,46 @@ class SurfaceWrinklingPDE(WrinklingPDE):
             return np.broadcast_to(np.asarray(value, dtype=float), u.shape)
 
         zero = field(0.0)
-        q_b = operators.quadratic_form(u, "curvature", du=du) if tensor_terms else zero
-        q_c = operators.quadratic_form(u, "third_form", du=du) if tensor_terms else zero
-        q_a = operators.gradient_squared(u, du=du) if mean_terms else zero
+        d1, d2 = (zero, zero) if du is None else (du[0], du[1])
+        metric = self._components(grid, "metric", mean_terms or local)
+        curvature = self._components(grid, "curvature", tensor_terms)
+        third = self._components(grid, "third_form", tensor_terms)
         H, R = (field(fields["H"]), field(fields["R"])) if mean_terms else (zero, zero)
         if local:  # the spatial variation about the constants of L
             polynomial = [field(fields[k]) for k in ("a_variation", "b", "c", "gamma0_variation")]
         else:
             polynomial = [zero, field(p["b"]), field(p["c"]), zero]
-        out, w_metric, w_curvature, w_third = (np.empty_like(u) for _ in range(4))
+        out = np.empty_like(u)
+        weight_rows = np.empty((3, *u.shape))
+        flux_rows = np.empty((2, *u.shape)) if flux else np.empty((2, 1, 1))  # unused
         arrays = in_memory_order(
-            u, q_b, q_c, q_a, H, R, *polynomial, out, w_metric, w_curvature, w_third
+            u, d1, d2, metric, curvature, third, H, R, *polynomial, out, weight_rows, flux_rows
         )
-        _pointwise_terms(*arrays, self.nu, tensor_terms, mean_terms)
+        _pointwise_terms(*arrays, self.nu, tensor_terms, mean_terms, flux)
         weights: dict[str, Array] = {}
         if local or mean_terms:
-            weights["metric"] = w_metric
+            weights["metric"] = weight_rows[0]
         if tensor_terms:
-            weights["curvature"], weights["third_form"] = w_curvature, w_third
-        return out, weights
+            weights["curvature"], weights["third_form"] = weight_rows[1], weight_rows[2]
+        return out, weights, flux_rows if flux else None
+
+    def _components(self, grid, name: str, needed: bool) -> Array:
+        """(T^{11}, T^{12}, T^{22}) of tensor ``name`` on the grid, ``(3, n1, n2)``: one θ1
+        column seen along all of them where the tensor does not vary along θ1; zeros where
+        not ``needed`` (nothing is built). Cached with the grid's fields."""
+        if not needed:
+            return np.broadcast_to(0.0, (3, *grid.shape))
+        fields = self._fields(grid)
+        key = f"components_{name}"
+        if key not in fields:
+            tensor = grid.operators.tensor(name)
+            parts = (tensor[0, 0], tensor[0, 1], tensor[1, 1])
+            if all(part.strides[0] == 0 for part in parts):  # along θ2 only
+                column = np.stack([part[:1] for part in parts])
+                fields[key] = np.broadcast_to(column, (3, *grid.shape))
+            else:
+                fields[key] = np.stack(parts)
+        return fields[key]
 
     def nonlinear_stiffness(
         self, state_array: Array, grid, laplace_u: Array | None = None, du: Array | None = None
@@ -420,7 +478,7 @@ class SurfaceWrinklingPDE(WrinklingPDE):
         terms = self.curvature_terms
         if du is None and self.nonlinear_uses_gradient():
             du = operators.covariant_gradient(u)
-        _, weights = self._pointwise(u, grid, du)
+        _, weights, _ = self._pointwise(u, grid, du)
         derivatives: dict[str, Array] = {}  # w_T'(u)
         if "curvature_tensor" in terms:
             zeroth = zeroth - 0.5 * (1 - nu) * operators.quadratic_form(u, "third_form", du=du)

@@ -70,12 +70,13 @@ _TERMS = (
 
 
 def in_memory_order(*arrays: Array) -> list[Array]:
-    """The 2-D arrays, transposed together where the first is stored column-major (as the
-    transforms of spherical-harmonic grids give them): a pointwise kernel looping over the
-    last index then runs through memory in order. Pointwise results are unchanged."""
+    """The arrays (..., n1, n2), their last two axes swapped together where the first is
+    stored column-major (as the transforms of spherical-harmonic grids give them): a
+    pointwise kernel looping over the last index then runs through memory in order.
+    Pointwise results are unchanged."""
     arrays = [np.asarray(a, dtype=float) for a in arrays]
     if arrays[0].flags.f_contiguous and not arrays[0].flags.c_contiguous:
-        return [a.T for a in arrays]
+        return [a.swapaxes(-1, -2) for a in arrays]
     return arrays
 
 
