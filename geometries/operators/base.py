@@ -99,8 +99,6 @@ class DiagonalBasis:
     laplacian_eigenvalues: Array
     covariant_gradient: Callable[[Array], Array] | None = None
     """coefficients → ∂_α u on the grid, without a forward transform (if the basis can)."""
-    synthesize: Callable[[Array, bool, bool], tuple] | None = None
-    """coefficients → :meth:`fields` where the basis computes them better together."""
 
     def apply(self, symbol: Array, u: Array) -> Array:
         """The operator with eigenvalues ``symbol`` applied to grid values ``u``."""
@@ -109,8 +107,6 @@ class DiagonalBasis:
     def fields(self, coefficients: Array, laplace: bool, gradient: bool) -> tuple:
         """(u, Δu, ∂_α u) on the grid from the coefficients; Δu, ∂_α u only where asked
         (and ∂_α u where the basis offers it), else None."""
-        if self.synthesize is not None:
-            return self.synthesize(coefficients, laplace, gradient)
         u = self.backward(coefficients)
         laplace_u = self.backward(self.laplacian_eigenvalues * coefficients) if laplace else None
         du = None

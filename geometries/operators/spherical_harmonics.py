@@ -106,7 +106,6 @@ class SphericalHarmonicOperators(OperatorFamily):
             self.synthesis,
             self.eigenvalues,
             self._covariant_gradient_of_coefficients,
-            self._fields_of_coefficients,
         )
 
     def project(self, values: Array) -> Array:
@@ -163,21 +162,6 @@ class SphericalHarmonicOperators(OperatorFamily):
         out = np.empty((2, *self.shape[::-1]))
         _ring_gradient(maps, self._sin_theta, out)
         return out.transpose(0, 2, 1)
-
-    def _fields_of_coefficients(self, coefficients: Array, laplace: bool, gradient: bool):
-        """(u, Δu, ∂_α u) (None where not asked): the syntheses of u and Δu, and that of
-        the derivatives, run at once (:func:`~.threads.concurrently`)."""
-
-        def values() -> tuple:
-            u = self.synthesis(coefficients)
-            return u, self.synthesis(self.eigenvalues * coefficients) if laplace else None
-
-        if not gradient:
-            return (*values(), None)
-        (u, laplace_u), maps = threads.concurrently(
-            values, lambda: self._derivative_maps(coefficients)
-        )
-        return u, laplace_u, self._covariant_gradient_of_maps(maps)
 
     def gradient_squared(self, u: Array, du: Array | None = None) -> Array:
         """(∇u)² = a^{11}(∂_1 u)² + a^{22}(∂_2 u)², in the layout of the transforms."""

@@ -14,13 +14,9 @@ numba cannot start more threads than ``NUMBA_NUM_THREADS``, which it fixes at it
 (the cores of the machine, 1 in the workers of a sweep): a larger count is capped there
 for numba's kernels only.
 
-Transforms that do not depend on each other (the syntheses of u, Δu and ∇u of a spectral
-sphere) can also run at once, each on a share of the threads (:func:`concurrently`): ducc0
-scales better over two transforms on one core each than over one on two cores.
-
 Every parallel piece splits its work so that each number is computed by one thread in a
 fixed order (rings and m of ducc0's transforms, lines of the FFTs, θ1 columns and modes
-of the kernels, whole transforms), so results do not depend on the count
+of the kernels), so results do not depend on the count
 (tests/test_threads.py). The setting belongs to the thread that made it (a run in a
 worker thread of its own sets its own).
 """
@@ -30,11 +26,10 @@ from __future__ import annotations
 import contextlib
 import os
 import threading
-from collections.abc import Callable, Iterator
-from concurrent.futures import ThreadPoolExecutor
+from collections.abc import Iterator
 from typing import Any
 
-__all__ = ["AUTO", "available", "concurrently", "count", "in_force", "resolve", "using"]
+__all__ = ["AUTO", "available", "count", "in_force", "resolve", "using"]
 
 AUTO = "auto"
 """The setting that means every core this process may use (:func:`available`)."""
@@ -46,7 +41,6 @@ AUTO = "auto"
 os.environ.setdefault("GOMP_SPINCOUNT", "10000")
 
 _local = threading.local()  # .count: the setting of this thread (1 where none was made)
-_pools: dict[int, ThreadPoolExecutor] = {}
 
 
 def available() -> int:
@@ -80,33 +74,6 @@ def resolve(value: Any) -> int:
 def count() -> int:
     """The threads the operators of this thread use now (1 outside :func:`using`)."""
     return getattr(_local, "count", 1)
-
-
-def concurrently(*calls: Callable[[], Any]) -> list[Any]:
-    """The results of the zero-argument ``calls``. With more than one thread they run at
-    once on a pool, each with its share of the threads (:func:`count` // len(calls), at
-    least 1): for calls that release the GIL and start no numba kernel (numba's
-    workqueue layer may not be entered from two threads at once), such as ducc0's
-    transforms. With one thread they run one after another here."""
-    total = count()
-    if total == 1 or len(calls) == 1:
-        return [call() for call in calls]
-    share = max(1, total // len(calls))
-    others = len(calls) - 1  # the first call runs here
-    if others not in _pools:
-        _pools[others] = ThreadPoolExecutor(others, "sandbox-transforms")
-
-    def with_share(call: Callable[[], Any]) -> Any:
-        _local.count = share
-        return call()
-
-    futures = [_pools[others].submit(with_share, call) for call in calls[1:]]
-    _local.count = share
-    try:
-        first = calls[0]()
-    finally:
-        _local.count = total
-    return [first, *(future.result() for future in futures)]
 
 
 @contextlib.contextmanager

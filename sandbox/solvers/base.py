@@ -226,8 +226,7 @@ class StiffSolver(SolverBase):
         Δu, ∂u as well (where :class:`~.shift.StabilizingShift` wants it).
 
         In a diagonal basis Δu is backward(μ c) and ∂_α u comes from c where the basis
-        offers it, which saves forward transforms (and the basis may compute the three at
-        once)."""
+        offers it, which saves forward transforms."""
         if self.basis.diagonal:
             u, laplace_u, du = self.basis.fields(
                 coefficients, self.pde.nonlinear_uses_laplace(), self.pde.nonlinear_uses_gradient()
