@@ -200,11 +200,12 @@ class BlockDiagonalBasis:
         even_t = np.ascontiguousarray(np.swapaxes(vectors_even, 1, 2))
         odd_t = np.ascontiguousarray(np.swapaxes(vectors_odd, 1, 2))
         vectors_even, vectors_odd = (np.ascontiguousarray(v) for v in (vectors_even, vectors_odd))
-        scale_half = np.sqrt(0.5)
+        scaled_root = np.sqrt(0.5) * root  # the fold's 1/√2 and the weights' root at once
+        scaled_inverse_root = np.sqrt(0.5) / root
 
         def forward(u: Array) -> Array:
             halves = np.empty((self.blocks.shape[0], n2), dtype=complex)
-            _fold(forward_modes(u), root, scale_half, halves)
+            _fold(forward_modes(u), scaled_root, halves)
             out = np.empty_like(halves)
             _per_mode_into(even_t, halves, 0, out)
             _per_mode_into(odd_t, halves, half, out)
@@ -216,7 +217,7 @@ class BlockDiagonalBasis:
             _per_mode_into(vectors_even, coefficients, 0, halves)
             _per_mode_into(vectors_odd, coefficients, half, halves)
             x = np.empty_like(halves)
-            _unfold(halves, root, scale_half, x)
+            _unfold(halves, scaled_inverse_root, x)
             return backward_modes(x)
 
         return DiagonalBasis(f"{self.kind}_eigenvectors", forward, backward, eigenvalues)
@@ -248,28 +249,29 @@ def _per_mode(matrices: Array, x: Array) -> Array:
 
 
 @nb.njit(cache=True, parallel=True)
-def _fold(x, root, scale, out):  # pragma: no cover - compiled
-    """out = [y+ | y−], y± = scale (root x)_j ± (root x)_{n2−1−j}, j < n2/2, per mode."""
+def _fold(x, scaled_root, out):  # pragma: no cover - compiled
+    """out = [y+ | y−], y± = (r x)_j ± (r x)_{n2−1−j}, j < n2/2, per mode (r: the root of
+    the weights over √2)."""
     modes, n2 = x.shape
     half = n2 // 2
     for k in nb.prange(modes):
         for j in range(half):
-            near = x[k, j] * root[j]
-            far = x[k, n2 - 1 - j] * root[n2 - 1 - j]
-            out[k, j] = scale * (near + far)
-            out[k, half + j] = scale * (near - far)
+            near = x[k, j] * scaled_root[j]
+            far = x[k, n2 - 1 - j] * scaled_root[n2 - 1 - j]
+            out[k, j] = near + far
+            out[k, half + j] = near - far
 
 
 @nb.njit(cache=True, parallel=True)
-def _unfold(halves, root, scale, out):  # pragma: no cover - compiled
-    """The inverse of :func:`_fold` (without the root: out = x, root x unfolded / root)."""
+def _unfold(halves, scaled_inverse_root, out):  # pragma: no cover - compiled
+    """The inverse of :func:`_fold`: x from [y+ | y−], with 1/(√2 root) of the weights."""
     modes, n2 = halves.shape
     half = n2 // 2
     for k in nb.prange(modes):
         for j in range(half):
             even, odd = halves[k, j], halves[k, half + j]
-            out[k, j] = (even + odd) * scale / root[j]
-            out[k, n2 - 1 - j] = (even - odd) * scale / root[n2 - 1 - j]
+            out[k, j] = (even + odd) * scaled_inverse_root[j]
+            out[k, n2 - 1 - j] = (even - odd) * scaled_inverse_root[n2 - 1 - j]
 
 
 def along_theta2(values: Array) -> Array:
