@@ -52,12 +52,9 @@ def default_workers() -> int:
 
 
 @contextlib.contextmanager
-def single_threaded_environment() -> Iterator[None]:
-    """``os.environ`` with :data:`THREAD_VARIABLES` = 1 inside the block (restored after),
-    for the processes started in it: a spawned process reads them before its first import.
-    """
+def _kept_environ() -> Iterator[None]:
+    """:data:`THREAD_VARIABLES` of ``os.environ`` as they were before the block, after it."""
     saved = {name: os.environ.get(name) for name in THREAD_VARIABLES}
-    os.environ.update(dict.fromkeys(THREAD_VARIABLES, "1"))
     try:
         yield
     finally:
@@ -68,12 +65,26 @@ def single_threaded_environment() -> Iterator[None]:
                 os.environ[name] = value
 
 
+@contextlib.contextmanager
+def single_threaded_environment() -> Iterator[None]:
+    """``os.environ`` with :data:`THREAD_VARIABLES` = 1 inside the block (restored after),
+    for the processes started in it: a spawned process reads them before its first import.
+    """
+    with _kept_environ():
+        os.environ.update(dict.fromkeys(THREAD_VARIABLES, "1"))
+        yield
+
+
 def single_threaded() -> None:
     """Limit this process to one thread per library from now on: the environment (for
     libraries loaded later) and the thread pools already loaded (threadpoolctl)."""
     from threadpoolctl import threadpool_limits
 
-    os.environ.update(dict.fromkeys(THREAD_VARIABLES, "1"))
+    for name in THREAD_VARIABLES:
+        # numba read its variable at import; set later, its next compilation would raise
+        # (its threads are running). Each run sets numba's threads itself (solver.threads).
+        if not (name == "NUMBA_NUM_THREADS" and "numba" in sys.modules):
+            os.environ[name] = "1"
     threadpool_limits(1)
 
 
@@ -190,7 +201,9 @@ def dask_executor(scheduler: str | None = None, n_workers: int | None = None) ->
         environ = dict(dask.config.get("distributed.nanny.pre-spawn-environ", {}) or {})
         environ.pop("MALLOC_TRIM_THRESHOLD_", None)
         environ.update(dict.fromkeys(THREAD_VARIABLES, 1))
-        with dask.config.set({"distributed.nanny.pre-spawn-environ": environ}):
+        # the nannies live in this process and set those variables in its os.environ
+        # too, for good: numba here would then refuse its next compilation
+        with dask.config.set({"distributed.nanny.pre-spawn-environ": environ}), _kept_environ():
             cluster = LocalCluster(
                 n_workers=n_workers or default_workers(),
                 threads_per_worker=1,
