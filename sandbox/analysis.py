@@ -8,6 +8,7 @@ grid, so every function here works from the file alone::
     wavelength(ds)                   # per saved time, in units of h
     pattern(ds)                      # class and measures of the last frame
     regional_statistics(ds)          # torus: inner (K < 0) against outer (K > 0)
+    dominant_degree(ds)              # sphere: the spherical-harmonic degree of most power
 """
 
 from __future__ import annotations
@@ -93,6 +94,43 @@ def wavelength(ds: xr.Dataset, time: Any = None) -> xr.DataArray:
         name="wavelength",
         attrs={"units": "h"},
     )
+
+
+def degree_power(ds: xr.Dataset, time: Any = -1) -> xr.DataArray:
+    """Power of one frame per spherical-harmonic degree l on a spectral sphere:
+    P_l = Σ_m |a_lm|² (m > 0 twice: u is real), so that Σ_l P_l = ∫u² dω / R² exactly.
+
+    ``time``: a saved time (nearest frame) or, as an integer, a frame index (-1: last).
+
+    Raises:
+        ValueError: the file's grid has no spherical-harmonic basis (not a spectral sphere).
+    """
+    grid = grid_of(ds)
+    degrees = getattr(grid.operators, "degree", None)
+    if grid.method != "spectral" or degrees is None:
+        msg = f"{_source(ds)}: degree_power needs a spectral sphere, not {grid!r}"
+        raise ValueError(msg)
+    u = ds["u"].isel(time=time) if isinstance(time, int) else _frames(ds, time)
+    coefficients = grid.operators.analysis(np.asarray(u.values, dtype=float))
+    orders = np.concatenate(
+        [np.full(grid.operators.lmax + 1 - m, m) for m in range(grid.operators.lmax + 1)]
+    )
+    weights = np.where(orders == 0, 1.0, 2.0)
+    power = np.bincount(degrees, weights=weights * np.abs(coefficients) ** 2)
+    return xr.DataArray(
+        power,
+        coords={"degree": np.arange(power.size)},
+        dims="degree",
+        name="degree_power",
+        attrs={"long_name": "power per spherical-harmonic degree", "time": float(u["time"])},
+    )
+
+
+def dominant_degree(ds: xr.Dataset, time: Any = -1) -> int:
+    """The degree l ≥ 1 of largest power (:func:`degree_power`): the pattern's scale on a
+    sphere, 2πR/√(l(l+1)) (the mean, l = 0, carries none)."""
+    power = degree_power(ds, time)
+    return int(power["degree"][1:][int(np.argmax(power.values[1:]))])
 
 
 def curvature_regions(ds: xr.Dataset) -> dict[str, np.ndarray]:

@@ -32,6 +32,7 @@ FLOATS: dict[str, tuple[str, str]] = {
     "amplitude": ("h", "max u - min u of the last frame"),
     "energy": ("1", "energy of the last frame"),
     "wavelength": ("h", "pattern wavelength of the last frame (sandbox.analysis.wavelength)"),
+    "degree": ("1", "spherical-harmonic degree of most power, last frame (spectral spheres)"),
     "sixfold_fraction": ("1", "share of dimples with six neighbours (last frame)"),
     "defect_charge": ("1", "sum of (6 - z) over the dimples (last frame)"),
     "t_reached": ("tau_h", "time of the last saved frame"),
@@ -49,9 +50,10 @@ VARIABLES = (*STRINGS, *FLOATS)
 def measure(path: str | Path, *, classify: bool) -> dict[str, Any]:
     """The per-run values read off the result file ``path``: ``t_reached``, ``amplitude``
     and ``energy`` of the last frame; with ``classify`` also the pattern class and
-    measures (``pattern``, ``wavelength``, ``sixfold_fraction``, ``defect_charge`` and
-    the region classes). An unreadable or missing file gives an empty dict."""
-    from ..analysis import open_result, pattern, wavelength
+    measures (``pattern``, ``wavelength``, ``degree`` on spectral spheres,
+    ``sixfold_fraction``, ``defect_charge`` and the region classes). An unreadable or
+    missing file gives an empty dict."""
+    from ..analysis import dominant_degree, open_result, pattern, wavelength
     from ..trackers.netcdf import ResultFileError
 
     try:
@@ -69,6 +71,10 @@ def measure(path: str | Path, *, classify: bool) -> dict[str, Any]:
             report = pattern(ds)
             values["pattern"] = report.pattern
             values["wavelength"] = float(wavelength(ds, t))
+            try:
+                values["degree"] = float(dominant_degree(ds))
+            except ValueError:  # no spherical-harmonic basis: no degree
+                values["degree"] = math.nan
             values["sixfold_fraction"] = float(report.six_fold_fraction)
             values["defect_charge"] = float(report.defect_charge)
             for name in ds.data_vars:
