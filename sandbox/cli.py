@@ -126,6 +126,15 @@ def _plot(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _report(args: argparse.Namespace) -> int:
+    from .studies import write_report
+
+    written = write_report(args.result, args.out_dir, overwrite=args.overwrite)
+    print(written["md"].read_text(encoding="utf-8"), end="")
+    print(f"wrote {', '.join(str(path) for path in written.values())}")
+    return EXIT_OK
+
+
 def _bench(args: argparse.Namespace) -> int:
     from . import bench
 
@@ -203,6 +212,14 @@ def build_parser() -> argparse.ArgumentParser:
     plot.add_argument("--overwrite", action="store_true", help="replace an existing image")
     plot.set_defaults(handler=_plot)
 
+    report = commands.add_parser(
+        "report", help="a study's table and figure from its result file (sandbox.studies)"
+    )
+    report.add_argument("result", help="result file of a study (a sweep's combined netCDF)")
+    report.add_argument("-o", "--out-dir", help="folder of the report (default: the result's)")
+    report.add_argument("--overwrite", action="store_true", help="replace an existing report")
+    report.set_defaults(handler=_report)
+
     bench = commands.add_parser(
         "bench", help="error against wall time of the solvers (CSV, netCDF, plots)"
     )
@@ -247,9 +264,10 @@ def _user_errors() -> tuple[type[Exception], ...]:
     """Exceptions that are the user's to fix: exit 2, the message, no traceback."""
     from .config import SceneError
     from .locking import LockedError
+    from .studies import ReportError
     from .trackers.netcdf import ResultFileError
 
-    return SceneError, LockedError, ResultFileError
+    return SceneError, LockedError, ResultFileError, ReportError
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -227,8 +227,8 @@ def test_every_problem_at_once(here):
         here,
     )
     expected = [
-        "sett: unknown key; valid keys are ['base', 'output', 'repeat', 'set', 'vary', 'zip']; "
-        "did you mean 'set'?",
+        "sett: unknown key; valid keys are ['base', 'output', 'repeat', 'set', 'study', "
+        "'vary', 'zip']; did you mean 'set'?",
         "vary.model.coefficients.a: [] is empty; give at least one value",
         "vary.solver.dt: {linspace: [0.1, 1]} must be {linspace: [a, b, n]}",
         "vary.output.path: set by the sweep for every run",
@@ -378,9 +378,14 @@ def test_dask_gives_the_same_dataset(pool_sweep, tmp_path):
     pytest.importorskip("distributed")
     from sandbox.sweep.executors import dask_executor
 
+    from sandbox.sweep.executors import THREAD_VARIABLES
+
     _, pooled, _ = pool_sweep
     path = write_sweep(tmp_path, {**TINY, "output": {"path": str(tmp_path / "out/tiny.nc")}})
+    environ = {name: os.environ.get(name) for name in THREAD_VARIABLES}
     with dask_executor(n_workers=2) as executor, open(tmp_path / "log", "w") as stream:
+        # the nannies (in this process) set the workers' variables in os.environ: undone
+        assert {name: os.environ.get(name) for name in THREAD_VARIABLES} == environ
         ds = sweep.run(path, executor, stream=stream)
     assert "4 runs on 2 worker(s) (dask)" in (tmp_path / "log").read_text()
     names = [Path(p).name for p in ds["path"].values.ravel()]

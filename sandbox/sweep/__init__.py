@@ -46,6 +46,9 @@ key                meaning; what is valid
                    values, each key in one group at most.
 ``repeat`` [none]  n > 0: every point runs with ``initial.seed`` = 0 … n−1 (a ``seed``
                    dimension); needs ``initial.kind: random``, and no varied initial.seed.
+``study`` [none]   the study of :mod:`sandbox.studies` the sweep is for (e.g.
+                   ``wavelength``): stored in the combined file, whose report
+                   ``sandbox report`` then draws.
 ``output.path``    the combined file, ending in ``.nc`` (relative to the current
                    directory, as scene outputs are); the runs go to the folder of the same
                    name without ``.nc``.

@@ -10,10 +10,12 @@ Layout (``xarray.open_dataset(output.path)`` opens it as it is)::
                  along their group's dimension, seed (key initial.seed)
     variables    status, message, pattern (+ pattern_outer, pattern_inner on surfaces
                  with curvature regions), path (text); amplitude, energy, wavelength,
-                 sixfold_fraction, defect_charge, t_reached, wall_time (NaN where a run
-                 has none: the pattern measures are those of ok runs)
-    attributes   sweep (the sweep file's text), sweep_source, sweep_identity, run_folder,
-                 created, and the versions as the result files have them
+                 degree (spectral spheres), sixfold_fraction, defect_charge, t_reached,
+                 wall_time (NaN where a run has none: the pattern measures are those of
+                 ok runs)
+    attributes   sweep (the sweep file's text), study (its ``study``, where it names
+                 one), sweep_source, sweep_identity, run_folder, created, and the
+                 versions as the result files have them
                  (``<package>_version``, ``platform``)
 
 The file is netCDF-4 (variable-length strings, which xarray reads back as ``str``), written
@@ -114,6 +116,8 @@ def dataset(sweep: Sweep) -> xr.Dataset:
         "run_folder": str(sweep.run_folder),
         "created": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
     }
+    if sweep.study is not None:
+        attrs["study"] = sweep.study
     for name, version in versions().items():
         attrs[name if name == "platform" else f"{name.replace('-', '_')}_version"] = version
     return xr.Dataset(variables, coords=coords, attrs=attrs)

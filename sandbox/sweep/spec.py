@@ -28,7 +28,7 @@ from ..config import Scene, SceneError, read_scene_file, validate
 from ..yamlio import dump_yaml
 from .measures import REGION_PREFIX, VARIABLES
 
-KEYS = ("base", "set", "vary", "zip", "repeat", "output")
+KEYS = ("base", "set", "vary", "zip", "repeat", "study", "output")
 """Top-level keys of a sweep file."""
 RANGES = ("linspace", "logspace")
 """Generated value lists: ``{linspace: [a, b, n]}``, ``{logspace: [a, b, n]}`` (numpy)."""
@@ -98,6 +98,8 @@ class Sweep:
     """Where the runs go: ``output.path`` without ``.nc``."""
     identity: str
     """What makes two sweep files the same sweep (canonical JSON; see :func:`identity`)."""
+    study: str | None = None
+    """The study of :mod:`sandbox.studies` the sweep is for (its ``study`` key)."""
 
     def scenes(self) -> list[Scene]:
         """The scenes of the points, in the order of :attr:`points`."""
@@ -134,6 +136,7 @@ def load(sweep: str | os.PathLike | Mapping[str, Any] | Sweep) -> Sweep:
     axes = _axes(raw.get("vary"), problems)
     groups = _zip_groups(raw.get("zip"), axes, problems)
     repeat = _repeat(raw.get("repeat"), problems)
+    study = _study(raw.get("study"), problems)
     # output.path is checked apart: the points are validated even when only it is wrong
     output_problems: list[str] = []
     output = _output(raw.get("output"), output_problems)
@@ -169,6 +172,7 @@ def load(sweep: str | os.PathLike | Mapping[str, Any] | Sweep) -> Sweep:
         output=output,
         run_folder=run_folder,
         identity=identity(base, axes, groups, repeat),
+        study=study,
     )
 
 
@@ -332,6 +336,18 @@ def _repeat(value: Any, problems: list[str]) -> int | None:
         problems.append(
             f"repeat: {value!r} must be a positive integer (the number of seeds 0, 1, ...)"
         )
+        return None
+    return value
+
+
+def _study(value: Any, problems: list[str]) -> str | None:
+    """The study whose report (``sandbox report``) the combined file is for, if any."""
+    from ..studies import STUDIES
+
+    if value is None:
+        return None
+    if not isinstance(value, str) or value not in STUDIES:
+        problems.append(f"study: {value!r} is not valid; choose one of {sorted(STUDIES)}")
         return None
     return value
 

@@ -1,0 +1,125 @@
+"""The seed's studies: each a sweep (or protocol) file under experiments/ and a report that
+draws its figure and table, against the theory, from the result file alone.
+
+``sandbox report RESULT`` reads the study a result belongs to from the file (a sweep's
+combined file carries its sweep file's ``study`` key in the ``study`` attribute), builds
+the study's table and figure with the reporter of :data:`STUDIES`, and writes them beside
+the result (or to ``--out-dir``) as ``<stem>.<study>.md`` (the table and what it says,
+Markdown), ``<stem>.<study>.csv`` and ``<stem>.<study>.png``. Nothing in a report is typed
+by hand: every number comes from the result file and :mod:`sandbox.theory`.
+
+A study module defines ``report(ds: xarray.Dataset) -> Report``. Modules are imported
+when a report is asked for, so naming a study in a sweep file costs nothing.
+"""
+
+from __future__ import annotations
+
+import importlib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    import matplotlib.figure
+    import pandas as pd
+    import xarray as xr
+
+__all__ = ["STUDIES", "Report", "ReportError", "report", "write_report"]
+
+STUDIES: dict[str, str] = {
+    "wavelength": "Wavelength against curvature on spheres: Eqs. (47b), (57)",
+}
+"""Study name (a sweep file's ``study`` key) -> what it measures; each has a module here."""
+
+
+class ReportError(ValueError):
+    """A result file that carries no study, or one whose data the study cannot use."""
+
+
+@dataclass
+class Report:
+    """What a study reports: a table, its figure and the findings in words."""
+
+    study: str
+    table: pd.DataFrame
+    """One row per measured point, the theory's numbers beside the simulation's."""
+    findings: list[str]
+    """Sentences stating agreement and disagreement, with their numbers."""
+    figure: matplotlib.figure.Figure
+    notes: dict[str, Any] = field(default_factory=dict)
+    """Settings and provenance (resolution, runs, wall time, seeds)."""
+
+    def markdown(self, title: str) -> str:
+        """The report as a Markdown page: title, findings, notes and the table."""
+        lines = [f"# {title}", "", *(f"- {finding}" for finding in self.findings), ""]
+        if self.notes:
+            lines += ["| setting | value |", "| --- | --- |"]
+            lines += [f"| {key} | {value} |" for key, value in self.notes.items()]
+            lines.append("")
+        header = list(self.table.columns)
+        lines += ["| " + " | ".join(header) + " |", "|" + " --- |" * len(header)]
+        for row in self.table.itertuples(index=False):
+            lines.append("| " + " | ".join(_cell(v) for v in row) + " |")
+        return "\n".join(lines) + "\n"
+
+
+def _cell(value: Any) -> str:
+    if isinstance(value, float):
+        return f"{value:.4g}"
+    return str(value)
+
+
+def study_of(ds: xr.Dataset) -> str:
+    """The study a result file belongs to (its ``study`` attribute)."""
+    source = ds.encoding.get("source", "<dataset>")
+    name = ds.attrs.get("study")
+    if not name:
+        msg = (
+            f"{source}: the file names no study (a sweep file's `study` key: one of "
+            f"{sorted(STUDIES)})"
+        )
+        raise ReportError(msg)
+    if name not in STUDIES:
+        raise ReportError(f"{source}: study {name!r} is not one of {sorted(STUDIES)}")
+    return str(name)
+
+
+def report(ds: xr.Dataset) -> Report:
+    """The report of the study ``ds`` belongs to (:func:`study_of`)."""
+    name = study_of(ds)
+    module = importlib.import_module(f"{__name__}.{name}")
+    return module.report(ds)
+
+
+def write_report(path: str | Path, out_dir: str | Path | None = None, overwrite: bool = False):
+    """Write the report of the result file ``path``: ``.md``, ``.csv`` and ``.png`` named
+    ``<stem>.<study>.*`` in ``out_dir`` (default: beside the result); returns the paths.
+
+    Raises:
+        ReportError: no study, or an existing report file without ``overwrite``.
+        sandbox.trackers.netcdf.ResultFileError: not a readable result file.
+    """
+    import matplotlib.pyplot as plt
+    import xarray as xr
+
+    from ..trackers.netcdf import ResultFileError
+
+    path = Path(path)
+    try:
+        ds = xr.open_dataset(path)
+    except (OSError, ValueError) as err:
+        raise ResultFileError(f"{path}: not a readable netCDF file ({err})") from None
+    with ds:
+        name = study_of(ds)
+        folder = Path(out_dir) if out_dir is not None else path.parent
+        targets = {kind: folder / f"{path.stem}.{name}.{kind}" for kind in ("md", "csv", "png")}
+        existing = [str(p) for p in targets.values() if p.exists()]
+        if existing and not overwrite:
+            raise ReportError(f"{', '.join(existing)} exists; pass --overwrite to replace it")
+        result = report(ds)
+    folder.mkdir(parents=True, exist_ok=True)
+    targets["md"].write_text(result.markdown(f"{STUDIES[name]} ({path.name})"), encoding="utf-8")
+    result.table.to_csv(targets["csv"], index=False)
+    result.figure.savefig(targets["png"], dpi=120, bbox_inches="tight")
+    plt.close(result.figure)
+    return targets

@@ -1,0 +1,144 @@
+"""Studies (sandbox.studies, sandbox report): the reduced wavelength study end to end, its
+theory against brute force, the degree spectrum against Parseval and pure harmonics, and
+the errors of report and of a sweep's ``study`` key."""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pandas as pd
+import pytest
+import xarray as xr
+
+import geometries
+from sandbox import sweep, theory
+from sandbox.analysis import degree_power, dominant_degree
+from sandbox.config import SceneError
+from sandbox.studies import STUDIES, ReportError, write_report
+from sandbox.studies.wavelength import linear_degree
+
+
+def _study_sweep(tmp_path, radii=(20, 24), t_end=900.0) -> dict:
+    return {
+        "study": "wavelength",
+        "base": {
+            "geometry": {"kind": "sphere", "radius": 20},
+            "grid": {"shape": "auto", "method": "spectral", "nodes": "gauss_legendre"},
+            "model": {"equation": "eq43", "material": {"eta": 0.329, "sigma_e": 1.0}},
+            "initial": {"kind": "random", "amplitude": 0.01, "seed": 0},
+            "solver": {"name": "etdrk2", "dt": 1.0, "adaptive": True, "rtol": 1e-3},
+            "time": {"t_end": t_end, "save_every": t_end},
+        },
+        "vary": {"geometry.radius": list(radii)},
+        "output": {"path": str(tmp_path / "out" / "wavelength.nc")},
+    }
+
+
+@pytest.fixture(scope="module")
+def study_file(tmp_path_factory):
+    """The reduced wavelength study, run once: two radii, one seed, to t = 900."""
+    tmp_path = tmp_path_factory.mktemp("study")
+    with open(tmp_path / "progress.txt", "w") as stream:
+        sweep.run(_study_sweep(tmp_path), workers=1, stream=stream)
+    return tmp_path / "out" / "wavelength.nc"
+
+
+def test_the_reduced_wavelength_study_reports_from_its_file(study_file, tmp_path):
+    written = write_report(study_file, tmp_path / "report")
+    assert sorted(p.suffix for p in written.values()) == [".csv", ".md", ".png"]
+    table = pd.read_csv(written["csv"])
+    with xr.open_dataset(study_file) as ds:
+        assert ds.attrs["study"] == "wavelength"
+        assert table["degree"].tolist() == ds["degree"].values.astype(int).tolist()
+    eta, nu = 0.329, 0.5
+    for row in table.itertuples():
+        kappa = 1 / row.radius
+        coefficients = theory.table1(kappa, eta, nu, 0.0188, 1.0)
+        gamma0 = float(coefficients["gamma0"])
+        assert row.lambda_47b == pytest.approx(float(theory.critical_wavelength(gamma0)))
+        exact = float(theory.curved_gamma0(kappa, eta, nu))
+        assert row.lambda_57 == pytest.approx(float(theory.critical_wavelength(exact)))
+        assert row.degree_linear == linear_degree(row.radius, gamma0, 1 / 12)
+        spectral = 2 * math.pi * row.radius / math.sqrt(row.degree * (row.degree + 1))
+        assert row.wavelength_spectral == pytest.approx(spectral)
+        # the pattern of Table I spheres at these radii sits on the linear degree
+        assert abs(row.degree - row.degree_linear) <= 1
+    text = written["md"].read_text(encoding="utf-8")
+    assert "Eq. (47b)" in text and f"of {len(table)} radii" in text
+    assert "| radius | kappa |" in text
+
+
+def test_report_refuses_to_overwrite_and_needs_a_study(study_file, tmp_path):
+    write_report(study_file, tmp_path)
+    with pytest.raises(ReportError, match="exists; pass --overwrite"):
+        write_report(study_file, tmp_path)
+    write_report(study_file, tmp_path, overwrite=True)
+
+    plain = tmp_path / "plain.nc"
+    xr.Dataset({"x": ("a", [1.0])}).to_netcdf(plain)
+    command = [sys.executable, "-m", "sandbox.cli", "report", str(plain)]
+    result = subprocess.run(command, capture_output=True, text=True, check=False, timeout=120)
+    assert result.returncode == 2
+    assert "names no study" in result.stderr and "Traceback" not in result.stderr
+    text = tmp_path / "text.nc"
+    text.write_text("not netCDF")
+    result = subprocess.run(
+        [*command[:-1], str(text)], capture_output=True, text=True, check=False, timeout=120
+    )
+    assert result.returncode == 2 and "Traceback" not in result.stderr
+
+
+def test_a_bad_study_key_names_the_valid_ones(tmp_path):
+    data = _study_sweep(tmp_path)
+    data["study"] = "wavelenght"
+    with pytest.raises(SceneError) as info:
+        sweep.load(data)
+    assert any(
+        p.startswith("study: 'wavelenght' is not valid") and str(sorted(STUDIES)) in p
+        for p in info.value.problems
+    )
+
+
+def test_linear_degree_is_the_brute_force_maximum_of_the_growth_rate():
+    for radius in (5.0, 20.0, 37.5, 80.0, 400.0):
+        for gamma0 in (-0.08, -0.0943, -0.2):
+            degrees = np.arange(1, 2000)
+            k2 = degrees * (degrees + 1) / radius**2
+            growth = -gamma0 * k2 - k2**2 / 12
+            assert linear_degree(radius, gamma0, 1 / 12) == degrees[np.argmax(growth)]
+
+
+def _result(tmp_path, grid, u) -> xr.Dataset:
+    """A minimal result dataset of one frame on ``grid``."""
+    ds = xr.Dataset(
+        {"u": (("time", "theta1", "theta2"), u[None])},
+        coords={"time": [0.0]},
+        attrs={"grid": json.dumps(grid.state)},
+    )
+    return ds
+
+
+def test_degree_power_obeys_parseval_and_finds_a_pure_harmonic(tmp_path):
+    radius = 12.0
+    grid = geometries.Sphere(radius).make_grid((64, 32), nodes="gauss_legendre")
+    operators = grid.operators
+    random = np.random.default_rng(0).standard_normal(grid.shape)
+    u = operators.synthesis(operators.analysis(random))  # band-limited exactly
+    total = float(np.sum(grid.cell_volumes * u**2)) / radius**2
+    assert float(degree_power(_result(tmp_path, grid, u)).sum()) == pytest.approx(total, rel=1e-12)
+
+    orders = np.concatenate([np.full(operators.lmax + 1 - m, m) for m in range(operators.lmax + 1)])
+    coefficients = np.zeros_like(operators.analysis(random))
+    coefficients[(operators.degree == 7) & (orders == 3)] = 0.4 - 0.2j  # Y_7^3
+    coefficients[0] = 2.0  # a mean larger than the pattern
+    pure = _result(tmp_path, grid, operators.synthesis(coefficients))
+    power = degree_power(pure)
+    assert dominant_degree(pure) == 7  # not 0: the mean carries no scale
+    assert np.count_nonzero(power.values > 1e-20) == 2
+    fd = geometries.Sphere(radius).make_grid((64, 32), method="fd")
+    with pytest.raises(ValueError, match="needs a spectral sphere"):
+        degree_power(_result(tmp_path, fd, np.zeros(fd.shape)))
