@@ -8,6 +8,7 @@ Modules:
     eq43            :class:`SphereWrinklingPDE`, Eq. (43) with its energy (37)
     eq34            :class:`SurfaceWrinklingPDE`, Eq. (34) with its energy (33b)
     normal_form     :func:`swift_hohenberg_pde` (Eq. 64) and :class:`NormalFormPDE` (Eq. 65)
+    ramp            :class:`RampedPDE`: coefficients of a ramped parameter, L_0 + N(u, t)
     coefficients    :class:`Coefficients`, :func:`coefficient`: declared coefficients;
                     :class:`TableI`, the material route of Table I
     registry        :func:`model_class`, :func:`available`: models by name
@@ -19,6 +20,7 @@ from .coefficients import Coefficients, TableI, coefficient
 from .eq34 import Eq34Coefficients, SurfaceWrinklingPDE
 from .eq43 import Eq43Coefficients, SphereWrinklingPDE
 from .normal_form import NormalFormCoefficients, NormalFormPDE, swift_hohenberg_pde
+from .ramp import LinearRamp, RampedPDE
 from .registry import available, model_class
 from .spectral_basis import spectral_basis
 
@@ -26,8 +28,10 @@ __all__ = [
     "Coefficients",
     "Eq34Coefficients",
     "Eq43Coefficients",
+    "LinearRamp",
     "NormalFormCoefficients",
     "NormalFormPDE",
+    "RampedPDE",
     "SphereWrinklingPDE",
     "SurfaceWrinklingPDE",
     "TableI",

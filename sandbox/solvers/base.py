@@ -16,6 +16,13 @@ the step size follows the ladder dt0·2^(k/4) of :class:`~.sequence.StepLadder`.
 A step that produces NaN, inf, or an amplitude above ``max_amplitude`` stops the run
 with :class:`NumericalBlowupError`, which names the time, the step, dt and a remedy; the
 state passed to the stepper keeps the last state within bounds.
+
+Time-dependent models (``pde.explicit_time_dependence``, e.g. the ramps of
+:class:`~sandbox.models.ramp.RampedPDE`) keep L constant and put the time dependence in
+N(u, t): the loop sets :attr:`StiffSolver.t_step` to the start time of each step and a
+scheme evaluates its stages with :meth:`StiffSolver.nonlinear` ``(c, at)``, ``at`` the
+stage's offset from that start, so that ``nonlinear_rate(u, grid, ..., t=t_step + at)``
+gets the stage's own time (the schemes then keep their order, tests/test_protocols.py).
 """
 
 from __future__ import annotations
@@ -121,6 +128,8 @@ class StiffSolver(SolverBase):
     supports_adaptive: ClassVar[bool] = False
     splits_stiffness: ClassVar[bool] = True
     """Whether ``stabilization`` applies (schemes with their own safeguard opt out)."""
+    supports_time_dependence: ClassVar[bool] = True
+    """Whether the scheme evaluates N(u, t) at its stage times (time-dependent models)."""
 
     def __init__(
         self,
@@ -152,6 +161,13 @@ class StiffSolver(SolverBase):
                 f"solvers: {adaptive_solvers}"
             )
             raise ValueError(msg)
+        if pde.explicit_time_dependence and not self.supports_time_dependence:
+            able = sorted(n for n, c in registered().items() if c.supports_time_dependence)
+            msg = (
+                f"solver {self.name!r} cannot step a time-dependent model (its N(u, t)); "
+                f"use one of {able}"
+            )
+            raise ValueError(msg)
         self.adaptive = bool(adaptive)
         self.rtol, self.atol = float(rtol), float(atol)
         self.dt_min, self.dt_max = float(dt_min), float(dt_max)
@@ -174,6 +190,8 @@ class StiffSolver(SolverBase):
         self._returned: tuple[float, Array] | None = None  # what the stepper last handed out
         self._cache: dict[tuple[float, tuple[float, float]], dict[str, Array]] = {}
         self._transient_depth = 0
+        self.t_step = 0.0
+        """Start time of the step being taken (the time of N(u, t) at its stages)."""
 
     # --- what a scheme provides ---------------------------------------------------------------
     def prepare(self, grid, basis: LaplacianBasis) -> None:
@@ -192,8 +210,9 @@ class StiffSolver(SolverBase):
         self._apply_shift()
 
     def step(self, coefficients: Array, dt: float, n_u: Array) -> tuple[Array, Array | None]:
-        """One step of size dt from ``coefficients``, given ``n_u`` = N + S there (the loop
-        evaluates it): the new coefficients and an error estimate (or None)."""
+        """One step of size dt from ``coefficients`` at time :attr:`t_step`, given ``n_u``
+        = N + S there (the loop evaluates it): the new coefficients and an error estimate
+        (or None). Stages evaluate N with ``self.nonlinear(c, at)`` at t_step + at."""
         raise NotImplementedError  # pragma: no cover - every registered scheme overrides
 
     def reset(self) -> None:
@@ -221,9 +240,12 @@ class StiffSolver(SolverBase):
             self.info["stabilization_lowered"] = self.stabilization.lowered
 
     # --- shared pieces -------------------------------------------------------------------------
-    def _nonlinear_unshifted(self, coefficients: Array, *, measure: bool = False) -> Array:
-        """forward(N(backward(c))); with ``measure``, the model's stiffness on the same u,
-        Δu, ∂u as well (where :class:`~.shift.StabilizingShift` wants it).
+    def _nonlinear_unshifted(
+        self, coefficients: Array, *, measure: bool = False, t: float | None = None
+    ) -> Array:
+        """forward(N(backward(c), t)) (t: :attr:`t_step` if None; only time-dependent
+        models get it); with ``measure``, the model's stiffness on the same u, Δu, ∂u as
+        well (where :class:`~.shift.StabilizingShift` wants it).
 
         In a diagonal basis Δu is backward(μ c) and ∂_α u comes from c where the basis
         offers it, which saves forward transforms (and the basis may compute the three at
@@ -238,9 +260,10 @@ class StiffSolver(SolverBase):
         if not amplitude <= self.max_amplitude:  # also catches NaN
             msg = f"max |u| = {amplitude:.3g} exceeds max_amplitude={self.max_amplitude:g}"
             raise StepFailureError(msg)
-        rate = self.pde.nonlinear_rate(u, self.grid, laplace_u=laplace_u, du=du)
+        at = {"t": self.t_step if t is None else t} if self.pde.explicit_time_dependence else {}
+        rate = self.pde.nonlinear_rate(u, self.grid, laplace_u=laplace_u, du=du, **at)
         if measure and self.stabilization.wants_measurement(amplitude, self.info["steps"]):
-            stiffness = self.pde.nonlinear_stiffness(u, self.grid, laplace_u, du)
+            stiffness = self.pde.nonlinear_stiffness(u, self.grid, laplace_u, du, **at)
             self.stabilization.stiffness = stiffness
         return self.basis.forward(rate)
 
@@ -251,9 +274,11 @@ class StiffSolver(SolverBase):
         s0, s1 = self.shift
         return unshifted + self.basis.apply((s0, -s1, 0.0), coefficients)
 
-    def nonlinear(self, coefficients: Array) -> Array:
-        """N + S in basis coordinates: forward(N(backward(c))) + S c (the schemes' stages)."""
-        return self._shifted(self._nonlinear_unshifted(coefficients), coefficients)
+    def nonlinear(self, coefficients: Array, at: float = 0.0) -> Array:
+        """N + S in basis coordinates at time t_step + ``at``: forward(N(backward(c), t)) + S c
+        (the schemes' stages; ``at`` matters only for time-dependent models)."""
+        t = self.t_step + at
+        return self._shifted(self._nonlinear_unshifted(coefficients, t=t), coefficients)
 
     def functions(self, dt: float) -> dict[str, Array]:
         """Per-dt precomputed arrays (cached for ladder step sizes and shifts)."""
@@ -361,6 +386,7 @@ class StiffSolver(SolverBase):
         """One step of the main sequence from its current state: N at the start (measuring
         the stiffness there), the shift it needs at dt, then the scheme's step. Returns
         the new state, the error estimate and N at the start (for a retry from there)."""
+        self.t_step = main.t
         if unshifted is None:
             unshifted = self._nonlinear_unshifted(
                 main.coefficients, measure=self.stabilization.auto
@@ -431,6 +457,7 @@ class StiffSolver(SolverBase):
             coefficients, t, step_size = main.coefficients, main.t, gap
             for _ in range(64):
                 try:
+                    self.t_step = t
                     new, error = self.step(coefficients, step_size, self.nonlinear(coefficients))
                     ratio = self._error_norm(error, new) if self.adaptive else 0.0
                 except StepFailureError as failure:

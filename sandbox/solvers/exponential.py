@@ -5,12 +5,17 @@ With λ the eigenvalues of L in a diagonal basis, E = e^{hλ}, φ_k = φ_k(hλ) 
 
 - ``etd1``:   u' = E u + h φ1 N_u                                          (order 1)
 - ``etdrk2``: a = E u + h φ1 N_u;  u' = a + h φ2 (N_a − N_u)                (order 2)
+  (N_a at the step's end t + h)
   The correction h φ2 (N_a − N_u) is the difference to ETD1: the embedded error
   estimate of ``adaptive=True``.
 - ``etdrk4``: E2 = e^{hλ/2}, q = (h/2) φ1(hλ/2)
     a = E2 u + q N_u,  b = E2 u + q N_a,  c = E2 a + q (2N_b − N_u),
     u' = E u + h [f1 N_u + 2 f2 (N_a + N_b) + f3 N_c]                      (order 4)
-  with f1 = φ1 − 3φ2 + 4φ3, f2 = φ2 − 2φ3, f3 = 4φ3 − φ2 (Kassam & Trefethen 2005).
+  with f1 = φ1 − 3φ2 + 4φ3, f2 = φ2 − 2φ3, f3 = 4φ3 − φ2 (Kassam & Trefethen 2005);
+  N_a, N_b at t + h/2, N_c at t + h.
+
+For a time-dependent N(u, t) (ramped coefficients, :mod:`sandbox.models.ramp`) each
+stage's N is evaluated at that stage's time, so the orders above hold for it too.
 
 A linear problem (N = 0) is solved exactly at any dt.
 """
@@ -81,7 +86,7 @@ class ETDRK2Solver(StiffSolver):
     def step(self, coefficients: Array, dt: float, n_u: Array) -> tuple[Array, Array]:
         f = self.functions(dt)
         a = exponential_euler(f["E"], f["phi1"], coefficients, n_u)
-        correction = f["phi2"] * (self.nonlinear(a) - n_u)
+        correction = f["phi2"] * (self.nonlinear(a, dt) - n_u)
         return a + correction, correction
 
 
@@ -109,9 +114,9 @@ class ETDRK4Solver(StiffSolver):
         u = coefficients
         half = f["E2"] * u
         a = half + f["q"] * n_u
-        n_a = self.nonlinear(a)
+        n_a = self.nonlinear(a, dt / 2)
         b = half + f["q"] * n_a
-        n_b = self.nonlinear(b)
+        n_b = self.nonlinear(b, dt / 2)
         c = f["E2"] * a + f["q"] * (2 * n_b - n_u)
-        n_c = self.nonlinear(c)
+        n_c = self.nonlinear(c, dt)
         return f["E"] * u + f["f1"] * n_u + 2 * f["f2"] * (n_a + n_b) + f["f3"] * n_c, None

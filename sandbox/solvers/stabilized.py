@@ -36,6 +36,7 @@ class StabilizedSolver(StiffSolver):
     name: ClassVar[str] = "stabilized"
     order: ClassVar[int] = 1
     splits_stiffness: ClassVar[bool] = False  # its own shift s keeps the energy in check
+    supports_time_dependence: ClassVar[bool] = False  # E(u, t) may rise with t itself
 
     def __init__(self, pde, **options):
         super().__init__(pde, **options)

@@ -46,10 +46,14 @@ def area_rms(grid, values: np.ndarray) -> float:
     return math.sqrt(mean_square) if math.isfinite(mean_square) else math.nan
 
 
-def energy(model, field) -> float:
-    """The model's energy E[u] (``model.energy(field)``); NaN where u is not finite."""
+def energy(model, field, t: float = 0.0) -> float:
+    """The model's energy E[u] (``model.energy(field)``; ``model.energy(field, t)`` for a
+    time-dependent model, whose energy is that of its coefficients at t); NaN where u is
+    not finite."""
     if not np.all(np.isfinite(field.data)):
         return math.nan
+    if getattr(model, "explicit_time_dependence", False):
+        return float(model.energy(field, t))
     return float(model.energy(field))
 
 
@@ -147,7 +151,7 @@ class FrameStatistics:
             nan = math.nan
             return cls(float(t), nan, nan, nan, nan, nan, False)
         u_min, u_max = float(data.min()), float(data.max())
-        e = energy(model, field) if with_energy else math.nan
+        e = energy(model, field, t) if with_energy else math.nan
         r = rate_l2(model, field, t) if with_rate else math.nan
         return cls(float(t), e, u_max - u_min, r, u_min, u_max, True)
 
