@@ -13,7 +13,6 @@ import hashlib
 import inspect
 import itertools
 import json
-import math
 import os
 import re
 from collections import Counter
@@ -25,20 +24,16 @@ from typing import Any
 from geometries.validation import unknown_key
 
 from ..config import Scene, SceneError, read_scene_file, validate
+from ..values import is_range, value_list
 from ..yamlio import dump_yaml
 from .measures import REGION_PREFIX, VARIABLES
 
 KEYS = ("base", "set", "vary", "zip", "repeat", "output")
 """Top-level keys of a sweep file."""
-RANGES = ("linspace", "logspace")
-"""Generated value lists: ``{linspace: [a, b, n]}``, ``{logspace: [a, b, n]}`` (numpy)."""
 OWNED = ("output", "trackers.progress", "solver.threads")
 """Scene keys the sweep sets for every run (the run's file; progress is the sweep's; one
 thread, since the workers run in parallel)."""
 SEED_KEY, SEED_DIM = "initial.seed", "seed"
-DIGITS = 12
-"""Significant digits kept of generated values: linspace gives 0.6, not 0.6000000000000001,
-so that coordinates read well and file names stay the same when values are added."""
 MAX_NAME = 200
 """Longest run file stem; longer names are cut and made unique by a hash."""
 
@@ -255,43 +250,17 @@ def _axes(vary: Any, problems: list[str]) -> dict[str, list[Any]] | None:
 
 
 def _values(where: str, spec: Any, problems: list[str]) -> list[Any] | None:
-    """The values of one varied key: a list, or a linspace/logspace form."""
-    forms = "a list of values, or {linspace: [a, b, n]} / {logspace: [a, b, n]}"
-    if isinstance(spec, dict) and len(spec) == 1 and next(iter(spec)) in RANGES:
-        form, args = next(iter(spec.items()))
-        if (
-            not isinstance(args, list)
-            or len(args) != 3
-            or not all(_is_number(a) and math.isfinite(a) for a in args[:2])
-            or isinstance(args[2], bool)
-            or not isinstance(args[2], int)
-            or args[2] < 1
-        ):
-            problems.append(
-                f"{where}: {{{form}: {args!r}}} must be {{{form}: [a, b, n]}} with finite "
-                "numbers a, b and an integer n >= 1"
-            )
-            return None
-        import numpy as np
-
-        generate = np.linspace if form == "linspace" else np.logspace
-        return [float(f"{v:.{DIGITS}g}") for v in generate(args[0], args[1], args[2])]
-    if not isinstance(spec, list):
-        problems.append(f"{where}: {spec!r} is not valid; give {forms}")
-        return None
-    if not spec:
-        problems.append(f"{where}: [] is empty; give at least one value")
-        return None
-    names = Counter(_format(v) for v in spec)
-    for value in spec:
+    """The values of one varied key (:func:`sandbox.values.value_list`); a listed value
+    may appear once (each names a run)."""
+    values = value_list(where, spec, problems)
+    if values is None or is_range(spec):
+        return values
+    names = Counter(_format(v) for v in values)
+    for value in values:
         if names[_format(value)] > 1:
             problems.append(f"{where}: the value {describe_value(value)} appears more than once")
             return None
-    return list(spec)
-
-
-def _is_number(value: Any) -> bool:
-    return isinstance(value, int | float) and not isinstance(value, bool)
+    return values
 
 
 def _zip_groups(value: Any, axes: dict[str, list[Any]] | None, problems: list[str]):
