@@ -10,6 +10,8 @@ A scene is a YAML mapping with these sections (README.md, "Scene files")::
     time:     {t_end: 2000, save_every: 50}
     trackers: {progress: true, steady_state: {tol: 1.0e-7}}
     output:   {path: out/scene.nc}
+    protocol: {continuation: {key: model.material.sigma_e, values: [...], t_max: ...}}
+              # optional; or {ramp: {key, from, to, duration}} (sandbox.protocol)
 
 :func:`load_scene` reads a file, applies ``--set key.sub=value`` overrides, fills in
 defaults and checks everything before any work starts. All problems are reported
@@ -61,6 +63,7 @@ SCHEMA: dict[str, dict[str, Any]] = {
     "time": {"t_end": None, "save_every": None},
     "trackers": {"progress": True, "steady_state": None, "pattern": True, "resolution": True},
     "output": {"path": None},
+    "protocol": {"continuation": None, "ramp": None},  # sandbox.protocol: KEYS
 }
 TRACKER_KEYS = {"steady_state": {"tol": 1e-7}, "resolution": {"tol": 5e-2, "patience": 3}}
 """Defaults of the trackers that take a mapping (resolution: true means these)."""
@@ -198,6 +201,10 @@ def _with_defaults(raw: dict[str, Any], problems: list[str]) -> tuple[dict[str, 
                 if key not in defaults:
                     problems.append(unknown_key(key, f"trackers.{name}.", list(defaults)))
             trackers[name] = {**defaults, **{k: v for k, v in given.items() if k in defaults}}
+    if "protocol" not in broken:
+        from .protocol import complete
+
+        complete(config["protocol"], problems)
     return config, broken
 
 
@@ -237,25 +244,45 @@ def _required(problems: list[str], key: str, value: Any) -> bool:
 def _check(config: dict[str, Any], broken: set[str], problems: list[str]) -> None:
     """Check every section that is a mapping; sections depend on each other only where
     a check needs another's value (the resolution: geometry, grid and model)."""
-    geometry = shape = model = None
+    from . import protocol as protocols
+
+    geometry = shape = model = protocol = None
     if "geometry" not in broken:
         geometry = _check_geometry(config["geometry"], problems)
     if "grid" not in broken:
         shape = _check_grid(config["grid"], geometry, problems)
+    if not {"protocol", "model", "time", "trackers", "solver"} & broken:
+        # before the model and time: the protocol sets the controlled keys and t_end
+        protocol = protocols.check(config, problems)
     if "model" not in broken:
         model = _check_model(config["model"], geometry, problems)
     if shape == "auto":
         shape = _auto_shape(config["grid"], geometry, model, problems)
     check = config["grid"]["resolution_check"]
+    resolution = isinstance(check, bool) and check and geometry is not None
     if not isinstance(check, bool):
         problems.append(f"grid.resolution_check: {check!r} must be true or false")
-    elif check and geometry is not None and shape is not None and model is not None:
+    elif resolution and shape is not None and model is not None:
         _check_resolution(geometry, shape, config["grid"]["method"], model, problems)
+    if protocol is not None and model is not None:
+
+        def model_at(section: dict[str, Any], where: str, found: list[str]):
+            """The model of a stage: checked as the scene's (and its resolution)."""
+            own: list[str] = []
+            stage = _check_model(copy.deepcopy(section), geometry, own)
+            if stage is not None and resolution and shape is not None:
+                _check_resolution(geometry, shape, config["grid"]["method"], stage, own)
+            found.extend(f"{where}: {p}" for p in own if p not in problems)  # not twice
+            return stage
+
+        protocols.check_models(protocol, config, model_at, problems)
     if "initial" not in broken:
         _check_initial(config["initial"], geometry, problems)
     if "solver" not in broken:
         _check_solver(config["solver"], problems)
-    if "time" not in broken:
+    # a protocol with problems (reported above) decides t_end: the time section waits
+    protocol_failed = protocol is None and protocols.given(config["protocol"])
+    if "time" not in broken and not protocol_failed:
         _check_time(config["time"], config["solver"], problems)
     if "trackers" not in broken:
         _check_trackers(config["trackers"], problems)
