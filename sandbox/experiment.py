@@ -32,6 +32,7 @@ from geometries.operators import threads
 
 from .config import TRACKER_KEYS, Scene, SceneError, with_defaults
 from .locking import ResultLock
+from .protocol import Continuation, Ramp, model_section_at, protocol_of
 from .resources import file_estimate, free_disk, gib, machine_memory, memory_estimate
 from .signals import RunSignals
 from .trackers.interrupts import ScheduledInterrupts
@@ -54,6 +55,17 @@ def make_model(model: dict[str, Any], geometry: Any):
     from sandbox.models.registry import model_class
 
     return model_class(model["equation"]).from_scene(model, geometry)
+
+
+def ramped_model(model: dict[str, Any], geometry: Any, ramp: Ramp):
+    """The :class:`~sandbox.models.ramp.RampedPDE` of a ramp: the model of p(t) is the
+    scene's model section with the ramped key set to p(t), built as the scene's."""
+    from sandbox.models.ramp import LinearRamp, RampedPDE
+
+    def model_at(value: float):
+        return make_model(model_section_at(model, {ramp.key: value}), geometry)
+
+    return RampedPDE(model_at, LinearRamp(ramp.start, ramp.end, ramp.duration, name=ramp.key))
 
 
 def initial_state(
@@ -141,6 +153,9 @@ def build(scene: Scene) -> Built:
         tuple(scene["grid"]["shape"]), method=scene["grid"]["method"], nodes=scene["grid"]["nodes"]
     )
     model = make_model(scene["model"], geometry)
+    protocol = protocol_of(scene.config)
+    if isinstance(protocol, Ramp):
+        model = ramped_model(scene["model"], geometry, protocol)
     state = initial_state(
         scene["initial"], grid, scene.source, max_amplitude=scene["solver"]["max_amplitude"]
     )
@@ -304,13 +319,11 @@ def _run_locked(
     stream: IO[str] | None,
 ) -> dict[str, Any]:
     import sandbox.solvers  # noqa: F401  (registers the solvers with py-pde)
-    from sandbox.solvers import NumericalBlowupError, RunInterrupted
 
-    from .trackers import NetCDFWriter, ProgressLine, SteadyStateStop
-    from .trackers.resolution import ResolutionGuard
-
-    stream = sys.stderr if stream is None else stream
-    resolution = scene["trackers"]["resolution"]
+    run = _Run(scene, built, path, signals, sys.stderr if stream is None else stream)
+    protocol = protocol_of(scene.config)
+    if isinstance(protocol, Continuation):
+        return run.continuation(protocol, resume)
     t_start, t_end = 0.0, float(scene["time"]["t_end"])
     state, mode = built.state, "w"
     point = _resume_point(path, scene) if resume else None
@@ -319,80 +332,195 @@ def _run_locked(
         state, mode = pde.ScalarField(built.grid, u, label="u"), "append"
         if t_start >= t_end:
             return {"path": str(path), "t": t_start, "stopped": "already complete"}
-
-    save_every = scene["time"]["save_every"] or t_end / 20
-    regions = {}
-    if not built.geometry.constant_curvature:  # e.g. the torus: inner and outer surface
-        K = built.geometry.gaussian_curvature(*built.grid.coordinate_arrays)
-        regions = {"outer": K > 0, "inner": K < 0}
-    writer = NetCDFWriter(
-        str(path),
-        built.model,
-        config_text=scene.to_yaml(),
-        interrupts=ScheduledInterrupts(save_every, times=(t_end,), start=0.0),
-        mode=mode,
-        regions=regions,
-        pattern=scene["trackers"]["pattern"],
-        tail_tolerance=(resolution or TRACKER_KEYS["resolution"])["tol"],
-    )
-    trackers: list[Any] = [writer]
-    if scene["trackers"]["progress"]:
-        # at the frames' times: a time between two steps costs a transient step, and
-        # py-pde's real-time interrupts shrink towards such times where a step is slow
-        frames = ScheduledInterrupts(save_every, times=(t_end,), start=0.0)
-        trackers.append(ProgressLine(built.model, interrupts=frames, stream=stream))
-    if resolution is not False:
-        trackers.append(
-            ResolutionGuard(
-                resolution["tol"],
-                resolution["patience"],
-                ScheduledInterrupts(save_every, start=0.0),
-                stream=stream,
-            )
-        )
-    steady = None
-    if scene["trackers"]["steady_state"] is not None:
-        steady = SteadyStateStop(
-            built.model,
-            tol=scene["trackers"]["steady_state"]["tol"],
-            interrupts=ScheduledInterrupts(save_every, start=0.0),
-        )
-        trackers.append(steady)
-    solver = scene["solver"]
-    kwargs = {k: solver[k] for k in ("rtol", "atol", "dt_max", "max_amplitude", "stabilization")}
-    if solver["adaptive"]:
-        kwargs["adaptive"] = True
+    controls = {}
+    if isinstance(protocol, Ramp):  # the control value at each frame
+        controls = {protocol.name: (protocol.key, built.model.ramp.value)}
+    writer = run.writer(mode, controls=controls)
     try:
-        final = built.model.solve(
-            state,
-            t_range=(t_start, t_end),
-            dt=solver["dt"],
-            solver=solver["name"],
-            tracker=trackers,
-            should_stop=signals.requested,
-            **kwargs,
-        )
-    except NumericalBlowupError as error:
-        # keep the last state within bounds as the file's final frame, at its own time
-        writer.write_frame(pde.ScalarField(built.grid, error.last_state), error.last_t)
-        raise
-    except RunInterrupted as stop:
-        writer.write_frame(pde.ScalarField(built.grid, stop.last_state), stop.t)
-        name = signal.Signals(signals.received).name if signals.received else "a stop request"
-        msg = (
-            f"{name}: stopped after step {stop.step} at t={stop.t:.6g}; {path} holds "
-            f"{writer.frames_written} new frame(s), the last at t={stop.t:.6g}; continue "
-            f"with: sandbox run {scene.source} -o {path} --resume"
-        )
-        raise Stopped(msg, signals.exit_status) from None
+        final, steady = run.solve(built.model, state, (t_start, t_end), writer, start=0.0)
     finally:
         writer.close()
-    summary: dict[str, Any] = {
-        "path": str(path),
-        "t": read_last_frame(path)[0],
-        "amplitude": float(np.ptp(final.data)),
-        "threads": threads.in_force(),
-    }
+    summary = run.summary(final)
     if steady is not None and steady.t_stop is not None:
         summary["stopped"] = f"steady state at t={steady.t_stop:g}"
     return summary
+
+
+class _Run:
+    """The pieces of one run of a scene: its result file's writer, the trackers and the
+    solver of each (stage of a) run, the summary."""
+
+    def __init__(self, scene: Scene, built: Built, path: Path, signals: RunSignals, stream):
+        self.scene, self.built, self.path = scene, built, path
+        self.signals, self.stream = signals, stream
+        self.save_every = scene["time"]["save_every"] or float(scene["time"]["t_end"]) / 20
+        self.resolution = scene["trackers"]["resolution"]
+
+    def writer(self, mode: str, **layout: Any):
+        """The result file's writer (``layout``: stages or controls of a protocol)."""
+        from .trackers import NetCDFWriter
+
+        built = self.built
+        regions = {}
+        if not built.geometry.constant_curvature:  # e.g. the torus: inner and outer surface
+            K = built.geometry.gaussian_curvature(*built.grid.coordinate_arrays)
+            regions = {"outer": K > 0, "inner": K < 0}
+        return NetCDFWriter(
+            str(self.path),
+            built.model,
+            config_text=self.scene.to_yaml(),
+            mode=mode,
+            regions=regions,
+            pattern=self.scene["trackers"]["pattern"],
+            tail_tolerance=(self.resolution or TRACKER_KEYS["resolution"])["tol"],
+            **layout,
+        )
+
+    def solve(
+        self,
+        model,
+        state: pde.ScalarField,
+        t_range: tuple[float, float],
+        writer,
+        *,
+        start: float,
+        steady_tol: float | None = None,
+    ):
+        """Solve ``model`` from ``state`` over ``t_range`` with the scene's solver and
+        trackers, frames at start + k·save_every and at the end; returns the final state
+        and the steady-state tracker (or None). ``steady_tol`` replaces the scene's
+        trackers.steady_state.
+
+        A blow-up saves the last state within bounds as a frame and propagates; SIGINT /
+        SIGTERM save the state reached and raise :class:`Stopped`."""
+        from sandbox.solvers import NumericalBlowupError, RunInterrupted
+
+        from .trackers import ProgressLine, SteadyStateStop
+        from .trackers.resolution import ResolutionGuard
+
+        scene, grid, save_every = self.scene, self.built.grid, self.save_every
+        t_end = t_range[1]
+        writer.interrupt = ScheduledInterrupts(save_every, times=(t_end,), start=start)
+        trackers: list[Any] = [writer]
+        if scene["trackers"]["progress"]:
+            # at the frames' times: a time between two steps costs a transient step, and
+            # py-pde's real-time interrupts shrink towards such times where a step is slow
+            frames = ScheduledInterrupts(save_every, times=(t_end,), start=start)
+            trackers.append(ProgressLine(model, interrupts=frames, stream=self.stream))
+        if self.resolution is not False:
+            trackers.append(
+                ResolutionGuard(
+                    self.resolution["tol"],
+                    self.resolution["patience"],
+                    ScheduledInterrupts(save_every, start=start),
+                    stream=self.stream,
+                )
+            )
+        steady = None
+        if steady_tol is None and scene["trackers"]["steady_state"] is not None:
+            steady_tol = scene["trackers"]["steady_state"]["tol"]
+        if steady_tol is not None:
+            steady = SteadyStateStop(
+                model, tol=steady_tol, interrupts=ScheduledInterrupts(save_every, start=start)
+            )
+            trackers.append(steady)
+        solver = scene["solver"]
+        keys = ("rtol", "atol", "dt_max", "max_amplitude", "stabilization")
+        kwargs = {k: solver[k] for k in keys}
+        if solver["adaptive"]:
+            kwargs["adaptive"] = True
+        try:
+            final = model.solve(
+                state,
+                t_range=t_range,
+                dt=solver["dt"],
+                solver=solver["name"],
+                tracker=trackers,
+                should_stop=self.signals.requested,
+                **kwargs,
+            )
+        except NumericalBlowupError as error:
+            # keep the last state within bounds as the file's final frame, at its own time
+            writer.write_frame(pde.ScalarField(grid, error.last_state), error.last_t)
+            raise
+        except RunInterrupted as stop:
+            writer.write_frame(pde.ScalarField(grid, stop.last_state), stop.t)
+            signals = self.signals
+            name = signal.Signals(signals.received).name if signals.received else "a stop request"
+            msg = (
+                f"{name}: stopped after step {stop.step} at t={stop.t:.6g}; {self.path} holds "
+                f"{writer.frames_written} new frame(s), the last at t={stop.t:.6g}; continue "
+                f"with: sandbox run {scene.source} -o {self.path} --resume"
+            )
+            raise Stopped(msg, signals.exit_status) from None
+        return final, steady
+
+    def summary(self, final: pde.ScalarField) -> dict[str, Any]:
+        return {
+            "path": str(self.path),
+            "t": read_last_frame(self.path)[0],
+            "amplitude": float(np.ptp(final.data)),
+            "threads": threads.in_force(),
+        }
+
+    def continuation(self, protocol: Continuation, resume: bool) -> dict[str, Any]:
+        """The stages of ``protocol``: stage k runs the model of its values from the final
+        state of stage k − 1 (stage 0 from the scene's initial state), until the steady
+        state (``until: steady``) or for t_max; each stage's end is stored in the file's
+        stage variables. ``resume`` repeats the first unfinished stage from the end of
+        the last finished one (frames saved before are not written twice: the repeat
+        computes the same ones)."""
+        from .trackers.netcdf import StageAxis, read_stage
+
+        built, grid = self.built, self.built.grid
+        axis = StageAxis(
+            {protocol.names[key]: (key, values) for key, values in protocol.controls.items()}
+        )
+        first, t, state, mode = 0, 0.0, built.state, "w"
+        done = _resume_stages(self.path, self.scene, protocol) if resume else None
+        if done is not None:
+            mode, first = "append", done
+            if done == protocol.stages:
+                t = read_stage(self.path, done - 1)[0]
+                return {"path": str(self.path), "t": t, "stopped": "already complete"}
+            if done > 0:
+                t, u = read_stage(self.path, done - 1)
+                state = pde.ScalarField(grid, u, label="u")
+        writer = self.writer(mode, stages=axis)
+        writer.open(grid)
+        steady_stages = 0
+        try:
+            for stage in range(first, protocol.stages):
+                model = built.model if stage == 0 else self.stage_model(protocol, stage)
+                writer.model, writer.stage = model, stage
+                tol = protocol.tol if protocol.until == "steady" else None
+                t_range = (t, t + protocol.t_max)
+                final, steady = self.solve(model, state, t_range, writer, start=t, steady_tol=tol)
+                converged = steady is not None and steady.t_stop is not None
+                t = steady.t_stop if converged else t_range[1]
+                writer.write_stage(stage, final, t, steady=converged)
+                steady_stages += converged
+                state = pde.ScalarField(grid, final.data.copy(), label="u")
+        finally:
+            writer.close()
+        summary = self.summary(state)
+        summary["stages"] = protocol.stages - first
+        summary["stopped"] = (
+            f"{protocol.stages - first} stage(s), {steady_stages} ended at the steady state"
+        )
+        return summary
+
+    def stage_model(self, protocol: Continuation, stage: int):
+        """The model of a stage's values, built as the scene's (Table I follows them)."""
+        section = model_section_at(self.scene["model"], protocol.values_at(stage))
+        return make_model(section, self.built.geometry)
+
+
+def _resume_stages(path: Path, scene: Scene, protocol: Continuation) -> int | None:
+    """The stages an earlier run of the same continuation finished in ``path``, or None
+    where it saved nothing (it is then started afresh)."""
+    from .trackers.netcdf import finished_stages
+
+    point = _resume_point(path, scene)
+    done = finished_stages(path)
+    return None if point is None and done == 0 else done

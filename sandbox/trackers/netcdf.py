@@ -26,6 +26,24 @@ Layout (``theta1``, ``theta2`` are ``x``, ``y`` on the plane: the names of ``gri
                                            amplitude and rate_l2 (little-endian bytes of
                                            their stored values); the last variable of a
                                            record, so a cut-off record never verifies
+    with stages (a protocol's continuation, :class:`StageAxis`):
+    dimensions   stage (fixed: one per stage)
+    coordinates  stage(stage)              stage number 0, 1, …
+                 <name>(stage)             the controlled value of each stage, named
+                                           after the key's last part (``sigma_e``),
+                                           attribute ``key`` (the dotted key); listed in
+                                           the ``coordinates`` of the variables below
+    variables    u_stage(stage, theta1, theta2)   the stage's final state
+                 t_stage, energy_stage, amplitude_stage, rate_l2_stage (stage)
+                 pattern_stage(stage)             its class
+                 steady_stage(stage)              1: ended at the steady state,
+                                                  0: at t_max, −1: not (yet) run
+                 checksum_stage(stage)            CRC-32 as for frames, written last:
+                                                  a stage is finished once it verifies
+                 frame_stage(time)                the stage each frame belongs to
+                 (unfinished stages hold NaN, "none", −1)
+    with controls (a protocol's ramp): <name>(time), the control value at each frame,
+                 attribute ``key``
     attributes   config (the scene as YAML text), sandbox_version, created (ISO 8601,
                  UTC), geometry, grid and model (JSON: equation, class, coefficients),
                  history (appends), the
@@ -58,7 +76,8 @@ import math
 import os
 import platform
 import zlib
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
 from importlib import metadata
 from pathlib import Path
 from typing import Any
@@ -78,8 +97,11 @@ __all__ = [
     "NetCDFWriter",
     "ResultFileError",
     "ResultWriteError",
+    "StageAxis",
     "check_result_file",
+    "finished_stages",
     "read_last_frame",
+    "read_stage",
     "versions",
 ]
 
@@ -95,6 +117,26 @@ _PATTERN_LENGTH = 16  # characters per pattern name
 VERSIONED = ("py-pde", "numba", "numpy", "scipy", "ducc0", "netCDF4", "xarray")
 """Packages whose versions every result file records (read from their metadata: nothing
 is imported for it)."""
+
+
+@dataclass(frozen=True)
+class StageAxis:
+    """The stages of a continuation: ``coordinates`` maps each coordinate name to its
+    dotted scene key and its value per stage (all of one length)."""
+
+    coordinates: Mapping[str, tuple[str, Sequence[float]]]
+
+    @property
+    def size(self) -> int:
+        return len(next(iter(self.coordinates.values()))[1])
+
+
+STAGE_VARIABLES = (
+    ("t_stage", "tau_h", "time at which the stage ended"),
+    ("energy_stage", "1", "energy E of the stage's final state (its model)"),
+    ("amplitude_stage", "h", "max u - min u of the stage's final state"),
+    ("rate_l2_stage", "h / tau_h", "area-RMS of du/dt at the stage's end"),
+)
 
 
 class ResultFileError(ValueError):
@@ -171,10 +213,18 @@ class NetCDFWriter(TrackerBase):
         dtype: floating-point type of ``u`` on disk ("f8" or "f4").
         tail_tolerance: the spectral tail above which a frame is suspect (stored as the
             ``warning_above`` attribute of ``spectral_tail``).
+        stages: the stage dimension of a continuation (:class:`StageAxis`); frames then
+            record :attr:`stage`, and :meth:`write_stage` stores each stage's end.
+        controls: per-frame control values of a ramp: name -> (dotted key, p(t)).
 
     Attributes:
         frames_written: frames written by this writer.
         path: the file's path.
+        stage: the stage the frames written now belong to (with ``stages``).
+
+    The file is opened at :meth:`initialize` and closed at :meth:`finalize`, unless
+    :meth:`open` opened it before: it then stays open across several runs (the stages
+    of a continuation, each a py-pde run with this writer) until :meth:`close`.
     """
 
     def __init__(
@@ -191,6 +241,8 @@ class NetCDFWriter(TrackerBase):
         flat_amplitude: float = FLAT_AMPLITUDE,
         dtype: str = "f8",
         tail_tolerance: float = TAIL_TOLERANCE,
+        stages: StageAxis | None = None,
+        controls: Mapping[str, tuple[str, Callable[[float], float]]] | None = None,
     ):
         if mode not in ("w", "append"):
             msg = f"NetCDFWriter: mode={mode!r} must be 'w' or 'append'"
@@ -210,15 +262,31 @@ class NetCDFWriter(TrackerBase):
         self.flat_amplitude = float(flat_amplitude)
         self.dtype = dtype
         self.tail_tolerance = float(tail_tolerance)
+        self.stages = stages
+        self.controls = dict(controls or {})
+        self.stage = 0
         self.frames_written = 0
         self._ds = None
         self._t_last = -math.inf
+        self._close_at_finalize = True
 
     # --- file handling -------------------------------------------------------------------------
     def initialize(self, field, info: InfoDict = None) -> float:
+        if self._ds is None:
+            self._open(field.grid)
+            self._close_at_finalize = True
+        return super().initialize(field, info)
+
+    def open(self, grid) -> None:
+        """Open the file now (create it, or append in mode "append"); it then stays open
+        through the runs this writer tracks, until :meth:`close`."""
+        if self._ds is None:
+            self._open(grid)
+        self._close_at_finalize = False
+
+    def _open(self, grid) -> None:
         import netCDF4
 
-        grid = field.grid
         if self.mode == "append" and self.path.exists():
             ds = netCDF4.Dataset(self.path, "a")
             self._check_layout(ds, grid)
@@ -236,17 +304,23 @@ class NetCDFWriter(TrackerBase):
             self._create(ds, grid)
             self._t_last = -math.inf
         self._ds = ds
-        return super().initialize(field, info)
 
     def _check_layout(self, ds, grid) -> None:
         axes = list(grid.axes)
         found = [ds["u"].dimensions[1], ds["u"].dimensions[2]] if "u" in ds.variables else []
         shape = tuple(len(ds.dimensions[a]) for a in found)
+        problem = None
         if found != axes or shape != tuple(grid.shape):
+            problem = f"u{tuple(found)} of shape {shape}"
+        elif self.stages is not None and (
+            "stage" not in ds.dimensions or len(ds.dimensions["stage"]) != self.stages.size
+        ):
+            problem = "a file without the same stage dimension"
+        if problem:
             ds.close()
             msg = (
                 f"{self.path}: cannot append frames on axes {axes} of shape "
-                f"{tuple(grid.shape)} to u{tuple(found)} of shape {shape}"
+                f"{tuple(grid.shape)} to {problem}"
             )
             raise ValueError(msg)
 
@@ -293,6 +367,12 @@ class NetCDFWriter(TrackerBase):
         self._pattern_variable(ds, "pattern", "pattern class (sandbox.patterns.classify)")
         for name in self.regions:
             self._pattern_variable(ds, f"pattern_{name}", f"pattern in region {name}")
+        for name, (key, _) in self.controls.items():
+            var = ds.createVariable(name, "f8", ("time",))
+            var.key = key
+            var.long_name = f"{key} at the frame's time (protocol.ramp)"
+        if self.stages is not None:
+            self._create_stages(ds, grid)
         checksum = ds.createVariable("checksum", "f8", ("time",))
         checksum.long_name = "CRC-32 of the frame's time, u, energy, amplitude, rate_l2"
         checksum.comment = "the last variable of a record: a cut-off record never verifies"
@@ -321,6 +401,75 @@ class NetCDFWriter(TrackerBase):
         ds.model = json.dumps(description) if description else repr(self.model or "")
         ds.history = f"{_now()} created"
         ds.sync()
+
+    def _create_stages(self, ds, grid) -> None:
+        """The stage dimension, its coordinates and the per-stage variables, filled with
+        NaN / "none" / −1 (unfinished), and ``frame_stage(time)``."""
+        ax1, ax2 = grid.axes
+        n = self.stages.size
+        ds.createDimension("stage", n)
+        stage = ds.createVariable("stage", "i4", ("stage",))
+        stage[:] = np.arange(n)
+        stage.long_name = "stage of protocol.continuation"
+        names = list(self.stages.coordinates)
+        for name, (key, values) in self.stages.coordinates.items():
+            var = ds.createVariable(name, "f8", ("stage",))
+            var[:] = np.asarray(values, dtype=float)
+            var.key = key
+            var.long_name = f"{key} of each stage (protocol.continuation)"
+        coordinates = " ".join(names)
+        u = ds.createVariable("u_stage", self.dtype, ("stage", ax1, ax2))
+        u[:] = np.full((n, *grid.shape), np.nan)
+        u.units, u.long_name = "h", "final state u of each stage"
+        for name, units, long_name in STAGE_VARIABLES:
+            var = ds.createVariable(name, "f8", ("stage",))
+            var[:] = np.nan
+            var.units, var.long_name = units, long_name
+        pattern = ds.createVariable("pattern_stage", "S1", ("stage", "pattern_strlen"))
+        pattern._Encoding = "utf-8"
+        pattern.long_name = "pattern class of each stage's final state"
+        pattern.flag_meanings = " ".join(PATTERNS) + f" {PATTERN_NONE}"
+        for k in range(n):
+            pattern[k] = PATTERN_NONE
+        steady = ds.createVariable("steady_stage", "i1", ("stage",))
+        steady[:] = -1
+        steady.long_name = "1: the stage ended at the steady state, 0: at t_max, -1: not run"
+        checksum = ds.createVariable("checksum_stage", "f8", ("stage",))
+        checksum[:] = np.nan
+        checksum.long_name = "CRC-32 of the stage's t, u, energy, amplitude, rate_l2"
+        checksum.comment = "written last: a stage is finished once it verifies"
+        for name in ("u_stage", *(v[0] for v in STAGE_VARIABLES), "pattern_stage"):
+            ds[name].coordinates = coordinates
+        ds["steady_stage"].coordinates = coordinates
+        frame_stage = ds.createVariable("frame_stage", "i4", ("time",))
+        frame_stage.long_name = "the stage of protocol.continuation a frame belongs to"
+
+    def write_stage(self, stage: int, field, t: float, steady: bool) -> None:
+        """Store the final state of ``stage`` (at time t; ``steady``: it ended at the
+        steady state) with its statistics under :attr:`model`; the checksum last, then
+        the file is synced."""
+        ds = self._ds
+        if ds is None or self.stages is None:
+            raise RuntimeError("NetCDFWriter.write_stage needs an open file with stages")
+        stats = FrameStatistics.compute(self.model, field, t, with_energy=True, with_rate=True)
+        u = np.asarray(field.data, dtype=self.dtype)
+        summary = (stats.energy, stats.amplitude, stats.rate_l2)
+        try:
+            ds["u_stage"][stage, :, :] = u
+            ds["t_stage"][stage] = float(t)
+            ds["energy_stage"][stage], ds["amplitude_stage"][stage] = summary[:2]
+            ds["rate_l2_stage"][stage] = summary[2]
+            ds["pattern_stage"][stage] = self._classified(field, None)
+            ds["steady_stage"][stage] = 1 if steady else 0
+            ds["checksum_stage"][stage] = _checksum(float(t), u, summary)
+            ds.sync()
+        except (OSError, RuntimeError) as err:
+            self._abandon()
+            msg = (
+                f"{self.path}: cannot write the end of stage {stage} (t={t:g}): {err}; "
+                "sandbox run --resume repeats that stage"
+            )
+            raise ResultWriteError(msg) from None
 
     # --- frames ------------------------------------------------------------------------------
     def _classified(self, field, mask) -> str:
@@ -365,6 +514,10 @@ class NetCDFWriter(TrackerBase):
             ds["pattern"][n] = self._classified(field, None)
             for name, mask in self.regions.items():
                 ds[f"pattern_{name}"][n] = self._classified(field, mask)
+            for name, (_, value_at) in self.controls.items():
+                ds[name][n] = value_at(t)
+            if self.stages is not None:
+                ds["frame_stage"][n] = self.stage
             if "checksum" in ds.variables:
                 ds["checksum"][n] = _checksum(t, u, summary)
             ds["time"][n] = t  # last: a frame is complete once its time is there
@@ -390,7 +543,8 @@ class NetCDFWriter(TrackerBase):
 
     def finalize(self, info: InfoDict = None) -> None:
         super().finalize(info)
-        self.close()
+        if self._close_at_finalize:
+            self.close()
 
     def close(self) -> None:
         """Close the file (also done by :meth:`finalize`); safe to call twice."""
@@ -506,3 +660,50 @@ def read_last_frame(path: str | os.PathLike) -> tuple[float, np.ndarray, str]:
     if not np.all(np.isfinite(u)):
         raise ResultFileError(f"{path}: the last frame holds values that are not finite")
     return float(info["times"][last]), u, info["config"]
+
+
+def finished_stages(path: str | os.PathLike) -> int:
+    """How many stages of a continuation's result file are finished: the stages from the
+    first on whose ``checksum_stage`` verifies (0 for a file without stages).
+
+    Raises:
+        ResultFileError: the file cannot be read as a sandbox result.
+    """
+    import netCDF4
+
+    check_result_file(path, allow_empty=True)
+    with netCDF4.Dataset(path, "r") as ds:
+        ds.set_auto_mask(False)
+        if "checksum_stage" not in ds.variables:
+            return 0
+        for k in range(len(ds.dimensions["stage"])):
+            if not _stage_verifies(ds, k):
+                return k
+        return len(ds.dimensions["stage"])
+
+
+def _stage_verifies(ds, k: int) -> bool:
+    stored = float(ds["checksum_stage"][k])
+    if not math.isfinite(stored):
+        return False
+    t = float(ds["t_stage"][k])
+    summary = tuple(float(ds[f"{v}_stage"][k]) for v in ("energy", "amplitude", "rate_l2"))
+    return _checksum(t, np.asarray(ds["u_stage"][k, :, :]), summary) == stored
+
+
+def read_stage(path: str | os.PathLike, stage: int) -> tuple[float, np.ndarray]:
+    """``(t, u)`` of a finished stage of a continuation's result file (verified).
+
+    Raises:
+        ResultFileError: no such stage, or it is not finished (does not verify).
+    """
+    import netCDF4
+
+    check_result_file(path, allow_empty=True)
+    with netCDF4.Dataset(path, "r") as ds:
+        ds.set_auto_mask(False)
+        if "u_stage" not in ds.variables or not 0 <= stage < len(ds.dimensions["stage"]):
+            raise ResultFileError(f"{path}: holds no stage {stage}")
+        if not _stage_verifies(ds, stage):
+            raise ResultFileError(f"{path}: stage {stage} is not finished (or damaged)")
+        return float(ds["t_stage"][stage]), np.array(ds["u_stage"][stage, :, :], dtype=float)
