@@ -39,6 +39,7 @@ def _run(args: argparse.Namespace) -> int:
 def _validate(args: argparse.Namespace) -> int:
     from .config import load_scene
     from .experiment import build, scene_estimates
+    from .protocol import describe_protocol
 
     scene = load_scene(args.scene, args.set or [])
     built = build(scene)  # catches what only building reveals (e.g. a bad expression)
@@ -49,6 +50,9 @@ def _validate(args: argparse.Namespace) -> int:
         f"t_end {scene['time']['t_end']:g}"
     )
     print(f"grid.shape: {list(built.grid.shape)}")
+    protocol = describe_protocol(scene.config)
+    if protocol:
+        print(f"protocol: {protocol}")
     print(f"estimates: {scene_estimates(scene)}")
     return EXIT_OK
 

@@ -130,6 +130,24 @@ def protocol_of(config: Mapping[str, Any]) -> Protocol | None:
     return None
 
 
+def describe_protocol(config: Mapping[str, Any]) -> str:
+    """The protocol of a validated scene in words ("" where there is none)."""
+    protocol = protocol_of(config)
+    if isinstance(protocol, Ramp):
+        return (
+            f"ramp of {protocol.key} from {protocol.start:g} to {protocol.end:g} over "
+            f"{protocol.duration:g}"
+        )
+    if isinstance(protocol, Continuation):
+        keys = ", ".join(protocol.controls)
+        until = f"steady (tol {protocol.tol:g})" if protocol.until == "steady" else "time"
+        return (
+            f"continuation of {keys} over {protocol.stages} stages, until {until}, "
+            f"t_max {protocol.t_max:g} each"
+        )
+    return ""
+
+
 def model_section_at(model: Mapping[str, Any], values: Mapping[str, float]) -> dict[str, Any]:
     """A copy of a scene's ``model`` section with the controlled keys set to ``values``."""
     section = copy.deepcopy(dict(model))
