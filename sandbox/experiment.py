@@ -36,7 +36,7 @@ from .protocol import Continuation, Ramp, model_section_at, protocol_of
 from .resources import file_estimate, free_disk, gib, machine_memory, memory_estimate
 from .signals import RunSignals
 from .trackers.interrupts import ScheduledInterrupts
-from .trackers.netcdf import ResultFileError, check_result_file, read_last_frame
+from .trackers.netcdf import NetCDFWriter, ResultFileError, check_result_file, read_last_frame
 from .yamlio import YAMLError, dump_yaml, read_yaml
 
 
@@ -350,16 +350,16 @@ class _Run:
     """The pieces of one run of a scene: its result file's writer, the trackers and the
     solver of each (stage of a) run, the summary."""
 
-    def __init__(self, scene: Scene, built: Built, path: Path, signals: RunSignals, stream):
+    def __init__(
+        self, scene: Scene, built: Built, path: Path, signals: RunSignals, stream: IO[str]
+    ):
         self.scene, self.built, self.path = scene, built, path
         self.signals, self.stream = signals, stream
         self.save_every = scene["time"]["save_every"] or float(scene["time"]["t_end"]) / 20
         self.resolution = scene["trackers"]["resolution"]
 
-    def writer(self, mode: str, **layout: Any):
+    def writer(self, mode: str, **layout: Any) -> NetCDFWriter:
         """The result file's writer (``layout``: stages or controls of a protocol)."""
-        from .trackers import NetCDFWriter
-
         built = self.built
         regions = {}
         if not built.geometry.constant_curvature:  # e.g. the torus: inner and outer surface
@@ -378,14 +378,14 @@ class _Run:
 
     def solve(
         self,
-        model,
+        model: Any,
         state: pde.ScalarField,
         t_range: tuple[float, float],
-        writer,
+        writer: NetCDFWriter,
         *,
         start: float,
         steady_tol: float | None = None,
-    ):
+    ) -> tuple[pde.ScalarField, Any]:
         """Solve ``model`` from ``state`` over ``t_range`` with the scene's solver and
         trackers, frames at start + k·save_every and at the end; returns the final state
         and the steady-state tracker (or None). ``steady_tol`` replaces the scene's
@@ -510,7 +510,7 @@ class _Run:
         )
         return summary
 
-    def stage_model(self, protocol: Continuation, stage: int):
+    def stage_model(self, protocol: Continuation, stage: int) -> Any:
         """The model of a stage's values, built as the scene's (Table I follows them)."""
         section = model_section_at(self.scene["model"], protocol.values_at(stage))
         return make_model(section, self.built.geometry)
