@@ -152,10 +152,11 @@ def build(scene: Scene) -> Built:
     grid = geometry.make_grid(
         tuple(scene["grid"]["shape"]), method=scene["grid"]["method"], nodes=scene["grid"]["nodes"]
     )
-    model = make_model(scene["model"], geometry)
     protocol = protocol_of(scene.config)
     if isinstance(protocol, Ramp):
         model = ramped_model(scene["model"], geometry, protocol)
+    else:  # a continuation's first stage: the scene's model section holds its values
+        model = make_model(scene["model"], geometry)
     state = initial_state(
         scene["initial"], grid, scene.source, max_amplitude=scene["solver"]["max_amplitude"]
     )

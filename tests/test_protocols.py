@@ -300,6 +300,38 @@ def test_a_ramp_of_gamma2_or_with_the_energy_stable_scheme_is_refused():
         ramped("a", 0.0).solve(smooth_state(), t_range=1.0, dt=0.5, solver="stabilized")
 
 
+def test_table1_coefficients_follow_the_controlled_material_key():
+    """Σe ramped or stepped on a sphere: the model of each moment or stage has Table I's
+    coefficients at that Σe (only a moves with Σe; γ2 = 1/12 stays)."""
+    from sandbox.experiment import build, make_model
+    from sandbox.models import TableI
+    from sandbox.protocol import model_section_at
+
+    material = {"eta": 0.329, "nu": 0.5, "c1": 0.0188}
+    raw = {
+        "geometry": {"kind": "sphere", "radius": 40},
+        "grid": {"shape": [192, 96]},
+        "model": {"material": material},
+        "protocol": {
+            "ramp": {"key": "model.material.sigma_e", "from": 0.2, "to": 2.0, "duration": 100}
+        },
+    }
+    scene_ = validate(raw, "sphere.yaml")
+    built = build(scene_)
+    model = built.model
+    assert isinstance(model, RampedPDE) and scene_["time"]["t_end"] == 100
+    for t, sigma_e in ((0.0, 0.2), (50.0, 1.1), (100.0, 2.0), (150.0, 2.0)):
+        table = TableI(kappa=1 / 40, sigma_e=sigma_e, **material).coefficients()
+        now = model.model_at_time(t).coefficients.as_dict()
+        assert now == pytest.approx(table, rel=1e-12, abs=1e-15), t
+        assert model.deviation(t)[1] == 0.0
+    for sigma_e in (0.4, 3.0):
+        section = model_section_at(scene_["model"], {"model.material.sigma_e": sigma_e})
+        stage = make_model(section, built.geometry).coefficients.as_dict()
+        table = TableI(kappa=1 / 40, sigma_e=sigma_e, **material).coefficients()
+        assert stage == pytest.approx(table, rel=1e-12, abs=1e-15)
+
+
 # --- bad protocols -------------------------------------------------------------------------------
 @pytest.mark.parametrize(
     ("protocol", "changes", "needles"),
