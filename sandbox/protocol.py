@@ -68,6 +68,8 @@ RESERVED = {
     "theta2",
     "x",
     "y",
+    "frame_stage",
+    "pattern_strlen",
 }
 """Names a stage coordinate may not take (dimensions and variables of the result file)."""
 
@@ -124,9 +126,8 @@ def protocol_of(config: Mapping[str, Any]) -> Protocol | None:
         )
     if section.get("ramp") is not None:
         r = section["ramp"]
-        return Ramp(
-            r["key"], float(r["from"]), float(r["to"]), float(r["duration"]), _last(r["key"])
-        )
+        name = coordinate_names([r["key"]])[r["key"]]
+        return Ramp(r["key"], float(r["from"]), float(r["to"]), float(r["duration"]), name)
     return None
 
 
@@ -161,12 +162,11 @@ def coordinate_names(keys: list[str]) -> dict[str, str]:
     """Each key's coordinate name: its last part (``sigma_e``), or the whole key with
     underscores (``model_material_nu``) where that part is shared or reserved."""
     counts = Counter(_last(key) for key in keys)
-    return {
-        key: _last(key)
-        if counts[_last(key)] == 1 and _last(key) not in RESERVED
-        else key.replace(".", "_")
-        for key in keys
-    }
+
+    def free(name: str) -> bool:
+        return counts[name] == 1 and name not in RESERVED and not name.endswith("_stage")
+
+    return {key: _last(key) if free(_last(key)) else key.replace(".", "_") for key in keys}
 
 
 def _last(key: str) -> str:
@@ -205,16 +205,16 @@ def check(config: dict[str, Any], problems: list[str]) -> Protocol | None:
     run it before the model and time sections are checked, and :func:`check_models`
     after. Returns the protocol, or None (no protocol, or one with problems)."""
     section = config["protocol"]
-    given = [kind for kind in KINDS if section.get(kind) is not None]
-    if not given:
+    kinds = [kind for kind in KINDS if section.get(kind) is not None]
+    if not kinds:
         return None
-    if len(given) > 1:
+    if len(kinds) > 1:
         problems.append(
             f"protocol: give one of {list(KINDS)}, not both (a continuation steps values, "
             "a ramp changes one in time)"
         )
         return None
-    kind = given[0]
+    kind = kinds[0]
     body = section[kind]
     if not isinstance(body, dict):
         problems.append(f"protocol.{kind}: {body!r} must be a mapping (keys: {list(KEYS[kind])})")

@@ -443,3 +443,17 @@ def test_a_valid_protocol_resolves_its_keys(tmp_path, capsys, monkeypatch):
     assert resolved["model"]["coefficients"]["c"] == 1.0
     (tmp_path / "ok.yaml").write_text(dump_yaml(raw))
     assert main(["validate", str(tmp_path / "ok.yaml")]) == 0, capsys.readouterr().err
+
+
+def test_coordinate_names_are_the_last_part_unless_shared_or_reserved():
+    from sandbox.protocol import coordinate_names
+
+    keys = ["model.material.sigma_e", "model.material.nu", "model.coefficients.nu"]
+    assert coordinate_names(keys) == {
+        "model.material.sigma_e": "sigma_e",
+        "model.material.nu": "model_material_nu",
+        "model.coefficients.nu": "model_coefficients_nu",
+    }
+    assert coordinate_names(["model.coefficients.energy"]) == {
+        "model.coefficients.energy": "model_coefficients_energy"
+    }
