@@ -10,6 +10,12 @@ SIGINT/SIGTERM save the state reached and stop, and ``resume=True`` continues fr
 last saved frame of an earlier run of the same scene. Nothing is overwritten unasked:
 an existing output needs ``resume`` or ``overwrite``, and one process at a time writes
 a file.
+
+Protocols (:mod:`sandbox.protocol`): a ramp is one run of a
+:class:`~sandbox.models.ramp.RampedPDE`; a continuation runs its stages one after the
+other into one file (each from the previous stage's final state, its end stored in the
+stage variables), and ``resume=True`` repeats the first unfinished stage from the end of
+the last finished one.
 """
 
 from __future__ import annotations
