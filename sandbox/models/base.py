@@ -172,7 +172,9 @@ class WrinklingPDE(PDEBase):
         """N(u) = ∂t u − L u on grid values.
 
         ``laplace_u`` and ``du`` (the covariant gradient ∂_α u) pass values the caller
-        has already, e.g. a spectral solver that gets them from its coefficients."""
+        has already, e.g. a spectral solver that gets them from its coefficients. A model
+        with ``explicit_time_dependence`` (:class:`~sandbox.models.ramp.RampedPDE`) also
+        takes the keyword ``t``: the solvers then pass each stage's time, N(u, t)."""
 
     @abstractmethod
     def energy(self, state: pde.ScalarField) -> float:
