@@ -376,9 +376,7 @@ def test_combined_file_opens_as_it_is(pool_sweep):
 
 def test_dask_gives_the_same_dataset(pool_sweep, tmp_path):
     pytest.importorskip("distributed")
-    from sandbox.sweep.executors import dask_executor
-
-    from sandbox.sweep.executors import THREAD_VARIABLES
+    from sandbox.sweep.executors import THREAD_VARIABLES, dask_executor
 
     _, pooled, _ = pool_sweep
     path = write_sweep(tmp_path, {**TINY, "output": {"path": str(tmp_path / "out/tiny.nc")}})
