@@ -142,3 +142,43 @@ def test_degree_power_obeys_parseval_and_finds_a_pure_harmonic(tmp_path):
     fd = geometries.Sphere(radius).make_grid((64, 32), method="fd")
     with pytest.raises(ValueError, match="needs a spectral sphere"):
         degree_power(_result(tmp_path, fd, np.zeros(fd.shape)))
+
+
+def test_the_reduced_torus_study_reports_each_region(tmp_path):
+    from sandbox.studies.torus import leaves_hexagons
+
+    data = {
+        "study": "torus",
+        "base": {
+            "geometry": {"kind": "torus", "R1": 20, "R2": 6},
+            "grid": {"shape": [180, 72], "method": "spectral"},
+            "model": {
+                "equation": "eq34",
+                "coefficients": {"gamma0": -0.079, "a": 0.016, "c": 0.075, "nu": 0.5},
+            },
+            "initial": {"kind": "random", "amplitude": 0.01, "seed": 1},
+            "solver": {"name": "etdrk2", "dt": 1.0, "adaptive": True, "rtol": 1e-3},
+            "time": {"t_end": 400, "save_every": 400},
+        },
+        "vary": {"model.coefficients.a": [0.016, 0.007]},
+        "output": {"path": str(tmp_path / "out" / "torus.nc")},
+    }
+    with open(tmp_path / "progress.txt", "w") as stream:
+        sweep.run(data, workers=1, stream=stream)
+    written = write_report(tmp_path / "out" / "torus.nc")
+    table = pd.read_csv(written["csv"])
+    assert table["a"].tolist() == [0.016, 0.007]  # from large to small a
+    for region in ("outer", "inner"):
+        assert set(table[f"pattern_{region}"]) <= {"flat", "hexagons", "labyrinths", "mixed"}
+        assert np.all(np.isfinite(table[f"amplitude_{region}"]))
+    assert table["seed_inner"].tolist() == ["labyrinths", "labyrinths"]
+    assert "inner (K < 0)" in written["md"].read_text(encoding="utf-8")
+
+    a = np.array([0.017, 0.016, 0.015, 0.007])
+    assert leaves_hexagons(a, ["hexagons", "hexagons", "mixed", "labyrinths"]) == (0.016, 0.015)
+    assert leaves_hexagons(a[::-1], ["labyrinths", "mixed", "hexagons", "hexagons"]) == (
+        0.016,
+        0.015,
+    )
+    assert leaves_hexagons(a, ["labyrinths"] * 4) is None
+    assert leaves_hexagons(a, ["hexagons"] * 4) is None

@@ -28,6 +28,7 @@ __all__ = ["STUDIES", "Report", "ReportError", "report", "write_report"]
 
 STUDIES: dict[str, str] = {
     "wavelength": "Wavelength against curvature on spheres: Eqs. (47b), (57)",
+    "torus": "Torus (Fig. S2): the pattern of each curvature region against a",
 }
 """Study name (a sweep file's ``study`` key) -> what it measures; each has a module here."""
 
@@ -67,6 +68,27 @@ def _cell(value: Any) -> str:
     if isinstance(value, float):
         return f"{value:.4g}"
     return str(value)
+
+
+def run_files(ds: xr.Dataset) -> dict[tuple[int, ...], Path]:
+    """The run files of a combined dataset that exist, by index into its ``path``: as
+    recorded (relative to where the sweep ran), or else in the run folder beside the
+    combined file (the sweep moved as a whole)."""
+    import numpy as np
+
+    source = Path(str(ds.encoding.get("source", ".")))
+    folder = source.with_suffix("")
+    files: dict[tuple[int, ...], Path] = {}
+    recorded = np.asarray(ds["path"].values)
+    for index in np.ndindex(recorded.shape):
+        name = str(recorded[index])
+        if not name:
+            continue
+        for candidate in (Path(name), folder / Path(name).name):
+            if candidate.exists():
+                files[index] = candidate
+                break
+    return files
 
 
 def study_of(ds: xr.Dataset) -> str:

@@ -37,14 +37,13 @@ from __future__ import annotations
 
 import math
 from collections import Counter
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 import xarray as xr
 
 from .. import theory
-from . import Report, ReportError
+from . import Report, ReportError, run_files
 
 __all__ = ["linear_degree", "report"]
 
@@ -65,21 +64,6 @@ def _scale(radius: float, degree: float) -> float:
     return 2 * math.pi * radius / math.sqrt(degree * (degree + 1))
 
 
-def _run_files(ds: xr.Dataset) -> list[Path]:
-    """The run files of ``ds`` that exist: as recorded, or in the run folder beside it."""
-    source = Path(str(ds.encoding.get("source", ".")))
-    folder = source.with_suffix("")
-    files = []
-    for recorded in np.asarray(ds["path"].values).ravel():
-        if not recorded:
-            continue
-        for candidate in (Path(str(recorded)), folder / Path(str(recorded)).name):
-            if candidate.exists():
-                files.append(candidate)
-                break
-    return files
-
-
 def _run_settings(ds: xr.Dataset) -> dict[float, dict[str, Any]]:
     """Per radius: the grid shape, γ0, γ2 and the material of its runs (from their files)."""
     import geometries
@@ -89,7 +73,7 @@ def _run_settings(ds: xr.Dataset) -> dict[float, dict[str, Any]]:
     from ..trackers.netcdf import ResultFileError
 
     settings: dict[float, dict[str, Any]] = {}
-    for path in _run_files(ds):
+    for path in run_files(ds).values():
         try:
             run = open_result(path, frames="last")
         except ResultFileError:
