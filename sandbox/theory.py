@@ -35,6 +35,7 @@ Onset of wrinkling
     critical_strain_ratio   Eq. (58): γ̄/γ̄_p = 1 + 12κ²(1+ν)η^{−4/3}
 
 Swift-Hohenberg reduction
+    REDUCTIONS              the Γ-term factors of (63a,b) and of the resonant-triad projection
     swift_hohenberg_coefficients  Eqs. (63a,b)/(64): effective quadratic and cubic terms
     u_star, normal_form_A, normal_form_B, normal_form  Eq. (66) (normal form (65))
     normal_form_rate        right-hand side of Eq. (65)
@@ -56,6 +57,8 @@ Phase diagram and hysteresis
     rho_from_c_tilde        Eq. (76e): ρ = 1/[η^{1/3}(1−ν)c̃]²
     c_tilde_from_c1         Eq. (77): c̃ = c1/((1−ν)η^{1/3})
     phase_boundaries        Eq. (76): −ρκ²/20, ρκ², 4ρκ²
+    projected_phase_boundaries    Eq. (76) with the triad projection: −9ρκ²/80, 9ρκ²/4, 9ρκ²
+    excess_stress_phase_boundaries  Eq. (75) in Σe with Table I, not expanded in κ
     predicted_phase         Eq. (76): "flat", "hexagons", "bistable", "labyrinths"
     stable_states           states stable at (κ, Σe), Eqs. (76)/(82)
     hexagon_amplitude_from_excess_stress  Eq. (78)
@@ -83,6 +86,7 @@ __all__ = [
     "C1",
     "GAMMA2",
     "PHASES",
+    "REDUCTIONS",
     "a2_tilde",
     "b_u_star_leading_order",
     "c_tilde_from_c1",
@@ -100,6 +104,7 @@ __all__ = [
     "elastic_wavelength",
     "excess_stress_from_coefficients",
     "excess_stress_from_normal_form",
+    "excess_stress_phase_boundaries",
     "hexagon_amplitude",
     "hexagon_amplitude_from_excess_stress",
     "hexagon_field",
@@ -124,6 +129,7 @@ __all__ = [
     "plane_wave_amplitude",
     "predicted_phase",
     "predicted_phase_normal_form",
+    "projected_phase_boundaries",
     "rho",
     "rho_from_c_tilde",
     "sphere_coefficients",
@@ -146,6 +152,13 @@ GAMMA2: float = 1.0 / 12.0
 C1: float = 0.0188
 
 PHASES: tuple[str, str, str, str] = ("flat", "hexagons", "bistable", "labyrinths")
+
+#: How the Γ terms of Eq. (43) enter the SH equation (64): (q, r) in the effective
+#: quadratic coefficient b + q Γ1 k_c² and cubic coefficient c + r Γ2 k_c².
+#: "averaged": the seed's wavelength averages of a plane wave, Eqs. (60)-(63): (1, 1/2).
+#: "triad": the resonant-triad (Galerkin) projection onto the hexagon modes of Eq. (71),
+#: derived in :func:`swift_hohenberg_coefficients`: (3/2, 2/3).
+REDUCTIONS: dict[str, tuple[float, float]] = {"averaged": (1.0, 0.5), "triad": (1.5, 2.0 / 3.0)}
 
 # Powers of h in Eq. (45): physical = dimensionless * h**power.
 _H_POWER: dict[str, int] = {
@@ -202,6 +215,15 @@ def _check_nonzero(name: str, value: ArrayLike) -> np.ndarray:
     v = _arr(value)
     _require(name, v, np.isfinite(v) & (v != 0), "finite and nonzero")
     return v
+
+
+def _reduction(reduction: str) -> tuple[float, float]:
+    """(q, r) of :data:`REDUCTIONS`, or a ValueError naming the valid ones."""
+    try:
+        return REDUCTIONS[reduction]
+    except (KeyError, TypeError):
+        valid = ", ".join(repr(k) for k in REDUCTIONS)
+        raise ValueError(f"reduction must be one of {valid}, got reduction={reduction!r}") from None
 
 
 def _sqrt_or_nan(x: np.ndarray) -> np.ndarray:
@@ -554,38 +576,65 @@ def swift_hohenberg_coefficients(
     c: ArrayLike = 0.0,
     Gamma1: ArrayLike = 0.0,
     Gamma2: ArrayLike = 0.0,
+    reduction: str = "averaged",
 ) -> dict[str, FloatOrArray]:
     """Eqs. (63a,b) and (64): the standard SH equation that approximates Eq. (43).
 
     Keyword-only, in the canonical order of Eq. (43)'s coefficients (γ0, γ2, a, b, c,
     Γ1, Γ2), as :func:`normal_form` and the models take them.
 
-    Γ1[(∇u)² + 2uΔu] ≈ −Γ1 k_c² u² (63a),  Γ2[u(∇u)² + u²Δu] ≈ −½ Γ2 k_c² u³ (63b), so
-    ∂t u = γ0Δu − γ2Δ²u − a u − (b + Γ1 k_c²) u² − (c + Γ2 k_c²/2) u³         (64)
-    with k_c² = |γ0|/(2γ2). Returns gamma0, gamma2, a, quadratic = b + Γ1k_c²,
-    cubic = c + Γ2k_c²/2.
+    ∂t u = γ0Δu − γ2Δ²u − a u − (b + q Γ1 k_c²) u² − (c + r Γ2 k_c²) u³        (64)
+
+    with k_c² = |γ0|/(2γ2) and (q, r) = ``REDUCTIONS[reduction]``:
+
+    * ``"averaged"`` (the seed, q = 1, r = 1/2): the wavelength averages of a plane wave,
+      Γ1[(∇u)² + 2uΔu] ≈ −Γ1 k_c² u² (63a), Γ2[u(∇u)² + u²Δu] ≈ −½ Γ2 k_c² u³ (63b).
+    * ``"triad"`` (q = 3/2, r = 2/3): the resonant-triad (Galerkin) projection onto the
+      hexagon modes u = Σ_j (A_j e^{ik_j·x} + c.c.), |k_j| = k_c, k1 + k2 + k3 = 0
+      (so k_i·k_j = −k_c²/2), of Eq. (71). The e^{ik1·x} components are
+      u² → 2Ā2Ā3;  (∇u)² → 2(−ik2)·(−ik3)Ā2Ā3 = −2 k2·k3 Ā2Ā3 = k_c² Ā2Ā3, i.e.
+      (∇u)² ≡ (k_c²/2) u²;  2uΔu = −2k_c² u² exactly on |k| = k_c; so
+      Γ1[(∇u)² + 2uΔu] ≡ (½ − 2) Γ1 k_c² u² = −(3/2) Γ1 k_c² u².
+      Cubic: u²Δu = −k_c² u³ exactly; u(∇u)² gives k_c²A1|A1|² against 3A1|A1|² from u³
+      (self term) and 2k_c²A1|Aj|² against 6A1|Aj|² (cross term, any angle): both
+      u(∇u)² ≡ (k_c²/3) u³, so Γ2[u(∇u)² + u²Δu] ≡ −(2/3) Γ2 k_c² u³.
+      Self and cross terms keep the SH ratio 1 : 2, so the triad amplitude equations of
+      Eq. (43) are exactly those of Eq. (64) with these coefficients: the hexagon
+      amplitude (72) and the stability bounds (75) hold with them. Relative to the seed
+      the Γ1 term is ×3/2 and the Γ2 term ×4/3 (``docs/seed_conventions.md``).
+
+    Returns gamma0, gamma2, a, quadratic = b + qΓ1k_c², cubic = c + rΓ2k_c².
     """
+    q, r = _reduction(reduction)
     kc2 = _arr(critical_wavenumber(gamma0, gamma2)) ** 2
     return {
         "gamma0": _out(gamma0),
         "gamma2": _out(gamma2),
         "a": _out(a),
-        "quadratic": _out(_arr(b) + _arr(Gamma1) * kc2),
-        "cubic": _out(_arr(c) + _arr(Gamma2) * kc2 / 2),
+        "quadratic": _out(_arr(b) + q * _arr(Gamma1) * kc2),
+        "cubic": _out(_arr(c) + r * _arr(Gamma2) * kc2),
     }
 
 
 def u_star(
-    gamma0: ArrayLike, c: ArrayLike, Gamma2: ArrayLike, gamma2: ArrayLike = GAMMA2
+    gamma0: ArrayLike,
+    c: ArrayLike,
+    Gamma2: ArrayLike,
+    gamma2: ArrayLike = GAMMA2,
+    *,
+    reduction: str = "averaged",
 ) -> FloatOrArray:
     """Eq. (66): u* = sqrt(γ0² / (4γ2 (c + Γ2 k_c²/2))) = sqrt(γ0² / (c/3 + Γ2|γ0|)).
 
-    The second form holds for γ2 = 1/12. φ = u/u* in the normal form (65).
+    The second form holds for γ2 = 1/12. φ = u/u* in the normal form (65). With
+    ``reduction="triad"`` the cubic coefficient is c + (2/3)Γ2k_c²
+    (:func:`swift_hohenberg_coefficients`).
     """
     g0 = _check_nonzero("gamma0", gamma0)
     g2 = _check_positive("gamma2", gamma2)
-    cubic = _arr(swift_hohenberg_coefficients(gamma0=g0, gamma2=g2, c=c, Gamma2=Gamma2)["cubic"])
-    _require("c", cubic, cubic > 0, "such that c + Gamma2*k_c**2/2 > 0")
+    sh = swift_hohenberg_coefficients(gamma0=g0, gamma2=g2, c=c, Gamma2=Gamma2, reduction=reduction)
+    cubic = _arr(sh["cubic"])
+    _require("c", cubic, cubic > 0, "such that the cubic coefficient c + r*Gamma2*k_c**2 > 0")
     return _out(np.sqrt(g0**2 / (4 * g2 * cubic)))
 
 
@@ -594,7 +643,7 @@ def normal_form_A(a: ArrayLike, gamma0: ArrayLike, gamma2: ArrayLike = GAMMA2) -
 
     Reading: the print continues "= 3a/γ0²"; with γ2 = 1/12, 4γ2 = 1/3, so the correct
     last form is a/(3γ0²) (consistent with a_c = 3γ0² of Eq. 54 and with A ≈ 0.79 for
-    Fig. S1).
+    Fig. S1). A does not depend on the reduction of the Γ terms.
     """
     g0 = _check_nonzero("gamma0", gamma0)
     return _out(_arr(a) / _arr(critical_a(g0, gamma2)))
@@ -607,15 +656,26 @@ def normal_form_B(
     Gamma1: ArrayLike,
     Gamma2: ArrayLike,
     gamma2: ArrayLike = GAMMA2,
+    *,
+    reduction: str = "averaged",
 ) -> FloatOrArray:
     """Eq. (66): B = 2(b + Γ1k_c²)/sqrt((γ0²/γ2)(c + Γ2k_c²/2)) = u*(b/3 + 2|γ0|Γ1)/γ0².
 
     Equivalently B = 4γ2 u* (b + Γ1 k_c²)/γ0²; the last form holds for γ2 = 1/12.
+    ``reduction="triad"`` (the resonant-triad projection, :func:`swift_hohenberg_coefficients`):
+
+        B = 4γ2 u* (b + (3/2)Γ1k_c²)/γ0² = u*(b/3 + 3|γ0|Γ1)/γ0²,
+        u* = sqrt(γ0²/(4γ2(c + (2/3)Γ2k_c²))) = sqrt(γ0²/(c/3 + (4/3)Γ2|γ0|)),
+
+    which is 3/2 × the seed's B to leading order in κ (Γ2 = O(κ²) only moves u*).
     """
     g0 = _check_nonzero("gamma0", gamma0)
     g2 = _check_positive("gamma2", gamma2)
-    sh = swift_hohenberg_coefficients(gamma0=g0, gamma2=g2, b=b, c=c, Gamma1=Gamma1, Gamma2=Gamma2)
-    return _out(4 * g2 * _arr(u_star(g0, c, Gamma2, g2)) * _arr(sh["quadratic"]) / g0**2)
+    sh = swift_hohenberg_coefficients(
+        gamma0=g0, gamma2=g2, b=b, c=c, Gamma1=Gamma1, Gamma2=Gamma2, reduction=reduction
+    )
+    us = _arr(u_star(g0, c, Gamma2, g2, reduction=reduction))
+    return _out(4 * g2 * us * _arr(sh["quadratic"]) / g0**2)
 
 
 def normal_form(
@@ -627,16 +687,18 @@ def normal_form(
     c: ArrayLike = 0.0,
     Gamma1: ArrayLike = 0.0,
     Gamma2: ArrayLike = 0.0,
+    reduction: str = "averaged",
 ) -> dict[str, FloatOrArray]:
     """Eq. (66): the rescaling of the SH equation (64) to the normal form (65).
 
     Keyword-only, in the canonical order of Eq. (43)'s coefficients (γ0, γ2, a, b, c,
-    Γ1, Γ2).
+    Γ1, Γ2); ``reduction`` picks the SH equation (64): the seed's averages ("averaged")
+    or the resonant-triad projection ("triad", see :func:`swift_hohenberg_coefficients`).
 
     ∂_T φ = −2Δ_X φ − Δ_X² φ − A φ − B φ² − φ³                                 (65)
     with φ = u/u*, Δ_X = Δ/k_c² (X = k_c x), T = γ0² t/(4γ2) = 3γ0² t, and
-    u* = sqrt(γ0²/(4γ2(c + Γ2k_c²/2))), A = a/a_c = 4aγ2/γ0²,
-    B = 4γ2 u*(b + Γ1k_c²)/γ0².
+    u* = sqrt(γ0²/(4γ2 cubic)), A = a/a_c = 4aγ2/γ0², B = 4γ2 u* quadratic/γ0²
+    (seed: quadratic = b + Γ1k_c², cubic = c + Γ2k_c²/2).
 
     Readings: (i) the print has T = 4γ2 t/γ0² = t/(3γ0²); substituting u = u*φ and
     Δ = k_c² Δ_X into (64) gives ∂_t u = u* γ0²/(4γ2) [...] with the bracket (65), so
@@ -648,8 +710,8 @@ def normal_form(
     g2 = _check_positive("gamma2", gamma2)
     return {
         "A": normal_form_A(a, g0, g2),
-        "B": normal_form_B(g0, b, c, Gamma1, Gamma2, g2),
-        "u_star": u_star(g0, c, Gamma2, g2),
+        "B": normal_form_B(g0, b, c, Gamma1, Gamma2, g2, reduction=reduction),
+        "u_star": u_star(g0, c, Gamma2, g2, reduction=reduction),
         "k_c": critical_wavenumber(g0, g2),
         "time_scale": _out(g0**2 / (4 * g2)),
     }
@@ -832,23 +894,69 @@ def c_tilde_from_c1(c1: ArrayLike, eta: ArrayLike, nu: ArrayLike) -> FloatOrArra
     return _out(_check_positive("c1", c1) / ((1 - n) * e ** (1 / 3)))
 
 
-def phase_boundaries(kappa: ArrayLike, c1: ArrayLike = C1) -> dict[str, FloatOrArray]:
+def phase_boundaries(
+    kappa: ArrayLike, c1: ArrayLike = C1, *, reduction: str = "averaged"
+) -> dict[str, FloatOrArray]:
     """Eq. (76): the phase boundaries in Σe, to leading order in κ, with ρ = 1/c1².
 
     hexagon_lower = −ρκ²/20 (= −δΣe, Eq. 82), hexagon_bistable = ρκ²,
-    bistable_labyrinth = 4ρκ². They follow from Eq. (75) with 1−A = 3Σe/(4u*²) (69)
-    and B u* ≈ 3κ/(4c1) (81): Σe = (4/3)(B u*)² × {−1/15, 4/3, 16/3}.
+    bistable_labyrinth = 4ρκ². They follow from Eq. (75), 1−A = B² × {−1/15, 4/3, 16/3},
+    with 1−A = 3Σe/(4u*²) (69) and B u* ≈ 3κ/(4c1) (81): Σe = (4/3)(B u*)² × {−1/15,
+    4/3, 16/3}. ``reduction="triad"`` uses the B of the resonant-triad projection,
+    B u* ≈ 9κ/(8c1), and gives 9/4 × these (:func:`projected_phase_boundaries`).
     """
     k = _check_kappa(kappa)
-    r = _arr(rho(c1))
+    bu = _arr(b_u_star_leading_order(k, c1, reduction=reduction))
+    bounds = normal_form_phase_boundaries(bu)  # (75) in units of u*²: 1−A = c_i (B u*)²/u*²
+    return {key: _out(4 / 3 * _arr(value)) for key, value in bounds.items()}
+
+
+def projected_phase_boundaries(*, kappa: ArrayLike, c1: ArrayLike = C1) -> dict[str, FloatOrArray]:
+    """Eq. (76) with the resonant-triad B: −9ρκ²/80, 9ρκ²/4, 9ρκ² (ρ = 1/c1²).
+
+    The projection of Γ1[(∇u)² + 2uΔu] onto the hexagon triad gives the quadratic
+    coefficient b + (3/2)Γ1k_c² where the seed's average (63a) gives b + Γ1k_c²
+    (:func:`swift_hohenberg_coefficients`), so B u* ≈ 9κ/(8c1) instead of 3κ/(4c1) (81),
+    and every boundary (4/3)(Bu*)² × {−1/15, 4/3, 16/3} moves by (3/2)² = 9/4:
+    hexagon_lower = −9ρκ²/80, hexagon_bistable = 9ρκ²/4, bistable_labyrinth = 9ρκ².
+    Σe keeps the meaning of Table I (its a(Σe), matched by Eq. 70); only B changes.
+    """
+    return phase_boundaries(kappa, c1, reduction="triad")
+
+
+def excess_stress_phase_boundaries(
+    *,
+    kappa: ArrayLike,
+    eta: ArrayLike,
+    nu: ArrayLike = 0.5,
+    c1: ArrayLike = C1,
+    reduction: str = "averaged",
+) -> dict[str, FloatOrArray]:
+    """Eq. (75) in Σe with Table I's coefficients, not expanded in κ.
+
+    B (and u*) of Eq. (66) from Table I at (κ, η, ν, c1) (they do not depend on Σe),
+    with the seed's averages (``"averaged"``) or the resonant-triad projection
+    (``"triad"``, :func:`swift_hohenberg_coefficients`); the bounds 1−A = B² × {−1/15,
+    4/3, 16/3} of Eq. (75); and the Σe at which Table I's a(Σe) gives A = a/a_c there
+    (:func:`excess_stress_from_coefficients`). As κ → 0 they tend to
+    :func:`phase_boundaries` (Eq. 76) and :func:`projected_phase_boundaries`.
+    Returns hexagon_lower, hexagon_bistable, bistable_labyrinth.
+    """
+    t = table1(kappa, eta, nu, c1, 0.0)
+    eq43 = {key: t[key] for key in ("gamma0", "gamma2", "a", "b", "c", "Gamma1", "Gamma2")}
+    B = normal_form(**eq43, reduction=reduction)["B"]
+    a_c = _arr(critical_a(t["gamma0"], t["gamma2"]))
     return {
-        "hexagon_lower": _out(-r * k**2 / 20),
-        "hexagon_bistable": _out(r * k**2),
-        "bistable_labyrinth": _out(4 * r * k**2),
+        key: excess_stress_from_coefficients(
+            (1 - _arr(bound)) * a_c, t["gamma0"], t["c"], kappa, eta, nu
+        )
+        for key, bound in normal_form_phase_boundaries(B).items()
     }
 
 
-def predicted_phase(kappa: ArrayLike, sigma_e: ArrayLike, c1: ArrayLike = C1) -> str | np.ndarray:
+def predicted_phase(
+    kappa: ArrayLike, sigma_e: ArrayLike, c1: ArrayLike = C1, *, reduction: str = "averaged"
+) -> str | np.ndarray:
     """Eq. (76): wrinkling phase at curvature κ = h/R and excess stress Σe, ρ = 1/c1².
 
     "flat"        Σe ≤ 0                   (76a)
@@ -863,25 +971,29 @@ def predicted_phase(kappa: ArrayLike, sigma_e: ArrayLike, c1: ArrayLike = C1) ->
     stay stable down to ρκ² (see ``stable_states``). For example κ = 1/80, Σe = 0.6
     (Fig. S1) lies between ρκ² ≈ 0.44 and 4ρκ² ≈ 1.77 and is "bistable" by Eq. (76),
     a region in which the hexagons of Fig. S1 are stable. At κ = 0 every Σe > 0 is
-    "labyrinths".
+    "labyrinths". ``reduction="triad"``: the boundaries of
+    :func:`projected_phase_boundaries` (9/4 × those above).
     Returns a str for scalar input, an array of str otherwise.
     """
     k = _check_kappa(kappa)
     s = _arr(sigma_e)
-    bounds = phase_boundaries(k, c1)
+    bounds = phase_boundaries(k, c1, reduction=reduction)
     return _classify(s, _arr(bounds["hexagon_bistable"]), _arr(bounds["bistable_labyrinth"]))
 
 
-def stable_states(kappa: float, sigma_e: float, c1: float = C1) -> tuple[str, ...]:
+def stable_states(
+    kappa: float, sigma_e: float, c1: float = C1, *, reduction: str = "averaged"
+) -> tuple[str, ...]:
     """The states stable at (κ, Σe) by Eq. (76) with the hysteresis of Eq. (82).
 
     flat: Σe ≤ 0; hexagons: −ρκ²/20 < Σe < 4ρκ² (κ > 0); labyrinths: Σe > ρκ².
     E.g. ("flat", "hexagons") for −δΣe < Σe ≤ 0 and ("hexagons", "labyrinths") in the
-    bistable phase. Scalars only.
+    bistable phase. ``reduction="triad"``: the boundaries of
+    :func:`projected_phase_boundaries`. Scalars only.
     """
     if np.ndim(kappa) or np.ndim(sigma_e) or np.ndim(c1):
         raise ValueError(f"stable_states takes scalars, got kappa={kappa!r}, sigma_e={sigma_e!r}")
-    bounds = phase_boundaries(kappa, c1)
+    bounds = phase_boundaries(kappa, c1, reduction=reduction)
     s = float(sigma_e)
     states = []
     if s <= 0:
@@ -912,13 +1024,18 @@ def labyrinth_peak_to_peak(sigma_e: ArrayLike) -> FloatOrArray:
     return _out(2 * _sqrt_or_nan(_arr(sigma_e)))
 
 
-def b_u_star_leading_order(kappa: ArrayLike, c1: ArrayLike = C1) -> FloatOrArray:
+def b_u_star_leading_order(
+    kappa: ArrayLike, c1: ArrayLike = C1, *, reduction: str = "averaged"
+) -> FloatOrArray:
     """Eq. (81): B u* ≈ 3κ/(4c1), to first order in κ with Table I's coefficients.
 
-    From Eq. (66): B u* ≈ 2Γ1 u*²/|γ0| ≈ 3(1+ν)κ|γ0|/c with |γ0| = η^{2/3}/6 and
-    c = 2(1+ν)η^{2/3}c1/3.
+    From Eq. (66): B u* = 4γ2u*²(b + qΓ1k_c²)/γ0² ≈ qΓ1k_c²/c = 6qΓ1|γ0|/c with
+    |γ0| = η^{2/3}/6, c = 2(1+ν)η^{2/3}c1/3, Γ1 = (1+ν)κ/2: B u* ≈ 3qκ/(4c1), where
+    q = 1 for the seed's average (63a) and q = 3/2 for the resonant-triad projection
+    (``reduction="triad"``: B u* ≈ 9κ/(8c1)).
     """
-    return _out(3 * _check_kappa(kappa) / (4 * _check_positive("c1", c1)))
+    q, _ = _reduction(reduction)
+    return _out(3 * q * _check_kappa(kappa) / (4 * _check_positive("c1", c1)))
 
 
 def hysteresis_shifts(kappa: ArrayLike, c1: ArrayLike = C1) -> dict[str, FloatOrArray]:

@@ -8,7 +8,7 @@ import pytest
 
 import geometries
 from sandbox import theory
-from sandbox.models import NormalFormPDE, swift_hohenberg_pde
+from sandbox.models import NormalFormPDE, SphereWrinklingPDE, swift_hohenberg_pde
 
 # Fig. S1: gamma0, a, c printed; b, Gamma1, Gamma2 from Table I (kappa = 1/80, nu = 0.5)
 FIG_S1 = {
@@ -76,3 +76,70 @@ def test_normal_form_energy_decreases_and_parameters_round_trip():
     )
     energies = [model.energy(field) for field in storage]
     assert np.all(np.diff(energies) <= 0), energies
+
+
+# ------------------------------------------- the resonant-triad projection of Eq. (43)
+def test_triad_projection_is_the_galerkin_limit_of_eq43():
+    """Projected on the hexagon of Eq. (71), the rate of Eq. (43) itself (Γ terms and all)
+    vanishes at −A_H of Eq. (72) with the triad B and u*, and on the plane wave cos(k_c x)
+    at the amplitude (68) with the triad u*: the triad coefficients b + (3/2)Γ1k_c²,
+    c + (2/3)Γ2k_c² are exact there. The seed's averages (63a,b) are not."""
+    eq43 = dict(FIG_S1, Gamma1=4 * FIG_S1["Gamma1"], Gamma2=16 * FIG_S1["Gamma2"])  # R = 20
+    model = SphereWrinklingPDE(**eq43)
+    k_c = float(theory.critical_wavenumber(eq43["gamma0"]))
+    grid = hexagon_box(k_c)
+    x, y = grid.coordinate_arrays
+
+    def projected_growth(u: np.ndarray) -> float:
+        rate = model.evolution_rate(pde.ScalarField(grid, u)).data
+        return float(np.sum(u * rate) / np.sum(u * u))
+
+    for reduction, exact in (("triad", True), ("averaged", False)):
+        nf = theory.normal_form(**eq43, reduction=reduction)
+        amplitude = theory.hexagon_amplitude(nf["B"], nf["u_star"], nf["A"])
+        hexagon = theory.hexagon_field(x, y, -amplitude, k_c)
+        stripe = theory.plane_wave_amplitude(nf["u_star"], nf["A"]) * np.cos(k_c * x) + 0 * y
+        growth = [projected_growth(hexagon), projected_growth(stripe)]
+        if exact:
+            np.testing.assert_allclose(growth, 0.0, atol=1e-13)
+        else:
+            assert min(abs(g) for g in growth) > 1e-5, growth
+
+
+def fundamental_amplitude(u: np.ndarray, grid, k_c: float) -> float:
+    """A of u ≈ A Σ_j cos(k_j·x) (Eq. 71): the RMS Fourier coefficient on |k| = k_c, × 2."""
+    n1, n2 = grid.shape
+    spectrum = np.fft.fft2(u) / u.size
+    k1 = 2 * np.pi * np.fft.fftfreq(n1, grid.geometry.Lx / n1)
+    k2 = 2 * np.pi * np.fft.fftfreq(n2, grid.geometry.Ly / n2)
+    ring = np.abs(np.hypot(k1[:, None], k2[None, :]) - k_c) < 1e-6 * k_c
+    assert ring.sum() == 6  # the three modes of the triad and their conjugates
+    return float(2 * np.sqrt(np.mean(np.abs(spectrum[ring]) ** 2)))
+
+
+@pytest.mark.parametrize("radius", [80.0, 40.0])
+def test_planar_eq43_hexagons_follow_the_triad_b(radius):
+    """A seeded planar run of Eq. (43) (Fig. S1's γ0, a, c; Table I's b, Γ1, Γ2 at R/h)
+    from weak hexagons plus noise to steady state on a box of 2 × 2 hexagon cells: the
+    amplitude of its k_c modes is Eq. (72) with the triad B to 0.5 % (R = 80) and 5 %
+    (R = 40), with the seed's B 10 % and 23 % off."""
+    import sandbox.solvers  # noqa: F401 - registers the solvers
+
+    table = theory.table1(1 / radius, 0.329, 0.5, 0.0188, 0.6)
+    eq43 = dict(FIG_S1, b=table["b"], Gamma1=table["Gamma1"], Gamma2=table["Gamma2"])
+    k_c = float(theory.critical_wavenumber(eq43["gamma0"]))
+    grid = geometries.Plane(8 * np.pi / k_c, 8 * np.pi / (np.sqrt(3) * k_c)).make_grid((32, 32))
+    x, y = grid.coordinate_arrays
+    noise = 0.01 * np.random.default_rng(0).normal(size=grid.shape)
+    state = pde.ScalarField(grid, theory.hexagon_field(x, y, -0.3, k_c) + noise)
+    model = SphereWrinklingPDE(**eq43)
+    result = model.solve(state, t_range=1500, dt=2.0, solver="etdrk4", tracker=None)
+    assert np.abs(model.evolution_rate(result).data).max() < 1e-5  # steady
+    measured = fundamental_amplitude(result.data, grid, k_c)
+    error = {}
+    for reduction in theory.REDUCTIONS:
+        nf = theory.normal_form(**eq43, reduction=reduction)
+        predicted = theory.hexagon_amplitude(nf["B"], nf["u_star"], nf["A"])
+        error[reduction] = abs(measured / predicted - 1)
+    assert error["triad"] < (0.005 if radius == 80 else 0.05), error
+    assert error["averaged"] > 2 * error["triad"] + 0.05, error

@@ -525,3 +525,88 @@ def test_other_functions_reject_out_of_range():
         th.normal_form(gamma0=0.0, a=0.01, c=0.01)
     with pytest.raises(ValueError, match="matching"):
         th.a2_tilde(1.0, 0.3, matching="labyrinth")
+
+
+# ------------------------------------------- resonant-triad projection of the Γ terms
+def test_triad_reduction_coefficients():
+    """(63a,b) against the triad projection: Γ1 term ×3/2, Γ2 term ×4/3, b and c kept."""
+    g0, b, c, G1, G2 = -0.08, 8.8e-6, 0.0095, 9.4e-3, 1.2e-4
+    kc2 = 6 * abs(g0)
+    avg = th.swift_hohenberg_coefficients(gamma0=g0, b=b, c=c, Gamma1=G1, Gamma2=G2)
+    tri = th.swift_hohenberg_coefficients(
+        gamma0=g0, b=b, c=c, Gamma1=G1, Gamma2=G2, reduction="triad"
+    )
+    assert avg["quadratic"] == pytest.approx(b + G1 * kc2, rel=1e-14)
+    assert tri["quadratic"] == pytest.approx(b + 1.5 * G1 * kc2, rel=1e-14)
+    assert tri["cubic"] == pytest.approx(c + 2 / 3 * G2 * kc2, rel=1e-14)
+    assert (tri["quadratic"] - b) / (avg["quadratic"] - b) == pytest.approx(1.5, rel=1e-14)
+    assert (tri["cubic"] - c) / (avg["cubic"] - c) == pytest.approx(4 / 3, rel=1e-14)
+    # without Γ terms both reductions are Eq. (64) with b, c as they are
+    plain = {"gamma0": g0, "a": 0.015, "b": b, "c": c}
+    assert th.normal_form(**plain) == th.normal_form(**plain, reduction="triad")
+    # the short forms of B and u* (γ2 = 1/12)
+    nf = th.normal_form(gamma0=g0, b=b, c=c, Gamma1=G1, Gamma2=G2, reduction="triad")
+    assert nf["u_star"] == pytest.approx(np.sqrt(g0**2 / (c / 3 + 4 / 3 * G2 * abs(g0))))
+    assert nf["B"] == pytest.approx(nf["u_star"] * (b / 3 + 3 * abs(g0) * G1) / g0**2)
+    with pytest.raises(ValueError, match="reduction must be one of 'averaged', 'triad'"):
+        th.normal_form(gamma0=g0, c=c, reduction="galerkin")
+
+
+def test_triad_b_of_fig_s1():
+    """Fig. S1: B = 0.333 (seed) -> 0.499 (triad); U_H (79) 1.83 -> 2.01."""
+    t = th.table1(KAPPA_S1, ETA_S1, NU_S1, C1, 0.0)
+    eq43 = dict(gamma0=GAMMA0_S1, a=A_S1, b=t["b"], c=C_S1, Gamma1=t["Gamma1"], Gamma2=t["Gamma2"])
+    avg, tri = (th.normal_form(**eq43, reduction=r) for r in ("averaged", "triad"))
+    assert abs(tri["B"] - 0.50) < printed(2)
+    assert tri["A"] == avg["A"]
+    assert tri["u_star"] == pytest.approx(avg["u_star"], rel=1e-3)  # Γ2 = O(κ²)
+    U = [
+        th.hexagon_peak_to_peak(th.hexagon_amplitude(n["B"], n["u_star"], n["A"]))
+        for n in (avg, tri)
+    ]
+    assert abs(U[0] - 1.83) < printed(2) and abs(U[1] - 2.01) < printed(2)
+
+
+def test_projected_phase_boundaries_are_9_4_of_eq76():
+    kappa = np.array([0.0, 0.01, 1 / 24, 0.05])
+    seed = th.phase_boundaries(kappa, 0.02)
+    tri = th.projected_phase_boundaries(kappa=kappa, c1=0.02)
+    same = th.phase_boundaries(kappa, 0.02, reduction="triad")
+    for key in seed:
+        np.testing.assert_array_equal(tri[key], same[key])
+    r = 1 / 0.02**2
+    np.testing.assert_allclose(tri["hexagon_lower"], -9 * r * kappa**2 / 80, rtol=1e-14)
+    np.testing.assert_allclose(tri["hexagon_bistable"], 9 * r * kappa**2 / 4, rtol=1e-14)
+    np.testing.assert_allclose(tri["bistable_labyrinth"], 9 * r * kappa**2, rtol=1e-14)
+    for key in seed:
+        np.testing.assert_allclose(tri[key][1:] / seed[key][1:], 2.25, rtol=1e-14)
+    assert th.b_u_star_leading_order(0.01, reduction="triad") == pytest.approx(9 * 0.01 / (8 * C1))
+    # Fig. S1: Σe = 0.6 is bistable by the seed's B, inside the hexagon phase by the triad B
+    assert th.predicted_phase(KAPPA_S1, 0.6) == "bistable"
+    assert th.predicted_phase(KAPPA_S1, 0.6, reduction="triad") == "hexagons"
+    assert th.stable_states(KAPPA_S1, 0.6, reduction="triad") == ("hexagons",)
+    assert th.stable_states(KAPPA_S1, 2.0, reduction="triad") == ("hexagons", "labyrinths")
+    assert th.predicted_phase(0.0, 0.1, reduction="triad") == "labyrinths"
+
+
+@pytest.mark.parametrize("reduction", ["averaged", "triad"])
+def test_eq75_in_excess_stress_tends_to_the_leading_order(reduction):
+    """The un-expanded Eq. (75) in Σe with Table I tends to Eq. (76) (triad: its 9/4 ×) as
+    κ -> 0 with an O(κ) relative error, and the triad boundaries are ~2.25 × the seed's."""
+    eta, nu = ETA_S1, NU_S1
+    errors = []
+    for kappa in (4e-3, 2e-3):
+        exact = th.excess_stress_phase_boundaries(kappa=kappa, eta=eta, nu=nu, reduction=reduction)
+        leading = th.phase_boundaries(kappa, C1, reduction=reduction)
+        errors.append(max(abs(exact[k] / leading[k] - 1) for k in exact))
+        # Eq. (75) itself: A = a/a_c of Table I at the returned Σe is on the (75) bound
+        t = th.table1(kappa, eta, nu, C1, exact["hexagon_bistable"])
+        eq43 = {k: t[k] for k in ("gamma0", "gamma2", "a", "b", "c", "Gamma1", "Gamma2")}
+        nf = th.normal_form(**eq43, reduction=reduction)
+        assert 1 - nf["A"] == pytest.approx(4 / 3 * nf["B"] ** 2, rel=1e-12)
+    assert errors[1] < 0.6 * errors[0] and errors[0] < 0.05, errors
+    # the seed's averaged (75) and (76) agree with each other, not with the projection
+    seed = th.excess_stress_phase_boundaries(kappa=1 / 80, eta=eta, nu=nu)
+    tri = th.excess_stress_phase_boundaries(kappa=1 / 80, eta=eta, nu=nu, reduction="triad")
+    for key in seed:
+        assert tri[key] / seed[key] == pytest.approx(2.25, rel=0.02)  # 2.22 at R = 80
