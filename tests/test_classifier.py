@@ -13,6 +13,7 @@ from sandbox import theory
 from sandbox.patterns import PATTERNS, PatternReport, classify, thresholds
 from sandbox.patterns.dimples import find_dimples
 from sandbox.patterns.lattice import coordination_numbers
+from sandbox.patterns.surface import required_charge
 from sandbox.patterns.topology import cell_complex, euler_characteristic
 
 KC = theory.critical_wavenumber(-0.08)  # k_c = sqrt(6 |γ0|) ≈ 0.69
@@ -179,6 +180,20 @@ def test_triangulation_charge(geometry, charge):
     assert np.all(lengths > 0)
 
 
+def test_required_charge_is_gauss_bonnet():
+    """(3/π)|∫K dω|: 12 on a sphere, 0 on a torus and a plane, 12 on each torus half."""
+    sphere = geometries.Sphere(24.0).make_grid((64, 32))
+    assert required_charge(sphere, np.ones(sphere.shape, bool)) == pytest.approx(12, abs=1e-9)
+    plane = geometries.Plane(30.0, 50.0).make_grid((32, 16))
+    assert required_charge(plane, np.ones(plane.shape, bool)) == 0.0
+    torus = geometries.Torus(80.0, 16.0)
+    grid = torus.make_grid((128, 64))
+    K = torus.curvature_fields(grid)["K"].data
+    assert required_charge(grid, np.ones(grid.shape, bool)) == pytest.approx(0, abs=1e-9)
+    for half in (K > 0, K < 0):  # ∫K = ±4π over each half, to the grid's edge cells
+        assert required_charge(grid, half) == pytest.approx(12, abs=0.01)
+
+
 def test_euler_characteristic_of_simple_sets():
     torus = geometries.Torus(3.0, 1.0).make_grid((32, 16))
     full = np.ones(torus.shape, dtype=bool)
@@ -279,3 +294,33 @@ def test_sphere_hexagons_from_a_run():
     assert report.defect_charge == 12
     assert report.six_fold_fraction > 0.75
     assert 150 < report.n_dimples < 300  # area / ((√3/2) d²) ≈ 210 for d = 4π/(√3 k_c)
+
+
+def test_small_sphere_hexagons_with_their_required_defects():
+    """Regression: Table I hexagons on R = 24 h (192 × 96, Σe = 0.4, η = 0.329, κ = h/R;
+    grid noise 0.01, seed 3, t = 3000) were "mixed": 59 of 96 dimples six-fold, raw
+    hexagonal area 0.63 < 0.65. Gauss–Bonnet requires 12 of the 96 to be defects, so at
+    most 84/96 = 0.875 of the area can be six-fold; relative to that the area is 0.72."""
+    import sandbox.solvers  # noqa: F401 - registers the solvers
+    from sandbox.models import SphereWrinklingPDE
+
+    table = theory.table1(1 / 24, 0.329, 0.5, 0.0188, 0.4)
+    model = SphereWrinklingPDE(
+        **{k: table[k] for k in ("gamma0", "gamma2", "a", "b", "c", "Gamma1", "Gamma2")}
+    )
+    grid = geometries.Sphere(24.0).make_grid((192, 96), "spectral")
+    noise = 0.01 * np.random.default_rng(3).standard_normal(grid.shape)
+    state = pde.ScalarField(grid, noise)
+    result = model.solve(
+        state, 3000, dt=1.0, solver="etdrk2", adaptive=True, rtol=1e-3, tracker=None
+    )
+    report = classify(result)
+    assert report.pattern == "hexagons", report.reason
+    assert report.required_charge == pytest.approx(12.0, abs=1e-9)
+    assert report.defect_charge == 12
+    assert report.n_isolated == report.n_dimples  # every dimple a round, separate spot
+    attainable = (report.n_dimples - 12) / report.n_dimples
+    assert report.hex_area_fraction < thresholds.HEX_AREA_HEXAGONS  # the raw measure: "mixed"
+    assert report.hex_area_relative == pytest.approx(report.hex_area_fraction / attainable)
+    assert report.hex_area_relative >= thresholds.HEX_AREA_HEXAGONS
+    assert report.six_fold_relative == pytest.approx(report.six_fold_fraction / attainable)

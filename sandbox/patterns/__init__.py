@@ -20,12 +20,14 @@ The measures (each scale-invariant except the amplitude), one module each:
    (:mod:`.topology`): 1 for hexagons, 0 for stripes and labyrinths.
 5. **dimples** (:mod:`.dimples`) and their triangulation (:mod:`.lattice`): coordination
    numbers, six-fold fraction, defect charge Σ(6 − z), spacing and the **hexagonal area
-   fraction** covered by six-fold, isolated dimples.
+   fraction** covered by six-fold, isolated dimples; both fractions also relative to their
+   attainable maximum (N − Q)/N, Q = (3/π)|∫K dω| the defects the curvature requires
+   (12 on a sphere).
 6. **elongation** of the spot components (:mod:`.topology`).
 
 The decision (:mod:`.classify`) and its thresholds (:mod:`.thresholds`): "flat" below the
-amplitude threshold; "hexagons" if skewness, Euler density and hexagonal area fraction all
-say hexagons; "labyrinths" if all three say stripes/labyrinths; "mixed" otherwise.
+amplitude threshold; "hexagons" if skewness, Euler density and the relative hexagonal area
+fraction all say hexagons; "labyrinths" if all three say stripes/labyrinths; "mixed" otherwise.
 """
 
 from .classify import classify

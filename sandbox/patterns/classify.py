@@ -1,9 +1,10 @@
 """The decision: "flat", "hexagons", "labyrinths" or "mixed" from independent measures.
 
 "flat" if the amplitude is below :data:`~.thresholds.FLAT_AMPLITUDE`; "hexagons" if the
-skewness, the Euler density and the hexagonal area fraction all say hexagons; "labyrinths"
-if all three say stripes/labyrinths; "mixed" otherwise (coexisting domains, or a measure
-that disagrees). The thresholds are in :mod:`.thresholds`.
+skewness, the Euler density and the hexagonal area fraction (relative to its attainable
+maximum (N − Q)/N, Q the defects the curvature requires: :mod:`.lattice`) all say hexagons;
+"labyrinths" if all three say stripes/labyrinths; "mixed" otherwise (coexisting domains, or
+a measure that disagrees). The thresholds are in :mod:`.thresholds`.
 
 **Skewness** of u: hexagons of dimples, u = A[cos k1·r + cos k2·r + cos k3·r] with A < 0
 (Eq. 71), have a one-sided distribution: deep isolated minima (3A) and a broad shallow top
@@ -27,7 +28,7 @@ import numpy as np
 from .dimples import find_dimples, spot_field
 from .lattice import LatticeMeasures, coordination_numbers, lattice_measures
 from .report import PatternReport
-from .surface import cell_weights
+from .surface import cell_weights, required_charge
 from .thresholds import (
     DIMPLE_DEPTH,
     EULER_HEXAGONS,
@@ -90,8 +91,9 @@ def classify(
     level, depth = _levels(w, region, weights)
     spots = spot_topology(w, level, grid, region, area, wavelength)
     dimples = _dimples(w, grid, depth, region, wavelength, spots, area)
-    hex_area = dimples.lattice.hex_area_fraction
-    decision = _decide(amplitude, flat_amplitude, skewness, spots.euler_density, hex_area)
+    decision = _decide(
+        amplitude, flat_amplitude, skewness, spots.euler_density, dimples.lattice.hex_area_relative
+    )
     return _report(decision, statistics, skewness, wavelength, spots, dimples)
 
 
@@ -176,11 +178,12 @@ def _dimples(
     theta_r = theta[in_region]
     positions = np.asarray(grid.geometry.embedding(theta_r[:, 0], theta_r[:, 1]), dtype=float)
     isolated = isolated_dimples(spots, i, j)
+    charge = required_charge(grid, region)
     return _Dimples(
         theta=theta_r,
         positions=positions.reshape(3, -1).T,
         n_isolated=int(np.sum(isolated[in_region])),
-        lattice=lattice_measures(triangulation, in_region, isolated, area),
+        lattice=lattice_measures(triangulation, in_region, isolated, area, charge),
     )
 
 
@@ -191,7 +194,8 @@ def _decide(
     euler_density: float,
     hex_area: float,
 ) -> tuple[str, str]:
-    """(pattern, reason): the class, and the votes it rests on."""
+    """(pattern, reason): the class, and the votes it rests on (``hex_area``: the
+    hexagonal area fraction relative to its attainable maximum)."""
     if amplitude < flat_amplitude:
         return "flat", f"amplitude {amplitude:.3g} < {flat_amplitude:g}"
     skew = abs(skewness)
@@ -199,12 +203,12 @@ def _decide(
     hexagon_votes = {
         f"|skewness| {skew:.2f} >= {SKEW_HEXAGONS}": skew >= SKEW_HEXAGONS,
         f"euler density {euler:.2f} >= {EULER_HEXAGONS}": euler >= EULER_HEXAGONS,
-        f"hex area {hex_area:.2f} >= {HEX_AREA_HEXAGONS}": hex_area >= HEX_AREA_HEXAGONS,
+        f"relative hex area {hex_area:.2f} >= {HEX_AREA_HEXAGONS}": hex_area >= HEX_AREA_HEXAGONS,
     }
     labyrinth_votes = {
         f"|skewness| {skew:.2f} < {SKEW_LABYRINTHS}": skew < SKEW_LABYRINTHS,
         f"euler density {euler:.2f} < {EULER_LABYRINTHS}": euler < EULER_LABYRINTHS,
-        f"hex area {hex_area:.2f} < {HEX_AREA_LABYRINTHS}": hex_area < HEX_AREA_LABYRINTHS,
+        f"relative hex area {hex_area:.2f} < {HEX_AREA_LABYRINTHS}": hex_area < HEX_AREA_LABYRINTHS,
     }
     if all(hexagon_votes.values()):
         return "hexagons", "; ".join(hexagon_votes)
@@ -241,10 +245,13 @@ def _report(
         n_dimples=len(dimples.theta),
         n_isolated=dimples.n_isolated,
         six_fold_fraction=lattice.six_fold_fraction,
+        six_fold_relative=lattice.six_fold_relative,
+        required_charge=lattice.required_charge,
         defect_charge=lattice.defect_charge,
         n_defects=lattice.n_defects,
         spacing=lattice.spacing,
         hex_area_fraction=float(lattice.hex_area_fraction),
+        hex_area_relative=float(lattice.hex_area_relative),
         coordination_counts=lattice.coordination_counts,
         dimple_positions=dimples.positions,
         dimple_theta=dimples.theta,

@@ -40,10 +40,13 @@ class PatternReport:
     n_dimples: int = 0
     n_isolated: int = 0
     six_fold_fraction: float = math.nan
+    six_fold_relative: float = math.nan
+    required_charge: float = 0.0
     defect_charge: int = 0
     n_defects: int = 0
     spacing: float = math.nan
     hex_area_fraction: float = 0.0
+    hex_area_relative: float = 0.0
     coordination_counts: dict[int, int] = field(default_factory=dict)
     dimple_positions: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)), repr=False)
     dimple_theta: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)), repr=False)

@@ -1,5 +1,5 @@
-"""How the measures see the surface grid: its ends, neighbours across a pole, cell areas and
-isothermal coordinates.
+"""How the measures see the surface grid: its ends, neighbours across a pole, cell areas,
+the disclination charge its curvature requires, and isothermal coordinates.
 
 θ1 is periodic on every surface; θ2 is periodic on tori and planes and ends at the poles on
 sphere-like surfaces, where the neighbour of cell (i, 0) is (i + n1/2, 0) across the pole.
@@ -14,7 +14,7 @@ import numpy as np
 if TYPE_CHECKING:
     from geometries.grid import SurfaceGrid
 
-__all__ = ["Isothermal", "cell_weights", "grid_info", "pad"]
+__all__ = ["Isothermal", "cell_weights", "grid_info", "pad", "required_charge"]
 
 
 def grid_info(grid: SurfaceGrid) -> tuple[bool, bool, bool]:
@@ -43,6 +43,25 @@ def pad(a: np.ndarray, grid: SurfaceGrid, fill: float) -> np.ndarray:
 def cell_weights(grid: SurfaceGrid) -> np.ndarray:
     """Area of every cell, shape ``grid.shape``: the weights of all area averages."""
     return np.broadcast_to(np.asarray(grid.cell_volumes, dtype=float), grid.shape)
+
+
+def required_charge(grid: SurfaceGrid, region: np.ndarray) -> float:
+    """Net disclination charge Σ(6 − z) that the curvature requires of a triangular lattice
+    in ``region``: Q = (3/π) |∫_region K dω|.
+
+    By Gauss–Bonnet a triangulation of a closed surface has Σ(6 − z) = 6χ = (3/π)∫K dω:
+    12 on a sphere (at least 12 dimples that are not six-fold, however well ordered the
+    lattice), 0 on a torus and a plane. In a region the same count holds for the charge
+    that screens its integrated curvature (the outer, K > 0 half of a torus: 12; its inner
+    half: −12). Flat surfaces need none.
+    """
+    if getattr(grid.geometry, "flat", False):
+        return 0.0
+    t1, t2 = np.broadcast_arrays(*grid.coordinate_arrays)
+    K = np.asarray(grid.geometry.gaussian_curvature(t1, t2), dtype=float)
+    K = np.broadcast_to(K, grid.shape)
+    inside = np.asarray(region, dtype=bool)
+    return float(3 / np.pi * abs(np.sum(K[inside] * cell_weights(grid)[inside])))
 
 
 class Isothermal:

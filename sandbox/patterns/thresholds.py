@@ -56,13 +56,16 @@ dimple and has an elongation sqrt(λ1/λ2) below this (round dimples: ≈ 1; a m
 stripe's trough lies in a band: elongation ≫ 2)."""
 
 HEX_AREA_HEXAGONS: float = 0.65
-"""Hexagonal area fraction at or above which six-fold dimples tile the region (1 for a
-perfect lattice; ≈ 0.8–0.95 for simulated hexagons with defect scars; ≈ 0.5 for a
-hexagon domain over half the surface)."""
+"""Hexagonal area fraction, relative to its attainable maximum (N − Q)/N, at or above which
+six-fold dimples tile the region (1 for a perfect lattice, also on a sphere with its 12
+required five-fold dimples; ≈ 0.8–0.95 for simulated hexagons with defect scars; ≈ 0.5 for
+a hexagon domain over half the surface). Relative, because Q/N of the area cannot be
+six-fold: 13 % on a sphere of R = 24 h (95 dimples), where relaxed hexagons read 0.63–0.81
+raw and 0.72–0.93 relative (docs/classifier.md)."""
 
 HEX_AREA_LABYRINTHS: float = 0.35
-"""Hexagonal area fraction below which no hexagon domain of note exists (0 for stripes:
-they have no dimples)."""
+"""Relative hexagonal area fraction below which no hexagon domain of note exists (0 for
+stripes: they have no dimples)."""
 
 MERGE_DISTANCE: float = 0.35
 """Minima closer than this many wavelengths 2π/k are one dimple (the deepest): neighbours
