@@ -10,7 +10,7 @@ import pytest
 
 import geometries
 from sandbox import theory
-from sandbox.patterns import PATTERNS, PatternReport, classify, thresholds
+from sandbox.patterns import PATTERNS, PatternReport, classify, synthetic, thresholds
 from sandbox.patterns.dimples import find_dimples
 from sandbox.patterns.lattice import coordination_numbers
 from sandbox.patterns.surface import required_charge
@@ -324,3 +324,34 @@ def test_small_sphere_hexagons_with_their_required_defects():
     assert report.hex_area_relative == pytest.approx(report.hex_area_fraction / attainable)
     assert report.hex_area_relative >= thresholds.HEX_AREA_HEXAGONS
     assert report.six_fold_relative == pytest.approx(report.six_fold_fraction / attainable)
+
+
+# ----------------------------------------------------------------------------- known starts
+@pytest.mark.parametrize("frequency", [1, 2, 3, 7])
+def test_geodesic_lattice_has_only_the_required_defects(frequency):
+    points = synthetic.geodesic_points(frequency)
+    assert len(points) == 10 * frequency**2 + 2
+    np.testing.assert_allclose(np.linalg.norm(points, axis=1), 1.0, rtol=1e-14)
+    sphere = geometries.Sphere(1.0).make_grid((16, 8))
+    theta = np.stack([np.arctan2(points[:, 1], points[:, 0]), np.arccos(points[:, 2])], axis=-1)
+    z, _, _ = coordination_numbers(theta, sphere)
+    assert np.sum(z == 5) == 12 and np.sum(z == 6) == len(points) - 12
+
+
+def test_sphere_hexagons_read_one_relative_to_the_required_defects():
+    """Dimples on the geodesic lattice (R = 24 h, 92 dimples): six-fold fraction 80/92, all
+    that a sphere allows, which the relative measure reads as 1."""
+    grid = geometries.Sphere(24.0).make_grid((192, 96), "spectral")
+    report = classify(synthetic.sphere_hexagons(grid, k_c=0.734), grid)
+    assert report.pattern == "hexagons", report.reason
+    assert report.coordination_counts == {5: 12, 6: 80}
+    assert report.six_fold_fraction == pytest.approx(80 / 92)
+    assert report.six_fold_relative == pytest.approx(1.0)
+
+
+def test_triad_hexagons_and_zonal_stripes_on_the_torus():
+    grid = geometries.Torus(80.0, 16.0).make_grid((512, 128), "spectral")
+    hexagons = classify(synthetic.triad_hexagons(grid, k_c=0.6885), grid)
+    assert hexagons.pattern == "hexagons", hexagons.reason
+    assert hexagons.defect_charge == 0 and hexagons.six_fold_fraction == 1.0
+    assert classify(synthetic.zonal_stripes(grid, k_c=0.6885), grid).pattern == "labyrinths"
