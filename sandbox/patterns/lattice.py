@@ -19,7 +19,9 @@ screens its curvature, :func:`.surface.required_charge`): on a sphere at least Q
 are not six-fold, so the six-fold fraction and the hexagonal area fraction cannot exceed
 (N − Q)/N — 0.87 for the ~95 dimples of a sphere of R = 24 h, 0.998 for R = 200 h. The
 *relative* measures divide by that bound, so that a perfectly ordered lattice reads 1 on
-every surface and one threshold holds from small spheres to planes.
+every surface and one threshold holds from small spheres to planes. They can exceed 1 in a
+region whose curvature is not screened inside it (a strained lattice without defects, as
+Eq. 71 laid out on a whole torus: Q = 12 on its outer half, no defect there).
 """
 
 from __future__ import annotations
@@ -177,7 +179,7 @@ def lattice_measures(
     """
     z_all, edges, lengths = triangulation
     if not len(z_all):
-        return LatticeMeasures()
+        return LatticeMeasures(required_charge=required_charge)
     # mean length of each dimple's edges: the local lattice spacing
     total = np.bincount(edges.ravel(), weights=np.repeat(lengths, 2), minlength=len(z_all))
     local_spacing = total / np.maximum(z_all, 1)
