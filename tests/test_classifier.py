@@ -296,25 +296,43 @@ def test_sphere_hexagons_from_a_run():
     assert 150 < report.n_dimples < 300  # area / ((√3/2) d²) ≈ 210 for d = 4π/(√3 k_c)
 
 
+def relaxed_table1_sphere(radius: float, sigma_e: float, seed: int, shape=(192, 96)):
+    """Eq. (43) with Table I (η = 0.329, ν = 0.5, κ = h/R) from 0.01 × grid noise to t = 3000
+    (etdrk2 adaptive, rtol 1e-3)."""
+    import sandbox.solvers  # noqa: F401 - registers the solvers
+    from sandbox.models import SphereWrinklingPDE
+
+    table = theory.table1(1 / radius, 0.329, 0.5, 0.0188, sigma_e)
+    keys = ("gamma0", "gamma2", "a", "b", "c", "Gamma1", "Gamma2")
+    model = SphereWrinklingPDE(**{k: table[k] for k in keys})
+    grid = geometries.Sphere(radius).make_grid(shape, "spectral")
+    noise = 0.01 * np.random.default_rng(seed).standard_normal(grid.shape)
+    state = pde.ScalarField(grid, noise)
+    return model.solve(state, 3000, dt=1.0, solver="etdrk2", adaptive=True, rtol=1e-3, tracker=None)
+
+
+def test_strongly_nonlinear_hexagons_counted_per_lattice_cell():
+    """Regression: Table I hexagons on R = 20 h (B = 1.37; Σe = 0.4, seed 0) were "mixed":
+    their harmonics pull the Rayleigh-quotient wavelength to 0.78 λc, and χ per hexagon cell
+    of that wavelength is 0.72 < 0.75. Per cell of the dimples' own spacing it is 1."""
+    report = classify(relaxed_table1_sphere(20.0, 0.4, seed=0))
+    assert report.pattern == "hexagons", report.reason
+    gamma0 = theory.table1(1 / 20, 0.329, 0.5, 0.0188, 0.4)["gamma0"]
+    assert report.wavelength < 0.8 * theory.critical_wavelength(gamma0)
+    wavelength_cell = 2 * report.wavelength**2 / np.sqrt(3)
+    assert report.euler_characteristic * wavelength_cell / report.area < thresholds.EULER_HEXAGONS
+    lattice_cell = np.sqrt(3) / 2 * report.spacing**2
+    expected = report.euler_characteristic * lattice_cell / report.area
+    assert report.euler_density == pytest.approx(expected)
+    assert report.euler_density == pytest.approx(1.0, abs=0.05)
+
+
 def test_small_sphere_hexagons_with_their_required_defects():
     """Regression: Table I hexagons on R = 24 h (192 × 96, Σe = 0.4, η = 0.329, κ = h/R;
     grid noise 0.01, seed 3, t = 3000) were "mixed": 59 of 96 dimples six-fold, raw
     hexagonal area 0.63 < 0.65. Gauss–Bonnet requires 12 of the 96 to be defects, so at
     most 84/96 = 0.875 of the area can be six-fold; relative to that the area is 0.72."""
-    import sandbox.solvers  # noqa: F401 - registers the solvers
-    from sandbox.models import SphereWrinklingPDE
-
-    table = theory.table1(1 / 24, 0.329, 0.5, 0.0188, 0.4)
-    model = SphereWrinklingPDE(
-        **{k: table[k] for k in ("gamma0", "gamma2", "a", "b", "c", "Gamma1", "Gamma2")}
-    )
-    grid = geometries.Sphere(24.0).make_grid((192, 96), "spectral")
-    noise = 0.01 * np.random.default_rng(3).standard_normal(grid.shape)
-    state = pde.ScalarField(grid, noise)
-    result = model.solve(
-        state, 3000, dt=1.0, solver="etdrk2", adaptive=True, rtol=1e-3, tracker=None
-    )
-    report = classify(result)
+    report = classify(relaxed_table1_sphere(24.0, 0.4, seed=3))
     assert report.pattern == "hexagons", report.reason
     assert report.required_charge == pytest.approx(12.0, abs=1e-9)
     assert report.defect_charge == 12

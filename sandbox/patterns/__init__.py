@@ -16,8 +16,9 @@ The measures (each scale-invariant except the amplitude), one module each:
    (:mod:`.dimples`).
 3. **wavelength** 2π/k, k² = ∫(∇u)²/∫(u − ū)² (:mod:`.wavelength`): the scale of the
    measures below.
-4. **Euler characteristic** of the spot set per hexagon cell, ``euler_density``
-   (:mod:`.topology`): 1 for hexagons, 0 for stripes and labyrinths.
+4. **Euler characteristic** of the spot set per hexagon cell (of the dimples' lattice
+   spacing, else of the wavelength), ``euler_density`` (:mod:`.topology`): 1 for
+   hexagons, 0 for stripes and labyrinths.
 5. **dimples** (:mod:`.dimples`) and their triangulation (:mod:`.lattice`): coordination
    numbers, six-fold fraction, defect charge Σ(6 − z), spacing and the **hexagonal area
    fraction** covered by six-fold, isolated dimples; both fractions also relative to their

@@ -91,10 +91,11 @@ def classify(
     level, depth = _levels(w, region, weights)
     spots = spot_topology(w, level, grid, region, area, wavelength)
     dimples = _dimples(w, grid, depth, region, wavelength, spots, area)
+    euler_density = _euler_density(spots, dimples.lattice, area)
     decision = _decide(
-        amplitude, flat_amplitude, skewness, spots.euler_density, dimples.lattice.hex_area_relative
+        amplitude, flat_amplitude, skewness, euler_density, dimples.lattice.hex_area_relative
     )
-    return _report(decision, statistics, skewness, wavelength, spots, dimples)
+    return _report(decision, statistics, skewness, wavelength, spots, dimples, euler_density)
 
 
 def _validated(
@@ -187,6 +188,22 @@ def _dimples(
     )
 
 
+def _euler_density(spots: SpotTopology, lattice: LatticeMeasures, area: float) -> float:
+    """χ of the spot set per hexagon cell: the cell (√3/2) d² of the dimples' own lattice
+    spacing d where they have one, else the cell (2/√3) λ² of the pattern wavelength
+    (:func:`~.topology.spot_topology`; stripes have no dimples).
+
+    The lattice cell is the hexagon cell itself; the wavelength is its proxy, and the
+    Rayleigh quotient behind it counts the harmonics of strongly nonlinear dimples: on a
+    Table I sphere of R = 20 h (B = 1.37) λ = 0.78 λc, so that hexagons read χ 0.72 per
+    wavelength cell and 1.03 per lattice cell (R = 24 h: 0.84 and 1.02; R = 40 h: 0.96 and
+    1.00; docs/classifier.md).
+    """
+    if math.isfinite(lattice.spacing):
+        return spots.euler_characteristic * math.sqrt(3) / 2 * lattice.spacing**2 / area
+    return spots.euler_density
+
+
 def _decide(
     amplitude: float,
     flat_amplitude: float,
@@ -229,6 +246,7 @@ def _report(
     wavelength: float,
     spots: SpotTopology,
     dimples: _Dimples,
+    euler_density: float,
 ) -> PatternReport:
     """The report of a pattern that is not constant."""
     lattice = dimples.lattice
@@ -240,7 +258,7 @@ def _report(
         wavelength=wavelength,
         euler_characteristic=spots.euler_characteristic,
         n_components=int(spots.n_components),
-        euler_density=float(spots.euler_density),
+        euler_density=float(euler_density),
         elongation=spots.elongation,
         n_dimples=len(dimples.theta),
         n_isolated=dimples.n_isolated,

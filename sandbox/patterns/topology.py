@@ -3,7 +3,9 @@
 **Euler characteristic** χ of the spot set S = {w < mean w} (pixels as vertices,
 4-neighbour edges, 2×2 squares as faces; across the poles a polar vertex closes the cap;
 see :class:`CellComplex`), counted per hexagon cell of the pattern's wavenumber k
-(:func:`~.wavelength.pattern_wavelength`, cell area 8π²/(√3 k²)): ``euler_density``.
+(:func:`~.wavelength.pattern_wavelength`, cell area 8π²/(√3 k²)): ``euler_density``
+(:func:`~.classify.classify` counts it per cell (√3/2) d² of the dimples' lattice spacing d
+where they have one, of which this cell is the proxy).
 Every spot of a hexagon pattern is a disk (χ = 1 per cell: density 1); stripes are bands
 closed around the surface (χ = 0); a labyrinth is a branched, perforated cluster with
 χ ≈ 0 (the Euler characteristic density of a Gaussian field vanishes at its mean level).
