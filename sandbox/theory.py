@@ -598,10 +598,15 @@ def swift_hohenberg_coefficients(
       Cubic: u²Δu = −k_c² u³ exactly; u(∇u)² gives k_c²A1|A1|² against 3A1|A1|² from u³
       (self term) and 2k_c²A1|Aj|² against 6A1|Aj|² (cross term, any angle): both
       u(∇u)² ≡ (k_c²/3) u³, so Γ2[u(∇u)² + u²Δu] ≡ −(2/3) Γ2 k_c² u³.
-      Self and cross terms keep the SH ratio 1 : 2, so the triad amplitude equations of
-      Eq. (43) are exactly those of Eq. (64) with these coefficients: the hexagon
-      amplitude (72) and the stability bounds (75) hold with them. Relative to the seed
-      the Γ1 term is ×3/2 and the Γ2 term ×4/3 (``docs/seed_conventions.md``).
+      Self and cross terms keep the SH ratio 1 : 2, so the three-mode (triad and plane
+      wave) Galerkin equations of Eq. (43) are exactly those of Eq. (64) with these
+      coefficients: the hexagon amplitude (72) and the stability bounds (75) hold with
+      them (the projected rate of Eq. 43 vanishes at (72) to 1e-17,
+      tests/test_models_normal_form.py). The harmonics, which neither keeps, make the
+      rest of the difference to a run of Eq. (43): its k_c amplitude is (72) with the
+      triad B to 0.4 % at R = 80 h and 5 % at R = 40 h (the seed's B: 10 % and 23 %).
+      Relative to the seed the Γ1 term is ×3/2 and the Γ2 term ×4/3
+      (``docs/seed_conventions.md``).
 
     Returns gamma0, gamma2, a, quadratic = b + qΓ1k_c², cubic = c + rΓ2k_c².
     """
