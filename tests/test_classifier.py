@@ -10,9 +10,10 @@ import pytest
 
 import geometries
 from sandbox import theory
-from sandbox.patterns import PATTERNS, PatternReport, classify, thresholds
+from sandbox.patterns import PATTERNS, PatternReport, classify, synthetic, thresholds
 from sandbox.patterns.dimples import find_dimples
 from sandbox.patterns.lattice import coordination_numbers
+from sandbox.patterns.surface import required_charge
 from sandbox.patterns.topology import cell_complex, euler_characteristic
 
 KC = theory.critical_wavenumber(-0.08)  # k_c = sqrt(6 |γ0|) ≈ 0.69
@@ -179,6 +180,20 @@ def test_triangulation_charge(geometry, charge):
     assert np.all(lengths > 0)
 
 
+def test_required_charge_is_gauss_bonnet():
+    """(3/π)|∫K dω|: 12 on a sphere, 0 on a torus and a plane, 12 on each torus half."""
+    sphere = geometries.Sphere(24.0).make_grid((64, 32))
+    assert required_charge(sphere, np.ones(sphere.shape, bool)) == pytest.approx(12, abs=1e-9)
+    plane = geometries.Plane(30.0, 50.0).make_grid((32, 16))
+    assert required_charge(plane, np.ones(plane.shape, bool)) == 0.0
+    torus = geometries.Torus(80.0, 16.0)
+    grid = torus.make_grid((128, 64))
+    K = torus.curvature_fields(grid)["K"].data
+    assert required_charge(grid, np.ones(grid.shape, bool)) == pytest.approx(0, abs=1e-9)
+    for half in (K > 0, K < 0):  # ∫K = ±4π over each half, to the grid's edge cells
+        assert required_charge(grid, half) == pytest.approx(12, abs=0.01)
+
+
 def test_euler_characteristic_of_simple_sets():
     torus = geometries.Torus(3.0, 1.0).make_grid((32, 16))
     full = np.ones(torus.shape, dtype=bool)
@@ -279,3 +294,82 @@ def test_sphere_hexagons_from_a_run():
     assert report.defect_charge == 12
     assert report.six_fold_fraction > 0.75
     assert 150 < report.n_dimples < 300  # area / ((√3/2) d²) ≈ 210 for d = 4π/(√3 k_c)
+
+
+def relaxed_table1_sphere(radius: float, sigma_e: float, seed: int, shape=(192, 96)):
+    """Eq. (43) with Table I (η = 0.329, ν = 0.5, κ = h/R) from 0.01 × grid noise to t = 3000
+    (etdrk2 adaptive, rtol 1e-3)."""
+    import sandbox.solvers  # noqa: F401 - registers the solvers
+    from sandbox.models import SphereWrinklingPDE
+
+    table = theory.table1(1 / radius, 0.329, 0.5, 0.0188, sigma_e)
+    keys = ("gamma0", "gamma2", "a", "b", "c", "Gamma1", "Gamma2")
+    model = SphereWrinklingPDE(**{k: table[k] for k in keys})
+    grid = geometries.Sphere(radius).make_grid(shape, "spectral")
+    noise = 0.01 * np.random.default_rng(seed).standard_normal(grid.shape)
+    state = pde.ScalarField(grid, noise)
+    return model.solve(state, 3000, dt=1.0, solver="etdrk2", adaptive=True, rtol=1e-3, tracker=None)
+
+
+def test_strongly_nonlinear_hexagons_counted_per_lattice_cell():
+    """Regression: Table I hexagons on R = 20 h (B = 1.37; Σe = 0.4, seed 0) were "mixed":
+    their harmonics pull the Rayleigh-quotient wavelength to 0.78 λc, and χ per hexagon cell
+    of that wavelength is 0.72 < 0.75. Per cell of the dimples' own spacing it is 1."""
+    report = classify(relaxed_table1_sphere(20.0, 0.4, seed=0))
+    assert report.pattern == "hexagons", report.reason
+    gamma0 = theory.table1(1 / 20, 0.329, 0.5, 0.0188, 0.4)["gamma0"]
+    assert report.wavelength < 0.8 * theory.critical_wavelength(gamma0)
+    wavelength_cell = 2 * report.wavelength**2 / np.sqrt(3)
+    assert report.euler_characteristic * wavelength_cell / report.area < thresholds.EULER_HEXAGONS
+    lattice_cell = np.sqrt(3) / 2 * report.spacing**2
+    expected = report.euler_characteristic * lattice_cell / report.area
+    assert report.euler_density == pytest.approx(expected)
+    assert report.euler_density == pytest.approx(1.0, abs=0.05)
+
+
+def test_small_sphere_hexagons_with_their_required_defects():
+    """Regression: Table I hexagons on R = 24 h (192 × 96, Σe = 0.4, η = 0.329, κ = h/R;
+    grid noise 0.01, seed 3, t = 3000) were "mixed": 59 of 96 dimples six-fold, raw
+    hexagonal area 0.63 < 0.65. Gauss–Bonnet requires 12 of the 96 to be defects, so at
+    most 84/96 = 0.875 of the area can be six-fold; relative to that the area is 0.72."""
+    report = classify(relaxed_table1_sphere(24.0, 0.4, seed=3))
+    assert report.pattern == "hexagons", report.reason
+    assert report.required_charge == pytest.approx(12.0, abs=1e-9)
+    assert report.defect_charge == 12
+    assert report.n_isolated == report.n_dimples  # every dimple a round, separate spot
+    attainable = (report.n_dimples - 12) / report.n_dimples
+    assert report.hex_area_fraction < thresholds.HEX_AREA_HEXAGONS  # the raw measure: "mixed"
+    assert report.hex_area_relative == pytest.approx(report.hex_area_fraction / attainable)
+    assert report.hex_area_relative >= thresholds.HEX_AREA_HEXAGONS
+    assert report.six_fold_relative == pytest.approx(report.six_fold_fraction / attainable)
+
+
+# ----------------------------------------------------------------------------- known starts
+@pytest.mark.parametrize("frequency", [1, 2, 3, 7])
+def test_geodesic_lattice_has_only_the_required_defects(frequency):
+    points = synthetic.geodesic_points(frequency)
+    assert len(points) == 10 * frequency**2 + 2
+    np.testing.assert_allclose(np.linalg.norm(points, axis=1), 1.0, rtol=1e-14)
+    sphere = geometries.Sphere(1.0).make_grid((16, 8))
+    theta = np.stack([np.arctan2(points[:, 1], points[:, 0]), np.arccos(points[:, 2])], axis=-1)
+    z, _, _ = coordination_numbers(theta, sphere)
+    assert np.sum(z == 5) == 12 and np.sum(z == 6) == len(points) - 12
+
+
+def test_sphere_hexagons_read_one_relative_to_the_required_defects():
+    """Dimples on the geodesic lattice (R = 24 h, 92 dimples): six-fold fraction 80/92, all
+    that a sphere allows, which the relative measure reads as 1."""
+    grid = geometries.Sphere(24.0).make_grid((192, 96), "spectral")
+    report = classify(synthetic.sphere_hexagons(grid, k_c=0.734), grid)
+    assert report.pattern == "hexagons", report.reason
+    assert report.coordination_counts == {5: 12, 6: 80}
+    assert report.six_fold_fraction == pytest.approx(80 / 92)
+    assert report.six_fold_relative == pytest.approx(1.0)
+
+
+def test_triad_hexagons_and_zonal_stripes_on_the_torus():
+    grid = geometries.Torus(80.0, 16.0).make_grid((512, 128), "spectral")
+    hexagons = classify(synthetic.triad_hexagons(grid, k_c=0.6885), grid)
+    assert hexagons.pattern == "hexagons", hexagons.reason
+    assert hexagons.defect_charge == 0 and hexagons.six_fold_fraction == 1.0
+    assert classify(synthetic.zonal_stripes(grid, k_c=0.6885), grid).pattern == "labyrinths"

@@ -1,9 +1,10 @@
 """The decision: "flat", "hexagons", "labyrinths" or "mixed" from independent measures.
 
 "flat" if the amplitude is below :data:`~.thresholds.FLAT_AMPLITUDE`; "hexagons" if the
-skewness, the Euler density and the hexagonal area fraction all say hexagons; "labyrinths"
-if all three say stripes/labyrinths; "mixed" otherwise (coexisting domains, or a measure
-that disagrees). The thresholds are in :mod:`.thresholds`.
+skewness, the Euler density and the hexagonal area fraction (relative to its attainable
+maximum (N − Q)/N, Q the defects the curvature requires: :mod:`.lattice`) all say hexagons;
+"labyrinths" if all three say stripes/labyrinths; "mixed" otherwise (coexisting domains, or
+a measure that disagrees). The thresholds are in :mod:`.thresholds`.
 
 **Skewness** of u: hexagons of dimples, u = A[cos k1·r + cos k2·r + cos k3·r] with A < 0
 (Eq. 71), have a one-sided distribution: deep isolated minima (3A) and a broad shallow top
@@ -27,7 +28,7 @@ import numpy as np
 from .dimples import find_dimples, spot_field
 from .lattice import LatticeMeasures, coordination_numbers, lattice_measures
 from .report import PatternReport
-from .surface import cell_weights
+from .surface import cell_weights, required_charge
 from .thresholds import (
     DIMPLE_DEPTH,
     EULER_HEXAGONS,
@@ -90,9 +91,11 @@ def classify(
     level, depth = _levels(w, region, weights)
     spots = spot_topology(w, level, grid, region, area, wavelength)
     dimples = _dimples(w, grid, depth, region, wavelength, spots, area)
-    hex_area = dimples.lattice.hex_area_fraction
-    decision = _decide(amplitude, flat_amplitude, skewness, spots.euler_density, hex_area)
-    return _report(decision, statistics, skewness, wavelength, spots, dimples)
+    euler_density = _euler_density(spots, dimples.lattice, area)
+    decision = _decide(
+        amplitude, flat_amplitude, skewness, euler_density, dimples.lattice.hex_area_relative
+    )
+    return _report(decision, statistics, skewness, wavelength, spots, dimples, euler_density)
 
 
 def _validated(
@@ -176,12 +179,29 @@ def _dimples(
     theta_r = theta[in_region]
     positions = np.asarray(grid.geometry.embedding(theta_r[:, 0], theta_r[:, 1]), dtype=float)
     isolated = isolated_dimples(spots, i, j)
+    charge = required_charge(grid, region)
     return _Dimples(
         theta=theta_r,
         positions=positions.reshape(3, -1).T,
         n_isolated=int(np.sum(isolated[in_region])),
-        lattice=lattice_measures(triangulation, in_region, isolated, area),
+        lattice=lattice_measures(triangulation, in_region, isolated, area, charge),
     )
+
+
+def _euler_density(spots: SpotTopology, lattice: LatticeMeasures, area: float) -> float:
+    """χ of the spot set per hexagon cell: the cell (√3/2) d² of the dimples' own lattice
+    spacing d where they have one, else the cell (2/√3) λ² of the pattern wavelength
+    (:func:`~.topology.spot_topology`; stripes have no dimples).
+
+    The lattice cell is the hexagon cell itself; the wavelength is its proxy, and the
+    Rayleigh quotient behind it counts the harmonics of strongly nonlinear dimples: on a
+    Table I sphere of R = 20 h (B = 1.37) λ = 0.78 λc, so that hexagons read χ 0.72 per
+    wavelength cell and 1.03 per lattice cell (R = 24 h: 0.84 and 1.02; R = 40 h: 0.96 and
+    1.00; docs/classifier.md).
+    """
+    if math.isfinite(lattice.spacing):
+        return spots.euler_characteristic * math.sqrt(3) / 2 * lattice.spacing**2 / area
+    return spots.euler_density
 
 
 def _decide(
@@ -191,7 +211,8 @@ def _decide(
     euler_density: float,
     hex_area: float,
 ) -> tuple[str, str]:
-    """(pattern, reason): the class, and the votes it rests on."""
+    """(pattern, reason): the class, and the votes it rests on (``hex_area``: the
+    hexagonal area fraction relative to its attainable maximum)."""
     if amplitude < flat_amplitude:
         return "flat", f"amplitude {amplitude:.3g} < {flat_amplitude:g}"
     skew = abs(skewness)
@@ -199,12 +220,12 @@ def _decide(
     hexagon_votes = {
         f"|skewness| {skew:.2f} >= {SKEW_HEXAGONS}": skew >= SKEW_HEXAGONS,
         f"euler density {euler:.2f} >= {EULER_HEXAGONS}": euler >= EULER_HEXAGONS,
-        f"hex area {hex_area:.2f} >= {HEX_AREA_HEXAGONS}": hex_area >= HEX_AREA_HEXAGONS,
+        f"relative hex area {hex_area:.2f} >= {HEX_AREA_HEXAGONS}": hex_area >= HEX_AREA_HEXAGONS,
     }
     labyrinth_votes = {
         f"|skewness| {skew:.2f} < {SKEW_LABYRINTHS}": skew < SKEW_LABYRINTHS,
         f"euler density {euler:.2f} < {EULER_LABYRINTHS}": euler < EULER_LABYRINTHS,
-        f"hex area {hex_area:.2f} < {HEX_AREA_LABYRINTHS}": hex_area < HEX_AREA_LABYRINTHS,
+        f"relative hex area {hex_area:.2f} < {HEX_AREA_LABYRINTHS}": hex_area < HEX_AREA_LABYRINTHS,
     }
     if all(hexagon_votes.values()):
         return "hexagons", "; ".join(hexagon_votes)
@@ -225,6 +246,7 @@ def _report(
     wavelength: float,
     spots: SpotTopology,
     dimples: _Dimples,
+    euler_density: float,
 ) -> PatternReport:
     """The report of a pattern that is not constant."""
     lattice = dimples.lattice
@@ -236,15 +258,18 @@ def _report(
         wavelength=wavelength,
         euler_characteristic=spots.euler_characteristic,
         n_components=int(spots.n_components),
-        euler_density=float(spots.euler_density),
+        euler_density=float(euler_density),
         elongation=spots.elongation,
         n_dimples=len(dimples.theta),
         n_isolated=dimples.n_isolated,
         six_fold_fraction=lattice.six_fold_fraction,
+        six_fold_relative=lattice.six_fold_relative,
+        required_charge=lattice.required_charge,
         defect_charge=lattice.defect_charge,
         n_defects=lattice.n_defects,
         spacing=lattice.spacing,
         hex_area_fraction=float(lattice.hex_area_fraction),
+        hex_area_relative=float(lattice.hex_area_relative),
         coordination_counts=lattice.coordination_counts,
         dimple_positions=dimples.positions,
         dimple_theta=dimples.theta,
