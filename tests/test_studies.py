@@ -182,3 +182,63 @@ def test_the_reduced_torus_study_reports_each_region(tmp_path):
     )
     assert leaves_hexagons(a, ["labyrinths"] * 4) is None
     assert leaves_hexagons(a, ["hexagons"] * 4) is None
+
+
+def test_hysteresis_pieces_against_exact_cases():
+    from sandbox.studies.hysteresis import _bu_star, _edge, _segments, branches
+
+    sigma = np.array([0.1, 0.5, 1.0, 0.5, 0.0, -0.1, 0.0, 0.2])
+    labels = branches(sigma)
+    assert labels == ["start", "up", "up", "down", "down", "down", "up", "up"]
+    assert _segments(labels) == [("up", [0, 1, 2]), ("down", [2, 3, 4, 5]), ("up", [5, 6, 7])]
+    classes = ["hexagons", "hexagons", "labyrinths", "labyrinths", "hexagons", "flat", "flat", "x"]
+    assert _edge(sigma, classes, [0, 1, 2], lambda c: c == "hexagons") == (0.5, 1.0)
+    assert _edge(sigma, classes, [2, 3, 4, 5], lambda c: c == "labyrinths") == (0.5, 0.0)
+    assert _edge(sigma, classes, [0, 1], lambda c: c == "hexagons") is None
+    for bu in (0.05, 0.2, 0.6):
+        for s in (-0.01, 0.0, 0.3, 2.0):
+            amplitude = theory.hexagon_amplitude_from_excess_stress(s, bu)
+            if np.isfinite(amplitude):
+                U = float(theory.hexagon_peak_to_peak(amplitude))
+                assert _bu_star(s, U) == pytest.approx(bu, rel=1e-12)
+
+
+def test_the_reduced_hysteresis_study_reports_edges_and_shifts(tmp_path):
+    data = {
+        "study": "hysteresis",
+        "base": {
+            "geometry": {"kind": "sphere", "radius": 24},
+            "grid": {"shape": "auto", "method": "spectral", "nodes": "gauss_legendre"},
+            "model": {"equation": "eq43", "material": {"eta": 0.329}},
+            "initial": {"kind": "random", "amplitude": 0.3, "seed": 0},
+            "solver": {"name": "etdrk2", "dt": 1.0, "adaptive": True, "rtol": 1e-3},
+            "time": {"save_every": 150},
+            "protocol": {
+                "continuation": {
+                    "key": "model.material.sigma_e",
+                    "values": [1.0, 3.0, 1.0, 0.0, -0.5, 0.5],
+                    "until": "time",
+                    "t_max": 300,
+                }
+            },
+        },
+        "vary": {"geometry.radius": [24]},
+        "output": {"path": str(tmp_path / "out" / "hysteresis.nc")},
+    }
+    with open(tmp_path / "progress.txt", "w") as stream:
+        ds = sweep.run(data, workers=1, stream=stream)
+    assert ds["status"].values.tolist() == ["ok"]
+    written = write_report(tmp_path / "out" / "hysteresis.nc")
+    summary = pd.read_csv(written["csv"])
+    stages = pd.read_csv(written["stages"])
+    assert len(summary) == 1 and len(stages) == 6
+    assert stages["branch"].tolist() == ["start", "up", "down", "down", "down", "up"]
+    kappa, c1 = 1 / 24, 0.0188
+    row = summary.iloc[0]
+    assert row["hexagons_until_averaged"] == pytest.approx(4 * kappa**2 / c1**2)
+    assert row["hexagons_until_triad"] == pytest.approx(9 * kappa**2 / c1**2)
+    assert row["dU_H_averaged"] == pytest.approx(float(theory.hysteresis_shifts(kappa)["U_H"]))
+    with xr.open_dataset(ds["path"].values[0]) as run:
+        np.testing.assert_allclose(stages["U"], run["amplitude_stage"].values)
+    text = written["md"].read_text(encoding="utf-8")
+    assert "R = 24 h" in text and "Bu*" in text

@@ -29,6 +29,7 @@ __all__ = ["STUDIES", "Report", "ReportError", "report", "write_report"]
 STUDIES: dict[str, str] = {
     "wavelength": "Wavelength against curvature on spheres: Eqs. (47b), (57)",
     "torus": "Torus (Fig. S2): the pattern of each curvature region against a",
+    "hysteresis": "Hysteresis on spheres (Fig. 4): U(Σe) up and down against Eqs. (78)-(82)",
 }
 """Study name (a sweep file's ``study`` key) -> what it measures; each has a module here."""
 
@@ -49,6 +50,8 @@ class Report:
     figure: matplotlib.figure.Figure
     notes: dict[str, Any] = field(default_factory=dict)
     """Settings and provenance (resolution, runs, wall time, seeds)."""
+    tables: dict[str, pd.DataFrame] = field(default_factory=dict)
+    """Further tables by name, written as ``<stem>.<study>.<name>.csv``."""
 
     def markdown(self, title: str) -> str:
         """The report as a Markdown page: title, findings, notes and the table."""
@@ -139,7 +142,13 @@ def write_report(path: str | Path, out_dir: str | Path | None = None, overwrite:
         if existing and not overwrite:
             raise ReportError(f"{', '.join(existing)} exists; pass --overwrite to replace it")
         result = report(ds)
+    for table in result.tables:
+        targets[table] = folder / f"{path.stem}.{name}.{table}.csv"
+        if targets[table].exists() and not overwrite:
+            raise ReportError(f"{targets[table]} exists; pass --overwrite to replace it")
     folder.mkdir(parents=True, exist_ok=True)
+    for table, frame in result.tables.items():
+        frame.to_csv(targets[table], index=False)
     targets["md"].write_text(result.markdown(f"{STUDIES[name]} ({path.name})"), encoding="utf-8")
     result.table.to_csv(targets["csv"], index=False)
     result.figure.savefig(targets["png"], dpi=120, bbox_inches="tight")
