@@ -141,7 +141,9 @@ def report(ds: xr.Dataset) -> Report:
                 row[f"U_H_{reduction}"] = float(theory.hexagon_peak_to_peak(amplitude))
             row["U_L"] = float(theory.labyrinth_peak_to_peak(s)) if s >= 0 else math.nan
             stages.append(row)
-        summary.append(_summary(radius, kappa, c1, sigma, U, classes, labels, theories))
+        summary.append(
+            _summary(radius, kappa, c1, sigma, U, classes, run["steady"], labels, theories)
+        )
     table = pd.DataFrame(summary)
     stage_table = pd.DataFrame(stages)
     notes = {
@@ -168,7 +170,7 @@ def _grids(files) -> str:
     return ", ".join(parts)
 
 
-def _summary(radius, kappa, c1, sigma, U, classes, labels, theories) -> dict:
+def _summary(radius, kappa, c1, sigma, U, classes, steady, labels, theories) -> dict:
     """One row per radius: the measured edges and shifts against both reductions."""
     rho_k2 = kappa**2 / c1**2
     segments = _segments(labels)
@@ -185,6 +187,7 @@ def _summary(radius, kappa, c1, sigma, U, classes, labels, theories) -> dict:
         return c != "flat"
 
     row: dict = {"radius": radius, "kappa": kappa, "rho_kappa2": rho_k2}
+    row["stages"], row["steady_stages"] = len(sigma), int(np.sum(steady))
     row["hexagons_up_to"] = _interval(_edge(sigma, classes, ups[0], hexagons) if ups else None)
     row["labyrinths_down_to"] = _interval(
         _edge(sigma, classes, downs[0], labyrinths) if downs else None
@@ -249,6 +252,11 @@ def _findings(table) -> list[str]:
     findings = []
     for row in table.itertuples():
         r = f"R = {row.radius:g} h (ρκ² = {row.rho_kappa2:.3g})"
+        findings.append(
+            f"{r}: {row.steady_stages} of {row.stages} stages reached the steady-state "
+            f"tolerance; the others ended at t_max, so each edge below is where the state "
+            f"changed within that time, not a converged stability limit."
+        )
         edges = (
             ("hexagons survive going up to", row.hexagons_up_to, "hexagons_until", "4ρκ²", "9ρκ²"),
             (
