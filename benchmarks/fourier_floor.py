@@ -27,6 +27,7 @@ import os
 import sys
 
 from _results import write_rows
+from _warm import warm_etd1
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # reproducible timings on a shared machine
 
@@ -88,13 +89,10 @@ def _plane_floor(grid, workers: int):
 
 
 def measure(name: str, steps: int, repeats: int, threads_count: int) -> dict:
-    import pde
 
     import geometries
     from sandbox.bench import TORUS_S2
     from sandbox.models import SphereWrinklingPDE, SurfaceWrinklingPDE
-    from sandbox.solvers import registered
-    from sandbox.solvers.linear import laplacian_basis
 
     kind, parameters, shape = SCENES[name]
     geometry = geometries.get(kind, **parameters)
@@ -105,13 +103,8 @@ def measure(name: str, steps: int, repeats: int, threads_count: int) -> dict:
     else:
         model = SphereWrinklingPDE(**fig_s1())
         floor = _plane_floor(grid, threads_count)
-    basis = laplacian_basis(grid)
-    rng = np.random.default_rng(1)
-    u0 = basis.backward(basis.forward(rng.standard_normal(shape)))
-    u0 *= 0.5 / np.std(u0)
-    state = pde.ScalarField(grid, u0.copy())
-    stepper = registered()["etd1"](model).make_stepper(state, DT)
-    reached = [stepper(state, 0.0, 20 * DT)]  # past the first steps, where max|u| moves
+    state, stepper, start = warm_etd1(grid, model, DT)
+    reached = [start]
 
     def sandbox():  # the main sequence goes on (as in a run: no restart between the calls)
         reached[0] = stepper(state, reached[0], reached[0] + steps * DT)

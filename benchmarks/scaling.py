@@ -21,10 +21,10 @@ import sys
 import time
 
 from _results import write_rows
+from _warm import warm_etd1
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # threadpoolctl raises it per count
 
-import numpy as np
 
 DT = 1.0
 SCENES = {
@@ -38,14 +38,11 @@ SCENES = {
 
 
 def measure(name: str, counts: list[int], steps: int, repeats: int) -> list[dict]:
-    import pde
 
     import geometries
     from geometries.operators import threads
     from sandbox.bench import TORUS_S2, fig_s1_coefficients
     from sandbox.models import SphereWrinklingPDE, SurfaceWrinklingPDE
-    from sandbox.solvers import registered
-    from sandbox.solvers.linear import laplacian_basis
 
     kind, parameters, shape, nodes = SCENES[name]
     geometry = geometries.get(kind, **parameters)
@@ -55,13 +52,7 @@ def measure(name: str, counts: list[int], steps: int, repeats: int) -> list[dict
     else:
         model = SphereWrinklingPDE(**fig_s1_coefficients())
     with threads.using(1):
-        basis = laplacian_basis(grid)
-        rng = np.random.default_rng(1)
-        u0 = basis.backward(basis.forward(rng.standard_normal(shape)))
-        u0 *= 0.5 / np.std(u0)
-        state = pde.ScalarField(grid, u0.copy())
-        stepper = registered()["etd1"](model).make_stepper(state, DT)
-        reached = stepper(state, 0.0, 20 * DT)
+        state, stepper, reached = warm_etd1(grid, model, DT)
     best = dict.fromkeys(counts, math.inf)
     for round_ in range(repeats + 1):  # the first round warms up every count
         for count in counts:
