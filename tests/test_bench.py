@@ -26,7 +26,11 @@ def run_cli(*args: str) -> subprocess.CompletedProcess:
 @pytest.fixture(scope="module")
 def quick_plane(tmp_path_factory):
     out = tmp_path_factory.mktemp("bench")
-    result = run_bench(["plane"], [*OURS, "euler"], out_dir=out, quick=True, verbose=False)
+    # a budget far above the quick runs' seconds: the tests check convergence, and on a
+    # loaded machine the default 5 s would cut runs off (a time-dependent outcome)
+    result = run_bench(
+        ["plane"], [*OURS, "euler"], out_dir=out, quick=True, verbose=False, budget_s=60.0
+    )
     return out, result
 
 
@@ -73,7 +77,7 @@ def test_baselines_run_on_both_grids_and_converge(quick_plane):
             if r["solver"] == "euler"
             and r["study"] == "dt"
             and r["grid_method"] == method
-            and not r["notes"].startswith(("skipped", "aborted"))  # the 5 s budget, on load
+            and not r["notes"].startswith(("skipped", "aborted"))
         ]
         assert len(rows) >= 2, method
         rows.sort(key=lambda r: -r["dt"])
