@@ -242,3 +242,40 @@ def test_the_reduced_hysteresis_study_reports_edges_and_shifts(tmp_path):
         np.testing.assert_allclose(stages["U"], run["amplitude_stage"].values)
     text = written["md"].read_text(encoding="utf-8")
     assert "R = 24 h" in text and "Bu*" in text
+
+
+def test_the_planar_hexagon_of_fig_s1_is_the_seeds_number():
+    """NOTES.md: Fig. S1's coefficients give U_H ≈ 1.83 by Eqs. (78, 79), and 2.01 with the
+    triad's B (README: 1.834 for the planar normal form)."""
+    from sandbox.studies.hexagons import _planar_U
+
+    fig_s1 = {"gamma0": -0.08, "gamma2": 1 / 12, "a": 0.0151, "b": 8.7890625e-06}
+    fig_s1 |= {"c": 0.0095, "Gamma1": 0.009375, "Gamma2": 1.171875e-4}
+    assert _planar_U(fig_s1, "averaged") == pytest.approx(1.834, abs=0.005)
+    assert _planar_U(fig_s1, "triad") == pytest.approx(2.01, abs=0.01)
+
+
+def test_the_reduced_hexagons_study_reports_the_lattice(tmp_path):
+    data = {
+        "study": "hexagons",
+        "base": {
+            "geometry": {"kind": "sphere", "radius": 20},
+            "grid": {"shape": "auto", "method": "spectral", "nodes": "gauss_legendre"},
+            "model": {"equation": "eq43", "material": {"eta": 0.329, "sigma_e": 3.5}},
+            "initial": {"kind": "random", "amplitude": 0.01, "seed": 0},
+            "solver": {"name": "etdrk2", "dt": 1.0, "adaptive": True, "rtol": 1e-3},
+            "time": {"t_end": 800, "save_every": 800},
+        },
+        "vary": {"geometry.radius": [20]},
+        "output": {"path": str(tmp_path / "out" / "hexagons.nc")},
+    }
+    with open(tmp_path / "progress.txt", "w") as stream:
+        ds = sweep.run(data, workers=1, stream=stream)
+    written = write_report(tmp_path / "out" / "hexagons.nc")
+    table = pd.read_csv(written["csv"])
+    assert len(table) == 1
+    row = table.iloc[0]
+    assert row["U"] == pytest.approx(float(ds["amplitude"].values[0]))
+    assert row["defect_charge"] == pytest.approx(float(ds["defect_charge"].values[0]))
+    assert row["U_over_U_H_triad"] == pytest.approx(row["U"] / row["U_H_triad"])
+    assert "Σ(6 − z) = 12" in written["md"].read_text(encoding="utf-8")

@@ -30,6 +30,7 @@ STUDIES: dict[str, str] = {
     "wavelength": "Wavelength against curvature on spheres: Eqs. (47b), (57)",
     "torus": "Torus (Fig. S2): the pattern of each curvature region against a",
     "hysteresis": "Hysteresis on spheres (Fig. 4): U(Σe) up and down against Eqs. (78)-(82)",
+    "hexagons": "Hexagons on spheres against the planar solution over R/h (Fig. S1)",
 }
 """Study name (a sweep file's ``study`` key) -> what it measures; each has a module here."""
 

@@ -1,0 +1,170 @@
+"""Hexagons on spheres against the planar solution (the seed's Fig. S1 validation) over R/h.
+
+Each run is a Table I sphere of radius R (κ = h/R) in the hexagon range, from small random
+data. The planar solution with the same coefficients is the hexagon of the normal form,
+U_H = 9A_H/2 (79) with A_H of Eq. (78) and Bu* of the run's coefficients (Eq. 66, the seed's
+averaged Γ terms, and the resonant-triad projection; ``sandbox.theory.normal_form``), at the
+wavelength λc of Eq. (47b). A sphere cannot carry a perfect hexagonal lattice: Euler's
+formula for a triangulated sphere forces Σ(6 − z) = 12 over its dimples (z: the number of
+neighbours), twelve five-fold sites net of any others.
+
+Reported per radius, from the combined file alone (the mean over the seeds, and the spread
+where there are several): the class, U against both planar U_H, the wavelength of the
+degree of most power against λc, the six-fold fraction, the defect charge Σ(6 − z)
+against 12, and the time reached.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import xarray as xr
+
+from .. import theory
+from . import Report, ReportError, run_files
+
+__all__ = ["report"]
+
+
+def _coefficients(ds: xr.Dataset) -> dict[float, dict]:
+    """Per radius: the Eq. (43) coefficients and Σe of its runs (from their files)."""
+    from ..analysis import open_result, scene_of
+    from ..models import TableI
+
+    coefficients: dict[float, dict] = {}
+    for path in run_files(ds).values():
+        with open_result(path, frames="last") as run:
+            scene = scene_of(run)
+        radius = float(scene["geometry"]["radius"])
+        material = dict(scene["model"].get("material") or {})
+        if not material:
+            raise ReportError(f"{path}: the hexagons study needs model.material (Table I)")
+        material.setdefault("kappa", 1 / radius)
+        coefficients[radius] = {
+            "eq43": dict(TableI(**material).coefficients()),
+            "sigma_e": float(material["sigma_e"]),
+            "kappa": float(material["kappa"]),
+            "shape": "x".join(str(n) for n in scene["grid"]["shape"]),
+        }
+    return coefficients
+
+
+def _planar_U(eq43: dict, reduction: str) -> float:
+    """U_H (78, 79) of the planar hexagon with these coefficients, in units of h (its Σe
+    is the one the coefficients imply through Eq. 69: 1 − A = 3Σe/(4u*²))."""
+    names = ("gamma0", "gamma2", "a", "b", "c", "Gamma1", "Gamma2")
+    form = theory.normal_form(**{k: eq43[k] for k in names}, reduction=reduction)
+    # Eq. (78) in the normal form's units (u*), with Σe of Eq. (69): 1 − A = 3Σe/(4u*²)
+    sigma_nf = 4 * (1 - form["A"]) / 3
+    amplitude = theory.hexagon_amplitude_from_excess_stress(sigma_nf, form["B"])
+    return float(theory.hexagon_peak_to_peak(amplitude)) * float(form["u_star"])
+
+
+def report(ds: xr.Dataset) -> Report:
+    """The hexagons study's table, figure and findings from its combined file."""
+    import matplotlib.pyplot as plt
+    import pandas as pd
+
+    if "radius" not in ds.dims:
+        raise ReportError("the hexagons study needs a sweep over geometry.radius (dim radius)")
+    settings = _coefficients(ds)
+    rows = []
+    for index, radius in enumerate(float(r) for r in ds["radius"].values):
+        point = ds.isel(radius=index)
+        ok = np.asarray(point["status"].values == "ok").ravel()
+        if radius not in settings or not ok.any():
+            continue
+        setting = settings[radius]
+
+        def values(name: str, point=point, ok=ok) -> np.ndarray:
+            return np.asarray(point[name].values, dtype=float).ravel()[ok]
+
+        degree = values("degree")
+        patterns = np.asarray(point["pattern"].values).ravel()[ok]
+        U = values("amplitude")
+        eq43 = setting["eq43"]
+        lambda_c = float(theory.critical_wavelength(eq43["gamma0"], eq43["gamma2"]))
+        scales = 2 * math.pi * radius / np.sqrt(degree * (degree + 1))
+        rows.append(
+            {
+                "radius": radius,
+                "kappa": setting["kappa"],
+                "sigma_e": setting["sigma_e"],
+                "shape": setting["shape"],
+                "runs": int(ok.sum()),
+                "hexagons": int(np.sum(patterns == "hexagons")),
+                "U": float(np.mean(U)),
+                "U_spread": float(np.ptp(U)),
+                "U_H_averaged": _planar_U(eq43, "averaged"),
+                "U_H_triad": _planar_U(eq43, "triad"),
+                "wavelength_spectral": float(np.mean(scales)),
+                "lambda_c": lambda_c,
+                "six_fold_fraction": float(np.mean(values("sixfold_fraction"))),
+                "defect_charge": float(np.mean(values("defect_charge"))),
+                "defect_charges": " ".join(f"{v:g}" for v in values("defect_charge")),
+                "t_reached": float(np.min(values("t_reached"))),
+            }
+        )
+    if not rows:
+        raise ReportError("no finished run: nothing to report")
+    table = pd.DataFrame(rows)
+    for reduction in ("averaged", "triad"):
+        table[f"U_over_U_H_{reduction}"] = table["U"] / table[f"U_H_{reduction}"]
+    notes = {
+        "runs": int(table["runs"].sum()),
+        "grids": ", ".join(
+            f"R={r:g}: {s}" for r, s in zip(table["radius"], table["shape"], strict=True)
+        ),
+        "seeds": ", ".join(str(int(s)) for s in np.asarray(ds["seed"].values))
+        if "seed" in ds.coords
+        else "as in the scene",
+        "wall time of the runs (s)": f"{float(np.nansum(ds['wall_time'].values)):.0f}",
+    }
+    return Report("hexagons", table, _findings(table), _figure(table, plt), notes)
+
+
+def _findings(table) -> list[str]:
+    n, runs = len(table), int(table["runs"].sum())
+    hexagonal = table[table["hexagons"] == table["runs"]]
+    twelve = int(
+        np.sum(table["defect_charges"].map(lambda s: all(float(v) == 12 for v in s.split())))
+    )
+    findings = [
+        f"{int(table['hexagons'].sum())} of {runs} runs end as hexagons; every run of "
+        f"{len(hexagonal)} of {n} radii does.",
+        f"Σ(6 − z) = 12 in every run on {twelve} of {n} radii (Euler's formula for a "
+        f"triangulated sphere); six-fold fraction {table['six_fold_fraction'].min():.2f} to "
+        f"{table['six_fold_fraction'].max():.2f}.",
+    ]
+    for reduction, words in (("averaged", "the seed's Eq. (78, 79)"), ("triad", "the triad")):
+        ratio = table[f"U_over_U_H_{reduction}"]
+        findings.append(
+            f"U / U_H of the planar hexagon ({words}): {ratio.min():.3f} to {ratio.max():.3f} "
+            f"(R = {table['radius'].iloc[int(np.argmin(np.abs(ratio - 1)))]:g} h closest to 1)."
+        )
+    relative = table["wavelength_spectral"] / table["lambda_c"] - 1
+    findings.append(
+        f"Wavelength of the degree of most power against λc (47b): {relative.min():+.1%} to "
+        f"{relative.max():+.1%}."
+    )
+    return findings
+
+
+def _figure(table, plt):
+    figure, axes = plt.subplots(1, 2, figsize=(9.6, 3.8))
+    axes[0].plot(table["radius"], table["U"], "o", label="sphere: U = max u − min u")
+    axes[0].plot(table["radius"], table["U_H_averaged"], "k-", label="planar U_H (78, 79)")
+    axes[0].plot(table["radius"], table["U_H_triad"], "k--", label="planar U_H, triad")
+    axes[0].set_ylabel("U (h)")
+    axes[1].plot(table["radius"], table["six_fold_fraction"], "s-", label="six-fold fraction")
+    right = axes[1].twinx()
+    right.plot(table["radius"], table["defect_charge"], "r^", label="Σ(6 − z)")
+    right.axhline(12, color="r", ls=":", lw=0.8)
+    right.set_ylabel("Σ(6 − z)", color="r")
+    for axis in axes:
+        axis.set_xlabel("R / h")
+        axis.set_xscale("log")
+        axis.legend(fontsize=8, loc="lower right")
+    figure.tight_layout()
+    return figure
