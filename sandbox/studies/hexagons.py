@@ -24,7 +24,11 @@ import xarray as xr
 from .. import theory
 from . import Report, ReportError, run_files
 
-__all__ = ["report"]
+__all__ = ["GROWN", "report"]
+
+GROWN = 0.5
+"""A run counts as grown where U ≥ GROWN × U_H (78, 79); the others are still growing at
+their end and are left out of the amplitude comparison."""
 
 
 def _coefficients(ds: xr.Dataset) -> dict[float, dict]:
@@ -111,6 +115,8 @@ def report(ds: xr.Dataset) -> Report:
     table = pd.DataFrame(rows)
     for reduction in ("averaged", "triad"):
         table[f"U_over_U_H_{reduction}"] = table["U"] / table[f"U_H_{reduction}"]
+    # a pattern still growing at the end says nothing about the saturated amplitude
+    table["grown"] = table["U"] >= GROWN * table["U_H_averaged"]
     notes = {
         "runs": int(table["runs"].sum()),
         "grids": ", ".join(
@@ -137,11 +143,31 @@ def _findings(table) -> list[str]:
         f"triangulated sphere); six-fold fraction {table['six_fold_fraction'].min():.2f} to "
         f"{table['six_fold_fraction'].max():.2f}.",
     ]
-    for reduction, words in (("averaged", "the seed's Eq. (78, 79)"), ("triad", "the triad")):
-        ratio = table[f"U_over_U_H_{reduction}"]
+    growing = table[~table["grown"]]
+    if len(growing):
         findings.append(
-            f"U / U_H of the planar hexagon ({words}): {ratio.min():.3f} to {ratio.max():.3f} "
-            f"(R = {table['radius'].iloc[int(np.argmin(np.abs(ratio - 1)))]:g} h closest to 1)."
+            "Still growing at their end (U < "
+            f"{GROWN:g} U_H), left out of the amplitudes: R = "
+            + ", ".join(
+                f"{r:g} h (U/U_H = {q:.2f} at t = {t:g})"
+                for r, q, t in zip(
+                    growing["radius"],
+                    growing["U_over_U_H_averaged"],
+                    growing["t_reached"],
+                    strict=True,
+                )
+            )
+            + "."
+        )
+    grown = table[table["grown"]]
+    for reduction, words in (("averaged", "the seed's Eq. (78, 79)"), ("triad", "the triad")):
+        if not len(grown):
+            break
+        ratio = grown[f"U_over_U_H_{reduction}"]
+        findings.append(
+            f"U / U_H of the planar hexagon ({words}) on the grown radii: "
+            + ", ".join(f"R = {r:g}: {q:.3f}" for r, q in zip(grown["radius"], ratio, strict=True))
+            + "."
         )
     relative = table["wavelength_spectral"] / table["lambda_c"] - 1
     findings.append(
