@@ -95,6 +95,31 @@ def run_files(ds: xr.Dataset) -> dict[tuple[int, ...], Path]:
     return files
 
 
+def provenance(ds: xr.Dataset, runs: int) -> dict[str, Any]:
+    """What every report states of its runs: how many, their grids and seeds (read off the
+    run files) and the wall time they took."""
+    import numpy as np
+
+    from ..analysis import open_result, scene_of
+
+    grids, seeds = [], []
+    for path in run_files(ds).values():
+        with open_result(path, frames="last") as run:
+            scene = scene_of(run)
+        geometry = ", ".join(f"{k} = {v:g}" for k, v in scene["geometry"].items() if k != "kind")
+        shape = "x".join(str(n) for n in scene["grid"]["shape"])
+        grid = f"{scene['geometry']['kind']} {geometry}: {shape} {scene['grid']['method']}"
+        grids += [grid] if grid not in grids else []
+        seed = scene["initial"].get("seed")
+        seeds += [seed] if seed not in seeds else []
+    return {
+        "runs": runs,
+        "grids": "; ".join(grids),
+        "seeds": ", ".join(str(seed) for seed in seeds),
+        "wall time of the runs (s)": f"{float(np.nansum(ds['wall_time'].values)):.0f}",
+    }
+
+
 def study_of(ds: xr.Dataset) -> str:
     """The study a result file belongs to (its ``study`` attribute)."""
     source = ds.encoding.get("source", "<dataset>")

@@ -22,7 +22,7 @@ import numpy as np
 import xarray as xr
 
 from .. import theory
-from . import Report, ReportError, run_files
+from . import Report, ReportError, provenance, run_files
 
 __all__ = ["GROWN", "report"]
 
@@ -117,16 +117,7 @@ def report(ds: xr.Dataset) -> Report:
         table[f"U_over_U_H_{reduction}"] = table["U"] / table[f"U_H_{reduction}"]
     # a pattern still growing at the end says nothing about the saturated amplitude
     table["grown"] = table["U"] >= GROWN * table["U_H_averaged"]
-    notes = {
-        "runs": int(table["runs"].sum()),
-        "grids": ", ".join(
-            f"R={r:g}: {s}" for r, s in zip(table["radius"], table["shape"], strict=True)
-        ),
-        "seeds": ", ".join(str(int(s)) for s in np.asarray(ds["seed"].values))
-        if "seed" in ds.coords
-        else "as in the scene",
-        "wall time of the runs (s)": f"{float(np.nansum(ds['wall_time'].values)):.0f}",
-    }
+    notes = provenance(ds, int(table["runs"].sum()))
     return Report("hexagons", table, _findings(table), _figure(table, plt), notes)
 
 

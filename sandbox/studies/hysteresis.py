@@ -39,7 +39,7 @@ import numpy as np
 import xarray as xr
 
 from .. import theory
-from . import Report, ReportError, run_files
+from . import Report, ReportError, provenance, run_files
 
 __all__ = ["branches", "report"]
 
@@ -146,28 +146,10 @@ def report(ds: xr.Dataset) -> Report:
         )
     table = pd.DataFrame(summary)
     stage_table = pd.DataFrame(stages)
-    notes = {
-        "runs": len(files),
-        "stages": len(stage_table),
-        "grids": _grids(files),
-        "wall time of the runs (s)": f"{float(np.nansum(ds['wall_time'].values)):.0f}",
-        "seeds": "initial.seed of the base scene",
-    }
+    notes = {**provenance(ds, len(files)), "stages": len(stage_table)}
     notes["stages of every run"] = "the .stages.csv beside this page (U against the theory)"
     figure = _figure(stage_table, plt)
     return Report("hysteresis", table, _findings(table), figure, notes, {"stages": stage_table})
-
-
-def _grids(files) -> str:
-    from ..analysis import open_result, scene_of
-
-    parts = []
-    for path in files.values():
-        with open_result(path, frames="last") as run:
-            scene = scene_of(run)
-        shape = "x".join(str(n) for n in scene["grid"]["shape"])
-        parts.append(f"R={scene['geometry']['radius']:g}: {shape}")
-    return ", ".join(parts)
 
 
 def _summary(radius, kappa, c1, sigma, U, classes, steady, labels, theories) -> dict:

@@ -23,7 +23,7 @@ import itertools
 import numpy as np
 import xarray as xr
 
-from . import Report, ReportError, run_files
+from . import Report, ReportError, provenance, run_files
 
 __all__ = ["SEED", "report"]
 
@@ -85,26 +85,8 @@ def report(ds: xr.Dataset) -> Report:
     if not rows:
         raise ReportError("no finished run: nothing to report")
     table = pd.DataFrame(rows).sort_values("a", ascending=False, ignore_index=True)
-    notes = {
-        "runs": len(rows),
-        "grid": _grid(files),
-        "wall time of the runs (s)": f"{float(np.nansum(ds['wall_time'].values)):.0f}",
-        "seeds": "initial.seed of the base scene",
-    }
+    notes = provenance(ds, len(rows))
     return Report("torus", table, _findings(table), _figure(table, plt), notes)
-
-
-def _grid(files) -> str:
-    from ..analysis import open_result, scene_of
-
-    path = next(iter(files.values()))
-    with open_result(path, frames="last") as run:
-        scene = scene_of(run)
-    shape = "x".join(str(n) for n in scene["grid"]["shape"])
-    geometry = scene["geometry"]
-    return (
-        f"torus R1 = {geometry['R1']:g}, R2 = {geometry['R2']:g}: {shape} {scene['grid']['method']}"
-    )
 
 
 def leaves_hexagons(a: np.ndarray, classes: list[str]) -> tuple[float, float] | None:

@@ -43,7 +43,7 @@ import numpy as np
 import xarray as xr
 
 from .. import theory
-from . import Report, ReportError, run_files
+from . import Report, ReportError, provenance, run_files
 
 __all__ = ["linear_degree", "report"]
 
@@ -158,16 +158,7 @@ def report(ds: xr.Dataset) -> Report:
     table = pd.DataFrame(rows)
     findings = _findings(table)
     figure = _figure(table, plt)
-    notes = {
-        "runs": int(sum(table["runs"])),
-        "grids": ", ".join(
-            f"R={r:g}: {s}" for r, s in zip(table["radius"], table["shape"], strict=True)
-        ),
-        "seeds": ", ".join(str(int(s)) for s in np.asarray(ds["seed"].values))
-        if "seed" in ds.coords
-        else "as in the scene",
-        "wall time of the runs (s)": f"{float(np.nansum(ds['wall_time'].values)):.0f}",
-    }
+    notes = provenance(ds, int(table["runs"].sum()))
     return Report("wavelength", table, findings, figure, notes)
 
 
