@@ -31,8 +31,8 @@ PLANE = {
 }
 """Eq. (43) on a 32 × 32 periodic plane: a run to t = 50 takes about 0.1 s."""
 
-SLOW = {"time.t_end": 4000, "time.save_every": 100}
-"""A plane run of a few seconds, for the tests that stop a sweep midway."""
+SLOW = {"time.t_end": 4000, "time.save_every": 100, "solver.dt": 0.5}
+"""A plane run of a few seconds (8000 steps), for the tests that stop a sweep midway."""
 
 
 def write_sweep(folder: Path, data: dict, name: str = "sweep.yaml", base=None) -> Path:
@@ -497,7 +497,7 @@ def test_sigterm_stops_runs_cleanly_and_writes_the_combined_file(here):
     command = [sys.executable, "-m", "sandbox.cli", "sweep", str(path), "--workers", "2"]
     process = subprocess.Popen(command, cwd=tmp_path, stderr=subprocess.PIPE, text=True)
     try:
-        _wait_for(lambda: _frames(folder) >= 6)  # both runs are under way
+        _wait_for(lambda: _under_way(folder) == 2)  # both runs, neither finished
         process.send_signal(signal.SIGTERM)  # the sweep process only: it stops the runs
         _, stderr = process.communicate(timeout=60)
     finally:
@@ -533,6 +533,21 @@ def _frames(folder: Path, unfinished: bool = False) -> int:
         except ResultFileError:
             pass
     return total
+
+
+def _under_way(folder: Path, frames: int = 3) -> int:
+    """Runs of ``folder`` without an outcome record that have saved ``frames`` frames."""
+    from sandbox.trackers.netcdf import ResultFileError, check_result_file
+
+    running = 0
+    for path in folder.glob("*.nc") if folder.exists() else []:
+        if path.with_suffix(".json").exists():
+            continue
+        try:
+            running += check_result_file(path, allow_empty=True)["frames"] >= frames
+        except ResultFileError:
+            pass
+    return running
 
 
 def test_pool_sweep_needs_no_dask(tmp_path):
