@@ -279,3 +279,16 @@ def test_the_reduced_hexagons_study_reports_the_lattice(tmp_path):
     assert row["defect_charge"] == pytest.approx(float(ds["defect_charge"].values[0]))
     assert row["U_over_U_H_triad"] == pytest.approx(row["U"] / row["U_H_triad"])
     assert "Σ(6 − z) = 12" in written["md"].read_text(encoding="utf-8")
+
+
+def test_every_study_has_a_shipped_sweep_that_validates():
+    from pathlib import Path
+
+    experiments = Path(__file__).resolve().parent.parent / "experiments"
+    studies = {}
+    for path in sorted(experiments.glob("*_sweep.yaml")):
+        spec = sweep.load(path)  # the whole sweep validates, every point's scene included
+        if spec.study is not None:
+            studies[spec.study] = path.name
+            assert spec.study in path.name  # the file says which study it is
+    assert set(studies) == set(STUDIES), studies

@@ -235,8 +235,8 @@ def _findings(table) -> list[str]:
     for row in table.itertuples():
         r = f"R = {row.radius:g} h (ρκ² = {row.rho_kappa2:.3g})"
         findings.append(
-            f"{r}: {row.steady_stages} of {row.stages} stages reached the steady-state "
-            f"tolerance; the others ended at t_max, so each edge below is where the state "
+            f"{r}: {row.steady_stages} of {row.stages} stages ended on the steady-state "
+            f"criterion, the others ran for t_max: each edge below is where the state "
             f"changed within that time, not a converged stability limit."
         )
         edges = (
@@ -282,7 +282,9 @@ def _findings(table) -> list[str]:
             f"{r}: Bu* from {row.B_u_star_stages} hexagon stages near onset (Eq. 78 "
             f"inverted): {row.B_u_star_measured:.3g}; Eq. (81) {row.B_u_star_averaged:.3g}, "
             f"triad {row.B_u_star_triad:.3g}. U_H at Σe = 0: {row.dU_H_measured:.3g} h; "
-            f"δU_H of Eq. (82) {row.dU_H_averaged:.3g} h, triad {row.dU_H_triad:.3g} h."
+            f"δU_H of Eq. (82) {row.dU_H_averaged:.3g} h, triad {row.dU_H_triad:.3g} h. "
+            f"Eq. (78) with the measured Bu* puts the hexagons' lower edge at "
+            f"−4(Bu*)²/45 = {-4 * row.B_u_star_measured**2 / 45:.3g}."
         )
     return findings
 
