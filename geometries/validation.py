@@ -2,10 +2,11 @@
 
 from __future__ import annotations
 
+import copy
 import difflib
 import math
 import numbers
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping
 from typing import Any
 
 
@@ -42,3 +43,16 @@ def unknown_key(key: Any, where: str, valid: Iterable[str]) -> str:
     """The message for an unknown key ``where + key``: the valid keys and a did-you-mean."""
     valid = list(valid)
     return f"{where}{key}: unknown key; valid keys are {sorted(valid)}{did_you_mean(key, valid)}"
+
+
+def merged_with_defaults(
+    given: Mapping[str, Any], defaults: Mapping[str, Any], where: str, problems: list[str]
+) -> dict[str, Any]:
+    """``defaults`` (copied) updated with the known keys of ``given``; an unknown key adds
+    its :func:`unknown_key` message (prefix ``where``) to ``problems``."""
+    for key in given:
+        if key not in defaults:
+            problems.append(unknown_key(key, where, list(defaults)))
+    merged = copy.deepcopy(dict(defaults))
+    merged.update({k: v for k, v in given.items() if k in defaults})
+    return merged

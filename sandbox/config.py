@@ -29,7 +29,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from geometries.validation import did_you_mean, unknown_key
+from geometries.validation import did_you_mean, merged_with_defaults, unknown_key
 
 from .resources import MAX_FRAMES, MAX_POINTS_PER_AXIS, MAX_STEPS
 from .yamlio import MAX_BYTES, YAMLError, dump_yaml, read_yaml
@@ -185,22 +185,14 @@ def _with_defaults(raw: dict[str, Any], problems: list[str]) -> tuple[dict[str, 
         if section == "geometry":  # the geometry's parameters are checked against its class
             config[section] = dict(given)
             continue
-        for key in given:
-            if key not in defaults:
-                problems.append(unknown_key(key, f"{section}.", list(defaults)))
-        merged = copy.deepcopy(defaults)
-        merged.update({k: v for k, v in given.items() if k in defaults})
-        config[section] = merged
+        config[section] = merged_with_defaults(given, defaults, f"{section}.", problems)
     trackers = config["trackers"]
     if trackers.get("resolution") is True:
         trackers["resolution"] = dict(TRACKER_KEYS["resolution"])
     for name, defaults in TRACKER_KEYS.items():
         given = trackers.get(name)
         if isinstance(given, dict):
-            for key in given:
-                if key not in defaults:
-                    problems.append(unknown_key(key, f"trackers.{name}.", list(defaults)))
-            trackers[name] = {**defaults, **{k: v for k, v in given.items() if k in defaults}}
+            trackers[name] = merged_with_defaults(given, defaults, f"trackers.{name}.", problems)
     if "protocol" not in broken:
         from .protocol import complete
 

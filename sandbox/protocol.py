@@ -35,7 +35,7 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from geometries.validation import unknown_key
+from geometries.validation import merged_with_defaults, unknown_key
 
 from .values import is_number, is_range, value_list
 
@@ -188,10 +188,7 @@ def complete(section: dict[str, Any], problems: list[str]) -> None:
     for kind, defaults in KEYS.items():
         given = section.get(kind)
         if isinstance(given, dict):
-            for key in given:
-                if key not in defaults:
-                    problems.append(unknown_key(key, f"protocol.{kind}.", list(defaults)))
-            section[kind] = {**defaults, **{k: v for k, v in given.items() if k in defaults}}
+            section[kind] = merged_with_defaults(given, defaults, f"protocol.{kind}.", problems)
 
 
 def given(section: Any) -> bool:
