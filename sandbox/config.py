@@ -35,7 +35,7 @@ from .resources import MAX_FRAMES, MAX_POINTS_PER_AXIS, MAX_STEPS
 from .yamlio import MAX_BYTES, YAMLError, dump_yaml, read_yaml
 
 METHODS = ("spectral", "fd")
-INITIAL_KINDS = ("random", "expression", "file")
+INITIAL_KINDS = ("random", "expression", "file", "hexagons", "stripes")
 
 # section -> {key: default}; None marks a required key, dicts are open sub-mappings
 SCHEMA: dict[str, dict[str, Any]] = {
@@ -48,7 +48,14 @@ SCHEMA: dict[str, dict[str, Any]] = {
         "points_per_wavelength": None,
     },
     "model": {"equation": "eq43", "coefficients": None, "material": None},
-    "initial": {"kind": "random", "amplitude": 0.01, "seed": 0, "expression": None, "path": None},
+    "initial": {
+        "kind": "random",
+        "amplitude": 0.01,
+        "seed": 0,
+        "noise": 0.01,
+        "expression": None,
+        "path": None,
+    },
     "solver": {
         "name": "etdrk2",
         "dt": 1.0,
@@ -65,7 +72,10 @@ SCHEMA: dict[str, dict[str, Any]] = {
     "output": {"path": None},
     "protocol": {"continuation": None, "ramp": None},  # sandbox.protocol: KEYS
 }
-TRACKER_KEYS = {"steady_state": {"tol": 1e-7}, "resolution": {"tol": 5e-2, "patience": 3}}
+TRACKER_KEYS = {
+    "steady_state": {"tol": 1e-7, "rtol": None},
+    "resolution": {"tol": 5e-2, "patience": 3},
+}
 """Defaults of the trackers that take a mapping (resolution: true means these)."""
 
 
@@ -269,7 +279,7 @@ def _check(config: dict[str, Any], broken: set[str], problems: list[str]) -> Non
 
         protocols.check_models(protocol, config, model_at, problems)
     if "initial" not in broken:
-        _check_initial(config["initial"], geometry, problems)
+        _check_initial(config["initial"], geometry, model, problems)
     if "solver" not in broken:
         _check_solver(config["solver"], problems)
     # a protocol with problems (reported above) decides t_end: the time section waits
@@ -478,16 +488,18 @@ def _check_resolution(geometry, shape, method: str, model, problems: list[str]) 
         )
 
 
-def _check_initial(section: dict[str, Any], geometry, problems: list[str]) -> None:
+def _check_initial(section: dict[str, Any], geometry, model, problems: list[str]) -> None:
     kind = section["kind"]
     if not isinstance(kind, str) or kind not in INITIAL_KINDS:
         problems.append(f"initial.kind: {kind!r} is not valid; choose one of {list(INITIAL_KINDS)}")
         return
-    if kind == "random":
+    if kind in ("random", "hexagons", "stripes"):
         _number(problems, "initial.amplitude", section["amplitude"], minimum=0.0)
         seed = section["seed"]
         if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2**63:
             problems.append(f"initial.seed: {seed!r} must be an integer >= 0 (and < 2**63)")
+    if kind in ("hexagons", "stripes"):
+        _check_known_pattern(kind, section, geometry, model, problems)
     elif kind == "expression":
         from geometries.expressions import ExpressionError, parse
 
@@ -496,10 +508,31 @@ def _check_initial(section: dict[str, Any], geometry, problems: list[str]) -> No
             parse(section["expression"], axes)
         except ExpressionError as err:
             problems.append(f"initial.expression: {err}")
-    else:
+    elif kind == "file":
         path = section["path"]
         if not isinstance(path, str) or not path or not Path(path).is_file():
             problems.append(f"initial.path: {path!r} is not an existing result file")
+
+
+def _check_known_pattern(kind: str, section: dict[str, Any], geometry, model, problems) -> None:
+    """hexagons / stripes: noise ≥ 0, a pattern wavelength, and hexagons a surface that
+    can carry them (:func:`sandbox.patterns.synthetic.hexagons_possible`)."""
+    from .patterns.synthetic import hexagons_possible
+
+    _number(problems, "initial.noise", section["noise"], minimum=0.0)
+    if model is not None:
+        cls, coefficients = model
+        wavelength = cls.pattern_wavelength(coefficients)
+        if wavelength is None or not math.isfinite(wavelength):
+            problems.append(
+                f"initial.kind: {kind!r} needs the model's pattern wavelength (γ0 < 0); "
+                "start from random, an expression or a file"
+            )
+    if kind == "hexagons" and geometry is not None and not hexagons_possible(geometry):
+        problems.append(
+            f"initial.kind: 'hexagons' needs a sphere or a doubly periodic surface, not "
+            f"{geometry.kind!r}; use stripes, random, an expression or a file"
+        )
 
 
 def _check_solver(section: dict[str, Any], problems: list[str]) -> None:
@@ -584,6 +617,8 @@ def _check_trackers(section: dict[str, Any], problems: list[str]) -> None:
             problems.append(f"trackers.steady_state: {steady!r} must be a mapping {{tol: ...}}")
         else:
             _number(problems, "trackers.steady_state.tol", steady["tol"], positive=True)
+            if steady["rtol"] is not None:
+                _number(problems, "trackers.steady_state.rtol", steady["rtol"], positive=True)
     resolution = section["resolution"]
     if resolution is not False:
         if not isinstance(resolution, dict):

@@ -38,6 +38,7 @@ from geometries.operators import threads
 
 from .config import TRACKER_KEYS, Scene, SceneError, with_defaults
 from .locking import ResultLock
+from .patterns.synthetic import KNOWN_PATTERNS, known_pattern
 from .protocol import Continuation, Ramp, model_section_at, protocol_of
 from .resources import file_estimate, free_disk, gib, machine_memory, memory_estimate
 from .signals import RunSignals
@@ -75,13 +76,21 @@ def ramped_model(model: dict[str, Any], geometry: Any, ramp: Ramp):
 
 
 def initial_state(
-    initial: dict[str, Any], grid, source: str = "<scene>", max_amplitude: float = math.inf
+    initial: dict[str, Any],
+    grid,
+    source: str = "<scene>",
+    max_amplitude: float = math.inf,
+    wavelength: float | None = None,
 ) -> pde.ScalarField:
-    """The initial field: seeded random noise, an expression, or a result file's last frame.
+    """The initial field: seeded random noise, an expression, a known pattern or a result
+    file's last frame.
 
     Expressions are parsed by the whitelist of :mod:`geometries.expressions` (never
-    evaluated as Python); a result file must verify and come from the same geometry and
-    grid points. The state must be real, finite and within ``max_amplitude``.
+    evaluated as Python); a known pattern (hexagons, stripes) is laid out at the model's
+    ``wavelength`` λc by :func:`sandbox.patterns.synthetic.known_pattern`, plus ``noise``
+    × seeded standard normal (so that no symmetry of the start is kept exactly); a result
+    file must verify and come from the same geometry and grid points. The state must be
+    real, finite and within ``max_amplitude``.
 
     Raises:
         SceneError: naming the ``initial`` key and what is wrong.
@@ -90,6 +99,12 @@ def initial_state(
     if kind == "random":
         rng = np.random.default_rng(initial["seed"])
         data = initial["amplitude"] * rng.standard_normal(grid.shape)
+    elif kind in KNOWN_PATTERNS:
+        if wavelength is None:
+            raise SceneError([f"initial.kind: {kind!r} needs the model's wavelength"], source)
+        data = known_pattern(kind, grid, 2 * math.pi / wavelength, initial["amplitude"])
+        rng = np.random.default_rng(initial["seed"])
+        data = data + initial["noise"] * rng.standard_normal(grid.shape)
     elif kind == "expression":
         try:
             expression = parse_expression(
@@ -163,8 +178,16 @@ def build(scene: Scene) -> Built:
         model = ramped_model(scene["model"], geometry, protocol)
     else:  # a continuation's first stage: the scene's model section holds its values
         model = make_model(scene["model"], geometry)
+    wavelength = None
+    if scene["initial"]["kind"] in KNOWN_PATTERNS:  # the model of t = 0 (a ramp's start)
+        start = make_model(scene["model"], geometry)
+        wavelength = type(start).pattern_wavelength(start.coefficients)
     state = initial_state(
-        scene["initial"], grid, scene.source, max_amplitude=scene["solver"]["max_amplitude"]
+        scene["initial"],
+        grid,
+        scene.source,
+        max_amplitude=scene["solver"]["max_amplitude"],
+        wavelength=wavelength,
     )
     return Built(geometry, grid, model, state)
 
@@ -391,12 +414,12 @@ class _Run:
         writer: NetCDFWriter,
         *,
         start: float,
-        steady_tol: float | None = None,
+        steady: tuple[float, float | None] | None = None,
     ) -> tuple[pde.ScalarField, Any]:
         """Solve ``model`` from ``state`` over ``t_range`` with the scene's solver and
         trackers, frames at start + k·save_every and at the end; returns the final state
-        and the steady-state tracker (or None). ``steady_tol`` replaces the scene's
-        trackers.steady_state.
+        and the steady-state tracker (or None). ``steady`` = (tol, rtol) replaces the
+        scene's trackers.steady_state.
 
         A blow-up saves the last state within bounds as a frame and propagates; SIGINT /
         SIGTERM save the state reached and raise :class:`Stopped`."""
@@ -423,12 +446,15 @@ class _Run:
                     stream=self.stream,
                 )
             )
-        steady = None
-        if steady_tol is None and scene["trackers"]["steady_state"] is not None:
-            steady_tol = scene["trackers"]["steady_state"]["tol"]
-        if steady_tol is not None:
+        criterion = scene["trackers"]["steady_state"]
+        if steady is None and criterion is not None:
+            steady = (criterion["tol"], criterion["rtol"])
+        if steady is not None:
             steady = SteadyStateStop(
-                model, tol=steady_tol, interrupts=ScheduledInterrupts(save_every, start=start)
+                model,
+                tol=steady[0],
+                rtol=steady[1],
+                interrupts=ScheduledInterrupts(save_every, start=start),
             )
             trackers.append(steady)
         solver = scene["solver"]
@@ -500,9 +526,9 @@ class _Run:
             for stage in range(first, protocol.stages):
                 model = built.model if stage == 0 else self.stage_model(protocol, stage)
                 writer.model, writer.stage = model, stage
-                tol = protocol.tol if protocol.until == "steady" else None
+                until = (protocol.tol, protocol.rtol) if protocol.until == "steady" else None
                 t_range = (t, t + protocol.t_max)
-                final, steady = self.solve(model, state, t_range, writer, start=t, steady_tol=tol)
+                final, steady = self.solve(model, state, t_range, writer, start=t, steady=until)
                 converged = steady is not None and steady.t_stop is not None
                 t = steady.t_stop if converged else t_range[1]
                 writer.write_stage(stage, final, t, steady=converged)

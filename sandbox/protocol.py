@@ -6,13 +6,15 @@ through :func:`sandbox.theory.table1`; or ``model.coefficients.*``) and what to 
 
     protocol:
       continuation: {key: model.material.sigma_e, values: [0.3, 0.6, 0.9], until: steady,
-                     t_max: 5000}      # tol: [trackers.steady_state.tol, else 1e-7]
+                     t_max: 5000}      # tol: [trackers.steady_state.tol, else 1e-7],
+                                       # rtol: [trackers.steady_state.rtol, else none]
       # or several keys stepped together: values: {model.material.sigma_e: [...], ...}
       # or: ramp: {key: model.material.sigma_e, from: 0.2, to: 2.0, duration: 5000}
 
 - ``continuation``: stage k runs the model of the k-th value (rebuilt through the scene's
   model-building path) from the final state of stage k − 1, until the area-RMS of ∂t u
-  falls below ``tol`` (``until: steady``, at most ``t_max``) or for ``t_max``
+  falls below ``tol`` or below ``rtol`` × the area-RMS of u (``until: steady``, at most
+  ``t_max``; :class:`~sandbox.trackers.SteadyStateStop`) or for ``t_max``
   (``until: time``). The result file gets a ``stage`` dimension
   (:mod:`sandbox.trackers.netcdf`).
 - ``ramp``: p(t) = from + (to − from) t / duration, then p = to up to ``time.t_end``
@@ -42,11 +44,19 @@ from .values import is_number, is_range, value_list
 KINDS = ("continuation", "ramp")
 UNTIL = ("steady", "time")
 KEYS: dict[str, dict[str, Any]] = {
-    "continuation": {"key": None, "values": None, "until": "steady", "t_max": None, "tol": None},
+    "continuation": {
+        "key": None,
+        "values": None,
+        "until": "steady",
+        "t_max": None,
+        "tol": None,
+        "rtol": None,
+    },
     "ramp": {"key": None, "from": None, "to": None, "duration": None},
 }
 """The keys of each protocol and their defaults (None: required; ``tol`` defaults to
-``trackers.steady_state.tol``, else :data:`DEFAULT_TOL`; ``key`` is left out where
+``trackers.steady_state.tol``, else :data:`DEFAULT_TOL`, ``rtol`` to
+``trackers.steady_state.rtol``, else none; ``key`` is left out where
 ``values`` maps several keys)."""
 DEFAULT_TOL = 1e-7
 """tol of ``until: steady`` where neither the protocol nor trackers.steady_state gives one."""
@@ -86,6 +96,7 @@ class Continuation:
     t_max: float
     tol: float
     names: dict[str, str]
+    rtol: float | None = None
 
     @property
     def stages(self) -> int:
@@ -123,6 +134,7 @@ def protocol_of(config: Mapping[str, Any]) -> Protocol | None:
             float(c["t_max"]),
             float(c["tol"]),
             coordinate_names(list(controls)),
+            None if c.get("rtol") is None else float(c["rtol"]),
         )
     if section.get("ramp") is not None:
         r = section["ramp"]
@@ -141,7 +153,10 @@ def describe_protocol(config: Mapping[str, Any]) -> str:
         )
     if isinstance(protocol, Continuation):
         keys = ", ".join(protocol.controls)
-        until = f"steady (tol {protocol.tol:g})" if protocol.until == "steady" else "time"
+        until = "time"
+        if protocol.until == "steady":
+            relative = f", rtol {protocol.rtol:g}" if protocol.rtol is not None else ""
+            until = f"steady (tol {protocol.tol:g}{relative})"
         return (
             f"continuation of {keys} over {protocol.stages} stages, until {until}, "
             f"t_max {protocol.t_max:g} each"
@@ -317,12 +332,16 @@ def _check_continuation(
             f"trackers.steady_state: {steady!r} would stop the stages of {where}.until: "
             "'time' early; leave it out, or use until: steady (with its tol)"
         )
-    tol = body["tol"]
+    tol, rtol = body["tol"], body["rtol"]
     if tol is None:
         tol = steady["tol"] if isinstance(steady, dict) else DEFAULT_TOL
     elif _positive(f"{where}.tol", tol, problems) is None:
         return None
-    body["tol"] = tol
+    if rtol is None:
+        rtol = steady.get("rtol") if isinstance(steady, dict) else None
+    elif _positive(f"{where}.rtol", rtol, problems) is None:
+        return None
+    body["tol"], body["rtol"] = tol, rtol
     return t_max
 
 

@@ -85,6 +85,8 @@ def test_unknown_keys_get_a_did_you_mean(changes, needles):
         ({"solver__stabilization": [1.0, -2.0]}, ["solver.stabilization", "s0, s1 >= 0"]),
         ({"solver__stabilization": [1.0]}, ["solver.stabilization", "[1.0]"]),
         ({"time__t_end": DELETE}, ["time.t_end", "required"]),
+        ({"trackers__steady_state": {"rtol": "small"}}, ["trackers.steady_state.rtol", "'small'"]),
+        ({"trackers__steady_state": {"rtl": 1e-5}}, ["trackers.steady_state.rtl", "'rtol'"]),
     ],
 )
 def test_wrong_types_and_missing_keys(changes, needles):

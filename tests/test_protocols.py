@@ -137,6 +137,23 @@ def test_until_steady_ends_stages_at_the_steady_state_and_goes_back_down(tmp_pat
         assert np.abs(ds.u_stage[2].values - ds.u_stage[0].values).max() < 1e-5
 
 
+def test_until_steady_with_rtol_ends_stages_relative_to_the_state(tmp_path):
+    """rtol (from trackers.steady_state unless the protocol gives one): each stage ends once
+    rate_l2 < rtol · rms u, at a time the absolute tol alone would not have stopped it."""
+    raw = scene(continuation([2.0, 2.6], until="steady", t_max=60.0, tol=1e-12))
+    raw["trackers"]["steady_state"] = {"rtol": 1e-3}
+    resolved = validate(raw, "test.yaml")
+    assert resolved["protocol"]["continuation"]["rtol"] == 1e-3
+    path = tmp_path / "relative.nc"
+    summary = run_scene(resolved, path)
+    assert summary["stopped"] == "2 stage(s), 2 ended at the steady state"
+    with xr.open_dataset(path) as ds:
+        size = ds.amplitude_stage.values / (2 * math.sqrt(2))  # rms of a stripe, 2A peak to peak
+        assert np.all(ds.rate_l2_stage.values < 1e-3 * size * 1.05)
+        assert np.all(ds.rate_l2_stage.values > 1e-12)  # the absolute tol did not stop them
+        assert np.all(ds.t_stage.values[:1] < 60.0)
+
+
 def test_resume_repeats_the_interrupted_stage_from_the_last_finished_one(
     runs, tmp_path, monkeypatch
 ):
@@ -355,6 +372,11 @@ def test_table1_coefficients_follow_the_controlled_material_key():
             {"continuation": {"key": "model.coefficients.gama0", "values": [-1.0], "t_max": 5}},
             {},
             ["model.coefficients.gama0", "did you mean 'gamma0'"],
+        ),
+        (
+            continuation([2.0], until="steady", rtol=0),
+            {},
+            ["protocol.continuation.rtol", "must be"],
         ),
         (
             continuation([2.0, "high"]),

@@ -154,6 +154,25 @@ def test_steady_state_tracker_keeps_going_when_not_steady(grid, model):
     assert steady.times == [0.0, 5.0, 10.0, 15.0, 20.0]
 
 
+def test_relative_steady_state_waits_for_a_small_growing_state(grid, model):
+    """Near onset a small state grows slowly: an absolute threshold above its rate_l2 stops
+    it at once, the relative one (rate_l2 / rms u < rtol) waits for the saturated pattern."""
+    start = random_state(grid, scale=1e-4)
+    absolute = SteadyStateStop(model, tol=1e-5, interrupts=50)
+    early = model.solve(start.copy(), t_range=5000, dt=1.0, solver="etdrk2", tracker=[absolute])
+    assert absolute.t_stop <= 50.0 and np.ptp(early.data) < np.ptp(start.data)  # nothing grew
+    relative = SteadyStateStop(model, tol=1e-12, rtol=1e-4, interrupts=50)
+    final = model.solve(start.copy(), t_range=20000, dt=1.0, solver="etdrk2", tracker=[relative])
+    assert relative.converged and 0 < relative.t_stop < 20000
+    rates = np.array(relative.relative_rates)
+    assert rates[-1] < 1e-4 <= rates[:-1].min()
+    assert np.ptp(final.data) > 1000 * np.ptp(start.data)  # grew to the pattern first
+    size = math.sqrt(np.sum(final.data**2 * grid.cell_volumes) / np.sum(grid.cell_volumes))
+    assert relative.rates[-1] / size == pytest.approx(rates[-1])
+    with pytest.raises(ValueError, match="rtol"):
+        SteadyStateStop(model, tol=1e-6, rtol=-1.0)
+
+
 def test_blowup_guard_stops_pde_solver(grid, model):
     """py-pde's explicit Euler at dt = 0.5 is unstable on Δ²: the guard names t."""
     guard = BlowupGuard(max_amplitude=1e6, interrupts=0.5)

@@ -14,7 +14,8 @@
   the axis of a surface of revolution; on a sphere, concentric about the poles).
 
 They are starting states: relaxed by the model, they become its hexagons, stripes or
-domains of both (``benchmarks/classifier_validation.py``, docs/classifier.md).
+domains of both (``benchmarks/classifier_validation.py``, docs/classifier.md). A scene
+starts from them with ``initial.kind: hexagons`` or ``stripes`` (:func:`known_pattern`).
 """
 
 from __future__ import annotations
@@ -28,9 +29,12 @@ if TYPE_CHECKING:
     from geometries.grid import SurfaceGrid
 
 __all__ = [
+    "KNOWN_PATTERNS",
     "dimple_lattice",
     "geodesic_points",
     "hexagon_spacing",
+    "hexagons_possible",
+    "known_pattern",
     "sphere_hexagons",
     "triad_hexagons",
     "zonal_stripes",
@@ -157,3 +161,31 @@ def zonal_stripes(grid: SurfaceGrid, k_c: float, amplitude: float = 1.0) -> np.n
         length = float(np.sum(ds))
         k = 2 * math.pi * max(1, round(length * k_c / (2 * math.pi))) / length
     return amplitude * np.cos(k * np.broadcast_to(s_centres, t2.shape))
+
+
+KNOWN_PATTERNS = ("hexagons", "stripes")
+"""The known starts of a scene's ``initial.kind``."""
+
+
+def hexagons_possible(geometry) -> bool:
+    """Whether :func:`known_pattern` can lay hexagons on ``geometry``: a sphere (the
+    geodesic lattice) or a doubly periodic surface (the closed triad)."""
+    return getattr(geometry, "kind", None) == "sphere" or all(geometry.periodic)
+
+
+def known_pattern(kind: str, grid: SurfaceGrid, k_c: float, amplitude: float) -> np.ndarray:
+    """The start ``initial.kind: hexagons`` or ``stripes`` at wavenumber ``k_c``.
+
+    hexagons: :func:`sphere_hexagons` (dimples of depth ``amplitude``) on a sphere,
+    :func:`triad_hexagons` on a doubly periodic surface; stripes: :func:`zonal_stripes`.
+    """
+    if kind == "stripes":
+        return zonal_stripes(grid, k_c, amplitude)
+    if kind != "hexagons":
+        raise ValueError(f"kind={kind!r} is not one of {KNOWN_PATTERNS}")
+    if all(grid.periodic):
+        return triad_hexagons(grid, k_c, amplitude)
+    if not hexagons_possible(grid.geometry):
+        msg = f"hexagons need a sphere or a doubly periodic surface, not {grid.geometry.kind!r}"
+        raise ValueError(msg)
+    return sphere_hexagons(grid, k_c, amplitude)

@@ -43,7 +43,10 @@ key                meaning; what is valid
                    significant digits).
 ``zip`` [none]     groups of keys of ``vary`` that vary together instead of crossed:
                    ``[[key1, key2], ...]``, at least two keys each, equal numbers of
-                   values, each key in one group at most.
+                   values, each key in one group at most. Only the first key of a
+                   group must not repeat a value (it is the dimension); the others
+                   may (``[[model.material.sigma_e, geometry.radius]]``: several Σe
+                   per radius).
 ``repeat`` [none]  n > 0: every point runs with ``initial.seed`` = 0 … n−1 (a ``seed``
                    dimension); needs ``initial.kind: random``, and no varied initial.seed.
 ``study`` [none]   the study of :mod:`sandbox.studies` the sweep is for (e.g.

@@ -24,7 +24,7 @@ from typing import Any
 from geometries.validation import unknown_key
 
 from ..config import Scene, SceneError, read_scene_file, validate
-from ..values import is_range, value_list
+from ..values import value_list
 from ..yamlio import dump_yaml
 from .measures import REGION_PREFIX, VARIABLES
 
@@ -130,6 +130,8 @@ def load(sweep: str | os.PathLike | Mapping[str, Any] | Sweep) -> Sweep:
     overrides = _overrides(raw.get("set"), problems)
     axes = _axes(raw.get("vary"), problems)
     groups = _zip_groups(raw.get("zip"), axes, problems)
+    if axes is not None:
+        _check_repeats(axes, groups, problems)
     repeat = _repeat(raw.get("repeat"), problems)
     study = _study(raw.get("study"), problems)
     # output.path is checked apart: the points are validated even when only it is wrong
@@ -254,17 +256,26 @@ def _axes(vary: Any, problems: list[str]) -> dict[str, list[Any]] | None:
 
 
 def _values(where: str, spec: Any, problems: list[str]) -> list[Any] | None:
-    """The values of one varied key (:func:`sandbox.values.value_list`); a listed value
-    may appear once (each names a run)."""
-    values = value_list(where, spec, problems)
-    if values is None or is_range(spec):
-        return values
-    names = Counter(_format(v) for v in values)
-    for value in values:
-        if names[_format(value)] > 1:
-            problems.append(f"{where}: the value {describe_value(value)} appears more than once")
-            return None
-    return values
+    """The values of one varied key (:func:`sandbox.values.value_list`)."""
+    return value_list(where, spec, problems)
+
+
+def _check_repeats(axes: dict[str, list[Any]], groups: list[list[str]], problems: list[str]):
+    """A value names a run, so it may appear once along its dimension: in every key that
+    is a dimension (not zipped, or the first of its zip group). The other keys of a zip
+    group are coordinates along the first's and may repeat (the radius of each Σe)."""
+    along = {key for group in groups for key in group[1:]}
+    for key, values in axes.items():
+        if key in along:
+            continue
+        names = Counter(_format(v) for v in values)
+        for value in values:
+            if names[_format(value)] > 1:
+                problems.append(
+                    f"vary.{key}: the value {describe_value(value)} appears more than once"
+                    + (" (only the first key of a zip group must not repeat)" if groups else "")
+                )
+                break
 
 
 def _zip_groups(value: Any, axes: dict[str, list[Any]] | None, problems: list[str]):

@@ -10,7 +10,8 @@ copied. None of them is registered under a py-pde tracker name (py-pde's own
     ProgressLine(model=None)   one progress line: t, percent, ETA, E, amplitude, rate_l2
     StatisticsTracker(model)      time series .times, .energy, .amplitude, .rate_l2 in memory
     EnergyTracker                 the same class (an alias)
-    SteadyStateStop(model, tol)  ends the run once rate_l2 < tol; records .t_stop
+    SteadyStateStop(model, tol, rtol=None)  ends the run once rate_l2 < tol (or
+                                  < rtol · rms u); records .t_stop
     BlowupGuard(max_amplitude)    raises NumericalBlowupError naming t if u is not finite
                                   or max|u| > max_amplitude
     PatternTracker()              the pattern class per frame (and per region)
@@ -33,7 +34,7 @@ from pde.trackers.interrupts import InterruptData, RealtimeInterrupts
 
 from ..patterns import FLAT_AMPLITUDE, PatternReport, classify
 from .interrupts import called_early, scheduled
-from .statistics import FrameStatistics, rate_l2
+from .statistics import FrameStatistics, area_rms, rate_l2
 
 __all__ = [
     "BlowupGuard",
@@ -228,34 +229,45 @@ class StatisticsTracker(TrackerBase):
 
 
 class SteadyStateStop(TrackerBase):
-    """Ends the run once the area-RMS of ∂t u falls below ``tol``.
+    """Ends the run once ∂t u is small: absolutely (rate_l2 < ``tol``) or relative to the
+    state (rate_l2 < ``rtol`` · rms(u)).
 
     rate_l2 = sqrt(∫(∂t u)² dω / ∫dω) is absolute (units h/τ_h); for the gradient flows of
-    the sandbox rate_l2² · area = −dE/dt. On convergence the tracker records ``t_stop``
-    and ``rate_at_stop`` and raises py-pde's :class:`~pde.trackers.base.FinishedSimulation`
-    (a StopIteration): the controller ends the run as *successful* with
-    ``info["stop_reason"]`` naming the criterion. ``t_stop`` stays None if the run ends
-    otherwise. ``times`` and ``rates`` hold every check.
+    the sandbox rate_l2² · area = −dE/dt. rms(u) is the area-RMS of u, so rate_l2 / rms(u)
+    is the fraction by which the state changes per unit time: a pattern of any amplitude
+    is steady once it changes by less than ``rtol`` per τ, while a small state that grows
+    or decays at a rate above ``rtol`` (near onset) is not stopped, as an absolute
+    threshold above its rate_l2 would stop it. On convergence the tracker records
+    ``t_stop`` and ``rate_at_stop`` and raises py-pde's
+    :class:`~pde.trackers.base.FinishedSimulation` (a StopIteration): the controller ends
+    the run as *successful* with ``info["stop_reason"]`` naming the criterion. ``t_stop``
+    stays None if the run ends otherwise. ``times``, ``rates`` and ``relative_rates`` hold
+    every check.
 
     Args:
         model: the PDE (``evolution_rate``).
         tol: threshold on rate_l2.
+        rtol: threshold on rate_l2 / rms(u) (None: not used).
         interrupts: when to check: a number is an interval of exact times
             (:class:`~sandbox.trackers.interrupts.ScheduledInterrupts`); default 1.
     """
 
-    def __init__(self, model, tol: float, interrupts: InterruptData = 1):
-        tol = float(tol)
-        if not (math.isfinite(tol) and tol > 0):
-            msg = f"SteadyStateStop: tol={tol!r} must be a positive number"
-            raise ValueError(msg)
+    def __init__(self, model, tol: float, interrupts: InterruptData = 1, rtol: float | None = None):
+        for name, value in (("tol", tol), ("rtol", rtol)):
+            if value is None and name == "rtol":
+                continue
+            if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
+                msg = f"SteadyStateStop: {name}={value!r} must be a positive number"
+                raise ValueError(msg)
         super().__init__(interrupts=scheduled(interrupts))
         self.model = model
-        self.tol = tol
+        self.tol = float(tol)
+        self.rtol = None if rtol is None else float(rtol)
         self.t_stop: float | None = None
         self.rate_at_stop: float | None = None
         self.times: list[float] = []
         self.rates: list[float] = []
+        self.relative_rates: list[float] = []
 
     @property
     def converged(self) -> bool:
@@ -266,12 +278,19 @@ class SteadyStateStop(TrackerBase):
         if called_early(self, t):
             return  # checks happen at their scheduled times only
         rate = rate_l2(self.model, field, t)
+        size = area_rms(field.grid, field.data)
+        relative = rate / size if size > 0 else math.inf
         self.times.append(float(t))
         self.rates.append(rate)
+        self.relative_rates.append(relative)
         if rate < self.tol:  # NaN never converges
-            self.t_stop, self.rate_at_stop = float(t), rate
-            msg = f"steady state: rate_l2={rate:.3g} < tol={self.tol:g} at t={t:.6g}"
-            raise FinishedSimulation(msg)
+            criterion = f"rate_l2={rate:.3g} < tol={self.tol:g}"
+        elif self.rtol is not None and relative < self.rtol:
+            criterion = f"rate_l2 / rms(u)={relative:.3g} < rtol={self.rtol:g}"
+        else:
+            return
+        self.t_stop, self.rate_at_stop = float(t), rate
+        raise FinishedSimulation(f"steady state: {criterion} at t={t:.6g}")
 
 
 class BlowupGuard(TrackerBase):
