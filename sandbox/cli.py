@@ -133,7 +133,9 @@ def _plot(args: argparse.Namespace) -> int:
 def _report(args: argparse.Namespace) -> int:
     from .studies import write_report
 
-    written = write_report(args.result, args.out_dir, overwrite=args.overwrite)
+    written = write_report(
+        args.result, args.out_dir, overwrite=args.overwrite, reference=args.reference
+    )
     print(written["md"].read_text(encoding="utf-8"), end="")
     print(f"wrote {', '.join(str(path) for path in written.values())}")
     return EXIT_OK
@@ -222,6 +224,12 @@ def build_parser() -> argparse.ArgumentParser:
     report.add_argument("result", help="result file of a study (a sweep's combined netCDF)")
     report.add_argument("-o", "--out-dir", help="folder of the report (default: the result's)")
     report.add_argument("--overwrite", action="store_true", help="replace an existing report")
+    report.add_argument(
+        "--reference",
+        metavar="RESULT",
+        help="a result of the same study whose points RESULT reruns (finer, longer): "
+        "a check table of the classes (the phase study)",
+    )
     report.set_defaults(handler=_report)
 
     bench = commands.add_parser(

@@ -145,7 +145,7 @@ def test_degree_power_obeys_parseval_and_finds_a_pure_harmonic(tmp_path):
 
 
 def test_the_reduced_torus_study_reports_each_region(tmp_path):
-    from sandbox.studies.torus import leaves_hexagons
+    from sandbox.studies import transition
 
     data = {
         "study": "torus",
@@ -175,13 +175,15 @@ def test_the_reduced_torus_study_reports_each_region(tmp_path):
     assert "inner (K < 0)" in written["md"].read_text(encoding="utf-8")
 
     a = np.array([0.017, 0.016, 0.015, 0.007])
-    assert leaves_hexagons(a, ["hexagons", "hexagons", "mixed", "labyrinths"]) == (0.016, 0.015)
-    assert leaves_hexagons(a[::-1], ["labyrinths", "mixed", "hexagons", "hexagons"]) == (
+    hexagons_first = ["hexagons", "hexagons", "mixed", "labyrinths"]
+    assert transition(a, hexagons_first, "hexagons", ascending=False) == (0.016, 0.015)
+    assert transition(a[::-1], hexagons_first[::-1], "hexagons", ascending=False) == (
         0.016,
         0.015,
     )
-    assert leaves_hexagons(a, ["labyrinths"] * 4) is None
-    assert leaves_hexagons(a, ["hexagons"] * 4) is None
+    assert transition(a, hexagons_first, "labyrinths") == (0.007, 0.015)  # scanning up
+    assert transition(a, ["labyrinths"] * 4, "hexagons", ascending=False) is None
+    assert transition(a, ["hexagons"] * 4, "hexagons", ascending=False) is None
 
 
 def test_hysteresis_pieces_against_exact_cases():

@@ -24,13 +24,14 @@ if TYPE_CHECKING:
     import pandas as pd
     import xarray as xr
 
-__all__ = ["STUDIES", "Report", "ReportError", "report", "write_report"]
+__all__ = ["STUDIES", "Report", "ReportError", "report", "transition", "write_report"]
 
 STUDIES: dict[str, str] = {
     "wavelength": "Wavelength against curvature on spheres: Eqs. (47b), (57)",
     "torus": "Torus (Fig. S2): the pattern of each curvature region against a",
     "hysteresis": "Hysteresis on spheres (Fig. 4): U(Σe) up and down against Eqs. (78)-(82)",
     "hexagons": "Hexagons on spheres against the planar solution over R/h (Fig. S1)",
+    "phase": "Phase diagram on spheres (Fig. 3): Σe against κ from three starts, Eqs. (75), (76)",
 }
 """Study name (a sweep file's ``study`` key) -> what it measures; each has a module here."""
 
@@ -120,6 +121,24 @@ def provenance(ds: xr.Dataset, runs: int) -> dict[str, Any]:
     }
 
 
+def transition(values, classes: list[str], keep: str, ascending: bool = True):
+    """Where a scan leaves a class: (last value of ``keep``, first value after it that is
+    not), scanning ``values`` up (or down); None where the scan does not start in
+    ``keep`` or never leaves it. The torus scans a down, the phase diagram Σe up and down."""
+    import itertools
+
+    import numpy as np
+
+    order = np.argsort(np.asarray(values))
+    order = order if ascending else order[::-1]
+    if not len(order) or classes[order[0]] != keep:
+        return None
+    for previous, current in itertools.pairwise(order):
+        if classes[current] != keep:
+            return float(values[previous]), float(values[current])
+    return None
+
+
 def study_of(ds: xr.Dataset) -> str:
     """The study a result file belongs to (its ``study`` attribute)."""
     source = ds.encoding.get("source", "<dataset>")
@@ -135,16 +154,36 @@ def study_of(ds: xr.Dataset) -> str:
     return str(name)
 
 
-def report(ds: xr.Dataset) -> Report:
-    """The report of the study ``ds`` belongs to (:func:`study_of`)."""
+def report(ds: xr.Dataset, reference: xr.Dataset | None = None) -> Report:
+    """The report of the study ``ds`` belongs to (:func:`study_of`); with ``reference``
+    (a result of the same study), also the study's ``check`` of ``ds`` against it (a
+    rerun of some points at finer resolution and longer times): a ``check`` table."""
     name = study_of(ds)
     module = importlib.import_module(f"{__name__}.{name}")
-    return module.report(ds)
+    if reference is not None:
+        if study_of(reference) != name:
+            msg = f"the reference is a {study_of(reference)!r} result, not a {name!r} one"
+            raise ReportError(msg)
+        if not hasattr(module, "check"):
+            raise ReportError(f"the {name} study has no check against a reference result")
+    result = module.report(ds)
+    if reference is not None:
+        table, findings = module.check(ds, reference)
+        result.findings.extend(findings)
+        result.tables["check"] = table
+    return result
 
 
-def write_report(path: str | Path, out_dir: str | Path | None = None, overwrite: bool = False):
+def write_report(
+    path: str | Path,
+    out_dir: str | Path | None = None,
+    overwrite: bool = False,
+    reference: str | Path | None = None,
+):
     """Write the report of the result file ``path``: ``.md``, ``.csv`` and ``.png`` named
     ``<stem>.<study>.*`` in ``out_dir`` (default: beside the result); returns the paths.
+    ``reference``: a result file of the same study that ``path`` reruns points of
+    (:func:`report`).
 
     Raises:
         ReportError: no study, or an existing report file without ``overwrite``.
@@ -155,19 +194,25 @@ def write_report(path: str | Path, out_dir: str | Path | None = None, overwrite:
 
     from ..trackers.netcdf import ResultFileError
 
+    def opened(path: Path) -> xr.Dataset:
+        try:
+            return xr.open_dataset(path)
+        except (OSError, ValueError) as err:
+            raise ResultFileError(f"{path}: not a readable netCDF file ({err})") from None
+
     path = Path(path)
-    try:
-        ds = xr.open_dataset(path)
-    except (OSError, ValueError) as err:
-        raise ResultFileError(f"{path}: not a readable netCDF file ({err})") from None
-    with ds:
+    with opened(path) as ds:
         name = study_of(ds)
         folder = Path(out_dir) if out_dir is not None else path.parent
         targets = {kind: folder / f"{path.stem}.{name}.{kind}" for kind in ("md", "csv", "png")}
         existing = [str(p) for p in targets.values() if p.exists()]
         if existing and not overwrite:
             raise ReportError(f"{', '.join(existing)} exists; pass --overwrite to replace it")
-        result = report(ds)
+        if reference is None:
+            result = report(ds)
+        else:
+            with opened(Path(reference)) as against:
+                result = report(ds, against)
     for table in result.tables:
         targets[table] = folder / f"{path.stem}.{name}.{table}.csv"
         if targets[table].exists() and not overwrite:

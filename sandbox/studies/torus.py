@@ -18,12 +18,10 @@ from large to small a — against the seed's three panels.
 
 from __future__ import annotations
 
-import itertools
-
 import numpy as np
 import xarray as xr
 
-from . import Report, ReportError, provenance, run_files
+from . import Report, ReportError, provenance, run_files, transition
 
 __all__ = ["SEED", "report"]
 
@@ -89,25 +87,13 @@ def report(ds: xr.Dataset) -> Report:
     return Report("torus", table, _findings(table), _figure(table, plt), notes)
 
 
-def leaves_hexagons(a: np.ndarray, classes: list[str]) -> tuple[float, float] | None:
-    """(last a with hexagons, first a below it without), scanning from large to small a;
-    None where the region never has hexagons at the largest a, or never leaves them."""
-    order = np.argsort(a)[::-1]
-    if classes[order[0]] != "hexagons":
-        return None
-    for previous, current in itertools.pairwise(order):
-        if classes[current] != "hexagons":
-            return float(a[previous]), float(a[current])
-    return None
-
-
 def _findings(table) -> list[str]:
     a = table["a"].to_numpy()
     findings = []
     edges = {}
     for region, words in (("outer", "outer (K > 0)"), ("inner", "inner (K < 0)")):
         classes = table[f"pattern_{region}"].tolist()
-        edge = leaves_hexagons(a, classes)
+        edge = transition(a, classes, "hexagons", ascending=False)
         edges[region] = edge
         if edge is None:
             findings.append(
