@@ -2,7 +2,7 @@
 
     python benchmarks/phase_budget.py [--sweep experiments/phase_diagram_sphere_sweep.yaml]
         [--shipped out/phase_diagram_sphere_sweep.nc] [--out bench_out/phase_budget]
-        [--skip-steady] [--sample-ratio 1.5]
+        [--parts sweeps,adaptive] [--sample-ratio 1.5]
 
 1. ``shipped``: the study's sweep as shipped (every run to its t_end) on 2 pool workers.
    With ``--shipped`` naming its combined file (a finished ``sandbox sweep --workers 2``),
@@ -16,8 +16,9 @@
    has grown out of the noise, so a stop can end it there.
 3. ``adaptive``: at one point per radius (the hexagons start at Σe = ``--sample-ratio``
    ρκ², or the nearest ratio), the steps adaptive ETDRK2 (rtol 1e-3) takes to t_end
-   (py-pde's solver info) and its wall time, against fixed steps of dt = 1 (the sweep's
-   first step): their cost per step measured over 50 steps, times t_end.
+   (py-pde's solver info) and its wall time (set-up included), against fixed steps of
+   dt = 1 (the sweep's first step): their cost per step (50 steps, set-up excluded),
+   times t_end/dt.
 
 Prints the tables and writes ``benchmarks/results/phase_budget.csv`` (one row per sweep
 variant), ``phase_budget_classes.csv`` (points whose class differs) and
@@ -105,6 +106,17 @@ def differing_classes(shipped: Path, steady: Path) -> list[dict]:
     return rows
 
 
+def fixed_step_cost(built, name: str, steps: int = 50) -> float:
+    """Seconds per fixed step of dt = 1: runs of 10 and 10 + ``steps`` steps, so that
+    the set-up of a solve (its φ-functions, the first call) cancels."""
+    walls = []
+    for n in (10, 10 + steps):
+        started = time.perf_counter()
+        built.model.solve(built.state.copy(), t_range=float(n), dt=1.0, solver=name, tracker=None)
+        walls.append(time.perf_counter() - started)
+    return (walls[1] - walls[0]) / steps
+
+
 def adaptive_sample(sweep_file: str, ratio: float) -> list[dict]:
     """Adaptive steps against fixed dt = 1 at one hexagons-start point per radius."""
     import sandbox.solvers  # noqa: F401  (registers the solvers)
@@ -142,10 +154,7 @@ def adaptive_sample(sweep_file: str, ratio: float) -> list[dict]:
         )
         adaptive_wall = time.perf_counter() - started
         steps = int(info["solver"]["steps"])
-        built.model.solve(built.state.copy(), t_range=5.0, dt=1.0, solver=solver["name"])
-        started = time.perf_counter()
-        built.model.solve(built.state.copy(), t_range=50.0, dt=1.0, solver=solver["name"])
-        per_step = (time.perf_counter() - started) / 50
+        per_step = fixed_step_cost(built, solver["name"])
         rows.append(
             {
                 "radius": radius,
@@ -169,7 +178,11 @@ def main() -> None:
     parser.add_argument("--sweep", default="experiments/phase_diagram_sphere_sweep.yaml")
     parser.add_argument("--shipped", help="combined file of the shipped sweep, already run")
     parser.add_argument("--out", default="bench_out/phase_budget")
-    parser.add_argument("--skip-steady", action="store_true")
+    parser.add_argument(
+        "--parts",
+        default="sweeps,adaptive",
+        help="what to measure: sweeps (shipped and steady), adaptive, or both",
+    )
     parser.add_argument("--sample-ratio", type=float, default=1.5)
     args = parser.parse_args()
 
@@ -178,6 +191,11 @@ def main() -> None:
     raw = read_scene_file(args.sweep)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
+    parts = set(args.parts.split(","))
+    if "adaptive" in parts:
+        write_rows(adaptive_sample(args.sweep, args.sample_ratio), "phase_budget_adaptive.csv")
+    if "sweeps" not in parts:
+        return
     rows = []
     if args.shipped:
         shipped = Path(args.shipped)
@@ -186,19 +204,17 @@ def main() -> None:
         wall, shipped = run_sweep(raw, out / "shipped.nc")
         rows.append(summary("shipped", shipped, wall))
     print(rows[-1], flush=True)
-    if not args.skip_steady:
-        steady_raw = copy.deepcopy(raw)
-        steady_raw["set"] = {**(steady_raw.get("set") or {}), "trackers.steady_state": STEADY}
-        wall, steady = run_sweep(steady_raw, out / "steady.nc")
-        rows.append(summary("steady", steady, wall))
-        print(rows[-1], flush=True)
-        differing = differing_classes(shipped, steady)
-        rows[-1]["classes_differing"] = len(differing)
-        for row in differing:
-            print(row)
-        write_rows(differing or [{"radius": None}], "phase_budget_classes.csv")
+    steady_raw = copy.deepcopy(raw)
+    steady_raw["set"] = {**(steady_raw.get("set") or {}), "trackers.steady_state": STEADY}
+    wall, steady = run_sweep(steady_raw, out / "steady.nc")
+    rows.append(summary("steady", steady, wall))
+    print(rows[-1], flush=True)
+    differing = differing_classes(shipped, steady)
+    rows[-1]["classes_differing"] = len(differing)
+    for row in differing:
+        print(row)
+    write_rows(differing or [{"radius": None}], "phase_budget_classes.csv")
     write_rows(rows, "phase_budget.csv")
-    write_rows(adaptive_sample(args.sweep, args.sample_ratio), "phase_budget_adaptive.csv")
 
 
 if __name__ == "__main__":

@@ -10,7 +10,7 @@ import xarray as xr
 
 from sandbox import sweep, theory
 from sandbox.studies import ReportError, report, write_report
-from sandbox.studies.phase import EDGES, agreement, boundaries, predicted
+from sandbox.studies.phase import EDGES, agreement, boundaries, predicted, uniform_onset
 
 MATERIAL = {"eta": 0.329, "nu": 0.5, "c1": 0.0188}
 
@@ -26,6 +26,20 @@ def test_boundaries_are_eq76_the_triad_and_tend_to_them_unexpanded():
         )
     # not expanded at R = 20 h the boundaries move by tens of percent (Eq. 75 vs 76)
     assert boundaries(1 / 20, MATERIAL)["Eq. (75)"]["bistable_labyrinth"] > 1.5 * 4
+
+
+@pytest.mark.parametrize("radius", [20, 80, 200])
+def test_the_uniform_mode_grows_beyond_the_sigma_e_where_a_vanishes(radius):
+    kappa = 1 / radius
+    ratio = uniform_onset(kappa, MATERIAL)
+    rho_kappa2 = float(theory.rho(MATERIAL["c1"])) * kappa**2
+    at = theory.table1(kappa, MATERIAL["eta"], MATERIAL["nu"], MATERIAL["c1"], ratio * rho_kappa2)
+    assert float(at["a"]) == pytest.approx(0.0, abs=1e-12)
+    beyond = theory.table1(
+        kappa, MATERIAL["eta"], MATERIAL["nu"], MATERIAL["c1"], 1.01 * ratio * rho_kappa2
+    )
+    assert float(beyond["a"]) < 0  # L(k = 0) = −a > 0: the uniform mode grows
+    assert 2.8 < ratio * rho_kappa2 < 5.2  # Σe ≈ 2.8 … 5.2 over R = 200 … 20
 
 
 @pytest.mark.parametrize(

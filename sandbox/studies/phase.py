@@ -49,7 +49,16 @@ import xarray as xr
 from .. import theory
 from . import Report, ReportError, provenance, run_files, transition
 
-__all__ = ["EDGES", "STARTS", "THEORIES", "boundaries", "check", "predicted", "report"]
+__all__ = [
+    "EDGES",
+    "STARTS",
+    "THEORIES",
+    "boundaries",
+    "check",
+    "predicted",
+    "report",
+    "uniform_onset",
+]
 
 STARTS = ("hexagons", "stripes", "random")
 """The starts of the study (``initial.kind``), in the order of the report."""
@@ -61,6 +70,14 @@ EDGES = ("hexagon_lower", "hexagon_bistable", "bistable_labyrinth")
 
 GROWN = 3.0
 """A random start counts as grown once its U exceeds GROWN × the U of its start."""
+
+
+def uniform_onset(kappa: float, material: dict[str, float]) -> float:
+    """Σe / (ρκ²) at which Table I's a vanishes: beyond it the uniform mode grows."""
+    c1, eta, nu = material["c1"], material["eta"], material["nu"]
+    table = theory.table1(kappa, eta, nu, c1, 0.0)
+    sigma = theory.excess_stress_from_coefficients(0.0, table["gamma0"], table["c"], kappa, eta, nu)
+    return float(sigma) / (float(theory.rho(c1)) * kappa**2)
 
 
 def boundaries(kappa: float, material: dict[str, float]) -> dict[str, dict[str, float]]:
@@ -226,16 +243,17 @@ def simulated_edges(runs, material: dict[str, float]):
     import pandas as pd
 
     scans = (
-        # start, edge in the theories, class kept, scan direction, over positive Σe only
-        ("hexagons", "bistable_labyrinth", "hexagons", True, True),
-        ("stripes", "hexagon_bistable", "labyrinths", False, True),
-        ("random", "hexagon_bistable", "hexagons", True, True),
+        # start, the theories' edge there, the class kept, scanning Σe > 0 up (or down)
+        ("hexagons", "bistable_labyrinth", "hexagons", True),
+        ("stripes", "hexagon_bistable", "labyrinths", False),
+        ("random", "hexagon_bistable", "hexagons", True),
     )
     rows = []
     for radius, group in runs.groupby("radius"):
         bounds = boundaries(1 / radius, material)
-        for start, edge, keep, ascending, positive in scans:
-            mine = group[(group["start"] == start) & ((group["ratio"] > 0) | (not positive))]
+        for start, edge, keep, ascending in scans:
+            # random starts that did not grow say nothing of the pattern: left out
+            mine = group[(group["start"] == start) & (group["ratio"] > 0) & group["grown"]]
             change = transition(mine["ratio"].to_numpy(), mine["pattern"].tolist(), keep, ascending)
             row: dict[str, Any] = {"radius": radius, "start": start, "edge": edge}
             if change is None:
@@ -377,10 +395,17 @@ def _findings(runs, table, edges) -> list[str]:
         )
         findings.append(f"{name}: {agree} of {points} agree ({scores[name]:.0%}) — {parts}.")
     best = max(scores, key=lambda k: -1 if math.isnan(scores[k]) else scores[k])
+    overall = {
+        name: int(table[f"{name} agree"].sum()) / max(1, int(table[f"{name} points"].sum()))
+        for name in THEORIES
+    }
     findings.append(
         f"The simulations follow {best} best ({scores[best]:.0%} of the issue's regions; "
         + ", ".join(f"{k} {v:.0%}" for k, v in scores.items() if k != best)
-        + ")."
+        + "). Over every predicted class of the table (stripes below b1, hexagons above "
+        "b2 and below the lower edge included): "
+        + ", ".join(f"{k} {v:.0%}" for k, v in overall.items())
+        + "."
     )
     for start, edge, words in (
         ("hexagons", "bistable_labyrinth", "hexagons started give way to labyrinths"),
@@ -497,8 +522,20 @@ def _figure(runs, material: dict[str, float], plt):
                     lw=0.9,
                     label=name if k == 0 else None,
                 )
+        axis.plot(
+            radii,
+            [uniform_onset(1 / radius, material) for radius in radii],
+            color="tab:orange",
+            ls=":",
+            lw=1.2,
+            label="a = 0 (above: uniform mode grows)",
+        )
         axis.set_xscale("log")
+        ticks = sorted(set(runs["radius"]))
+        axis.set_xticks(ticks, [f"{t:g}" for t in ticks], fontsize=7)
+        axis.minorticks_off()
         axis.set_yscale("symlog", linthresh=1.0)
+        axis.set_ylim(-0.3, 1.5 * runs["ratio"].max())
         axis.set_xlabel("R / h = 1/κ")
         axis.set_title(f"start: {start}", fontsize=9)
     axes[0].set_ylabel("Σe / (ρκ²)")
