@@ -328,39 +328,65 @@ def check(ds: xr.Dataset, reference: xr.Dataset) -> tuple[Any, list[str]]:
     runs = _runs(ds, _settings(ds))
     before = _runs(reference, _settings(reference)).set_index(["radius", "ratio", "start"])
     rows = []
-    for run in runs.itertuples():
-        key = (run.radius, run.ratio, run.start)
+    for run in runs.to_dict("records"):
+        key = (run["radius"], run["ratio"], run["start"])
         if key not in before.index:
             continue
         old = before.loc[key]
         rows.append(
             {
-                "radius": run.radius,
-                "ratio": run.ratio,
-                "start": run.start,
+                "radius": run["radius"],
+                "ratio": run["ratio"],
+                "start": run["start"],
                 "pattern": old["pattern"],
                 "shape": _shape(old["file"]),
                 "t_reached": old["t_reached"],
-                "pattern rerun": run.pattern,
-                "shape rerun": _shape(run.file),
-                "t_reached rerun": run.t_reached,
-                "same class": run.pattern == old["pattern"],
+                "pattern rerun": run["pattern"],
+                "shape rerun": _shape(run["file"]),
+                "t_reached rerun": run["t_reached"],
+                "same class": run["pattern"] == old["pattern"],
+                "Eq. (76)": run["predicted Eq. (76)"],
+                "triad (76)": run["predicted triad (76)"],
             }
         )
     if not rows:
         raise ReportError("no point of the result is in the reference: nothing to check")
     table = pd.DataFrame(rows)
     same = int(table["same class"].sum())
-    findings = [
-        f"Rerun on finer grids for longer: {same} of {len(table)} points keep their class ("
-        + "; ".join(
+    factor_t = float(np.median(table["t_reached rerun"] / table["t_reached"]))
+
+    def listed(rows) -> str:
+        return "; ".join(
             f"{r['start']} at R = {r['radius']:g}, Σe = {r['ratio']:g} ρκ²: {r['pattern']} on "
-            f"{r['shape']} to t = {r['t_reached']:g}, {r['pattern rerun']} on "
-            f"{r['shape rerun']} to t = {r['t_reached rerun']:g}"
-            for r in table.to_dict("records")
+            f"{r['shape']}"
+            + ("" if r["same class"] else f" → {r['pattern rerun']} on {r['shape rerun']}")
+            for r in rows.to_dict("records")
         )
-        + ")."
+
+    findings = [
+        f"Rerun on finer grids for longer (t × {factor_t:g}): {same} of {len(table)} points "
+        "keep their class."
     ]
+    if same < len(table):
+        findings.append("Changed on the rerun: " + listed(table[~table["same class"]]) + ".")
+    if same:
+        findings.append("Kept on the rerun: " + listed(table[table["same class"]]) + ".")
+    confirmed = table[
+        table["same class"]
+        & (table["Eq. (76)"] != "either")
+        & (table["pattern"] != table["Eq. (76)"])
+    ]
+    if len(confirmed):
+        triad = int(np.sum(confirmed["pattern"] == confirmed["triad (76)"]))
+        findings.append(
+            f"Disagreements with Eq. (76) the rerun confirms: {len(confirmed)} ("
+            + "; ".join(
+                f"{r['start']} at R = {r['radius']:g}, Σe = {r['ratio']:g} ρκ²: {r['pattern']}, "
+                f"Eq. (76) {r['Eq. (76)']}"
+                for r in confirmed.to_dict("records")
+            )
+            + f"); the triad's boundaries predict {triad} of them."
+        )
     return table, findings
 
 
