@@ -156,5 +156,6 @@ def test_a_reference_of_another_study_is_refused():
     phase = xr.Dataset(attrs={"study": "phase"})
     with pytest.raises(ReportError, match="'torus' result, not a 'phase' one"):
         report(phase, xr.Dataset(attrs={"study": "torus"}))
-    with pytest.raises(ReportError, match="the torus study has no check"):
-        report(xr.Dataset(attrs={"study": "torus"}), xr.Dataset(attrs={"study": "torus"}))
+    hexagons = xr.Dataset(attrs={"study": "hexagons"})
+    with pytest.raises(ReportError, match="the hexagons study has no check"):
+        report(hexagons, hexagons)

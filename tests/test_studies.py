@@ -19,6 +19,7 @@ from sandbox import sweep, theory
 from sandbox.analysis import degree_power, dominant_degree
 from sandbox.config import SceneError
 from sandbox.studies import STUDIES, ReportError, write_report
+from sandbox.studies.hysteresis import EDGES
 from sandbox.studies.wavelength import linear_degree
 
 
@@ -174,6 +175,22 @@ def test_the_reduced_torus_study_reports_each_region(tmp_path):
     assert table["seed_inner"].tolist() == ["labyrinths", "labyrinths"]
     assert "inner (K < 0)" in written["md"].read_text(encoding="utf-8")
 
+    # a rerun of a = 0.016 on a finer grid for longer, checked against the sweep
+    data["base"]["grid"]["shape"] = [240, 96]
+    data["base"]["time"] = {"t_end": 600, "save_every": 600}
+    data["vary"] = {"model.coefficients.a": [0.016]}
+    data["output"] = {"path": str(tmp_path / "out" / "rerun.nc")}
+    with open(tmp_path / "progress.txt", "w") as stream:
+        sweep.run(data, workers=1, stream=stream)
+    checked = write_report(tmp_path / "out" / "rerun.nc", reference=tmp_path / "out" / "torus.nc")
+    check = pd.read_csv(checked["check"])
+    assert check["a"].tolist() == [0.016]
+    assert check[["shape", "shape_rerun", "t_reached_rerun"]].values.tolist() == [
+        ["180x72", "240x96", 600.0]
+    ]
+    assert check["pattern_inner"].tolist() == table["pattern_inner"].tolist()[:1]
+    assert "values of a keep both regional classes" in checked["md"].read_text(encoding="utf-8")
+
     a = np.array([0.017, 0.016, 0.015, 0.007])
     hexagons_first = ["hexagons", "hexagons", "mixed", "labyrinths"]
     assert transition(a, hexagons_first, "hexagons", ascending=False) == (0.016, 0.015)
@@ -244,6 +261,22 @@ def test_the_reduced_hysteresis_study_reports_edges_and_shifts(tmp_path):
         np.testing.assert_allclose(stages["U"], run["amplitude_stage"].values)
     text = written["md"].read_text(encoding="utf-8")
     assert "R = 24 h" in text and "Bu*" in text
+
+    # the continuation rerun on a finer grid with longer stages, checked against it
+    data["base"]["grid"]["shape"] = [256, 128]
+    data["base"]["protocol"]["continuation"]["t_max"] = 600
+    data["output"] = {"path": str(tmp_path / "out" / "rerun.nc")}
+    with open(tmp_path / "progress.txt", "w") as stream:
+        sweep.run(data, workers=1, stream=stream)
+    checked = write_report(
+        tmp_path / "out" / "rerun.nc", reference=tmp_path / "out" / "hysteresis.nc"
+    )
+    check = pd.read_csv(checked["check"], keep_default_na=False)
+    assert check["radius"].tolist() == [24]
+    assert check["hexagons_up_to"].tolist() == summary["hexagons_up_to"].fillna("").tolist()
+    same = all(check[e].iloc[0] == check[f"{e}_rerun"].iloc[0] for e in EDGES)
+    assert bool(check["same edges"].iloc[0]) == same
+    assert "256x128" in checked["md"].read_text(encoding="utf-8")
 
 
 def test_the_planar_hexagon_of_fig_s1_is_the_seeds_number():

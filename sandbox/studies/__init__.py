@@ -24,7 +24,16 @@ if TYPE_CHECKING:
     import pandas as pd
     import xarray as xr
 
-__all__ = ["STUDIES", "Report", "ReportError", "report", "transition", "write_report"]
+__all__ = [
+    "STUDIES",
+    "Report",
+    "ReportError",
+    "report",
+    "run_files",
+    "run_shape",
+    "transition",
+    "write_report",
+]
 
 STUDIES: dict[str, str] = {
     "wavelength": "Wavelength against curvature on spheres: Eqs. (47b), (57)",
@@ -94,6 +103,16 @@ def run_files(ds: xr.Dataset) -> dict[tuple[int, ...], Path]:
                 files[index] = candidate
                 break
     return files
+
+
+def run_shape(path: str | Path) -> str:
+    """The grid shape of a run file, e.g. ``"384x192"`` ("" for no file)."""
+    from ..analysis import open_result, scene_of
+
+    if not str(path):
+        return ""
+    with open_result(path, frames="last") as run:
+        return "x".join(str(n) for n in scene_of(run)["grid"]["shape"])
 
 
 def provenance(ds: xr.Dataset, runs: int) -> dict[str, Any]:

@@ -39,9 +39,9 @@ import numpy as np
 import xarray as xr
 
 from .. import theory
-from . import Report, ReportError, provenance, run_files
+from . import Report, ReportError, provenance, run_files, run_shape
 
-__all__ = ["branches", "report"]
+__all__ = ["EDGES", "branches", "check", "report"]
 
 REDUCTIONS = ("averaged", "triad")
 
@@ -109,9 +109,8 @@ def _run(path) -> dict:
         }
 
 
-def report(ds: xr.Dataset) -> Report:
-    """The hysteresis study's tables, figure and findings from its combined file."""
-    import matplotlib.pyplot as plt
+def _tables(ds: xr.Dataset):
+    """(one row per radius: edges and shifts against the theory, one row per stage)."""
     import pandas as pd
 
     files = run_files(ds)
@@ -144,12 +143,63 @@ def report(ds: xr.Dataset) -> Report:
         summary.append(
             _summary(radius, kappa, c1, sigma, U, classes, run["steady"], labels, theories)
         )
-    table = pd.DataFrame(summary)
-    stage_table = pd.DataFrame(stages)
-    notes = {**provenance(ds, len(files)), "stages": len(stage_table)}
+    return pd.DataFrame(summary), pd.DataFrame(stages)
+
+
+EDGES = ("hexagons_up_to", "labyrinths_down_to", "pattern_down_to", "pattern_returns_at")
+"""The branch edges of a continuation, as intervals of Σe (``_summary``)."""
+
+
+def report(ds: xr.Dataset) -> Report:
+    """The hysteresis study's tables, figure and findings from its combined file."""
+    import matplotlib.pyplot as plt
+
+    table, stage_table = _tables(ds)
+    notes = {**provenance(ds, len(run_files(ds))), "stages": len(stage_table)}
     notes["stages of every run"] = "the .stages.csv beside this page (U against the theory)"
     figure = _figure(stage_table, plt)
     return Report("hysteresis", table, _findings(table), figure, notes, {"stages": stage_table})
+
+
+def check(ds: xr.Dataset, reference: xr.Dataset):
+    """The radii of ``ds`` (a rerun: finer grids, longer stages) against the same radii of
+    the ``reference`` hysteresis sweep: does each branch edge fall in the same interval?"""
+    import pandas as pd
+
+    rerun = _tables(ds)[0]
+    before = _tables(reference)[0].set_index("radius")
+    shapes = {index: run_shape(path) for index, path in run_files(ds).items()}
+    rows = []
+    for row in rerun.to_dict("records"):
+        if row["radius"] not in before.index:
+            continue
+        old = before.loc[row["radius"]]
+        entry = {"radius": row["radius"]}
+        for edge in EDGES:
+            entry[edge], entry[f"{edge}_rerun"] = old[edge], row[edge]
+        entry["B_u_star_measured"] = old["B_u_star_measured"]
+        entry["B_u_star_measured_rerun"] = row["B_u_star_measured"]
+        entry["same edges"] = all(entry[e] == entry[f"{e}_rerun"] for e in EDGES)
+        rows.append(entry)
+    if not rows:
+        raise ReportError("no radius of the result is in the reference: nothing to check")
+    table = pd.DataFrame(rows)
+    findings = [
+        f"Rerun on finer grids with longer stages ({', '.join(sorted(set(shapes.values())))}): "
+        f"{int(table['same edges'].sum())} of {len(table)} radii keep every branch edge: "
+        + "; ".join(
+            f"R = {r['radius']:g}: "
+            + ", ".join(
+                f"{edge.replace('_', ' ')} {r[edge]}"
+                + ("" if r[edge] == r[f"{edge}_rerun"] else f" → {r[f'{edge}_rerun']}")
+                for edge in EDGES
+            )
+            + f", Bu* {r['B_u_star_measured']:.3g} → {r['B_u_star_measured_rerun']:.3g}"
+            for r in table.to_dict("records")
+        )
+        + "."
+    ]
+    return table, findings
 
 
 def _summary(radius, kappa, c1, sigma, U, classes, steady, labels, theories) -> dict:

@@ -47,7 +47,7 @@ import numpy as np
 import xarray as xr
 
 from .. import theory
-from . import Report, ReportError, provenance, run_files, transition
+from . import Report, ReportError, provenance, run_files, run_shape, transition
 
 __all__ = [
     "EDGES",
@@ -311,15 +311,6 @@ def report(ds: xr.Dataset) -> Report:
     )
 
 
-def _shape(path: str) -> str:
-    from ..analysis import open_result, scene_of
-
-    if not path:
-        return ""
-    with open_result(path, frames="last") as run:
-        return "x".join(str(n) for n in scene_of(run)["grid"]["shape"])
-
-
 def check(ds: xr.Dataset, reference: xr.Dataset) -> tuple[Any, list[str]]:
     """Points of ``ds`` (a rerun: finer grids, longer times) against the same points
     (radius, Σe, start) of the ``reference`` phase sweep: does each keep its class?"""
@@ -339,10 +330,10 @@ def check(ds: xr.Dataset, reference: xr.Dataset) -> tuple[Any, list[str]]:
                 "ratio": run["ratio"],
                 "start": run["start"],
                 "pattern": old["pattern"],
-                "shape": _shape(old["file"]),
+                "shape": run_shape(old["file"]),
                 "t_reached": old["t_reached"],
                 "pattern rerun": run["pattern"],
-                "shape rerun": _shape(run["file"]),
+                "shape rerun": run_shape(run["file"]),
                 "t_reached rerun": run["t_reached"],
                 "same class": run["pattern"] == old["pattern"],
                 "Eq. (76)": run["predicted Eq. (76)"],

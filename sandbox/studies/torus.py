@@ -21,9 +21,9 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
-from . import Report, ReportError, provenance, run_files, transition
+from . import Report, ReportError, provenance, run_files, run_shape, transition
 
-__all__ = ["SEED", "report"]
+__all__ = ["SEED", "check", "report"]
 
 SEED = {
     0.017: ("hexagons", "hexagons"),
@@ -53,9 +53,8 @@ def _regional(path) -> dict[str, dict[str, float]]:
     }
 
 
-def report(ds: xr.Dataset) -> Report:
-    """The torus study's table, figure and findings from its combined file."""
-    import matplotlib.pyplot as plt
+def _table(ds: xr.Dataset):
+    """One row per finished run: a, the class and measures of each region, the seed's."""
     import pandas as pd
 
     if "a" not in ds.dims or "pattern_inner" not in ds:
@@ -70,6 +69,7 @@ def report(ds: xr.Dataset) -> Report:
         row = {
             "a": a,
             "t_reached": float(point["t_reached"].values),
+            "shape": run_shape(files[(index,)]),
             "pattern": str(point["pattern"].values),
             "pattern_outer": regional["outer"]["pattern"],
             "pattern_inner": regional["inner"]["pattern"],
@@ -82,9 +82,64 @@ def report(ds: xr.Dataset) -> Report:
         rows.append(row)
     if not rows:
         raise ReportError("no finished run: nothing to report")
-    table = pd.DataFrame(rows).sort_values("a", ascending=False, ignore_index=True)
-    notes = provenance(ds, len(rows))
+    return pd.DataFrame(rows).sort_values("a", ascending=False, ignore_index=True)
+
+
+def report(ds: xr.Dataset) -> Report:
+    """The torus study's table, figure and findings from its combined file."""
+    import matplotlib.pyplot as plt
+
+    table = _table(ds)
+    notes = provenance(ds, len(table))
     return Report("torus", table, _findings(table), _figure(table, plt), notes)
+
+
+def check(ds: xr.Dataset, reference: xr.Dataset):
+    """The values of a of ``ds`` (a rerun: finer grid, longer time) against the same a of
+    the ``reference`` torus sweep: does each region keep its class?"""
+    import pandas as pd
+
+    rerun = _table(ds)
+    before = _table(reference).set_index("a")
+    rows = []
+    for row in rerun.to_dict("records"):
+        if row["a"] not in before.index:
+            continue
+        old = before.loc[row["a"]]
+        entry = {"a": row["a"], "shape": old["shape"], "t_reached": old["t_reached"]}
+        entry.update(shape_rerun=row["shape"], t_reached_rerun=row["t_reached"])
+        for region in REGIONS:
+            entry[f"pattern_{region}"] = old[f"pattern_{region}"]
+            entry[f"pattern_{region}_rerun"] = row[f"pattern_{region}"]
+            for name in ("six_fold_fraction", "skewness", "euler_density"):
+                entry[f"{name}_{region}_rerun"] = row[f"{name}_{region}"]
+        entry["same classes"] = all(
+            entry[f"pattern_{r}"] == entry[f"pattern_{r}_rerun"] for r in REGIONS
+        )
+        entry["seed_outer"], entry["seed_inner"] = row["seed_outer"], row["seed_inner"]
+        rows.append(entry)
+    if not rows:
+        raise ReportError("no value of a of the result is in the reference: nothing to check")
+    table = pd.DataFrame(rows)
+    findings = [
+        f"Rerun on finer grids for longer: {int(table['same classes'].sum())} of {len(table)} "
+        "values of a keep both regional classes: "
+        + "; ".join(
+            f"a = {r['a']:g}: outer {r['pattern_outer']} → {r['pattern_outer_rerun']}, inner "
+            f"{r['pattern_inner']} → {r['pattern_inner_rerun']} ({r['shape']} to t = "
+            f"{r['t_reached']:g} → {r['shape_rerun']} to t = {r['t_reached_rerun']:g}; "
+            f"inner skewness {r['skewness_inner_rerun']:.2f}, Euler density "
+            f"{r['euler_density_inner_rerun']:.2f})"
+            + (
+                f", the seed: outer {r['seed_outer']}, inner {r['seed_inner']}"
+                if r["seed_inner"]
+                else ""
+            )
+            for r in table.to_dict("records")
+        )
+        + "."
+    ]
+    return table, findings
 
 
 def _findings(table) -> list[str]:
