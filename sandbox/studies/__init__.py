@@ -8,8 +8,11 @@ the result (or to ``--out-dir``) as ``<stem>.<study>.md`` (the table and what it
 Markdown), ``<stem>.<study>.csv`` and ``<stem>.<study>.png``. Nothing in a report is typed
 by hand: every number comes from the result file and :mod:`sandbox.theory`.
 
-A study module defines ``report(ds: xarray.Dataset) -> Report``. Modules are imported
-when a report is asked for, so naming a study in a sweep file costs nothing.
+A study module defines ``report(ds: xarray.Dataset) -> Report``, and may define
+``check(ds, reference) -> (table, findings)``: ``sandbox report RERUN --reference RESULT``
+then sets a rerun of some of RESULT's points (finer grids, longer times) against it and
+writes a ``<stem>.<study>.check.csv`` (the phase, torus and hysteresis studies). Modules
+are imported when a report is asked for, so naming a study in a sweep file costs nothing.
 """
 
 from __future__ import annotations
