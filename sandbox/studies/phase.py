@@ -556,11 +556,12 @@ def _figure(runs, material: dict[str, float], plt):
         axis.set_xlabel("R / h = 1/κ")
         axis.set_title(f"start: {start}", fontsize=9)
     axes[0].set_ylabel("Σe / (ρκ²)")
-    axes[-1].legend(fontsize=7, loc="upper right", ncol=2)
+    handles, labels = axes[-1].get_legend_handles_labels()
+    figure.legend(handles, labels, loc="lower center", ncol=5, fontsize=7, frameon=False)
     figure.suptitle(
         "phase diagram on spheres: simulated classes against Eqs. (76), (75) and the triad "
         "(open circles: not grown by t_end)",
         fontsize=9,
     )
-    figure.tight_layout()
+    figure.tight_layout(rect=(0, 0.1, 1, 1))
     return figure
