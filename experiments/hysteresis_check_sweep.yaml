@@ -1,7 +1,7 @@
 # Check of the hysteresis study (experiments/hysteresis_sphere_sweep.yaml): the same two
-# continuations (R = 60, 80 h, 47 stages each) on grids 1.5x finer again in each direction
-# (648 x 324, 864 x 432) and with stages twice as long (t_max = 10000), so that the branch
-# edges are shown not to be resolution or time-horizon artefacts.
+# continuations (R = 60, 80 h, 47 stages each, t_max = 10000) on grids 1.5x finer again in
+# each direction (648 x 324, 864 x 432), so that the branch edges are shown not to be
+# resolution artefacts (the study's stage length was doubled after its first check).
 #   sandbox sweep experiments/hysteresis_check_sweep.yaml --workers 2
 #   sandbox report out/hysteresis_check_sweep.nc --reference out/hysteresis_sphere_sweep.nc
 study: hysteresis

@@ -2,10 +2,9 @@
 #   sandbox sweep experiments/hysteresis_sphere_sweep.yaml --workers 2
 #   sandbox report out/hysteresis_sphere_sweep.nc
 # Two radii, R = 60 h and 80 h (kappa = h/R), on grids 1.5x the automatic shape in each
-# direction (432 x 216, 576 x 288; the check sweep reruns the study at 2.25x with stages
-# twice as long: the R = 80 hexagons broke up going up at 1.77-2.21 on the automatic grid
-# with stages of 3000, 5000 and 10000 and on these with 5000, but not on these with
-# 10000), Table I material (eta = 0.329, nu = 0.5,
+# direction (432 x 216, 576 x 288) with stages of t_max = 10000 (the check sweep reruns it
+# at 2.25x: the R = 80 hexagons broke up going up at 1.77-2.21 on the automatic grid with
+# stages of 3000, 5000 and 10000, and on these grids with 5000, not with 10000), Table I material (eta = 0.329, nu = 0.5,
 # c1 = 0.0188), each one quasi-static continuation of Sigma_e (protocol.continuation):
 # up from 0.3 rho kappa^2 to 10 rho kappa^2 and back to 0.3 (through the bistable band of
 # Eq. 76, rho kappa^2 to 4 rho kappa^2, and of the triad projection, 9/4 to 9 rho kappa^2),
@@ -31,7 +30,7 @@ base:
       key: model.material.sigma_e
       values: [0.2358, 0.4716, 0.7859, 1.179, 1.572, 2.358, 3.144, 3.93, 4.716, 5.501, 6.287, 7.073, 7.859, 7.073, 6.287, 5.501, 4.716, 3.93, 3.144, 2.358, 1.572, 1.179, 0.7859, 0.4716, 0.2358, 0.1572, 0.07859, 0.0393, 0.0, -0.01572, -0.03144, -0.04716, -0.06287, -0.07859, -0.09431, -0.11, -0.1336, -0.1572, -0.1965, -0.2358, -0.1572, -0.07859, -0.04716, -0.01572, 0.01572, 0.07859, 0.2358]
       until: time
-      t_max: 5000
+      t_max: 10000
 vary:
   geometry.radius: [60, 80]
   grid.shape: [[432, 216], [576, 288]]

@@ -185,7 +185,7 @@ def check(ds: xr.Dataset, reference: xr.Dataset):
         raise ReportError("no radius of the result is in the reference: nothing to check")
     table = pd.DataFrame(rows)
     findings = [
-        f"Rerun on finer grids with longer stages ({', '.join(sorted(set(shapes.values())))}): "
+        f"Rerun on the grids ({', '.join(sorted(set(shapes.values())))}): "
         f"{int(table['same edges'].sum())} of {len(table)} radii keep every branch edge: "
         + "; ".join(
             f"R = {r['radius']:g}: "
