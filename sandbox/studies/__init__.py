@@ -31,6 +31,7 @@ __all__ = [
     "STUDIES",
     "Report",
     "ReportError",
+    "paired",
     "report",
     "run_files",
     "run_shape",
@@ -159,6 +160,21 @@ def transition(values, classes: list[str], keep: str, ascending: bool = True):
         if classes[current] != keep:
             return float(values[previous]), float(values[current])
     return None
+
+
+def paired(rerun: pd.DataFrame, reference: pd.DataFrame, keys: list[str], what: str):
+    """The rows of a ``rerun`` table (as dicts), each with the ``reference`` table's row
+    at the same ``keys`` (a Series): what a study's ``check`` compares. Rows the reference
+    lacks are left out; ReportError where none is left (``what``: the keys in words)."""
+    before = reference.set_index(keys)
+    pairs = []
+    for row in rerun.to_dict("records"):
+        key = tuple(row[k] for k in keys) if len(keys) > 1 else row[keys[0]]
+        if key in before.index:
+            pairs.append((row, before.loc[key]))
+    if not pairs:
+        raise ReportError(f"no {what} of the result is in the reference: nothing to check")
+    return pairs
 
 
 def study_of(ds: xr.Dataset) -> str:

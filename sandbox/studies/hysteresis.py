@@ -39,7 +39,7 @@ import numpy as np
 import xarray as xr
 
 from .. import theory
-from . import Report, ReportError, provenance, run_files, run_shape
+from . import Report, ReportError, paired, provenance, run_files, run_shape
 
 __all__ = ["EDGES", "branches", "check", "report"]
 
@@ -166,14 +166,9 @@ def check(ds: xr.Dataset, reference: xr.Dataset):
     the ``reference`` hysteresis sweep: does each branch edge fall in the same interval?"""
     import pandas as pd
 
-    rerun = _tables(ds)[0]
-    before = _tables(reference)[0].set_index("radius")
     shapes = {index: run_shape(path) for index, path in run_files(ds).items()}
     rows = []
-    for row in rerun.to_dict("records"):
-        if row["radius"] not in before.index:
-            continue
-        old = before.loc[row["radius"]]
+    for row, old in paired(_tables(ds)[0], _tables(reference)[0], ["radius"], "radius"):
         entry = {"radius": row["radius"]}
         for edge in EDGES:
             entry[edge], entry[f"{edge}_rerun"] = old[edge], row[edge]
@@ -181,8 +176,6 @@ def check(ds: xr.Dataset, reference: xr.Dataset):
         entry["B_u_star_measured_rerun"] = row["B_u_star_measured"]
         entry["same edges"] = all(entry[e] == entry[f"{e}_rerun"] for e in EDGES)
         rows.append(entry)
-    if not rows:
-        raise ReportError("no radius of the result is in the reference: nothing to check")
     table = pd.DataFrame(rows)
     findings = [
         f"Rerun on the grids ({', '.join(sorted(set(shapes.values())))}): "

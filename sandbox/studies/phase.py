@@ -47,7 +47,7 @@ import numpy as np
 import xarray as xr
 
 from .. import theory
-from . import Report, ReportError, provenance, run_files, run_shape, transition
+from . import Report, ReportError, paired, provenance, run_files, run_shape, transition
 
 __all__ = [
     "EDGES",
@@ -316,14 +316,10 @@ def check(ds: xr.Dataset, reference: xr.Dataset) -> tuple[Any, list[str]]:
     (radius, Σe, start) of the ``reference`` phase sweep: does each keep its class?"""
     import pandas as pd
 
-    runs = _runs(ds, _settings(ds))
-    before = _runs(reference, _settings(reference)).set_index(["radius", "ratio", "start"])
     rows = []
-    for run in runs.to_dict("records"):
-        key = (run["radius"], run["ratio"], run["start"])
-        if key not in before.index:
-            continue
-        old = before.loc[key]
+    keys = ["radius", "ratio", "start"]
+    runs, before = _runs(ds, _settings(ds)), _runs(reference, _settings(reference))
+    for run, old in paired(runs, before, keys, "point"):
         rows.append(
             {
                 "radius": run["radius"],
@@ -340,8 +336,6 @@ def check(ds: xr.Dataset, reference: xr.Dataset) -> tuple[Any, list[str]]:
                 "triad (76)": run["predicted triad (76)"],
             }
         )
-    if not rows:
-        raise ReportError("no point of the result is in the reference: nothing to check")
     table = pd.DataFrame(rows)
     same = int(table["same class"].sum())
     factor_t = float(np.median(table["t_reached rerun"] / table["t_reached"]))

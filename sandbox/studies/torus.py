@@ -21,7 +21,7 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
-from . import Report, ReportError, provenance, run_files, run_shape, transition
+from . import Report, ReportError, paired, provenance, run_files, run_shape, transition
 
 __all__ = ["SEED", "check", "report"]
 
@@ -99,13 +99,8 @@ def check(ds: xr.Dataset, reference: xr.Dataset):
     the ``reference`` torus sweep: does each region keep its class?"""
     import pandas as pd
 
-    rerun = _table(ds)
-    before = _table(reference).set_index("a")
     rows = []
-    for row in rerun.to_dict("records"):
-        if row["a"] not in before.index:
-            continue
-        old = before.loc[row["a"]]
+    for row, old in paired(_table(ds), _table(reference), ["a"], "value of a"):
         entry = {"a": row["a"], "shape": old["shape"], "t_reached": old["t_reached"]}
         entry.update(shape_rerun=row["shape"], t_reached_rerun=row["t_reached"])
         for region in REGIONS:
@@ -118,8 +113,6 @@ def check(ds: xr.Dataset, reference: xr.Dataset):
         )
         entry["seed_outer"], entry["seed_inner"] = row["seed_outer"], row["seed_inner"]
         rows.append(entry)
-    if not rows:
-        raise ReportError("no value of a of the result is in the reference: nothing to check")
     table = pd.DataFrame(rows)
     findings = [
         f"Rerun on finer grids for longer: {int(table['same classes'].sum())} of {len(table)} "
