@@ -179,8 +179,9 @@ def build(scene: Scene) -> Built:
     else:  # a continuation's first stage: the scene's model section holds its values
         model = make_model(scene["model"], geometry)
     wavelength = None
-    if scene["initial"]["kind"] in KNOWN_PATTERNS:  # the model of t = 0 (a ramp's start)
-        start = make_model(scene["model"], geometry)
+    if scene["initial"]["kind"] in KNOWN_PATTERNS:
+        # the model of t = 0: the scene's own, or a ramp's start (its section's values)
+        start = make_model(scene["model"], geometry) if isinstance(protocol, Ramp) else model
         wavelength = type(start).pattern_wavelength(start.coefficients)
     state = initial_state(
         scene["initial"],
@@ -449,14 +450,15 @@ class _Run:
         criterion = scene["trackers"]["steady_state"]
         if steady is None and criterion is not None:
             steady = (criterion["tol"], criterion["rtol"])
+        steady_stop = None
         if steady is not None:
-            steady = SteadyStateStop(
+            steady_stop = SteadyStateStop(
                 model,
                 tol=steady[0],
                 rtol=steady[1],
                 interrupts=ScheduledInterrupts(save_every, start=start),
             )
-            trackers.append(steady)
+            trackers.append(steady_stop)
         solver = scene["solver"]
         keys = ("rtol", "atol", "dt_max", "max_amplitude", "stabilization")
         kwargs = {k: solver[k] for k in keys}
@@ -486,7 +488,7 @@ class _Run:
                 f"with: sandbox run {scene.source} -o {self.path} --resume"
             )
             raise Stopped(msg, signals.exit_status) from None
-        return final, steady
+        return final, steady_stop
 
     def summary(self, final: pde.ScalarField) -> dict[str, Any]:
         return {

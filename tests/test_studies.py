@@ -23,19 +23,20 @@ from sandbox.studies.hysteresis import EDGES
 from sandbox.studies.wavelength import linear_degree
 
 
-def _study_sweep(tmp_path, radii=(20, 24), t_end=900.0) -> dict:
+def _study_sweep(tmp_path, radii=(20, 24), t_end=900.0, study="wavelength", sigma_e=1.0) -> dict:
+    """A reduced sphere study: Table I spheres of the given radii from small random data."""
     return {
-        "study": "wavelength",
+        "study": study,
         "base": {
             "geometry": {"kind": "sphere", "radius": 20},
             "grid": {"shape": "auto", "method": "spectral", "nodes": "gauss_legendre"},
-            "model": {"equation": "eq43", "material": {"eta": 0.329, "sigma_e": 1.0}},
+            "model": {"equation": "eq43", "material": {"eta": 0.329, "sigma_e": sigma_e}},
             "initial": {"kind": "random", "amplitude": 0.01, "seed": 0},
             "solver": {"name": "etdrk2", "dt": 1.0, "adaptive": True, "rtol": 1e-3},
             "time": {"t_end": t_end, "save_every": t_end},
         },
         "vary": {"geometry.radius": list(radii)},
-        "output": {"path": str(tmp_path / "out" / "wavelength.nc")},
+        "output": {"path": str(tmp_path / "out" / f"{study}.nc")},
     }
 
 
@@ -291,19 +292,7 @@ def test_the_planar_hexagon_of_fig_s1_is_the_seeds_number():
 
 
 def test_the_reduced_hexagons_study_reports_the_lattice(tmp_path):
-    data = {
-        "study": "hexagons",
-        "base": {
-            "geometry": {"kind": "sphere", "radius": 20},
-            "grid": {"shape": "auto", "method": "spectral", "nodes": "gauss_legendre"},
-            "model": {"equation": "eq43", "material": {"eta": 0.329, "sigma_e": 3.5}},
-            "initial": {"kind": "random", "amplitude": 0.01, "seed": 0},
-            "solver": {"name": "etdrk2", "dt": 1.0, "adaptive": True, "rtol": 1e-3},
-            "time": {"t_end": 800, "save_every": 800},
-        },
-        "vary": {"geometry.radius": [20]},
-        "output": {"path": str(tmp_path / "out" / "hexagons.nc")},
-    }
+    data = _study_sweep(tmp_path, radii=(20,), t_end=800.0, study="hexagons", sigma_e=3.5)
     with open(tmp_path / "progress.txt", "w") as stream:
         ds = sweep.run(data, workers=1, stream=stream)
     written = write_report(tmp_path / "out" / "hexagons.nc")
