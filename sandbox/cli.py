@@ -228,7 +228,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--reference",
         metavar="RESULT",
         help="a result of the same study whose points RESULT reruns (finer, longer): "
-        "a check table of the classes (the phase study)",
+        "a check table: does each point keep its class (degree, edges) on the rerun?",
     )
     report.set_defaults(handler=_report)
 

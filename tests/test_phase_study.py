@@ -152,10 +152,13 @@ def test_the_reduced_phase_study_reports_and_checks_a_rerun(tmp_path):
     assert "Rerun on finer grids for longer" in checked["md"].read_text(encoding="utf-8")
 
 
-def test_a_reference_of_another_study_is_refused():
+def test_a_reference_of_another_study_is_refused(monkeypatch):
     phase = xr.Dataset(attrs={"study": "phase"})
     with pytest.raises(ReportError, match="'torus' result, not a 'phase' one"):
         report(phase, xr.Dataset(attrs={"study": "torus"}))
+    import sandbox.studies.hexagons
+
+    monkeypatch.delattr(sandbox.studies.hexagons, "check")  # a study module without one
     hexagons = xr.Dataset(attrs={"study": "hexagons"})
     with pytest.raises(ReportError, match="the hexagons study has no check"):
         report(hexagons, hexagons)

@@ -74,6 +74,23 @@ def test_the_reduced_wavelength_study_reports_from_its_file(study_file, tmp_path
     assert "| radius | kappa |" in text
 
 
+def test_a_wavelength_rerun_is_checked_radius_by_radius(study_file, tmp_path):
+    data = _study_sweep(tmp_path, radii=(20,), t_end=1800.0)
+    data["base"]["grid"]["shape"] = [256, 128]
+    with open(tmp_path / "progress.txt", "w") as stream:
+        rerun = sweep.run(data, workers=1, stream=stream)
+    checked = write_report(tmp_path / "out" / "wavelength.nc", reference=study_file)
+    check = pd.read_csv(checked["check"])
+    assert check["radius"].tolist() == [20]  # R = 24 h is not rerun: left out
+    entry = check.iloc[0]
+    assert (entry["shape"], entry["shape_rerun"]) == ("192x96", "256x128")
+    assert entry["degree_rerun"] == int(rerun["degree"].values[0])
+    with xr.open_dataset(study_file) as before:
+        assert entry["degree"] == int(before["degree"].sel(radius=20))
+    assert bool(entry["same degree"]) == (entry["degree"] == entry["degree_rerun"])
+    assert "the degree of most power is the same on" in checked["md"].read_text("utf-8")
+
+
 def test_report_refuses_to_overwrite_and_needs_a_study(study_file, tmp_path):
     write_report(study_file, tmp_path)
     with pytest.raises(ReportError, match="exists; pass --overwrite"):
@@ -303,6 +320,27 @@ def test_the_reduced_hexagons_study_reports_the_lattice(tmp_path):
     assert row["defect_charge"] == pytest.approx(float(ds["defect_charge"].values[0]))
     assert row["U_over_U_H_triad"] == pytest.approx(row["U"] / row["U_H_triad"])
     assert "Σ(6 − z) = 12" in written["md"].read_text(encoding="utf-8")
+    runs = pd.read_csv(written["runs"])  # the class is redone from the run file: the same
+    assert runs["pattern"].tolist() == ds["pattern"].values.ravel().tolist()
+    assert runs["n_dimples"].iloc[0] > 12
+
+    # the study rerun on a finer grid for longer, checked against it run by run
+    data["base"]["grid"]["shape"] = [256, 128]
+    data["base"]["time"] = {"t_end": 1600.0, "save_every": 1600.0}
+    data["output"] = {"path": str(tmp_path / "out" / "rerun.nc")}
+    with open(tmp_path / "progress.txt", "w") as stream:
+        rerun = sweep.run(data, workers=1, stream=stream)
+    checked = write_report(
+        tmp_path / "out" / "rerun.nc", reference=tmp_path / "out" / "hexagons.nc"
+    )
+    check = pd.read_csv(checked["check"])
+    assert check[["radius", "seed"]].values.tolist() == [[20, 0]]
+    entry = check.iloc[0]
+    assert (entry["shape"], entry["shape_rerun"]) == ("192x96", "256x128")
+    assert entry["U_rerun"] == pytest.approx(float(rerun["amplitude"].values[0]))
+    assert entry["U change"] == pytest.approx(entry["U_rerun"] / entry["U"] - 1)
+    assert bool(entry["same class"]) == (entry["pattern"] == entry["pattern_rerun"])
+    assert "t × 2" in checked["md"].read_text(encoding="utf-8")
 
 
 def test_every_study_has_a_shipped_sweep_that_validates():

@@ -11,7 +11,7 @@ by hand: every number comes from the result file and :mod:`sandbox.theory`.
 A study module defines ``report(ds: xarray.Dataset) -> Report``, and may define
 ``check(ds, reference) -> (table, findings)``: ``sandbox report RERUN --reference RESULT``
 then sets a rerun of some of RESULT's points (finer grids, longer times) against it and
-writes a ``<stem>.<study>.check.csv`` (the phase, torus and hysteresis studies). Modules
+writes a ``<stem>.<study>.check.csv`` (every study here has one). Modules
 are imported when a report is asked for, so naming a study in a sweep file costs nothing.
 """
 

@@ -11,20 +11,26 @@ neighbours), twelve five-fold sites net of any others.
 Reported per radius, from the combined file alone (the mean over the seeds, and the spread
 where there are several): the class, U against both planar U_H, the wavelength of the
 degree of most power against λc, the six-fold fraction, the defect charge Σ(6 − z)
-against 12, and the time reached.
+against 12, and the time reached; per run that does not end as hexagons, the votes of the
+classifier that it failed (:func:`sandbox.patterns.classify`).
+
+:func:`check` sets a rerun of the study (finer grids, longer times) against it, run by run
+(radius and seed): does each keep its class, and by how much do U, the wavelength and the
+lattice move?
 """
 
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 import xarray as xr
 
 from .. import theory
-from . import Report, ReportError, provenance, run_files
+from . import Report, ReportError, paired, provenance, run_files, run_shape
 
-__all__ = ["GROWN", "report"]
+__all__ = ["GROWN", "check", "report"]
 
 GROWN = 0.5
 """A run counts as grown where U ≥ GROWN × U_H (78, 79); the others are still growing at
@@ -89,7 +95,7 @@ def report(ds: xr.Dataset) -> Report:
         U = values("amplitude")
         eq43 = setting["eq43"]
         lambda_c = float(theory.critical_wavelength(eq43["gamma0"], eq43["gamma2"]))
-        scales = 2 * math.pi * radius / np.sqrt(degree * (degree + 1))
+        scales = [_spectral_wavelength(radius, d) for d in degree]
         rows.append(
             {
                 "radius": radius,
@@ -118,7 +124,118 @@ def report(ds: xr.Dataset) -> Report:
     # a pattern still growing at the end says nothing about the saturated amplitude
     table["grown"] = table["U"] >= GROWN * table["U_H_averaged"]
     notes = provenance(ds, int(table["runs"].sum()))
-    return Report("hexagons", table, _findings(table), _figure(table, plt), notes)
+    runs = _runs(ds)
+    findings = _findings(table) + _not_hexagons(runs)
+    return Report("hexagons", table, findings, _figure(table, plt), notes, tables={"runs": runs})
+
+
+def _runs(ds: xr.Dataset):
+    """One row per finished run: radius, seed, class and the measures the class rests on,
+    from the last frame of its run file (the classification is redone there, so that the
+    votes are at hand; it must give the class the sweep recorded)."""
+    import pandas as pd
+
+    from ..analysis import open_result, pattern
+
+    rows = []
+    for index, path in sorted(run_files(ds).items()):
+        point = ds.isel(dict(zip(ds["path"].dims, index, strict=True)))
+        if str(point["status"].values) != "ok":
+            continue
+        with open_result(path, frames="last") as run:
+            measured = pattern(run)
+        if measured.pattern != str(point["pattern"].values):
+            msg = (
+                f"{path}: its last frame classifies as {measured.pattern!r}, the sweep "
+                f"recorded {str(point['pattern'].values)!r}: the classifier has changed"
+            )
+            raise ReportError(msg)
+        rows.append(
+            {
+                "radius": float(point["radius"].values),
+                "seed": int(point["seed"].values) if "seed" in point.coords else 0,
+                "shape": run_shape(path),
+                "t_reached": float(point["t_reached"].values),
+                "pattern": measured.pattern,
+                "U": measured.amplitude,
+                "wavelength_spectral": _spectral_wavelength(
+                    float(point["radius"].values), float(point["degree"].values)
+                ),
+                "n_dimples": measured.n_dimples,
+                "n_defects": measured.n_defects,
+                "defect_charge": measured.defect_charge,
+                "six_fold_fraction": measured.six_fold_fraction,
+                "skewness": measured.skewness,
+                "euler_density": measured.euler_density,
+                "hex_area_relative": measured.hex_area_relative,
+                "reason": measured.reason,
+            }
+        )
+    return pd.DataFrame(rows)
+
+
+def _spectral_wavelength(radius: float, degree: float) -> float:
+    """The wavelength 2πR/√(l(l+1)) of spherical-harmonic degree l on a sphere of R."""
+    return 2 * math.pi * radius / math.sqrt(degree * (degree + 1))
+
+
+def _not_hexagons(runs) -> list[str]:
+    """Per run that does not end as hexagons: its dimples and the votes it failed."""
+    odd = runs[runs["pattern"] != "hexagons"]
+    if not len(odd):
+        return []
+    return [
+        "Not hexagons: "
+        + "; ".join(
+            f"R = {r['radius']:g} h, seed {r['seed']}: {r['pattern']} ({r['n_dimples']} "
+            f"dimples, {r['n_defects']} of them not six-fold, relative hexagonal area "
+            f"{r['hex_area_relative']:.2f}; {r['reason']})"
+            for r in odd.to_dict("records")
+        )
+        + "."
+    ]
+
+
+def check(ds: xr.Dataset, reference: xr.Dataset) -> tuple[Any, list[str]]:
+    """The runs of ``ds`` (a rerun: finer grids, longer times) against the same runs
+    (radius, seed) of the ``reference`` hexagons sweep: does each keep its class, and how
+    far do U, the wavelength and the lattice move?"""
+    import pandas as pd
+
+    rows = []
+    for run, old in paired(_runs(ds), _runs(reference), ["radius", "seed"], "run"):
+        entry = {"radius": run["radius"], "seed": run["seed"]}
+        for name in ("shape", "t_reached", "pattern", "U", "wavelength_spectral", "n_defects"):
+            entry[name] = old[name]
+            entry[f"{name}_rerun"] = run[name]
+        entry["six_fold_fraction"] = old["six_fold_fraction"]
+        entry["six_fold_fraction_rerun"] = run["six_fold_fraction"]
+        entry["same class"] = run["pattern"] == old["pattern"]
+        entry["U change"] = run["U"] / old["U"] - 1
+        entry["wavelength change"] = run["wavelength_spectral"] / old["wavelength_spectral"] - 1
+        rows.append(entry)
+    table = pd.DataFrame(rows)
+    same = int(table["same class"].sum())
+    factor_t = float(np.median(table["t_reached_rerun"] / table["t_reached"]))
+    findings = [
+        f"Rerun on finer grids for longer (t × {factor_t:g}): {same} of {len(table)} runs "
+        f"keep their class; U moves by {table['U change'].abs().max():.1%} at most, the "
+        f"wavelength of the degree of most power by {table['wavelength change'].abs().max():.1%}."
+    ]
+    changed = table[~table["same class"] | (table["pattern"] != "hexagons")]
+    if len(changed):
+        findings.append(
+            "Not hexagons before or after: "
+            + "; ".join(
+                f"R = {r['radius']:g} h, seed {r['seed']}: {r['pattern']} on {r['shape']} to "
+                f"t = {r['t_reached']:g} ({r['n_defects']} not six-fold) → "
+                f"{r['pattern_rerun']} on {r['shape_rerun']} to t = {r['t_reached_rerun']:g} "
+                f"({r['n_defects_rerun']} not six-fold)"
+                for r in changed.to_dict("records")
+            )
+            + "."
+        )
+    return table, findings
 
 
 def _findings(table) -> list[str]:

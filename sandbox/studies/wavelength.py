@@ -43,9 +43,9 @@ import numpy as np
 import xarray as xr
 
 from .. import theory
-from . import Report, ReportError, provenance, run_files
+from . import Report, ReportError, paired, provenance, run_files
 
-__all__ = ["linear_degree", "report"]
+__all__ = ["check", "linear_degree", "report"]
 
 
 def linear_degree(radius: float, gamma0: float, gamma2: float) -> int:
@@ -102,6 +102,16 @@ def _run_settings(ds: xr.Dataset) -> dict[float, dict[str, Any]]:
 def report(ds: xr.Dataset) -> Report:
     """The wavelength study's table, figure and findings from its combined file."""
     import matplotlib.pyplot as plt
+
+    table = _table(ds)
+    findings = _findings(table)
+    figure = _figure(table, plt)
+    notes = provenance(ds, int(table["runs"].sum()))
+    return Report("wavelength", table, findings, figure, notes)
+
+
+def _table(ds: xr.Dataset):
+    """One row per radius: the measured degree and scale against the theory's."""
     import pandas as pd
 
     if "radius" not in ds.dims or "degree" not in ds:
@@ -155,11 +165,54 @@ def report(ds: xr.Dataset) -> Report:
         rows.append(row)
     if not rows:
         raise ReportError("no finished run with a degree: nothing to report")
+    return pd.DataFrame(rows)
+
+
+def check(ds: xr.Dataset, reference: xr.Dataset) -> tuple[Any, list[str]]:
+    """The radii of ``ds`` (a rerun: finer grids, longer times) against the same radii of
+    the ``reference`` wavelength sweep: the same degree, and the same verdict on the
+    curvature shift (resolved, agrees with Eq. 47b)?"""
+    import pandas as pd
+
+    rows = []
+    for row, old in paired(_table(ds), _table(reference), ["radius"], "radius"):
+        entry = {"radius": row["radius"]}
+        for name in ("shape", "degree", "degrees_seen", "shift", "uncertainty"):
+            entry[name] = old[name]
+            entry[f"{name}_rerun"] = row[name]
+        entry["same degree"] = row["degree"] == old["degree"]
+        for verdict in ("resolved", "agrees"):
+            if verdict in row:
+                entry[verdict] = bool(old[verdict])
+                entry[f"{verdict}_rerun"] = bool(row[verdict])
+        rows.append(entry)
     table = pd.DataFrame(rows)
-    findings = _findings(table)
-    figure = _figure(table, plt)
-    notes = provenance(ds, int(table["runs"].sum()))
-    return Report("wavelength", table, findings, figure, notes)
+    same = int(table["same degree"].sum())
+    findings = [
+        f"Rerun on finer grids for longer: the degree of most power is the same on {same} of "
+        f"{len(table)} radii"
+        + (
+            ""
+            if same == len(table)
+            else " (changed: "
+            + ", ".join(
+                f"R = {r['radius']:g} h: {r['degrees_seen']} on {r['shape']} → "
+                f"{r['degrees_seen_rerun']} on {r['shape_rerun']}"
+                for r in table[~table["same degree"]].to_dict("records")
+            )
+            + ")"
+        )
+        + "."
+    ]
+    if "resolved" in table:
+        kept = table[(table["resolved"] == table["resolved_rerun"])]
+        findings.append(
+            f"The verdict on the curvature shift (resolved beyond the uncertainty) is the "
+            f"same on {len(kept)} of {len(table)} radii; resolved on the rerun: R = "
+            + (", ".join(f"{r:g}" for r in table[table["resolved_rerun"]]["radius"]) or "none")
+            + " h."
+        )
+    return table, findings
 
 
 def _findings(table) -> list[str]:
