@@ -10,11 +10,13 @@ the frames saved before stay resumable).
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 
 from . import __version__
 
 EXIT_OK, EXIT_ERROR, EXIT_INPUT, EXIT_NUMERICAL, EXIT_SIGINT = 0, 1, 2, 3, 130
+EXIT_BROKEN_PIPE = 141  # 128 + SIGPIPE, what a shell reports for a tool cut off by a pipe
 
 
 def _fail(message: str, status: int) -> int:
@@ -286,7 +288,15 @@ def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``sandbox`` console script."""
     args = build_parser().parse_args(argv)
     try:
-        return int(args.handler(args))
+        status = int(args.handler(args))
+        sys.stdout.flush()  # here, so that a closed pipe is met inside the handler below
+        return status
+    except BrokenPipeError:
+        # the reader of stdout went away (``sandbox report … | head``): what was computed
+        # or written is kept; stop printing without a traceback, as a shell tool does
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return EXIT_BROKEN_PIPE
     except Exception as error:
         from .experiment import Stopped
         from .solvers import NumericalBlowupError

@@ -254,3 +254,18 @@ def test_fig_s1_scene_reaches_hexagons(tmp_path):
     assert report.pattern == "hexagons"
     assert report.six_fold_fraction >= 0.85, report.six_fold_fraction
     assert report.defect_charge == 12
+
+
+def test_a_reader_that_goes_away_ends_the_command_without_a_traceback():
+    """`sandbox info | head -1`: stdout closed before the command writes."""
+    process = subprocess.Popen(
+        [sys.executable, "-m", "sandbox.cli", "info"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    process.stdout.close()  # before the interpreter has even imported the sandbox
+    stderr = process.stderr.read()
+    assert process.wait(timeout=120) == 141  # 128 + SIGPIPE, as a shell tool reports
+    assert "Traceback" not in stderr and "BrokenPipeError" not in stderr
+    process.stderr.close()

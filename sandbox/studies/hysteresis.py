@@ -39,7 +39,7 @@ import numpy as np
 import xarray as xr
 
 from .. import theory
-from . import Report, ReportError, paired, provenance, run_files, run_shape
+from . import Report, ReportError, paired, provenance, run_files
 
 __all__ = ["EDGES", "branches", "check", "report"]
 
@@ -166,10 +166,14 @@ def check(ds: xr.Dataset, reference: xr.Dataset):
     the ``reference`` hysteresis sweep: does each branch edge fall in the same interval?"""
     import pandas as pd
 
-    shapes = {index: run_shape(path) for index, path in run_files(ds).items()}
+    runs, before = _run_settings(ds), _run_settings(reference)
     rows = []
     for row, old in paired(_tables(ds)[0], _tables(reference)[0], ["radius"], "radius"):
-        entry = {"radius": row["radius"]}
+        radius = row["radius"]
+        entry = {"radius": radius}
+        for name in ("shape", "t_max"):
+            entry[name] = before.get(radius, {}).get(name, "")
+            entry[f"{name}_rerun"] = runs.get(radius, {}).get(name, "")
         for edge in EDGES:
             entry[edge], entry[f"{edge}_rerun"] = old[edge], row[edge]
         entry["B_u_star_measured"] = old["B_u_star_measured"]
@@ -178,13 +182,14 @@ def check(ds: xr.Dataset, reference: xr.Dataset):
         rows.append(entry)
     table = pd.DataFrame(rows)
     findings = [
-        f"Rerun on the grids ({', '.join(sorted(set(shapes.values())))}): "
-        f"{int(table['same edges'].sum())} of {len(table)} radii keep every branch edge: "
+        f"Rerun: {int(table['same edges'].sum())} of {len(table)} radii keep every branch "
+        "edge: "
         + "; ".join(
-            f"R = {r['radius']:g}: "
+            f"R = {r['radius']:g} ({r['shape']}, t_max {r['t_max']:g} → {r['shape_rerun']}, "
+            f"t_max {r['t_max_rerun']:g}): "
             + ", ".join(
                 f"{edge.replace('_', ' ')} {r[edge]}"
-                + ("" if r[edge] == r[f"{edge}_rerun"] else f" → {r[f'{edge}_rerun']}")
+                + ("" if r[edge] == r[f"{edge}_rerun"] else f" (rerun: {r[f'{edge}_rerun']})")
                 for edge in EDGES
             )
             + f", Bu* {r['B_u_star_measured']:.3g} → {r['B_u_star_measured_rerun']:.3g}"
@@ -193,6 +198,19 @@ def check(ds: xr.Dataset, reference: xr.Dataset):
         + "."
     ]
     return table, findings
+
+
+def _run_settings(ds: xr.Dataset) -> dict[float, dict]:
+    """Per radius: the grid shape and the stage length t_max of its continuation."""
+    settings = {}
+    for path in run_files(ds).values():
+        scene = _run(path)["scene"]
+        continuation = scene["protocol"]["continuation"]
+        settings[float(scene["geometry"]["radius"])] = {
+            "shape": "x".join(str(n) for n in scene["grid"]["shape"]),
+            "t_max": float(continuation.get("t_max") or math.nan),
+        }
+    return settings
 
 
 def _summary(radius, kappa, c1, sigma, U, classes, steady, labels, theories) -> dict:
