@@ -87,8 +87,9 @@ def test_a_wavelength_rerun_is_checked_radius_by_radius(study_file, tmp_path):
     assert entry["degree_rerun"] == int(rerun["degree"].values[0])
     with xr.open_dataset(study_file) as before:
         assert entry["degree"] == int(before["degree"].sel(radius=20))
-    assert bool(entry["same degree"]) == (entry["degree"] == entry["degree_rerun"])
-    assert "the degree of most power is the same on" in checked["md"].read_text("utf-8")
+    assert entry["degree change"] == entry["degree_rerun"] - entry["degree"]
+    assert bool(entry["same degrees"]) == (entry["degrees_seen"] == entry["degrees_seen_rerun"])
+    assert "degrees of most power seen over the seeds" in checked["md"].read_text("utf-8")
 
 
 def test_report_refuses_to_overwrite_and_needs_a_study(study_file, tmp_path):

@@ -170,8 +170,10 @@ def _table(ds: xr.Dataset):
 
 def check(ds: xr.Dataset, reference: xr.Dataset) -> tuple[Any, list[str]]:
     """The radii of ``ds`` (a rerun: finer grids, longer times) against the same radii of
-    the ``reference`` wavelength sweep: the same degree, and the same verdict on the
-    curvature shift (resolved, agrees with Eq. 47b)?"""
+    the ``reference`` wavelength sweep: the same degrees of most power, and the same
+    verdict on the curvature shift (resolved, agrees with Eq. 47b)? A random start is a
+    new realisation on another grid, so the degrees are compared as the sets seen over
+    the seeds, not run by run."""
     import pandas as pd
 
     rows = []
@@ -180,38 +182,43 @@ def check(ds: xr.Dataset, reference: xr.Dataset) -> tuple[Any, list[str]]:
         for name in ("shape", "degree", "degrees_seen", "shift", "uncertainty"):
             entry[name] = old[name]
             entry[f"{name}_rerun"] = row[name]
-        entry["same degree"] = row["degree"] == old["degree"]
-        for verdict in ("resolved", "agrees"):
-            if verdict in row:
+        entry["same degrees"] = row["degrees_seen"] == old["degrees_seen"]
+        entry["degree change"] = int(row["degree"] - old["degree"])
+        if "resolved" in row:
+            entry["shift_47b"] = row["shift_47b"]
+            for verdict in ("resolved", "agrees"):
                 entry[verdict] = bool(old[verdict])
                 entry[f"{verdict}_rerun"] = bool(row[verdict])
         rows.append(entry)
     table = pd.DataFrame(rows)
-    same = int(table["same degree"].sum())
+    moved = table[~table["same degrees"]]
     findings = [
-        f"Rerun on finer grids for longer: the degree of most power is the same on {same} of "
-        f"{len(table)} radii"
+        f"Rerun on finer grids for longer: the degrees of most power seen over the seeds are "
+        f"the same on {len(table) - len(moved)} of {len(table)} radii"
         + (
-            ""
-            if same == len(table)
-            else " (changed: "
+            "."
+            if not len(moved)
+            else "; elsewhere the most common degree moves by "
+            f"{moved['degree change'].abs().max()} at most ("
             + ", ".join(
                 f"R = {r['radius']:g} h: {r['degrees_seen']} on {r['shape']} → "
                 f"{r['degrees_seen_rerun']} on {r['shape_rerun']}"
-                for r in table[~table["same degree"]].to_dict("records")
+                for r in moved.to_dict("records")
             )
-            + ")"
+            + ")."
         )
-        + "."
     ]
     if "resolved" in table:
-        kept = table[(table["resolved"] == table["resolved_rerun"])]
-        findings.append(
-            f"The verdict on the curvature shift (resolved beyond the uncertainty) is the "
-            f"same on {len(kept)} of {len(table)} radii; resolved on the rerun: R = "
-            + (", ".join(f"{r:g}" for r in table[table["resolved_rerun"]]["radius"]) or "none")
-            + " h."
-        )
+        visible = table[table["shift_47b"].abs() > table["uncertainty_rerun"]]
+        if len(visible):
+            findings.append(
+                f"Where Eq. (47b)'s shift exceeds the uncertainty (R = "
+                f"{', '.join(f'{r:g}' for r in visible['radius'])} h) the measured shift is "
+                f"resolved on {int(visible['resolved_rerun'].sum())} of {len(visible)} radii "
+                f"on the rerun ({int(visible['resolved'].sum())} before) and agrees with "
+                f"Eq. (47b) on {int(visible['agrees_rerun'].sum())} "
+                f"({int(visible['agrees'].sum())} before)."
+            )
     return table, findings
 
 
