@@ -172,6 +172,30 @@ def test_adaptive_etdrk2_meets_its_tolerance_with_fewer_steps():
         solve(model, state.copy(), 1.0, 0.1, "etdrk4", adaptive=True)
 
 
+@pytest.mark.parametrize("atol", [1e-8, 0.0])
+def test_an_adaptive_step_without_error_grows_the_step(atol):
+    """From u ≡ 0 (or a state decayed so far that the nonlinear terms vanish: a stage of a
+    continuation in the flat phase) ETD is exact and the embedded error estimate is 0;
+    the controller then grows dt by its most, 2× per step up to dt_max."""
+    model, state = plane_scene()
+    state.data[:] = 0.0
+    result, info = model.solve(
+        state,
+        t_range=2000.0,
+        dt=0.5,
+        solver="etdrk2",
+        adaptive=True,
+        rtol=1e-3,
+        atol=atol,
+        dt_max=256.0,
+        tracker=None,
+        ret_info=True,
+    )
+    assert np.all(result.data == 0.0)
+    assert info["solver"]["dt_last"] == pytest.approx(256.0)
+    assert info["solver"]["steps"] < 20  # 0.5 → 256 in 9 doublings, then 256 at a time
+
+
 def test_blowup_stops_with_time_step_dt_and_remedy_and_keeps_a_finite_state():
     grid = geometries.Plane(20.0, 20.0).make_grid((16, 16))
     model = SphereWrinklingPDE(-0.5, 1 / 12, -1.0, c=-1.0)  # u³ drives finite-time blow-up

@@ -310,7 +310,10 @@ class StiffSolver(SolverBase):
         area = float(volumes.sum())
         err = math.sqrt(float(np.sum(volumes * self.basis.backward(error) ** 2)) / area)
         size = math.sqrt(float(np.sum(volumes * u**2)) / area)
-        return err / (self.atol + self.rtol * size)
+        scale = self.atol + self.rtol * size
+        if scale == 0:  # atol = 0 and u ≡ 0: an exact step has no error, any other fails
+            return 0.0 if err == 0 else math.inf
+        return err / scale
 
     # --- py-pde interface ----------------------------------------------------------------------
     def make_stepper(self, state, dt: float | None = None):

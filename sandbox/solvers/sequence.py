@@ -55,8 +55,11 @@ class StepLadder:
 
     def propose(self, dt: float, ratio: float) -> float:
         """After a step of size dt with error ratio ``ratio`` (≤ 1: accepted), the rung
-        nearest to the controller's proposal; it becomes :attr:`next`."""
-        factor = min(2.0, max(0.2, 0.9 * ratio ** (-1 / (self.error_order + 1))))
+        nearest to the controller's proposal; it becomes :attr:`next`. A ratio of 0 (the
+        step was exact: a linear state such as u ≡ 0 or a decayed one, where the embedded
+        estimate vanishes) grows the step by the most allowed."""
+        growth = 0.9 * ratio ** (-1 / (self.error_order + 1)) if ratio > 0 else math.inf
+        factor = min(2.0, max(0.2, growth))
         proposal = min(max(dt * factor, self.dt_min), self.dt_max)
         rung = round(4 * math.log2(proposal / self.dt0))
         self.next = self.dt0 * 2 ** (rung / 4)
