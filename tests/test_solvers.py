@@ -3,6 +3,8 @@
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 import pde
 import pytest
@@ -53,9 +55,19 @@ def plane_scene():
     return SphereWrinklingPDE(**SH), state
 
 
+@functools.cache
+def plane_reference(t_end: float) -> np.ndarray:
+    """The plane scene at t_end by ETDRK4 at dt = 2e-3 (error ~ dt⁴: far below any error
+    the tests measure), computed once per t_end for every test that compares with it."""
+    model, state = plane_scene()
+    data = solve(model, state, t_end, 2e-3, "etdrk4").data
+    data.setflags(write=False)
+    return data
+
+
 def errors_against_reference(solver, dts, t_end=8.0):
     model, state = plane_scene()
-    reference = solve(model, state.copy(), t_end, 1e-3, "etdrk4").data
+    reference = plane_reference(t_end)
     return [
         np.abs(solve(model, state.copy(), t_end, dt, solver).data - reference).max() for dt in dts
     ]
@@ -153,7 +165,7 @@ def test_stabilized_energy_never_increases_at_large_dt(scene):
 
 def test_adaptive_etdrk2_meets_its_tolerance_with_fewer_steps():
     model, state = plane_scene()
-    reference = solve(model, state.copy(), 20.0, 1e-3, "etdrk4").data
+    reference = plane_reference(20.0)
     result, info = model.solve(
         state.copy(),
         t_range=20.0,
