@@ -1,7 +1,7 @@
 # Check of the hysteresis study (experiments/hysteresis_sphere_sweep.yaml): the same two
-# continuations (R = 60, 80 h, 47 stages each, t_max = 10000) on grids 1.5x finer again in
+# continuations (R = 60, 80 h, 47 stages each, t_max = 20000) on grids 1.5x finer again in
 # each direction (648 x 324, 864 x 432), so that the branch edges are shown not to be
-# resolution artefacts (the study's stage length was doubled after its first check).
+# resolution artefacts.
 #   sandbox sweep experiments/hysteresis_check_sweep.yaml --workers 2
 #   sandbox report out/hysteresis_check_sweep.nc --reference out/hysteresis_sphere_sweep.nc
 study: hysteresis
@@ -20,7 +20,7 @@ base:
       key: model.material.sigma_e
       values: [0.2358, 0.4716, 0.7859, 1.179, 1.572, 2.358, 3.144, 3.93, 4.716, 5.501, 6.287, 7.073, 7.859, 7.073, 6.287, 5.501, 4.716, 3.93, 3.144, 2.358, 1.572, 1.179, 0.7859, 0.4716, 0.2358, 0.1572, 0.07859, 0.0393, 0.0, -0.01572, -0.03144, -0.04716, -0.06287, -0.07859, -0.09431, -0.11, -0.1336, -0.1572, -0.1965, -0.2358, -0.1572, -0.07859, -0.04716, -0.01572, 0.01572, 0.07859, 0.2358]
       until: time
-      t_max: 10000
+      t_max: 20000
 vary:
   geometry.radius: [60, 80]
   grid.shape: [[648, 324], [864, 432]]

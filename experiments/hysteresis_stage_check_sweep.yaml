@@ -1,9 +1,10 @@
 # Check of the hysteresis study's near-onset edge at R = 60 h against the stage length:
 # the R = 60 h continuation of experiments/hysteresis_sphere_sweep.yaml (432 x 216) with
-# stages of t_max = 40000, four times the study's. With 10000 the pattern survived down
-# to -0.11 ... -0.134, with 20000 (hysteresis_long_check_sweep.yaml) to -0.094 ... -0.11:
-# a pattern just beyond its stability limit decays slowly, so an edge found in a fixed
-# time lies beyond the limit and moves towards it as the stages lengthen.
+# stages of t_max = 40000, twice the study's. With 10000 the pattern survived down to
+# -0.11 ... -0.134, with 20000 to -0.094 ... -0.11: a pattern just beyond its stability
+# limit decays slowly, so an edge found in a fixed time lies beyond the limit and moves
+# towards it as the stages lengthen, until they are long enough. (R = 80 h kept every
+# edge from 10000 to 20000.)
 #   sandbox sweep experiments/hysteresis_stage_check_sweep.yaml --workers 1
 #   sandbox report out/hysteresis_stage_check_sweep.nc --reference out/hysteresis_sphere_sweep.nc
 study: hysteresis

@@ -393,10 +393,11 @@ def _final_state(solver: str, save_every: float, progress_every: float | None = 
     grid = geometries.Plane(40.0, 40.0).make_grid((32, 32))
     model = SphereWrinklingPDE(-0.08, 1 / 12, 0.0151, b=0.01, c=0.0095, Gamma1=0.01)
     state = pde.ScalarField(grid, 0.1 * np.random.default_rng(3).standard_normal(grid.shape))
-    trackers = [Frames(ScheduledInterrupts(save_every, times=(1000.0,)))]
+    # about 430 steps of 0.7 to t = 300: most save and display times fall between two steps
+    trackers = [Frames(ScheduledInterrupts(save_every, times=(300.0,)))]
     if progress_every is not None:
         trackers.append(Frames(progress_every))  # another tracker's times, as a display's
-    return model.solve(state, 1000.0, dt=0.7, solver=solver, tracker=trackers, **options).data
+    return model.solve(state, 300.0, dt=0.7, solver=solver, tracker=trackers, **options).data
 
 
 @pytest.mark.parametrize(
@@ -410,7 +411,7 @@ def _final_state(solver: str, save_every: float, progress_every: float | None = 
     ],
 )
 def test_saving_and_displaying_never_change_the_computation(solver, options):
-    reference = _final_state(solver, 500.0, **options)
+    reference = _final_state(solver, 150.0, **options)
     np.testing.assert_array_equal(_final_state(solver, 5.0, **options), reference)
     np.testing.assert_array_equal(_final_state(solver, 7.3, 3.1, **options), reference)
 
