@@ -355,3 +355,34 @@ def test_every_study_has_a_shipped_sweep_that_validates():
             studies[spec.study] = path.name
             assert spec.study in path.name  # the file says which study it is
     assert set(studies) == set(STUDIES), studies
+
+
+def test_a_mixed_run_of_isolated_dimples_is_named_a_disordered_dimple_phase():
+    from sandbox.studies.hexagons import _not_hexagons
+
+    common = {"radius": 20.0, "n_dimples": 72, "n_defects": 38, "hex_area_relative": 0.59}
+    runs = pd.DataFrame(
+        [
+            common | {"seed": 0, "pattern": "hexagons", "n_isolated": 72, "reason": "all"},
+            common
+            | {
+                "seed": 1,
+                "pattern": "mixed",
+                "n_isolated": 72,
+                "reason": "hexagon evidence: |skewness| 2.10 >= 0.4; labyrinth evidence: none",
+            },
+            common
+            | {
+                "seed": 2,
+                "pattern": "mixed",
+                "n_isolated": 50,
+                "reason": "hexagon evidence: none; labyrinth evidence: |skewness| 0.1 < 0.3",
+            },
+        ]
+    )
+    (finding,) = _not_hexagons(runs)
+    assert "seed 0" not in finding  # hexagons are not listed
+    one, two = finding.split("; R = ")
+    assert "seed 1" in one and "0.59" in one and "a dimple phase whose lattice is disordered" in one
+    assert "seed 2" in two and "disordered" not in two  # it has labyrinth evidence
+    assert _not_hexagons(runs.iloc[:1]) == []

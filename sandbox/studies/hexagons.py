@@ -162,6 +162,7 @@ def _runs(ds: xr.Dataset):
                     float(point["radius"].values), float(point["degree"].values)
                 ),
                 "n_dimples": measured.n_dimples,
+                "n_isolated": measured.n_isolated,
                 "n_defects": measured.n_defects,
                 "defect_charge": measured.defect_charge,
                 "six_fold_fraction": measured.six_fold_fraction,
@@ -180,20 +181,28 @@ def _spectral_wavelength(radius: float, degree: float) -> float:
 
 
 def _not_hexagons(runs) -> list[str]:
-    """Per run that does not end as hexagons: its dimples and the votes it failed."""
+    """Per run that does not end as hexagons: its dimples and the votes it failed, and
+    whether it is a dimple phase all the same (every spot an isolated dimple, no vote for
+    labyrinths: only the lattice's order is below the hexagons' threshold)."""
     odd = runs[runs["pattern"] != "hexagons"]
     if not len(odd):
         return []
-    return [
-        "Not hexagons: "
-        + "; ".join(
+
+    def described(r: dict) -> str:
+        text = (
             f"R = {r['radius']:g} h, seed {r['seed']}: {r['pattern']} ({r['n_dimples']} "
             f"dimples, {r['n_defects']} of them not six-fold, relative hexagonal area "
             f"{r['hex_area_relative']:.2f}; {r['reason']})"
-            for r in odd.to_dict("records")
         )
-        + "."
-    ]
+        if (
+            r["n_dimples"]
+            and r["n_isolated"] == r["n_dimples"]
+            and r["reason"].endswith("labyrinth evidence: none")
+        ):
+            text += ": every spot is an isolated dimple, a dimple phase whose lattice is disordered"
+        return text
+
+    return ["Not hexagons: " + "; ".join(described(r) for r in odd.to_dict("records")) + "."]
 
 
 def check(ds: xr.Dataset, reference: xr.Dataset) -> tuple[Any, list[str]]:
