@@ -233,6 +233,15 @@ def test_hysteresis_pieces_against_exact_cases():
     assert _edge(sigma, classes, [0, 1, 2], lambda c: c == "hexagons") == (0.5, 1.0)
     assert _edge(sigma, classes, [2, 3, 4, 5], lambda c: c == "labyrinths") == (0.5, 0.0)
     assert _edge(sigma, classes, [0, 1], lambda c: c == "hexagons") is None
+    # a branch that keeps its state to the end is told from one that never has it
+    from sandbox.studies.hysteresis import ABSENT, NEVER_LEFT, _summary
+
+    kept = ["hexagons"] * 5 + ["flat"] * 3
+    row = _summary(60.0, 1 / 60, 0.0188, sigma, np.ones(8), kept, [False] * 8, labels, {})
+    assert row["hexagons_up_to"] == NEVER_LEFT
+    assert row["labyrinths_down_to"] == ABSENT
+    assert row["pattern_down_to"] == "0 → -0.1"
+    assert row["pattern_returns_at"] == NEVER_LEFT
     for bu in (0.05, 0.2, 0.6):
         for s in (-0.01, 0.0, 0.3, 2.0):
             amplitude = theory.hexagon_amplitude_from_excess_stress(s, bu)
@@ -278,6 +287,12 @@ def test_the_reduced_hysteresis_study_reports_edges_and_shifts(tmp_path):
     assert row["dU_H_averaged"] == pytest.approx(float(theory.hysteresis_shifts(kappa)["U_H"]))
     with xr.open_dataset(ds["path"].values[0]) as run:
         np.testing.assert_allclose(stages["U"], run["amplitude_stage"].values)
+    from sandbox.studies.phase import uniform_onset  # Table I's a = 0, in units of ρκ²
+
+    a_zero = uniform_onset(kappa, {"c1": c1, "eta": 0.329, "nu": 0.5}) * kappa**2 / c1**2
+    assert row["sigma_a_zero"] == pytest.approx(a_zero)
+    assert stages["a_negative"].tolist() == (stages["sigma_e"] > a_zero).tolist()
+    assert row["stages_a_negative"] == int((stages["sigma_e"] > a_zero).sum())
     text = written["md"].read_text(encoding="utf-8")
     assert "R = 24 h" in text and "Bu*" in text
 

@@ -40,6 +40,7 @@ import xarray as xr
 
 from .. import theory
 from . import Report, ReportError, paired, provenance, run_files
+from .phase import uniform_onset
 
 __all__ = ["EDGES", "branches", "check", "report"]
 
@@ -84,8 +85,14 @@ def _edge(sigma, classes, indices, keeps) -> tuple[float, float] | None:
     return None
 
 
-def _interval(edge: tuple[float, float] | None) -> str:
-    return "not reached" if edge is None else f"{edge[0]:.4g} → {edge[1]:.4g}"
+NEVER_LEFT, ABSENT = "not left in the range", "none on the branch"
+"""What an edge reads where the branch keeps its state to the end, or never has it."""
+
+
+def _interval(edge: tuple[float, float] | None, present: bool = True) -> str:
+    if edge is None:
+        return NEVER_LEFT if present else ABSENT
+    return f"{edge[0]:.4g} → {edge[1]:.4g}"
 
 
 def _run(path) -> dict:
@@ -130,9 +137,13 @@ def _tables(ds: xr.Dataset):
             reduction: float(theory.b_u_star_leading_order(kappa, c1, reduction=reduction))
             for reduction in REDUCTIONS
         }
+        # Table I's a vanishes here: beyond it the uniform mode of Eq. (43) grows
+        material = {"c1": c1, "eta": float(material["eta"]), "nu": float(material.get("nu", 0.5))}
+        a_zero = uniform_onset(kappa, material) * rho_k2
         for k, (s, u, c, label) in enumerate(zip(sigma, U, classes, labels, strict=True)):
             row = {"radius": radius, "stage": k, "branch": label, "sigma_e": s, "U": u}
             row["sigma_over_rho_kappa2"] = s / rho_k2
+            row["a_negative"] = bool(s > a_zero)
             row["pattern"] = c
             row["steady"] = bool(run["steady"][k])
             for reduction, bu in theories.items():
@@ -142,6 +153,7 @@ def _tables(ds: xr.Dataset):
             stages.append(row)
         summary.append(
             _summary(radius, kappa, c1, sigma, U, classes, run["steady"], labels, theories)
+            | {"sigma_a_zero": a_zero, "stages_a_negative": int(np.sum(sigma > a_zero))}
         )
     return pd.DataFrame(summary), pd.DataFrame(stages)
 
@@ -231,16 +243,21 @@ def _summary(radius, kappa, c1, sigma, U, classes, steady, labels, theories) -> 
 
     row: dict = {"radius": radius, "kappa": kappa, "rho_kappa2": rho_k2}
     row["stages"], row["steady_stages"] = len(sigma), int(np.sum(steady))
-    row["hexagons_up_to"] = _interval(_edge(sigma, classes, ups[0], hexagons) if ups else None)
-    row["labyrinths_down_to"] = _interval(
-        _edge(sigma, classes, downs[0], labyrinths) if downs else None
-    )
-    pattern_down = _edge(sigma, classes, downs[0], patterned) if downs else None
-    row["pattern_down_to"] = _interval(pattern_down)
-    returns = None
-    if len(ups) > 1:
-        returns = _edge(sigma, classes, ups[1], lambda c: not patterned(c))
-    row["pattern_returns_at"] = _interval(returns)
+
+    def edge(indices: list[int] | None, keeps) -> str:
+        """The edge along a branch, or whether the branch keeps or never has the state."""
+        if not indices:
+            return ABSENT
+        present = any(keeps(classes[k]) for k in indices)
+        return _interval(_edge(sigma, classes, indices, keeps), present)
+
+    def flat(c):
+        return not patterned(c)
+
+    row["hexagons_up_to"] = edge(ups[0] if ups else None, hexagons)
+    row["labyrinths_down_to"] = edge(downs[0] if downs else None, labyrinths)
+    row["pattern_down_to"] = edge(downs[0] if downs else None, patterned)
+    row["pattern_returns_at"] = edge(ups[1] if len(ups) > 1 else None, flat)
     bounds = {r: theory.phase_boundaries(kappa, c1, reduction=r) for r in REDUCTIONS}
     for reduction, values in bounds.items():
         row[f"hexagons_until_{reduction}"] = float(values["bistable_labyrinth"])
@@ -277,16 +294,12 @@ def _at_zero(sigma, U, classes, indices) -> float:
     return math.nan
 
 
-def _inside(interval: str, value: float) -> bool | None:
-    if interval == "not reached":
-        return None
+def _inside(interval: str, value: float) -> bool:
     low, high = sorted(float(v) for v in interval.split(" → "))
     return low <= value <= high
 
 
 def _closest(interval: str, candidates: dict[str, float]) -> str:
-    if interval == "not reached":
-        return "not reached"
     middle = float(np.mean([float(v) for v in interval.split(" → ")]))
     return min(candidates, key=lambda name: abs(candidates[name] - middle))
 
@@ -300,6 +313,13 @@ def _findings(table) -> list[str]:
             f"criterion, the others ran for t_max: each edge below is where the state "
             f"changed within that time, not a converged stability limit."
         )
+        if row.stages_a_negative:
+            findings.append(
+                f"{r}: Table I's a vanishes at Σe = {row.sigma_a_zero:.3g} "
+                f"({row.sigma_a_zero / row.rho_kappa2:.2f} ρκ²); the {row.stages_a_negative} "
+                "stages above it lie where the uniform mode of Eq. (43) grows and the normal "
+                "form behind Eqs. (75)–(82) does not hold."
+            )
         edges = (
             ("hexagons survive going up to", row.hexagons_up_to, "hexagons_until", "4ρκ²", "9ρκ²"),
             (
@@ -324,8 +344,11 @@ def _findings(table) -> list[str]:
                 f"{seed_name} = {seed_value:.3g} (seed, Eq. 76/82)": seed_value,
                 f"{triad_name} = {triad_value:.3g} (triad)": triad_value,
             }
-            if interval == "not reached":
-                findings.append(f"{r}: {words} … not reached in the continuation's range.")
+            if interval == NEVER_LEFT:
+                findings.append(f"{r}: {words} … the end of the continuation's range.")
+                continue
+            if interval == ABSENT:
+                findings.append(f"{r}: {words} … there is no such state on that branch.")
                 continue
             inside = [name for name, value in values.items() if _inside(interval, value)]
             closest = _closest(interval, values)
@@ -335,10 +358,11 @@ def _findings(table) -> list[str]:
                 else f"closest to {closest}"
             )
             findings.append(f"{r}: {words} Σe in {interval}; {verdict}.")
-        findings.append(
-            f"{r}: the pattern returns going up again at Σe in {row.pattern_returns_at} "
-            f"(linear onset of Table I: Σe = 0)."
-        )
+        returns = {
+            NEVER_LEFT: "does not return going up again: the surface stays flat to the end",
+            ABSENT: "is never flat on the way up again",
+        }.get(row.pattern_returns_at, f"returns going up again at Σe in {row.pattern_returns_at}")
+        findings.append(f"{r}: the pattern {returns} (linear onset of Table I: Σe = 0).")
         findings.append(
             f"{r}: Bu* from {row.B_u_star_stages} hexagon stages near onset (Eq. 78 "
             f"inverted): {row.B_u_star_measured:.3g}; Eq. (81) {row.B_u_star_averaged:.3g}, "
