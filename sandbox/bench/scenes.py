@@ -153,7 +153,7 @@ TABLE: dict[str, Entry] = {
             fd_resolutions=(64, 96, 128, 192, 256),
         ),
         quick=Settings(
-            t_end=10.0,
+            t_end=5.0,
             dts=(1.0, 0.5, 0.25),
             ref_dt=1 / 32,
             tolerances={"sandbox": (1e-3, 1e-4), "runge-kutta": (1e-4, 1e-6), "scipy-bdf": (1e-4,)},

@@ -214,11 +214,10 @@ def check(ds: xr.Dataset, reference: xr.Dataset) -> tuple[Any, list[str]]:
     rows = []
     for run, old in paired(_runs(ds), _runs(reference), ["radius", "seed"], "run"):
         entry = {"radius": run["radius"], "seed": run["seed"]}
-        for name in ("shape", "t_reached", "pattern", "U", "wavelength_spectral", "n_defects"):
+        measures = ("U", "wavelength_spectral", "n_defects", "six_fold_fraction")
+        for name in ("shape", "t_reached", "pattern", *measures):
             entry[name] = old[name]
             entry[f"{name}_rerun"] = run[name]
-        entry["six_fold_fraction"] = old["six_fold_fraction"]
-        entry["six_fold_fraction_rerun"] = run["six_fold_fraction"]
         entry["same class"] = run["pattern"] == old["pattern"]
         entry["U change"] = run["U"] / old["U"] - 1
         entry["wavelength change"] = run["wavelength_spectral"] / old["wavelength_spectral"] - 1
