@@ -276,7 +276,9 @@ def test_a_sweep_with_two_workers_runs_one_thread_each(tmp_path, monkeypatch):
     assert ds["status"].values.tolist() == ["ok", "ok"]
     records = [json.loads(p.read_text()) for p in (tmp_path / "out/threads").glob("*.json")]
     records = [r for r in records if "threads" in r]
-    assert len(records) == 2 and len({r["pid"] for r in records}) == 2  # two workers
+    # in the pool's worker processes (one that starts first may take both short runs)
+    assert len(records) == 2 and os.getpid() not in {r["pid"] for r in records}
+    assert len({r["pid"] for r in records}) <= 2
     for record in records:
         assert record["threads"] == {"operators": 1, "numba": 1, "blas": [1]}
     for run in ds["path"].values.ravel():
