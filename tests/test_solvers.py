@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import functools
+import math
 
 import numpy as np
 import pde
@@ -206,6 +207,11 @@ def test_an_adaptive_step_without_error_grows_the_step(atol):
     assert np.all(result.data == 0.0)
     assert info["solver"]["dt_last"] == pytest.approx(256.0)
     assert info["solver"]["steps"] < 20  # 0.5 → 256 in 9 doublings, then 256 at a time
+    from sandbox.solvers.sequence import StepLadder
+
+    ladder = StepLadder(1.0, 1e-3, 100.0, error_order=2)
+    assert ladder.propose(1.0, 0.0) == 2.0  # exact: the most growth
+    assert ladder.propose(1.0, math.nan) < 1.0  # an undefined error never grows the step
 
 
 def test_blowup_stops_with_time_step_dt_and_remedy_and_keeps_a_finite_state():

@@ -58,7 +58,7 @@ class StepLadder:
         nearest to the controller's proposal; it becomes :attr:`next`. A ratio of 0 (the
         step was exact: a linear state such as u ≡ 0 or a decayed one, where the embedded
         estimate vanishes) grows the step by the most allowed."""
-        growth = 0.9 * ratio ** (-1 / (self.error_order + 1)) if ratio > 0 else math.inf
+        growth = math.inf if ratio == 0 else 0.9 * ratio ** (-1 / (self.error_order + 1))
         factor = min(2.0, max(0.2, growth))
         proposal = min(max(dt * factor, self.dt_min), self.dt_max)
         rung = round(4 * math.log2(proposal / self.dt0))
