@@ -138,8 +138,8 @@ def _tables(ds: xr.Dataset):
             for reduction in REDUCTIONS
         }
         # Table I's a vanishes here: beyond it the uniform mode of Eq. (43) grows
-        material = {"c1": c1, "eta": float(material["eta"]), "nu": float(material.get("nu", 0.5))}
-        a_zero = uniform_onset(kappa, material) * rho_k2
+        table1 = {"c1": c1, "eta": float(material["eta"]), "nu": float(material.get("nu", 0.5))}
+        a_zero = uniform_onset(kappa, table1) * rho_k2
         for k, (s, u, c, label) in enumerate(zip(sigma, U, classes, labels, strict=True)):
             row = {"radius": radius, "stage": k, "branch": label, "sigma_e": s, "U": u}
             row["sigma_over_rho_kappa2"] = s / rho_k2
