@@ -154,6 +154,10 @@ def _tables(ds: xr.Dataset):
         summary.append(
             _summary(radius, kappa, c1, sigma, U, classes, run["steady"], labels, theories)
             | {"sigma_a_zero": a_zero, "stages_a_negative": int(np.sum(sigma > a_zero))}
+            | {
+                "shape": "x".join(str(n) for n in scene["grid"]["shape"]),
+                "t_max": float(scene["protocol"]["continuation"].get("t_max") or math.nan),
+            }
         )
     return pd.DataFrame(summary), pd.DataFrame(stages)
 
@@ -178,14 +182,11 @@ def check(ds: xr.Dataset, reference: xr.Dataset):
     the ``reference`` hysteresis sweep: does each branch edge fall in the same interval?"""
     import pandas as pd
 
-    runs, before = _run_settings(ds), _run_settings(reference)
     rows = []
     for row, old in paired(_tables(ds)[0], _tables(reference)[0], ["radius"], "radius"):
-        radius = row["radius"]
-        entry = {"radius": radius}
+        entry = {"radius": row["radius"]}
         for name in ("shape", "t_max"):
-            entry[name] = before.get(radius, {}).get(name, "")
-            entry[f"{name}_rerun"] = runs.get(radius, {}).get(name, "")
+            entry[name], entry[f"{name}_rerun"] = old[name], row[name]
         for edge in EDGES:
             entry[edge], entry[f"{edge}_rerun"] = old[edge], row[edge]
         entry["B_u_star_measured"] = old["B_u_star_measured"]
@@ -210,19 +211,6 @@ def check(ds: xr.Dataset, reference: xr.Dataset):
         + "."
     ]
     return table, findings
-
-
-def _run_settings(ds: xr.Dataset) -> dict[float, dict]:
-    """Per radius: the grid shape and the stage length t_max of its continuation."""
-    settings = {}
-    for path in run_files(ds).values():
-        scene = _run(path)["scene"]
-        continuation = scene["protocol"]["continuation"]
-        settings[float(scene["geometry"]["radius"])] = {
-            "shape": "x".join(str(n) for n in scene["grid"]["shape"]),
-            "t_max": float(continuation.get("t_max") or math.nan),
-        }
-    return settings
 
 
 def _summary(radius, kappa, c1, sigma, U, classes, steady, labels, theories) -> dict:
