@@ -34,15 +34,32 @@ def _run(args: argparse.Namespace) -> int:
     scene = load_scene(args.scene, overrides)
     summary = run_scene(scene, args.output, resume=args.resume, overwrite=args.overwrite)
     stopped = f" ({summary['stopped']})" if "stopped" in summary else ""
-    print(f"wrote {summary['path']}: t = {summary['t']:g}{stopped}")
+    print(f"wrote {summary['path']}: t = {summary['t']:g}{stopped}{_time_error(summary)}")
     return EXIT_OK
 
 
+def _time_error(summary: dict) -> str:
+    """The run's estimated time error for its closing line ("" where not estimated)."""
+    if "time_error" not in summary:
+        return ""
+    error = summary["time_error"]
+    if error != error:  # NaN
+        return ", time error not measured (fewer than 8 steps)"
+    return f", time error ≈ {error:.2g} (relative RMS)"
+
+
 def _validate(args: argparse.Namespace) -> int:
-    from .config import load_scene
+    from .config import SceneError, load_scene, read_scene_file
     from .experiment import build, scene_estimates
     from .protocol import describe_protocol
+    from .sweep.spec import is_sweep
 
+    try:
+        raw = read_scene_file(args.scene)
+    except SceneError:
+        raw = None  # load_scene says why
+    if is_sweep(raw):
+        return _validate_sweep(args)
     scene = load_scene(args.scene, args.set or [])
     built = build(scene)  # catches what only building reveals (e.g. a bad expression)
     model = type(built.model).__name__
@@ -56,6 +73,22 @@ def _validate(args: argparse.Namespace) -> int:
     if protocol:
         print(f"protocol: {protocol}")
     print(f"estimates: {scene_estimates(scene)}")
+    return EXIT_OK
+
+
+def _validate_sweep(args: argparse.Namespace) -> int:
+    """``sandbox validate SWEEP``: the sweep and every point's scene, built as a scene is
+    (every problem at once, each naming its point), then the run count and estimates."""
+    from . import sweep
+    from .config import SceneError
+    from .sweep.preview import check_points, summary
+
+    if args.set:
+        msg = "--set: a sweep file takes its overrides in its own set: {key: value}"
+        raise SceneError([msg], args.scene)
+    spec = sweep.load(args.scene)
+    built = check_points(spec)
+    print("\n".join(summary(spec, built)))
     return EXIT_OK
 
 
@@ -117,10 +150,16 @@ def _trackers() -> list[type]:
 def _plot(args: argparse.Namespace) -> int:
     from pathlib import Path
 
+    from .outputs import output_problem, shown
     from .plotting import plot_result
 
     result = Path(args.result)
     image = Path(args.output) if args.output else result.with_suffix(".png")
+    # savefig creates no folder; beside a missing result, the result's error comes first
+    if (args.output or os.path.exists(result)) and (
+        problem := output_problem(image, creates_folders=False)
+    ):
+        return _fail(f"plot: the image {shown(image)}: {problem}", EXIT_INPUT)
     if image.exists() and result.exists() and image.resolve() == result.resolve():
         return _fail(f"plot: the image {str(image)!r} would replace the result file", EXIT_INPUT)
     if image.exists() and not args.overwrite:
@@ -163,6 +202,11 @@ def _sweep(args: argparse.Namespace) -> int:
             flag = "--" + option.replace("_", "-")
             raise SceneError([f"{flag}: {value} must be an integer >= 1"], args.sweep)
     spec = sweep.load(args.sweep)  # every problem of the file, before a cluster starts
+    if args.dry_run:
+        from .sweep.preview import dry_run
+
+        print("\n".join(dry_run(spec, resume=args.resume)))
+        return EXIT_OK
     if args.scheduler or args.dask_workers:
         with dask_executor(args.scheduler, args.dask_workers) as executor:
             result = sweep.run(spec, executor, workers=args.workers, resume=args.resume)
@@ -205,8 +249,10 @@ def build_parser() -> argparse.ArgumentParser:
     )
     run.set_defaults(handler=_run)
 
-    validate = commands.add_parser("validate", help="check a scene file without running it")
-    validate.add_argument("scene")
+    validate = commands.add_parser(
+        "validate", help="check a scene or sweep file without running it (a sweep: every run)"
+    )
+    validate.add_argument("scene", help="scene file, or sweep file (keys base, vary, ...)")
     validate.add_argument("--set", action="append", metavar="KEY.SUB=VALUE")
     validate.set_defaults(handler=_validate)
 
@@ -270,6 +316,11 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="continue the sweep in its run folder: nothing finished is recomputed",
     )
+    sweep.add_argument(
+        "--dry-run",
+        action="store_true",
+        help="list the runs (index, values, seed, file) and their count; run and write nothing",
+    )
     sweep.set_defaults(handler=_sweep)
     return parser
 
@@ -300,6 +351,7 @@ def main(argv: list[str] | None = None) -> int:
     except Exception as error:
         from .experiment import Stopped
         from .solvers import NumericalBlowupError
+        from .solvers.accuracy import TimeErrorTooLarge
         from .trackers.netcdf import ResultWriteError
         from .trackers.resolution import UnderResolvedError
 
@@ -312,7 +364,7 @@ def main(argv: list[str] | None = None) -> int:
                 f"{error} The result file keeps every saved frame and this last state.",
                 EXIT_NUMERICAL,
             )
-        if isinstance(error, UnderResolvedError):
+        if isinstance(error, UnderResolvedError | TimeErrorTooLarge):
             return _fail(str(error), EXIT_NUMERICAL)
         if isinstance(error, ResultWriteError):
             return _fail(str(error), EXIT_ERROR)

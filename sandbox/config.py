@@ -66,6 +66,7 @@ SCHEMA: dict[str, dict[str, Any]] = {
         "max_amplitude": 1e6,
         "stabilization": "auto",
         "threads": "auto",
+        "accuracy": None,  # ACCURACY_KEYS
     },
     "time": {"t_end": None, "save_every": None},
     "trackers": {"progress": True, "steady_state": None, "pattern": True, "resolution": True},
@@ -77,6 +78,10 @@ TRACKER_KEYS = {
     "resolution": {"tol": 5e-2, "patience": 3},
 }
 """Defaults of the trackers that take a mapping (resolution: true means these)."""
+ACCURACY_KEYS = {"tol": 1e-3, "action": "warn"}
+"""Defaults of ``solver.accuracy``: the tolerance on the run's estimated relative time
+error (:mod:`sandbox.solvers.accuracy`) and what exceeding it does."""
+ACCURACY_ACTIONS = ("warn", "error", "off")
 
 
 class SceneError(ValueError):
@@ -196,6 +201,13 @@ def _with_defaults(raw: dict[str, Any], problems: list[str]) -> tuple[dict[str, 
             config[section] = dict(given)
             continue
         config[section] = merged_with_defaults(given, defaults, f"{section}.", problems)
+    solver = config["solver"]
+    if solver.get("accuracy", 0) is None:
+        solver["accuracy"] = dict(ACCURACY_KEYS)
+    elif isinstance(solver.get("accuracy"), dict):
+        solver["accuracy"] = merged_with_defaults(
+            solver["accuracy"], ACCURACY_KEYS, "solver.accuracy.", problems
+        )
     trackers = config["trackers"]
     if trackers.get("resolution") is True:
         trackers["resolution"] = dict(TRACKER_KEYS["resolution"])
@@ -558,6 +570,23 @@ def _check_solver(section: dict[str, Any], problems: list[str]) -> None:
     _number(problems, "solver.dt_max", section["dt_max"], positive=True, allow_inf=True)
     _check_stabilization(section["stabilization"], problems)
     _check_threads(section["threads"], problems)
+    _check_accuracy(section["accuracy"], problems)
+
+
+def _check_accuracy(value: Any, problems: list[str]) -> None:
+    """{tol: > 0, action: warn | error | off} (defaults filled in before)."""
+    if not isinstance(value, dict):
+        problems.append(
+            f"solver.accuracy: {value!r} must be a mapping {{tol: 1e-3, action: warn}} "
+            f"(action one of {list(ACCURACY_ACTIONS)})"
+        )
+        return
+    _number(problems, "solver.accuracy.tol", value["tol"], positive=True)
+    if value["action"] not in ACCURACY_ACTIONS:
+        problems.append(
+            f"solver.accuracy.action: {value['action']!r} is not valid; choose one of "
+            f"{list(ACCURACY_ACTIONS)}{did_you_mean(value['action'], ACCURACY_ACTIONS)}"
+        )
 
 
 def _check_threads(value: Any, problems: list[str]) -> None:

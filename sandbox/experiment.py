@@ -38,6 +38,7 @@ from geometries.operators import threads
 
 from .config import TRACKER_KEYS, Scene, SceneError, with_defaults
 from .locking import ResultLock
+from .outputs import output_problem, shown
 from .patterns.synthetic import KNOWN_PATTERNS, known_pattern
 from .protocol import Continuation, Ramp, model_section_at, protocol_of
 from .resources import file_estimate, free_disk, gib, machine_memory, memory_estimate
@@ -215,27 +216,33 @@ def check_output(
 
     An existing file is written only with ``resume`` (appended to) or ``overwrite``; never
     the scene file, the initial file, or anything that is not a regular file (a
-    directory, /dev/null); the folder must be writable."""
+    directory, /dev/null); the file must be creatable there, its missing folders
+    included (:func:`sandbox.outputs.output_problem` names the cause where not); the disk
+    must hold the frames."""
     problems = []
     if resume and overwrite:
         problems.append("--resume and --overwrite exclude each other")
+    exists = os.path.exists(path)  # False for a name too long (Path.exists raises)
     protected = [Path(scene.source)]
     if scene["initial"]["kind"] == "file":
         protected.append(Path(scene["initial"]["path"]))
     for other in protected:
-        if path.exists() and other.exists() and path.resolve() == other.resolve():
+        if exists and other.exists() and path.resolve() == other.resolve():
             problems.append(f"output {str(path)!r} is this run's own input ({other}); choose -o")
-    if path.exists() and not path.is_file():
+    if exists and not path.is_file():
         problems.append(f"output {str(path)!r} is not a regular file; choose another path")
-    elif path.exists() and not (resume or overwrite) and not problems:
+    elif exists and not (resume or overwrite) and not problems:
         problems.append(
             f"output {str(path)!r} exists; use --resume to continue it, --overwrite to "
             "replace it, or -o for another file"
         )
-    folder = _existing_ancestor(path.parent)
-    if not folder.is_dir() or not os.access(folder, os.W_OK | os.X_OK):
-        problems.append(f"output {str(path)!r}: cannot write in {str(folder)!r}")
-    if resume and not path.exists():
+    # the writer creates missing folders; a non-regular file was refused above
+    unwritable = (
+        output_problem(path, creates_folders=True) if not exists or path.is_file() else None
+    )
+    if unwritable:
+        problems.append(f"output {shown(path)}: {unwritable}")
+    if resume and not exists:
         problems.append(f"--resume: no result file {str(path)!r} to continue")
     if not problems:
         frames = _frames(scene)
@@ -266,19 +273,13 @@ def scene_estimates(scene: Scene) -> str:
     )
 
 
-def _existing_ancestor(folder: Path) -> Path:
-    folder = folder.absolute()
-    while not folder.exists() and folder != folder.parent:
-        folder = folder.parent
-    return folder
-
-
 def _comparable(config: dict[str, Any]) -> dict[str, Any]:
     """What must agree between a run and its resumption (the end time may grow); keys
     added to the schema since the stored scene was written count with their defaults."""
     config = with_defaults(read_yaml(dump_yaml(config)))
     config["time"].pop("t_end", None)
     config["solver"].pop("threads", None)  # results do not depend on it
+    config["solver"].pop("accuracy", None)  # nor on what a large time error does
     config.pop("output", None)
     config["trackers"].pop("progress", None)
     return config
@@ -374,7 +375,7 @@ def _run_locked(
     summary = run.summary(final)
     if steady is not None and steady.t_stop is not None:
         summary["stopped"] = f"steady state at t={steady.t_stop:g}"
-    return summary
+    return run.judge_accuracy(summary)
 
 
 class _Run:
@@ -388,6 +389,12 @@ class _Run:
         self.signals, self.stream = signals, stream
         self.save_every = scene["time"]["save_every"] or float(scene["time"]["t_end"]) / 20
         self.resolution = scene["trackers"]["resolution"]
+        from .solvers.accuracy import TimeErrorEstimate
+
+        self.accuracy = scene["solver"]["accuracy"]
+        self.time_error = None if self.accuracy["action"] == "off" else TimeErrorEstimate()
+        """The run's time-error estimate, shared by its stages and the writer."""
+        self.dt_last = float(scene["solver"]["dt"])
 
     def writer(self, mode: str, **layout: Any) -> NetCDFWriter:
         """The result file's writer (``layout``: stages or controls of a protocol)."""
@@ -404,6 +411,7 @@ class _Run:
             regions=regions,
             pattern=self.scene["trackers"]["pattern"],
             tail_tolerance=(self.resolution or TRACKER_KEYS["resolution"])["tol"],
+            time_error=self.time_error,
             **layout,
         )
 
@@ -464,14 +472,16 @@ class _Run:
         kwargs = {k: solver[k] for k in keys}
         if solver["adaptive"]:
             kwargs["adaptive"] = True
+        kwargs["time_error"] = self.time_error if self.time_error is not None else False
         try:
-            final = model.solve(
+            final, info = model.solve(
                 state,
                 t_range=t_range,
                 dt=solver["dt"],
                 solver=solver["name"],
                 tracker=trackers,
                 should_stop=self.signals.requested,
+                ret_info=True,
                 **kwargs,
             )
         except NumericalBlowupError as error:
@@ -488,7 +498,37 @@ class _Run:
                 f"with: sandbox run {scene.source} -o {self.path} --resume"
             )
             raise Stopped(msg, signals.exit_status) from None
+        self.dt_last = float(info["solver"].get("dt_last", solver["dt"]))
         return final, steady_stop
+
+    def judge_accuracy(self, summary: dict[str, Any]) -> dict[str, Any]:
+        """The run's time error in the summary (``time_error``: the estimated relative
+        error, NaN where the run took too few steps to measure it), and what
+        ``solver.accuracy`` does above its tol: a warning on the stream naming dt and the
+        remedy, or :class:`~sandbox.solvers.accuracy.TimeErrorTooLarge` (the file is
+        complete and closed by then)."""
+        from sandbox.solvers.accuracy import TimeErrorTooLarge, remedy
+
+        if self.time_error is None:
+            return summary
+        error = self.time_error.largest
+        summary["time_error"] = error
+        tol = self.accuracy["tol"]
+        if not error > tol:  # NaN (not measured) is not a failure
+            return summary
+        solver = self.scene["solver"]
+        order = self.time_error.order
+        msg = (
+            f"time error ≈ {error:.2g} (relative RMS, estimated) exceeds "
+            f"solver.accuracy.tol={tol:g} at dt={self.dt_last:.3g} ({solver['name']}, "
+            f"{'adaptive' if solver['adaptive'] else 'fixed'} steps): "
+            f"{remedy(error, tol, self.dt_last, order, adaptive=solver['adaptive'])}; "
+            f"{self.path} is complete"
+        )
+        if self.accuracy["action"] == "error":
+            raise TimeErrorTooLarge(msg, error=error)
+        print(f"warning: {msg}", file=self.stream)
+        return summary
 
     def summary(self, final: pde.ScalarField) -> dict[str, Any]:
         return {
@@ -543,7 +583,7 @@ class _Run:
         summary["stopped"] = (
             f"{protocol.stages - first} stage(s), {steady_stages} ended at the steady state"
         )
-        return summary
+        return self.judge_accuracy(summary)
 
     def stage_model(self, protocol: Continuation, stage: int) -> Any:
         """The model of a stage's values, built as the scene's (Table I follows them)."""

@@ -72,9 +72,12 @@ def file_estimate(shape: tuple[int, int], frames: int) -> int:
 
 
 def free_disk(path: str | os.PathLike) -> int:
-    """Free bytes on the file system that holds ``path`` (or its nearest existing folder)."""
+    """Free bytes on the file system that holds ``path`` (or its nearest existing folder).
+
+    Ask it only for a folder that can be written (:mod:`sandbox.outputs`): a pseudo file
+    system such as /proc reports 0 bytes free, which is not a full disk."""
     folder = Path(path).absolute()
-    while not folder.exists() and folder != folder.parent:
+    while not os.path.exists(folder) and folder != folder.parent:
         folder = folder.parent
     return shutil.disk_usage(folder).free
 

@@ -125,6 +125,26 @@ def test_bad_expression_and_set_override_errors(tmp_path):
     assert result.returncode == 0 and "ok" in result.stdout
 
 
+def test_validate_a_sweep_file_and_refuse_an_output_with_its_true_cause(tmp_path):
+    """Issue 19 as reported: validate took a sweep for a scene (9 problems: ``base: unknown
+    key``, ...); run refused /proc/forbidden/x.nc with "the disk has 0 MiB free"."""
+    result = run_cli("validate", str(EXPERIMENTS / "quickstart_sweep.yaml"), cwd=tmp_path)
+    assert result.returncode == 0, result.stderr
+    assert "ok — a sweep of 12 runs: sigma_e 3 × radius 2 (with shape, kappa) × seed 2" in (
+        result.stdout
+    )
+    assert "estimates in all: 12 runs, 108 frames, result files about " in result.stdout
+    result = run_cli("run", str(EXPERIMENTS / "quickstart.yaml"), "-o", "/proc/forbidden/x.nc")
+    assert result.returncode == 2 and "Traceback" not in result.stderr
+    assert "free" not in result.stderr
+    assert (
+        "output '/proc/forbidden/x.nc': the folder '/proc/forbidden' does not exist and cannot "
+        "be created: its nearest existing folder '/proc' is on the pseudo file system proc (as "
+        "/proc and /sys are), where no files can be created; choose a folder on a disk"
+    ) in result.stderr
+    assert list(tmp_path.iterdir()) == []
+
+
 def test_run_writes_the_documented_file_and_plot(tmp_path):
     scene = write_scene(tmp_path)
     result = run_cli("run", str(scene), cwd=tmp_path)

@@ -321,6 +321,170 @@ def test_cli_exits_2_without_traceback(here):
     assert not (here / "o").exists()  # nothing started
 
 
+# --- sandbox validate SWEEP and sandbox sweep --dry-run ------------------------------------------
+EXPERIMENTS = Path(__file__).resolve().parents[1] / "experiments"
+SAMPLED = "phase_diagram_sphere_sweep.yaml"
+"""The shipped sweep whose points are validated but only a sample of them built here."""
+
+
+def validate(*args: str, capsys) -> tuple[int, str, str]:
+    from sandbox.cli import main
+
+    status = main(["validate", *args])
+    out, err = capsys.readouterr()
+    return status, out, err
+
+
+def test_every_shipped_sweep_validates(capsys):
+    """``sandbox validate`` on every shipped sweep file: ok, with its run count.
+
+    Measured on the 2-core machine, validating all twelve in full (every point built, as
+    ``sandbox validate`` does) takes 42 s, 31 s of them for phase_diagram_sphere_sweep
+    (216 runs, 72 of them built from a hexagon lattice, up to R = 200: 0.8 s each). That
+    one has every point validated (sweep.load: each point's scene, as the CLI does) and
+    a sample built: each of its 9 radii with each initial kind (27 of its 216 scenes);
+    the others go through ``sandbox validate`` in full.
+    """
+    import re
+
+    from sandbox.sweep.preview import check_points
+
+    files = sorted(EXPERIMENTS.glob("*_sweep.yaml"))
+    assert len(files) >= 12 and SAMPLED in {f.name for f in files}
+    for path in files:
+        if path.name == SAMPLED:
+            continue
+        status, out, err = validate(str(path), capsys=capsys)
+        assert status == 0, err
+        assert re.match(rf"{re.escape(str(path))}: ok — a sweep of \d+ runs?: ", out), out
+        assert "estimates in all: " in out and "unknown key" not in out + err
+        if path.name == "quickstart_sweep.yaml":
+            assert "a sweep of 12 runs: sigma_e 3 × radius 2 (with shape, kappa) × seed 2" in out
+    spec = sweep.load(EXPERIMENTS / SAMPLED)
+    sample = {}
+    for point in spec.points:  # the first Σe of each radius, with each initial kind
+        sample.setdefault((point.coords["radius"], point.coords["kind"]), point)
+    assert len(spec.points) == 216 and len(sample) == 27
+    assert check_points(spec, sample.values()) == 27
+
+
+def test_validate_builds_every_point_and_names_the_failing_ones(here, capsys):
+    good = write_sweep(
+        here,
+        {
+            "vary": {"geometry.Lx": [40, 44], "solver.dt": [1.0, 0.5]},
+            "repeat": 2,
+            "output": {"path": "out/v.nc"},
+        },
+    )
+    status, out, err = validate(str(good), capsys=capsys)
+    assert status == 0, err
+    assert out.splitlines() == [
+        f"{good}: ok — a sweep of 8 runs: Lx 2 × dt 2 × seed 2; 4 distinct scene(s) built",
+        "output: out/v.nc (the combined file); the runs in out/v/",
+        "grid.shape: [32, 32] (8 runs)",
+        out.splitlines()[3],
+        "estimates in all: 8 runs, 48 frames, result files about 1 MiB",
+    ]
+    assert out.splitlines()[3].startswith("estimates per run: memory about ")
+    assert out.splitlines()[3].endswith(", 6 frames, result file about 0 MiB")
+    # a start above solver.max_amplitude: only building the point finds it
+    bad = write_sweep(
+        here,
+        {
+            "vary": {"solver.max_amplitude": [1e6, 0.1], "geometry.Lx": [40, -40]},
+            "repeat": 2,
+            "output": {"path": "out/b.nc"},
+        },
+        name="bad.yaml",
+    )
+    status, _, err = validate(str(bad), capsys=capsys)
+    assert status == 2 and "Traceback" not in err
+    assert "point {max_amplitude: 1000000.0, Lx: -40}: geometry.Lx: plane: Lx=-40" in err
+    assert "point {max_amplitude: 0.1, Lx: -40}: geometry.Lx" in err  # all at once
+    assert err.count("- point") == 2  # the config's problems come before building
+    fixed = write_sweep(
+        here,
+        {
+            "vary": {"solver.max_amplitude": [1e6, 0.1], "geometry.Lx": [40, 44]},
+            "repeat": 2,
+            "output": {"path": "out/b.nc"},
+        },
+        name="fixed.yaml",
+    )
+    sweep.load(fixed)  # every point's scene validates ...
+    status, _, err = validate(str(fixed), capsys=capsys)  # ... but two cannot be built
+    assert status == 2 and "Traceback" not in err
+    assert err.count("- point") == 2, err
+    for lx in (40, 44):
+        assert (
+            f"- point {{max_amplitude: 0.1, Lx: {lx}}}: initial: the initial state (random) "
+            "has max |u| = "
+        ) in err
+    status, _, err = validate(str(good), "--set", "time.t_end=10", capsys=capsys)
+    assert status == 2 and "--set: a sweep file takes its overrides in its own set" in err
+    assert not (here / "out").exists()
+
+
+def test_dry_run_lists_the_runs_and_writes_nothing(here):
+    path = write_sweep(
+        here,
+        {
+            "vary": {"model.coefficients.a": [0.0151, 0.02], "grid.shape": [[32, 32], [48, 48]]},
+            "zip": [["model.coefficients.a", "grid.shape"]],
+            "repeat": 2,
+            "output": {"path": "out/d.nc"},
+        },
+    )
+    before = sorted(here.rglob("*"))
+    result = cli(str(path), "--dry-run", "--workers", "3", cwd=here)
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.splitlines() == [
+        "0  a=0.0151 shape=[32, 32]  seed=0  out/d/a=0.0151_shape=32x32_seed=0.nc",
+        "1  a=0.0151 shape=[32, 32]  seed=1  out/d/a=0.0151_shape=32x32_seed=1.nc",
+        "2  a=0.02 shape=[48, 48]    seed=0  out/d/a=0.02_shape=48x48_seed=0.nc",
+        "3  a=0.02 shape=[48, 48]    seed=1  out/d/a=0.02_shape=48x48_seed=1.nc",
+        "4 runs (a 2 (with shape) × seed 2); combined file out/d.nc, runs in out/d/; nothing "
+        "was run or written (--dry-run)",
+    ]
+    assert sorted(here.rglob("*")) == before  # no folder, no file, no lock
+    # refused as the sweep itself would be, before anything
+    (here / "out").write_text("a file")
+    result = cli(str(path), "--dry-run", cwd=here)
+    assert result.returncode == 2 and "Traceback" not in result.stderr
+    assert f"the run folder 'out/d': '{here}/out' is a regular file" in result.stderr
+
+
+@pytest.mark.parametrize(
+    ("output", "needle"),
+    [
+        (
+            "/proc/forbidden/s.nc",
+            "output.path: the run folder '/proc/forbidden/s': the folder '/proc/forbidden/s' "
+            "does not exist and cannot be created: its nearest existing folder '/proc' is on "
+            "the pseudo file system proc",
+        ),
+        ("a_file/sub/s.nc", "output.path: the run folder 'a_file/sub/s': '{here}/a_file' is a"),
+        ("s" * 300 + ".nc", "is 300 bytes long, more than the"),
+    ],
+)
+def test_an_output_path_that_cannot_be_written_is_refused_with_its_cause(
+    here, capsys, output, needle
+):
+    from sandbox.cli import main
+
+    (here / "a_file").write_text("x")
+    path = write_sweep(here, {"vary": {"geometry.Lx": [40]}, "output": {"path": output}})
+    before = sorted(here.rglob("*"))
+    for flags in ([], ["--dry-run"]):
+        assert main(["sweep", str(path), *flags]) == 2
+        err = capsys.readouterr().err
+        assert needle.replace("{here}", str(here)) in err and "Traceback" not in err, err
+    with pytest.raises(SceneError, match=r"cannot be created|regular file|bytes long"):
+        sweep.combine(path)
+    assert sorted(here.rglob("*")) == before
+
+
 # --- running --------------------------------------------------------------------------------------
 TINY = {
     "vary": {"model.coefficients.c": [0.0095, -0.1]},  # c < 0 with amplitude 0.5 blows up
@@ -420,6 +584,22 @@ def test_another_sweep_is_refused(pool_sweep, tmp_path):
     before = outcomes(spec.run_folder)
     sweep.run(path, workers=1, resume=True, stream=io.StringIO())
     assert outcomes(spec.run_folder) == before
+
+
+def test_dry_run_says_where_each_run_stands(pool_sweep):
+    path, _, _ = pool_sweep
+    folder = path.parent
+    before = {p: p.stat().st_mtime_ns for p in folder.rglob("*")}
+    refused = cli(str(path), "--dry-run", cwd=folder)
+    assert refused.returncode == 2 and "use --resume to continue it" in refused.stderr
+    result = cli(str(path), "--dry-run", "--resume", cwd=folder)
+    assert result.returncode == 0, result.stderr
+    lines = result.stdout.splitlines()
+    assert len(lines) == 5
+    assert sum(line.endswith("[finished: ok]") for line in lines) == 2
+    assert sum(line.endswith("[finished: blowup]") for line in lines) == 2
+    assert ", 4 finished, 0 to run; combined file " in lines[-1]
+    assert {p: p.stat().st_mtime_ns for p in folder.rglob("*")} == before
 
 
 # --- stopping and resuming ------------------------------------------------------------------------

@@ -209,13 +209,155 @@ def test_outputs_that_would_lose_data_are_refused_before_work(
         "initial_file": (str(initial), ["--overwrite"], "own input"),
         "directory": (str(tmp_path / "folder.nc"), [], "not a regular file"),
         "dev_null": ("/dev/null", ["--overwrite"], "not a regular file"),
-        "under_a_file": (str(tmp_path / "a_file/out.nc"), [], "cannot write"),
+        "under_a_file": (str(tmp_path / "a_file/out.nc"), [], "is a regular file"),
         "both_flags": (str(tmp_path / "x.nc"), ["--overwrite", "--resume"], "exclude"),
     }[case]
     kept = {p: p.read_bytes() for p in (scene, initial)}
     status, err = run_main(capsys, monkeypatch, tmp_path, "run", str(scene), "-o", output, *flags)
     assert_user_error(status, err, needle)
     assert all(p.read_bytes() == data for p, data in kept.items())
+
+
+# where an output cannot be written, the refusal names the true cause (sandbox.outputs)
+UNWRITABLE = {
+    "pseudo_file_system": (
+        "/proc/forbidden/x.nc",
+        [
+            "output '/proc/forbidden/x.nc': the folder '/proc/forbidden' does not exist and "
+            "cannot be created: its nearest existing folder '/proc' is on the pseudo file "
+            "system proc",
+            "choose a folder on a disk",
+        ],
+    ),
+    "under_a_file": ("a_file/x.nc", ["'{tmp}/a_file' is a regular file", "choose a path in"]),
+    "deep_under_a_file": ("a_file/sub/dir/x.nc", ["'{tmp}/a_file' is a regular file"]),
+    "name_too_long": ("n" * 300 + ".nc", ["is 303 bytes long, more than the", "shorter name"]),
+    "folder_name_too_long": ("d" * 300 + "/x.nc", ["is 300 bytes long", "shorter name"]),
+    "path_too_long": (("p" * 200 + "/") * 21 + "x.nc", ["the path is", "choose a shorter path"]),
+}
+
+
+@pytest.mark.parametrize("case", sorted(UNWRITABLE))
+def test_an_output_that_cannot_be_written_is_refused_with_its_cause(
+    tmp_path, capsys, monkeypatch, case
+):
+    """Not "0 MiB free" for /proc: the cause, the path and the remedy; exit 2, nothing made."""
+    output, needles = UNWRITABLE[case]
+    scene = scene_file(tmp_path)
+    (tmp_path / "a_file").write_text("x")
+    before = sorted(tmp_path.iterdir())
+    status, err = run_main(capsys, monkeypatch, tmp_path, "run", str(scene), "-o", output)
+    assert_user_error(status, err, *(n.replace("{tmp}", str(tmp_path)) for n in needles))
+    assert "free" not in err and err.count("\n  - ") == 1, err
+    assert sorted(tmp_path.iterdir()) == before
+
+
+def _obey_permissions() -> None:
+    """preexec_fn: as root (the tests run as root), drop CAP_DAC_OVERRIDE and
+    CAP_DAC_READ_SEARCH from the bounding set, so that the command run after it obeys the
+    permission bits as any user does (PR_CAPBSET_DROP; the command keeps root's uid)."""
+    import ctypes
+
+    if os.geteuid() != 0:
+        return
+    libc = ctypes.CDLL(None, use_errno=True)
+    for capability in (1, 2):  # CAP_DAC_OVERRIDE, CAP_DAC_READ_SEARCH
+        if libc.prctl(24, capability, 0, 0, 0) != 0:
+            raise OSError(ctypes.get_errno(), "prctl(PR_CAPBSET_DROP)")
+
+
+def test_a_folder_without_write_permission_is_named_as_such(tmp_path):
+    """chmod 555 refuses a root whose capabilities to override it are dropped: a real
+    attempt finds it (os.access says yes to root; it is not what decides)."""
+    scene = scene_file(tmp_path)
+    locked = tmp_path / "locked"
+    locked.mkdir()
+    (tmp_path / "read_only.nc").write_text("x")
+    (tmp_path / "read_only.nc").chmod(0o444)
+    locked.chmod(0o555)
+    cases = {
+        "locked/x.nc": (
+            [],
+            f"output 'locked/x.nc': cannot write in '{locked}': it is not writable "
+            "(permission denied); choose a folder you can write to",
+        ),
+        "locked/new/x.nc": (
+            [],
+            f"output 'locked/new/x.nc': the folder '{locked}/new' does not exist and cannot "
+            f"be created: its nearest existing folder '{locked}' is not writable (permission "
+            "denied)",
+        ),
+        "read_only.nc": (
+            ["--overwrite"],
+            f"output 'read_only.nc': the file '{tmp_path}/read_only.nc' is not writable "
+            "(permission denied)",
+        ),
+    }
+    try:
+        for output, (flags, needle) in cases.items():
+            result = subprocess.run(
+                [sys.executable, "-m", "sandbox.cli", "run", str(scene), "-o", output, *flags],
+                cwd=tmp_path,
+                capture_output=True,
+                text=True,
+                check=False,
+                preexec_fn=_obey_permissions,
+            )
+            assert_user_error(result.returncode, result.stderr, needle)
+        assert list(locked.iterdir()) == []
+        assert (tmp_path / "read_only.nc").read_text() == "x"
+    finally:
+        locked.chmod(0o755)  # so that pytest can remove it
+
+
+def test_a_read_only_file_system_is_named_as_such(tmp_path, capsys, monkeypatch):
+    """No read-only mount can be made in a test: the failure is the one such a mount gives
+    (EROFS, on creating the probe file)."""
+    import errno
+
+    import sandbox.outputs
+
+    def read_only(*args, **kwargs):
+        raise OSError(errno.EROFS, "Read-only file system")
+
+    monkeypatch.setattr(sandbox.outputs.tempfile, "mkstemp", read_only)
+    status, err = run_main(capsys, monkeypatch, tmp_path, "run", str(scene_file(tmp_path)))
+    assert_user_error(
+        status,
+        err,
+        f"output 'out/plane.nc': the folder '{tmp_path}/out' does not exist and cannot be "
+        f"created: its nearest existing folder '{tmp_path}' is on a read-only file system; "
+        "choose a folder on a writable one",
+    )
+
+
+def test_plot_report_and_bench_outputs_name_the_cause(tmp_path, capsys, monkeypatch, result_file):
+    (tmp_path / "a_file").write_text("x")
+    xr.Dataset(attrs={"study": "wavelength"}).to_netcdf(tmp_path / "study.nc")
+    cases = {  # savefig makes no folder; report and bench make theirs
+        ("plot", str(result_file), "-o", "missing/x.png"): [
+            "plot: the image 'missing/x.png': the folder "
+            f"'{tmp_path}/missing' does not exist, and this command does not create folders; "
+            f"create it first (mkdir -p '{tmp_path}/missing')"
+        ],
+        ("plot", str(result_file), "-o", "/proc/forbidden.png"): [
+            "cannot write in '/proc': it is on the pseudo file system proc"
+        ],
+        ("report", "study.nc", "-o", "a_file/report"): [
+            f"the report file 'a_file/report/study.wavelength.md': '{tmp_path}/a_file' is a "
+            "regular file"
+        ],
+        ("report", "study.nc", "-o", "/proc/forbidden"): ["'/proc' is on the pseudo file system"],
+        ("bench", "--quick", "--scenes", "plane", "-o", "/proc/forbidden"): [
+            "sandbox bench: --out-dir '/proc/forbidden': the folder '/proc/forbidden' does not "
+            "exist and cannot be created: its nearest existing folder '/proc' is on the pseudo"
+        ],
+        ("bench", "--quick", "--scenes", "plane", "-o", "a_file"): ["a_file' is a regular file"],
+    }
+    for args, needles in cases.items():
+        status, err = run_main(capsys, monkeypatch, tmp_path, *args)
+        assert_user_error(status, err, *needles)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a_file", "study.nc"]
 
 
 def test_two_runs_never_write_one_file(tmp_path):

@@ -32,6 +32,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from ..outputs import folder_problem, shown
 from .harness import blas_threads, fourier_resample, relative_error
 from .plots import plot_scene
 from .report import TARGET_ERROR, attributes, speed_ratios, summary, write_csv, write_netcdf
@@ -125,7 +126,8 @@ def run_bench(
         verbose: print each run as it completes.
 
     Raises:
-        BenchInputError: an unknown scene or solver, or bad ``dts``.
+        BenchInputError: an unknown scene or solver, bad ``dts``, or an ``out_dir`` that
+            cannot be written (the cause: :func:`sandbox.outputs.folder_problem`).
         sandbox.config.SceneError: a scene file that does not validate.
     """
     scene_names = parse_names(scenes, ALL_SCENES, "scene") if scenes is not None else list(SCENES)
@@ -134,6 +136,8 @@ def run_bench(
         dts = tuple(float(dt) for dt in dts)
         if not dts or any(not (math.isfinite(dt) and dt > 0) for dt in dts):
             raise BenchInputError(f"dts must be positive numbers, not {list(dts)}")
+    if problem := folder_problem(out_dir, creates_folders=True):  # before any run
+        raise BenchInputError(f"--out-dir {shown(out_dir)}: {problem}")
     loaded = [load(name, quick) for name in scene_names]
     if dts is not None:
         loaded = [_with_dts(scene, dts) for scene in loaded]

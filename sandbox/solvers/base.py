@@ -36,8 +36,9 @@ import numba as nb
 import numpy as np
 from pde.solvers.base import SolverBase
 
+from .accuracy import TimeErrorEstimate
 from .linear import LaplacianBasis, Polynomial, laplacian_basis
-from .sequence import MainSequence, StepLadder
+from .sequence import NONLINEAR_STEP, MainSequence, StepLadder
 from .shift import StabilizingShift
 
 Array = np.ndarray
@@ -116,6 +117,11 @@ class StiffSolver(SolverBase):
             step size, :mod:`.shift`), "off", or a fixed pair (s0, s1) ≥ 0.
         should_stop: called after every step; where it returns True the run stops there
             with :class:`RunInterrupted` (the runner's SIGINT and SIGTERM handling).
+        time_error: the :class:`~.accuracy.TimeErrorEstimate` to keep (a runner passes
+            one to read it per frame), True for one of the solver's own
+            (:attr:`time_error`), False for none (no shadow steps).
+        nonlinear_step: adaptive steps keep dt·σ ≤ this, σ the stiffness of N at the
+            pattern's scale (:meth:`nonlinear_step_limit`); inf: no such bound.
     """
 
     name: ClassVar[str] = ""
@@ -144,6 +150,8 @@ class StiffSolver(SolverBase):
         max_amplitude: float = 1e6,
         stabilization: str | tuple[float, float] = "auto",
         should_stop: Callable[[], bool] | None = None,
+        time_error: TimeErrorEstimate | bool = True,
+        nonlinear_step: float = NONLINEAR_STEP,
     ):
         super().__init__(pde, backend=backend)
         from sandbox.models.base import WrinklingPDE
@@ -177,6 +185,18 @@ class StiffSolver(SolverBase):
         except ValueError as error:
             raise ValueError(f"solver {self.name!r}: stabilization={error}") from None
         self.should_stop = should_stop
+        if time_error is True:
+            time_error = TimeErrorEstimate()
+        self.time_error: TimeErrorEstimate | None = time_error or None
+        """The run's time-error estimate (None: not estimated)."""
+        self.nonlinear_step = float(nonlinear_step)
+        if not self.nonlinear_step > 0:
+            raise ValueError(f"nonlinear_step={nonlinear_step!r} must be > 0 (inf: no bound)")
+        # the stiffness of N is measured where the shift follows it, and where the
+        # adaptive step is bounded by it
+        self._measures = self.stabilization.auto or (
+            self.adaptive and math.isfinite(self.nonlinear_step)
+        )
         # set per stepper (make_stepper → prepare):
         self.grid: Any = None
         self.basis: LaplacianBasis | None = None
@@ -190,6 +210,7 @@ class StiffSolver(SolverBase):
         self._returned: tuple[float, Array] | None = None  # what the stepper last handed out
         self._cache: dict[tuple[float, tuple[float, float]], dict[str, Array]] = {}
         self._transient_depth = 0
+        self._keep_functions = False
         self.t_step = 0.0
         """Start time of the step being taken (the time of N(u, t) at its stages)."""
 
@@ -257,6 +278,8 @@ class StiffSolver(SolverBase):
             u, laplace_u, du = self.basis.backward(coefficients), None, None
         amplitude = largest_magnitude(u)
         if not amplitude <= self.max_amplitude:  # also catches NaN
+            if math.isnan(amplitude):
+                raise StepFailureError("the solution is no longer finite (NaN)")
             msg = f"max |u| = {amplitude:.3g} exceeds max_amplitude={self.max_amplitude:g}"
             raise StepFailureError(msg)
         at = {"t": self.t_step if t is None else t} if self.pde.explicit_time_dependence else {}
@@ -283,7 +306,7 @@ class StiffSolver(SolverBase):
         """Per-dt precomputed arrays (cached for ladder step sizes and shifts)."""
         key = (dt, self.shift)
         if key not in self._cache:
-            if self._transient_depth:  # an output step's size: not worth keeping
+            if self._transient_depth and not self._keep_functions:  # an output step's size
                 return self.precompute(dt)
             if len(self._cache) >= 16:
                 self._cache.pop(next(iter(self._cache)))
@@ -338,7 +361,9 @@ class StiffSolver(SolverBase):
         self.ladder = StepLadder(self.dt_initial, self.dt_min, self.dt_max, error_order)
         self._main, self._returned = None, None
         self.reset()
-        if self.stabilization.auto:  # S for the first step, from u(0)
+        if self.time_error is not None:
+            self.time_error.restart(self.order, self._rms)
+        if self._measures:  # S for the first step, and the step's bound, from u(0)
             with contextlib.suppress(StepFailureError):  # out of bounds: the first step says so
                 self._nonlinear_unshifted(self.basis.forward(state.data), measure=True)
             self._follow_stiffness(self.dt_initial)
@@ -355,6 +380,8 @@ class StiffSolver(SolverBase):
                 self._main = MainSequence(
                     self.basis.forward(state_.data), float(t_start), self.info["steps"]
                 )
+                if self.time_error is not None:
+                    self.time_error.begin(self._main.coefficients, self._main.t, self._main.step)
             with np.errstate(over="ignore", invalid="ignore"):  # the guard reports these
                 try:
                     if self.adaptive:
@@ -390,9 +417,9 @@ class StiffSolver(SolverBase):
         the new state, the error estimate and N at the start (for a retry from there)."""
         self.t_step = main.t
         if unshifted is None:
-            unshifted = self._nonlinear_unshifted(
-                main.coefficients, measure=self.stabilization.auto
-            )
+            unshifted = main.rate
+        if unshifted is None:  # a new start: its state is checked here
+            unshifted = self._nonlinear_unshifted(main.coefficients, measure=self._measures)
         self._follow_stiffness(dt)
         n_u = self._shifted(unshifted, main.coefficients)
         new, error = self.step(main.coefficients, dt, n_u)
@@ -410,10 +437,7 @@ class StiffSolver(SolverBase):
                 new, _, _ = self._main_step(main, dt)
             except StepFailureError as failure:  # a stage (maybe this state) is out of bounds
                 self._blowup(str(failure), main, dt)
-            if not np.all(np.isfinite(new)):
-                self._blowup("the solution is no longer finite", main, dt, start_ok=True)
-            main.advance(new, t_next, fixed=True)
-            self.info["steps"] += 1
+            self._accept(main, new, t_next, dt, fixed=True)
             self._interrupted(main)
 
     def _advance_adaptive(self, main: MainSequence, t_end: float) -> None:
@@ -432,9 +456,8 @@ class StiffSolver(SolverBase):
                     self._blowup(str(failure), main, step_size, adaptive=True)
                 new, ratio = None, math.inf
             if ratio <= 1.0:
-                main.advance(new, main.t + step_size)
+                self._accept(main, new, main.t + step_size, step_size)
                 unshifted = None
-                self.info["steps"] += 1
             else:
                 self.info["rejected"] += 1
                 if step_size <= self.dt_min:
@@ -445,9 +468,67 @@ class StiffSolver(SolverBase):
                         step_size,
                         adaptive=True,
                     )
-            self.info["dt_last"] = ladder.propose(step_size, ratio)
+            ladder.propose(step_size, ratio)
+            self.info["dt_last"] = ladder.cap(self.nonlinear_step_limit())
             if ratio <= 1.0:
                 self._interrupted(main)
+
+    def nonlinear_step_limit(self) -> float:
+        """The largest adaptive step that still represents the slow dynamics of the state:
+        :data:`~.sequence.NONLINEAR_STEP` / σ with σ = σ0 + σ1·k_c², where (σ0, σ1) is the
+        measured stiffness of N (:meth:`~sandbox.models.base.WrinklingPDE.nonlinear_stiffness`:
+        its coupling C and the coefficient D of Δ in N') and k_c² = −γ0/(2γ2) the pattern's
+        wavenumber squared (0 where γ0 ≥ 0). The modes beyond the pattern's scale are damped
+        by L and their stiffness is the shift's business; inf where N is not stiff."""
+        if not (self.adaptive and math.isfinite(self.nonlinear_step)):
+            return math.inf
+        gamma0, gamma2, _ = self.pde.linear_coefficients
+        k_squared = max(0.0, -gamma0 / (2 * gamma2)) if gamma2 > 0 else 0.0
+        sigma0, sigma1 = self.stabilization.stiffness
+        sigma = sigma0 + sigma1 * k_squared
+        return self.nonlinear_step / sigma if sigma > 0 else math.inf
+
+    def _accept(
+        self, main: MainSequence, new: Array, t: float, dt: float, *, fixed: bool = False
+    ) -> None:
+        """Make ``new`` (reached at t by a step of dt) the main sequence's state once it is
+        checked: N is evaluated on it (finite, max|u| ≤ max_amplitude; the next step
+        starts from this N), so no state out of bounds is ever handed out, saved or
+        stepped from. Then the time-error estimate sees the step."""
+        self.info["steps"] += 1
+        self.t_step = t
+        try:
+            rate = self._nonlinear_unshifted(new, measure=self._measures)
+        except StepFailureError as failure:
+            self.info["steps"] -= 1
+            self._blowup(str(failure), main, dt, start_ok=True)
+        main.advance(new, t, rate, fixed=fixed)
+        if self.time_error is not None:
+            self.time_error.after_step(new, t, main.step, self._shadow)
+            self.info["time_error_estimate"] = self.time_error.current
+
+    def _shadow(self, start: Array, t_start: float, sizes: list[float]) -> Array | None:
+        """The state after steps of ``sizes`` from ``start`` at t_start (the time-error
+        estimate's shadow), on a copy that leaves the solver as it was; None where a
+        step leaves the bounds."""
+        with self._transient():
+            self._keep_functions = True  # the shadow's step size recurs: keep its functions
+            self.reset()
+            coefficients, t = start, t_start
+            try:
+                for size in sizes:
+                    self.t_step = t
+                    coefficients, _ = self.step(coefficients, size, self.nonlinear(coefficients))
+                    t += size
+            except StepFailureError:
+                return None
+        return coefficients if np.all(np.isfinite(coefficients)) else None
+
+    def _rms(self, coefficients: Array) -> float:
+        """Area-RMS of u from basis coordinates."""
+        u = self.basis.backward(coefficients)
+        volumes = self.grid.cell_volumes
+        return math.sqrt(float(np.sum(volumes * u * u)) / float(volumes.sum()))
 
     def _reach(self, main: MainSequence, t_end: float) -> tuple[Array, float]:
         """The state at t_end: the main sequence's own where it stands there, else a
@@ -460,7 +541,11 @@ class StiffSolver(SolverBase):
             for _ in range(64):
                 try:
                     self.t_step = t
-                    new, error = self.step(coefficients, step_size, self.nonlinear(coefficients))
+                    if coefficients is main.coefficients and main.rate is not None:
+                        n_u = self._shifted(main.rate, coefficients)  # N there is known
+                    else:
+                        n_u = self.nonlinear(coefficients)
+                    new, error = self.step(coefficients, step_size, n_u)
                     ratio = self._error_norm(error, new) if self.adaptive else 0.0
                 except StepFailureError as failure:
                     ratio, reason = math.inf, str(failure)

@@ -19,21 +19,39 @@ import numpy as np
 
 Array = np.ndarray
 
-__all__ = ["MainSequence", "StepLadder"]
+__all__ = ["NONLINEAR_STEP", "MainSequence", "StepLadder"]
+
+NONLINEAR_STEP = 2.0
+"""Largest dt·σ of an adaptive step, σ = σ0 + σ1·k_c² the stiffness of N at the scale of
+the pattern (:meth:`~sandbox.solvers.base.StiffSolver.nonlinear_step_limit`). The embedded
+error estimate sees how far the state moves in a step, not how well the explicit N
+represents the slow growth of a perturbation: near a saddle the state hardly moves, the
+controller grows dt to dt·σ ≈ 70, and the explicit stages (with the shift they then need)
+turn a slow growth into decay. A stripes start on a sphere of R = 80 h (Σe = 0.5 ρκ²,
+384 × 192) stays labyrinths at rtol = 1e-3 without a bound and with a bound of 8, and
+becomes hexagons by t = 10⁴ with 4, 2 and 1, as with rtol = 1e-4 and 1e-5 and fixed steps
+of 2.5 (tests/test_accuracy.py). 2 keeps a margin of 4 to the failure; it costs the
+quickstart 1.2× the steps (1 would cost 2.2×)."""
 
 
 class MainSequence:
-    """Where the main sequence of steps stands, and the state before that."""
+    """Where the main sequence of steps stands, and the state before that.
+
+    ``rate``: N (unshifted, basis coordinates) at the current state where it has been
+    evaluated: the check of an accepted state, which the next step starts from."""
 
     def __init__(self, coefficients: Array, t: float, step: int = 0):
         self.coefficients, self.t, self.t0 = coefficients, t, t
         self.step = step
         self.fixed_steps = 0
         self.previous: tuple[Array, float, int] | None = None
+        self.rate: Array | None = None
 
-    def advance(self, coefficients: Array, t: float, *, fixed: bool = False) -> None:
+    def advance(
+        self, coefficients: Array, t: float, rate: Array | None, *, fixed: bool = False
+    ) -> None:
         self.previous = (self.coefficients, self.t, self.step)
-        self.coefficients, self.t = coefficients, t
+        self.coefficients, self.t, self.rate = coefficients, t, rate
         self.step += 1
         self.fixed_steps += fixed
 
@@ -63,4 +81,12 @@ class StepLadder:
         proposal = min(max(dt * factor, self.dt_min), self.dt_max)
         rung = round(4 * math.log2(proposal / self.dt0))
         self.next = self.dt0 * 2 ** (rung / 4)
+        return self.next
+
+    def cap(self, limit: float) -> float:
+        """Keep :attr:`next` at or below ``limit`` (the highest rung there, not below
+        dt_min); returns it."""
+        if self.next > limit:
+            rung = math.floor(4 * math.log2(max(limit, self.dt_min) / self.dt0) + 1e-9)
+            self.next = max(self.dt0 * 2 ** (rung / 4), self.dt_min)
         return self.next

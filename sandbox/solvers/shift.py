@@ -62,11 +62,10 @@ class StabilizingShift:
         self.raised = self.lowered = 0
 
     def wants_measurement(self, amplitude: float, step: int) -> bool:
-        """Whether to measure the stiffness at a state of this max|u| at this step (auto
-        mode): it follows the amplitude of the pattern, and measuring costs about one
-        evaluation of N (Eq. 34), so only when the amplitude moved or it is due."""
-        if not self.auto:
-            return False
+        """Whether to measure the stiffness at a state of this max|u| at this step (for
+        the auto shift, and for the adaptive step's bound): it follows the amplitude of
+        the pattern, and measuring costs about one evaluation of N (Eq. 34), so only
+        when the amplitude moved or it is due."""
         last = self.measured_at
         due = last is None or step - last[1] >= REMEASURE_STEPS
         moved = last is not None and abs(amplitude - last[0]) > REMEASURE_CHANGE * last[0]

@@ -230,6 +230,7 @@ def write_report(
     import matplotlib.pyplot as plt
     import xarray as xr
 
+    from ..outputs import output_problem, shown
     from ..trackers.netcdf import ResultFileError
 
     def opened(path: Path) -> xr.Dataset:
@@ -243,6 +244,9 @@ def write_report(
         name = study_of(ds)
         folder = Path(out_dir) if out_dir is not None else path.parent
         targets = {kind: folder / f"{path.stem}.{name}.{kind}" for kind in ("md", "csv", "png")}
+        for target in targets.values():  # before the report is computed; folders are made
+            if problem := output_problem(target, creates_folders=True):
+                raise ReportError(f"the report file {shown(target)}: {problem}")
         existing = [str(p) for p in targets.values() if p.exists()]
         if existing and not overwrite:
             raise ReportError(f"{', '.join(existing)} exists; pass --overwrite to replace it")
@@ -253,6 +257,8 @@ def write_report(
                 result = report(ds, against)
     for table in result.tables:
         targets[table] = folder / f"{path.stem}.{name}.{table}.csv"
+        if problem := output_problem(targets[table], creates_folders=True):
+            raise ReportError(f"the report file {shown(targets[table])}: {problem}")
         if targets[table].exists() and not overwrite:
             raise ReportError(f"{targets[table]} exists; pass --overwrite to replace it")
     folder.mkdir(parents=True, exist_ok=True)

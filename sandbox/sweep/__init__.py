@@ -6,6 +6,8 @@
     sandbox sweep experiments/quickstart_sweep.yaml --resume        # after an interruption
     sandbox sweep experiments/quickstart_sweep.yaml --dask-workers 8
     sandbox sweep experiments/quickstart_sweep.yaml --scheduler tcp://10.0.0.1:8786
+    sandbox sweep experiments/quickstart_sweep.yaml --dry-run       # list the runs: .preview
+    sandbox validate experiments/quickstart_sweep.yaml              # every run built; estimates
 
     import sandbox.sweep, xarray
     ds = sandbox.sweep.run("experiments/quickstart_sweep.yaml")    # the combined dataset
@@ -102,6 +104,7 @@ from typing import IO, Any
 import xarray as xr
 
 from ..experiment import Stopped
+from . import folder
 from .combined import check_owner, rebuild
 from .executors import ProcessPool, capacity
 from .measures import STATUSES
@@ -133,13 +136,14 @@ def run(
         stream: where the progress goes (default: stderr).
 
     Raises:
-        SceneError: a problem of the sweep, its points, its run folder or its output,
-            found before any run.
+        SceneError: a problem of the sweep, its points, its run folder or its output
+            (one that cannot be written: the cause), found before any run.
         Stopped: SIGINT/SIGTERM; the combined file holds what finished (the others
             pending), ``exit_status`` is 130 or 143.
     """
     spec = load(sweep)
     stream = sys.stderr if stream is None else stream
+    folder.check_writable(spec)  # an output that cannot be written: the cause, before a run
     check_owner(spec)
     if executor is None:
         with ProcessPool(workers) as pool:
@@ -182,4 +186,6 @@ def run(
 def combine(sweep: str | os.PathLike | Mapping[str, Any] | Sweep) -> xr.Dataset:
     """Rebuild the combined dataset of a sweep from its run folder (a partial sweep's
     unfinished runs are "pending"), write it to ``output.path`` and return it."""
-    return rebuild(load(sweep))
+    spec = load(sweep)
+    folder.check_writable(spec, run_folder=False)
+    return rebuild(spec)

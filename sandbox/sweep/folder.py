@@ -28,6 +28,7 @@ from pathlib import Path
 from typing import Any
 
 from ..config import SceneError
+from ..outputs import output_problem, shown
 from ..trackers.netcdf import ResultFileError, check_result_file
 from .measures import FINISHED
 from .spec import Point, Sweep, difference
@@ -88,13 +89,27 @@ def _runs_in(folder: Path) -> list[Path]:
     ]
 
 
-def claim(sweep: Sweep, *, resume: bool) -> None:
-    """Make ``sweep`` the owner of its run folder, or refuse (SceneError, before any run).
+def check_writable(sweep: Sweep, *, run_folder: bool = True, probe: bool = True) -> None:
+    """Refuse (SceneError, before any run) a run folder (``run_folder``) or combined file
+    that cannot be written, naming the true cause (:func:`sandbox.outputs.output_problem`:
+    the missing folders are created, so it is their nearest existing folder that must be
+    writable; ``probe``: by creating a file there and removing it)."""
+    problems = []
+    if run_folder:
+        problem = output_problem(sweep.run_folder / MARKER, creates_folders=True, probe=probe)
+        if problem:
+            problems.append(f"output.path: the run folder {shown(sweep.run_folder)}: {problem}")
+    if not problems:  # the same folders: where the run folder can be made, so can this file
+        problem = output_problem(sweep.output, creates_folders=True, in_place=False, probe=probe)
+        if problem:
+            problems.append(f"output.path: the combined file {shown(sweep.output)}: {problem}")
+    if problems:
+        raise SceneError(problems, sweep.source)
 
-    A folder with runs in it is written into only when its marker names the same sweep
-    (:func:`.spec.identity`: values may have been added, t_end raised) and ``resume`` is
-    given; without ``resume`` the message says to use it.
-    """
+
+def check_claim(sweep: Sweep, *, resume: bool) -> None:
+    """Whether :func:`claim` would make ``sweep`` the owner of its run folder: SceneError
+    where not (see there); reads only."""
     folder = sweep.run_folder
     if folder.exists() and not folder.is_dir():
         raise SceneError([f"output.path: the run folder {str(folder)!r} is a file"], sweep.source)
@@ -122,6 +137,17 @@ def claim(sweep: Sweep, *, resume: bool) -> None:
             "interrupted ones continue from their last frame), or choose another output.path"
         )
         raise SceneError([msg], sweep.source)
+
+
+def claim(sweep: Sweep, *, resume: bool) -> None:
+    """Make ``sweep`` the owner of its run folder, or refuse (SceneError, before any run).
+
+    A folder with runs in it is written into only when its marker names the same sweep
+    (:func:`.spec.identity`: values may have been added, t_end raised) and ``resume`` is
+    given; without ``resume`` the message says to use it.
+    """
+    check_claim(sweep, resume=resume)
+    folder = sweep.run_folder
     folder.mkdir(parents=True, exist_ok=True)
     write_json(
         folder / MARKER,

@@ -23,7 +23,7 @@ from typing import Any
 
 from geometries.validation import unknown_key
 
-from ..config import Scene, SceneError, read_scene_file, validate
+from ..config import SCHEMA, Scene, SceneError, read_scene_file, validate
 from ..values import value_list
 from ..yamlio import dump_yaml
 from .measures import REGION_PREFIX, VARIABLES
@@ -102,6 +102,12 @@ class Sweep:
 
 
 # --- reading ------------------------------------------------------------------------------------
+def is_sweep(raw: Any) -> bool:
+    """Whether the data of a file (:func:`sandbox.config.read_scene_file`) is a sweep: a
+    mapping with a top-level key of a sweep that no scene has (``base``, ``vary``, ...)."""
+    return isinstance(raw, dict) and any(key in KEYS and key not in SCHEMA for key in raw)
+
+
 def load(sweep: str | os.PathLike | Mapping[str, Any] | Sweep) -> Sweep:
     """Read and validate a sweep file (or an inline mapping; relative ``base`` paths are
     then relative to the current directory) and expand it into its points.

@@ -216,6 +216,10 @@ class NetCDFWriter(TrackerBase):
         stages: the stage dimension of a continuation (:class:`StageAxis`); frames then
             record :attr:`stage`, and :meth:`write_stage` stores each stage's end.
         controls: per-frame control values of a ramp: name -> (dotted key, p(t)).
+        time_error: the run's :class:`~sandbox.solvers.accuracy.TimeErrorEstimate`
+            (the solver updates it): each frame stores its ``current`` value in the
+            variable ``time_error``, and :meth:`close` its ``largest`` in the global
+            attribute ``time_error_estimate`` (the larger of it and a resumed file's).
 
     Attributes:
         frames_written: frames written by this writer.
@@ -243,6 +247,7 @@ class NetCDFWriter(TrackerBase):
         tail_tolerance: float = TAIL_TOLERANCE,
         stages: StageAxis | None = None,
         controls: Mapping[str, tuple[str, Callable[[float], float]]] | None = None,
+        time_error=None,
     ):
         if mode not in ("w", "append"):
             msg = f"NetCDFWriter: mode={mode!r} must be 'w' or 'append'"
@@ -264,6 +269,7 @@ class NetCDFWriter(TrackerBase):
         self.tail_tolerance = float(tail_tolerance)
         self.stages = stages
         self.controls = dict(controls or {})
+        self.time_error = time_error
         self.stage = 0
         self.frames_written = 0
         self._ds = None
@@ -297,6 +303,8 @@ class NetCDFWriter(TrackerBase):
             for name in self.regions:
                 if f"pattern_{name}" not in ds.variables:
                     self._pattern_variable(ds, f"pattern_{name}", f"pattern in region {name}")
+            if self.time_error is not None and "time_error" not in ds.variables:
+                self._time_error_variable(ds)
             ds.sync()
         else:
             self.path.parent.mkdir(parents=True, exist_ok=True)
@@ -367,6 +375,8 @@ class NetCDFWriter(TrackerBase):
         self._pattern_variable(ds, "pattern", "pattern class (sandbox.patterns.classify)")
         for name in self.regions:
             self._pattern_variable(ds, f"pattern_{name}", f"pattern in region {name}")
+        if self.time_error is not None:
+            self._time_error_variable(ds)
         for name, (key, _) in self.controls.items():
             var = ds.createVariable(name, "f8", ("time",))
             var.key = key
@@ -401,6 +411,15 @@ class NetCDFWriter(TrackerBase):
         ds.model = json.dumps(description) if description else repr(self.model or "")
         ds.history = f"{_now()} created"
         ds.sync()
+
+    @staticmethod
+    def _time_error_variable(ds) -> None:
+        var = ds.createVariable("time_error", "f8", ("time",))
+        var.units = "1"
+        var.long_name = (
+            "estimated time-discretisation error of u so far, relative RMS "
+            "(sandbox.solvers.accuracy; NaN before the first measured window)"
+        )
 
     def _create_stages(self, ds, grid) -> None:
         """The stage dimension, its coordinates and the per-stage variables, filled with
@@ -516,6 +535,8 @@ class NetCDFWriter(TrackerBase):
                 ds[f"pattern_{name}"][n] = self._classified(field, mask)
             for name, (_, value_at) in self.controls.items():
                 ds[name][n] = value_at(t)
+            if self.time_error is not None:
+                ds["time_error"][n] = self.time_error.current
             if self.stages is not None:
                 ds["frame_stage"][n] = self.stage
             if "checksum" in ds.variables:
@@ -550,9 +571,22 @@ class NetCDFWriter(TrackerBase):
         """Close the file (also done by :meth:`finalize`); safe to call twice."""
         if self._ds is not None:
             try:
+                self._store_time_error()
                 self._ds.close()
             finally:
                 self._ds = None
+
+    def _store_time_error(self) -> None:
+        """The run's largest estimated time error as the attribute
+        ``time_error_estimate`` (NaN: not measured), the larger of it and a resumed
+        file's."""
+        if self.time_error is None:
+            return
+        error = self.time_error.largest
+        before = getattr(self._ds, "time_error_estimate", math.nan)
+        if not math.isnan(before) and not error >= before:
+            error = before
+        self._ds.time_error_estimate = float(error)
 
     def __del__(self):  # a run ended by an exception never calls finalize
         try:
