@@ -2,7 +2,8 @@
 
 Exit status: 0 ok, 2 bad input (the message names the key, the value and the file; no
 traceback), 3 numerical failure (time, step, dt and a remedy; the result file keeps
-every frame saved so far), 130 / 143 stopped by SIGINT / SIGTERM (the state reached is
+every frame saved so far; also a time error above solver.accuracy.tol with action
+error), 130 / 143 stopped by SIGINT / SIGTERM (the state reached is
 saved; the message says how to resume), 1 anything else (a full disk: a message, and
 the frames saved before stay resumable).
 """

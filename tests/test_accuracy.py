@@ -139,6 +139,7 @@ def test_a_step_too_large_for_the_dynamics_is_flagged(tmp_path):
         overrides = sets(
             **{"solver.name": name, "solver.dt": dt, "solver.adaptive": "false"},
             **{"trackers.progress": "false", "trackers.steady_state": "null"},
+            **{"solver.accuracy.tol": 1e-3},  # the default (the quickstart's own is 5 %)
         )
         result = cli("run", QUICKSTART, "-o", str(out), *overrides, cwd=tmp_path)
         assert result.returncode == 0, result.stderr
@@ -296,7 +297,9 @@ def test_solver_accuracy_is_validated_with_key_value_and_choices(tmp_path):
             load_scene(QUICKSTART, [override])
         assert needle in str(info.value)
     scene = load_scene(QUICKSTART, ["solver.accuracy.action=off"])
-    assert scene["solver"]["accuracy"] == {"tol": 1e-3, "action": "off"}
+    assert scene["solver"]["accuracy"] == {"tol": 0.05, "action": "off"}  # the file's tol
+    scene = load_scene(QUICKSTART, ["solver.accuracy=null"])
+    assert scene["solver"]["accuracy"] == {"tol": 1e-3, "action": "warn"}  # the defaults
 
 
 # --- an adaptive step that keeps the dynamics -------------------------------------------------
