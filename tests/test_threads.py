@@ -110,11 +110,12 @@ def test_the_setting_reaches_ducc0_the_ffts_numba_and_blas(monkeypatch):
         assert blas and all(i["num_threads"] == TWO for i in blas)
         assert threads.in_force() == {
             "operators": TWO,
+            "ducc0": min(TWO, ducc0.misc.thread_pool_size()),
             "numba": min(TWO, numba.config.NUMBA_NUM_THREADS),
             "blas": [TWO],
         }
         with threads.using(1):
-            assert threads.in_force() == {"operators": 1, "numba": 1, "blas": [1]}
+            assert threads.in_force() == {"operators": 1, "ducc0": 1, "numba": 1, "blas": [1]}
         assert threads.count() == TWO
     assert {name for name, _ in passed} == {
         "synthesis_2d",
@@ -141,6 +142,58 @@ def test_cli_threads_overrides_the_scene(tmp_path):
         assert "threads: 2" in ds.attrs["config"]
     bad = subprocess.run([*command[:-1], "0"], capture_output=True, text=True, check=False)
     assert bad.returncode == 2 and "solver.threads: 0 is not valid" in bad.stderr
+
+
+_RECORDING_RUN = """
+import json, sys
+import ducc0
+from geometries.operators import threads
+from sandbox import cli
+
+calls, in_force = [], []
+for name in ("synthesis_2d", "synthesis_2d_deriv1", "analysis_2d"):
+    def call(*args, _original=getattr(ducc0.sht.experimental, name), **kwargs):
+        # (the setting, what ducc0 runs of it: nthreads capped at its pool)
+        calls.append((threads.count(), min(kwargs["nthreads"], ducc0.misc.thread_pool_size())))
+        if threads.count() > 1 and not in_force:
+            in_force.append(threads.in_force())
+        return _original(*args, **kwargs)
+    setattr(ducc0.sht.experimental, name, call)
+status = cli.main(sys.argv[1:])
+print(json.dumps({"status": status, "calls": sorted(set(calls)), "in_force": in_force}))
+"""
+
+
+@pytest.mark.skipif(threads.available() < TWO, reason="ducc0's pool has one thread per core")
+def test_a_cli_run_computes_with_the_threads_it_asks_for_whatever_omp_num_threads_says(
+    tmp_path,
+):
+    """``sandbox run --threads 2`` in an environment with ``OMP_NUM_THREADS=1`` (a
+    cluster's default, a sweep worker's): ducc0 sized its pool from it and ran the
+    transforms of the run on one thread in silence, while numba and the BLAS ran two (2
+    threads as slow as 1). Every transform of the run must run on the threads the run
+    asks for, and the libraries' settings in force during the run be those requested."""
+    path = tmp_path / "scene.json"
+    path.write_text(json.dumps(_scene(tmp_path, solver__threads=1)))
+    env = {k: v for k, v in os.environ.items() if k != "DUCC0_NUM_THREADS"}  # as a shell has
+    env["OMP_NUM_THREADS"] = "1"
+    command = [sys.executable, "-c", _RECORDING_RUN, "run", str(path), "--threads", "2"]
+    result = subprocess.run(
+        command, capture_output=True, text=True, check=False, timeout=300, env=env
+    )
+    assert result.returncode == 0, result.stderr
+    seen = json.loads(result.stdout.splitlines()[-1])
+    assert seen["status"] == 0
+    assert [TWO, TWO] in seen["calls"]  # the run's transforms, under its setting
+    assert all(setting == ran for setting, ran in seen["calls"]), seen["calls"]
+    assert seen["in_force"] == [
+        {
+            "operators": TWO,
+            "ducc0": TWO,
+            "numba": min(TWO, numba.config.NUMBA_NUM_THREADS),
+            "blas": [TWO],
+        }
+    ]
 
 
 # --- results do not depend on the thread count ---------------------------------------------
@@ -280,7 +333,7 @@ def test_a_sweep_with_two_workers_runs_one_thread_each(tmp_path, monkeypatch):
     assert len(records) == 2 and os.getpid() not in {r["pid"] for r in records}
     assert len({r["pid"] for r in records}) <= 2
     for record in records:
-        assert record["threads"] == {"operators": 1, "numba": 1, "blas": [1]}
+        assert record["threads"] == {"operators": 1, "ducc0": 1, "numba": 1, "blas": [1]}
     for run in ds["path"].values.ravel():
         with xr.open_dataset(tmp_path / str(run)) as result:
             assert "threads: 1" in result.attrs["config"]

@@ -12,7 +12,13 @@ existed), numba's and the BLAS' pools as they are (every core unless limited).
 
 numba cannot start more threads than ``NUMBA_NUM_THREADS``, which it fixes at its import
 (the cores of the machine, 1 in the workers of a sweep): a larger count is capped there
-for numba's kernels only.
+for numba's kernels only. ducc0 likewise caps ``nthreads`` at the size of its thread
+pool, which it fixes at its first transform from ``DUCC0_NUM_THREADS``, else
+``OMP_NUM_THREADS``, else the cores: this module sets ``DUCC0_NUM_THREADS`` to every core
+where it is unset, so that an ``OMP_NUM_THREADS=1`` in the environment (a cluster's
+default, a sweep worker's) does not run the transforms of ``--threads 2`` on one thread
+in silence (numba does not read it; threadpoolctl raises the BLAS'); one that is set stays
+in force. :func:`in_force` reports what each library can run.
 
 Every parallel piece splits its work so that each number is computed by one thread in a
 fixed order (rings and m of ducc0's transforms, lines of the FFTs, θ1 columns and modes
@@ -29,7 +35,7 @@ import threading
 from collections.abc import Iterator
 from typing import Any
 
-__all__ = ["AUTO", "available", "count", "in_force", "resolve", "using"]
+__all__ = ["AUTO", "available", "count", "ducc0_threads", "in_force", "resolve", "using"]
 
 AUTO = "auto"
 """The setting that means every core this process may use (:func:`available`)."""
@@ -55,6 +61,13 @@ def available() -> int:
     else:
         cores = os.cpu_count()
     return max(1, cores or 1)
+
+
+# ducc0 sizes its pool once, at its first parallel call, from DUCC0_NUM_THREADS or else
+# OMP_NUM_THREADS: with OMP_NUM_THREADS=1 inherited, nthreads=2 ran the transforms on one
+# thread (`sandbox run --threads 2` at lmax 255: 15.95 ms per step, 16.05 at 1 thread).
+# Set before ducc0's first transform, which this module precedes (the families import it).
+os.environ.setdefault("DUCC0_NUM_THREADS", str(available()))
 
 
 def resolve(value: Any) -> int:
@@ -96,14 +109,28 @@ def using(threads: Any) -> Iterator[int]:
             numba.set_num_threads(saved_numba)
 
 
+def ducc0_threads() -> int:
+    """The threads ducc0's transforms run on now: :func:`count`, capped at the size of
+    ducc0's thread pool (``ducc0.misc.thread_pool_size``)."""
+    import ducc0
+
+    return min(count(), int(ducc0.misc.thread_pool_size()))
+
+
 def in_force() -> dict[str, Any]:
-    """The threads each library would use now: ``operators`` (ducc0 and the FFTs,
-    :func:`count`), ``numba`` (``numba.get_num_threads``) and ``blas`` (the distinct
-    ``num_threads`` of the BLAS libraries threadpoolctl finds loaded)."""
+    """The threads each library would use now: ``operators`` (the setting the operator
+    families pass to ducc0 and the FFTs, :func:`count`), ``ducc0`` (what ducc0 runs of it,
+    :func:`ducc0_threads`), ``numba`` (``numba.get_num_threads``) and ``blas`` (the
+    distinct ``num_threads`` of the BLAS libraries threadpoolctl finds loaded)."""
     import numba
     from threadpoolctl import threadpool_info
 
     blas = sorted(
         {int(lib["num_threads"]) for lib in threadpool_info() if lib["user_api"] == "blas"}
     )
-    return {"operators": count(), "numba": numba.get_num_threads(), "blas": blas}
+    return {
+        "operators": count(),
+        "ducc0": ducc0_threads(),
+        "numba": numba.get_num_threads(),
+        "blas": blas,
+    }
