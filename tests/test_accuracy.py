@@ -6,17 +6,17 @@ from __future__ import annotations
 
 import functools
 import math
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pde
 import pytest
 import xarray as xr
+from test_solvers import SH  # the SH coefficients with every nonlinear term
+from test_trust import cli
 
 import geometries
-import sandbox.solvers
+import sandbox.solvers  # also registers the solvers with py-pde
 from sandbox.config import SceneError, load_scene
 from sandbox.experiment import build
 from sandbox.models import SphereWrinklingPDE
@@ -27,25 +27,6 @@ from sandbox.solvers.sequence import StepLadder
 
 EXPERIMENTS = Path(__file__).resolve().parents[1] / "experiments"
 QUICKSTART = str(EXPERIMENTS / "quickstart.yaml")
-SH = {
-    "gamma0": -0.08,
-    "gamma2": 1 / 12,
-    "a": 0.0151,
-    "b": 0.05,
-    "c": 0.0095,
-    "Gamma1": 0.02,
-    "Gamma2": 0.001,
-}
-
-
-def cli(*args: str, cwd: Path) -> subprocess.CompletedProcess:
-    return subprocess.run(
-        [sys.executable, "-m", "sandbox.cli", *args],
-        capture_output=True,
-        text=True,
-        check=False,
-        cwd=cwd,
-    )
 
 
 def sets(**values) -> list[str]:
