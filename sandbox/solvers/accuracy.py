@@ -134,6 +134,7 @@ class TimeErrorEstimate:
         self._open: _Open | None = None
         self._t, self._step = math.nan, 0
         self._first: int | None = None  # the step E counts from
+        self._settled = 0.0  # what the windows before the last add to E
 
     def restart(self, order: int, norm: Callable[[Array], float]) -> None:
         """A new run or stage of a scheme of this order: the windows so far are done
@@ -141,7 +142,7 @@ class TimeErrorEstimate:
         if self.windows:
             self.finished.append(self.current)
         self.order, self.norm = int(order), norm
-        self.windows, self._open, self._first = [], None, None
+        self.windows, self._open, self._first, self._settled = [], None, None, 0.0
         self._t, self._step = math.nan, 0
 
     def begin(self, coefficients: Array, t: float, step: int) -> None:
@@ -177,7 +178,10 @@ class TimeErrorEstimate:
                 self._open = None
             elif len(sizes) == 2 * self.shadow_steps:
                 self._open = None
-                self.windows.append(self._measured(window, coefficients, shadow))
+                measured = self._measured(window, coefficients, shadow)
+                if self.windows:  # the window before now stands for the steps up to this one
+                    self._settled += self._contribution(self.windows[-1], measured.step)
+                self.windows.append(measured)
         self._t, self._step = t, step
         self._open_if_due(coefficients, t, step)
 
@@ -205,20 +209,18 @@ class TimeErrorEstimate:
 
     @property
     def current(self) -> float:
-        """E at the last main step of the current run or stage (NaN before the first
-        window closed)."""
+        """E at the last main step of the current run or stage: every window's error per
+        step times the main steps it stands for (to the next window; the first from the
+        start, the last to now); NaN before the first window closed."""
         if not self.windows:
             return math.nan
-        error = 0.0
-        for k, window in enumerate(self.windows):
-            begin = self._first if k == 0 else window.step  # the first from the start
-            if k + 1 < len(self.windows):
-                end = self.windows[k + 1].step
-            else:
-                end = max(self._step, begin + window.steps)
-            if window.error:  # an exact window adds nothing
-                error += window.per_step * (end - begin)
-        return error
+        last = self.windows[-1]
+        begin = self._first if len(self.windows) == 1 else last.step
+        return self._settled + self._contribution(last, max(self._step, begin + last.steps))
+
+    def _contribution(self, window: Window, end: int) -> float:
+        begin = self._first if window is self.windows[0] else window.step
+        return window.per_step * (end - begin) if window.error else 0.0  # exact: nothing
 
     @property
     def largest(self) -> float:
