@@ -329,10 +329,8 @@ class StiffSolver(SolverBase):
         u = self.basis.backward(new)
         if not largest_magnitude(u) <= self.max_amplitude:
             return math.inf
-        volumes = self.grid.cell_volumes
-        area = float(volumes.sum())
-        err = math.sqrt(float(np.sum(volumes * self.basis.backward(error) ** 2)) / area)
-        size = math.sqrt(float(np.sum(volumes * u**2)) / area)
+        err = self._area_rms(self.basis.backward(error))
+        size = self._area_rms(u)
         scale = self.atol + self.rtol * size
         if scale == 0:  # atol = 0 and u ≡ 0: an exact step has no error, any other fails
             return 0.0 if err == 0 else math.inf
@@ -495,12 +493,12 @@ class StiffSolver(SolverBase):
         checked: N is evaluated on it (finite, max|u| ≤ max_amplitude; the next step
         starts from this N), so no state out of bounds is ever handed out, saved or
         stepped from. Then the time-error estimate sees the step."""
-        self.info["steps"] += 1
+        self.info["steps"] += 1  # the count the stiffness measurements are scheduled by
         self.t_step = t
         try:
             rate = self._nonlinear_unshifted(new, measure=self._measures)
         except StepFailureError as failure:
-            self.info["steps"] -= 1
+            self.info["steps"] -= 1  # the step is not taken
             self._blowup(str(failure), main, dt, start_ok=True)
         main.advance(new, t, rate, fixed=fixed)
         if self.time_error is not None:
@@ -525,10 +523,13 @@ class StiffSolver(SolverBase):
         return coefficients if np.all(np.isfinite(coefficients)) else None
 
     def _rms(self, coefficients: Array) -> float:
-        """Area-RMS of u from basis coordinates."""
-        u = self.basis.backward(coefficients)
+        """Area-RMS of u from basis coordinates (the time-error estimate's norm)."""
+        return self._area_rms(self.basis.backward(coefficients))
+
+    def _area_rms(self, values: Array) -> float:
+        """sqrt(∫ values² dω / ∫ dω) of grid values (the error norms of the solver)."""
         volumes = self.grid.cell_volumes
-        return math.sqrt(float(np.sum(volumes * u * u)) / float(volumes.sum()))
+        return math.sqrt(float(np.sum(volumes * values * values)) / float(volumes.sum()))
 
     def _reach(self, main: MainSequence, t_end: float) -> tuple[Array, float]:
         """The state at t_end: the main sequence's own where it stands there, else a
