@@ -32,6 +32,7 @@ from typing import Any, ClassVar, Literal
 
 import numpy as np
 
+from .fields import SurfaceScalarField, SurfaceTensor2Field
 from .grid import SurfaceGrid
 
 Array = np.ndarray
@@ -245,25 +246,24 @@ class Geometry(ABC):
         return SurfaceGrid(self, shape, method=method, nodes=nodes)
 
     def curvature_fields(self, grid: SurfaceGrid) -> dict[str, Any]:
-        """The curvature of the surface on ``grid`` as py-pde fields.
+        """The curvature of the surface on ``grid`` as py-pde fields (of
+        :mod:`geometries.fields`).
 
         Returns scalar fields "H", "K", "R", "S", "T" (Eq. 26) and contravariant tensor
         fields "b_upper" (b^{αβ}) and "c_upper" (c^{αβ}) in the coordinate basis.
         """
-        from pde import ScalarField, Tensor2Field
-
         t1, t2 = grid.coordinate_arrays
 
         def on_grid(value: Array, rank: int) -> Array:
             return np.array(np.broadcast_to(value, (2,) * rank + grid.shape), dtype=float)
 
         fields: dict[str, Any] = {
-            name: ScalarField(grid, on_grid(value, 0), label=name)
+            name: SurfaceScalarField(grid, on_grid(value, 0), label=name)
             for name, value in self.curvature_invariants(t1, t2).items()
         }
         for name, tensor in [
             ("b_upper", self.curvature_upper(t1, t2)),
             ("c_upper", self.third_form_upper(t1, t2)),
         ]:
-            fields[name] = Tensor2Field(grid, on_grid(tensor, 2), label=name)
+            fields[name] = SurfaceTensor2Field(grid, on_grid(tensor, 2), label=name)
         return fields

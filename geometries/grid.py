@@ -45,12 +45,14 @@ py-pde's generic field and grid calls, as they behave on a surface grid
 - ``grid.get_line_data``: a cut along one axis at the middle cell of the other, or the
   area-weighted average over one axis; by default the average over θ1 as a function of
   θ2 (the azimuthal average on surfaces of revolution);
-- ``field.smooth(sigma)`` is the surface heat kernel exp(σ²Δ/2) in the grid's basis
-  (:meth:`SurfaceGrid.heat_kernel`), not py-pde's filter in index space;
-- ``ScalarField.from_expression`` (and the vector and tensor versions) would evaluate the
-  text with sympy, which runs Python; on surface grids they raise and name
-  :meth:`SurfaceGrid.field_from_expression`, which parses with
-  :mod:`geometries.expressions`.
+- the fields of :mod:`geometries.fields` (:class:`~geometries.fields.SurfaceScalarField`
+  and the vector and tensor ones, which :meth:`SurfaceGrid.field_from_expression` and the
+  sandbox make) smooth with the surface heat kernel exp(σ²Δ/2) in the grid's basis
+  (:meth:`SurfaceGrid.smooth_field`), interpolate and ``insert`` at the point's
+  :meth:`SurfaceGrid.uniform_equivalent`, and parse ``from_expression`` with
+  :mod:`geometries.expressions`. py-pde's own classes are left as they are: on a surface
+  grid ``pde.ScalarField(grid, u).smooth()`` is py-pde's Gaussian filter in index space
+  (θ1, θ2) and ``pde.ScalarField.from_expression`` evaluates its text with sympy.
 
 Layers: this module needs only the geometry object (duck-typed,
 :class:`~geometries.operators.base.SurfaceGeometry`) and the operator families below it;
@@ -73,11 +75,10 @@ from pde.backends.numpy.backend import NumpyBackend
 from pde.grids.base import GridBase
 from pde.grids.coordinates.base import CoordinatesBase, DimensionError
 
-from .expressions import parse as parse_expression
+from .fields import SurfaceScalarField
 from .operators.base import OperatorFamily, SurfaceGeometry
 
 if TYPE_CHECKING:
-    from pde import ScalarField
     from pde.fields.datafield_base import DataFieldBase
 
 METHODS = ("spectral", "fd")
@@ -758,8 +759,9 @@ class SurfaceGrid(GridBase):
         constants: dict[str, float] | None = None,
         *,
         label: str | None = None,
-    ) -> ScalarField:
-        """A scalar field from an expression in the grid's axes, parsed by the whitelist of
+    ) -> SurfaceScalarField:
+        """A scalar field (:class:`~geometries.fields.SurfaceScalarField`) from an
+        expression in the grid's axes, parsed by the whitelist of
         :mod:`geometries.expressions` (never evaluated as Python), e.g.
         ``grid.field_from_expression("0.1*cos(12*theta2)")``.
 
@@ -769,11 +771,7 @@ class SurfaceGrid(GridBase):
             constants: values of further names in the expression.
             label: the field's label.
         """
-        from pde import ScalarField
-
-        parsed = parse_expression(expression, self.axes, constants)
-        values = parsed(**dict(zip(self.axes, self.coordinate_arrays, strict=True)))
-        return ScalarField(self, values, label=label)
+        return SurfaceScalarField.from_expression(self, expression, consts=constants, label=label)
 
 
 # --- registration with py-pde ---------------------------------------------------------------
@@ -840,76 +838,3 @@ for _name, (_rank_in, _rank_out, _apply) in _OPERATORS.items():
     NumbaBackend.register_operator(
         SurfaceGrid, _name, _numba_factory(_apply), rank_in=_rank_in, rank_out=_rank_out
     )
-
-
-# --- py-pde field calls that must not run their flat, index-space versions -----------------
-_EXPRESSION_HINT = (
-    "{name}.from_expression evaluates its text with sympy, which runs Python code, and "
-    "is refused on surface grids: expressions are parsed by geometries.expressions. Use "
-    "grid.field_from_expression({example!r}) for a scalar field (variables {axes}), or "
-    "geometries.expressions.parse(text, grid.axes)(**dict(zip(grid.axes, "
-    "grid.coordinate_arrays))) for the values of each component"
-)
-
-
-def _install_field_hooks() -> None:
-    """Make py-pde's ``smooth``, ``interpolate``, ``insert`` and ``from_expression`` right on
-    surface grids.
-
-    ``DataFieldBase.smooth`` filters each index axis with ``scipy.ndimage`` (a Gaussian in
-    (θ1, θ2), wrong wherever the metric is not the identity, e.g. at a sphere's poles) and
-    asks the grid for nothing, so it is wrapped: on a :class:`SurfaceGrid` it calls
-    :meth:`SurfaceGrid.smooth_field`, on every other grid py-pde's own. ``interpolate`` and
-    ``insert`` find the cells of a point from a uniform spacing; on a surface grid they get
-    the point's :meth:`SurfaceGrid.uniform_equivalent` (the same point on uniform grids).
-    The ``from_expression`` class methods of scalar, vector and tensor fields raise on
-    surface grids (see ``_EXPRESSION_HINT``). Idempotent: the originals are kept on the
-    wrappers.
-    """
-    from pde.fields import ScalarField, Tensor2Field, VectorField
-    from pde.fields.datafield_base import DataFieldBase
-
-    smooth = getattr(DataFieldBase.smooth, "_pypde_original", DataFieldBase.smooth)
-
-    @functools.wraps(smooth)
-    def surface_smooth(self, sigma: float = 1, *, out=None, label=None):
-        if isinstance(self.grid, SurfaceGrid):
-            return self.grid.smooth_field(self, sigma, out=out, label=label)
-        return smooth(self, sigma, out=out, label=label)
-
-    surface_smooth._pypde_original = smooth  # type: ignore[attr-defined]
-    DataFieldBase.smooth = surface_smooth  # type: ignore[method-assign]
-
-    for name in ("interpolate", "insert"):
-        method = getattr(DataFieldBase, name)
-        method = getattr(method, "_pypde_original", method)
-
-        def at_point(self, point, *args, _original=method, **kwargs):
-            if isinstance(self.grid, SurfaceGrid):
-                point = self.grid.uniform_equivalent(point)
-            return _original(self, point, *args, **kwargs)
-
-        functools.update_wrapper(at_point, method)
-        at_point._pypde_original = method  # type: ignore[attr-defined]
-        setattr(DataFieldBase, name, at_point)
-
-    for cls in (ScalarField, VectorField, Tensor2Field):
-        function = cls.__dict__["from_expression"].__func__
-        function = getattr(function, "_pypde_original", function)
-
-        def from_expression(klass, *args, _original=function, **kwargs):
-            grid = args[0] if args else kwargs.get("grid")
-            if isinstance(grid, SurfaceGrid):
-                example = "0.1*cos(12*theta2)" if "theta2" in grid.axes else "0.1*cos(x)"
-                msg = _EXPRESSION_HINT.format(
-                    name=klass.__name__, example=example, axes=", ".join(grid.axes)
-                )
-                raise ValueError(msg)
-            return _original(klass, *args, **kwargs)
-
-        functools.update_wrapper(from_expression, function)
-        from_expression._pypde_original = function  # type: ignore[attr-defined]
-        cls.from_expression = classmethod(from_expression)  # type: ignore[method-assign]
-
-
-_install_field_hooks()

@@ -7,6 +7,7 @@ import pde
 import pytest
 
 import geometries
+from geometries.fields import SurfaceScalarField
 from sandbox import theory
 from sandbox.models import NormalFormPDE, SphereWrinklingPDE, swift_hohenberg_pde
 
@@ -35,7 +36,7 @@ def test_normal_form_is_the_rescaled_swift_hohenberg_equation():
     grid_u = geometries.Plane(30 * 2 * np.pi / k_c, 20 * 2 * np.pi / k_c).make_grid((128, 96))
     grid_phi = geometries.Plane(30 * 2 * np.pi, 20 * 2 * np.pi).make_grid((128, 96))
     rng = np.random.default_rng(3)
-    phi = pde.ScalarField.random_normal(grid_phi, rng=rng).smooth(2.0)
+    phi = SurfaceScalarField.random_normal(grid_phi, rng=rng).smooth(2.0)
     phi /= np.abs(phi.data).max()
     rate_u = sh.evolution_rate(pde.ScalarField(grid_u, u_star * phi.data)).data
     rate_phi = nf.evolution_rate(phi).data

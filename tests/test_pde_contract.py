@@ -30,6 +30,7 @@ from scipy.special import sph_harm_y
 
 import geometries
 import geometries.grid
+from geometries.fields import SurfaceScalarField, SurfaceTensor2Field, SurfaceVectorField
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -168,6 +169,7 @@ LAYERS = [
     },
     {
         "geometries.plugins",
+        "geometries.fields",  # duck-types the surface grid: below it
         "geometries.operators.fourier",
         "geometries.operators.spherical_harmonics",
         "geometries.operators.finite_volume",
@@ -364,7 +366,7 @@ def check_interpolate(grid, tmp_path):
             [rng.uniform(lo1, hi1, 200), rng.uniform(c2[0], c2[-1], 200)], axis=-1
         )
         points[0, 0] = lo1 + 0.1 * fine.discretization[0]  # between the last and first column
-        values = pde.ScalarField(fine, exact(fine)["u"]).interpolate(points)
+        values = SurfaceScalarField(fine, exact(fine)["u"]).interpolate(points)
         errors.append(np.max(np.abs(values - _exact_u(fine, *points.T))))
     scale = np.max(np.abs(exact(grid)["u"]))
     assert errors[0] < 3e-2 * scale
@@ -401,6 +403,8 @@ def check_copy(grid, tmp_path):
     np.testing.assert_array_equal(copy.data, field.data)
     copy.data[0, 0] += 1
     assert copy.data[0, 0] != field.data[0, 0]
+    surface = SurfaceScalarField(grid, field.data, label="u")
+    assert type(surface.copy()) is SurfaceScalarField
 
 
 def check_to_file(grid, tmp_path):
@@ -425,6 +429,9 @@ def check_from_file(grid, tmp_path):
     assert again.grid == grid and again.label == "u"
     np.testing.assert_array_equal(again.data, field.data)
     np.testing.assert_array_equal(again.laplace(None).data, field.laplace(None).data)
+    # a surface field records its class and comes back as one
+    SurfaceScalarField(grid, field.data, label="u").to_file(str(path))
+    assert type(FieldBase.from_file(str(path))) is SurfaceScalarField
 
 
 def check_file_storage(grid, tmp_path):
@@ -459,20 +466,20 @@ def check_smooth(grid, tmp_path):
     if kind == "sphere":
         for l, m in [(1, 0), (2, 1), (5, 3), (8, 2)]:
             y = np.real(sph_harm_y(l, m, t2, t1))
-            smoothed = pde.ScalarField(grid, y).smooth(sigma).data
+            smoothed = SurfaceScalarField(grid, y).smooth(sigma).data
             expected = y * np.exp(-(sigma**2) * l * (l + 1) / (2 * R**2))
             assert _relative(smoothed, expected) < _tolerance(grid, 1e-12, 1e-3), (l, m)
     elif kind == "plane":
         mode = np.cos(KX * t1 + KY * t2)
-        smoothed = pde.ScalarField(grid, mode).smooth(sigma).data
+        smoothed = SurfaceScalarField(grid, mode).smooth(sigma).data
         expected = mode * np.exp(-(sigma**2) * (KX**2 + KY**2) / 2)
         assert _relative(smoothed, expected) < _tolerance(grid, 1e-12, 2e-2)
         # vectors on the flat plane: component by component
-        vector = pde.VectorField(grid, np.array([mode, 2 * mode]))
+        vector = SurfaceVectorField(grid, np.array([mode, 2 * mode]))
         np.testing.assert_allclose(vector.smooth(sigma).data[1], 2 * smoothed, atol=1e-12)
     else:
         u = exact(grid)["u"]
-        smoothed = pde.ScalarField(grid, u).smooth(sigma).data
+        smoothed = SurfaceScalarField(grid, u).smooth(sigma).data
         matrix = geometries.Torus(R1, R2).make_grid(grid.shape, "fd").operators.laplace_matrix()
         reference = expm_multiply(0.5 * sigma**2 * matrix, u.ravel()).reshape(grid.shape)
         # fd: the same operator, so equal to round-off; spectral: the discretisation error
@@ -487,8 +494,9 @@ def check_smooth(grid, tmp_path):
             ).reshape(fine.shape)[1::3, 1::3]
             assert _relative(smoothed, fine_reference) < 2e-3
     # ∫ u dω is kept, smoothing damps, σ = 0 is the identity, out= and label= work
-    field = pde.ScalarField.random_normal(grid, rng=np.random.default_rng(5))
+    field = SurfaceScalarField.random_normal(grid, rng=np.random.default_rng(5))
     smoothed = field.smooth(sigma, label="smooth")
+    assert type(smoothed) is SurfaceScalarField
     assert smoothed.label == "smooth" and smoothed.grid == grid
     assert smoothed.integral == pytest.approx(field.integral, abs=1e-10 * grid.volume)
     assert np.var(smoothed.data) < np.var(field.data)
@@ -515,24 +523,36 @@ def check_random_normal(grid, tmp_path):
 
 
 def check_from_expression(grid, tmp_path):
-    """sympy would evaluate the text as Python: refused, naming the whitelist parser."""
+    """The surface fields parse with the whitelist of geometries.expressions (sympy would
+    evaluate the text as Python); py-pde's own classes are py-pde's."""
     axis = grid.axes[1]
+    cos = np.cos(grid.coordinate_arrays[1])
+    field = SurfaceScalarField.from_expression(grid, f"a*cos({axis})", consts={"a": 2.0}, label="f")
+    assert type(field) is SurfaceScalarField and field.label == "f"
+    np.testing.assert_array_equal(field.data, 2.0 * cos)
+    again = grid.field_from_expression(f"a*cos({axis})", {"a": 2.0}, label="f")
+    assert type(again) is SurfaceScalarField and again.label == "f"
+    np.testing.assert_array_equal(again.data, field.data)
+    vector = SurfaceVectorField.from_expression(grid, [f"cos({axis})", "0.5"])
+    np.testing.assert_array_equal(vector.data, [cos, np.full(grid.shape, 0.5)])
+    tensor = SurfaceTensor2Field.from_expression(grid, [["1", "0"], ["0", f"cos({axis})"]])
+    np.testing.assert_array_equal(tensor.data[1, 1], cos)
+    np.testing.assert_array_equal(tensor.data[0, 0], 1.0)
     for call in (
-        lambda: pde.ScalarField.from_expression(grid, f"cos({axis})"),
-        lambda: pde.ScalarField.from_expression(grid=grid, expression="__import__('os')"),
-        lambda: pde.VectorField.from_expression(grid, [f"cos({axis})", "0"]),
-        lambda: pde.Tensor2Field.from_expression(grid, [["1", "0"], ["0", "1"]]),
+        lambda: grid.field_from_expression("__import__('os')"),
+        lambda: SurfaceScalarField.from_expression(grid=grid, expression="__import__('os')"),
+        lambda: SurfaceVectorField.from_expression(grid, ["__import__('os')", "0"]),
     ):
-        with pytest.raises(ValueError, match="field_from_expression"):
+        with pytest.raises(ValueError, match="unexpected character"):
             call()
-    field = grid.field_from_expression(f"a*cos({axis})", {"a": 2.0}, label="f")
-    np.testing.assert_array_equal(field.data, 2.0 * np.cos(grid.coordinate_arrays[1]))
-    assert field.label == "f"
-    with pytest.raises(ValueError, match="unexpected character"):
-        grid.field_from_expression("__import__('os')")
+    with pytest.raises(ValueError, match="user_funcs"):
+        SurfaceScalarField.from_expression(grid, "f(1)", user_funcs={"f": abs})
+    with pytest.raises(ValueError, match="2 expressions"):
+        SurfaceVectorField.from_expression(grid, ["1"])
     # other grids keep py-pde's own
     cartesian = pde.CartesianGrid([[0, 1]], 4)
     assert pde.ScalarField.from_expression(cartesian, "2*x").data[0] == pytest.approx(0.25)
+    assert SurfaceScalarField.from_expression(cartesian, "2*x").data[0] == pytest.approx(0.25)
 
 
 def check_get_random_point(grid, tmp_path):
@@ -701,7 +721,7 @@ CALLS = {
     "pde.FileStorage": (check_file_storage, "a DiffusionPDE run read back (h5py)"),
     "field.smooth": (check_smooth, "heat kernel exp(σ²Δ/2) in the grid's basis"),
     "ScalarField.random_normal": (check_random_normal, "moments; physical scaling by V"),
-    "ScalarField.from_expression": (check_from_expression, "refused: field_from_expression"),
+    "SurfaceScalarField.from_expression": (check_from_expression, "the whitelist parser"),
     "grid.get_random_point": (check_get_random_point, "uniform over the area"),
     "grid.contains_point": (check_contains_point, "domain; R³ points on the surface"),
     "grid.get_line_data": (check_get_line_data, "cut or area-weighted average"),
@@ -726,7 +746,7 @@ def test_smooth_falls_back_to_the_matrix_exponential_and_to_finite_volumes():
     applies expm_multiply of its sparse Laplacian, and a spectral grid the fd family's
     heat kernel on the same cells: the same exp(tΔ) wherever both exist."""
     grid = geometries.SurfaceOfRevolution("sin(theta2)", "2*cos(theta2)").make_grid((32, 16), "fd")
-    u = pde.ScalarField.random_normal(grid, rng=np.random.default_rng(0))
+    u = SurfaceScalarField.random_normal(grid, rng=np.random.default_rng(0))
     reference = expm_multiply(0.18 * grid.operators.laplace_matrix(), u.data.ravel())
     np.testing.assert_allclose(u.smooth(0.6).data.ravel(), reference, atol=1e-10)
     grid.operators._heat["basis"] = None  # as for a surface without θ1-mode blocks
@@ -734,7 +754,7 @@ def test_smooth_falls_back_to_the_matrix_exponential_and_to_finite_volumes():
 
     torus = geometries.Torus(R1, R2)
     spectral, fd = torus.make_grid((32, 16)), torus.make_grid((32, 16), "fd")
-    u = pde.ScalarField.random_normal(spectral, rng=np.random.default_rng(1))
+    u = SurfaceScalarField.random_normal(spectral, rng=np.random.default_rng(1))
     spectral.operators._heat["basis"] = None  # the Fourier family has no matrix either
     reference = expm_multiply(0.18 * fd.operators.laplace_matrix(), u.data.ravel())
     np.testing.assert_allclose(u.smooth(0.6).data.ravel(), reference, atol=1e-10)

@@ -13,6 +13,7 @@ from scipy.special import sph_harm_y
 
 import geometries
 import sandbox.solvers  # noqa: F401  (registers the solvers with py-pde)
+from geometries.fields import SurfaceScalarField
 from sandbox.models import SphereWrinklingPDE, SurfaceWrinklingPDE
 from sandbox.solvers import NumericalBlowupError, registered
 
@@ -52,7 +53,8 @@ def test_exponential_schemes_are_exact_on_the_linear_equation(solver, dt):
 def plane_scene():
     """A small periodic SH box with all nonlinear terms, from smooth random data."""
     grid = geometries.Plane(40.0, 40.0).make_grid((32, 32))
-    state = pde.ScalarField.random_normal(grid, std=0.3, rng=np.random.default_rng(0)).smooth(2.0)
+    rng = np.random.default_rng(0)
+    state = SurfaceScalarField.random_normal(grid, std=0.3, rng=rng).smooth(2.0)
     return SphereWrinklingPDE(**SH), state
 
 
@@ -98,7 +100,7 @@ def test_torus_and_finite_volume_bases(method):
     rng = np.random.default_rng(1)
     # smooth random data: a Gaussian of width 3 h on the surface (smooth is the heat
     # kernel exp(σ²Δ/2); it was a filter of 1 cell in index space, 4–12 h here)
-    state = pde.ScalarField(grid, 0.2 * rng.normal(size=grid.shape)).smooth(3.0)
+    state = SurfaceScalarField(grid, 0.2 * rng.normal(size=grid.shape)).smooth(3.0)
     reference = solve(model, state.copy(), 2.0, 2e-3, "etdrk4")
     for name in registered():
         result = solve(model, state.copy(), 2.0, 0.05, name)

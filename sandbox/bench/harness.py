@@ -32,6 +32,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from geometries.fields import SurfaceScalarField
+
 from .solvers import is_adaptive, prepare
 
 if TYPE_CHECKING:
@@ -107,9 +109,7 @@ def _watchdog(seconds: float | None) -> Iterator[None]:
 
 def _run(built: Any, spec: RunSpec, initial: np.ndarray, t_end: float, start: float) -> Outcome:
     """Solve from ``initial`` to ``t_end``; ``start`` is when the timer started."""
-    import pde
-
-    state = pde.ScalarField(built.grid, initial.copy())
+    state = SurfaceScalarField(built.grid, initial.copy())
     kwargs = prepare(spec.solver, built.grid, spec.dt, spec.tolerance, spec.backend)
     setup = time.perf_counter() - start
     result, info = built.model.solve(state, t_range=t_end, **kwargs)

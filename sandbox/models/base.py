@@ -32,6 +32,7 @@ import numpy as np
 import pde
 from pde.pdes.base import PDEBase
 
+from geometries.fields import SurfaceScalarField, is_surface_grid, surface_field
 from geometries.grid import compiled_shell
 from sandbox import theory
 
@@ -272,13 +273,21 @@ class WrinklingPDE(PDEBase):
         return grid.operators.project(rate)
 
     def evolution_rate(self, state: pde.ScalarField, t: float = 0) -> pde.ScalarField:
-        """∂t u as a ScalarField on the grid of ``state``."""
+        """∂t u as a :class:`~geometries.fields.SurfaceScalarField` on the grid of ``state``."""
         if not isinstance(state, pde.ScalarField):
             msg = f"{type(self).__name__} evolves a ScalarField, not {type(state).__name__}"
             raise TypeError(msg)
-        return pde.ScalarField(
+        return SurfaceScalarField(
             state.grid, self._rate_array(state.data, state.grid), label="evolution rate"
         )
+
+    def solve(self, state: pde.ScalarField, *args: Any, **kwargs: Any) -> Any:
+        """py-pde's ``solve``, from ``state`` as a
+        :class:`~geometries.fields.SurfaceScalarField` on surface grids (a py-pde
+        ScalarField is converted), so that the states it returns are of that class."""
+        if is_surface_grid(state.grid):
+            state = surface_field(state)
+        return super().solve(state, *args, **kwargs)
 
     def make_evolution_rate(self, state: pde.ScalarField, backend: Any) -> Callable:
         """``rhs(state_data, t)`` for py-pde's numpy or numba backend.

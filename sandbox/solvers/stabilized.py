@@ -23,7 +23,8 @@ from __future__ import annotations
 from typing import ClassVar
 
 import numpy as np
-import pde
+
+from geometries.fields import SurfaceScalarField
 
 from .base import Array, StepFailureError, StiffSolver
 
@@ -57,7 +58,7 @@ class StabilizedSolver(StiffSolver):
         self._energy: float | None = None
 
     def _energy_of(self, coefficients: Array) -> float:
-        return self.pde.energy(pde.ScalarField(self.grid, self.basis.backward(coefficients)))
+        return self.pde.energy(SurfaceScalarField(self.grid, self.basis.backward(coefficients)))
 
     def step(self, coefficients: Array, dt: float, n_u: Array) -> tuple[Array, None]:
         if self._energy is None:
