@@ -66,12 +66,12 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     import sandbox.solvers  # noqa: F401  (registers the solvers)
     from sandbox.config import load_scene
-    from sandbox.experiment import build
+    from sandbox.plan import make_plan
 
     rows = []
     for name in args.scenes.split(","):
         scene = load_scene(str(EXPERIMENTS / SCENES[name]))
-        built = build(scene)
+        built = make_plan(scene)
         t_end = args.t_end or float(scene["time"]["t_end"])
         run(scene, built, SETTINGS["before"], min(t_end, 50.0))  # compile and warm caches
         best: dict[str, dict] = {}

@@ -121,7 +121,7 @@ def adaptive_sample(sweep_file: str, ratio: float) -> list[dict]:
     """Adaptive steps against fixed dt = 1 at one hexagons-start point per radius."""
     import sandbox.solvers  # noqa: F401  (registers the solvers)
     from sandbox import theory
-    from sandbox.experiment import build
+    from sandbox.plan import make_plan
     from sandbox.sweep.spec import load
 
     sweep = load(sweep_file)
@@ -139,7 +139,7 @@ def adaptive_sample(sweep_file: str, ratio: float) -> list[dict]:
     for radius, (here, point) in sorted(chosen.items()):
         scene = point.scene
         solver, t_end = scene["solver"], float(scene["time"]["t_end"])
-        built = build(scene)
+        built = make_plan(scene)
         options = {"rtol": solver["rtol"], "atol": solver["atol"]}
         started = time.perf_counter()
         _, info = built.model.solve(

@@ -33,7 +33,7 @@ Parts:
   part did not). Its ``tail`` is the spherical-harmonic tail of the fd values on the same
   F1 points (the fd basis' own top modes sit at the poles; ``tail_fd_basis``).
 - ``torus``: the Fig. S2 scenes (Eq. 34, R1 = 80, R2 = 16), model built as the scene
-  does (``sandbox.config.load_scene`` → ``sandbox.experiment.build``), shapes
+  does (``sandbox.config.load_scene`` → ``sandbox.plan.make_plan``), shapes
   ``--torus-shapes``, the finest the reference. Points per λc: λc over the coarsest grid
   spacing, max(ρ_max · 2π/n1, R2 · 2π/n2), ρ_max = R1 + R2 (outer equator along θ1).
 - ``noise``: the reference grid of every case again from ``--noise-seeds`` and with
@@ -513,10 +513,10 @@ def torus_specs(path: str, shapes, args) -> list[dict]:
     """Specs of the Fig. S2 scene ``path`` on ``shapes``; model as the scene builds it."""
     from sandbox import theory
     from sandbox.config import load_scene
-    from sandbox.experiment import build
+    from sandbox.plan import make_plan
 
     scene = load_scene(ROOT / path)
-    built = build(scene)
+    built = make_plan(scene)
     geometry, model = built.geometry, built.model
     coefficients = scene["model"]["coefficients"]
     lam = float(theory.critical_wavelength(coefficients["gamma0"], coefficients["gamma2"]))

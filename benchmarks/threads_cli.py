@@ -178,11 +178,11 @@ def python_rows(counts, args) -> list[dict]:
     """Per step in this process: rounds of ``args.steps`` steps under each count in turn."""
     from geometries.operators import threads
     from sandbox.config import validate
-    from sandbox.experiment import build
+    from sandbox.plan import make_plan
     from sandbox.solvers import registered
 
     path = "python, threads.using"
-    built = build(validate(SCENE))
+    built = make_plan(validate(SCENE))
     state = built.state
     with threads.using(counts[0]):
         stepper = registered()["etd1"](built.model).make_stepper(state, DT)

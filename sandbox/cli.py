@@ -32,7 +32,7 @@ def _run(args: argparse.Namespace) -> int:
     overrides = list(args.set or [])
     if args.threads is not None:
         overrides.append(f"solver.threads={args.threads}")
-    scene = load_scene(args.scene, overrides)
+    scene = load_scene(args.scene, overrides)  # read and check
     summary = run_scene(scene, args.output, resume=args.resume, overwrite=args.overwrite)
     stopped = f" ({summary['stopped']})" if "stopped" in summary else ""
     print(f"wrote {summary['path']}: t = {summary['t']:g}{stopped}{_time_error(summary)}")
@@ -51,7 +51,7 @@ def _time_error(summary: dict) -> str:
 
 def _validate(args: argparse.Namespace) -> int:
     from .config import SceneError, load_scene, read_scene_file
-    from .experiment import build, scene_estimates
+    from .plan import make_plan
     from .protocol import describe_protocol
     from .sweep.spec import is_sweep
 
@@ -62,18 +62,18 @@ def _validate(args: argparse.Namespace) -> int:
     if is_sweep(raw):
         return _validate_sweep(args)
     scene = load_scene(args.scene, args.set or [])
-    built = build(scene)  # catches what only building reveals (e.g. a bad expression)
-    model = type(built.model).__name__
+    plan = make_plan(scene)  # what only building finds (e.g. an initial file's grid)
+    model = type(plan.model).__name__
     print(
-        f"{args.scene}: ok — {scene['geometry']['kind']} {list(built.grid.shape)} "
-        f"{scene['grid']['method']}, {model}, solver {scene['solver']['name']}, "
+        f"{args.scene}: ok — {plan.geometry.kind} {list(plan.grid.shape)} "
+        f"{scene['grid']['method']}, {model}, solver {plan.solver.name}, "
         f"t_end {scene['time']['t_end']:g}"
     )
-    print(f"grid.shape: {list(built.grid.shape)}")
-    protocol = describe_protocol(scene.config)
+    print(f"grid.shape: {list(plan.grid.shape)}")
+    protocol = describe_protocol(plan.protocol)
     if protocol:
         print(f"protocol: {protocol}")
-    print(f"estimates: {scene_estimates(scene)}")
+    print(f"estimates: {plan.estimates()}")
     return EXIT_OK
 
 

@@ -25,13 +25,14 @@ import copy
 import inspect
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from geometries.validation import did_you_mean, merged_with_defaults, unknown_key
+from geometries.validation import merged_with_defaults, unknown_key
 
 from .resources import MAX_FRAMES, MAX_POINTS_PER_AXIS, MAX_STEPS
+from .solvers.options import ACCURACY_KEYS, SolverOptions
 from .yamlio import MAX_BYTES, YAMLError, dump_yaml, read_yaml
 
 METHODS = ("spectral", "fd")
@@ -56,18 +57,7 @@ SCHEMA: dict[str, dict[str, Any]] = {
         "expression": None,
         "path": None,
     },
-    "solver": {
-        "name": "etdrk2",
-        "dt": 1.0,
-        "adaptive": False,
-        "rtol": 1e-4,
-        "atol": 1e-8,
-        "dt_max": math.inf,
-        "max_amplitude": 1e6,
-        "stabilization": "auto",
-        "threads": "auto",
-        "accuracy": None,  # ACCURACY_KEYS
-    },
+    "solver": SolverOptions.defaults(),  # one field of SolverOptions per key
     "time": {"t_end": None, "save_every": None},
     "trackers": {"progress": True, "steady_state": None, "pattern": True, "resolution": True},
     "output": {"path": None},
@@ -78,10 +68,6 @@ TRACKER_KEYS = {
     "resolution": {"tol": 5e-2, "patience": 3},
 }
 """Defaults of the trackers that take a mapping (resolution: true means these)."""
-ACCURACY_KEYS = {"tol": 1e-3, "action": "warn"}
-"""Defaults of ``solver.accuracy``: the tolerance on the run's estimated relative time
-error (:mod:`sandbox.solvers.accuracy`) and what exceeding it does."""
-ACCURACY_ACTIONS = ("warn", "error", "off")
 
 
 class SceneError(ValueError):
@@ -94,12 +80,30 @@ class SceneError(ValueError):
         super().__init__(f"{source}: {len(problems)} problem(s):\n{lines}")
 
 
+@dataclass(frozen=True)
+class Checked:
+    """What checking a scene built on the way, kept for its plan (:mod:`sandbox.plan`)
+    so that nothing is built twice: the geometry, the grid shape, the model's class and
+    coefficients (of the first stage, or of a ramp's start), the protocol and the solver
+    options."""
+
+    geometry: Any
+    shape: tuple[int, int]
+    model_class: type
+    coefficients: Any
+    protocol: Any  # sandbox.protocol.Continuation | Ramp | None
+    solver: SolverOptions
+
+
 @dataclass
 class Scene:
-    """A validated scene: the resolved configuration with every default filled in."""
+    """A validated scene: the resolved configuration with every default filled in, and
+    what its checks built (``checked``; None for a configuration not checked in this
+    process, e.g. one a sweep worker received: its plan checks it)."""
 
     config: dict[str, Any]
     source: str = "<scene>"
+    checked: Checked | None = field(default=None, compare=False, repr=False)
 
     def __getitem__(self, key: str) -> Any:
         return self.config[key]
@@ -168,10 +172,10 @@ def validate(raw: dict[str, Any], source: str = "<scene>") -> Scene:
     if not isinstance(raw, dict):
         raise SceneError(["the scene must be a mapping of sections"], source)
     config, broken = _with_defaults(copy.deepcopy(raw), problems)
-    _check(config, broken, problems)
+    checked = _check(config, broken, problems)
     if problems:
         raise SceneError(problems, source)
-    return Scene(config, source)
+    return Scene(config, source, checked)
 
 
 # --- defaults and unknown keys -------------------------------------------------------------------
@@ -255,12 +259,13 @@ def _required(problems: list[str], key: str, value: Any) -> bool:
     return True
 
 
-def _check(config: dict[str, Any], broken: set[str], problems: list[str]) -> None:
+def _check(config: dict[str, Any], broken: set[str], problems: list[str]) -> Checked | None:
     """Check every section that is a mapping; sections depend on each other only where
-    a check needs another's value (the resolution: geometry, grid and model)."""
+    a check needs another's value (the resolution: geometry, grid and model). Returns
+    what the checks built where there was no problem."""
     from . import protocol as protocols
 
-    geometry = shape = model = protocol = None
+    geometry = shape = model = protocol = solver = None
     if "geometry" not in broken:
         geometry = _check_geometry(config["geometry"], problems)
     if "grid" not in broken:
@@ -293,7 +298,7 @@ def _check(config: dict[str, Any], broken: set[str], problems: list[str]) -> Non
     if "initial" not in broken:
         _check_initial(config["initial"], geometry, model, problems)
     if "solver" not in broken:
-        _check_solver(config["solver"], problems)
+        solver = SolverOptions.from_section(config["solver"], problems)
     # a protocol with problems (reported above) decides t_end: the time section waits
     protocol_failed = protocol is None and protocols.given(config["protocol"])
     if "time" not in broken and not protocol_failed:
@@ -305,6 +310,9 @@ def _check(config: dict[str, Any], broken: set[str], problems: list[str]) -> Non
         problems.append(f"output.path: {path!r} is not a path")
     if shape is not None and "solver" not in broken and not problems:
         _check_memory(geometry, shape, config["grid"]["method"], problems)
+    if problems:
+        return None
+    return Checked(geometry, tuple(shape), *model, protocol, solver)
 
 
 def _check_geometry(section: dict[str, Any], problems: list[str]):
@@ -545,68 +553,6 @@ def _check_known_pattern(kind: str, section: dict[str, Any], geometry, model, pr
             f"initial.kind: 'hexagons' needs a sphere or a doubly periodic surface, not "
             f"{geometry.kind!r}; use stripes, random, an expression or a file"
         )
-
-
-def _check_solver(section: dict[str, Any], problems: list[str]) -> None:
-    from sandbox.solvers import registered
-
-    solvers = registered()
-    name = section["name"]
-    if not isinstance(name, str) or name not in solvers:
-        problems.append(
-            f"solver.name: {name!r} is not a solver; choose one of {sorted(solvers)}"
-            f"{did_you_mean(name, solvers)}"
-        )
-    elif section["adaptive"] is True and not solvers[name].supports_adaptive:
-        adaptive = sorted(n for n, cls in solvers.items() if cls.supports_adaptive)
-        problems.append(
-            f"solver.adaptive: {name!r} has no error estimate; adaptive solvers: {adaptive}"
-        )
-    _number(problems, "solver.dt", section["dt"], positive=True)
-    if not isinstance(section["adaptive"], bool):
-        problems.append(f"solver.adaptive: {section['adaptive']!r} must be true or false")
-    for key in ("rtol", "atol", "max_amplitude"):
-        _number(problems, f"solver.{key}", section[key], positive=True)
-    _number(problems, "solver.dt_max", section["dt_max"], positive=True, allow_inf=True)
-    _check_stabilization(section["stabilization"], problems)
-    _check_threads(section["threads"], problems)
-    _check_accuracy(section["accuracy"], problems)
-
-
-def _check_accuracy(value: Any, problems: list[str]) -> None:
-    """{tol: > 0, action: warn | error | off} (defaults filled in before)."""
-    if not isinstance(value, dict):
-        problems.append(
-            f"solver.accuracy: {value!r} must be a mapping {{tol: 1e-3, action: warn}} "
-            f"(action one of {list(ACCURACY_ACTIONS)})"
-        )
-        return
-    _number(problems, "solver.accuracy.tol", value["tol"], positive=True)
-    if value["action"] not in ACCURACY_ACTIONS:
-        problems.append(
-            f"solver.accuracy.action: {value['action']!r} is not valid; choose one of "
-            f"{list(ACCURACY_ACTIONS)}{did_you_mean(value['action'], ACCURACY_ACTIONS)}"
-        )
-
-
-def _check_threads(value: Any, problems: list[str]) -> None:
-    """A positive integer, or 'auto' (every core of the machine the run runs on)."""
-    from geometries.operators.threads import resolve
-
-    try:
-        resolve(value)
-    except ValueError as error:
-        problems.append(f"solver.threads: {error}")
-
-
-def _check_stabilization(value: Any, problems: list[str]) -> None:
-    """'auto', 'off', or [s0, s1] with s0, s1 ≥ 0 (the shift S = s0 − s1Δ of the split)."""
-    from sandbox.solvers.shift import parse_stabilization
-
-    try:
-        parse_stabilization(value)
-    except ValueError as error:
-        problems.append(f"solver.stabilization: {error}")
 
 
 def _check_time(section: dict[str, Any], solver: dict[str, Any], problems: list[str]) -> None:

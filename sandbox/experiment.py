@@ -1,10 +1,10 @@
-"""From a validated scene to a result file: build the pieces, run, stream the frames.
+"""From a plan to a result file: run, stream the frames.
 
-:func:`build` turns a :class:`~sandbox.config.Scene` into a geometry, a py-pde grid, a
-model (its registered class, from coefficients or Table I) and the initial state;
-:func:`run_scene` solves with the scene's solver and trackers and writes the netCDF
-result file (README.md, "Result files") frame by frame, so that nothing computed is
-lost: a killed run leaves every saved frame readable, a numerical blow-up adds the last
+:func:`run` executes a :class:`~sandbox.plan.Plan` (the scene's geometry, grid, model,
+initial state, protocol and solver options, built once by :func:`sandbox.plan.make_plan`)
+with the scene's solver and trackers and writes the netCDF result file (README.md,
+"Result files") frame by frame, so that nothing computed is lost: a killed run leaves
+every saved frame readable, a numerical blow-up adds the last
 state within bounds as a final frame (at its own time) before the error propagates,
 SIGINT/SIGTERM save the state reached and stop, and ``resume=True`` continues from the
 last saved frame of an earlier run of the same scene. Nothing is overwritten unasked:
@@ -20,178 +20,27 @@ the last finished one.
 
 from __future__ import annotations
 
-import json
-import math
 import os
 import signal
 import sys
-from dataclasses import dataclass
 from pathlib import Path
 from typing import IO, Any
 
 import numpy as np
 import pde
 
-from geometries.expressions import ExpressionError
-from geometries.expressions import parse as parse_expression
 from geometries.operators import threads
 
 from .config import TRACKER_KEYS, Scene, SceneError, with_defaults
 from .locking import ResultLock
 from .outputs import output_problem, shown
-from .patterns.synthetic import KNOWN_PATTERNS, known_pattern
-from .protocol import Continuation, Ramp, model_section_at, protocol_of
-from .resources import file_estimate, free_disk, gib, machine_memory, memory_estimate
+from .plan import Plan, make_plan, saved_frames
+from .protocol import Continuation, Ramp
+from .resources import file_estimate, free_disk, gib
 from .signals import RunSignals
 from .trackers.interrupts import ScheduledInterrupts
 from .trackers.netcdf import NetCDFWriter, ResultFileError, check_result_file, read_last_frame
 from .yamlio import YAMLError, dump_yaml, read_yaml
-
-
-@dataclass
-class Built:
-    """The objects a scene describes."""
-
-    geometry: Any
-    grid: Any
-    model: Any
-    state: pde.ScalarField
-
-
-def make_model(model: dict[str, Any], geometry: Any):
-    """The PDE of a validated ``model`` section on ``geometry`` (its registered class)."""
-    from sandbox.models.registry import model_class
-
-    return model_class(model["equation"]).from_scene(model, geometry)
-
-
-def ramped_model(model: dict[str, Any], geometry: Any, ramp: Ramp):
-    """The :class:`~sandbox.models.ramp.RampedPDE` of a ramp: the model of p(t) is the
-    scene's model section with the ramped key set to p(t), built as the scene's."""
-    from sandbox.models.ramp import LinearRamp, RampedPDE
-
-    def model_at(value: float):
-        return make_model(model_section_at(model, {ramp.key: value}), geometry)
-
-    return RampedPDE(model_at, LinearRamp(ramp.start, ramp.end, ramp.duration, name=ramp.key))
-
-
-def initial_state(
-    initial: dict[str, Any],
-    grid,
-    source: str = "<scene>",
-    max_amplitude: float = math.inf,
-    wavelength: float | None = None,
-) -> pde.ScalarField:
-    """The initial field: seeded random noise, an expression, a known pattern or a result
-    file's last frame.
-
-    Expressions are parsed by the whitelist of :mod:`geometries.expressions` (never
-    evaluated as Python); a known pattern (hexagons, stripes) is laid out at the model's
-    ``wavelength`` λc by :func:`sandbox.patterns.synthetic.known_pattern`, plus ``noise``
-    × seeded standard normal (so that no symmetry of the start is kept exactly); a result
-    file must verify and come from the same geometry and grid points. The state must be
-    real, finite and within ``max_amplitude``.
-
-    Raises:
-        SceneError: naming the ``initial`` key and what is wrong.
-    """
-    kind = initial["kind"]
-    if kind == "random":
-        rng = np.random.default_rng(initial["seed"])
-        data = initial["amplitude"] * rng.standard_normal(grid.shape)
-    elif kind in KNOWN_PATTERNS:
-        if wavelength is None:
-            raise SceneError([f"initial.kind: {kind!r} needs the model's wavelength"], source)
-        data = known_pattern(kind, grid, 2 * math.pi / wavelength, initial["amplitude"])
-        rng = np.random.default_rng(initial["seed"])
-        data = data + initial["noise"] * rng.standard_normal(grid.shape)
-    elif kind == "expression":
-        try:
-            expression = parse_expression(
-                initial["expression"], grid.axes, initial.get("constants") or {}
-            )
-        except ExpressionError as err:
-            raise SceneError([f"initial.expression: {err}"], source) from None
-        values = expression(**dict(zip(grid.axes, grid.coordinate_arrays, strict=True)))
-        data = np.broadcast_to(values, grid.shape).astype(float)
-    else:
-        data = _initial_from_file(initial["path"], grid, source)
-    problem = None
-    if not np.all(np.isfinite(data)):
-        problem = "is not finite everywhere (NaN or inf)"
-    elif float(np.max(np.abs(data))) > max_amplitude:
-        problem = (
-            f"has max |u| = {float(np.max(np.abs(data))):.3g}, above solver.max_amplitude="
-            f"{max_amplitude:g}; lower it (initial.amplitude) or raise solver.max_amplitude"
-        )
-    if problem:
-        raise SceneError([f"initial: the initial state ({kind}) {problem}"], source)
-    return pde.ScalarField(grid, data, label="u")
-
-
-def _initial_from_file(path: str, grid, source: str) -> np.ndarray:
-    """The last frame of a verified result file computed on the same grid points."""
-    try:
-        info = check_result_file(path)
-        _, u, _ = read_last_frame(path)
-    except ResultFileError as err:
-        raise SceneError([f"initial.path: {err}"], source) from None
-    stored = info["grid"] or {}
-    expected = json.loads(json.dumps(grid.state))
-    if stored.get("geometry") != expected["geometry"] or tuple(u.shape) != grid.shape:
-        msg = (
-            f"initial.path: {path!r} was computed on {stored.get('geometry')} with shape "
-            f"{list(u.shape)}; this scene is {expected['geometry']} with shape "
-            f"{list(grid.shape)}"
-        )
-        raise SceneError([msg], source)
-    if stored.get("method") != grid.method and not _same_points(path, grid):
-        msg = (
-            f"initial.path: {path!r} holds values on the points of grid.method "
-            f"{stored.get('method')!r}, which are not those of {grid.method!r}"
-        )
-        raise SceneError([msg], source)
-    return u
-
-
-def _same_points(path: str, grid) -> bool:
-    import netCDF4
-
-    with netCDF4.Dataset(path) as ds:
-        return all(
-            axis in ds.variables and np.allclose(ds[axis][:], coords, rtol=0, atol=1e-12)
-            for axis, coords in zip(grid.axes, grid.axes_coords, strict=True)
-        )
-
-
-def build(scene: Scene) -> Built:
-    """Geometry, grid, model and initial state of a validated scene."""
-    import geometries
-
-    parameters = {k: v for k, v in scene["geometry"].items() if k != "kind"}
-    geometry = geometries.get(scene["geometry"]["kind"], **parameters)
-    grid = geometry.make_grid(
-        tuple(scene["grid"]["shape"]), method=scene["grid"]["method"], nodes=scene["grid"]["nodes"]
-    )
-    protocol = protocol_of(scene.config)
-    if isinstance(protocol, Ramp):
-        model = ramped_model(scene["model"], geometry, protocol)
-    else:  # a continuation's first stage: the scene's model section holds its values
-        model = make_model(scene["model"], geometry)
-    wavelength = None
-    if scene["initial"]["kind"] in KNOWN_PATTERNS:
-        # the model of t = 0: the scene's own, or a ramp's start (its section's values)
-        start = make_model(scene["model"], geometry) if isinstance(protocol, Ramp) else model
-        wavelength = type(start).pattern_wavelength(start.coefficients)
-    state = initial_state(
-        scene["initial"],
-        grid,
-        scene.source,
-        max_amplitude=scene["solver"]["max_amplitude"],
-        wavelength=wavelength,
-    )
-    return Built(geometry, grid, model, state)
 
 
 # --- the result file -----------------------------------------------------------------------------
@@ -245,32 +94,15 @@ def check_output(
     if resume and not exists:
         problems.append(f"--resume: no result file {str(path)!r} to continue")
     if not problems:
-        frames = _frames(scene)
-        needed, free = file_estimate(scene["grid"]["shape"], frames), free_disk(path)
+        count = saved_frames(scene)
+        needed, free = file_estimate(scene["grid"]["shape"], count), free_disk(path)
         if needed > free:
             problems.append(
-                f"output {str(path)!r}: {frames} frames of {scene['grid']['shape']} need "
+                f"output {str(path)!r}: {count} frames of {scene['grid']['shape']} need "
                 f"about {gib(needed)}; the disk has {gib(free)} free (raise time.save_every)"
             )
     if problems:
         raise SceneError(problems, scene.source)
-
-
-def _frames(scene: Scene) -> int:
-    """Frames a run of ``scene`` saves (the regular ones, the start and the end)."""
-    t_end, save_every = scene["time"]["t_end"], scene["time"]["save_every"]
-    return math.ceil(t_end / save_every) + 1 if save_every else 21
-
-
-def scene_estimates(scene: Scene) -> str:
-    """Memory, frames and result-file size of a run of ``scene``, in words."""
-    shape, method = scene["grid"]["shape"], scene["grid"]["method"]
-    memory = memory_estimate(shape, method, scene["geometry"]["kind"])
-    frames = _frames(scene)
-    return (
-        f"memory about {gib(memory)} (of {gib(machine_memory())}), "
-        f"{frames} frames, result file about {gib(file_estimate(shape, frames))}"
-    )
 
 
 def _comparable(config: dict[str, Any]) -> dict[str, Any]:
@@ -314,7 +146,21 @@ def run_scene(
     overwrite: bool = False,
     stream: IO[str] | None = None,
 ) -> dict[str, Any]:
-    """Run a scene, writing its result file; returns a summary of the run (``path``, the
+    """:func:`run` of the plan of ``scene``, its output checked before the plan is built
+    (an output that would be refused costs no build)."""
+    check_output(output_path(scene, output), scene, resume=resume, overwrite=overwrite)
+    return run(make_plan(scene), output, resume=resume, overwrite=overwrite, stream=stream)
+
+
+def run(
+    plan: Plan,
+    output: str | Path | None = None,
+    *,
+    resume: bool = False,
+    overwrite: bool = False,
+    stream: IO[str] | None = None,
+) -> dict[str, Any]:
+    """Run a plan, writing its result file; returns a summary of the run (``path``, the
     time ``t`` reached, the ``amplitude`` max u − min u, the ``threads`` each library ran
     with: :func:`geometries.operators.threads.in_force`, and ``stopped`` where a steady
     state ended it).
@@ -326,50 +172,43 @@ def run_scene(
     FFTs, numba and the BLAS); the results do not depend on it.
 
     Raises:
-        SceneError: bad input found before the run (output, build, resume mismatch).
+        SceneError: bad input found before the run (output, resume mismatch).
         LockedError: another process writes the same file.
         NumericalBlowupError: the solution blew up; the file keeps every saved frame and
             the last state within bounds, at its own time.
         Stopped: SIGINT or SIGTERM; the file keeps every frame and the state it stopped at.
         ResultWriteError: a frame could not be written (a full disk).
     """
+    scene = plan.scene
     path = output_path(scene, output)
     check_output(path, scene, resume=resume, overwrite=overwrite)
-    built = build(scene)
-    with ResultLock(path), RunSignals() as signals, threads.using(scene["solver"]["threads"]):
+    with ResultLock(path), RunSignals() as signals, threads.using(plan.solver.threads):
         # again under the lock: another run may have written the file meanwhile
         check_output(path, scene, resume=resume, overwrite=overwrite)
-        return _run_locked(scene, built, path, resume, signals, stream)
+        return _run_locked(plan, path, resume, signals, stream)
 
 
 def _run_locked(
-    scene: Scene,
-    built: Built,
-    path: Path,
-    resume: bool,
-    signals: RunSignals,
-    stream: IO[str] | None,
+    plan: Plan, path: Path, resume: bool, signals: RunSignals, stream: IO[str] | None
 ) -> dict[str, Any]:
-    import sandbox.solvers  # noqa: F401  (registers the solvers with py-pde)
-
-    run = _Run(scene, built, path, signals, sys.stderr if stream is None else stream)
-    protocol = protocol_of(scene.config)
+    run = _Run(plan, path, signals, sys.stderr if stream is None else stream)
+    protocol = plan.protocol
     if isinstance(protocol, Continuation):
         return run.continuation(protocol, resume)
-    t_start, t_end = 0.0, float(scene["time"]["t_end"])
-    state, mode = built.state, "w"
-    point = _resume_point(path, scene) if resume else None
+    t_start, t_end = 0.0, float(plan.scene["time"]["t_end"])
+    state, mode = plan.state, "w"
+    point = _resume_point(path, plan.scene) if resume else None
     if point is not None:
         t_start, u = point
-        state, mode = pde.ScalarField(built.grid, u, label="u"), "append"
+        state, mode = pde.ScalarField(plan.grid, u, label="u"), "append"
         if t_start >= t_end:
             return {"path": str(path), "t": t_start, "stopped": "already complete"}
     controls = {}
     if isinstance(protocol, Ramp):  # the control value at each frame
-        controls = {protocol.name: (protocol.key, built.model.ramp.value)}
+        controls = {protocol.name: (protocol.key, plan.model.ramp.value)}
     writer = run.writer(mode, controls=controls)
     try:
-        final, steady = run.solve(built.model, state, (t_start, t_end), writer, start=0.0)
+        final, steady = run.solve(plan.model, state, (t_start, t_end), writer, start=0.0)
     finally:
         writer.close()
     summary = run.summary(final)
@@ -382,30 +221,29 @@ class _Run:
     """The pieces of one run of a scene: its result file's writer, the trackers and the
     solver of each (stage of a) run, the summary."""
 
-    def __init__(
-        self, scene: Scene, built: Built, path: Path, signals: RunSignals, stream: IO[str]
-    ):
-        self.scene, self.built, self.path = scene, built, path
+    def __init__(self, plan: Plan, path: Path, signals: RunSignals, stream: IO[str]):
+        self.plan, self.scene, self.path = plan, plan.scene, path
+        scene = plan.scene
         self.signals, self.stream = signals, stream
         self.save_every = scene["time"]["save_every"] or float(scene["time"]["t_end"]) / 20
         self.resolution = scene["trackers"]["resolution"]
         from .solvers.accuracy import TimeErrorEstimate
 
-        self.accuracy = scene["solver"]["accuracy"]
+        self.accuracy = plan.solver.accuracy
         self.time_error = None if self.accuracy["action"] == "off" else TimeErrorEstimate()
         """The run's time-error estimate, shared by its stages and the writer."""
-        self.dt_last = float(scene["solver"]["dt"])
+        self.dt_last = plan.solver.dt
 
     def writer(self, mode: str, **layout: Any) -> NetCDFWriter:
         """The result file's writer (``layout``: stages or controls of a protocol)."""
-        built = self.built
+        plan = self.plan
         regions = {}
-        if not built.geometry.constant_curvature:  # e.g. the torus: inner and outer surface
-            K = built.geometry.gaussian_curvature(*built.grid.coordinate_arrays)
+        if not plan.geometry.constant_curvature:  # e.g. the torus: inner and outer surface
+            K = plan.geometry.gaussian_curvature(*plan.grid.coordinate_arrays)
             regions = {"outer": K > 0, "inner": K < 0}
         return NetCDFWriter(
             str(self.path),
-            built.model,
+            plan.model,
             config_text=self.scene.to_yaml(),
             mode=mode,
             regions=regions,
@@ -437,7 +275,7 @@ class _Run:
         from .trackers import ProgressLine, SteadyStateStop
         from .trackers.resolution import ResolutionGuard
 
-        scene, grid, save_every = self.scene, self.built.grid, self.save_every
+        scene, grid, save_every = self.scene, self.plan.grid, self.save_every
         t_end = t_range[1]
         writer.interrupt = ScheduledInterrupts(save_every, times=(t_end,), start=start)
         trackers: list[Any] = [writer]
@@ -467,18 +305,15 @@ class _Run:
                 interrupts=ScheduledInterrupts(save_every, start=start),
             )
             trackers.append(steady_stop)
-        solver = scene["solver"]
-        keys = ("rtol", "atol", "dt_max", "max_amplitude", "stabilization")
-        kwargs = {k: solver[k] for k in keys}
-        if solver["adaptive"]:
-            kwargs["adaptive"] = True
+        solver = self.plan.solver
+        kwargs = solver.solver_kwargs()
         kwargs["time_error"] = self.time_error if self.time_error is not None else False
         try:
             final, info = model.solve(
                 state,
                 t_range=t_range,
-                dt=solver["dt"],
-                solver=solver["name"],
+                dt=solver.dt,
+                solver=solver.name,
                 tracker=trackers,
                 should_stop=self.signals.requested,
                 ret_info=True,
@@ -498,7 +333,7 @@ class _Run:
                 f"with: sandbox run {scene.source} -o {self.path} --resume"
             )
             raise Stopped(msg, signals.exit_status) from None
-        self.dt_last = float(info["solver"].get("dt_last", solver["dt"]))
+        self.dt_last = float(info["solver"].get("dt_last", solver.dt))
         return final, steady_stop
 
     def judge_accuracy(self, summary: dict[str, Any]) -> dict[str, Any]:
@@ -516,13 +351,13 @@ class _Run:
         tol = self.accuracy["tol"]
         if not error > tol:  # NaN (not measured) is not a failure
             return summary
-        solver = self.scene["solver"]
+        solver = self.plan.solver
         order = self.time_error.order
         msg = (
             f"time error ≈ {error:.2g} (relative RMS, estimated) exceeds "
-            f"solver.accuracy.tol={tol:g} at dt={self.dt_last:.3g} ({solver['name']}, "
-            f"{'adaptive' if solver['adaptive'] else 'fixed'} steps): "
-            f"{remedy(error, tol, self.dt_last, order, adaptive=solver['adaptive'])}; "
+            f"solver.accuracy.tol={tol:g} at dt={self.dt_last:.3g} ({solver.name}, "
+            f"{'adaptive' if solver.adaptive else 'fixed'} steps): "
+            f"{remedy(error, tol, self.dt_last, order, adaptive=solver.adaptive)}; "
             f"{self.path} is complete"
         )
         if self.accuracy["action"] == "error":
@@ -547,11 +382,11 @@ class _Run:
         computes the same ones)."""
         from .trackers.netcdf import StageAxis, read_stage
 
-        built, grid = self.built, self.built.grid
+        plan, grid = self.plan, self.plan.grid
         axis = StageAxis(
             {protocol.names[key]: (key, values) for key, values in protocol.controls.items()}
         )
-        first, t, state, mode = 0, 0.0, built.state, "w"
+        first, t, state, mode = 0, 0.0, plan.state, "w"
         done = _resume_stages(self.path, self.scene, protocol) if resume else None
         if done is not None:
             mode, first = "append", done
@@ -566,7 +401,7 @@ class _Run:
         steady_stages = 0
         try:
             for stage in range(first, protocol.stages):
-                model = built.model if stage == 0 else self.stage_model(protocol, stage)
+                model = plan.model if stage == 0 else plan.model_at(protocol.values_at(stage))
                 writer.model, writer.stage = model, stage
                 until = (protocol.tol, protocol.rtol) if protocol.until == "steady" else None
                 t_range = (t, t + protocol.t_max)
@@ -584,11 +419,6 @@ class _Run:
             f"{protocol.stages - first} stage(s), {steady_stages} ended at the steady state"
         )
         return self.judge_accuracy(summary)
-
-    def stage_model(self, protocol: Continuation, stage: int) -> Any:
-        """The model of a stage's values, built as the scene's (Table I follows them)."""
-        section = model_section_at(self.scene["model"], protocol.values_at(stage))
-        return make_model(section, self.built.geometry)
 
 
 def _resume_stages(path: Path, scene: Scene, protocol: Continuation) -> int | None:

@@ -143,9 +143,8 @@ def protocol_of(config: Mapping[str, Any]) -> Protocol | None:
     return None
 
 
-def describe_protocol(config: Mapping[str, Any]) -> str:
-    """The protocol of a validated scene in words ("" where there is none)."""
-    protocol = protocol_of(config)
+def describe_protocol(protocol: Continuation | Ramp | None) -> str:
+    """A scene's protocol (:func:`protocol_of`) in words ("" where there is none)."""
     if isinstance(protocol, Ramp):
         return (
             f"ramp of {protocol.key} from {protocol.start:g} to {protocol.end:g} over "

@@ -18,9 +18,9 @@ from test_trust import cli
 import geometries
 import sandbox.solvers  # also registers the solvers with py-pde
 from sandbox.config import SceneError, load_scene
-from sandbox.experiment import build
 from sandbox.models import SphereWrinklingPDE
 from sandbox.patterns import classify
+from sandbox.plan import make_plan
 from sandbox.solvers import NumericalBlowupError, registered
 from sandbox.solvers.accuracy import SHADOW_STEPS, WINDOW_STRIDE, TimeErrorEstimate
 from sandbox.solvers.sequence import StepLadder
@@ -308,7 +308,7 @@ def test_adaptive_steps_at_a_loose_tolerance_keep_a_saddle_unstable(tmp_path):
         "solver: {name: etdrk2, dt: 1.0, adaptive: true, rtol: 1.0e-3}\n"
         "time: {t_end: 10000}\n"
     )
-    built = build(load_scene(str(scene)))
+    built = make_plan(load_scene(str(scene)))
     classes = {}
     for bound in (math.inf, sandbox.solvers.sequence.NONLINEAR_STEP):
         final, info = built.model.solve(

@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 from sandbox.config import SceneError, validate
-from sandbox.experiment import build
 from sandbox.patterns import classify, synthetic
+from sandbox.plan import make_plan
 
 SPHERE = {
     "geometry": {"kind": "sphere", "radius": 24},
@@ -32,7 +32,7 @@ def scene(**changes):
 
 
 def test_hexagons_on_a_sphere_are_the_geodesic_lattice_at_the_model_wavelength():
-    built = build(scene())
+    built = make_plan(scene())
     cls = type(built.model)
     k_c = 2 * math.pi / cls.pattern_wavelength(built.model.coefficients)
     expected = synthetic.sphere_hexagons(built.grid, k_c, 1.0)
@@ -42,10 +42,10 @@ def test_hexagons_on_a_sphere_are_the_geodesic_lattice_at_the_model_wavelength()
 
 
 def test_stripes_on_a_sphere_are_rings_and_noise_is_seeded():
-    first = build(scene(initial__kind="stripes", initial__noise=0.01, initial__seed=3)).state
-    again = build(scene(initial__kind="stripes", initial__noise=0.01, initial__seed=3)).state
-    other = build(scene(initial__kind="stripes", initial__noise=0.01, initial__seed=4)).state
-    clean = build(scene(initial__kind="stripes")).state
+    first = make_plan(scene(initial__kind="stripes", initial__noise=0.01, initial__seed=3)).state
+    again = make_plan(scene(initial__kind="stripes", initial__noise=0.01, initial__seed=3)).state
+    other = make_plan(scene(initial__kind="stripes", initial__noise=0.01, initial__seed=4)).state
+    clean = make_plan(scene(initial__kind="stripes")).state
     np.testing.assert_array_equal(first.data, again.data)
     assert not np.array_equal(first.data, other.data)
     noise = first.data - clean.data
@@ -60,7 +60,7 @@ def test_hexagons_on_a_torus_are_the_closed_triad():
     raw["geometry"] = {"kind": "torus", "R1": 60, "R2": 20}
     raw["grid"] = {"shape": [384, 128]}
     raw["model"] = {"coefficients": {"gamma0": -0.08, "gamma2": 1 / 12, "a": 0.015, "b": 0.01}}
-    built = build(validate(raw, "test.yaml"))
+    built = make_plan(validate(raw, "test.yaml"))
     k_c = math.sqrt(0.08 / (2 / 12))
     np.testing.assert_array_equal(built.state.data, synthetic.triad_hexagons(built.grid, k_c, 1.0))
 

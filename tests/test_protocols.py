@@ -320,8 +320,8 @@ def test_a_ramp_of_gamma2_or_with_the_energy_stable_scheme_is_refused():
 def test_table1_coefficients_follow_the_controlled_material_key():
     """Σe ramped or stepped on a sphere: the model of each moment or stage has Table I's
     coefficients at that Σe (only a moves with Σe; γ2 = 1/12 stays)."""
-    from sandbox.experiment import build, make_model
     from sandbox.models import TableI
+    from sandbox.plan import make_model, make_plan
     from sandbox.protocol import model_section_at
 
     material = {"eta": 0.329, "nu": 0.5, "c1": 0.0188}
@@ -334,7 +334,7 @@ def test_table1_coefficients_follow_the_controlled_material_key():
         },
     }
     scene_ = validate(raw, "sphere.yaml")
-    built = build(scene_)
+    built = make_plan(scene_)
     model = built.model
     assert isinstance(model, RampedPDE) and scene_["time"]["t_end"] == 100
     for t, sigma_e in ((0.0, 0.2), (50.0, 1.1), (100.0, 2.0), (150.0, 2.0)):

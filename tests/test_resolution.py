@@ -238,7 +238,7 @@ def test_validate_prints_the_chosen_shape(tmp_path, capsys, monkeypatch):
 def test_a_run_at_the_auto_shape_agrees_with_twice_the_resolution():
     """Table I sphere R = 40 h from one smooth start (12 waves of k_c, random directions):
     U at the auto shape within 1 % of U on a grid twice as fine in each direction."""
-    from sandbox.experiment import build
+    from sandbox.plan import make_plan
 
     rng = np.random.default_rng(1)
     terms = []
@@ -263,7 +263,7 @@ def test_a_run_at_the_auto_shape_agrees_with_twice_the_resolution():
             resolved = validate(
                 copy.deepcopy(scene) | {"grid": {"shape": [2 * n for n in amplitudes[0][0]]}}
             )
-        built = build(resolved)
+        built = make_plan(resolved)
         final = built.model.solve(
             built.state, 3000.0, dt=1.0, solver="etdrk2", adaptive=True, rtol=1e-3, tracker=None
         )

@@ -478,11 +478,11 @@ def test_an_initial_file_from_another_geometry_or_grid_is_refused(
 
 def test_an_initial_file_of_the_same_grid_continues_the_state(tmp_path, result_file):
     from sandbox.config import load_scene
-    from sandbox.experiment import build
+    from sandbox.plan import make_plan
     from sandbox.trackers.netcdf import read_last_frame
 
     scene = load_scene(scene_file(tmp_path, initial={"kind": "file", "path": str(result_file)}))
-    np.testing.assert_array_equal(build(scene).state.data, read_last_frame(result_file)[1])
+    np.testing.assert_array_equal(make_plan(scene).state.data, read_last_frame(result_file)[1])
 
 
 def test_resume_of_a_file_killed_before_its_first_frame_starts_afresh(

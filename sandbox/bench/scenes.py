@@ -1,7 +1,7 @@
 """The bench's scenes: a scene file of ``experiments/`` and what only the bench adds to it.
 
 Each scene is read by :func:`sandbox.config.load_scene` (quick mode: with ``--set``-style
-overrides for a smaller surface and grid) and built by :func:`sandbox.experiment.build`,
+overrides for a smaller surface and grid) and built by :func:`sandbox.plan.make_plan`,
 like any other run. What the bench adds stays here as a small table (:data:`TABLE`): its
 time window, the dt ladder of the fixed-step solvers, the reference step, the tolerances of
 the adaptive ones, and which studies and references it makes.
@@ -47,7 +47,7 @@ from typing import Any
 import numpy as np
 
 from sandbox.config import Scene, load_scene
-from sandbox.experiment import Built, build
+from sandbox.plan import Plan, make_plan
 
 EXPERIMENTS = Path(__file__).resolve().parents[2] / "experiments"
 """The scene files (the repository's ``experiments/`` folder)."""
@@ -342,13 +342,15 @@ class BenchScene:
             fields.update(wavelengths=wavelengths, points=n1 // wavelengths)
         return self.entry.description.format(**fields)
 
-    def build(self, shape: tuple[int, int], method: str) -> Built:
-        """Geometry, grid, model and the scene's initial state on a grid of any shape and
-        method (:func:`sandbox.experiment.build`; the resolution study goes below the
-        points per wavelength that validation asks of a scene to run, on purpose)."""
+    def build(self, shape: tuple[int, int], method: str) -> Plan:
+        """The plan of the scene on a grid of any shape and method
+        (:func:`sandbox.plan.make_plan`; the resolution study goes below the points per
+        wavelength that validation asks of a scene to run, on purpose: its resolution
+        check is off)."""
         config = copy.deepcopy(self.scene.config)
-        config["grid"] = {**config["grid"], "shape": list(shape), "method": method}
-        return build(Scene(config, self.scene.source))
+        grid = {"shape": list(shape), "method": method, "resolution_check": False}
+        config["grid"] = {**config["grid"], **grid}
+        return make_plan(Scene(config, self.scene.source))
 
     def weights(self, shape: tuple[int, int], method: str) -> np.ndarray:
         """The cell volumes (areas) of a grid: the weights of the L2 errors."""
@@ -364,27 +366,22 @@ class BenchScene:
         built = self.build(shape, method)
         if self.entry.t_pre <= 0:
             return np.array(built.state.data)
-        solver = self.scene["solver"]
-        kwargs = {
-            k: solver[k] for k in ("rtol", "atol", "dt_max", "max_amplitude", "stabilization")
-        }
-        if solver["adaptive"]:
-            kwargs["adaptive"] = True
+        solver = built.solver
         start = time.perf_counter()
         state, info = built.model.solve(
             built.state,
             t_range=self.entry.t_pre,
-            dt=solver["dt"],
-            solver=solver["name"],
+            dt=solver.dt,
+            solver=solver.name,
             tracker=None,
             ret_info=True,
-            **kwargs,
+            **solver.solver_kwargs(),
         )
         data = np.array(state.data)
         how = (
-            f"{solver['name']}-adaptive (rtol {solver['rtol']:g})"
-            if solver["adaptive"]
-            else f"{solver['name']} (dt {solver['dt']:g})"
+            f"{solver.name}-adaptive (rtol {solver.rtol:g})"
+            if solver.adaptive
+            else f"{solver.name} (dt {solver.dt:g})"
         )
         log(
             f"  [{self.name}] preliminary {how} to t = {self.entry.t_pre:g}: "

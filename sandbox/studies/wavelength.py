@@ -69,7 +69,7 @@ def _run_settings(ds: xr.Dataset) -> dict[float, dict[str, Any]]:
     import geometries
 
     from ..analysis import open_result, scene_of
-    from ..experiment import make_model
+    from ..plan import make_model
     from ..trackers.netcdf import ResultFileError
 
     settings: dict[float, dict[str, Any]] = {}

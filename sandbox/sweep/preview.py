@@ -31,7 +31,7 @@ def check_points(sweep: Sweep, points: Iterable[Point] | None = None) -> int:
     Raises:
         SceneError: every problem, each naming its point (``point {sigma_e: 0.2}: ...``).
     """
-    from ..experiment import build
+    from ..plan import make_plan
 
     problems: list[str] = []
     built: set[str] = set()
@@ -43,7 +43,7 @@ def check_points(sweep: Sweep, points: Iterable[Point] | None = None) -> int:
         built.add(signature)
         label = _label({n: v for n, v in point.coords.items() if n != SEED_DIM})
         try:
-            build(point.scene)
+            make_plan(point.scene)
         except SceneError as err:
             problems.extend(f"point {label}: {problem}" for problem in err.problems)
         except MemoryError:
@@ -71,7 +71,7 @@ def _span(values: list[Any], show=str) -> str:
 def summary(sweep: Sweep, built: int | None = None) -> list[str]:
     """The lines of ``sandbox validate SWEEP``: the run count, the outputs, the grids and
     the estimates per run and in all."""
-    from ..experiment import _frames
+    from ..plan import saved_frames
 
     points = sweep.points
     checked = f"; {built} distinct scene(s) built" if built is not None else ""
@@ -94,7 +94,7 @@ def summary(sweep: Sweep, built: int | None = None) -> list[str]:
     for point in points:
         scene = point.scene
         shape = scene["grid"]["shape"]
-        frames.append(_frames(scene))
+        frames.append(saved_frames(scene))
         files.append(file_estimate(shape, frames[-1]))
         memory.append(memory_estimate(shape, scene["grid"]["method"], scene["geometry"]["kind"]))
     lines.append(

@@ -1,0 +1,177 @@
+"""The ``solver`` section of a scene as one typed record: :class:`SolverOptions`.
+
+Every option is one field: its default is the scene's default (``sandbox.config.SCHEMA``
+is made from the fields), its ``check`` (field metadata) turns a scene value into the
+option or names what is wrong, and its ``solver`` metadata says whether it is passed to
+the stiff solver (:meth:`SolverOptions.solver_kwargs`) or used by the runner (the
+scheme's name, the first dt, the threads, what a large time error does). A new solver
+option is one field here and its line in the README's scene table.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, fields
+from typing import Any
+
+from geometries.validation import did_you_mean
+
+ACCURACY_KEYS = {"tol": 1e-3, "action": "warn"}
+"""Defaults of ``solver.accuracy``: the tolerance on the run's estimated relative time
+error (:mod:`sandbox.solvers.accuracy`) and what exceeding it does."""
+ACCURACY_ACTIONS = ("warn", "error", "off")
+
+
+def _number(key: str, value: Any, problems: list[str], *, allow_inf: bool = False) -> float | None:
+    """``value`` as a float > 0, or None with the problem (naming ``key``) appended."""
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        problems.append(f"{key}: {value!r} is not a number")
+        return None
+    number = float(value)
+    if math.isnan(number) or (math.isinf(number) and not allow_inf):
+        problems.append(f"{key}: {value!r} is not a finite number")
+        return None
+    if number <= 0:
+        problems.append(f"{key}: {value!r} must be > 0")
+        return None
+    return number
+
+
+def _positive(key: str, value: Any, problems: list[str]) -> float | None:
+    return _number(key, value, problems)
+
+
+def _positive_or_inf(key: str, value: Any, problems: list[str]) -> float | None:
+    return _number(key, value, problems, allow_inf=True)
+
+
+def _flag(key: str, value: Any, problems: list[str]) -> bool | None:
+    if not isinstance(value, bool):
+        problems.append(f"{key}: {value!r} must be true or false")
+        return None
+    return value
+
+
+def _name(key: str, value: Any, problems: list[str]) -> str | None:
+    from . import registered
+
+    solvers = registered()
+    if not isinstance(value, str) or value not in solvers:
+        problems.append(
+            f"{key}: {value!r} is not a solver; choose one of {sorted(solvers)}"
+            f"{did_you_mean(value, solvers)}"
+        )
+        return None
+    return value
+
+
+def _stabilization(key: str, value: Any, problems: list[str]) -> Any:
+    """'auto', 'off', or [s0, s1] with s0, s1 ≥ 0 (the shift S = s0 − s1Δ of the split)."""
+    from .shift import parse_stabilization
+
+    try:
+        parse_stabilization(value)
+    except ValueError as error:
+        problems.append(f"{key}: {error}")
+        return None
+    return value
+
+
+def _threads(key: str, value: Any, problems: list[str]) -> Any:
+    """A positive integer, or 'auto' (every core of the machine the run runs on)."""
+    from geometries.operators.threads import resolve
+
+    try:
+        resolve(value)
+    except ValueError as error:
+        problems.append(f"{key}: {error}")
+        return None
+    return value
+
+
+def _accuracy(key: str, value: Any, problems: list[str]) -> dict[str, Any] | None:
+    """{tol: > 0, action: warn | error | off} (defaults filled in before)."""
+    if not isinstance(value, dict):
+        problems.append(
+            f"{key}: {value!r} must be a mapping {{tol: 1e-3, action: warn}} "
+            f"(action one of {list(ACCURACY_ACTIONS)})"
+        )
+        return None
+    found = len(problems)
+    _positive(f"{key}.tol", value["tol"], problems)
+    if value["action"] not in ACCURACY_ACTIONS:
+        problems.append(
+            f"{key}.action: {value['action']!r} is not valid; choose one of "
+            f"{list(ACCURACY_ACTIONS)}{did_you_mean(value['action'], ACCURACY_ACTIONS)}"
+        )
+    return dict(value) if len(problems) == found else None
+
+
+def _checked(check: Any, *, solver: bool) -> dict[str, Any]:
+    """The metadata of a :class:`SolverOptions` field: its ``check(key, value, problems)``
+    (the value, or None with the problems appended) and whether the solver takes it as
+    a keyword argument."""
+    return {"check": check, "solver": solver}
+
+
+@dataclass(frozen=True)
+class SolverOptions:
+    """The checked ``solver`` section of a scene (README, "Scene files").
+
+    Fields passed to the solver (``solver=True``) are its keyword arguments
+    (:class:`~sandbox.solvers.base.StiffSolver`); the others the runner uses."""
+
+    name: str = field(default="etdrk2", metadata=_checked(_name, solver=False))
+    """The scheme, by its registered name (:func:`sandbox.solvers.registered`)."""
+    dt: float = field(default=1.0, metadata=_checked(_positive, solver=False))
+    """The time step (the first one where ``adaptive``)."""
+    adaptive: bool = field(default=False, metadata=_checked(_flag, solver=True))
+    """dt from the scheme's embedded error estimate."""
+    rtol: float = field(default=1e-4, metadata=_checked(_positive, solver=True))
+    atol: float = field(default=1e-8, metadata=_checked(_positive, solver=True))
+    dt_max: float = field(default=math.inf, metadata=_checked(_positive_or_inf, solver=True))
+    max_amplitude: float = field(default=1e6, metadata=_checked(_positive, solver=True))
+    """max |u| beyond which a run counts as blown up."""
+    stabilization: Any = field(default="auto", metadata=_checked(_stabilization, solver=True))
+    threads: Any = field(default="auto", metadata=_checked(_threads, solver=False))
+    accuracy: Any = field(default=None, metadata=_checked(_accuracy, solver=False))
+    """{tol, action}: what a time error above tol does (None: ACCURACY_KEYS)."""
+
+    @classmethod
+    def defaults(cls) -> dict[str, Any]:
+        """The scene defaults of the ``solver`` section, in the fields' order."""
+        return {option.name: option.default for option in fields(cls)}
+
+    @classmethod
+    def from_section(cls, section: dict[str, Any], problems: list[str]) -> SolverOptions | None:
+        """The options of a ``solver`` section completed with its defaults, or None with
+        every problem appended to ``problems`` (each naming its ``solver.`` key)."""
+        values, found = {}, []
+        for option in fields(cls):
+            check = option.metadata["check"]
+            value = check(f"solver.{option.name}", section[option.name], found)
+            if value is not None:
+                values[option.name] = value
+        if values.get("name") and values.get("adaptive") is True:
+            adaptive = cls._adaptive_problem(values["name"])
+            if adaptive:
+                found.append(adaptive)
+        problems.extend(found)
+        return None if found else cls(**values)
+
+    @staticmethod
+    def _adaptive_problem(name: str) -> str | None:
+        from . import registered
+
+        solvers = registered()
+        if solvers[name].supports_adaptive:
+            return None
+        adaptive = sorted(n for n, c in solvers.items() if c.supports_adaptive)
+        return f"solver.adaptive: {name!r} has no error estimate; adaptive solvers: {adaptive}"
+
+    def solver_kwargs(self) -> dict[str, Any]:
+        """The keyword arguments of the solver (``adaptive`` only where it is on)."""
+        kwargs = {o.name: getattr(self, o.name) for o in fields(self) if o.metadata["solver"]}
+        if not kwargs["adaptive"]:
+            del kwargs["adaptive"]
+        return kwargs
