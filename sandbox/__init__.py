@@ -14,7 +14,7 @@ solvers     ETD1Solver, ETDRK2Solver, ETDRK4Solver, SBDF2Solver, StabilizedSolve
             (also by name through py-pde: solver="etdrk4"), NumericalBlowupError
 trackers    NetCDFWriter, ProgressLine, StatisticsTracker, SteadyStateStop,
             ResolutionGuard, PatternTracker, BlowupGuard
-scenes      load_scene, validate, run_scene, build, SceneError
+scenes      load_scene, validate, make_plan, Plan, run_scene, SceneError
 analysis    open_result, wavelength, pattern, regional_statistics, grid_of, classify
 
 Importing the package registers the stiff solvers with py-pde by name; everything else
@@ -53,7 +53,8 @@ _LAZY = {
     "validate": "sandbox.config",
     "SceneError": "sandbox.config",
     "run_scene": "sandbox.experiment",
-    "build": "sandbox.experiment",
+    "make_plan": "sandbox.plan",
+    "Plan": "sandbox.plan",
     "open_result": "sandbox.analysis",
     "wavelength": "sandbox.analysis",
     "pattern": "sandbox.analysis",
