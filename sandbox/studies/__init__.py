@@ -8,10 +8,13 @@ the result (or to ``--out-dir``) as ``<stem>.<study>.md`` (the table and what it
 Markdown), ``<stem>.<study>.csv`` and ``<stem>.<study>.png``. Nothing in a report is typed
 by hand: every number comes from the result file and :mod:`sandbox.theory`.
 
-A study module defines ``report(ds: xarray.Dataset) -> Report``, and may define
-``check(ds, reference) -> (table, findings)``: ``sandbox report RERUN --reference RESULT``
-then sets a rerun of some of RESULT's points (finer grids, longer times) against it and
-writes a ``<stem>.<study>.check.csv`` (every study here has one). Modules
+A study is two modules. Its numerical module here defines ``compute(ds: xarray.Dataset)
+-> Result`` (its tables and the data of its figure, no words), and may define ``check(ds,
+reference) -> table``: ``sandbox report RERUN --reference RESULT`` then sets a rerun of
+some of RESULT's points (finer grids, longer times) against it and writes a
+``<stem>.<study>.check.csv`` (every study here has one). Its page module,
+``sandbox.studies.pages.<study>``, writes the findings and draws the figure from that
+(:mod:`sandbox.studies.pages`); a numerical module never imports a page module. Modules
 are imported when a report is asked for, so naming a study in a sweep file costs nothing.
 """
 
@@ -31,6 +34,7 @@ __all__ = [
     "STUDIES",
     "Report",
     "ReportError",
+    "Result",
     "paired",
     "report",
     "run_files",
@@ -54,6 +58,22 @@ class ReportError(ValueError):
 
 
 @dataclass
+class Result:
+    """What a study's numerical module computes from a result file: its tables and the
+    data of its figure, no words (the page module writes those: :mod:`.pages`)."""
+
+    study: str
+    table: pd.DataFrame
+    """One row per measured point, the theory's numbers beside the simulation's."""
+    notes: dict[str, Any] = field(default_factory=dict)
+    """Settings and provenance (resolution, runs, wall time, seeds)."""
+    tables: dict[str, pd.DataFrame] = field(default_factory=dict)
+    """Further tables by name, written as ``<stem>.<study>.<name>.csv``."""
+    data: dict[str, Any] = field(default_factory=dict)
+    """What the page needs beyond the tables (e.g. the theory's curves of the figure)."""
+
+
+@dataclass
 class Report:
     """What a study reports: a table, its figure and the findings in words."""
 
@@ -70,22 +90,9 @@ class Report:
 
     def markdown(self, title: str) -> str:
         """The report as a Markdown page: title, findings, notes and the table."""
-        lines = [f"# {title}", "", *(f"- {finding}" for finding in self.findings), ""]
-        if self.notes:
-            lines += ["| setting | value |", "| --- | --- |"]
-            lines += [f"| {key} | {value} |" for key, value in self.notes.items()]
-            lines.append("")
-        header = list(self.table.columns)
-        lines += ["| " + " | ".join(header) + " |", "|" + " --- |" * len(header)]
-        for row in self.table.itertuples(index=False):
-            lines.append("| " + " | ".join(_cell(v) for v in row) + " |")
-        return "\n".join(lines) + "\n"
+        from .pages import markdown
 
-
-def _cell(value: Any) -> str:
-    if isinstance(value, float):
-        return f"{value:.4g}"
-    return str(value)
+        return markdown(self, title)
 
 
 def run_files(ds: xr.Dataset) -> dict[tuple[int, ...], Path]:
@@ -204,12 +211,17 @@ def report(ds: xr.Dataset, reference: xr.Dataset | None = None) -> Report:
             raise ReportError(msg)
         if not hasattr(module, "check"):
             raise ReportError(f"the {name} study has no check against a reference result")
-    result = module.report(ds)
-    if reference is not None:
-        table, findings = module.check(ds, reference)
-        result.findings.extend(findings)
-        result.tables["check"] = table
-    return result
+    if not hasattr(module, "compute"):  # a study not yet split into numbers and page
+        result = module.report(ds)
+        if reference is not None:
+            table, findings = module.check(ds, reference)
+            result.findings.extend(findings)
+            result.tables["check"] = table
+        return result
+    from .pages import page
+
+    computed = module.compute(ds)
+    return page(computed, None if reference is None else module.check(ds, reference))
 
 
 def write_report(
