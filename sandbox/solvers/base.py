@@ -29,12 +29,16 @@ from __future__ import annotations
 
 import contextlib
 import math
+import warnings
 from collections.abc import Callable
 from typing import Any, ClassVar
 
 import numba as nb
 import numpy as np
+from pde.solvers import registered_solvers
 from pde.solvers.base import SolverBase
+
+from geometries.plugins import PluginRegistry
 
 from .accuracy import TimeErrorEstimate
 from .linear import LaplacianBasis, Polynomial, laplacian_basis
@@ -658,13 +662,53 @@ class StiffSolver(SolverBase):
         )
 
 
-def registered() -> dict[str, type[StiffSolver]]:
-    """The stiff solvers in py-pde's solver registry, by name (in registration order).
+GROUP = "sandbox.solvers"
+SOLVERS = PluginRegistry(
+    GROUP,
+    {
+        "etd1": "sandbox.solvers.exponential:ETD1Solver",
+        "etdrk2": "sandbox.solvers.exponential:ETDRK2Solver",
+        "etdrk4": "sandbox.solvers.exponential:ETDRK4Solver",
+        "sbdf2": "sandbox.solvers.imex:SBDF2Solver",
+        "stabilized": "sandbox.solvers.stabilized:StabilizedSolver",
+    },
+    StiffSolver,
+    "solver",
+)
+"""The solvers of the entry-point group ``sandbox.solvers`` (the machinery of the
+geometry and model plugins, :class:`geometries.plugins.PluginRegistry`)."""
 
-    py-pde's registry is the only one: a scheme subclasses :class:`StiffSolver` with a
-    ``name`` and is known everywhere (scenes, ``sandbox info``, ``sandbox bench``)."""
+
+def solver_class(name: str) -> type[StiffSolver]:
+    """The solver registered as ``name`` in the group ``sandbox.solvers`` (KeyError with a
+    did-you-mean if unknown; TypeError if it is no StiffSolver or declares another name).
+    Loading it imports its module, which registers it with py-pde."""
+    cls = SOLVERS.load(name)
+    if cls.name != name:
+        msg = f"{cls.__name__} declares name {cls.name!r}, registered as {name!r}"
+        raise TypeError(msg)
+    return cls
+
+
+def registered() -> dict[str, type[StiffSolver]]:
+    """The stiff solvers, by name (in py-pde's registration order).
+
+    Every solver of the entry-point group ``sandbox.solvers`` (the built-in ones and those
+    of installed plugin packages) is loaded first, which registers it with py-pde; the
+    result is then read from py-pde's public :func:`pde.solvers.registered_solvers`: the
+    :class:`StiffSolver` subclasses registered under their own ``name`` (a subclass
+    defined without an entry point counts too, once its module is imported). A plugin
+    that cannot be loaded is left out with a warning, so that it hides no other."""
+    for name, target in SOLVERS.targets().items():
+        try:
+            solver_class(name)
+        except Exception as err:  # a broken plugin must not hide the others
+            warnings.warn(
+                f"solver {name!r} of group {GROUP!r} ({target}) cannot be loaded: {err}",
+                stacklevel=2,
+            )
     return {
         name: cls
-        for name, cls in SolverBase._subclasses.items()
+        for name, cls in registered_solvers().items()
         if isinstance(cls, type) and issubclass(cls, StiffSolver) and cls.name == name
     }
