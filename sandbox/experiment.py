@@ -29,6 +29,7 @@ from typing import IO, Any
 import numpy as np
 import pde
 
+from geometries.fields import SurfaceScalarField
 from geometries.operators import threads
 
 from .config import TRACKER_KEYS, Scene, SceneError, with_defaults
@@ -200,7 +201,7 @@ def _run_locked(
     point = _resume_point(path, plan.scene) if resume else None
     if point is not None:
         t_start, u = point
-        state, mode = pde.ScalarField(plan.grid, u, label="u"), "append"
+        state, mode = SurfaceScalarField(plan.grid, u, label="u"), "append"
         if t_start >= t_end:
             return {"path": str(path), "t": t_start, "stopped": "already complete"}
     controls = {}
@@ -321,10 +322,10 @@ class _Run:
             )
         except NumericalBlowupError as error:
             # keep the last state within bounds as the file's final frame, at its own time
-            writer.write_frame(pde.ScalarField(grid, error.last_state), error.last_t)
+            writer.write_frame(SurfaceScalarField(grid, error.last_state), error.last_t)
             raise
         except RunInterrupted as stop:
-            writer.write_frame(pde.ScalarField(grid, stop.last_state), stop.t)
+            writer.write_frame(SurfaceScalarField(grid, stop.last_state), stop.t)
             signals = self.signals
             name = signal.Signals(signals.received).name if signals.received else "a stop request"
             msg = (
@@ -395,7 +396,7 @@ class _Run:
                 return {"path": str(self.path), "t": t, "stopped": "already complete"}
             if done > 0:
                 t, u = read_stage(self.path, done - 1)
-                state = pde.ScalarField(grid, u, label="u")
+                state = SurfaceScalarField(grid, u, label="u")
         writer = self.writer(mode, stages=axis)
         writer.open(grid)
         steady_stages = 0
@@ -410,7 +411,7 @@ class _Run:
                 t = steady.t_stop if converged else t_range[1]
                 writer.write_stage(stage, final, t, steady=converged)
                 steady_stages += converged
-                state = pde.ScalarField(grid, final.data.copy(), label="u")
+                state = SurfaceScalarField(grid, final.data.copy(), label="u")
         finally:
             writer.close()
         summary = self.summary(state)

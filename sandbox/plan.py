@@ -21,6 +21,7 @@ import pde
 
 from geometries.expressions import ExpressionError
 from geometries.expressions import parse as parse_expression
+from geometries.fields import SurfaceScalarField
 
 from .config import Scene, SceneError, validate
 from .patterns.synthetic import KNOWN_PATTERNS, known_pattern
@@ -174,7 +175,7 @@ def initial_state(
         )
     if problem:
         raise SceneError([f"initial: the initial state ({kind}) {problem}"], source)
-    return pde.ScalarField(grid, data, label="u")
+    return SurfaceScalarField(grid, data, label="u")
 
 
 def _initial_from_file(path: str, grid, source: str) -> np.ndarray:
