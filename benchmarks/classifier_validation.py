@@ -88,15 +88,15 @@ def _frame(grid):
 def coherence(u: np.ndarray, grid, region: np.ndarray, sigma: float) -> float:
     """Area fraction of ``region`` where the structure tensor smoothed over ``sigma``, taken
     in each cell's tangent plane, is coherent: (λ1 − λ2)/(λ1 + λ2) > 1/2."""
-    import pde
+    from geometries.fields import SurfaceScalarField
 
     _, e, normal = _frame(grid)
-    gradient = pde.ScalarField(grid, u).gradient(bc=None).data  # orthonormal frame
+    gradient = SurfaceScalarField(grid, u).gradient(bc=None).data  # orthonormal frame
     g = gradient[0] * e[0] + gradient[1] * e[1]  # (3, n1, n2) in R³
     tensor = np.empty((3, 3, *u.shape))
     for i in range(3):
         for j in range(i, 3):
-            smoothed = pde.ScalarField(grid, g[i] * g[j]).smooth(sigma).data
+            smoothed = SurfaceScalarField(grid, g[i] * g[j]).smooth(sigma).data
             tensor[i, j] = tensor[j, i] = smoothed
     # the smoothed tensor in the tangent plane of each cell (the curvature turns the
     # gradients of neighbouring cells out of it): M_ab = t_a · T · t_b, t = (ê1, n × ê1)
@@ -227,13 +227,12 @@ def initial(start: str, grid, k_c: float, seed: int) -> np.ndarray:
 
 def relax(model, grid, data: np.ndarray, t_end: float):
     """etdrk2 adaptive (rtol 1e-3) to t_end: the state and the wall time."""
-    import pde
-
     import sandbox.solvers  # noqa: F401 - registers the solvers
+    from geometries.fields import SurfaceScalarField
 
     start = time.perf_counter()
     state = model.solve(
-        pde.ScalarField(grid, data),
+        SurfaceScalarField(grid, data),
         t_range=t_end,
         dt=1.0,
         solver="etdrk2",

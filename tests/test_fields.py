@@ -172,3 +172,21 @@ def test_sandbox_fields_are_surface_fields(sphere):
     assert type(model.evolution_rate(state)) is SurfaceScalarField
     final = model.solve(state, t_range=0.2, dt=0.1, solver="etd1", tracker=None)
     assert type(final) is SurfaceScalarField
+
+
+def test_a_plans_initial_state_is_a_surface_field():
+    from sandbox.config import validate
+    from sandbox.plan import make_plan
+
+    scene = {
+        "geometry": {"kind": "sphere", "radius": 10.0},
+        "grid": {"shape": [32, 16], "method": "spectral"},
+        "model": {"equation": "eq43", "coefficients": {"gamma0": -0.08, "a": 0.02}},
+        "initial": {"kind": "random", "amplitude": 0.01, "seed": 1},
+        "solver": {"name": "etd1", "dt": 0.5},
+        "time": {"t_end": 1, "save_every": 1},
+        "trackers": {"progress": False, "pattern": False},
+    }
+    state = make_plan(validate(scene, "sphere.yaml")).state
+    assert type(state) is SurfaceScalarField
+    np.testing.assert_allclose(state.smooth(1.0).data, state.grid.heat_kernel(state.data, 0.5))
