@@ -21,9 +21,9 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
-from . import Report, ReportError, paired, provenance, run_files, run_shape, transition
+from . import ReportError, Result, paired, provenance, run_files, run_shape, transition
 
-__all__ = ["SEED", "check", "report"]
+__all__ = ["REGIONS", "SEED", "check", "compute", "hexagon_edges"]
 
 SEED = {
     0.017: ("hexagons", "hexagons"),
@@ -85,18 +85,28 @@ def _table(ds: xr.Dataset):
     return pd.DataFrame(rows).sort_values("a", ascending=False, ignore_index=True)
 
 
-def report(ds: xr.Dataset) -> Report:
-    """The torus study's table, figure and findings from its combined file."""
-    import matplotlib.pyplot as plt
-
+def compute(ds: xr.Dataset) -> Result:
+    """The torus study's table from its combined file, and where each region leaves
+    hexagons (``data["edges"]``, :func:`hexagon_edges`); its page: :mod:`.pages.torus`."""
     table = _table(ds)
-    notes = provenance(ds, len(table))
-    return Report("torus", table, _findings(table), _figure(table, plt), notes)
+    data = {"edges": hexagon_edges(table)}
+    return Result("torus", table, provenance(ds, len(table)), data=data)
+
+
+def hexagon_edges(table) -> dict[str, tuple[float, float] | None]:
+    """Region -> (last a in hexagons, first a after it in another class), scanning a down
+    (:func:`sandbox.studies.transition`); None where the region does not start in hexagons
+    at the largest a or never leaves them."""
+    a = table["a"].to_numpy()
+    return {
+        region: transition(a, table[f"pattern_{region}"].tolist(), "hexagons", ascending=False)
+        for region in REGIONS
+    }
 
 
 def check(ds: xr.Dataset, reference: xr.Dataset):
     """The values of a of ``ds`` (a rerun: finer grid, longer time) against the same a of
-    the ``reference`` torus sweep: does each region keep its class?"""
+    the ``reference`` torus sweep: does each region keep its class? (One row per value.)"""
     import pandas as pd
 
     rows = []
@@ -113,89 +123,4 @@ def check(ds: xr.Dataset, reference: xr.Dataset):
         )
         entry["seed_outer"], entry["seed_inner"] = row["seed_outer"], row["seed_inner"]
         rows.append(entry)
-    table = pd.DataFrame(rows)
-    findings = [
-        f"Rerun on finer grids for longer: {int(table['same classes'].sum())} of {len(table)} "
-        "values of a keep both regional classes: "
-        + "; ".join(
-            f"a = {r['a']:g}: outer {r['pattern_outer']} → {r['pattern_outer_rerun']}, inner "
-            f"{r['pattern_inner']} → {r['pattern_inner_rerun']} ({r['shape']} to t = "
-            f"{r['t_reached']:g} → {r['shape_rerun']} to t = {r['t_reached_rerun']:g}; "
-            f"inner skewness {r['skewness_inner_rerun']:.2f}, Euler density "
-            f"{r['euler_density_inner_rerun']:.2f})"
-            + (
-                f", the seed: outer {r['seed_outer']}, inner {r['seed_inner']}"
-                if r["seed_inner"]
-                else ""
-            )
-            for r in table.to_dict("records")
-        )
-        + "."
-    ]
-    return table, findings
-
-
-def _findings(table) -> list[str]:
-    a = table["a"].to_numpy()
-    findings = []
-    edges = {}
-    for region, words in (("outer", "outer (K > 0)"), ("inner", "inner (K < 0)")):
-        classes = table[f"pattern_{region}"].tolist()
-        edge = transition(a, classes, "hexagons", ascending=False)
-        edges[region] = edge
-        if edge is None:
-            findings.append(
-                f"The {words} region is {classes[0]} at the largest a = {a.max():g} and "
-                f"does not leave hexagons in between: "
-                + ", ".join(f"a = {v:g}: {c}" for v, c in zip(a, classes, strict=True))
-                + "."
-            )
-        else:
-            findings.append(
-                f"The {words} region leaves hexagons between a = {edge[0]:g} and "
-                f"{edge[1]:g} (there: {classes[list(a).index(edge[1])]})."
-            )
-    if edges["outer"] and edges["inner"]:
-        first = (
-            "inner"
-            if edges["inner"][1] > edges["outer"][1]
-            else ("outer" if edges["outer"][1] > edges["inner"][1] else "both at once")
-        )
-        findings.append(
-            f"First to leave hexagons as a decreases: {first} (the seed: inner, between "
-            f"a = 0.017 and 0.016; outer between 0.016 and 0.007)."
-        )
-    seeded = table[table["seed_outer"] != ""]
-    if len(seeded):
-        same = [
-            (row.a, row.pattern_outer == row.seed_outer, row.pattern_inner == row.seed_inner)
-            for row in seeded.itertuples()
-        ]
-        findings.append(
-            "At the seed's panels: "
-            + "; ".join(
-                f"a = {v:g}: outer {'as' if o else 'unlike'} the seed, inner "
-                f"{'as' if i else 'unlike'} the seed"
-                for v, o, i in same
-            )
-            + "."
-        )
-    return findings
-
-
-def _figure(table, plt):
-    figure, axes = plt.subplots(1, 2, figsize=(9.6, 3.8), sharex=True)
-    for region, marker in (("outer", "o"), ("inner", "s")):
-        axes[0].plot(table["a"], table[f"six_fold_fraction_{region}"], marker, ls="-", label=region)
-        axes[1].plot(table["a"], table[f"skewness_{region}"], marker, ls="-", label=region)
-    axes[0].set_ylabel("six-fold fraction of the dimples")
-    axes[1].set_ylabel("skewness of u")
-    for axis in axes:
-        axis.set_xlabel("a")
-        axis.invert_xaxis()  # decreasing a: increasing excess stress
-        for a in SEED:
-            axis.axvline(a, color="grey", ls=":", lw=0.8)
-        axis.legend(fontsize=8)
-    figure.suptitle("torus regions against a (dotted: the seed's Fig. S2 panels)", fontsize=9)
-    figure.tight_layout()
-    return figure
+    return pd.DataFrame(rows)
