@@ -17,6 +17,7 @@ from test_trust import cli
 
 import geometries
 import sandbox.solvers  # also registers the solvers with py-pde
+from geometries.fields import SurfaceScalarField
 from sandbox.config import SceneError, load_scene
 from sandbox.models import SphereWrinklingPDE
 from sandbox.patterns import classify
@@ -178,7 +179,8 @@ def _scene(kind: str):
         "torus": (geometries.Torus(20.0, 8.0), (96, 32)),
     }[kind]
     grid = geometry.make_grid(shape)
-    state = pde.ScalarField.random_normal(grid, std=0.3, rng=np.random.default_rng(0)).smooth(2.0)
+    noise = SurfaceScalarField.random_normal(grid, std=0.3, rng=np.random.default_rng(0))
+    state = noise.smooth(2.0)
     if kind == "torus":  # from random data the torus amplifies errors: see accuracy.py
         state = model.solve(state, t_range=300.0, dt=0.25, solver="etdrk4", tracker=None)
     return model, state

@@ -19,6 +19,7 @@ import pytest
 import xarray as xr
 
 import geometries
+from geometries.fields import SurfaceScalarField
 from sandbox.analysis import open_result
 from sandbox.cli import main
 from sandbox.config import validate
@@ -245,7 +246,7 @@ def ramped(key: str, end: float) -> RampedPDE:
 
 def smooth_state():
     grid = geometries.Plane(40.0, 40.0).make_grid((32, 32))
-    return pde.ScalarField.random_normal(grid, std=0.3, rng=np.random.default_rng(0)).smooth(2.0)
+    return SurfaceScalarField.random_normal(grid, std=0.3, rng=np.random.default_rng(0)).smooth(2.0)
 
 
 def measured_orders(model, solver: str, dts: list[float]) -> tuple[list[float], np.ndarray]:
