@@ -43,9 +43,9 @@ import numpy as np
 import xarray as xr
 
 from .. import theory
-from . import Report, ReportError, paired, provenance, run_files
+from . import ReportError, Result, paired, provenance, run_files
 
-__all__ = ["check", "linear_degree", "report"]
+__all__ = ["check", "compute", "linear_degree"]
 
 
 def linear_degree(radius: float, gamma0: float, gamma2: float) -> int:
@@ -99,15 +99,11 @@ def _run_settings(ds: xr.Dataset) -> dict[float, dict[str, Any]]:
     return settings
 
 
-def report(ds: xr.Dataset) -> Report:
-    """The wavelength study's table, figure and findings from its combined file."""
-    import matplotlib.pyplot as plt
-
+def compute(ds: xr.Dataset) -> Result:
+    """The wavelength study's table from its combined file (its page:
+    :mod:`.pages.wavelength`)."""
     table = _table(ds)
-    findings = _findings(table)
-    figure = _figure(table, plt)
-    notes = provenance(ds, int(table["runs"].sum()))
-    return Report("wavelength", table, findings, figure, notes)
+    return Result("wavelength", table, provenance(ds, int(table["runs"].sum())))
 
 
 def _table(ds: xr.Dataset):
@@ -168,12 +164,12 @@ def _table(ds: xr.Dataset):
     return pd.DataFrame(rows)
 
 
-def check(ds: xr.Dataset, reference: xr.Dataset) -> tuple[Any, list[str]]:
+def check(ds: xr.Dataset, reference: xr.Dataset) -> Any:
     """The radii of ``ds`` (a rerun: finer grids, longer times) against the same radii of
     the ``reference`` wavelength sweep: the same degrees of most power, and the same
     verdict on the curvature shift (resolved, agrees with Eq. 47b)? A random start is a
     new realisation on another grid, so the degrees are compared as the sets seen over
-    the seeds, not run by run."""
+    the seeds, not run by run. One row per radius."""
     import pandas as pd
 
     rows = []
@@ -190,111 +186,4 @@ def check(ds: xr.Dataset, reference: xr.Dataset) -> tuple[Any, list[str]]:
                 entry[verdict] = bool(old[verdict])
                 entry[f"{verdict}_rerun"] = bool(row[verdict])
         rows.append(entry)
-    table = pd.DataFrame(rows)
-    moved = table[~table["same degrees"]]
-    findings = [
-        f"Rerun on finer grids for longer: the degrees of most power seen over the seeds are "
-        f"the same on {len(table) - len(moved)} of {len(table)} radii"
-        + (
-            "."
-            if not len(moved)
-            else "; elsewhere the most common degree moves by "
-            f"{moved['degree change'].abs().max()} at most ("
-            + ", ".join(
-                f"R = {r['radius']:g} h: {r['degrees_seen']} on {r['shape']} → "
-                f"{r['degrees_seen_rerun']} on {r['shape_rerun']}"
-                for r in moved.to_dict("records")
-            )
-            + ")."
-        )
-    ]
-    if "resolved" in table:
-        visible = table[table["shift_47b"].abs() > table["uncertainty_rerun"]]
-        if len(visible):
-            findings.append(
-                f"Where Eq. (47b)'s shift exceeds the uncertainty (R = "
-                f"{', '.join(f'{r:g}' for r in visible['radius'])} h) the measured shift is "
-                f"resolved on {int(visible['resolved_rerun'].sum())} of {len(visible)} radii "
-                f"on the rerun ({int(visible['resolved'].sum())} before) and agrees with "
-                f"Eq. (47b) on {int(visible['agrees_rerun'].sum())} "
-                f"({int(visible['agrees'].sum())} before)."
-            )
-    return table, findings
-
-
-def _findings(table) -> list[str]:
-    n = len(table)
-    match = int(np.sum(table["degree"] == table["degree_linear"]))
-    near = int(np.sum(np.abs(table["degree"] - table["degree_linear"]) <= 1))
-    findings = [
-        f"The measured degree equals the linear theory's degree (Eq. 43 linearised, Table I "
-        f"γ0) on {match} of {n} radii and is within one degree on {near} of {n}.",
-    ]
-    relative = (table["wavelength_spectral"] - table["lambda_47b"]) / table["lambda_47b"]
-    findings.append(
-        f"Measured spectral wavelength against Eq. (47b) with the runs' γ0: relative "
-        f"difference {relative.min():+.2%} to {relative.max():+.2%}."
-    )
-    if "resolved" in table:
-        visible = table[np.abs(table["shift_47b"]) > table["uncertainty"]]
-        hidden = table[np.abs(table["shift_47b"]) <= table["uncertainty"]]
-        if len(visible):
-            findings.append(
-                f"Eq. (47b) predicts a curvature shift of the wavelength (planar λc − λc(κ)) "
-                f"larger than the uncertainty of a measurement (the degree quantisation and "
-                f"the spread over the seeds) for R = "
-                f"{', '.join(f'{r:g}' for r in visible['radius'])} h; there the measured "
-                f"shift is resolved (beyond its uncertainty, with the predicted sign) on "
-                f"{int(visible['resolved'].sum())} of {len(visible)} radii and agrees with "
-                f"Eq. (47b) within it on {int(visible['agrees'].sum())} of {len(visible)} "
-                f"(R = {visible['radius'].iloc[0]:g} h: {visible['shift'].iloc[0]:.2f} ± "
-                f"{visible['uncertainty'].iloc[0]:.2f} h measured, "
-                f"{visible['shift_47b'].iloc[0]:.2f} h predicted)."
-            )
-        if len(hidden):
-            findings.append(
-                f"For R = {', '.join(f'{r:g}' for r in hidden['radius'])} h the predicted "
-                f"shift ({hidden['shift_47b'].abs().max():.3f} h at most) is below the "
-                f"uncertainty: a measured difference there is the selection of the degree "
-                f"by the saturated pattern, not curvature."
-            )
-        above = int(np.sum(table["degree"] > table["degree_linear"]))
-        below = int(np.sum(table["degree"] < table["degree_linear"]))
-        findings.append(
-            f"The measured degree lies above the linear theory's on {above} of {n} radii, "
-            f"below on {below}: the saturated pattern settles at a slightly shorter "
-            f"wavelength than the fastest-growing mode."
-        )
-        gap = (table["lambda_57"] - table["lambda_47b"]).abs().max()
-        smallest = table["uncertainty"].min()
-        findings.append(
-            f"Eq. (57) and Table I's O(κ²) γ0 differ in λc by at most {gap:.3f} h, below the "
-            f"smallest uncertainty ({smallest:.3f} h): the runs cannot tell them apart."
-            if gap < smallest
-            else f"Eq. (57) and Table I's O(κ²) γ0 differ in λc by up to {gap:.3f} h "
-            f"(smallest uncertainty {smallest:.3f} h)."
-        )
-    return findings
-
-
-def _figure(table, plt):
-    figure, axis = plt.subplots(figsize=(6.4, 4.2))
-    kappa = table["kappa"]
-    axis.errorbar(
-        kappa,
-        table["wavelength_spectral"],
-        yerr=table["wavelength_step"],
-        fmt="o",
-        label="measured: 2πR/√(l*(l*+1))",
-    )
-    axis.plot(kappa, table["wavelength"], "x", label="measured: Rayleigh quotient")
-    axis.plot(kappa, table["lambda_47b"], "-", label="Eq. (47b), the runs' γ0")
-    if "lambda_57" in table:
-        axis.plot(kappa, table["lambda_57"], "--", label="Eq. (57)")
-        planar = float(table["lambda_planar"].iloc[0])
-        axis.axhline(planar, color="grey", ls=":", label="planar λc (Eq. 49)")
-    axis.set_xlabel("κ = h/R")
-    axis.set_ylabel("wavelength / h")
-    axis.legend(fontsize=8)
-    figure.tight_layout()
-    return figure
+    return pd.DataFrame(rows)
