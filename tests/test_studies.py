@@ -373,7 +373,7 @@ def test_every_study_has_a_shipped_sweep_that_validates():
 
 
 def test_a_mixed_run_of_isolated_dimples_is_named_a_disordered_dimple_phase():
-    from sandbox.studies.hexagons import _not_hexagons
+    from sandbox.studies.pages.hexagons import _not_hexagons
 
     common = {"radius": 20.0, "n_dimples": 72, "n_defects": 38, "hex_area_relative": 0.59}
     runs = pd.DataFrame(

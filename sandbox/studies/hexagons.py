@@ -28,9 +28,9 @@ import numpy as np
 import xarray as xr
 
 from .. import theory
-from . import Report, ReportError, paired, provenance, run_files, run_shape
+from . import ReportError, Result, paired, provenance, run_files, run_shape
 
-__all__ = ["GROWN", "check", "report"]
+__all__ = ["GROWN", "check", "compute"]
 
 GROWN = 0.5
 """A run counts as grown where U ≥ GROWN × U_H (78, 79); the others are still growing at
@@ -71,9 +71,9 @@ def _planar_U(eq43: dict, reduction: str) -> float:
     return float(theory.hexagon_peak_to_peak(amplitude)) * float(form["u_star"])
 
 
-def report(ds: xr.Dataset) -> Report:
-    """The hexagons study's table, figure and findings from its combined file."""
-    import matplotlib.pyplot as plt
+def compute(ds: xr.Dataset) -> Result:
+    """The hexagons study's table (one row per radius) and its runs table (one row per
+    run: ``tables["runs"]``) from its combined file (its page: :mod:`.pages.hexagons`)."""
     import pandas as pd
 
     if "radius" not in ds.dims:
@@ -124,9 +124,7 @@ def report(ds: xr.Dataset) -> Report:
     # a pattern still growing at the end says nothing about the saturated amplitude
     table["grown"] = table["U"] >= GROWN * table["U_H_averaged"]
     notes = provenance(ds, int(table["runs"].sum()))
-    runs = _runs(ds)
-    findings = _findings(table) + _not_hexagons(runs)
-    return Report("hexagons", table, findings, _figure(table, plt), notes, tables={"runs": runs})
+    return Result("hexagons", table, notes, tables={"runs": _runs(ds)})
 
 
 def _runs(ds: xr.Dataset):
@@ -180,35 +178,10 @@ def _spectral_wavelength(radius: float, degree: float) -> float:
     return 2 * math.pi * radius / math.sqrt(degree * (degree + 1))
 
 
-def _not_hexagons(runs) -> list[str]:
-    """Per run that does not end as hexagons: its dimples and the votes it failed, and
-    whether it is a dimple phase all the same (every spot an isolated dimple, no vote for
-    labyrinths: only the lattice's order is below the hexagons' threshold)."""
-    odd = runs[runs["pattern"] != "hexagons"]
-    if not len(odd):
-        return []
-
-    def described(r: dict) -> str:
-        text = (
-            f"R = {r['radius']:g} h, seed {r['seed']}: {r['pattern']} ({r['n_dimples']} "
-            f"dimples, {r['n_defects']} of them not six-fold, relative hexagonal area "
-            f"{r['hex_area_relative']:.2f}; {r['reason']})"
-        )
-        if (
-            r["n_dimples"]
-            and r["n_isolated"] == r["n_dimples"]
-            and r["reason"].endswith("labyrinth evidence: none")
-        ):
-            text += ": every spot is an isolated dimple, a dimple phase whose lattice is disordered"
-        return text
-
-    return ["Not hexagons: " + "; ".join(described(r) for r in odd.to_dict("records")) + "."]
-
-
-def check(ds: xr.Dataset, reference: xr.Dataset) -> tuple[Any, list[str]]:
+def check(ds: xr.Dataset, reference: xr.Dataset) -> Any:
     """The runs of ``ds`` (a rerun: finer grids, longer times) against the same runs
     (radius, seed) of the ``reference`` hexagons sweep: does each keep its class, and how
-    far do U, the wavelength and the lattice move?"""
+    far do U, the wavelength and the lattice move? One row per run."""
     import pandas as pd
 
     rows = []
@@ -222,91 +195,4 @@ def check(ds: xr.Dataset, reference: xr.Dataset) -> tuple[Any, list[str]]:
         entry["U change"] = run["U"] / old["U"] - 1
         entry["wavelength change"] = run["wavelength_spectral"] / old["wavelength_spectral"] - 1
         rows.append(entry)
-    table = pd.DataFrame(rows)
-    same = int(table["same class"].sum())
-    factor_t = float(np.median(table["t_reached_rerun"] / table["t_reached"]))
-    findings = [
-        f"Rerun on finer grids for longer (t × {factor_t:g}): {same} of {len(table)} runs "
-        f"keep their class; U moves by {table['U change'].abs().max():.1%} at most, the "
-        f"wavelength of the degree of most power by {table['wavelength change'].abs().max():.1%}."
-    ]
-    changed = table[~table["same class"] | (table["pattern"] != "hexagons")]
-    if len(changed):
-        findings.append(
-            "Not hexagons before or after: "
-            + "; ".join(
-                f"R = {r['radius']:g} h, seed {r['seed']}: {r['pattern']} on {r['shape']} to "
-                f"t = {r['t_reached']:g} ({r['n_defects']} not six-fold) → "
-                f"{r['pattern_rerun']} on {r['shape_rerun']} to t = {r['t_reached_rerun']:g} "
-                f"({r['n_defects_rerun']} not six-fold)"
-                for r in changed.to_dict("records")
-            )
-            + "."
-        )
-    return table, findings
-
-
-def _findings(table) -> list[str]:
-    n, runs = len(table), int(table["runs"].sum())
-    hexagonal = table[table["hexagons"] == table["runs"]]
-    twelve = int(
-        np.sum(table["defect_charges"].map(lambda s: all(float(v) == 12 for v in s.split())))
-    )
-    findings = [
-        f"{int(table['hexagons'].sum())} of {runs} runs end as hexagons; every run of "
-        f"{len(hexagonal)} of {n} radii does.",
-        f"Σ(6 − z) = 12 in every run on {twelve} of {n} radii (Euler's formula for a "
-        f"triangulated sphere); six-fold fraction {table['six_fold_fraction'].min():.2f} to "
-        f"{table['six_fold_fraction'].max():.2f}.",
-    ]
-    growing = table[~table["grown"]]
-    if len(growing):
-        findings.append(
-            "Still growing at their end (U < "
-            f"{GROWN:g} U_H), left out of the amplitudes: R = "
-            + ", ".join(
-                f"{r:g} h (U/U_H = {q:.2f} at t = {t:g})"
-                for r, q, t in zip(
-                    growing["radius"],
-                    growing["U_over_U_H_averaged"],
-                    growing["t_reached"],
-                    strict=True,
-                )
-            )
-            + "."
-        )
-    grown = table[table["grown"]]
-    for reduction, words in (("averaged", "the seed's Eq. (78, 79)"), ("triad", "the triad")):
-        if not len(grown):
-            break
-        ratio = grown[f"U_over_U_H_{reduction}"]
-        findings.append(
-            f"U / U_H of the planar hexagon ({words}) on the grown radii: "
-            + ", ".join(f"R = {r:g}: {q:.3f}" for r, q in zip(grown["radius"], ratio, strict=True))
-            + "."
-        )
-    relative = table["wavelength_spectral"] / table["lambda_c"] - 1
-    findings.append(
-        f"Wavelength of the degree of most power against λc (47b): {relative.min():+.1%} to "
-        f"{relative.max():+.1%}."
-    )
-    return findings
-
-
-def _figure(table, plt):
-    figure, axes = plt.subplots(1, 2, figsize=(9.6, 3.8))
-    axes[0].plot(table["radius"], table["U"], "o", label="sphere: U = max u − min u")
-    axes[0].plot(table["radius"], table["U_H_averaged"], "k-", label="planar U_H (78, 79)")
-    axes[0].plot(table["radius"], table["U_H_triad"], "k--", label="planar U_H, triad")
-    axes[0].set_ylabel("U (h)")
-    axes[1].plot(table["radius"], table["six_fold_fraction"], "s-", label="six-fold fraction")
-    right = axes[1].twinx()
-    right.plot(table["radius"], table["defect_charge"], "r^", label="Σ(6 − z)")
-    right.axhline(12, color="r", ls=":", lw=0.8)
-    right.set_ylabel("Σ(6 − z)", color="r")
-    for axis in axes:
-        axis.set_xlabel("R / h")
-        axis.set_xscale("log")
-        axis.legend(fontsize=8, loc="lower right")
-    figure.tight_layout()
-    return figure
+    return pd.DataFrame(rows)
