@@ -47,16 +47,17 @@ import numpy as np
 import xarray as xr
 
 from .. import theory
-from . import Report, ReportError, paired, provenance, run_files, run_shape, transition
+from . import ReportError, Result, paired, provenance, run_files, run_shape, transition
 
 __all__ = [
     "EDGES",
     "STARTS",
     "THEORIES",
     "boundaries",
+    "boundary_curves",
     "check",
+    "compute",
     "predicted",
-    "report",
     "uniform_onset",
 ]
 
@@ -289,10 +290,11 @@ def _off_by(value: float, low: float, high: float) -> float:
     return 0.0 if low <= value <= high else min(abs(value - low), abs(value - high))
 
 
-def report(ds: xr.Dataset) -> Report:
-    """The phase study's tables, figure and findings from its combined file."""
-    import matplotlib.pyplot as plt
-
+def compute(ds: xr.Dataset) -> Result:
+    """The phase study's tables from its combined file: the agreement per start and
+    predicted class, ``tables["runs"]`` (one row per run) and ``tables["edges"]`` (the
+    simulated boundaries per radius), and the theories' curves (``data["curves"]``,
+    :func:`boundary_curves`); its page: :mod:`.pages.phase`."""
     settings = _settings(ds)
     material = settings[0]
     runs = _runs(ds, settings)
@@ -300,20 +302,28 @@ def report(ds: xr.Dataset) -> Report:
     edges = simulated_edges(runs[runs["normal_form"]], material)
     notes = provenance(ds, len(runs))
     notes.update(_budget(runs))
-    findings = _findings(runs, table, edges)
-    return Report(
-        "phase",
-        table,
-        findings,
-        _figure(runs, material, plt),
-        notes,
-        tables={"runs": runs, "edges": edges},
-    )
+    tables = {"runs": runs, "edges": edges}
+    return Result("phase", table, notes, tables, data={"curves": boundary_curves(runs, material)})
 
 
-def check(ds: xr.Dataset, reference: xr.Dataset) -> tuple[Any, list[str]]:
+def boundary_curves(runs, material: dict[str, float]) -> dict[str, Any]:
+    """The theories' boundaries over the radii of ``runs`` (60 radii, 10 % beyond them):
+    ``radius``, ``edges`` (theory -> edge -> Σe/ρκ² per radius) and ``uniform_onset``
+    (Table I's a = 0 per radius), for the figure."""
+    radii = np.geomspace(runs["radius"].min() * 0.9, runs["radius"].max() * 1.1, 60)
+    curves = {name: {edge: [] for edge in EDGES} for name in THEORIES}
+    for radius in radii:
+        for name, values in boundaries(1 / radius, material).items():
+            for edge in EDGES:
+                curves[name][edge].append(values[edge])
+    onset = [uniform_onset(1 / radius, material) for radius in radii]
+    return {"radius": radii, "edges": curves, "uniform_onset": onset}
+
+
+def check(ds: xr.Dataset, reference: xr.Dataset) -> Any:
     """Points of ``ds`` (a rerun: finer grids, longer times) against the same points
-    (radius, Σe, start) of the ``reference`` phase sweep: does each keep its class?"""
+    (radius, Σe, start) of the ``reference`` phase sweep: does each keep its class? One
+    row per point."""
     import pandas as pd
 
     rows = []
@@ -336,43 +346,7 @@ def check(ds: xr.Dataset, reference: xr.Dataset) -> tuple[Any, list[str]]:
                 "triad (76)": run["predicted triad (76)"],
             }
         )
-    table = pd.DataFrame(rows)
-    same = int(table["same class"].sum())
-    factor_t = float(np.median(table["t_reached rerun"] / table["t_reached"]))
-
-    def listed(rows) -> str:
-        return "; ".join(
-            f"{r['start']} at R = {r['radius']:g}, Σe = {r['ratio']:g} ρκ²: {r['pattern']} on "
-            f"{r['shape']}"
-            + ("" if r["same class"] else f" → {r['pattern rerun']} on {r['shape rerun']}")
-            for r in rows.to_dict("records")
-        )
-
-    findings = [
-        f"Rerun on finer grids for longer (t × {factor_t:g}): {same} of {len(table)} points "
-        "keep their class."
-    ]
-    if same < len(table):
-        findings.append("Changed on the rerun: " + listed(table[~table["same class"]]) + ".")
-    if same:
-        findings.append("Kept on the rerun: " + listed(table[table["same class"]]) + ".")
-    confirmed = table[
-        table["same class"]
-        & (table["Eq. (76)"] != "either")
-        & (table["pattern"] != table["Eq. (76)"])
-    ]
-    if len(confirmed):
-        triad = int(np.sum(confirmed["pattern"] == confirmed["triad (76)"]))
-        findings.append(
-            f"Disagreements with Eq. (76) the rerun confirms: {len(confirmed)} ("
-            + "; ".join(
-                f"{r['start']} at R = {r['radius']:g}, Σe = {r['ratio']:g} ρκ²: {r['pattern']}, "
-                f"Eq. (76) {r['Eq. (76)']}"
-                for r in confirmed.to_dict("records")
-            )
-            + f"); the triad's boundaries predict {triad} of them."
-        )
-    return table, findings
+    return pd.DataFrame(rows)
 
 
 def _budget(runs) -> dict[str, str]:
@@ -384,178 +358,3 @@ def _budget(runs) -> dict[str, str]:
         "time not computed (share of Σ t_end)": f"{saved:.0%}",
         "wall time of the stopped runs (s)": f"{early['wall_time'].sum():.0f}",
     }
-
-
-def _findings(runs, table, edges) -> list[str]:
-    n = len(runs)
-    findings = [
-        f"{n} runs at {runs[['radius', 'ratio']].drop_duplicates().shape[0]} (κ, Σe) points "
-        f"from {runs['start'].nunique()} starts, R = {runs['radius'].min():g} … "
-        f"{runs['radius'].max():g} h; classes: "
-        + ", ".join(f"{c} {k}" for c, k in runs["pattern"].value_counts().items())
-        + "."
-    ]
-    asked = table[table["asked by the issue"]]
-    scores = {}
-    for name in THEORIES:
-        agree, points = int(asked[f"{name} agree"].sum()), int(asked[f"{name} points"].sum())
-        scores[name] = agree / points if points else math.nan
-        parts = ", ".join(
-            f"{row['start']} → {row['prediction']}: {row[f'{name} agree']}/{row[f'{name} points']}"
-            for row in asked.to_dict("records")
-        )
-        findings.append(f"{name}: {agree} of {points} agree ({scores[name]:.0%}) — {parts}.")
-    best = max(scores, key=lambda k: -1 if math.isnan(scores[k]) else scores[k])
-    overall = {
-        name: int(table[f"{name} agree"].sum()) / max(1, int(table[f"{name} points"].sum()))
-        for name in THEORIES
-    }
-    findings.append(
-        f"The simulations follow {best} best ({scores[best]:.0%} of the issue's regions; "
-        + ", ".join(f"{k} {v:.0%}" for k, v in scores.items() if k != best)
-        + "). Over every predicted class of the table (stripes below b1, hexagons above "
-        "b2 and below the lower edge included): "
-        + ", ".join(f"{k} {v:.0%}" for k, v in overall.items())
-        + "."
-    )
-    for start, edge, words in (
-        ("hexagons", "bistable_labyrinth", "hexagons started give way to labyrinths"),
-        ("stripes", "hexagon_bistable", "stripes started give way to hexagons"),
-        ("random", "hexagon_bistable", "random starts give labyrinths instead of hexagons"),
-    ):
-        mine = edges[(edges["start"] == start) & (edges["edge"] == edge)]
-        found = mine.dropna(subset=["low"])
-        if not len(found):
-            findings.append(f"Nowhere do {words}.")
-            continue
-        inside = {name: int(np.sum(found[f"{name} off by"] == 0)) for name in THEORIES}
-        findings.append(
-            f"The {words} between Σe/ρκ² = "
-            + ", ".join(f"{r.low:g}–{r.high:g} (R = {r.radius:g})" for r in found.itertuples())
-            + "; the boundary lies inside on "
-            + ", ".join(f"{name} {k}/{len(found)}" for name, k in inside.items())
-            + "; off by at most "
-            + ", ".join(f"{name} {found[f'{name} off by'].max():.2g}" for name in THEORIES)
-            + " ρκ²."
-        )
-    lower = edges[edges["edge"] == "hexagon_lower"]
-    if len(lower):
-        findings.append(
-            "Hexagons below onset: "
-            + ", ".join(f"R = {r.radius:g}: {r.note}" for r in lower.itertuples())
-            + f" (lower edge: Eq. (76) {lower['Eq. (76)'].iloc[0]:.3g}, triad "
-            f"{lower['triad (76)'].iloc[0]:.3g} ρκ²)."
-        )
-    outside = runs[~runs["normal_form"]]
-    if len(outside):
-        points = outside[["radius", "ratio"]].drop_duplicates()
-        findings.append(
-            f"Outside the normal form (a ≤ 0, the uniform mode grows; left out of the "
-            f"agreement): {len(points)} points, "
-            + "; ".join(
-                f"R = {r.radius:g} at Σe = {r.ratio:g} ρκ² ("
-                + ", ".join(
-                    f"{row.start}: {row.pattern}"
-                    for row in outside[
-                        (outside.radius == r.radius) & (outside.ratio == r.ratio)
-                    ].itertuples()
-                )
-                + ")"
-                for r in points.itertuples()
-            )
-            + "."
-        )
-    young = runs[~runs["grown"] & (runs["ratio"] > 0)]
-    if len(young):
-        findings.append(
-            f"Not grown by their end (random starts with U < {GROWN:g} × their start at "
-            "Σe > 0; left out where a pattern is predicted): "
-            + ", ".join(f"R = {r.radius:g}, Σe = {r.ratio:g} ρκ²" for r in young.itertuples())
-            + "."
-        )
-    mixed = runs[(runs["pattern"] == "mixed") & runs["normal_form"]]
-    if len(mixed):
-        findings.append(
-            f"{len(mixed)} runs inside the normal form end 'mixed' (domains of both, or a "
-            "state the classifier cannot name), counted as disagreeing: "
-            + ", ".join(
-                f"{r.start} at R = {r.radius:g}, Σe = {r.ratio:g} ρκ²" for r in mixed.itertuples()
-            )
-            + "."
-        )
-    return findings
-
-
-MARKERS = {
-    "hexagons": ("h", "tab:blue"),
-    "labyrinths": ("s", "tab:red"),
-    "mixed": ("X", "tab:purple"),
-    "flat": ("o", "0.6"),
-}
-
-
-def _figure(runs, material: dict[str, float], plt):
-    figure, axes = plt.subplots(1, len(STARTS), figsize=(13, 4.2), sharey=True)
-    radii = np.geomspace(runs["radius"].min() * 0.9, runs["radius"].max() * 1.1, 60)
-    curves = {name: {edge: [] for edge in EDGES} for name in THEORIES}
-    for radius in radii:
-        for name, values in boundaries(1 / radius, material).items():
-            for edge in EDGES:
-                curves[name][edge].append(values[edge])
-    styles = {
-        "Eq. (76)": ("k", "-"),
-        "Eq. (75)": ("k", "--"),
-        "triad (76)": ("tab:green", "-"),
-        "triad (75)": ("tab:green", "--"),
-    }
-    for axis, start in zip(axes, STARTS, strict=True):
-        mine = runs[runs["start"] == start]
-        for pattern, (marker, color) in MARKERS.items():
-            chosen = mine[mine["pattern"] == pattern]
-            faded = chosen[~chosen["grown"]]
-            axis.scatter(chosen["radius"], chosen["ratio"], marker=marker, c=color, label=pattern)
-            if len(faded):
-                axis.scatter(
-                    faded["radius"],
-                    faded["ratio"],
-                    marker="o",
-                    facecolors="none",
-                    edgecolors="k",
-                    s=90,
-                )
-        for name, (color, style) in styles.items():
-            for k, edge in enumerate(EDGES):
-                axis.plot(
-                    radii,
-                    curves[name][edge],
-                    color=color,
-                    ls=style,
-                    lw=0.9,
-                    label=name if k == 0 else None,
-                )
-        axis.plot(
-            radii,
-            [uniform_onset(1 / radius, material) for radius in radii],
-            color="tab:orange",
-            ls=":",
-            lw=1.2,
-            label="a = 0 (above: uniform mode grows)",
-        )
-        axis.set_xscale("log")
-        ticks = sorted(set(runs["radius"]))
-        axis.set_xticks(ticks, [f"{t:g}" for t in ticks], fontsize=7)
-        axis.minorticks_off()
-        axis.set_yscale("symlog", linthresh=1.0)
-        axis.set_ylim(-0.3, 1.5 * runs["ratio"].max())
-        axis.set_xlabel("R / h = 1/κ")
-        axis.set_title(f"start: {start}", fontsize=9)
-    axes[0].set_ylabel("Σe / (ρκ²)")
-    handles, labels = axes[-1].get_legend_handles_labels()
-    figure.legend(handles, labels, loc="lower center", ncol=5, fontsize=7, frameon=False)
-    figure.suptitle(
-        "phase diagram on spheres: simulated classes against Eqs. (76), (75) and the triad "
-        "(open circles: not grown by t_end)",
-        fontsize=9,
-    )
-    figure.tight_layout(rect=(0, 0.1, 1, 1))
-    return figure
