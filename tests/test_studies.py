@@ -49,6 +49,7 @@ def study_file(tmp_path_factory):
     return tmp_path / "out" / "wavelength.nc"
 
 
+@pytest.mark.slow
 def test_the_reduced_wavelength_study_reports_from_its_file(study_file, tmp_path):
     written = write_report(study_file, tmp_path / "report")
     assert sorted(p.suffix for p in written.values()) == [".csv", ".md", ".png"]
@@ -74,6 +75,7 @@ def test_the_reduced_wavelength_study_reports_from_its_file(study_file, tmp_path
     assert "| radius | kappa |" in text
 
 
+@pytest.mark.slow
 def test_a_wavelength_rerun_is_checked_radius_by_radius(study_file, tmp_path):
     data = _study_sweep(tmp_path, radii=(20,), t_end=1800.0)
     data["base"]["grid"]["shape"] = [256, 128]
@@ -92,6 +94,7 @@ def test_a_wavelength_rerun_is_checked_radius_by_radius(study_file, tmp_path):
     assert "degrees of most power seen over the seeds" in checked["md"].read_text("utf-8")
 
 
+@pytest.mark.slow
 def test_report_refuses_to_overwrite_and_needs_a_study(study_file, tmp_path):
     write_report(study_file, tmp_path)
     with pytest.raises(ReportError, match="exists; pass --overwrite"):
@@ -164,6 +167,7 @@ def test_degree_power_obeys_parseval_and_finds_a_pure_harmonic(tmp_path):
         degree_power(_result(tmp_path, fd, np.zeros(fd.shape)))
 
 
+@pytest.mark.slow
 def test_the_reduced_torus_study_reports_each_region(tmp_path):
     from sandbox.studies import transition
 
@@ -250,6 +254,7 @@ def test_hysteresis_pieces_against_exact_cases():
                 assert _bu_star(s, U) == pytest.approx(bu, rel=1e-12)
 
 
+@pytest.mark.slow
 def test_the_reduced_hysteresis_study_reports_edges_and_shifts(tmp_path):
     data = {
         "study": "hysteresis",
@@ -324,6 +329,7 @@ def test_the_planar_hexagon_of_fig_s1_is_the_seeds_number():
     assert _planar_U(fig_s1, "triad") == pytest.approx(2.01, abs=0.01)
 
 
+@pytest.mark.slow
 def test_the_reduced_hexagons_study_reports_the_lattice(tmp_path):
     data = _study_sweep(tmp_path, radii=(20,), t_end=800.0, study="hexagons", sigma_e=3.5)
     with open(tmp_path / "progress.txt", "w") as stream:
@@ -359,6 +365,7 @@ def test_the_reduced_hexagons_study_reports_the_lattice(tmp_path):
     assert "t × 2" in checked["md"].read_text(encoding="utf-8")
 
 
+@pytest.mark.slow
 def test_every_study_has_a_shipped_sweep_that_validates():
     from pathlib import Path
 
@@ -401,3 +408,53 @@ def test_a_mixed_run_of_isolated_dimples_is_named_a_disordered_dimple_phase():
     assert "seed 1" in one and "0.59" in one and "a dimple phase whose lattice is disordered" in one
     assert "seed 2" in two and "disordered" not in two  # it has labyrinth evidence
     assert _not_hexagons(runs.iloc[:1]) == []
+
+
+def test_each_study_is_numbers_and_a_page_and_imports_run_one_way():
+    """sandbox.studies.<name> computes (compute, check), sandbox.studies.pages.<name> words
+    it (findings, figure, check_findings); no numerical module imports a page module,
+    and importing them all loads no page."""
+    import ast
+    import importlib
+    from pathlib import Path
+
+    import sandbox.studies
+
+    folder = Path(sandbox.studies.__file__).parent
+    for name in STUDIES:
+        numbers = importlib.import_module(f"sandbox.studies.{name}")
+        page = importlib.import_module(f"sandbox.studies.pages.{name}")
+        assert callable(numbers.compute) and callable(numbers.check), name
+        for function in ("findings", "figure", "check_findings"):
+            assert callable(getattr(page, function)), (name, function)
+        assert not hasattr(numbers, "report") and not hasattr(numbers, "_findings"), name
+        tree = ast.parse((folder / f"{name}.py").read_text(encoding="utf-8"))
+        for node in ast.walk(tree):
+            if isinstance(node, ast.ImportFrom):
+                module = "." * node.level + (node.module or "")
+                names = [alias.name for alias in node.names]
+                assert "pages" not in module.split(".") and "pages" not in names, (name, module)
+            elif isinstance(node, ast.Import):
+                assert all("pages" not in a.name.split(".") for a in node.names), name
+    modules = ", ".join(f"sandbox.studies.{name}" for name in STUDIES)
+    code = f"import sys, {modules}; print(any('studies.pages' in m for m in sys.modules))"
+    result = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True, timeout=120
+    )
+    assert result.stdout.strip() == "False"
+
+
+def test_the_page_of_a_report_is_its_findings_notes_and_table():
+    from sandbox.studies import Report
+    from sandbox.studies.pages import markdown
+
+    table = pd.DataFrame({"radius": [20.0, 30.0], "pattern": ["hexagons", "mixed"]})
+    report = Report("hexagons", table, ["One.", "Two."], None, {"runs": 2})
+    assert (
+        markdown(report, "Title")
+        == report.markdown("Title")
+        == (
+            "# Title\n\n- One.\n- Two.\n\n| setting | value |\n| --- | --- |\n| runs | 2 |\n\n"
+            "| radius | pattern |\n| --- | --- |\n| 20 | hexagons |\n| 30 | mixed |\n"
+        )
+    )

@@ -211,14 +211,7 @@ def report(ds: xr.Dataset, reference: xr.Dataset | None = None) -> Report:
             raise ReportError(msg)
         if not hasattr(module, "check"):
             raise ReportError(f"the {name} study has no check against a reference result")
-    if not hasattr(module, "compute"):  # a study not yet split into numbers and page
-        result = module.report(ds)
-        if reference is not None:
-            table, findings = module.check(ds, reference)
-            result.findings.extend(findings)
-            result.tables["check"] = table
-        return result
-    from .pages import page
+    from .pages import page  # the words and the figure: imported here, never by a study
 
     computed = module.compute(ds)
     return page(computed, None if reference is None else module.check(ds, reference))
