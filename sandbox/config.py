@@ -164,15 +164,18 @@ def load_scene(path: str | Path, overrides: list[str] | tuple[str, ...] = ()) ->
     return validate(raw, source)
 
 
-def validate(raw: dict[str, Any], source: str = "<scene>") -> Scene:
+def validate(raw: dict[str, Any], source: str = "<scene>", *, resolved: bool = False) -> Scene:
     """Complete ``raw`` with defaults and check it; raises :class:`SceneError`.
 
-    Every problem is reported, unknown keys and the problems of the known ones alike."""
+    Every problem is reported, unknown keys and the problems of the known ones alike.
+    ``resolved``: ``raw`` is the configuration of a validated scene (a sweep's point sent
+    to a worker), whose ``grid.shape: auto`` was replaced by the shape it chose; its
+    ``grid.points_per_wavelength`` then stands beside a shape."""
     problems: list[str] = []
     if not isinstance(raw, dict):
         raise SceneError(["the scene must be a mapping of sections"], source)
     config, broken = _with_defaults(copy.deepcopy(raw), problems)
-    checked = _check(config, broken, problems)
+    checked = _check(config, broken, problems, resolved)
     if problems:
         raise SceneError(problems, source)
     return Scene(config, source, checked)
@@ -259,7 +262,9 @@ def _required(problems: list[str], key: str, value: Any) -> bool:
     return True
 
 
-def _check(config: dict[str, Any], broken: set[str], problems: list[str]) -> Checked | None:
+def _check(
+    config: dict[str, Any], broken: set[str], problems: list[str], resolved: bool = False
+) -> Checked | None:
     """Check every section that is a mapping; sections depend on each other only where
     a check needs another's value (the resolution: geometry, grid and model). Returns
     what the checks built where there was no problem."""
@@ -269,7 +274,7 @@ def _check(config: dict[str, Any], broken: set[str], problems: list[str]) -> Che
     if "geometry" not in broken:
         geometry = _check_geometry(config["geometry"], problems)
     if "grid" not in broken:
-        shape = _check_grid(config["grid"], geometry, problems)
+        shape = _check_grid(config["grid"], geometry, problems, resolved)
     if not {"protocol", "model", "time", "trackers", "solver"} & broken:
         # before the model and time: the protocol sets the controlled keys and t_end
         protocol = protocols.check(config, problems)
@@ -362,7 +367,7 @@ def _parameter_named(err: Exception, names: list[str]) -> str:
     return f"{min(found)[1]}: " if found else ""
 
 
-def _check_grid(section: dict[str, Any], geometry, problems: list[str]):
+def _check_grid(section: dict[str, Any], geometry, problems: list[str], resolved: bool = False):
     shape = section["shape"]
     method = section["method"]
     if not isinstance(method, str) or method not in METHODS:
@@ -374,7 +379,7 @@ def _check_grid(section: dict[str, Any], geometry, problems: list[str]):
         return None
     points = section["points_per_wavelength"]
     if points is not None:
-        if shape != "auto":
+        if shape != "auto" and not resolved:
             problems.append(
                 f"grid.points_per_wavelength: {points!r} is only used with grid.shape: auto"
             )

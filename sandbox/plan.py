@@ -74,14 +74,14 @@ def saved_frames(scene: Scene) -> int:
 
 def make_plan(scene: Scene) -> Plan:
     """The plan of ``scene``: its checked pieces, the grid, the model and the initial
-    state. A scene not checked in this process (``scene.checked`` None) is checked
-    first.
+    state. A scene not checked in this process (``scene.checked`` None: a resolved
+    configuration, e.g. a sweep's point in a worker) is checked first.
 
     Raises:
         SceneError: every problem of the scene, or what building the initial state found.
     """
     if scene.checked is None:
-        scene = validate(scene.config, scene.source)
+        scene = validate(scene.config, scene.source, resolved=True)
     checked = scene.checked
     geometry, grid_section = checked.geometry, scene["grid"]
     grid = geometry.make_grid(

@@ -134,6 +134,7 @@ def _solve_r24(shape, tmp_path=None):
     return guard, final
 
 
+@pytest.mark.slow
 def test_the_guard_stops_the_under_resolved_sphere(tmp_path):
     with pytest.raises(UnderResolvedError) as info:
         _solve_r24((96, 48), tmp_path)
@@ -147,12 +148,14 @@ def test_the_guard_stops_the_under_resolved_sphere(tmp_path):
         assert float(ds["time"][-1]) == error.t  # every frame to the stop is kept
 
 
+@pytest.mark.slow
 def test_the_guard_leaves_the_resolved_sphere_alone():
     guard, state = _solve_r24((128, 64))
     assert not guard.warnings and max(guard.tails) < 0.05
     assert 5.9 < float(np.ptp(state.data)) < 6.3  # hexagons of U ≈ 6.1 h
 
 
+@pytest.mark.slow
 def test_an_under_resolved_run_exits_3_with_the_frames(tmp_path, capsys, monkeypatch):
     monkeypatch.setattr(
         sandbox.resolution, "RULE", dict.fromkeys(("spectral", "fd"), (1.0, 0.0, 0.0))
@@ -228,6 +231,20 @@ def test_auto_needs_a_wavelength_and_points_need_auto():
         validate(r24() | {"grid": {"shape": [128, 64], "points_per_wavelength": 8}})
 
 
+def test_a_resolved_auto_scene_is_planned_again_where_its_points_were_checked():
+    """A sweep worker receives the resolved configuration (the shape auto chose beside
+    points_per_wavelength); its plan checks it as resolved and builds the same grid."""
+    from sandbox.config import Scene
+    from sandbox.plan import make_plan
+
+    scene = validate(r24() | {"grid": {"shape": "auto", "points_per_wavelength": 8}})
+    plan = make_plan(Scene(scene.config, "worker"))
+    assert plan.grid.shape == tuple(scene["grid"]["shape"])
+    assert plan.scene.config == scene.config
+    with pytest.raises(SceneError, match=r"only used with grid\.shape: auto"):
+        validate(scene.config)  # a user's file with both is still told
+
+
 def test_validate_prints_the_chosen_shape(tmp_path, capsys, monkeypatch):
     (tmp_path / "auto.yaml").write_text(dump_yaml(r24() | {"grid": {"shape": "auto"}}))
     monkeypatch.chdir(tmp_path)
@@ -235,6 +252,7 @@ def test_validate_prints_the_chosen_shape(tmp_path, capsys, monkeypatch):
     assert "grid.shape: [192, 96]" in capsys.readouterr().out.splitlines()
 
 
+@pytest.mark.slow
 def test_a_run_at_the_auto_shape_agrees_with_twice_the_resolution():
     """Table I sphere R = 40 h from one smooth start (12 waves of k_c, random directions):
     U at the auto shape within 1 % of U on a grid twice as fine in each direction."""
