@@ -2,12 +2,15 @@
 
 Scene files hold expressions such as ``initial.expression: "0.1*cos(12*theta2)"`` or the
 profile ``r: "a*sin(theta2)"`` of a surface of revolution, with ``constants: {a: 40}``.
-sympy's ``sympify`` evaluates Python, so it would run whatever code a file someone sent
-contains. This module never executes code: a hand-written tokenizer and recursive-descent
-parser accept the grammar below and nothing else, and build a tree of small immutable nodes
-that numpy evaluates and that can be differentiated symbolically.
+They are data, never run as Python. The text is scanned (characters, numbers,
+parentheses), parsed by :func:`ast.parse` (which only builds a syntax tree) and every node
+of that tree is checked against a whitelist; then a sympy expression is built from the
+checked tree node by node. ``sympify``, ``parse_expr`` and ``eval``, which run code, are
+never called on the text. sympy differentiates and simplifies; values come from
+``sympy.lambdify`` of the built expression, i.e. from numpy code that sympy prints from
+its own tree, never from the user's text.
 
-Grammar (spaces, tabs and newlines between tokens are ignored)::
+Grammar (Python's, restricted; spaces, tabs and newlines between tokens are ignored)::
 
     expression := product (("+" | "-") product)*
     product    := unary (("*" | "/") unary)*
@@ -19,39 +22,39 @@ Grammar (spaces, tabs and newlines between tokens are ignored)::
                   underscores or complex literals)
     NAME       := [A-Za-z_][A-Za-z0-9_]*: a declared variable, a declared constant, pi or e
 
-As in Python, ``**`` binds tighter than a unary minus on its left and is right-associative:
-``-x**2 == -(x**2)``, ``2**-1 == 0.5``, ``2**3**2 == 512``. ``^`` is an alias of ``**``
-(sympy accepted it). The functions (:data:`FUNCTIONS`) take one argument, except
-``atan2(y, x)`` (alias ``arctan2``): sin cos tan exp log (natural) sqrt abs sinh cosh tanh
-arcsin (asin) arccos (acos) arctan (atan).
+As in Python, ``-x**2 == -(x**2)``, ``2**-1 == 0.5``, ``2**3**2 == 512``; ``^`` is an alias
+of ``**`` (replaced by ``**`` before parsing, so it has ``**``'s precedence). The whitelist
+of syntax nodes: Expression, BinOp with Add Sub Mult Div Pow, UnaryOp with UAdd USub, Call
+of a function name with positional arguments, Name, Constant (an int or float written as a
+NUMBER). The functions (:data:`FUNCTIONS`) take one argument, except ``atan2(y, x)`` (alias
+``arctan2``): sin cos tan exp log (natural) sqrt abs sinh cosh tanh arcsin (asin) arccos
+(acos) arctan (atan).
 
-Limits, checked while parsing so that no input makes the parser hang or exhaust memory:
-at most :data:`MAX_LENGTH` characters, :data:`MAX_DEPTH` levels of nesting (parentheses,
-unary signs, function calls, exponents), :data:`MAX_NODES` nodes in the tree, and an
-exponent without variables must have a value p with ``|p| <= MAX_EXPONENT``; a literal, or
-a power of two numbers, that overflows to inf is an error too.
+Limits, checked before anything large is built: at most :data:`MAX_LENGTH` characters,
+:data:`MAX_DEPTH` levels of nesting (parentheses, unary signs, function calls, exponents),
+:data:`MAX_NODES` nodes in the syntax tree (a chain of + and -, or of * and /, counting as
+one), an exponent without variables must be a number p with ``|p| <= MAX_EXPONENT``, and a
+literal, a power of numbers or any other number in the tree that overflows float64 is an
+error. A derivative whose size, estimated before sympy builds it, exceeds
+:data:`MAX_DERIVATIVE_NODES` is refused, and no tree may be higher than :data:`MAX_HEIGHT`
+(sympy recurses a few frames per level).
 
-Constants (the declared ones, ``pi`` and ``e``) are substituted at parse time, and subtrees
-without variables are folded into numbers where the result is finite (so a domain error
-such as ``log(-1)`` stays in the tree and evaluates to nan). Evaluation uses numpy float64
-under ``np.errstate(all="ignore")``: domain errors give nan or inf, never complex numbers
-or exceptions, and the caller checks finiteness.
-
-:meth:`Expression.derivative` differentiates symbolically (f**g with a variable exponent as
-f**g*(g'*log(f) + g*f'/f), abs(f) as f/abs(f)*f') and simplifies lightly: numbers folded,
-``*1``, ``+0`` and ``*0`` dropped, nested sums and products flattened, a factor that is
-both multiplied and divided cancelled. Subtrees are shared rather than copied, and a
-derivative larger than :data:`MAX_DERIVATIVE_NODES` is refused, so repeated derivatives
-grow polynomially and never hang.
+Numbers are float64 values (integers up to 2**53 are kept exact). Constants (the declared
+ones, ``pi`` and ``e``) are substituted at parse time and subtrees without variables are
+computed in float64, where a domain error gives nan (``log(-1)``) and a division by zero
+gives inf. sympy's own simplifications apply (``0*x == 0``, ``x - x == 0``, ``sqrt(x)**2 ==
+x``). Evaluation is numpy float64 under ``np.errstate(all="ignore")``: domain errors give
+nan or inf, never complex numbers or exceptions, and the caller checks finiteness.
 """
 
 from __future__ import annotations
 
+import ast
 import difflib
+import functools
 import math
 import re
-from collections.abc import Callable, Hashable, Iterable, Iterator, Mapping, Sequence
-from dataclasses import dataclass, field
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from numbers import Real
 from typing import Any
 
@@ -65,93 +68,74 @@ __all__ = [
     "MAX_HEIGHT",
     "MAX_LENGTH",
     "MAX_NODES",
-    "Call",
     "Expression",
     "ExpressionError",
-    "Negative",
-    "Node",
-    "Number",
-    "Power",
-    "Product",
-    "Sum",
-    "Variable",
     "parse",
 ]
 
 MAX_LENGTH = 4000
 """Most characters in the text of an expression."""
-MAX_DEPTH = 64
+MAX_DEPTH = 16
 """Most levels of nesting: parentheses, unary signs, function calls and exponents."""
 MAX_NODES = 2000
-"""Most nodes in a parsed tree."""
+"""Most nodes in the syntax tree of an expression."""
 MAX_EXPONENT = 1024.0
 """Largest magnitude of an exponent that contains no variable."""
-MAX_HEIGHT = 4 * MAX_DEPTH + 4
-"""Largest height of any tree. Between two levels of nesting the parser adds at most four
-nodes to a path (a sum, a product, a power and a call or negation), so parsed trees never
-exceed it; derivatives are checked against it, which keeps every recursion far from
-Python's limit (parsing, differentiation) or avoids recursion altogether (the rest)."""
-MAX_DERIVATIVE_NODES = 250_000
-"""Largest tree (counted with shared subtrees repeated) that :meth:`Expression.derivative`
-returns; the cost of evaluating and printing a tree is proportional to it. Derivatives grow
-polynomially (the product rule repeats the other factors), so the second derivative of
-an expression far inside the parsing limits can be refused; typical profiles stay at
-tens of nodes."""
-_DERIVATIVE_WORK = MAX_DERIVATIVE_NODES  # the budget of _Differentiation
+MAX_HEIGHT = 4 * MAX_DEPTH + 8
+"""Largest height of a sympy tree, parsed (at most four levels a level of nesting) or a
+derivative: sympy's recursion (about seven frames a level when differentiating) then stays
+far from Python's limit."""
+MAX_DERIVATIVE_NODES = 50_000
+"""Largest derivative, in nodes (repeated subtrees counted each time), estimated from above
+(typically 2-4 times too many) before sympy builds it, and counted after: sympy takes a
+few seconds for that many. The second derivatives of typical profiles have tens."""
 
-# canonical name -> (numpy implementation, number of arguments)
-_FUNCTIONS: dict[str, tuple[Callable[..., Any], int]] = {
-    "sin": (np.sin, 1),
-    "cos": (np.cos, 1),
-    "tan": (np.tan, 1),
-    "exp": (np.exp, 1),
-    "log": (np.log, 1),
-    "sqrt": (np.sqrt, 1),
-    "abs": (np.abs, 1),
-    "sinh": (np.sinh, 1),
-    "cosh": (np.cosh, 1),
-    "tanh": (np.tanh, 1),
-    "arcsin": (np.arcsin, 1),
-    "arccos": (np.arccos, 1),
-    "arctan": (np.arctan, 1),
-    "arctan2": (np.arctan2, 2),
+# canonical name -> (numpy function for folding numbers, sympy name, number of arguments)
+_FUNCTIONS: dict[str, tuple[Callable[..., Any], str, int]] = {
+    "sin": (np.sin, "sin", 1),
+    "cos": (np.cos, "cos", 1),
+    "tan": (np.tan, "tan", 1),
+    "exp": (np.exp, "exp", 1),
+    "log": (np.log, "log", 1),
+    "sqrt": (np.sqrt, "sqrt", 1),
+    "abs": (np.abs, "Abs", 1),
+    "sinh": (np.sinh, "sinh", 1),
+    "cosh": (np.cosh, "cosh", 1),
+    "tanh": (np.tanh, "tanh", 1),
+    "arcsin": (np.arcsin, "asin", 1),
+    "arccos": (np.arccos, "acos", 1),
+    "arctan": (np.arctan, "atan", 1),
+    "arctan2": (np.arctan2, "atan2", 2),
 }
 _ALIASES = {"asin": "arcsin", "acos": "arccos", "atan": "arctan", "atan2": "arctan2"}
-
 FUNCTIONS: tuple[str, ...] = (
-    "sin",
-    "cos",
-    "tan",
-    "exp",
-    "log",
-    "sqrt",
-    "abs",
-    "sinh",
-    "cosh",
-    "tanh",
-    "arcsin",
-    "asin",
-    "arccos",
-    "acos",
-    "arctan",
-    "atan",
-    "atan2",
-    "arctan2",
+    *("sin", "cos", "tan", "exp", "log", "sqrt", "abs", "sinh", "cosh", "tanh"),
+    *("arcsin", "asin", "arccos", "acos", "arctan", "atan", "atan2", "arctan2"),
 )
 """The names of the allowed functions, aliases included."""
 
-_FUNCTION_NAMES = frozenset(FUNCTIONS)
 _BUILTIN_CONSTANTS = {"pi": math.pi, "e": math.e}
+_FUNCTION_NAMES = frozenset(FUNCTIONS)
 _RESERVED = _FUNCTION_NAMES | frozenset(_BUILTIN_CONSTANTS)
 _IDENTIFIER = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
 _NUMBER = re.compile(r"(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")
+_NUMBER_START = re.compile(r"\.?[0-9]")
+_GAP = re.compile(r"[A-Za-z0-9_.)]\s+(?=[A-Za-z0-9_.(])")  # two operands side by side
 _WORD_CHARACTERS = frozenset("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_.")
-_WHITESPACE = frozenset(" \t\r\n")
-_SYMBOLS = "+-*/^(),"
+_SYMBOLS = frozenset("+-*/^,. \t\r\n")
 _ALLOWED_TEXT = (
     "an expression may contain only numbers, names, the operators + - * / ** ^, "
     "parentheses, commas and whitespace"
 )
+_CHAINS = {ast.Add: "+", ast.Sub: "+", ast.Mult: "*", ast.Div: "*", ast.Pow: "**"}
+_REFUSED = {
+    ast.Attribute: "attribute access ('.')",
+    ast.Tuple: "a tuple (a ',' outside a function call)",
+    ast.BoolOp: "'and'/'or'",
+    ast.Compare: "a comparison",
+    ast.IfExp: "'if ... else'",
+    ast.Starred: "'*' unpacking",
+}
 
 
 class ExpressionError(ValueError):
@@ -166,663 +150,397 @@ class ExpressionError(ValueError):
         self.position = position
 
 
-# --------------------------------------------------------------------------------------
-# The tree
+@functools.cache
+def _sympy() -> Any:
+    """sympy and the two printers, imported on first use (sympy takes ~0.6 s to import)."""
+    import sympy
+    from sympy.printing.numpy import NumPyPrinter
+    from sympy.printing.str import StrPrinter
 
+    class TextPrinter(StrPrinter):  # text in the grammar, parsed back to an equal tree
+        def _print_Float(self, expr: Any) -> str:
+            return _number_text(float(expr))
 
-class Node:
-    """A node of an expression tree: immutable, hashable, equal by structure.
+        def _print_Abs(self, expr: Any) -> str:
+            return f"abs({self._print(expr.args[0])})"
 
-    Every node caches ``size`` (nodes in its tree, shared subtrees counted each time),
-    ``height`` and ``free`` (the variables it uses), derived from its children when it is
-    made. Equality, hashing, printing, evaluation and pickling walk the tree with an
-    explicit stack, so no tree within :data:`MAX_HEIGHT` can hit Python's recursion limit.
-    """
+        def _print_Infinity(self, expr: Any) -> str:
+            return "(1/0)"
 
-    size: int
-    height: int
-    free: frozenset[str]
-    _hash: int
-    precedence = 5  # atoms; see _operand_text
+        def _print_NegativeInfinity(self, expr: Any) -> str:
+            return "(-1/0)"
 
-    @property
-    def children(self) -> tuple[Node, ...]:
-        return ()
+        def _print_NaN(self, expr: Any) -> str:
+            return "(0/0)"
 
-    def _label(self) -> Hashable:
-        """What, besides its type and children, distinguishes the node."""
-        return None
+    class CodePrinter(NumPyPrinter):  # every digit of a float64 (sympy prints 15)
+        def _print_Float(self, expr: Any) -> str:
+            return repr(float(expr))
 
-    @classmethod
-    def _make(cls, label: Any, children: tuple[Node, ...]) -> Node:
-        raise NotImplementedError
-
-    def _evaluate(self, args: list[Any], values: Mapping[str, np.ndarray]) -> Any:
-        raise NotImplementedError
-
-    def _format(self, texts: list[str]) -> str:
-        raise NotImplementedError
-
-    def _setup(self, free: frozenset[str] = frozenset()) -> None:
-        children = self.children
-        for child in children:
-            free |= child.free
-        object.__setattr__(self, "size", 1 + sum(child.size for child in children))
-        object.__setattr__(self, "height", 1 + max((c.height for c in children), default=0))
-        object.__setattr__(self, "free", free)
-        key = (type(self).__name__, self._label(), tuple(child._hash for child in children))
-        object.__setattr__(self, "_hash", hash(key))
-
-    def __hash__(self) -> int:
-        return self._hash
-
-    def __eq__(self, other: object) -> bool:
-        if self is other:
-            return True
-        if not isinstance(other, Node):
-            return NotImplemented
-        if self._hash != other._hash or self.size != other.size:
-            return False
-        # a post-order sequence of (type, label, arity) determines a tree
-        return all(
-            type(a) is type(b) and len(a.children) == len(b.children) and a._label() == b._label()
-            for a, b in zip(_postorder(self), _postorder(other), strict=True)
-        )
-
-    def __str__(self) -> str:
-        return _bottom_up(self, lambda node, texts: node._format(texts))
-
-    def __repr__(self) -> str:
-        return f"{type(self).__name__}<{self}>"
-
-    def __reduce__(self) -> tuple[Any, ...]:
-        # flat, so that pickling a deep tree does not recurse
-        items = tuple((type(n), n._label(), len(n.children)) for n in _postorder(self))
-        return (_rebuild, (items,))
-
-
-def _postorder(root: Node) -> Iterator[Node]:
-    """The nodes of the tree under ``root``, children (left to right) before parents."""
-    stack: list[tuple[Node, bool]] = [(root, False)]
-    while stack:
-        node, expanded = stack.pop()
-        children = node.children
-        if expanded or not children:
-            yield node
-        else:
-            stack.append((node, True))
-            stack.extend((child, False) for child in reversed(children))
-
-
-def _bottom_up(root: Node, combine: Callable[[Node, list[Any]], Any]) -> Any:
-    """Combine the results for the children of each node into the node's, without recursion."""
-    results: list[Any] = []
-    for node in _postorder(root):
-        count = len(node.children)
-        args = results[len(results) - count :] if count else []
-        if count:
-            del results[len(results) - count :]
-        results.append(combine(node, args))
-    return results[0]
-
-
-def _rebuild(items: Sequence[tuple[type[Node], Hashable, int]]) -> Node:
-    """Inverse of :meth:`Node.__reduce__`."""
-    stack: list[Node] = []
-    for cls, label, count in items:
-        children = tuple(stack[len(stack) - count :]) if count else ()
-        if count:
-            del stack[len(stack) - count :]
-        stack.append(cls._make(label, children))
-    (root,) = stack
-    return root
+    settings = {"fully_qualified_modules": False, "inline": True, "user_functions": {}}
+    return sympy, TextPrinter(), CodePrinter(settings)
 
 
 def _number_text(value: float) -> str:
     if value.is_integer() and abs(value) < 1e15:
-        text = str(int(value))
-        return "-0" if text == "0" and math.copysign(1.0, value) < 0 else text
+        return str(int(value))
     return repr(value)  # shortest text that reads back to the same float
 
 
-def _operand_text(child: Node, text: str, lowest: int, later: bool = False) -> str:
-    """``text`` of ``child``, parenthesised where the parent's precedence needs it.
+def _num(value: float) -> Any:
+    """The sympy number of a float64 value: an Integer up to 2**53, else a Float, nan, oo."""
+    sp = _sympy()[0]
+    if math.isnan(value):
+        return sp.nan
+    if math.isinf(value):
+        return sp.oo if value > 0 else -sp.oo
+    if value.is_integer() and abs(value) <= 2**53:
+        return sp.Integer(int(value))
+    return sp.Float(value)
 
-    Precedences: 1 sum, 2 product, 3 negation (and negative numbers), 4 power, 5 atoms.
-    Later operands that start with a minus get parentheses for readability (``x*(-2)``).
+
+def _normalize(tree: Any, seen: set[Any]) -> Any:
+    """``tree`` with only float64 numbers and whitelisted functions, as the grammar prints.
+
+    sympy's exact arithmetic makes Rationals, big Integers, Floats beyond float64's range
+    and constants such as ``sqrt(2)``, ``log(2)`` or ``I``: they are replaced by their
+    float64 values (nan where complex); ``sign(g)`` (from ``d abs(g)``) by ``g/abs(g)``, and
+    ``re``, ``im`` (which sympy adds where it cannot tell that ``g`` is real) by ``g``, 0.
+    Nodes in ``seen`` are known to be normal.
     """
-    if child.precedence < lowest or (later and text.startswith("-")):
-        return f"({text})"
-    return text
+    sp = _sympy()[0]
+    allowed = {getattr(sp, name) for _, name, _ in _FUNCTIONS.values()}
+    rewrites = {  # in real arithmetic, for d abs(g) and atan2(y, -1/0)
+        sp.sign: lambda g: g / sp.Abs(g),
+        sp.Heaviside: lambda g: (1 + g / sp.Abs(g)) / 2,
+        sp.re: lambda g: g,
+        sp.conjugate: lambda g: g,
+        sp.im: lambda g: sp.Integer(0),
+    }
+    for _ in range(8):
+        mapping, visited, stack = {}, set(), [tree]
+        while stack:
+            node = stack.pop()
+            if node in seen or node in visited:
+                continue
+            visited.add(node)
+            if node.is_Number:
+                if node in (sp.nan, sp.oo, -sp.oo):
+                    continue
+                try:
+                    value = float(node)
+                except TypeError:  # complex infinity
+                    mapping[node] = sp.nan
+                    continue
+                new = _num(value)  # beyond float64's range: inf or 0, as float64 computes
+                if type(new) is not type(node) or new != node:
+                    mapping[node] = new
+            elif node.is_Symbol:
+                continue
+            elif all(arg.is_Number for arg in node.args):  # sqrt(2), log(2), I, zoo
+                try:
+                    mapping[node] = _num(float(node))
+                except TypeError:  # complex
+                    mapping[node] = sp.nan
+            elif type(node) in rewrites:
+                mapping[node] = rewrites[type(node)](node.args[0])
+            elif isinstance(node, sp.Abs) and isinstance(node.args[0], sp.Abs):
+                mapping[node] = node.args[0]  # sympy leaves some, abs(abs(y**3)) say
+            elif not (node.is_Add or node.is_Mul or node.is_Pow or type(node) in allowed):
+                raise ExpressionError(f"the expression contains {type(node).__name__}")
+            else:
+                stack.extend(node.args)
+        if not mapping:
+            seen |= visited
+            return tree
+        tree = tree.xreplace(mapping)
+    raise ExpressionError(f"the numbers of {_shortened(str(tree))!r} do not settle")
 
 
-@dataclass(frozen=True, eq=False, repr=False)
-class Number(Node):
-    """A finite float64 constant."""
-
-    value: float
-
-    def __post_init__(self) -> None:
-        value = float(self.value)
-        if not math.isfinite(value):
-            raise ExpressionError(f"a number in an expression must be finite, not {value}")
-        object.__setattr__(self, "value", value)
-        self._setup()
-
-    @property
-    def precedence(self) -> int:
-        return 3 if _number_text(self.value).startswith("-") else 5
-
-    def _label(self) -> Hashable:
-        return self.value
-
-    @classmethod
-    def _make(cls, label: Any, children: tuple[Node, ...]) -> Node:
-        return cls(label)
-
-    def _evaluate(self, args: list[Any], values: Mapping[str, np.ndarray]) -> Any:
-        return np.float64(self.value)
-
-    def _format(self, texts: list[str]) -> str:
-        return _number_text(self.value)
-
-
-@dataclass(frozen=True, eq=False, repr=False)
-class Variable(Node):
-    """A variable, given a value when the expression is evaluated."""
-
-    name: str
-
-    def __post_init__(self) -> None:
-        self._setup(frozenset({self.name}))
-
-    def _label(self) -> Hashable:
-        return self.name
-
-    @classmethod
-    def _make(cls, label: Any, children: tuple[Node, ...]) -> Node:
-        return cls(label)
-
-    def _evaluate(self, args: list[Any], values: Mapping[str, np.ndarray]) -> Any:
-        return values[self.name]
-
-    def _format(self, texts: list[str]) -> str:
-        return self.name
-
-
-@dataclass(frozen=True, eq=False, repr=False)
-class Negative(Node):
-    """``-operand``."""
-
-    operand: Node
-    precedence = 3
-
-    def __post_init__(self) -> None:
-        self._setup()
-
-    @property
-    def children(self) -> tuple[Node, ...]:
-        return (self.operand,)
-
-    @classmethod
-    def _make(cls, label: Any, children: tuple[Node, ...]) -> Node:
-        return cls(*children)
-
-    def _evaluate(self, args: list[Any], values: Mapping[str, np.ndarray]) -> Any:
-        return np.negative(args[0])
-
-    def _format(self, texts: list[str]) -> str:
-        return "-" + _operand_text(self.operand, texts[0], 4)
-
-
-@dataclass(frozen=True, eq=False, repr=False)
-class Power(Node):
-    """``base**exponent``."""
-
-    base: Node
-    exponent: Node
-    precedence = 4
-
-    def __post_init__(self) -> None:
-        self._setup()
-
-    @property
-    def children(self) -> tuple[Node, ...]:
-        return (self.base, self.exponent)
-
-    @classmethod
-    def _make(cls, label: Any, children: tuple[Node, ...]) -> Node:
-        return cls(*children)
-
-    def _evaluate(self, args: list[Any], values: Mapping[str, np.ndarray]) -> Any:
-        return np.power(args[0], args[1])
-
-    def _format(self, texts: list[str]) -> str:
-        base = _operand_text(self.base, texts[0], 5)
-        return base + "**" + _operand_text(self.exponent, texts[1], 4, later=True)
-
-
-@dataclass(frozen=True, eq=False, repr=False)
-class Call(Node):
-    """``function(*args)``, with the canonical function name (aliases resolved)."""
-
-    function: str
-    args: tuple[Node, ...]
-
-    def __post_init__(self) -> None:
-        if self.function not in _FUNCTIONS or len(self.args) != _FUNCTIONS[self.function][1]:
-            raise ExpressionError(f"no function {self.function} of {len(self.args)} arguments")
-        object.__setattr__(self, "args", tuple(self.args))
-        self._setup()
-
-    @property
-    def children(self) -> tuple[Node, ...]:
-        return self.args
-
-    def _label(self) -> Hashable:
-        return self.function
-
-    @classmethod
-    def _make(cls, label: Any, children: tuple[Node, ...]) -> Node:
-        return cls(label, children)
-
-    def _evaluate(self, args: list[Any], values: Mapping[str, np.ndarray]) -> Any:
-        return _FUNCTIONS[self.function][0](*args)
-
-    def _format(self, texts: list[str]) -> str:
-        return f"{self.function}({', '.join(texts)})"
-
-
-_CHAIN_OPERATORS: dict[str, Callable[[Any, Any], Any]] = {
-    "+": np.add,
-    "-": np.subtract,
-    "*": np.multiply,
-    "/": np.divide,
-}
-
-
-@dataclass(frozen=True, eq=False, repr=False)
-class _Chain(Node):
-    """``operands[0] operators[0] operands[1] ...``, evaluated from the left as in Python.
-
-    n-ary rather than nested binary nodes, so that a long sum is a shallow tree.
-    """
-
-    operands: tuple[Node, ...]
-    operators: tuple[str, ...]
-    _allowed = ""
-    _separator = "{}"
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "operands", tuple(self.operands))
-        object.__setattr__(self, "operators", tuple(self.operators))
-        if len(self.operands) < 2 or len(self.operators) != len(self.operands) - 1:
-            raise ExpressionError(f"a {type(self).__name__} needs n >= 2 operands, n-1 operators")
-        if any(op not in self._allowed for op in self.operators):
-            raise ExpressionError(f"a {type(self).__name__} has only the operators {self._allowed}")
-        self._setup()
-
-    @property
-    def children(self) -> tuple[Node, ...]:
-        return self.operands
-
-    def _label(self) -> Hashable:
-        return self.operators
-
-    @classmethod
-    def _make(cls, label: Any, children: tuple[Node, ...]) -> Node:
-        return cls(children, label)
-
-    def _evaluate(self, args: list[Any], values: Mapping[str, np.ndarray]) -> Any:
-        result = args[0]
-        for operator, operand in zip(self.operators, args[1:], strict=True):
-            result = _CHAIN_OPERATORS[operator](result, operand)
-        return result
-
-    def _format(self, texts: list[str]) -> str:
-        lowest = self.precedence + 1
-        parts = [_operand_text(self.operands[0], texts[0], lowest)]
-        later = zip(self.operators, self.operands[1:], texts[1:], strict=True)
-        for operator, operand, text in later:
-            parts.append(self._separator.format(operator))
-            parts.append(_operand_text(operand, text, lowest, later=True))
-        return "".join(parts)
-
-
-@dataclass(frozen=True, eq=False, repr=False)
-class Sum(_Chain):
-    """A chain of ``+`` and ``-``."""
-
-    precedence = 1
-    _allowed = "+-"
-    _separator = " {} "
-
-
-@dataclass(frozen=True, eq=False, repr=False)
-class Product(_Chain):
-    """A chain of ``*`` and ``/``."""
-
-    precedence = 2
-    _allowed = "*/"
-
-
-def _distinct_postorder(root: Node) -> list[Node]:
-    """Each distinct node object under ``root`` once, children before parents."""
-    order: list[Node] = []
-    seen: set[int] = set()
-    stack: list[tuple[Node, bool]] = [(root, False)]
+def _postorder(tree: Any) -> list[Any]:
+    """Each distinct node of a sympy tree once, children before parents, without recursion."""
+    order, seen, stack = [], set(), [(tree, False)]
     while stack:
         node, expanded = stack.pop()
         if expanded:
             order.append(node)
-        elif id(node) not in seen:
-            seen.add(id(node))
+        elif node not in seen:
+            seen.add(node)
             stack.append((node, True))
-            stack.extend((child, False) for child in reversed(node.children))
+            stack.extend((arg, False) for arg in node.args)
     return order
 
 
-def _evaluate(root: Node, values: Mapping[str, np.ndarray]) -> Any:
-    """The value of the tree, each shared subtree (derivatives have many) computed once.
+def _measure(tree: Any) -> tuple[int, int]:
+    """Nodes (repeated subtrees counted each time) and height of a sympy tree."""
+    size: dict[Any, int] = {}
+    height: dict[Any, int] = {}
+    for node in _postorder(tree):
+        size[node] = 1 + sum(size[arg] for arg in node.args)
+        height[node] = 1 + max((height[arg] for arg in node.args), default=0)
+    return size[tree], height[tree]
 
-    A value is kept until its last parent has used it, so memory stays at the values alive
-    at one time rather than one array per node.
+
+def _derivative_bound(tree: Any, symbol: Any) -> int:
+    """An estimate from above of the nodes of d tree / d symbol, before sympy builds it."""
+    size: dict[Any, int] = {}
+    bound: dict[Any, int] = {}
+    for node in _postorder(tree):
+        size[node] = n = 1 + sum(size[arg] for arg in node.args)
+        parts = [bound[arg] for arg in node.args]
+        if node == symbol or not any(parts):
+            bound[node] = int(node == symbol)
+        elif node.is_Add:
+            bound[node] = 1 + sum(parts)
+        elif node.is_Mul:  # product rule: a copy of the product for each factor
+            bound[node] = 1 + sum(n + part for part in parts if part)
+        else:  # a power or a function: the chain rule, f'(g) a few times g's size
+            bound[node] = 5 + 4 * n + sum(parts)
+    return bound[tree]
+
+
+class _Builder:
+    """The sympy expression of a checked syntax tree (recursion bounded by MAX_DEPTH)."""
+
+    def __init__(self, source: str, where: list[int], names: Mapping[str, Any]):
+        self.source, self.where, self.names = source, where, names
+        self.seen: set[Any] = set()
+
+    def build(self, node: ast.expr) -> Any:
+        sp = _sympy()[0]
+        if isinstance(node, ast.Constant):
+            return _num(float(self.source[node.col_offset : node.end_col_offset]))
+        if isinstance(node, ast.Name):
+            return self.names[node.id]
+        if isinstance(node, ast.UnaryOp):
+            operand = self.build(node.operand)
+            return operand if isinstance(node.op, ast.UAdd) else self.normal(-operand)
+        if isinstance(node, ast.Call):
+            name = _ALIASES.get(node.func.id, node.func.id)  # type: ignore[attr-defined]
+            function, sympy_name, _ = _FUNCTIONS[name]
+            args = [self.build(arg) for arg in node.args]
+            if any(arg is sp.nan for arg in args):  # as in float64, and sympy errs on some
+                return sp.nan
+            if all(arg.is_Number for arg in args):
+                with np.errstate(all="ignore"):
+                    return _num(float(function(*(float(arg) for arg in args))))
+            return self.normal(getattr(sp, sympy_name)(*args))
+        assert isinstance(node, ast.BinOp)
+        if isinstance(node.op, ast.Pow):
+            return self.power(self.build(node.left), self.build(node.right), node)
+        chain = _CHAINS[type(node.op)]
+        operands = []  # the left-nested chain a op b op c, flattened without recursion
+        while isinstance(node, ast.BinOp) and _CHAINS[type(node.op)] == chain:
+            operands.append((node.op, node.right))
+            node = node.left
+        operands.append((None, node))
+        terms = []
+        for op, operand in reversed(operands):
+            # -a*b as Mul(-1, a, b), as printed, not (-a)*b with -a distributed
+            while chain == "*" and not isinstance(op, ast.Div) and isinstance(operand, ast.UnaryOp):
+                terms.append(sp.Integer(-1 if isinstance(operand.op, ast.USub) else 1))
+                operand = operand.operand
+            value = self.build(operand)
+            if isinstance(op, ast.Sub):
+                value = -value
+            elif isinstance(op, ast.Div):
+                value = (sp.oo if value == 0 else 1 / value) if value.is_Number else value**-1
+            terms.append(value)
+        return self.normal(sp.Add(*terms) if chain == "+" else sp.Mul(*terms))
+
+    def power(self, base: Any, exponent: Any, node: ast.BinOp) -> Any:
+        position = self.where[self.source.index("**", node.left.end_col_offset or 0)]
+        if exponent.is_Number:
+            p = float(exponent)
+            if not (math.isfinite(p) and abs(p) <= MAX_EXPONENT):
+                msg = (
+                    f"the exponent after '**' at position {position} is {p:g}; an exponent "
+                    f"without variables must be a finite number with |p| <= {MAX_EXPONENT:g}"
+                )
+                raise ExpressionError(msg, position)
+            if base.is_Number:
+                with np.errstate(all="ignore"):
+                    value = float(np.power(float(base), p))
+                if math.isinf(value) and math.isfinite(float(base)):
+                    msg = f"the power at position {position} overflows to inf"
+                    raise ExpressionError(msg, position)
+                return _num(value)
+        return self.normal(base**exponent)
+
+    def normal(self, tree: Any) -> Any:
+        return _normalize(tree, self.seen)
+
+
+def _scan(text: str) -> list[int]:
+    """Check characters, numbers and parentheses, which ``ast.parse`` accepts more of.
+
+    Returns the number of parentheses open before each character (and at the end).
     """
-    order = _distinct_postorder(root)
-    uses: dict[int, int] = {}
-    for node in order:
-        for child in node.children:
-            uses[id(child)] = uses.get(id(child), 0) + 1
-    results: dict[int, Any] = {}
-    with np.errstate(all="ignore"):
-        for node in order:
-            args = [results[id(child)] for child in node.children]
-            for child in node.children:
-                uses[id(child)] -= 1
-                if not uses[id(child)]:
-                    del results[id(child)]
-            results[id(node)] = node._evaluate(args, values)
-    return results[id(root)]
-
-
-def _fold(function: Callable[..., Any], *values: float) -> float | None:
-    """``function`` of numbers in float64, as evaluation would compute it.
-
-    None (do not fold) if the result is not finite, or is a zero that does not come from a
-    zero (an underflow): the simplifications treat a number 0 as exact and drop what it
-    multiplies, which must not turn 1e-200*1e-200/(1e-200*1e-200) into 0 rather than nan.
-    A sum, though, is 0 only when exact.
-    """
-    with np.errstate(all="ignore"):
-        result = float(function(*(np.float64(v) for v in values)))
-    if not math.isfinite(result):
-        return None
-    if result == 0 and all(values) and function not in (np.add, np.subtract):
-        return None
-    return result
-
-
-# --------------------------------------------------------------------------------------
-# Tokenizer and parser
-
-
-@dataclass(frozen=True)
-class _Token:
-    kind: str  # "number", "name", "symbol" or "end"
-    text: str
-    position: int
-    value: float = 0.0
-
-    def describe(self) -> str:
-        if self.kind == "end":
-            return "the end of the expression"
-        return f"{self.kind} {self.text!r}"
-
-
-def _tokenize(text: str) -> list[_Token]:
-    tokens = []
+    opened: list[int] = []
+    depth = [0] * (len(text) + 1)
     i, n = 0, len(text)
     while i < n:
         char = text[i]
-        if char in _WHITESPACE:
-            i += 1
-        elif "0" <= char <= "9" or (char == "." and i + 1 < n and "0" <= text[i + 1] <= "9"):
-            match = _NUMBER.match(text, i)
-            assert match is not None  # a digit, or a dot and a digit, always match
-            end = match.end()
-            if end < n and text[end] in _WORD_CHARACTERS:  # 1j, 0x10, 1_0, 2e, 1.2.3, 2x
-                while end < n and text[end] in _WORD_CHARACTERS:
-                    end += 1
+        start = i
+        if char.isascii() and (char.isalpha() or char == "_"):
+            i = _IDENTIFIER.match(text, i).end()  # type: ignore[union-attr]
+        elif _NUMBER_START.match(text, i):
+            i = _NUMBER.match(text, i).end()  # type: ignore[union-attr]
+            if i < n and text[i] in _WORD_CHARACTERS:  # 1j, 0x10, 1_0, 2e, 1.2.3, 2x
+                while i < n and text[i] in _WORD_CHARACTERS:
+                    i += 1
                 msg = (
-                    f"malformed number {text[i:end]!r} at position {i}: numbers are decimal "
-                    "literals such as 1, 1.5, .5, 2., 1e-3 (no hex, underscores or complex "
-                    "literals); write a product with '*', e.g. 2*x"
+                    f"malformed number {text[start:i]!r} at position {start}: numbers are "
+                    "decimal literals such as 1, 1.5, .5, 2., 1e-3 (no hex, underscores or "
+                    "complex literals); write a product with '*', e.g. 2*x"
                 )
-                raise ExpressionError(msg, i)
-            value = float(match.group())  # a validated decimal literal: no code, linear time
-            if not math.isfinite(value):
-                msg = f"the number {match.group()!r} at position {i} overflows to inf"
-                raise ExpressionError(msg, i)
-            tokens.append(_Token("number", match.group(), i, value))
-            i = end
-        elif char.isascii() and (char.isalpha() or char == "_"):
-            match = _IDENTIFIER.match(text, i)
-            assert match is not None
-            tokens.append(_Token("name", match.group(), i))
-            i = match.end()
-        elif text.startswith("**", i):
-            tokens.append(_Token("symbol", "**", i))
-            i += 2
+                raise ExpressionError(msg, start)
+            if math.isinf(float(text[start:i])):  # a checked decimal literal
+                msg = f"the number {text[start:i]!r} at position {start} overflows to inf"
+                raise ExpressionError(msg, start)
+        elif char == "(":
+            opened.append(i)
+            i += 1
+            if len(opened) > MAX_DEPTH:
+                raise ExpressionError(_too_deep(start), start)
+        elif char == ")":
+            if not opened:
+                raise ExpressionError(f"unmatched ')' at position {i}", i)
+            opened.pop()
+            i += 1
         elif char in _SYMBOLS:
-            tokens.append(_Token("symbol", char, i))
             i += 1
         else:
             msg = f"unexpected character {char!r} at position {i}; {_ALLOWED_TEXT}"
             raise ExpressionError(msg, i)
-    tokens.append(_Token("end", "", n))
-    return tokens
+        depth[start:i] = [len(opened) - (char == "(")] * (i - start)
+    if opened:
+        msg = f"expected ')' to close the '(' at position {opened[-1]}, found the end"
+        raise ExpressionError(msg, opened[-1])
+    return depth
 
 
-class _Parser:
-    """Recursive descent over the grammar of the module docstring, one method per rule.
+def _too_deep(position: int | None) -> str:
+    where = f" at position {position}" if position is not None else ""
+    return (
+        f"the expression is nested too deeply{where}: at most {MAX_DEPTH} levels of "
+        "parentheses, unary signs, function calls and exponents are allowed"
+    )
 
-    ``depth`` counts the levels of nesting entered; it is checked on entering each one, so
-    the recursion (at most six frames a level: atom, call, expression, product, unary,
-    power) stays far from Python's limit.
-    """
 
-    def __init__(self, text: str, variables: tuple[str, ...], constants: Mapping[str, float]):
-        self.tokens = _tokenize(text)
-        self.index = 0
-        self.depth = 0
-        self.variables = variables
-        self.constants = constants
-
-    def parse(self) -> Node:
-        if self._peek().kind == "end":
-            raise ExpressionError("the expression is empty", 0)
-        node = self._expression()
-        token = self._peek()
-        if token.kind != "end":
-            if token.text == ")":
-                msg = f"unmatched ')' at position {token.position}"
-            else:
-                msg = (
-                    f"unexpected {token.describe()} at position {token.position}; expected an "
-                    "operator (+ - * / ** ^) or the end of the expression"
-                )
-                if token.kind in ("number", "name") or token.text == "(":
-                    msg += " (there is no implicit multiplication: write 2*x)"
-            raise ExpressionError(msg, token.position)
-        return node
-
-    # --- tokens and nesting
-
-    def _peek(self) -> _Token:
-        return self.tokens[self.index]
-
-    def _next(self) -> _Token:
-        token = self.tokens[self.index]
-        self.index += 1
-        return token
-
-    def _at(self, *symbols: str) -> bool:
-        token = self.tokens[self.index]
-        return token.kind == "symbol" and token.text in symbols
-
-    def _enter(self, token: _Token) -> None:
-        self.depth += 1
-        if self.depth > MAX_DEPTH:
+def _syntax_tree(text: str, names: Mapping[str, Any]) -> tuple[ast.Expression, str, list[int]]:
+    """The checked syntax tree of ``text``, its source and each source index's position."""
+    depth = _scan(text)
+    if not text.strip():
+        raise ExpressionError("the expression is empty", 0)
+    # one line in parentheses (which allow leading spaces), "^" as "**"
+    source = "(" + re.sub(r"\s", " ", text).replace("^", "**") + ")"
+    where = [0]
+    for i, char in enumerate(text):
+        where.extend((i, i) if char == "^" else (i,))
+    where.append(len(text))
+    try:
+        tree = ast.parse(source, mode="eval")
+    except SyntaxError as err:
+        position = where[min(max((err.offset or 1) - 1, 0), len(where) - 1)]
+        if position >= len(text):
             msg = (
-                f"the expression is nested too deeply at position {token.position} "
-                f"({token.text!r}): at most {MAX_DEPTH} levels of parentheses, unary signs, "
-                "function calls and exponents are allowed"
+                f"the expression ends at position {len(text)} where a number, a name, a "
+                "function call or '(' was expected"
             )
-            raise ExpressionError(msg, token.position)
-
-    def _checked(self, node: Node, token: _Token) -> Node:
-        if node.size > MAX_NODES:
+        elif "comma" in err.msg and (gap := _GAP.search(text, position)):  # "2 x"
+            position = gap.end()
             msg = (
-                f"the expression is too large at position {token.position}: more than "
-                f"{MAX_NODES} nodes"
-            )
-            raise ExpressionError(msg, token.position)
-        return node
-
-    def _close(self, opening: _Token) -> None:
-        token = self._next()
-        if not (token.kind == "symbol" and token.text == ")"):
-            msg = (
-                f"expected ')' to close the '(' at position {opening.position}, found "
-                f"{token.describe()} at position {token.position}"
-            )
-            raise ExpressionError(msg, token.position)
-        self.depth -= 1
-
-    # --- grammar rules
-
-    # (the rules are written out rather than shared through a helper: one frame fewer each)
-
-    def _expression(self) -> Node:
-        start = self._peek()
-        operands = [self._product()]
-        operators = []
-        while self._at("+", "-"):
-            operators.append(self._next().text)
-            operands.append(self._product())
-        return self._checked(_fold_chain(Sum, operands, operators), start)
-
-    def _product(self) -> Node:
-        start = self._peek()
-        operands = [self._unary()]
-        operators = []
-        while self._at("*", "/"):
-            operators.append(self._next().text)
-            operands.append(self._unary())
-        return self._checked(_fold_chain(Product, operands, operators), start)
-
-    def _unary(self) -> Node:
-        if self._at("+", "-"):
-            sign = self._next()
-            self._enter(sign)
-            operand = self._unary()
-            self.depth -= 1
-            return operand if sign.text == "+" else self._checked(_neg(operand), sign)
-        return self._power()
-
-    def _power(self) -> Node:
-        base = self._atom()
-        if not self._at("**", "^"):
-            return base
-        operator = self._next()
-        self._enter(operator)
-        exponent = self._unary()  # right-associative, and 2**-1 is allowed
-        self.depth -= 1
-        return self._checked(_parse_power(base, exponent, operator), operator)
-
-    def _atom(self) -> Node:
-        token = self._next()
-        if token.kind == "number":
-            return Number(token.value)
-        if token.kind == "name" and token.text in _FUNCTION_NAMES:
-            return self._call(token)
-        if token.kind == "name":
-            return self._name(token)
-        if token.kind == "symbol" and token.text == "(":
-            self._enter(token)
-            node = self._expression()
-            self._close(token)
-            return node
-        if token.kind == "end":
-            msg = (
-                f"the expression ends at position {token.position} where a number, a name, "
-                "a function call or '(' was expected"
+                f"unexpected {text[position:][:10]!r} at position {position}: there is no "
+                "implicit multiplication, write 2*x"
             )
         else:
-            msg = (
-                f"unexpected {token.describe()} at position {token.position}; expected a "
-                "number, a name, a function call or '('"
-            )
-        raise ExpressionError(msg, token.position)
-
-    def _name(self, token: _Token) -> Node:
-        """A variable or a constant."""
-        name = token.text
-        known = name in self.variables or name in self.constants or name in _BUILTIN_CONSTANTS
-        if self._at("(") and known:
-            msg = (
-                f"{name!r} at position {token.position} is not a function; the functions "
-                f"are {', '.join(FUNCTIONS)} (there is no implicit multiplication: write "
-                f"{name}*(...))"
-            )
-            raise ExpressionError(msg, token.position)
-        if name in self.variables:
-            return Variable(name)
-        if name in self.constants:
-            return Number(self.constants[name])
-        if name in _BUILTIN_CONSTANTS:
-            return Number(_BUILTIN_CONSTANTS[name])
-        if self._at("("):
-            names: list[str] = list(FUNCTIONS)
-            what = "function"
+            msg = f"invalid syntax at position {position} ({text[position:][:10]!r})"
+        raise ExpressionError(msg, position) from None
+    except (RecursionError, MemoryError):
+        raise ExpressionError(_too_deep(None)) from None
+    count = 0
+    stack: list[tuple[ast.AST, int, bool]] = [(tree.body, 0, False)]
+    while stack:
+        node, level, continues_chain = stack.pop()
+        position = where[getattr(node, "col_offset", 0)]
+        count += not continues_chain
+        if count > MAX_NODES:
+            raise ExpressionError(f"the expression is too large: more than {MAX_NODES} nodes")
+        if level + depth[position] + isinstance(node, ast.UnaryOp) > MAX_DEPTH:
+            raise ExpressionError(_too_deep(position), position)
+        if isinstance(node, ast.BinOp) and type(node.op) in _CHAINS:
+            chain = _CHAINS[type(node.op)]
+            left_chain = isinstance(node.left, ast.BinOp) and _CHAINS.get(type(node.left.op))
+            stack.append((node.right, level + (chain == "**"), False))
+            stack.append((node.left, level, chain != "**" and left_chain == chain))
+        elif isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.UAdd | ast.USub):
+            stack.append((node.operand, level + 1, False))
+        elif isinstance(node, ast.Call) and _check_call(node, position, names):
+            stack.extend((arg, level, False) for arg in node.args)
+        elif isinstance(node, ast.Name):
+            _check_name_use(node.id, position, names, called=False)
+        elif isinstance(node, ast.Constant) and type(node.value) in (int, float):
+            segment = source[node.col_offset : node.end_col_offset]
+            if not _NUMBER.fullmatch(segment):  # _scan refused these already
+                raise ExpressionError(f"malformed number {segment!r} at position {position}")
         else:
-            names = [*self.variables, *self.constants, *_BUILTIN_CONSTANTS, *FUNCTIONS]
-            what = "name"
-        close = difflib.get_close_matches(name, names, n=3)
-        hint = f" (did you mean {' or '.join(map(repr, close))}?)" if close else ""
+            segment = source[node.col_offset : node.end_col_offset]
+            what = _REFUSED.get(type(node), f"{segment[:20]!r}")
+            if isinstance(node, ast.BinOp | ast.UnaryOp):
+                what = f"the operator {type(node.op).__name__}"
+            msg = f"{what} at position {position} is not allowed; {_ALLOWED_TEXT}"
+            raise ExpressionError(msg, position)
+    return tree, source, where
+
+
+def _check_call(node: ast.Call, position: int, names: Mapping[str, Any]) -> bool:
+    if not isinstance(node.func, ast.Name):
         msg = (
-            f"unknown {what} {name!r} at position {token.position}{hint}; allowed are the "
-            f"variables {_listing(self.variables)}, the constants "
-            f"{_listing([*self.constants, *_BUILTIN_CONSTANTS])} and the functions "
-            f"{', '.join(FUNCTIONS)}"
+            f"only functions can be called, at position {position}: the functions are "
+            f"{', '.join(FUNCTIONS)} (there is no implicit multiplication: write x*(...))"
         )
-        raise ExpressionError(msg, token.position)
+        raise ExpressionError(msg, position)
+    _check_name_use(node.func.id, position, names, called=True)
+    if node.keywords or any(isinstance(arg, ast.Starred) for arg in node.args):
+        msg = f"{node.func.id}() at position {position} takes positional arguments only"
+        raise ExpressionError(msg, position)
+    arity = _FUNCTIONS[_ALIASES.get(node.func.id, node.func.id)][2]
+    if len(node.args) != arity:
+        s = "s" if arity > 1 else ""
+        msg = f"{node.func.id}() at position {position} takes {arity} argument{s}, not "
+        raise ExpressionError(msg + str(len(node.args)), position)
+    return True
 
-    def _call(self, token: _Token) -> Node:
-        opening = self._next()
-        if not (opening.kind == "symbol" and opening.text == "("):
-            msg = (
-                f"the function {token.text!r} at position {token.position} must be called "
-                f"with its arguments in parentheses, e.g. {token.text}(x)"
-            )
-            raise ExpressionError(msg, token.position)
-        self._enter(opening)
-        args = []
-        if not self._at(")"):
-            args.append(self._expression())
-            while self._at(","):
-                self._next()
-                args.append(self._expression())
-        self._close(opening)
-        function = _ALIASES.get(token.text, token.text)
-        arity = _FUNCTIONS[function][1]
-        if len(args) != arity:
-            msg = (
-                f"{token.text}() at position {token.position} takes {arity} "
-                f"argument{'s' if arity > 1 else ''}, not {len(args)}"
-            )
-            raise ExpressionError(msg, token.position)
-        return self._checked(_call(function, *args), token)
+
+def _check_name_use(name: str, position: int, names: Mapping[str, Any], called: bool) -> None:
+    if name in _FUNCTION_NAMES:
+        if called:
+            return
+        msg = (
+            f"the function {name!r} at position {position} must be called with its "
+            f"arguments in parentheses, e.g. {name}(x)"
+        )
+        raise ExpressionError(msg, position)
+    if name in names and called:
+        msg = (
+            f"{name!r} at position {position} is not a function; the functions are "
+            f"{', '.join(FUNCTIONS)} (there is no implicit multiplication: write {name}*(...))"
+        )
+        raise ExpressionError(msg, position)
+    if name in names:
+        return
+    what, choices = ("function", list(FUNCTIONS)) if called else ("name", [*names, *FUNCTIONS])
+    close = difflib.get_close_matches(name, choices, n=3)
+    hint = f" (did you mean {' or '.join(map(repr, close))}?)" if close else ""
+    variables = [key for key, value in names.items() if value.is_Symbol]
+    constants = [key for key, value in names.items() if not value.is_Symbol]
+    msg = (
+        f"unknown {what} {name!r} at position {position}{hint}; allowed are the variables "
+        f"{_listing(variables)}, the constants {_listing(constants)} and the functions "
+        f"{', '.join(FUNCTIONS)}"
+    )
+    raise ExpressionError(msg, position)
 
 
 def _shortened(text: str, length: int = 60) -> str:
@@ -833,338 +551,61 @@ def _listing(names: Sequence[str]) -> str:
     return ", ".join(names) if names else "(none)"
 
 
-def _fold_chain(cls: type[_Chain], operands: list[Node], operators: list[str]) -> Node:
-    """The chain, its leading numbers folded as left-to-right evaluation would combine them."""
-    first, rest = operands[0], 1
-    while rest < len(operands) and isinstance(first, Number) and isinstance(operands[rest], Number):
-        value = _fold(_CHAIN_OPERATORS[operators[rest - 1]], first.value, operands[rest].value)
-        if value is None:
-            break
-        first, rest = Number(value), rest + 1
-    if rest == len(operands):
-        return first
-    return cls((first, *operands[rest:]), tuple(operators[rest - 1 :]))
-
-
-def _parse_power(base: Node, exponent: Node, operator: _Token) -> Node:
-    """``base**exponent``, with the bound on constant exponents (and folding)."""
-    if not exponent.free:
-        # Folded from the right already (the exponent was parsed first), in float64:
-        # 9**9**9**9 stops at 9**387420489 without ever forming a big number.
-        p = float(_evaluate(exponent, {}))
-        if not (math.isfinite(p) and abs(p) <= MAX_EXPONENT):
-            msg = (
-                f"the exponent after {operator.text!r} at position {operator.position} is "
-                f"{p:g}; an exponent without variables must be a finite number with "
-                f"|p| <= {MAX_EXPONENT:g}"
-            )
-            raise ExpressionError(msg, operator.position)
-        if isinstance(base, Number):
-            with np.errstate(all="ignore"):
-                value = float(np.power(np.float64(base.value), np.float64(p)))
-            if math.isinf(value):
-                msg = (
-                    f"the power {_number_text(base.value)}{operator.text}{p:g} at position "
-                    f"{operator.position} overflows to inf"
-                )
-                raise ExpressionError(msg, operator.position)
-            folded = _fold(np.power, base.value, p)  # not a nan, nor an underflow
-            if folded is not None:
-                return Number(folded)
-    return Power(base, exponent)
-
-
-# --------------------------------------------------------------------------------------
-# Building nodes with light simplification (used by the parser for folding, and by the
-# derivative, whose raw product and chain rules would otherwise fill the tree with *1, +0
-# and *0 terms)
-
-_ZERO, _ONE, _TWO, _HALF = Number(0.0), Number(1.0), Number(2.0), Number(0.5)
-
-
-def _neg(node: Node) -> Node:
-    """``-node``, folded into numbers, double negations and leading coefficients."""
-    if isinstance(node, Number):
-        return Number(-node.value)
-    if isinstance(node, Negative):
-        return node.operand
-    if isinstance(node, Product) and isinstance(node.operands[0], Number):
-        return Product((Number(-node.operands[0].value), *node.operands[1:]), node.operators)
-    return Negative(node)
-
-
-def _call(function: str, *args: Node) -> Node:
-    """``function(*args)``, folded when the arguments are numbers and the result is finite."""
-    numbers = [arg.value for arg in args if isinstance(arg, Number)]
-    if len(numbers) == len(args):
-        value = _fold(_FUNCTIONS[function][0], *numbers)
-        if value is not None:
-            return Number(value)
-    return Call(function, args)
-
-
-def _pow(base: Node, exponent: Node) -> Node:
-    if isinstance(exponent, Number):
-        if exponent.value == 0:
-            return _ONE
-        if exponent.value == 1:
-            return base
-        if isinstance(base, Number):
-            value = _fold(np.power, base.value, exponent.value)
-            if value is not None:
-                return Number(value)
-        if (
-            isinstance(base, Power)
-            and isinstance(base.exponent, Number)
-            and base.exponent.value.is_integer()
-            and exponent.value.is_integer()
-        ):  # (f**p)**q == f**(p*q) for integers (the quotient rule squares powers)
-            return _pow(base.base, Number(base.exponent.value * exponent.value))
-    return Power(base, exponent)
-
-
-def _add(terms: Iterable[tuple[int, Node]]) -> Node:
-    """The sum of ``sign * term``: nested sums flattened, numbers collected into one leading
-    constant, zeros dropped."""
-    constant = 0.0
-    kept: list[tuple[int, Node]] = []
-    pending = list(terms)[::-1]
-    while pending:
-        sign, node = pending.pop()
-        if isinstance(node, Sum):
-            signs = (1, *(1 if op == "+" else -1 for op in node.operators))
-            pending.extend(
-                (sign * s, n) for s, n in reversed(list(zip(signs, node.operands, strict=True)))
-            )
-        elif isinstance(node, Negative):
-            pending.append((-sign, node.operand))
-        elif isinstance(node, Product) and isinstance(node.operands[0], Number):
-            if node.operands[0].value < 0:  # x + -2*y -> x - 2*y
-                pending.append((-sign, _neg(node)))
-            else:
-                kept.append((sign, node))
-        elif isinstance(node, Number):
-            value = _fold(np.add, constant, sign * node.value)
-            if value is None:
-                kept.append((sign, node))
-            else:
-                constant = value
-        else:
-            kept.append((sign, node))
-    if constant != 0:
-        kept.insert(0, (1, Number(constant)))
-    if not kept:
-        return _ZERO
-    first = kept[0][1] if kept[0][0] > 0 else _neg(kept[0][1])
-    if len(kept) == 1:
-        return first
-    operators = tuple("+" if sign > 0 else "-" for sign, _ in kept[1:])
-    return Sum((first, *(node for _, node in kept[1:])), operators)
-
-
-def _mul(factors: Iterable[tuple[str, Node]]) -> Node:
-    """The product of ``("*" | "/", factor)``: nested products flattened, numbers and signs
-    collected into one leading coefficient, factors of 1 dropped, and 0 if a factor is 0."""
-    coefficient = 1.0
-    kept: list[tuple[str, Node]] = []
-    pending = list(factors)[::-1]
-    while pending:
-        op, node = pending.pop()
-        if isinstance(node, Product):
-            inner = [("*", node.operands[0]), *zip(node.operators, node.operands[1:], strict=True)]
-            if op == "/":
-                inner = [("/" if o == "*" else "*", n) for o, n in inner]
-            pending.extend(reversed(inner))
-        elif isinstance(node, Negative):
-            coefficient = -coefficient
-            pending.append((op, node.operand))
-        elif isinstance(node, Number) and (op == "*" or node.value != 0):
-            value = _fold(_CHAIN_OPERATORS[op], coefficient, node.value)
-            if value is None:
-                kept.append((op, node))
-            else:
-                coefficient = value
-        else:
-            kept.append((op, node))
-    if coefficient == 0:
-        return _ZERO
-    # multiplications first (x/y*z -> x*z/y), and a factor both multiplied and divided
-    # cancels (x*y/x -> y: this drops the nan of 0/0, which is what the derivative wants)
-    numerator = [node for op, node in kept if op == "*"]
-    denominator = []
-    for node in (node for op, node in kept if op == "/"):
-        if node in numerator:
-            numerator.remove(node)
-        else:
-            denominator.append(node)
-    kept = [("*", node) for node in numerator] + [("/", node) for node in denominator]
-    magnitude = abs(coefficient)
-    if magnitude != 1 or not kept or kept[0][0] == "/":
-        kept.insert(0, ("*", Number(magnitude)))
-    if len(kept) == 1:
-        node = kept[0][1]
-    else:
-        node = Product(tuple(n for _, n in kept), tuple(op for op, _ in kept[1:]))
-    return _neg(node) if coefficient < 0 else node
-
-
-def _is_zero(node: Node) -> bool:
-    return isinstance(node, Number) and node.value == 0
-
-
-class _Differentiation:
-    """d/d``variable`` of trees, one Python frame per level of the tree (at most MAX_HEIGHT).
-
-    ``memo`` (by identity) differentiates a subtree shared by several parents once, so the
-    work is proportional to the number of distinct nodes; ``work`` adds up the operands of
-    the nodes made, and stops the differentiation as soon as it exceeds the budget (or a
-    single node exceeds MAX_DERIVATIVE_NODES), so that a derivative too large to use is
-    refused quickly rather than built.
-    """
-
-    def __init__(self, variable: str, budget: int):
-        self.variable = variable
-        self.memo: dict[int, Node] = {}
-        self.work = 0
-        self.budget = budget
-
-    def _charge(self, node: Node) -> Node:
-        self.work += 1 + len(node.children)  # what making it cost
-        if self.work > self.budget or node.size > MAX_DERIVATIVE_NODES:
-            raise _DerivativeTooLargeError
-        return node
-
-    def of(self, node: Node) -> Node:
-        if self.variable not in node.free:
-            return _ZERO
-        if id(node) in self.memo:
-            return self.memo[id(node)]
-        result: Node
-        match node:
-            case Variable():
-                result = _ONE
-            case Negative(operand=f):
-                result = _neg(self.of(f))
-            case Sum(operands=terms, operators=ops):
-                signs = (1, *(1 if op == "+" else -1 for op in ops))
-                parts = []
-                for sign, term in zip(signs, terms, strict=True):
-                    parts.append((sign, self.of(term)))
-                result = _add(parts)
-            case Product(operands=operands, operators=ops):
-                factors = [("*", operands[0]), *zip(ops, operands[1:], strict=True)]
-                parts = []
-                for i, (op, f) in enumerate(factors):
-                    df = self.of(f)
-                    if _is_zero(df):
-                        continue
-                    others = factors[:i] + factors[i + 1 :]
-                    if op == "*":  # product rule: replace f by f'
-                        term = _mul([*others, ("*", df)])
-                        parts.append((1, self._charge(term)))
-                    else:  # quotient rule: replace /f by * -f'/f**2
-                        term = _mul([*others, ("*", df), ("/", _pow(f, _TWO))])
-                        parts.append((-1, self._charge(term)))
-                result = _add(parts)
-            case Power(base=f, exponent=g):
-                df = self.of(f)
-                if self.variable not in g.free:  # p * f**(p-1) * f'
-                    exponent = _add([(1, g), (-1, _ONE)])
-                    result = _mul([("*", g), ("*", _pow(f, exponent)), ("*", df)])
-                else:  # f**g * (g' log f + g f'/f)
-                    dg = self.of(g)
-                    log_part = _mul([("*", dg), ("*", _call("log", f))])
-                    base_part = _mul([("*", g), ("*", df), ("/", f)])
-                    result = _mul([("*", node), ("*", _add([(1, log_part), (1, base_part)]))])
-            case Call(function="arctan2", args=(y, x)):  # (x y' - y x') / (x**2 + y**2)
-                dy, dx = self.of(y), self.of(x)
-                numerator = _add(
-                    [(1, _mul([("*", x), ("*", dy)])), (-1, _mul([("*", y), ("*", dx)]))]
-                )
-                denominator = _add([(1, _pow(x, _TWO)), (1, _pow(y, _TWO))])
-                result = _mul([("*", numerator), ("/", denominator)])
-            case Call(args=(g,)):
-                result = _mul([*_outer_derivative(node, g), ("*", self.of(g))])
-            case _:  # pragma: no cover - every node type is handled above
-                raise TypeError(f"cannot differentiate {node!r}")
-        self.memo[id(node)] = self._charge(result)
-        return result
-
-
-class _DerivativeTooLargeError(Exception):
-    """Raised inside :class:`_Differentiation` when the work exceeds its budget."""
-
-
-def _outer_derivative(node: Call, g: Node) -> list[tuple[str, Node]]:
-    """The factors of f'(g) for ``node = f(g)`` (the chain rule supplies the g')."""
-    match node.function:
-        case "sin":
-            return [("*", _call("cos", g))]
-        case "cos":
-            return [("*", _neg(_call("sin", g)))]
-        case "tan":
-            return [("/", _pow(_call("cos", g), _TWO))]
-        case "exp":
-            return [("*", node)]
-        case "log":
-            return [("/", g)]
-        case "sqrt":
-            return [("*", _HALF), ("/", node)]
-        case "abs":  # sign(g), nan at g == 0
-            return [("*", g), ("/", node)]
-        case "sinh":
-            return [("*", _call("cosh", g))]
-        case "cosh":
-            return [("*", _call("sinh", g))]
-        case "tanh":
-            return [("*", _add([(1, _ONE), (-1, _pow(node, _TWO))]))]
-        case "arcsin":
-            return [("/", _call("sqrt", _add([(1, _ONE), (-1, _pow(g, _TWO))])))]
-        case "arccos":
-            return [
-                ("*", Number(-1.0)),
-                ("/", _call("sqrt", _add([(1, _ONE), (-1, _pow(g, _TWO))]))),
-            ]
-        case "arctan":
-            return [("/", _add([(1, _ONE), (1, _pow(g, _TWO))]))]
-    raise TypeError(f"cannot differentiate {node!r}")  # pragma: no cover
-
-
-# --------------------------------------------------------------------------------------
-# Public API
-
-
-@dataclass(frozen=True, repr=False)
 class Expression:
     """A parsed expression: immutable, hashable and picklable.
 
-    Equal expressions have equal trees and the same declared ``variables``; ``text`` (the
-    original text) does not take part. ``str()`` gives a canonical text that :func:`parse`
-    reads back to an equal tree.
+    ``tree`` is the sympy expression. Equal expressions have equal trees and the same
+    declared ``variables``; ``text`` (the original text) does not take part. ``str()``
+    gives a canonical text that :func:`parse` reads back to an equal expression.
     """
 
-    tree: Node
+    __slots__ = ("_function", "free_variables", "text", "tree", "variables")
+    tree: Any
     variables: tuple[str, ...]
-    text: str = field(default="", compare=False)
+    text: str
+    free_variables: frozenset[str]
+    """The variables the expression actually uses."""
 
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "variables", tuple(self.variables))
+    def __init__(self, tree: Any, variables: Iterable[str], text: str = ""):
+        free = frozenset(symbol.name for symbol in tree.free_symbols)
+        values = (None, free, text, tree, tuple(variables))
+        for name, value in zip(self.__slots__, values, strict=True):
+            object.__setattr__(self, name, value)
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        raise AttributeError(f"an Expression is immutable (cannot set {name!r})")
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        return (Expression, (self.tree, self.variables, self.text))
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, Expression):
+            return NotImplemented
+        return self.variables == other.variables and self.tree == other.tree
+
+    def __hash__(self) -> int:
+        return hash((self.tree, self.variables))
 
     def __str__(self) -> str:
-        return str(self.tree)
+        return _sympy()[1].doprint(self.tree)
 
     def __repr__(self) -> str:
         return f"Expression({str(self)!r}, variables={self.variables!r})"
 
     @property
-    def free_variables(self) -> frozenset[str]:
-        """The variables the expression actually uses."""
-        return self.tree.free
-
-    @property
     def is_constant(self) -> bool:
         """Whether the expression uses no variable."""
-        return not self.tree.free
+        return not self.free_variables
+
+    @property
+    def size(self) -> int:
+        """Nodes of the tree, repeated subtrees counted each time."""
+        return _measure(self.tree)[0]
+
+    @property
+    def height(self) -> int:
+        """Height of the tree."""
+        return _measure(self.tree)[1]
 
     def __call__(self, /, **values: Any) -> np.ndarray:
         """The value for arrays or scalars of the variables, broadcast, as float64.
@@ -1181,7 +622,7 @@ class Expression:
                 f"{str(self)!r}; its variables are {_listing(self.variables)}"
             )
             raise ExpressionError(msg)
-        missing = sorted(self.tree.free - set(values))
+        missing = sorted(self.free_variables - set(values))
         if missing:
             msg = f"no value given for the variable(s) {', '.join(missing)} of {str(self)!r}"
             raise ExpressionError(msg)
@@ -1199,7 +640,15 @@ class Expression:
             shape = np.broadcast_shapes(*(array.shape for array in arrays.values()))
         except ValueError as err:
             raise ExpressionError(f"the values do not broadcast together: {err}") from None
-        result = _evaluate(self.tree, arrays)
+        if self._function is None:
+            sp, _, printer = _sympy()
+            symbols = [_symbol(name) for name in self.variables]
+            function = sp.lambdify(symbols, self.tree, "numpy", printer=printer, dummify=True)
+            object.__setattr__(self, "_function", function)
+        with np.errstate(all="ignore"):
+            result = np.asarray(self._function(*(arrays.get(n, 0.0) for n in self.variables)))
+        if np.iscomplexobj(result):  # not expected: the tree holds no complex numbers
+            result = np.where(result.imag == 0, result.real, np.nan)
         return np.array(np.broadcast_to(result, shape), dtype=np.float64)
 
     def derivative(self, variable: str) -> Expression:
@@ -1210,18 +659,26 @@ class Expression:
                 f"{_listing(self.variables)}"
             )
             raise ExpressionError(msg)
-        try:
-            tree = _Differentiation(variable, _DERIVATIVE_WORK).of(self.tree)
-        except _DerivativeTooLargeError:
-            tree = None
-        if tree is None or tree.height > MAX_HEIGHT or tree.size > MAX_DERIVATIVE_NODES:
+        symbol, tree = _symbol(variable), None
+        if _derivative_bound(self.tree, symbol) <= MAX_DERIVATIVE_NODES:
+            try:
+                tree = _normalize(self.tree.diff(symbol), set())
+                size, height = _measure(tree)
+            except (RecursionError, TypeError, ValueError, ArithmeticError):  # sympy's limits
+                tree = None
+        if tree is None or size > MAX_DERIVATIVE_NODES or height > MAX_HEIGHT:
             msg = (
                 f"the derivative of {_shortened(str(self))!r} with respect to {variable} is "
                 f"too large: a derivative may have at most {MAX_DERIVATIVE_NODES} nodes "
-                f"(shared subtrees counted each time) and height {MAX_HEIGHT}"
+                f"(repeated subtrees counted each time) and height {MAX_HEIGHT}"
             )
             raise ExpressionError(msg)
-        return Expression(tree, self.variables, str(tree))
+        return Expression(tree, self.variables)
+
+
+@functools.cache
+def _symbol(name: str) -> Any:
+    return _sympy()[0].Symbol(name, real=True)
 
 
 def _source_text(text: object) -> str:
@@ -1249,8 +706,8 @@ def _check_name(name: object, role: str) -> str:
     if not isinstance(name, str) or not _IDENTIFIER.fullmatch(name):
         msg = f"the {role} name {name!r} is not a name of the form [A-Za-z_][A-Za-z0-9_]*"
         raise ExpressionError(msg)
-    if name in _RESERVED:
-        msg = f"the {role} name {name!r} is reserved (a function, pi or e)"
+    if name in _RESERVED or name.startswith("__"):
+        msg = f"the {role} name {name!r} is reserved (a function, pi, e or a __name)"
         raise ExpressionError(msg)
     return str(name)
 
@@ -1312,15 +769,21 @@ def parse(
             ``variables`` or ``constants``.
     """
     source = _source_text(text)
-    names = _check_variables(variables)
-    values = _check_constants(constants, names)
+    variables = _check_variables(variables)
+    values = {**_check_constants(constants, variables), **_BUILTIN_CONSTANTS}
+    names = {name: _symbol(name) for name in variables}
+    names.update((name, _num(value)) for name, value in values.items())
     try:
-        tree = _Parser(source, names, values).parse()
+        tree, python, where = _syntax_tree(source, names)
+        expression = _Builder(python, where, names).build(tree.body)
+        if _measure(expression)[1] > MAX_HEIGHT:
+            raise ExpressionError(_too_deep(None))
+    except RecursionError:
+        failure = ExpressionError(_too_deep(None))
     except ExpressionError as err:
         failure = err
     else:
-        return Expression(tree, names, source)
-    # raised afresh, outside the handler: the error then carries a shallow traceback and
-    # no context, not a chain through every level of the descent, so that it pickles
-    # cheaply across processes (dask's workers pickle tracebacks too)
+        return Expression(expression, variables, source)
+    # raised afresh, outside the handler: a shallow traceback and no context, so that the
+    # error pickles cheaply across processes (dask's workers pickle tracebacks too)
     raise ExpressionError(str(failure), failure.position)
