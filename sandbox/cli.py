@@ -173,7 +173,7 @@ def _plot(args: argparse.Namespace) -> int:
 
 
 def _report(args: argparse.Namespace) -> int:
-    from .studies import write_report
+    from .studies.pages import write_report
 
     written = write_report(
         args.result, args.out_dir, overwrite=args.overwrite, reference=args.reference

@@ -9,7 +9,8 @@ import pytest
 import xarray as xr
 
 from sandbox import sweep, theory
-from sandbox.studies import ReportError, report, write_report
+from sandbox.studies import ReportError
+from sandbox.studies.pages import report, write_report
 from sandbox.studies.phase import EDGES, agreement, boundaries, predicted, uniform_onset
 
 MATERIAL = {"eta": 0.329, "nu": 0.5, "c1": 0.0188}
@@ -122,6 +123,7 @@ def _phase_sweep(tmp_path, name: str, ratios, t_end: float, **grid) -> dict:
     }
 
 
+@pytest.mark.slow
 def test_the_reduced_phase_study_reports_and_checks_a_rerun(tmp_path):
     # R = 40 h: 0.25 ρκ² (hexagons), 1.5 ρκ² (bistable), 3.3 ρκ² (a < 0: outside)
     with open(tmp_path / "progress.txt", "w") as stream:

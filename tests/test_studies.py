@@ -18,8 +18,9 @@ import geometries
 from sandbox import sweep, theory
 from sandbox.analysis import degree_power, dominant_degree
 from sandbox.config import SceneError
-from sandbox.studies import STUDIES, ReportError, write_report
+from sandbox.studies import STUDIES, ReportError
 from sandbox.studies.hysteresis import EDGES
+from sandbox.studies.pages import write_report
 from sandbox.studies.wavelength import linear_degree
 
 
@@ -445,8 +446,7 @@ def test_each_study_is_numbers_and_a_page_and_imports_run_one_way():
 
 
 def test_the_page_of_a_report_is_its_findings_notes_and_table():
-    from sandbox.studies import Report
-    from sandbox.studies.pages import markdown
+    from sandbox.studies.pages import Report, markdown
 
     table = pd.DataFrame({"radius": [20.0, 30.0], "pattern": ["hexagons", "mixed"]})
     report = Report("hexagons", table, ["One.", "Two."], None, {"runs": 2})

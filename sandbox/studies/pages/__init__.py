@@ -12,28 +12,52 @@ the tables and the figure's data, no sentences) and its page module here,
 
 Imports run one way: a page module reads its numerical module's constants and helpers,
 a numerical module never imports a page. :func:`page` puts the two together into a
-:class:`sandbox.studies.Report`, and :func:`markdown` writes that as the ``.md`` page.
+:class:`Report`, and :func:`markdown` writes that as the ``.md`` page; :func:`report`
+and :func:`write_report` (``sandbox report``) compute a result file's study and write its
+page, tables and figure.
 """
 
 from __future__ import annotations
 
 import importlib
+from dataclasses import dataclass, field
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from .. import STUDIES, ReportError, Result, study_of
+
 if TYPE_CHECKING:
+    import matplotlib.figure
     import pandas as pd
+    import xarray as xr
 
-    from .. import Report, Result
+__all__ = ["Report", "markdown", "page", "report", "write_report"]
 
-__all__ = ["markdown", "page"]
+
+@dataclass
+class Report:
+    """What a study reports: a table, its figure and the findings in words."""
+
+    study: str
+    table: pd.DataFrame
+    """One row per measured point, the theory's numbers beside the simulation's."""
+    findings: list[str]
+    """Sentences stating agreement and disagreement, with their numbers."""
+    figure: matplotlib.figure.Figure
+    notes: dict[str, Any] = field(default_factory=dict)
+    """Settings and provenance (resolution, runs, wall time, seeds)."""
+    tables: dict[str, pd.DataFrame] = field(default_factory=dict)
+    """Further tables by name, written as ``<stem>.<study>.<name>.csv``."""
+
+    def markdown(self, title: str) -> str:
+        """The report as a Markdown page: title, findings, notes and the table."""
+        return markdown(self, title)
 
 
 def page(result: Result, check: pd.DataFrame | None = None) -> Report:
     """The report of a study's ``result``: its findings and figure from the study's page
     module; with ``check`` (the study's check table of a rerun against a reference), the
     check's findings after the others and the table as ``tables["check"]``."""
-    from .. import Report
-
     module = importlib.import_module(f"{__name__}.{result.study}")
     findings = module.findings(result)
     figure = module.figure(result)
@@ -62,3 +86,78 @@ def _cell(value: Any) -> str:
     if isinstance(value, float):
         return f"{value:.4g}"
     return str(value)
+
+
+def report(ds: xr.Dataset, reference: xr.Dataset | None = None) -> Report:
+    """The report of the study ``ds`` belongs to (:func:`study_of`); with ``reference``
+    (a result of the same study), also the study's ``check`` of ``ds`` against it (a
+    rerun of some points at finer resolution and longer times): a ``check`` table."""
+    name = study_of(ds)
+    module = importlib.import_module(f"sandbox.studies.{name}")
+    if reference is not None:
+        if study_of(reference) != name:
+            msg = f"the reference is a {study_of(reference)!r} result, not a {name!r} one"
+            raise ReportError(msg)
+        if not hasattr(module, "check"):
+            raise ReportError(f"the {name} study has no check against a reference result")
+    computed = module.compute(ds)
+    return page(computed, None if reference is None else module.check(ds, reference))
+
+
+def write_report(
+    path: str | Path,
+    out_dir: str | Path | None = None,
+    overwrite: bool = False,
+    reference: str | Path | None = None,
+):
+    """Write the report of the result file ``path``: ``.md``, ``.csv`` and ``.png`` named
+    ``<stem>.<study>.*`` in ``out_dir`` (default: beside the result); returns the paths.
+    ``reference``: a result file of the same study that ``path`` reruns points of
+    (:func:`report`).
+
+    Raises:
+        ReportError: no study, or an existing report file without ``overwrite``.
+        sandbox.trackers.netcdf.ResultFileError: not a readable result file.
+    """
+    import matplotlib.pyplot as plt
+    import xarray as xr
+
+    from ...outputs import output_problem, shown
+    from ...trackers.netcdf import ResultFileError
+
+    def opened(path: Path) -> xr.Dataset:
+        try:
+            return xr.open_dataset(path)
+        except (OSError, ValueError) as err:
+            raise ResultFileError(f"{path}: not a readable netCDF file ({err})") from None
+
+    path = Path(path)
+    with opened(path) as ds:
+        name = study_of(ds)
+        folder = Path(out_dir) if out_dir is not None else path.parent
+        targets = {kind: folder / f"{path.stem}.{name}.{kind}" for kind in ("md", "csv", "png")}
+        for target in targets.values():  # before the report is computed; folders are made
+            if problem := output_problem(target, creates_folders=True):
+                raise ReportError(f"the report file {shown(target)}: {problem}")
+        existing = [str(p) for p in targets.values() if p.exists()]
+        if existing and not overwrite:
+            raise ReportError(f"{', '.join(existing)} exists; pass --overwrite to replace it")
+        if reference is None:
+            result = report(ds)
+        else:
+            with opened(Path(reference)) as against:
+                result = report(ds, against)
+    for table in result.tables:
+        targets[table] = folder / f"{path.stem}.{name}.{table}.csv"
+        if problem := output_problem(targets[table], creates_folders=True):
+            raise ReportError(f"the report file {shown(targets[table])}: {problem}")
+        if targets[table].exists() and not overwrite:
+            raise ReportError(f"{targets[table]} exists; pass --overwrite to replace it")
+    folder.mkdir(parents=True, exist_ok=True)
+    for table, frame in result.tables.items():
+        frame.to_csv(targets[table], index=False)
+    targets["md"].write_text(result.markdown(f"{STUDIES[name]} ({path.name})"), encoding="utf-8")
+    result.table.to_csv(targets["csv"], index=False)
+    result.figure.savefig(targets["png"], dpi=120, bbox_inches="tight")
+    plt.close(result.figure)
+    return targets
