@@ -816,11 +816,8 @@ def reference(tree, x, y, scale=1.0):
                 return UNARY[name](value(a))
             case ("atan2", _, a, b):
                 a, b = value(a), value(b)
-                if np.iscomplexobj(a) or np.iscomplexobj(b):  # real arguments only
-                    real = (np.abs(np.imag(a)) <= 1e-9 * (1 + np.abs(a))) & (
-                        np.abs(np.imag(b)) <= 1e-9 * (1 + np.abs(b))
-                    )
-                    return np.where(real, np.arctan2(np.real(a), np.real(b)), np.nan) + 0j
+                if np.iscomplexobj(a) or np.iscomplexobj(b):  # analytic continuation
+                    return -1j * np.log((b + 1j * a) / np.sqrt(a * a + b * b))
                 return np.arctan2(a, b)
         raise AssertionError(tree)
 
@@ -839,7 +836,8 @@ def assert_matches_reference(tree, value):
     error = np.abs(value - expected)
     ok = (value == expected) | (np.isnan(value) & np.isnan(expected))
     ok |= (error <= 1e-12 * np.abs(expected) + 1e-15) | (error <= 4 * spread)  # tan(pi)
-    ok |= np.isinf(value) & (value * expected > 1e15)  # a pole: tan(-pi/2) exact or rounded
+    # a pole: tan(pi/2) with sympy's exact pi/2 is inf or nan (zoo), with float64's 1.6e16
+    ok |= ~np.isfinite(value) & (np.abs(expected) > 1e15) & ~(value * expected < 0)
     # where float64 gives nan, sympy may have simplified the domain error away (exp(log(z))
     # == z, sqrt(x)**2 == x: identities of complex numbers); then the value is real there
     analytic = np.broadcast_to(reference(tree, POINTS + 0j, Y0 + 0j), POINTS.shape)
