@@ -35,6 +35,7 @@ def sets(**values) -> list[str]:
 
 
 # --- every step checked ---------------------------------------------------------------------
+@pytest.mark.slow
 @pytest.mark.parametrize("t_end", [2000, 2500])
 def test_a_blown_up_step_is_never_saved_classified_or_called_within_bounds(tmp_path, t_end):
     """etdrk4 at dt = 500 without the shift: step 4 (1500 → 2000) reaches max|u| = 2.6e15.
@@ -112,6 +113,7 @@ def test_every_solver_hands_out_only_states_within_bounds(solver, options):
 
 
 # --- the time error -------------------------------------------------------------------------
+@pytest.mark.slow
 def test_a_step_too_large_for_the_dynamics_is_flagged(tmp_path):
     """Stable at any dt is not accurate at any dt: etd1 at dt = 200 and the stabilised
     scheme at dt = 1000 exit 0, but their time error is estimated above tol and named
@@ -150,6 +152,7 @@ def test_a_step_too_large_for_the_dynamics_is_flagged(tmp_path):
             assert len(ds["time"]) == frames  # the file is complete
 
 
+@pytest.mark.slow
 def test_a_converged_run_reports_a_small_time_error_and_no_warning(tmp_path):
     out = tmp_path / "converged.nc"
     overrides = sets(
@@ -202,6 +205,7 @@ def _true_and_estimated(kind: str, solver: str, dt: float, t_end: float) -> tupl
     return true, info["solver"]["time_error_estimate"]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("kind", "solver", "dt", "t_end"),
     [
@@ -221,6 +225,7 @@ def test_the_estimate_is_within_a_factor_3_of_the_true_error(kind, solver, dt, t
     assert true / 3 <= estimate <= 3 * true, (true, estimate)
 
 
+@pytest.mark.slow
 def test_where_the_flow_forgets_errors_the_estimate_stays_above_them():
     """The plane's pattern saturates early; the sum of the windows' errors does not let
     them decay, and at etd1 dt = 0.5 it is 5.5× the true error (accuracy.py): an upper
@@ -295,6 +300,7 @@ def test_the_step_ladder_is_capped_at_a_rung_below_the_limit():
     assert ladder.cap(1e-9) == 1e-3  # never below dt_min
 
 
+@pytest.mark.slow
 def test_adaptive_steps_at_a_loose_tolerance_keep_a_saddle_unstable(tmp_path):
     """R = 80 h, Σe = 0.5 ρκ² (Table I material), a stripes start on the phase study's
     384 × 192 grid: it turns into hexagons by t = 10⁴ with rtol = 1e-4, 1e-5 and fixed

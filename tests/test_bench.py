@@ -34,6 +34,7 @@ def quick_plane(tmp_path_factory):
     return out, result
 
 
+@pytest.mark.slow
 def test_quick_plane_writes_csv_netcdf_and_plot(quick_plane):
     import xarray as xr
 
@@ -52,6 +53,7 @@ def test_quick_plane_writes_csv_netcdf_and_plot(quick_plane):
         assert set(np.asarray(dataset["grid_method"]).tolist()) == {"spectral", "fd"}
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("solver", OURS)
 def test_our_errors_are_finite_and_decrease_with_dt(quick_plane, solver):
     _, result = quick_plane
@@ -66,6 +68,7 @@ def test_our_errors_are_finite_and_decrease_with_dt(quick_plane, solver):
     assert all(r["wall_time"] > 0 and r["steps"] > 0 for r in rows)
 
 
+@pytest.mark.slow
 def test_baselines_run_on_both_grids_and_converge(quick_plane):
     """py-pde's euler converges in dt on each grid; against the converged reference only the
     spectral grid gets close, the fd grid keeps its O(h²) spatial error."""
@@ -152,6 +155,7 @@ def test_our_solvers_are_the_registered_ones():
     assert solver_names() == (*ours, *BASELINES)
 
 
+@pytest.mark.slow
 def test_csv_is_what_pandas_would_write(quick_plane, tmp_path):
     pd = pytest.importorskip("pandas")
     from sandbox.bench.report import write_csv

@@ -270,6 +270,7 @@ def test_torus_regions():
 
 
 # ----------------------------------------------------------------------------- sphere run
+@pytest.mark.slow
 def test_sphere_hexagons_from_a_run():
     """Fig. S1 coefficients on R = 40 from random data: hexagons with Σ(6 − z) = 12."""
     import sandbox.solvers  # noqa: F401 - registers the solvers
@@ -311,6 +312,7 @@ def relaxed_table1_sphere(radius: float, sigma_e: float, seed: int, shape=(192, 
     return model.solve(state, 3000, dt=1.0, solver="etdrk2", adaptive=True, rtol=1e-3, tracker=None)
 
 
+@pytest.mark.slow
 def test_strongly_nonlinear_hexagons_counted_per_lattice_cell():
     """Regression: Table I hexagons on R = 20 h (B = 1.37; Σe = 0.4, seed 0) were "mixed":
     their harmonics pull the Rayleigh-quotient wavelength to 0.78 λc, and χ per hexagon cell
@@ -327,6 +329,7 @@ def test_strongly_nonlinear_hexagons_counted_per_lattice_cell():
     assert report.euler_density == pytest.approx(1.0, abs=0.05)
 
 
+@pytest.mark.slow
 def test_small_sphere_hexagons_with_their_required_defects():
     """Regression: Table I hexagons on R = 24 h (192 × 96, Σe = 0.4, η = 0.329, κ = h/R;
     grid noise 0.01, seed 3, t = 3000) were "mixed": 59 of 96 dimples six-fold, raw

@@ -90,6 +90,7 @@ def test_unknown_command_is_a_usage_error_without_traceback():
     assert "invalid choice" in result.stderr
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("changes", "needles"),
     [
@@ -162,6 +163,7 @@ def test_run_writes_the_documented_file_and_plot(tmp_path):
     assert (tmp_path / "plane.png").stat().st_size > 10_000
 
 
+@pytest.mark.slow
 def test_same_seed_same_file_contents(tmp_path):
     scene = write_scene(tmp_path)
     for name in ("a.nc", "b.nc"):
@@ -172,6 +174,7 @@ def test_same_seed_same_file_contents(tmp_path):
         assert a.attrs["config"] == b.attrs["config"]
 
 
+@pytest.mark.slow
 def test_resume_matches_an_uninterrupted_run(tmp_path):
     scene = write_scene(tmp_path)
     assert run_cli("run", str(scene), "-o", "full.nc", cwd=tmp_path).returncode == 0
@@ -207,6 +210,7 @@ def test_blowup_exits_3_and_keeps_the_frames(tmp_path):
         assert np.all(np.isfinite(ds["u"].values))
 
 
+@pytest.mark.slow
 def test_sigkill_leaves_a_readable_file(tmp_path):
     scene = write_scene(tmp_path, grid__shape=[64, 64], time={"t_end": 1e5, "save_every": 2.0})
     process = subprocess.Popen(
@@ -237,6 +241,7 @@ def test_sigkill_leaves_a_readable_file(tmp_path):
         np.testing.assert_allclose(ds["amplitude"].values, np.ptp(ds["u"].values, axis=(1, 2)))
 
 
+@pytest.mark.slow
 def test_planar_normal_form_relaxes_to_the_hexagon_amplitude(tmp_path):
     """Eq. (64)/(65) from Eq. (71) on a commensurate box: U within 2 % of Eqs. (79), (72)."""
     result = run_cli("run", str(EXPERIMENTS / "planar_hexagons.yaml"), "-o", "hex.nc", cwd=tmp_path)
@@ -251,6 +256,7 @@ def test_planar_normal_form_relaxes_to_the_hexagon_amplitude(tmp_path):
     assert measured == pytest.approx(expected, rel=0.02), (measured, expected)
 
 
+@pytest.mark.slow
 def test_fig_s1_scene_reaches_hexagons(tmp_path):
     """Fig. S1 (R/h = 80, lmax 127) from random data: hexagons, >= 85 % six-fold, Σ(6-z) = 12."""
     from sandbox.analysis import pattern

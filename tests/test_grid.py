@@ -68,6 +68,7 @@ def test_state_round_trip(geometry):
     np.testing.assert_array_equal(again.data, field.data)
 
 
+@pytest.mark.slow
 def test_pypde_solver_and_storage_run_on_a_torus():
     """py-pde's own DiffusionPDE, explicit solver and MemoryStorage on a surface grid."""
     grid = geometries.Torus(3.0, 1.0).make_grid((32, 16))
@@ -83,6 +84,7 @@ def test_pypde_solver_and_storage_run_on_a_torus():
     assert np.var(result.data) < np.var(state.data)
 
 
+@pytest.mark.slow
 def test_bc_none_and_auto_periodic_neumann_agree_on_closed_surfaces(surface_grid):
     t1, t2 = surface_grid.coordinate_arrays
     u = pde.ScalarField(surface_grid, np.cos(t1) * np.sin(t2) ** 2)
@@ -111,6 +113,7 @@ def test_spectral_request_without_basis_is_a_clear_error():
         geometries.Sphere(1.0).make_grid((15, 8), method="fd").operators  # noqa: B018
 
 
+@pytest.mark.slow
 def test_scenes_build_only_what_they_need():
     """ducc0 is imported for spectral sphere grids only; no curvature unless asked."""
     code = (

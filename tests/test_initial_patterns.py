@@ -95,6 +95,7 @@ def test_hexagons_need_a_surface_that_carries_them_and_a_wavelength():
         validate(raw, "test.yaml")
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("kind", "sigma_e", "expected"),
     [

@@ -42,6 +42,7 @@ def tolerance(grid) -> float:
     return 1e-10 if grid.method == "spectral" else 3e-2
 
 
+@pytest.mark.slow
 def test_integral_of_laplacian_and_divergence_vanish(surface_grid):
     u = pde.ScalarField(surface_grid, smooth_random_field(surface_grid, 1))
     scale = integral(surface_grid, np.abs(u.laplace(None).data))

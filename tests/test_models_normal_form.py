@@ -118,6 +118,7 @@ def fundamental_amplitude(u: np.ndarray, grid, k_c: float) -> float:
     return float(2 * np.sqrt(np.mean(np.abs(spectrum[ring]) ** 2)))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("radius", [80.0, 40.0])
 def test_planar_eq43_hexagons_follow_the_triad_b(radius):
     """A seeded planar run of Eq. (43) (Fig. S1's γ0, a, c; Table I's b, Γ1, Γ2 at R/h)

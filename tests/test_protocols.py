@@ -69,6 +69,7 @@ def runs(tmp_path_factory) -> Path:
 
 
 # --- continuation --------------------------------------------------------------------------------
+@pytest.mark.slow
 def test_a_stage_continues_bitwise_as_a_plain_run_from_the_previous_final_state(runs):
     with xr.open_dataset(runs / "c2.nc") as both, xr.open_dataset(runs / "c1.nc") as first:
         assert np.array_equal(both.u_stage[0].values, first.u_stage[0].values)
@@ -125,6 +126,7 @@ def test_the_stage_layout_opens_with_xarray(runs):
     assert finished_stages(runs / "c2.nc") == 2
 
 
+@pytest.mark.slow
 def test_until_steady_ends_stages_at_the_steady_state_and_goes_back_down(tmp_path):
     path = tmp_path / "loop.nc"
     summary = run(scene(continuation([2.0, 2.6, 2.0], until="steady", t_max=60.0, tol=1e-6)), path)
@@ -155,6 +157,7 @@ def test_until_steady_with_rtol_ends_stages_relative_to_the_state(tmp_path):
         assert np.all(ds.t_stage.values[:1] < 60.0)
 
 
+@pytest.mark.slow
 def test_resume_repeats_the_interrupted_stage_from_the_last_finished_one(
     runs, tmp_path, monkeypatch
 ):
@@ -197,6 +200,7 @@ def test_a_killed_stage_end_counts_as_unfinished(runs, tmp_path):
 
 
 # --- ramps ---------------------------------------------------------------------------------------
+@pytest.mark.slow
 def test_a_slow_ramp_approaches_the_continuation(runs, tmp_path):
     """From the steady stripes at a = 2.0, a ramp to 2.5 over a duration D ends a lag
     behind the steady state at 2.5 that shrinks as 1/D: the adiabatic lag of the stripe
@@ -261,6 +265,7 @@ def measured_orders(model, solver: str, dts: list[float]) -> tuple[list[float], 
     return errors, np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("solver", "order", "dts"),
     [
@@ -277,6 +282,7 @@ def test_the_schemes_keep_their_order_with_a_time_dependent_coefficient(solver, 
     assert np.all(orders > order - 0.3), (errors, orders)
 
 
+@pytest.mark.slow
 def test_stages_at_the_step_start_would_cost_the_order(monkeypatch):
     """The order test sees the stage times: with every stage's N at the step's start, etdrk4
     drops to first order."""

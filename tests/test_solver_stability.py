@@ -263,6 +263,7 @@ def high_curvature_scene():
     return sphere, grid, SphereWrinklingPDE(**HIGH)
 
 
+@pytest.mark.slow
 def test_high_curvature_sphere_relaxes_to_a_pattern():
     _, grid, model = high_curvature_scene()
     state = band_limited_sphere(grid, 10, 0.1, seed=4)
@@ -290,6 +291,7 @@ def test_high_curvature_sphere_relaxes_to_a_pattern():
     assert drops["stabilized"] > 0.8 * drops["etdrk2"], drops
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("solver", "options"),
     [("etdrk4", {}), ("stabilized", {}), ("etdrk2", {"adaptive": True, "rtol": 1e-6})],
@@ -328,6 +330,7 @@ def test_fat_torus_grid_resolves_the_pattern():
     assert wavelength / inner > 100  # the inner equator is the best-resolved circle
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("method", "solver"),
     [
@@ -409,6 +412,7 @@ LARGE_OUTCOMES = {
 }
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("scene", "std"), sorted(LARGE_OUTCOMES))
 def test_large_random_initial_amplitude(scene, std):
     grid, model = LARGE_SCENES[scene]()
@@ -451,6 +455,7 @@ def blowup_scene(scene: str):
     return model, state
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("scene", ["plane", "sphere"])
 @pytest.mark.parametrize(("solver", "options"), BLOWUP_SOLVERS)
 def test_genuine_blowup_ends_in_numerical_blowup_error(scene, solver, options):

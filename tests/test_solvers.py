@@ -76,6 +76,7 @@ def errors_against_reference(solver, dts, t_end=8.0):
     ]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("solver", "order"),
     [("etd1", 1), ("etdrk2", 2), ("etdrk4", 4), ("sbdf2", 2), ("stabilized", 1)],
@@ -87,6 +88,7 @@ def test_convergence_at_the_designed_order(solver, order):
     assert np.all(orders > order - 0.3), (errors, orders)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("method", ["spectral", "fd"])
 def test_torus_and_finite_volume_bases(method):
     """The eigenvectors of the θ1-mode blocks of Δ serve every scheme: spectral torus and
@@ -108,6 +110,7 @@ def test_torus_and_finite_volume_bases(method):
         assert error < 2e-2, (name, error)
 
 
+@pytest.mark.slow
 def test_sparse_lu_where_the_fd_laplacian_has_no_theta1_blocks(monkeypatch):
     """Without θ1-mode blocks (a surface whose Δ varies along θ1) the fd grid falls back to
     sparse LU: the implicit schemes run, the exponential ones say what to use instead."""
@@ -166,6 +169,7 @@ def test_stabilized_energy_never_increases_at_large_dt(scene):
     assert energies[-1] < energies[0]
 
 
+@pytest.mark.slow
 def test_adaptive_etdrk2_meets_its_tolerance_with_fewer_steps():
     model, state = plane_scene()
     reference = plane_reference(20.0)

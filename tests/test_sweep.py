@@ -179,6 +179,7 @@ def test_names_that_would_clash_use_the_whole_key(here):
     assert spec.points[0].name == "trackers_pattern=true_c=0.0095"
 
 
+@pytest.mark.slow
 def test_radius_sweep_with_kappa_omitted(here):
     sphere = {
         "geometry": {"kind": "sphere", "radius": 12},
@@ -303,6 +304,7 @@ def test_point_that_fails_validation_is_named(here):
     ]
 
 
+@pytest.mark.slow
 def test_cli_exits_2_without_traceback(here):
     bad = write_sweep(here, {"vary": {"geometry.Lxx": [1]}, "repet": 2, "output": {"path": "x"}})
     result = cli(str(bad), cwd=here)
@@ -335,6 +337,7 @@ def validate(*args: str, capsys) -> tuple[int, str, str]:
     return status, out, err
 
 
+@pytest.mark.slow
 def test_every_shipped_sweep_validates(capsys):
     """``sandbox validate`` on every shipped sweep file: ok, with its run count.
 
@@ -426,6 +429,7 @@ def test_validate_builds_every_point_and_names_the_failing_ones(here, capsys):
     assert not (here / "out").exists()
 
 
+@pytest.mark.slow
 def test_dry_run_lists_the_runs_and_writes_nothing(here):
     path = write_sweep(
         here,
@@ -503,6 +507,7 @@ def pool_sweep(tmp_path_factory):
     return path, ds, lines.read_text()
 
 
+@pytest.mark.slow
 def test_pool_sweep_records_ok_and_blowup(pool_sweep):
     _, ds, progress = pool_sweep
     assert ds.sizes == {"c": 2, "seed": 2}
@@ -538,6 +543,7 @@ def test_combined_file_opens_as_it_is(pool_sweep):
     assert read_yaml(xr.open_dataset(point.path).attrs["config"])["initial"]["seed"] == 0
 
 
+@pytest.mark.slow
 def test_dask_gives_the_same_dataset(pool_sweep, tmp_path):
     pytest.importorskip("distributed")
     from sandbox.sweep.executors import THREAD_VARIABLES, dask_executor
@@ -586,6 +592,7 @@ def test_another_sweep_is_refused(pool_sweep, tmp_path):
     assert outcomes(spec.run_folder) == before
 
 
+@pytest.mark.slow
 def test_dry_run_says_where_each_run_stands(pool_sweep):
     path, _, _ = pool_sweep
     folder = path.parent
@@ -610,6 +617,7 @@ def _wait_for(condition, timeout: float = 60.0) -> None:
         time.sleep(0.1)
 
 
+@pytest.mark.slow
 def test_sigkill_then_resume_recomputes_only_what_did_not_finish(tmp_path):
     path = write_sweep(
         tmp_path,
@@ -663,6 +671,7 @@ def _iso(stamp: float) -> str:
     return datetime.datetime.fromtimestamp(stamp, datetime.UTC).isoformat(timespec="milliseconds")
 
 
+@pytest.mark.slow
 def test_sigterm_stops_runs_cleanly_and_writes_the_combined_file(here):
     tmp_path = here
     path = write_sweep(
@@ -730,6 +739,7 @@ def _under_way(folder: Path, frames: int = 3) -> int:
     return running
 
 
+@pytest.mark.slow
 def test_pool_sweep_needs_no_dask(tmp_path):
     path = write_sweep(
         tmp_path, {"vary": {"model.coefficients.a": [0.0151]}, "output": {"path": "o.nc"}}

@@ -132,6 +132,7 @@ def test_the_setting_reaches_ducc0_the_ffts_numba_and_blas(monkeypatch):
     assert passed and all(n == 1 for _, n in passed)
 
 
+@pytest.mark.slow
 def test_cli_threads_overrides_the_scene(tmp_path):
     path = tmp_path / "scene.json"
     path.write_text(json.dumps(_scene(tmp_path, solver__threads=1)))
@@ -313,6 +314,7 @@ def test_a_stepper_does_not_depend_on_the_threads_it_was_made_with():
 
 
 # --- a sweep ---------------------------------------------------------------------------------
+@pytest.mark.slow
 def test_a_sweep_with_two_workers_runs_one_thread_each(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     base = _scene(tmp_path, solver__threads=4)  # the sweep sets 1 whatever the base says

@@ -154,6 +154,7 @@ def test_steady_state_tracker_keeps_going_when_not_steady(grid, model):
     assert steady.times == [0.0, 5.0, 10.0, 15.0, 20.0]
 
 
+@pytest.mark.slow
 def test_relative_steady_state_waits_for_a_small_growing_state(grid, model):
     """Near onset a small state grows slowly: an absolute threshold above its rate_l2 stops
     it at once, the relative one (rate_l2 / rms u < rtol) waits for the saturated pattern."""

@@ -123,6 +123,7 @@ INJECTIONS = [
 ]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("name", "change"), INJECTIONS, ids=[i[0] for i in INJECTIONS])
 def test_scene_expressions_never_run_code(tmp_path, name, change):
     scene = copy.deepcopy(PLANE)
@@ -140,6 +141,7 @@ def test_scene_expressions_never_run_code(tmp_path, name, change):
     assert not (tmp_path / "out").exists()
 
 
+@pytest.mark.slow
 def test_yaml_tags_that_construct_objects_are_refused(tmp_path):
     text = dump_yaml(PLANE) + "extra: !!python/object/apply:os.system ['touch MARKER']\n"
     (tmp_path / "scene.yaml").write_text(text)
@@ -155,6 +157,7 @@ HOSTILE_GRID = json.dumps(
 RESULT_READERS = ["plot", "resume", "initial_file", "analysis"]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("reader", RESULT_READERS)
 def test_a_received_result_file_never_runs_code(tmp_path, result_file, reader):
     hostile = copy_of(result_file, tmp_path, "received.nc")
@@ -266,6 +269,7 @@ def _obey_permissions() -> None:
             raise OSError(ctypes.get_errno(), "prctl(PR_CAPBSET_DROP)")
 
 
+@pytest.mark.slow
 def test_a_folder_without_write_permission_is_named_as_such(tmp_path):
     """chmod 555 refuses a root whose capabilities to override it are dropped: a real
     attempt finds it (os.access says yes to root; it is not what decides)."""
@@ -360,6 +364,7 @@ def test_plot_report_and_bench_outputs_name_the_cause(tmp_path, capsys, monkeypa
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a_file", "study.nc"]
 
 
+@pytest.mark.slow
 def test_two_runs_never_write_one_file(tmp_path):
     scene = scene_file(tmp_path, grid__shape=[64, 64], time={"t_end": 3000, "save_every": 10})
     first = subprocess.Popen(
@@ -503,6 +508,7 @@ def test_resume_of_a_file_killed_before_its_first_frame_starts_afresh(
 
 
 # --- 4. the same numbers every time ---------------------------------------------------------------
+@pytest.mark.slow
 def test_identical_adaptive_runs_with_progress_are_bitwise_equal(tmp_path):
     scene = scene_file(
         tmp_path,
@@ -542,6 +548,7 @@ def _final_state(solver: str, save_every: float, progress_every: float | None = 
     return model.solve(state, 300.0, dt=0.7, solver=solver, tracker=trackers, **options).data
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("solver", "options"),
     [
@@ -626,6 +633,7 @@ def test_bad_initial_states_are_refused_before_work(tmp_path, capsys, monkeypatc
     assert not (tmp_path / "out").exists()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("signum", "status"), [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
 def test_sigint_and_sigterm_save_close_and_say_how_to_resume(tmp_path, signum, status):
     scene = scene_file(
@@ -665,6 +673,7 @@ def test_sigint_and_sigterm_save_close_and_say_how_to_resume(tmp_path, signum, s
         assert ds.sizes["time"] > frames and float(ds["time"][-1]) == t_stop + 20
 
 
+@pytest.mark.slow
 def test_a_full_disk_ends_with_a_message_and_a_resumable_file(tmp_path):
     scene = scene_file(tmp_path, grid__shape=[64, 64], time={"t_end": 200, "save_every": 2})
 
