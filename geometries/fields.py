@@ -111,6 +111,43 @@ class _SurfaceField:
         return surface_field_class(rank)
 
     @classmethod
+    def from_expression(
+        cls,
+        grid,
+        expressions,
+        *,
+        user_funcs=None,
+        consts: dict[str, float] | None = None,
+        label: str | None = None,
+        dtype=None,
+    ):
+        """A vector or tensor field from one expression per component (the orthonormal
+        frame of the axes: dim of them for a vector, a dim × dim nested list for a
+        tensor); on a surface grid parsed by :mod:`geometries.expressions` (``consts`` are
+        its constants), else py-pde's."""
+        if not is_surface_grid(grid):
+            return super().from_expression(
+                grid, expressions, user_funcs=user_funcs, consts=consts, label=label, dtype=dtype
+            )
+        return cls._parsed(grid, expressions, consts, user_funcs, label, dtype)
+
+    @classmethod
+    def _parsed(cls, grid, texts, consts, user_funcs, label, dtype):
+        """The field of the component texts ``texts`` (shape dim × … × dim, one dim per
+        rank) on a surface grid, each parsed by the whitelist."""
+        components = np.array(texts, dtype=object)
+        shape = (grid.dim,) * cls.rank
+        if components.shape != shape:
+            msg = (
+                f"{cls.__name__}.from_expression needs {' x '.join(map(str, shape))} "
+                f"expressions, one per component, not shape {components.shape}"
+            )
+            raise ValueError(msg)
+        values = [cls._values(grid, text, consts, user_funcs) for text in components.flat]
+        data = np.reshape(values, shape + tuple(grid.shape))
+        return cls(grid, data, label=label, dtype=dtype)
+
+    @classmethod
     def _values(cls, grid, expression, consts, user_funcs) -> np.ndarray:
         """The values on ``grid`` of one component's text, parsed by the whitelist."""
         if user_funcs:
@@ -145,35 +182,11 @@ class SurfaceScalarField(_SurfaceField, ScalarField):
             return super().from_expression(
                 grid, expression, user_funcs=user_funcs, consts=consts, label=label, dtype=dtype
             )
-        values = cls._values(grid, expression, consts, user_funcs)
-        return cls(grid, values, label=label, dtype=dtype)
+        return cls._parsed(grid, expression, consts, user_funcs, label, dtype)
 
 
 class SurfaceVectorField(_SurfaceField, VectorField):
     """A :class:`pde.VectorField` (orthonormal frame on surface grids) that asks its grid."""
-
-    @classmethod
-    def from_expression(
-        cls,
-        grid,
-        expressions,
-        *,
-        user_funcs=None,
-        consts: dict[str, float] | None = None,
-        label: str | None = None,
-        dtype=None,
-    ) -> SurfaceVectorField:
-        """A vector field from one expression per component (the orthonormal frame of
-        the axes); on a surface grid parsed by :mod:`geometries.expressions`."""
-        if not is_surface_grid(grid):
-            return super().from_expression(
-                grid, expressions, user_funcs=user_funcs, consts=consts, label=label, dtype=dtype
-            )
-        if isinstance(expressions, str) or len(expressions) != grid.dim:
-            msg = f"{cls.__name__}.from_expression needs {grid.dim} expressions, one per axis"
-            raise ValueError(msg)
-        data = [cls._values(grid, text, consts, user_funcs) for text in expressions]
-        return cls(grid, np.array(data), label=label, dtype=dtype)
 
     def __getitem__(self, key):
         return _as_surface(super().__getitem__(key))
@@ -192,35 +205,6 @@ class SurfaceVectorField(_SurfaceField, VectorField):
 
 class SurfaceTensor2Field(_SurfaceField, Tensor2Field):
     """A :class:`pde.Tensor2Field` (orthonormal frame on surface grids) that asks its grid."""
-
-    @classmethod
-    def from_expression(
-        cls,
-        grid,
-        expressions,
-        *,
-        user_funcs=None,
-        consts: dict[str, float] | None = None,
-        label: str | None = None,
-        dtype=None,
-    ) -> SurfaceTensor2Field:
-        """A tensor field from a dim × dim nested list of expressions (the orthonormal
-        frame of the axes); on a surface grid parsed by :mod:`geometries.expressions`."""
-        if not is_surface_grid(grid):
-            return super().from_expression(
-                grid, expressions, user_funcs=user_funcs, consts=consts, label=label, dtype=dtype
-            )
-        shape = np.shape(np.array(expressions, dtype=object))
-        if shape != (grid.dim, grid.dim):
-            msg = (
-                f"{cls.__name__}.from_expression needs {grid.dim} x {grid.dim} expressions "
-                f"(a nested list), not shape {shape}"
-            )
-            raise ValueError(msg)
-        data = [
-            [cls._values(grid, text, consts, user_funcs) for text in row] for row in expressions
-        ]
-        return cls(grid, np.array(data), label=label, dtype=dtype)
 
     def __getitem__(self, key):
         return _as_surface(super().__getitem__(key))

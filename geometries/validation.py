@@ -23,6 +23,33 @@ def real_number(owner: str, name: str, value: Any, expected: str = "a finite num
     return number
 
 
+def checked_number(
+    problems: list[str],
+    key: str,
+    value: Any,
+    *,
+    positive: bool = False,
+    minimum: float | None = None,
+    allow_inf: bool = False,
+) -> float | None:
+    """``value`` as a float, or None with the problem (naming ``key``, the value and what
+    is valid) appended to ``problems``: the check of a number in a scene section."""
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        problems.append(f"{key}: {value!r} is not a number")
+        return None
+    number = float(value)
+    if math.isnan(number) or (math.isinf(number) and not allow_inf):
+        problems.append(f"{key}: {value!r} is not a finite number")
+        return None
+    if positive and number <= 0:
+        problems.append(f"{key}: {value!r} must be > 0")
+        return None
+    if minimum is not None and number < minimum:
+        problems.append(f"{key}: {value!r} must be >= {minimum}")
+        return None
+    return number
+
+
 def positive_length(owner: str, name: str, value: Any) -> float:
     """``value`` as a float that is finite and > 0, or a ValueError saying why not."""
     number = real_number(owner, name, value, "a finite length > 0")

@@ -29,7 +29,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from geometries.validation import merged_with_defaults, unknown_key
+from geometries.validation import checked_number, merged_with_defaults, unknown_key
 
 from .resources import MAX_FRAMES, MAX_POINTS_PER_AXIS, MAX_STEPS
 from .solvers.options import ACCURACY_KEYS, SolverOptions
@@ -230,31 +230,6 @@ def _with_defaults(raw: dict[str, Any], problems: list[str]) -> tuple[dict[str, 
 
 
 # --- checks -------------------------------------------------------------------------------------
-def _number(
-    problems: list[str],
-    key: str,
-    value: Any,
-    *,
-    positive: bool = False,
-    minimum: float | None = None,
-    allow_inf: bool = False,
-) -> float | None:
-    if isinstance(value, bool) or not isinstance(value, int | float):
-        problems.append(f"{key}: {value!r} is not a number")
-        return None
-    number = float(value)
-    if math.isnan(number) or (math.isinf(number) and not allow_inf):
-        problems.append(f"{key}: {value!r} is not a finite number")
-        return None
-    if positive and number <= 0:
-        problems.append(f"{key}: {value!r} must be > 0")
-        return None
-    if minimum is not None and number < minimum:
-        problems.append(f"{key}: {value!r} must be >= {minimum}")
-        return None
-    return number
-
-
 def _required(problems: list[str], key: str, value: Any) -> bool:
     if value is None:
         problems.append(f"{key}: required, but missing")
@@ -383,7 +358,7 @@ def _check_grid(section: dict[str, Any], geometry, problems: list[str], resolved
             problems.append(
                 f"grid.points_per_wavelength: {points!r} is only used with grid.shape: auto"
             )
-        _number(problems, "grid.points_per_wavelength", points, positive=True)
+        checked_number(problems, "grid.points_per_wavelength", points, positive=True)
     if shape == "auto":
         return "auto" if method is not None else None
     if (
@@ -519,7 +494,7 @@ def _check_initial(section: dict[str, Any], geometry, model, problems: list[str]
         problems.append(f"initial.kind: {kind!r} is not valid; choose one of {list(INITIAL_KINDS)}")
         return
     if kind in ("random", "hexagons", "stripes"):
-        _number(problems, "initial.amplitude", section["amplitude"], minimum=0.0)
+        checked_number(problems, "initial.amplitude", section["amplitude"], minimum=0.0)
         seed = section["seed"]
         if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2**63:
             problems.append(f"initial.seed: {seed!r} must be an integer >= 0 (and < 2**63)")
@@ -544,7 +519,7 @@ def _check_known_pattern(kind: str, section: dict[str, Any], geometry, model, pr
     can carry them (:func:`sandbox.patterns.synthetic.hexagons_possible`)."""
     from .patterns.synthetic import hexagons_possible
 
-    _number(problems, "initial.noise", section["noise"], minimum=0.0)
+    checked_number(problems, "initial.noise", section["noise"], minimum=0.0)
     if model is not None:
         cls, coefficients = model
         wavelength = cls.pattern_wavelength(coefficients)
@@ -564,9 +539,9 @@ def _check_time(section: dict[str, Any], solver: dict[str, Any], problems: list[
     t_end = section["t_end"]
     save_every = section["save_every"]
     if _required(problems, "time.t_end", t_end):
-        t_end = _number(problems, "time.t_end", t_end, positive=True)
+        t_end = checked_number(problems, "time.t_end", t_end, positive=True)
     if save_every is not None:
-        save_every = _number(problems, "time.save_every", save_every, positive=True)
+        save_every = checked_number(problems, "time.save_every", save_every, positive=True)
         if isinstance(t_end, float) and isinstance(save_every, float) and save_every > t_end:
             problems.append(f"time.save_every: {save_every!r} is longer than time.t_end={t_end!r}")
     if not isinstance(t_end, float):
@@ -596,9 +571,11 @@ def _check_trackers(section: dict[str, Any], problems: list[str]) -> None:
         if not isinstance(steady, dict):
             problems.append(f"trackers.steady_state: {steady!r} must be a mapping {{tol: ...}}")
         else:
-            _number(problems, "trackers.steady_state.tol", steady["tol"], positive=True)
+            checked_number(problems, "trackers.steady_state.tol", steady["tol"], positive=True)
             if steady["rtol"] is not None:
-                _number(problems, "trackers.steady_state.rtol", steady["rtol"], positive=True)
+                checked_number(
+                    problems, "trackers.steady_state.rtol", steady["rtol"], positive=True
+                )
     resolution = section["resolution"]
     if resolution is not False:
         if not isinstance(resolution, dict):
@@ -607,7 +584,9 @@ def _check_trackers(section: dict[str, Any], problems: list[str]) -> None:
                 "{tol: ..., patience: ...}"
             )
         else:
-            tol = _number(problems, "trackers.resolution.tol", resolution["tol"], positive=True)
+            tol = checked_number(
+                problems, "trackers.resolution.tol", resolution["tol"], positive=True
+            )
             if tol is not None and tol >= 1:
                 problems.append(f"trackers.resolution.tol: {tol!r} must be < 1 (a share)")
             patience = resolution["patience"]

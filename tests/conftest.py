@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import importlib
+import os
+import subprocess
 import sys
 import textwrap
 from pathlib import Path
@@ -45,6 +47,17 @@ def install_plugin(
     (dist / "entry_points.txt").write_text(f"[{group}]\n{entry}\n")
     monkeypatch.syspath_prepend(str(folder))
     importlib.invalidate_caches()
+
+
+def sandbox_info(plugin_folder: Path) -> subprocess.CompletedProcess:
+    """``sandbox info`` in a fresh interpreter that sees the plugins in ``plugin_folder``."""
+    path = f"{plugin_folder}{os.pathsep}{os.environ.get('PYTHONPATH', '')}"
+    return subprocess.run(
+        [sys.executable, "-m", "sandbox.cli", "info"],
+        capture_output=True,
+        text=True,
+        env={**os.environ, "PYTHONPATH": path},
+    )
 
 
 @pytest.fixture

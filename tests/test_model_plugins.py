@@ -4,13 +4,13 @@ from a scene file without editing the package."""
 from __future__ import annotations
 
 import math
-import os
 import subprocess
 import sys
 
 import numpy as np
 import pytest
 import xarray as xr
+from conftest import sandbox_info
 
 from sandbox.config import SceneError, validate
 from sandbox.experiment import run_scene
@@ -109,13 +109,7 @@ def test_an_outside_model_is_validated_by_its_own_declaration(drift_plugin):
 
 
 def test_sandbox_info_lists_the_outside_model(drift_plugin):
-    env = {
-        **os.environ,
-        "PYTHONPATH": f"{drift_plugin}{os.pathsep}{os.environ.get('PYTHONPATH', '')}",
-    }
-    result = subprocess.run(
-        [sys.executable, "-m", "sandbox.cli", "info"], capture_output=True, text=True, env=env
-    )
+    result = sandbox_info(drift_plugin)
     assert result.returncode == 0, result.stderr
     assert "drift43" in result.stdout and "drift velocity" in result.stdout
     assert model_class("drift43").equation == "drift43"

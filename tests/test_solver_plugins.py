@@ -3,14 +3,13 @@ run by name from a scene without editing the package."""
 
 from __future__ import annotations
 
-import os
-import subprocess
 import sys
 from importlib.metadata import entry_points
 
 import numpy as np
 import pytest
 import xarray as xr
+from conftest import sandbox_info
 from pde.solvers.base import SolverBase
 
 from sandbox.config import validate
@@ -79,13 +78,7 @@ def test_an_outside_solver_is_registered_and_runs_a_scene_by_name(outside_solver
 
 
 def test_sandbox_info_lists_the_outside_solver(outside_solver):
-    env = {
-        **os.environ,
-        "PYTHONPATH": f"{outside_solver}{os.pathsep}{os.environ.get('PYTHONPATH', '')}",
-    }
-    result = subprocess.run(
-        [sys.executable, "-m", "sandbox.cli", "info"], capture_output=True, text=True, env=env
-    )
+    result = sandbox_info(outside_solver)
     assert result.returncode == 0, result.stderr
     assert "outside_etd1" in result.stdout and "from an outside package" in result.stdout
 

@@ -14,7 +14,10 @@ import math
 from dataclasses import dataclass, field, fields
 from typing import Any
 
-from geometries.validation import did_you_mean
+from geometries.operators.threads import resolve
+from geometries.validation import checked_number, did_you_mean
+
+from .shift import parse_stabilization
 
 ACCURACY_KEYS = {"tol": 1e-3, "action": "warn"}
 """Defaults of ``solver.accuracy``: the tolerance on the run's estimated relative time
@@ -22,27 +25,12 @@ error (:mod:`sandbox.solvers.accuracy`) and what exceeding it does."""
 ACCURACY_ACTIONS = ("warn", "error", "off")
 
 
-def _number(key: str, value: Any, problems: list[str], *, allow_inf: bool = False) -> float | None:
-    """``value`` as a float > 0, or None with the problem (naming ``key``) appended."""
-    if isinstance(value, bool) or not isinstance(value, int | float):
-        problems.append(f"{key}: {value!r} is not a number")
-        return None
-    number = float(value)
-    if math.isnan(number) or (math.isinf(number) and not allow_inf):
-        problems.append(f"{key}: {value!r} is not a finite number")
-        return None
-    if number <= 0:
-        problems.append(f"{key}: {value!r} must be > 0")
-        return None
-    return number
-
-
 def _positive(key: str, value: Any, problems: list[str]) -> float | None:
-    return _number(key, value, problems)
+    return checked_number(problems, key, value, positive=True)
 
 
 def _positive_or_inf(key: str, value: Any, problems: list[str]) -> float | None:
-    return _number(key, value, problems, allow_inf=True)
+    return checked_number(problems, key, value, positive=True, allow_inf=True)
 
 
 def _flag(key: str, value: Any, problems: list[str]) -> bool | None:
@@ -65,28 +53,24 @@ def _name(key: str, value: Any, problems: list[str]) -> str | None:
     return value
 
 
-def _stabilization(key: str, value: Any, problems: list[str]) -> Any:
-    """'auto', 'off', or [s0, s1] with s0, s1 ≥ 0 (the shift S = s0 − s1Δ of the split)."""
-    from .shift import parse_stabilization
+def _accepted_by(parse: Any) -> Any:
+    """The check of an option whose parser raises ValueError with the reason."""
 
-    try:
-        parse_stabilization(value)
-    except ValueError as error:
-        problems.append(f"{key}: {error}")
-        return None
-    return value
+    def check(key: str, value: Any, problems: list[str]) -> Any:
+        try:
+            parse(value)
+        except ValueError as error:
+            problems.append(f"{key}: {error}")
+            return None
+        return value
+
+    return check
 
 
-def _threads(key: str, value: Any, problems: list[str]) -> Any:
-    """A positive integer, or 'auto' (every core of the machine the run runs on)."""
-    from geometries.operators.threads import resolve
-
-    try:
-        resolve(value)
-    except ValueError as error:
-        problems.append(f"{key}: {error}")
-        return None
-    return value
+# 'auto', 'off', or [s0, s1] with s0, s1 ≥ 0 (the shift S = s0 − s1Δ of the split)
+_stabilization = _accepted_by(parse_stabilization)
+# a positive integer, or 'auto' (every core of the machine the run runs on)
+_threads = _accepted_by(resolve)
 
 
 def _accuracy(key: str, value: Any, problems: list[str]) -> dict[str, Any] | None:
