@@ -181,6 +181,20 @@ class WrinklingPDE(PDEBase):
     def energy(self, state: pde.ScalarField) -> float:
         """The energy whose gradient flow the model is."""
 
+    def nonlinear_jvp(self, state_array: Array, direction: Array, grid) -> Array:
+        """N'(u)v: the derivative of :meth:`nonlinear_rate` at u applied to v, exact.
+
+        The linearisation of the formulas of N (not a difference quotient), on grid
+        values and without the grid's projection, so that the Jacobian of the discrete
+        rate is J v = P(L v + N'(u)v) (:mod:`sandbox.steady`). A model that does not
+        provide it cannot be used for steady states and stability.
+
+        Raises:
+            NotImplementedError: the model has no exact linearisation.
+        """
+        msg = f"{type(self).__name__} has no exact linearisation (nonlinear_jvp) of N"
+        raise NotImplementedError(msg)
+
     def nonlinear_stiffness(
         self, state_array: Array, grid, laplace_u: Array | None = None, du: Array | None = None
     ) -> tuple[float, float]:
@@ -330,6 +344,14 @@ class WrinklingPDE(PDEBase):
         raise NotImplementedError(msg)  # py-pde's signal to try another backend
 
     # --- helpers ------------------------------------------------------------------------------
+    @staticmethod
+    def gradient_product(components: Array, du: Array, dv: Array) -> Array:
+        """T^{αβ} ∂_αu ∂_βv of a symmetric tensor given as its components (T^{11}, T^{12},
+        T^{22}): the bilinear form whose diagonal is the quadratic form q_T(u) of N, the
+        piece its linearisation needs (q_T'(u)v = 2 T^{αβ}∂_αu∂_βv)."""
+        t11, t12, t22 = components
+        return t11 * du[0] * dv[0] + t12 * (du[0] * dv[1] + du[1] * dv[0]) + t22 * du[1] * dv[1]
+
     @staticmethod
     def integrate(grid, density: Array) -> float:
         """∫ density dω with the grid's cell volumes."""

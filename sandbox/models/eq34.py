@@ -457,6 +457,65 @@ class SurfaceWrinklingPDE(WrinklingPDE):
                 fields[key] = np.stack(parts)
         return fields[key]
 
+    def nonlinear_jvp(self, state_array: Array, direction: Array, grid) -> Array:
+        """N'(u)v, exact, of N in the form of :meth:`_pointwise`,
+
+            N = −u[(a − ā) + u(b + cu)] + t ½(1−ν)(q_b − u q_c) + m ν q_a (H − ½Ru)
+                + Σ_T ∇·(w_T(u) T∇u),
+
+        with q_T(u, v) = T^{αβ}∂_αu∂_βv (q_T = q_T(u, u)):
+
+            N'(u)v = −v[(a − ā) + 2bu + 3cu²]
+                     + t ½(1−ν)[2q_b(u, v) − v q_c − 2u q_c(u, v)]
+                     + m ν[2q_a(u, v)(H − ½Ru) − ½R v q_a]
+                     + Σ_T ∇·(w_T(u) T∇v) + Σ_T ∇·(w_T'(u) v T∇u),
+
+        w_metric' = mν(Ru − 2H), w_curvature' = ν − 1, w_third' = (1−ν)u. The divergences
+        are the grid's (:meth:`divergence_form_sum`, linear in u and in the weights), so
+        this is the derivative of the discrete N of :meth:`nonlinear_rate`."""
+        operators = grid.operators
+        fields, p, nu = self._fields(grid), self._parameters, self.nu
+        u = np.asarray(state_array, dtype=float)
+        v = np.asarray(direction, dtype=float)
+        if self.material is not None:
+            a_variation, b, c = fields["a_variation"], fields["b"], fields["c"]
+        else:
+            a_variation, b, c = 0.0, p["b"], p["c"]
+        jvp = -v * (a_variation + u * (2.0 * b + 3.0 * c * u))
+        if not self.nonlinear_uses_gradient():
+            return jvp
+        terms = self.curvature_terms
+        du, dv = operators.covariant_gradient(u), operators.covariant_gradient(v)
+        _, weights, _ = self._pointwise(u, grid, du)
+        derivatives: dict[str, Array] = {}  # w_T'(u) v
+        if "curvature_tensor" in terms:
+            curvature = self._components(grid, "curvature", True)
+            third = self._components(grid, "third_form", True)
+            jvp += (
+                0.5
+                * (1.0 - nu)
+                * (
+                    2.0 * self.gradient_product(curvature, du, dv)
+                    - v * self.gradient_product(third, du, du)
+                    - 2.0 * u * self.gradient_product(third, du, dv)
+                )
+            )
+            derivatives["curvature"] = (nu - 1.0) * v
+            derivatives["third_form"] = (1.0 - nu) * u * v
+        if "mean_curvature" in terms:
+            H, R = fields["H"], fields["R"]
+            metric = self._components(grid, "metric", True)
+            jvp += nu * (
+                2.0 * self.gradient_product(metric, du, dv) * (H - 0.5 * R * u)
+                - 0.5 * R * v * self.gradient_product(metric, du, du)
+            )
+            derivatives["metric"] = nu * (R * u - 2.0 * H) * v
+        if weights:
+            jvp += operators.divergence_form_sum(v, weights, du=dv)
+        if derivatives:
+            jvp += operators.divergence_form_sum(u, derivatives, du=du)
+        return jvp
+
     def nonlinear_stiffness(
         self, state_array: Array, grid, laplace_u: Array | None = None, du: Array | None = None
     ) -> tuple[float, float]:

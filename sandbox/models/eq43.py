@@ -245,6 +245,31 @@ class SphereWrinklingPDE(WrinklingPDE):
             laplace_u = operators.laplace(u)
         return laplace_u, operators.gradient_squared(u, du=du)
 
+    def nonlinear_jvp(self, state_array: Array, direction: Array, grid) -> Array:
+        """N'(u)v of N = −bu² − cu³ + Γ1[(∇u)² + 2uΔu] + Γ2[u(∇u)² + u²Δu]:
+
+            N'(u)v = −(2bu + 3cu²)v + 2Γ1[∇u·∇v + vΔu + uΔv]
+                     + Γ2[v(∇u)² + 2u∇u·∇v + 2uvΔu + u²Δv]
+
+        (∇u·∇v = a^{αβ}∂_αu∂_βv), exact on grid values (Δ, ∇ the grid's operators)."""
+        u = np.asarray(state_array, dtype=float)
+        v = np.asarray(direction, dtype=float)
+        jvp = -(u * (2.0 * self.b + 3.0 * self.c * u)) * v
+        if self.Gamma1 == 0 and self.Gamma2 == 0:
+            return jvp
+        operators = grid.operators
+        laplace_u, laplace_v = operators.laplace(u), operators.laplace(v)
+        du, dv = operators.covariant_gradient(u), operators.covariant_gradient(v)
+        metric = operators.tensor("metric")
+        components = (metric[0, 0], metric[0, 1], metric[1, 1])
+        cross = self.gradient_product(components, du, dv)
+        if self.Gamma1 != 0:
+            jvp += 2.0 * self.Gamma1 * (cross + v * laplace_u + u * laplace_v)
+        if self.Gamma2 != 0:
+            grad2 = operators.gradient_squared(u, du=du)
+            jvp += self.Gamma2 * (v * grad2 + 2.0 * u * (cross + v * laplace_u) + u * u * laplace_v)
+        return jvp
+
     def nonlinear_stiffness(
         self, state_array: Array, grid, laplace_u: Array | None = None, du: Array | None = None
     ) -> tuple[float, float]:
