@@ -1,10 +1,11 @@
-"""The ``sandbox`` command line: run | validate | info | plot | bench.
+"""The ``sandbox`` command line: run | validate | info | plot | steady | bench.
 
 Exit status: 0 ok, 2 bad input (the message names the key, the value and the file; no
 traceback), 3 numerical failure (time, step, dt and a remedy; the result file keeps
 every frame saved so far; also a time error above solver.accuracy.tol with action
-error), 130 / 143 stopped by SIGINT / SIGTERM (the state reached is
-saved; the message says how to resume), 1 anything else (a full disk: a message, and
+error, and a ``steady`` whose Newton does not converge: its residual history),
+130 / 143 stopped by SIGINT / SIGTERM (the state reached is saved; the message says
+how to resume), 1 anything else (a full disk: a message, and
 the frames saved before stay resumable).
 """
 
@@ -183,6 +184,33 @@ def _report(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _steady(args: argparse.Namespace) -> int:
+    """``sandbox steady``: Newton from the scene's initial state, the leading eigenvalues,
+    a netCDF file (sandbox.steady.output); exit 3 when Newton does not converge."""
+    from .config import load_scene
+    from .steady.output import steady_scene
+
+    scene = load_scene(args.scene, args.set or [])
+    found = steady_scene(
+        scene, args.output, eigenvalues=args.eigenvalues, overwrite=args.overwrite, tol=args.tol
+    )
+    result, stability = found["result"], found["stability"]
+    krylov = ", ".join(str(k) for k in result.krylov_iterations)
+    print(
+        f"wrote {found['path']}: residual {result.residual:.2e} after "
+        f"{result.newton_iterations} Newton iterations (Krylov: {krylov}), "
+        f"{result.seconds:.1f} s"
+    )
+    if stability is not None:
+        bound = "" if stability.complete else " (at least: ask for more --eigenvalues)"
+        leading = ", ".join(f"{lam.real:.4g}" for lam in stability.eigenvalues)
+        print(
+            f"eigenvalues: {leading}; unstable modes {stability.unstable_modes}{bound}, "
+            f"symmetry modes {stability.symmetry_modes}"
+        )
+    return EXIT_OK
+
+
 def _bench(args: argparse.Namespace) -> int:
     from . import bench
 
@@ -281,6 +309,21 @@ def build_parser() -> argparse.ArgumentParser:
     )
     report.set_defaults(handler=_report)
 
+    steady = commands.add_parser(
+        "steady",
+        help="a steady state by Newton-Krylov from the scene's initial state, "
+        "with its leading eigenvalues (sandbox.steady)",
+    )
+    steady.add_argument("scene", help="scene file (YAML); its initial state is the guess")
+    steady.add_argument("-o", "--output", help="result file (default: <scene>_steady.nc)")
+    steady.add_argument("--set", action="append", metavar="KEY.SUB=VALUE")
+    steady.add_argument(
+        "--eigenvalues", type=int, default=6, metavar="K", help="leading eigenvalues (0: none)"
+    )
+    steady.add_argument("--tol", type=float, help="Newton's ||F||/||u|| (default 1e-10)")
+    steady.add_argument("--overwrite", action="store_true", help="replace an existing file")
+    steady.set_defaults(handler=_steady)
+
     bench = commands.add_parser(
         "bench", help="error against wall time of the solvers (CSV, netCDF, plots)"
     )
@@ -365,7 +408,9 @@ def main(argv: list[str] | None = None) -> int:
                 f"{error} The result file keeps every saved frame and this last state.",
                 EXIT_NUMERICAL,
             )
-        if isinstance(error, UnderResolvedError | TimeErrorTooLarge):
+        from .steady import NewtonError
+
+        if isinstance(error, UnderResolvedError | TimeErrorTooLarge | NewtonError):
             return _fail(str(error), EXIT_NUMERICAL)
         if isinstance(error, ResultWriteError):
             return _fail(str(error), EXIT_ERROR)
