@@ -155,8 +155,7 @@ def _measure(tree: Any, symbol: Any = None) -> tuple[int, int, int]:
 
 
 def _build(text: str, names: Mapping[str, Any]) -> Any:
-    """The sympy tree of ``text``; nodes checked before their operands, so recursion is bounded."""
-    # characters, numbers and parentheses first, of which ast.parse accepts more
+    """The sympy tree of ``text``: its characters first, then each node before its operands."""
     opened: list[int] = []
     for token in _TOKEN.finditer(text):
         i, char, msg = token.start(), token[0], ""
@@ -229,7 +228,8 @@ def _build(text: str, names: Mapping[str, Any]) -> Any:
         elif isinstance(node, ast.UnaryOp) and type(node.op) in _SIGNS:
             return _normalize(_SIGNS[type(node.op)] * build(node.operand, level + 1), seen)
         elif isinstance(node, ast.Call) and isinstance(node.func, ast.Name):
-            arity = 1 + (name := known(node.func.id, at, called=True)).endswith("2")
+            name = known(node.func.id, at, called=True)
+            arity = getattr(np, _ALIASES.get(name, name)).nin  # the numpy ufunc's inputs
             if node.keywords or len(node.args) != arity:  # (a *starred argument is refused)
                 given = "keywords" if node.keywords else len(node.args)
                 msg = f"{name}() at position {at} takes {arity} argument{'s' * (arity > 1)}, not"
