@@ -214,6 +214,8 @@ def solve(
                 f"newton {len(krylov):2d}: residual {residuals[-1]:.3e}, "
                 f"{iterations} Krylov iterations, step {step:g}, symmetries {names}"
             )
+    if phase_conditions and not krylov:  # converged as given: name its symmetries
+        _, names = symmetry_directions(system, u)
     u_field = SurfaceScalarField(state.grid, u, label="u")
     return SteadyState(
         u=u_field,

@@ -132,10 +132,7 @@ def stability(
             x, _, _, _ = bordered_solve(system, shifted, rhs, empty, inner_tol, preconditioner)
             return system.to_krylov(x)
 
-        transform = scipy.sparse.linalg.LinearOperator((n, n), matvec=inverse, dtype=float)
-        nu, vectors = scipy.sparse.linalg.eigs(
-            transform, k=k, which="LM", v0=start, tol=tol, ncv=min(n - 1, max(2 * k + 1, 20))
-        )
+        nu, vectors = _deflated_eigs(inverse, n, k, start, tol)
         eigenvalues = sigma + 1.0 / nu
         top = float(np.max(eigenvalues.real))
         if top < sigma - 0.5 * scale:
@@ -170,6 +167,45 @@ def stability(
         sigma=float(sigma),
         scale=float(scale),
     )
+
+
+def _deflated_eigs(inverse, n: int, k: int, start: Array, tol: float) -> tuple[Array, Array]:
+    """The k largest-|ν| eigenpairs of T (``inverse``, Krylov coordinates), multiple ones
+    included: a single-vector Krylov method finds one copy of an eigenvalue per start
+    vector (the 2l + 1 copies of a degree on a sphere), so ARPACK is rerun on
+    (1 − QQᵀ)T(1 − QQᵀ), Q an orthonormal basis of the eigenvectors found so far (Schur
+    deflation: the complement's eigenvalues are T's others), until a round adds nothing
+    to the k largest (at most 8 rounds)."""
+    values = np.zeros(0, dtype=complex)
+    vectors = np.zeros((n, 0), dtype=complex)
+    basis = np.zeros((n, 0))
+    for _ in range(8):
+
+        def deflated(b: Array, basis: Array = basis) -> Array:
+            b = b - basis @ (basis.T @ b)
+            x = inverse(b)
+            return x - basis @ (basis.T @ x)
+
+        operator = scipy.sparse.linalg.LinearOperator((n, n), matvec=deflated, dtype=float)
+        v0 = start - basis @ (basis.T @ start)
+        nu, found = scipy.sparse.linalg.eigs(
+            operator, k=k, which="LM", v0=v0, tol=tol, ncv=min(n - 1, max(2 * k + 1, 20))
+        )
+        smallest = np.min(np.abs(values)) if len(values) >= k else 0.0
+        new = np.abs(nu) > smallest * (1 + 1e-8)
+        if len(values) and not np.any(new):
+            break
+        values = np.concatenate([values, nu])
+        vectors = np.concatenate([vectors, found], axis=1)
+        keep = np.argsort(-np.abs(values), kind="stable")[:k]
+        values, vectors = values[keep], vectors[:, keep]
+        left, singular, _ = np.linalg.svd(
+            np.concatenate([vectors.real, vectors.imag], axis=1), full_matrices=False
+        )
+        basis = left[:, singular > 1e-10 * singular[0]]
+        if 2 * k >= n - 2:
+            break
+    return values, vectors
 
 
 def _residual(system: SteadySystem, jacobian, eigenvalue: complex, vector: Array) -> float:

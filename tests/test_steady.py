@@ -1,0 +1,170 @@
+"""Steady states (Newton–Krylov with phase conditions) and their stability, against exact results.
+
+- the flat state on a sphere: J = L, whose eigenvalues are L's symbol at −l(l+1)/R²,
+  σ_l = γ0(−l(l+1)/R²) − γ2(l(l+1)/R²)² − a, each 2l + 1 times;
+- the standard Swift–Hohenberg equation ∂t u = εu − (1 + Δ)²u + gu² − u³ written as
+  Eq. (43) (γ0 = −2, γ2 = 1, a = 1 − ε, b = −g, c = 1, Γ = 0) on a periodic box that fits
+  one hexagon cell: Newton from a time-integrated guess equals a long time integration,
+  converges quadratically, and the translations are its 2 symmetry modes;
+- a hexagon state on a sphere: the 3 rotations are its symmetry modes;
+- no convergence raises with the residual history; the CLI writes its file and refuses
+  bad input with exit status 2.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+
+import netCDF4
+import numpy as np
+import pytest
+
+import geometries
+from geometries.fields import SurfaceScalarField
+from sandbox import steady
+from sandbox.cli import main
+from sandbox.models import SphereWrinklingPDE
+from sandbox.patterns.synthetic import known_pattern
+
+EPSILON, G = 0.1, 1.0
+SH = {"gamma0": -2.0, "gamma2": 1.0, "a": 1 - EPSILON, "b": -G, "c": 1.0}
+LX, LY = 4 * math.pi, 4 * math.pi / math.sqrt(3)  # one rectangular cell of hexagons, k = 1
+
+
+def hexagons(grid, amplitude: float = 0.3) -> np.ndarray:
+    """cos k1·x + cos k2·x + cos k3·x about the box centre (even in x and y there, so the
+    flow keeps the translations pinned)."""
+    x, y = grid.coordinate_arrays
+    x, y = x - LX / 2, y - LY / 2
+    root = math.sqrt(3) / 2
+    return amplitude * (np.cos(x) + np.cos(x / 2 + root * y) + np.cos(x / 2 - root * y))
+
+
+@pytest.fixture(scope="module")
+def plane_hexagons():
+    grid = geometries.Plane(LX, LY).make_grid((32, 20))
+    model = SphereWrinklingPDE(**SH)
+    start = SurfaceScalarField(grid, hexagons(grid))
+    guess = model.solve(start, t_range=4, dt=0.5, solver="etdrk4", tracker=None)
+    long = model.solve(guess, t_range=300, dt=0.5, solver="etdrk4", tracker=None)
+    return model, guess, long
+
+
+def test_flat_sphere_eigenvalues_are_the_linear_rates_with_multiplicity():
+    radius, a = 7.5, 0.9
+    grid = geometries.Sphere(radius).make_grid((48, 24))
+    model = SphereWrinklingPDE(-2.0, 1.0, a, b=-1.0, c=1.0)
+    result = steady.solve(model, SurfaceScalarField(grid, np.zeros(grid.shape)))
+    assert result.newton_iterations == 0 and result.residual == 0
+    found = steady.stability(model, result.u, k=20, system=result.system)
+    degree = np.arange(24)
+    mu = -degree * (degree + 1) / radius**2
+    rates = -2.0 * mu - mu**2 - a  # L's symbol γ0μ − γ2μ² − a at μ = −l(l+1)/R²
+    order = np.argsort(-rates)
+    first, second = degree[order[:2]]
+    assert (first, second) == (7, 6)
+    (top, count), (next_value, _) = found.multiplicities[:2]
+    assert count == 2 * first + 1
+    assert top.real == pytest.approx(rates[first], abs=1e-9)
+    assert next_value.real == pytest.approx(rates[second], abs=1e-9)
+    assert np.max(found.residuals) < 1e-8
+    assert found.symmetry_modes == 0  # the generators act trivially on u = 0
+    assert found.unstable_modes == 20 and not found.complete  # a lower bound
+
+
+@pytest.mark.slow
+def test_plane_newton_equals_long_time_integration(plane_hexagons):
+    model, guess, long = plane_hexagons
+    result = steady.solve(model, guess, tol=1e-12)
+    difference = np.max(np.abs(result.u.data - long.data)) / np.max(np.abs(long.data))
+    assert difference <= 1e-8
+    assert result.symmetries == ["d_x", "d_y"]
+    assert max(result.krylov_iterations) <= 30
+    # quadratic convergence: each late residual at most C × the previous one squared
+    # (above the rounding floor ~1e-12, which the last step of tol=1e-12 reaches)
+    history = result.residuals
+    late = [(r0, r1) for r0, r1 in itertools.pairwise(history) if r0 < 1e-1 and r1 > 1e-11]
+    assert len(late) >= 2
+    assert all(r1 <= 100 * r0**2 for r0, r1 in late)
+
+
+@pytest.mark.slow
+def test_plane_hexagons_have_two_symmetry_modes(plane_hexagons):
+    model, guess, _ = plane_hexagons
+    result = steady.solve(model, guess)
+    found = steady.stability(model, result.u, k=4, system=result.system)
+    assert found.symmetry_modes == 2
+    assert list(found.symmetry[:2]) == [True, True]
+    assert found.unstable_modes == 0
+    assert np.max(found.residuals) < 1e-8
+
+
+def test_no_convergence_raises_with_the_history():
+    grid = geometries.Plane(LX, LY).make_grid((32, 20))
+    model = SphereWrinklingPDE(**{**SH, "a": -5.0})
+    with pytest.raises(steady.NewtonError, match="per iteration") as caught:
+        steady.solve(model, SurfaceScalarField(grid, hexagons(grid)), max_iterations=3)
+    assert len(caught.value.history) == 4
+
+
+@pytest.mark.slow
+def test_sphere_hexagons_have_three_symmetry_modes():
+    grid = geometries.Sphere(8.0).make_grid((64, 32))
+    model = SphereWrinklingPDE(**SH)
+    start = SurfaceScalarField(grid, known_pattern("hexagons", grid, 1.0, 0.3))
+    guess = model.solve(start, t_range=200, dt=0.5, solver="etdrk4", tracker=None)
+    result = steady.solve(model, guess)
+    assert result.symmetries == ["L_x", "L_y", "L_z"]
+    assert result.residual <= 1e-10
+    found = steady.stability(model, result.u, k=6, system=result.system)
+    assert found.symmetry_modes == 3
+    assert found.unstable_modes == 0
+
+
+@pytest.mark.slow
+def test_torus_state_has_one_symmetry_mode():
+    grid = geometries.Torus(10.0, 4.0).make_grid((128, 40))
+    model = SphereWrinklingPDE(**SH)
+    start = SurfaceScalarField(grid, known_pattern("hexagons", grid, 1.0, 0.3))
+    guess = model.solve(start, t_range=600, dt=0.5, solver="etdrk4", tracker=None)
+    result = steady.solve(model, guess)
+    assert result.symmetries == ["d_theta1"]
+    found = steady.stability(model, result.u, k=4, system=result.system)
+    assert found.symmetry_modes == 1
+    assert found.unstable_modes == 0
+
+
+SCENE = f"""\
+geometry: {{kind: plane, Lx: {LX!r}, Ly: {LY!r}}}
+grid: {{shape: [32, 20], method: spectral}}
+model:
+  equation: eq43
+  coefficients: {{gamma0: -2.0, gamma2: 1.0, a: {1 - EPSILON!r}, b: {-G!r}, c: 1.0}}
+initial: {{kind: expression, expression: "0.3*(cos(x - {LX / 2!r}) + cos((x - {LX / 2!r})/2 + \
+sqrt(3)*(y - {LY / 2!r})/2) + cos((x - {LX / 2!r})/2 - sqrt(3)*(y - {LY / 2!r})/2))"}}
+time: {{t_end: 100}}
+"""
+
+
+def test_cli_writes_the_steady_file_and_refuses_bad_input(tmp_path, capsys):
+    scene = tmp_path / "hexagons.yaml"
+    scene.write_text(SCENE, encoding="utf-8")
+    out = tmp_path / "steady.nc"
+    assert main(["steady", str(scene), "-o", str(out), "--eigenvalues", "4"]) == 0
+    with netCDF4.Dataset(out) as ds:
+        assert ds["u"].shape == (1, 32, 20)
+        assert set(ds.variables) >= {"x", "y", "residual", "newton_iterations"}
+        assert float(ds["residual"][-1]) <= 1e-10
+        assert int(ds["symmetry_modes"][...]) == 2
+        assert int(ds["unstable_modes"][...]) == 0
+        assert len(ds["eigenvalues_real"][:]) == 4 and len(ds["eigenvalues_imag"][:]) == 4
+        assert "eq43" in ds.config and ds.py_pde_version
+    capsys.readouterr()
+    assert main(["steady", str(scene), "-o", str(out)]) == 2  # exists
+    assert "exists" in capsys.readouterr().err
+    assert main(["steady", str(scene), "-o", str(tmp_path / "x.nc"), "--eigenvalues", "-1"]) == 2
+    assert main(["steady", str(scene), "--set", "grid.shape=[2, 2]", "-o", "y.nc"]) == 2
+    bad = ["--set", "model.coefficients.a=-5.0", "-o", str(tmp_path / "z.nc")]
+    assert main(["steady", str(scene), *bad, "--eigenvalues", "0"]) == 3
+    assert "per iteration" in capsys.readouterr().err
