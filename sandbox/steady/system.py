@@ -20,8 +20,12 @@ spherical harmonics, the plane's FFT, θ1 Fourier × θ2 eigenvectors on the tor
 LU of the finite volumes elsewhere). L itself is singular or nearly so (its symbol
 crosses 0 at the onset band, and a = 0 makes the constant a null vector), so it is
 shifted to the right of its spectrum by the linear part's own size at the pattern scale:
-L − s ≤ −scale < 0 on every mode, and J M_s = I + (N'(u) + s) M_s stays within a few
-clusters (measured: 5–25 Krylov iterations per Newton step).
+L − s ≤ −scale < 0 on every mode, and J M_s = I + (N'(u) + s) M_s. Measured: 4–26
+Krylov iterations per Newton step on the tests' SH boxes and small spheres (up to 61 for
+the last, tight step; 190 on the 128 × 40 torus), but at the quickstart's Table I sphere
+(R = 40 h, 192 × 96, a t = 4000 state from random data) GMRES reaches its 600-iteration
+cap: there N'(u) (the Γ1 uΔ terms, −3cu²) is as large as L on the pattern's band, and a
+preconditioner with N's mean coefficients is still to be built.
 
 Norms are the area-weighted ones, ‖f‖² = ∫f² dω with the grid's cell volumes; Krylov
 methods work in the coordinates √w f, in which they are Euclidean.
