@@ -126,6 +126,7 @@ def test_bad_expression_and_set_override_errors(tmp_path):
     assert result.returncode == 0 and "ok" in result.stdout
 
 
+@pytest.mark.slow
 def test_validate_a_sweep_file_and_refuse_an_output_with_its_true_cause(tmp_path):
     """Issue 19 as reported: validate took a sweep for a scene (9 problems: ``base: unknown
     key``, ...); run refused /proc/forbidden/x.nc with "the disk has 0 MiB free"."""

@@ -72,6 +72,7 @@ def test_any_values_give_a_scene_or_a_scene_error(changes):
         assert isinstance(scene.to_yaml(), str)
 
 
+@pytest.mark.slow
 @settings(max_examples=100, deadline=None)
 @given(section=st.sampled_from(sorted(SCHEMA)), value=values)
 def test_a_section_of_any_type_is_a_scene_error_or_valid(section, value):
@@ -104,6 +105,7 @@ def test_any_override_parses_or_is_a_scene_error(text):
     assert keys and all(k.isidentifier() for k in keys)
 
 
+@pytest.mark.slow
 @settings(max_examples=60, deadline=None)
 @given(
     radius=st.floats(min_value=1e-3, max_value=1e6),
