@@ -60,11 +60,17 @@ def output_path(scene: Scene, output: str | Path | None = None) -> Path:
 
 
 def check_output(
-    path: Path, scene: Scene, *, resume: bool = False, overwrite: bool = False
+    path: Path,
+    scene: Scene,
+    *,
+    resume: bool = False,
+    overwrite: bool = False,
+    resumable: bool = True,
 ) -> None:
     """Refuse (SceneError) an output that would lose or mix data, before any work.
 
-    An existing file is written only with ``resume`` (appended to) or ``overwrite``; never
+    An existing file is written only with ``resume`` (appended to; offered where the
+    command is ``resumable``) or ``overwrite``; never
     the scene file, the initial file, or anything that is not a regular file (a
     directory, /dev/null); the file must be creatable there, its missing folders
     included (:func:`sandbox.outputs.output_problem` names the cause where not); the disk
@@ -82,9 +88,10 @@ def check_output(
     if exists and not path.is_file():
         problems.append(f"output {str(path)!r} is not a regular file; choose another path")
     elif exists and not (resume or overwrite) and not problems:
+        continued = "--resume to continue it, " if resumable else ""
         problems.append(
-            f"output {str(path)!r} exists; use --resume to continue it, --overwrite to "
-            "replace it, or -o for another file"
+            f"output {str(path)!r} exists; use {continued}--overwrite to replace it, or -o "
+            "for another file"
         )
     # the writer creates missing folders; a non-regular file was refused above
     unwritable = (

@@ -162,7 +162,8 @@ def test_cli_writes_the_steady_file_and_refuses_bad_input(tmp_path, capsys):
         assert "eq43" in ds.config and ds.py_pde_version
     capsys.readouterr()
     assert main(["steady", str(scene), "-o", str(out)]) == 2  # exists
-    assert "exists" in capsys.readouterr().err
+    refusal = capsys.readouterr().err
+    assert "exists; use --overwrite" in refusal and "--resume" not in refusal
     assert main(["steady", str(scene), "-o", str(tmp_path / "x.nc"), "--eigenvalues", "-1"]) == 2
     assert main(["steady", str(scene), "--set", "grid.shape=[2, 2]", "-o", "y.nc"]) == 2
     bad = ["--set", "model.coefficients.a=-5.0", "-o", str(tmp_path / "z.nc")]

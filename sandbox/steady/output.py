@@ -149,7 +149,7 @@ def steady_scene(
     if not isinstance(eigenvalues, int) or eigenvalues < 0:
         raise SceneError([f"--eigenvalues: {eigenvalues!r} must be an integer >= 0"], scene.source)
     path = Path(output) if output else default_output(scene.source)
-    check_output(path, scene, overwrite=overwrite)
+    check_output(path, scene, overwrite=overwrite, resumable=False)  # one state: no --resume
     plan = make_plan(scene)
     if plan.protocol is not None:
         msg = "protocol: a steady state is of one model; remove the protocol section"
