@@ -21,9 +21,8 @@ whitelist: Expression, BinOp (Add Sub Mult Div Pow), UnaryOp (UAdd USub), Call o
 
 Limits: :data:`MAX_LENGTH` characters, :data:`MAX_DEPTH` levels of nesting (parentheses, signs,
 calls, exponents), :data:`MAX_NODES` syntax-tree nodes (a chain of + and -, or * and /, counts
-once), ``|p| <= MAX_EXPONENT`` for exponents without variables, a sympy tree :data:`MAX_HEIGHT`
-high, a derivative of :data:`MAX_DERIVATIVE_NODES` nodes (bounded before sympy builds it); no
-number or power of numbers may overflow.
+once), ``|p| <= MAX_EXPONENT`` for constant exponents, a sympy tree :data:`MAX_HEIGHT` high, a
+derivative of :data:`MAX_DERIVATIVE_NODES` nodes (bounded before it is built); nothing overflows.
 
 Numbers are float64 (integers to 2**53 exact); constants and constant subtrees are computed in
 float64 at parse time (``log(-1)`` is nan, ``1/0`` inf); values are nan or inf, never complex.
@@ -108,8 +107,9 @@ def _normalize(tree: Any, seen: set[Any]) -> Any:
     """``tree`` in float64 numbers and whitelisted functions; ``seen`` nodes are so already."""
     sp = _sympy()[0]
     allowed = {sp.Add, sp.Mul, sp.Pow, *(getattr(sp, _SYMPY.get(n, n)) for n in FUNCTIONS)}
-    rewrites = {sp.sign: lambda g: g / sp.Abs(g), sp.re: lambda g: g, sp.conjugate: lambda g: g}
-    rewrites |= {sp.Heaviside: lambda g: (1 + g / sp.Abs(g)) / 2, sp.im: lambda g: sp.Integer(0)}
+    rewrites = {sp.sign: lambda g: g / sp.Abs(g), sp.Heaviside: lambda g: (1 + g / sp.Abs(g)) / 2}
+    rewrites |= dict.fromkeys((sp.re, sp.conjugate), lambda g: g)  # values are real (nan else):
+    rewrites |= dict.fromkeys((sp.im, sp.arg), lambda g: sp.Integer(0))  # d|f| gives im, arg
     rewrites[sp.Abs] = lambda g: g if isinstance(g, sp.Abs) else None  # sympy keeps abs(abs(y))
     for _ in range(8):
         mapping, visited, stack = {}, set(), [tree]

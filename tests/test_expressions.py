@@ -532,6 +532,16 @@ def test_derivatives_of_profiles_match_finite_differences(text, constants):
     assert parse(str(d2), ("theta2",)) == d2
 
 
+def test_the_derivative_of_abs_of_a_product_is_the_sign_rule():
+    """sympy's rule for |f| with f not known real brings in re, im and arg (a random tree
+    found abs(x*log(x)) refused as "too large"); on real values it is sign(f) f'."""
+    x = np.array([0.3, 0.5, 2.0, 3.0])
+    derivative = parse("abs(x*log(x))", ("x",)).derivative("x")
+    np.testing.assert_allclose(
+        derivative(x=x), np.sign(x * np.log(x)) * (np.log(x) + 1), rtol=1e-14
+    )
+
+
 def test_derivatives_are_simplified():
     def d(text, constants=None):
         return str(parse(text, ("theta2",), constants).derivative("theta2"))
