@@ -27,7 +27,7 @@ from typing import Any
 
 import numpy as np
 
-from sandbox.trackers.netcdf import DEFAULT_FORMAT, _axis_attributes, _now, versions
+from sandbox.trackers.netcdf import DEFAULT_FORMAT, _now, create_time_and_axes, versions
 
 from .newton import SteadyState
 from .stability import Stability
@@ -52,21 +52,12 @@ def write_steady(
     grid, geometry = plan.grid, plan.geometry
     with netCDF4.Dataset(path, "w", format=DEFAULT_FORMAT) as ds:
         ax1, ax2 = grid.axes
-        ds.createDimension("time", 1)
-        ds.createDimension(ax1, grid.shape[0])
-        ds.createDimension(ax2, grid.shape[1])
+        create_time_and_axes(ds, grid, frames=1)
         ds.createDimension("iteration", len(result.residuals))
         ds.createDimension("newton_step", max(1, result.newton_iterations))
         count = 0 if stability is None else len(stability.eigenvalues)
         ds.createDimension("eigenvalue", count)
-        time = ds.createVariable("time", "f8", ("time",))
-        time[:] = [0.0]
-        time.units = "tau_h"
-        for axis, coords in zip((ax1, ax2), grid.axes_coords, strict=True):
-            var = ds.createVariable(axis, "f8", (axis,))
-            var[:] = np.asarray(coords, dtype=float)
-            for key, value in _axis_attributes(geometry, axis).items():
-                var.setncattr(key, value)
+        ds["time"][:] = [0.0]
         u = ds.createVariable("u", "f8", ("time", ax1, ax2))
         u[0] = np.asarray(result.u.data, dtype=float)
         u.units = "h"

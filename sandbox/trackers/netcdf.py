@@ -177,6 +177,23 @@ def _checksum(t: float, u: np.ndarray, statistics: tuple[float, float, float]) -
     return float(zlib.crc32(scalars.tobytes(), value))
 
 
+def create_time_and_axes(ds, grid, frames: int | None) -> None:
+    """The ``time`` dimension (``frames`` long; None: unlimited) and variable, and the grid's
+    axes as dimensions and coordinate variables with their attributes: the layout that run
+    files and steady-state files share."""
+    ds.createDimension("time", frames)
+    for axis, n in zip(grid.axes, grid.shape, strict=True):
+        ds.createDimension(axis, n)
+    time = ds.createVariable("time", "f8", ("time",))
+    time.units = "tau_h"
+    time.long_name = "time in units of tau_h (dimensionless time of Eq. 45)"
+    for axis, coords in zip(grid.axes, grid.axes_coords, strict=True):
+        var = ds.createVariable(axis, "f8", (axis,))
+        var[:] = np.asarray(coords, dtype=float)
+        for key, value in _axis_attributes(grid.geometry, axis).items():
+            var.setncattr(key, value)
+
+
 def _axis_attributes(geometry, axis: str) -> dict[str, str]:
     flat = bool(getattr(geometry, "flat", False)) and axis in ("x", "y")
     if flat:
@@ -346,17 +363,7 @@ class NetCDFWriter(TrackerBase):
         geometry = grid.geometry
         ds.set_fill_off()
         ax1, ax2 = grid.axes
-        ds.createDimension("time", None)
-        ds.createDimension(ax1, grid.shape[0])
-        ds.createDimension(ax2, grid.shape[1])
-        time = ds.createVariable("time", "f8", ("time",))
-        time.units = "tau_h"
-        time.long_name = "time in units of tau_h (dimensionless time of Eq. 45)"
-        for axis, coords in zip((ax1, ax2), grid.axes_coords, strict=True):
-            var = ds.createVariable(axis, "f8", (axis,))
-            var[:] = np.asarray(coords, dtype=float)
-            for key, value in _axis_attributes(geometry, axis).items():
-                var.setncattr(key, value)
+        create_time_and_axes(ds, grid, frames=None)
         u = ds.createVariable("u", self.dtype, ("time", ax1, ax2))
         u.units = "h"
         u.long_name = "normal displacement u of the film"
