@@ -101,7 +101,7 @@ def bordered_solve(
     """(δ, μ, Krylov iterations, converged) of J δ + Σ μ_k g_k = rhs, ⟨g_k, δ⟩ = 0.
 
     GMRES in Krylov coordinates with the right preconditioner blockdiag(M, 1)
-    (M: ``preconditioner``, default the system's M_s). ``jacobian`` may be any linear
+    (M: ``preconditioner``, default the system's M_s = (L − s)^{-1}). ``jacobian`` may be any linear
     map of grid values (J − σ for the shift-invert of :mod:`.stability`)."""
     precondition = preconditioner or system.shifted_inverse()
     m, n = len(directions), system.size
@@ -187,7 +187,7 @@ def solve(
         )
         eta = float(np.clip(residuals[-1], *forcing))
         delta, multipliers, iterations, _ = bordered_solve(
-            system, system.jacobian(u), -rate, directions, eta
+            system, system.jacobian(u), -rate, directions, eta, system.preconditioner(u)
         )
         krylov.append(iterations)
         merit = system.norm(rate)

@@ -121,7 +121,7 @@ def stability(
     k = int(min(k, n - 2))
     start = system.to_krylov(system.project(np.random.default_rng(seed).standard_normal(n)))
     for _ in range(4):
-        preconditioner = system.shifted_inverse(sigma)
+        preconditioner = system.preconditioner(u, sigma)
 
         def shifted(v: Array, sigma: float = sigma) -> Array:
             return jacobian(v) - sigma * v

@@ -144,6 +144,13 @@ class SteadySystem:
         top, scale = self.linear_extent
         return max(top, 0.0) + scale
 
+    def preconditioner(self, u: Array, shift: float | None = None):
+        """f ↦ M f ≈ (J(u) − shift)^{-1} f, the preconditioner of every Krylov solve at u
+        (Newton's steps with ``shift`` None, the shift-invert of :mod:`.stability` with its
+        σ, continuation's bordered steps). Here the shifted inverse of the linear part,
+        (L − s)^{-1} with s = :attr:`shift` where ``shift`` is None."""
+        return self.shifted_inverse(shift)
+
     def shifted_inverse(self, shift: float | None = None):
         """f ↦ (L − s)^{-1} f on grid values (s: :attr:`shift` if None); the result lies in
         the range of P (the basis keeps only represented modes)."""
