@@ -1,9 +1,11 @@
-"""How a run reacts to signals: SIGINT and SIGTERM end it cleanly, SIGXFSZ does not kill it.
+"""How a run reacts to signals: SIGINT, SIGTERM and SIGHUP end it cleanly, SIGXFSZ does not
+kill it.
 
-Inside :class:`RunSignals` the first SIGINT or SIGTERM only records a request to stop;
-the solver polls :meth:`RunSignals.requested` after every step, so the run ends between
-two steps, the runner saves that state and closes the result file, and the command
-exits 130 or 143 (128 + the signal's number). A second signal of the same kind acts at
+Inside :class:`RunSignals` the first SIGINT, SIGTERM or SIGHUP (a dropped ssh session)
+only records a request to stop; the solver polls :meth:`RunSignals.requested` after
+every step, so the run ends between two steps, the runner saves that state and closes
+the result file, and the command exits 130, 143 or 129 (128 + the signal's number) with
+a message that says how to resume. A second signal of the same kind acts at
 once, as it would outside. SIGXFSZ (a file size limit reached) is ignored, so the write
 that hits the limit fails with an error the writer reports, instead of the kernel
 ending the process.
@@ -17,11 +19,11 @@ from types import FrameType
 
 __all__ = ["RunSignals"]
 
-STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 
 
 class RunSignals:
-    """A context manager that turns SIGINT/SIGTERM into a stop request (main thread only;
+    """A context manager that turns SIGINT/SIGTERM/SIGHUP into a stop request (main thread only;
     elsewhere, as in a worker thread, it changes nothing)."""
 
     def __init__(self):
@@ -34,7 +36,7 @@ class RunSignals:
 
     @property
     def exit_status(self) -> int:
-        """128 + the signal's number (130 for SIGINT, 143 for SIGTERM)."""
+        """128 + the signal's number (130 for SIGINT, 143 for SIGTERM, 129 for SIGHUP)."""
         return 128 + int(self.received or 0)
 
     def _handle(self, signum: int, frame: FrameType | None) -> None:

@@ -117,8 +117,8 @@ def prepare_worker() -> None:
 
 
 def init_pool_worker() -> None:
-    """Initializer of a :class:`ProcessPool` worker: one thread, and SIGINT/SIGTERM ignored
-    between runs.
+    """Initializer of a :class:`ProcessPool` worker: one thread, and SIGINT/SIGTERM/SIGHUP
+    ignored between runs.
 
     A run catches both signals itself while it runs (:class:`sandbox.signals.RunSignals`:
     it saves its state and stops; the handler it restores afterwards is this "ignore"),
@@ -130,6 +130,7 @@ def init_pool_worker() -> None:
     if threading.current_thread() is threading.main_thread():
         signal.signal(signal.SIGINT, signal.SIG_IGN)
         signal.signal(signal.SIGTERM, signal.SIG_IGN)
+        signal.signal(signal.SIGHUP, signal.SIG_IGN)  # the sweep's process forwards a stop
 
 
 class ProcessPool(ProcessPoolExecutor):
