@@ -83,7 +83,7 @@ def check_output(
     if scene["initial"]["kind"] == "file":
         protected.append(Path(scene["initial"]["path"]))
     for other in protected:
-        if exists and other.exists() and path.resolve() == other.resolve():
+        if exists and os.path.exists(other) and path.resolve() == other.resolve():
             problems.append(f"output {str(path)!r} is this run's own input ({other}); choose -o")
     if exists and not path.is_file():
         problems.append(f"output {str(path)!r} is not a regular file; choose another path")
