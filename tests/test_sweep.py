@@ -758,3 +758,12 @@ def test_pool_sweep_needs_no_dask(tmp_path):
         [sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, timeout=120
     )
     assert result.returncode == 0 and "no dask" in result.stdout, result.stderr
+
+
+def test_resume_runs_an_errored_point_again_but_not_a_blowup():
+    """An error is the code's or the machine's fault (e.g. the ENAMETOOLONG of a long
+    point name, since fixed), not a result: --resume retries it; a blowup is a result."""
+    from sandbox.sweep.folder import finished
+
+    assert not finished(None, {"status": "error", "message": "OSError"})
+    assert finished(None, {"status": "blowup", "t_end": 5.0})

@@ -166,9 +166,10 @@ def last_time(path: Path) -> float | None:
 
 
 def finished(point: Point, outcome: dict[str, Any] | None) -> bool:
-    """Whether ``point`` needs no more work: blowup or error recorded, or ok for the scene's
-    t_end (or at a steady state) with its result file still verifying."""
-    if outcome is None or outcome.get("status") not in FINISHED:
+    """Whether ``point`` needs no more work: a blowup recorded, or ok for the scene's t_end
+    (or at a steady state) with its result file still verifying. An error (an exception:
+    the code's or the machine's fault, not a result) is run again by ``--resume``."""
+    if outcome is None or outcome.get("status") not in FINISHED or outcome["status"] == "error":
         return False
     if outcome["status"] != "ok":
         return True
