@@ -409,6 +409,9 @@ class _Run:
         steady_stages = 0
         try:
             for stage in range(first, protocol.stages):
+                if protocol.kick is not None and stage > 0:  # protocol.continuation.kick
+                    kicked = protocol.stage_start(stage, state.data)
+                    state = SurfaceScalarField(grid, kicked, label="u")
                 model = plan.model if stage == 0 else plan.model_at(protocol.values_at(stage))
                 writer.model, writer.stage = model, stage
                 until = (protocol.tol, protocol.rtol) if protocol.until == "steady" else None

@@ -9,6 +9,7 @@ through :func:`sandbox.theory.table1`; or ``model.coefficients.*``) and what to 
                      t_max: 5000}      # tol: [trackers.steady_state.tol, else 1e-7],
                                        # rtol: [trackers.steady_state.rtol, else none]
       # or several keys stepped together: values: {model.material.sigma_e: [...], ...}
+      # optional: kick: {amplitude: 1.0e-3, seed: 0}   (off unless given)
       # or: ramp: {key: model.material.sigma_e, from: 0.2, to: 2.0, duration: 5000}
 
 - ``continuation``: stage k runs the model of the k-th value (rebuilt through the scene's
@@ -16,7 +17,14 @@ through :func:`sandbox.theory.table1`; or ``model.coefficients.*``) and what to 
   falls below ``tol`` or below ``rtol`` × the area-RMS of u (``until: steady``, at most
   ``t_max``; :class:`~sandbox.trackers.SteadyStateStop`) or for ``t_max``
   (``until: time``). The result file gets a ``stage`` dimension
-  (:mod:`sandbox.trackers.netcdf`).
+  (:mod:`sandbox.trackers.netcdf`). With ``kick: {amplitude: A, seed: s}`` every stage
+  k ≥ 1 starts from the final state of stage k − 1 plus A × standard normal noise at each
+  grid point, drawn from ``numpy.random.default_rng([s, k])`` (:class:`Kick`): reproducible
+  bit for bit, the same on a resumed run, and recorded in the saved configuration. A
+  continuation without kicks takes a state that has decayed (a pattern beyond its lower
+  edge falls to u ~ 1e-59) into the next stage as it is, from which no instability grows
+  in a stage's time: the kicks let the flat state return where it is unstable. Off by
+  default (no ``kick`` key: the run is exactly the continuation without it).
 - ``ramp``: p(t) = from + (to − from) t / duration, then p = to up to ``time.t_end``
   (default: the duration); the model is :class:`sandbox.models.ramp.RampedPDE`, whose L is
   that of the ramp's start and whose N(u, t) carries the deviation, so the exponential
@@ -36,6 +44,8 @@ from collections import Counter
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
+
+import numpy as np
 
 from geometries.validation import merged_with_defaults, unknown_key
 
@@ -58,6 +68,11 @@ KEYS: dict[str, dict[str, Any]] = {
 ``trackers.steady_state.tol``, else :data:`DEFAULT_TOL`, ``rtol`` to
 ``trackers.steady_state.rtol``, else none; ``key`` is left out where
 ``values`` maps several keys)."""
+KICK_KEYS: dict[str, Any] = {"amplitude": None, "seed": 0}
+"""The keys of ``protocol.continuation.kick`` and their defaults (None: required)."""
+KICK_MAX = 0.1
+"""The largest kick amplitude (in units of h): a kick is a small perturbation, well below
+a pattern's U ~ 1 h."""
 DEFAULT_TOL = 1e-7
 """tol of ``until: steady`` where neither the protocol nor trackers.steady_state gives one."""
 SECTIONS = ("model.material", "model.coefficients")
@@ -85,6 +100,27 @@ RESERVED = {
 
 
 @dataclass(frozen=True)
+class Kick:
+    """A small seeded perturbation at the start of every continuation stage k ≥ 1:
+    ``amplitude`` × standard normal noise at each grid point, drawn from
+    ``numpy.random.default_rng([seed, k])`` (the same noise as ``initial.noise``, one
+    independent draw per stage, so a resumed run kicks exactly as an unbroken one)."""
+
+    amplitude: float
+    seed: int
+
+    def noise(self, stage: int, shape: tuple[int, ...]) -> np.ndarray:
+        """The kick of ``stage`` on a grid of ``shape``."""
+        rng = np.random.default_rng([self.seed, stage])
+        return self.amplitude * rng.standard_normal(shape)
+
+    def applied(self, stage: int, data: np.ndarray) -> np.ndarray:
+        """``data`` (the final state of stage − 1) with the kick of ``stage`` added (a new
+        array)."""
+        return np.asarray(data, dtype=float) + self.noise(stage, np.shape(data))
+
+
+@dataclass(frozen=True)
 class Continuation:
     """Stages of fixed control values, each from the final state of the one before.
 
@@ -97,6 +133,8 @@ class Continuation:
     tol: float
     names: dict[str, str]
     rtol: float | None = None
+    kick: Kick | None = None
+    """The perturbation at the start of each stage k ≥ 1 (None: none)."""
 
     @property
     def stages(self) -> int:
@@ -105,6 +143,14 @@ class Continuation:
     def values_at(self, stage: int) -> dict[str, float]:
         """The control values of ``stage``."""
         return {key: values[stage] for key, values in self.controls.items()}
+
+    def stage_start(self, stage: int, data: np.ndarray) -> np.ndarray:
+        """The state ``stage`` starts from, given the final state ``data`` of the stage
+        before: ``data`` itself (the same array) without a kick or at stage 0, else
+        with the stage's kick added (:class:`Kick`)."""
+        if self.kick is None or stage == 0:
+            return data
+        return self.kick.applied(stage, data)
 
 
 @dataclass(frozen=True)
@@ -128,6 +174,7 @@ def protocol_of(config: Mapping[str, Any]) -> Protocol | None:
     if section.get("continuation") is not None:
         c = section["continuation"]
         controls = _controls(c)
+        kick = c.get("kick")
         return Continuation(
             {k: tuple(float(v) for v in vs) for k, vs in controls.items()},
             c["until"],
@@ -135,6 +182,7 @@ def protocol_of(config: Mapping[str, Any]) -> Protocol | None:
             float(c["tol"]),
             coordinate_names(list(controls)),
             None if c.get("rtol") is None else float(c["rtol"]),
+            None if kick is None else Kick(float(kick["amplitude"]), int(kick["seed"])),
         )
     if section.get("ramp") is not None:
         r = section["ramp"]
@@ -156,9 +204,11 @@ def describe_protocol(protocol: Continuation | Ramp | None) -> str:
         if protocol.until == "steady":
             relative = f", rtol {protocol.rtol:g}" if protocol.rtol is not None else ""
             until = f"steady (tol {protocol.tol:g}{relative})"
+        kick = protocol.kick
+        kicked = f", kicks {kick.amplitude:g} (seed {kick.seed})" if kick is not None else ""
         return (
             f"continuation of {keys} over {protocol.stages} stages, until {until}, "
-            f"t_max {protocol.t_max:g} each"
+            f"t_max {protocol.t_max:g} each{kicked}"
         )
     return ""
 
@@ -202,7 +252,12 @@ def complete(section: dict[str, Any], problems: list[str]) -> None:
     for kind, defaults in KEYS.items():
         given = section.get(kind)
         if isinstance(given, dict):
-            section[kind] = merged_with_defaults(given, defaults, f"protocol.{kind}.", problems)
+            # kick: no default, so a scene without it resolves (and is stored) as before
+            kick = given.get("kick") if kind == "continuation" else None
+            rest = {k: v for k, v in given.items() if not (kind == "continuation" and k == "kick")}
+            section[kind] = merged_with_defaults(rest, defaults, f"protocol.{kind}.", problems)
+            if kick is not None:
+                section[kind]["kick"] = kick
 
 
 def given(section: Any) -> bool:
@@ -341,7 +396,38 @@ def _check_continuation(
     elif _positive(f"{where}.rtol", rtol, problems) is None:
         return None
     body["tol"], body["rtol"] = tol, rtol
+    if body.get("kick") is not None:
+        body["kick"] = _check_kick(body["kick"], problems)
+        if body["kick"] is None:
+            body.pop("kick")
     return t_max
+
+
+def _check_kick(kick: Any, problems: list[str]) -> dict[str, Any] | None:
+    """``protocol.continuation.kick``: {amplitude: 0 < A ≤ KICK_MAX, seed: integer ≥ 0
+    (default 0)}, completed with its default; None with the problems where invalid."""
+    where = "protocol.continuation.kick"
+    if not isinstance(kick, dict):
+        problems.append(
+            f"{where}: {kick!r} must be a mapping {{amplitude: A, seed: s}} with "
+            f"0 < A <= {KICK_MAX:g} (in units of h) and s an integer >= 0"
+        )
+        return None
+    found = len(problems)
+    kick = merged_with_defaults(kick, KICK_KEYS, f"{where}.", problems)
+    amplitude, seed = kick["amplitude"], kick["seed"]
+    if amplitude is None:
+        problems.append(f"{where}.amplitude: required, but missing (0 < amplitude <= {KICK_MAX:g})")
+    elif not is_number(amplitude) or not math.isfinite(amplitude) or not 0 < amplitude <= KICK_MAX:
+        problems.append(
+            f"{where}.amplitude: {amplitude!r} is not valid; give a number in (0, {KICK_MAX:g}] "
+            "(the standard deviation of the noise, in units of h; leave kick out for none)"
+        )
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        problems.append(f"{where}.seed: {seed!r} is not valid; give an integer >= 0")
+    if len(problems) > found:
+        return None
+    return {"amplitude": float(amplitude), "seed": int(seed)}
 
 
 def _check_ramp(body: dict[str, Any], problems: list[str]) -> dict[str, list[float]] | None:

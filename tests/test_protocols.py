@@ -428,6 +428,31 @@ def test_table1_coefficients_follow_the_controlled_material_key():
         ),
         ({"ramp": {"key": KEY, "from": 2.0, "duration": 5}}, {}, ["protocol.ramp.to", "required"]),
         (
+            continuation([2.0], kick={"amplitude": 0}),
+            {},
+            ["protocol.continuation.kick.amplitude", "0", "(0, 0.1]"],
+        ),
+        (
+            continuation([2.0], kick={"amplitude": 0.5, "seed": 1}),
+            {},
+            ["protocol.continuation.kick.amplitude", "0.5", "(0, 0.1]"],
+        ),
+        (
+            continuation([2.0], kick={"amplitude": 1e-3, "seed": -1}),
+            {},
+            ["protocol.continuation.kick.seed", "-1", "integer >= 0"],
+        ),
+        (
+            continuation([2.0], kick={"amplitud": 1e-3}),
+            {},
+            ["protocol.continuation.kick.amplitud", "did you mean 'amplitude'"],
+        ),
+        (
+            continuation([2.0], kick="loud"),
+            {},
+            ["protocol.continuation.kick", "'loud'", "0 < A <= 0.1"],
+        ),
+        (
             {
                 "ramp": {"key": KEY, "from": 2.0, "to": 2.5, "duration": 5},
                 "continuation": {"key": KEY, "values": [2.0], "t_max": 5},
@@ -486,3 +511,84 @@ def test_coordinate_names_are_the_last_part_unless_shared_or_reserved():
     assert coordinate_names(["model.coefficients.energy"]) == {
         "model.coefficients.energy": "model_coefficients_energy"
     }
+
+
+# --- kicks (protocol.continuation.kick) -----------------------------------------------------------
+def test_without_a_kick_the_continuation_resolves_and_starts_its_stages_as_before():
+    from sandbox.protocol import protocol_of
+
+    resolved = validate(scene(continuation([2.0, 2.5])), "plain.yaml")
+    assert "kick" not in resolved["protocol"]["continuation"]  # the stored config is unchanged
+    protocol = protocol_of(resolved.config)
+    assert protocol.kick is None
+    data = np.ones((4, 4))
+    assert protocol.stage_start(1, data) is data  # the same array: nothing is added
+
+
+def test_a_kick_is_seeded_noise_per_stage_recorded_in_the_configuration():
+    from sandbox.protocol import Kick, describe_protocol, protocol_of
+
+    resolved = validate(scene(continuation([2.0, 2.5, 2.0], kick={"amplitude": 1e-3})), "k.yaml")
+    assert resolved["protocol"]["continuation"]["kick"] == {"amplitude": 1e-3, "seed": 0}
+    protocol = protocol_of(resolved.config)
+    assert protocol.kick == Kick(1e-3, 0)
+    assert "kicks 0.001 (seed 0)" in describe_protocol(protocol)
+    data = np.zeros((16, 16))
+    assert protocol.stage_start(0, data) is data  # stage 0 starts from the initial state
+    expected = 1e-3 * np.random.default_rng([0, 1]).standard_normal((16, 16))
+    assert np.array_equal(protocol.stage_start(1, data), expected)  # bit for bit
+    assert np.array_equal(protocol.stage_start(1, data), protocol.stage_start(1, data))
+    assert not np.array_equal(protocol.stage_start(2, data), expected)  # one draw per stage
+    assert not np.array_equal(Kick(1e-3, 1).applied(1, data), expected)  # and per seed
+    assert np.std(expected) == pytest.approx(1e-3, rel=0.2)
+
+
+@pytest.mark.slow
+def test_a_kicked_continuation_is_reproducible_and_resumes_bit_for_bit(tmp_path, monkeypatch):
+    import signal
+
+    from sandbox.signals import RunSignals
+
+    raw = scene(continuation([2.0, 2.5, 2.0], kick={"amplitude": 1e-3, "seed": 3}))
+    run(raw, tmp_path / "a.nc")
+    run(raw, tmp_path / "b.nc")
+    run(scene(continuation([2.0, 2.5, 2.0])), tmp_path / "plain.nc")
+    calls = {"n": 0}
+
+    def requested(self) -> bool:  # SIGINT in the second stage
+        calls["n"] += 1
+        if calls["n"] >= 300:
+            self.received = signal.SIGINT
+        return self.received is not None
+
+    with monkeypatch.context() as patch:
+        patch.setattr(RunSignals, "requested", requested)
+        with pytest.raises(Stopped):
+            run(raw, tmp_path / "cut.nc")
+    run(raw, tmp_path / "cut.nc", resume=True)
+    with (
+        xr.open_dataset(tmp_path / "a.nc") as a,
+        xr.open_dataset(tmp_path / "b.nc") as b,
+        xr.open_dataset(tmp_path / "cut.nc") as cut,
+        xr.open_dataset(tmp_path / "plain.nc") as plain,
+    ):
+        assert np.array_equal(a.u_stage.values, b.u_stage.values)
+        assert np.array_equal(a.u_stage.values, cut.u_stage.values)
+        assert np.array_equal(a.u_stage[0].values, plain.u_stage[0].values)  # no kick at 0
+        assert not np.array_equal(a.u_stage[1].values, plain.u_stage[1].values)
+        assert "seed: 3" in a.attrs["config"] and "kick" not in plain.attrs["config"]
+
+
+@pytest.mark.slow
+def test_a_kick_lets_the_flat_state_return_where_it_is_unstable(tmp_path):
+    # a = 4.5: σ_max = 3 − a = −1.5, the stripe decays over 100 τ to ~1e-66; a = 2.8:
+    # σ_max = 0.2, 100 τ grow a state by e^20 only: from 1e-66 it stays flat, from a kick
+    # of 1e-3 it saturates
+    values, solver = [4.5, 2.8], {"name": "etdrk4", "dt": 0.5}
+    plain = run(scene(continuation(values, t_max=100.0), solver=solver), tmp_path / "plain.nc")
+    kicked = continuation(values, t_max=100.0, kick={"amplitude": 1e-3})
+    kicked = run(scene(kicked, solver=solver), tmp_path / "kicked.nc")
+    with xr.open_dataset(plain["path"]) as p, xr.open_dataset(kicked["path"]) as k:
+        assert p.amplitude_stage.values[0] < 1e-40 and k.amplitude_stage.values[0] < 1e-40
+        assert p.amplitude_stage.values[1] < 1e-30  # a noise-free flat state stays flat
+        assert k.amplitude_stage.values[1] > 0.1  # the kicked one grows back a pattern
