@@ -22,8 +22,9 @@ The residual reported per iteration is ‖F(u)‖/‖u‖ (area-weighted RMS of 
 from __future__ import annotations
 
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 import pde
@@ -89,37 +90,96 @@ class SteadyState:
         return self.residuals[-1]
 
 
+@dataclass(frozen=True)
+class Border:
+    """k extra unknowns q and k extra equations bordering J:
+
+        J δ + Σ_j c_j q_j = rhs,        ∫ r_i δ dω + Σ_j D_ij q_j = e_i.
+
+    Phase conditions are the border c = r = g_k (the symmetry directions), D = 0, e = 0:
+    q are then the Lagrange multipliers μ. Pseudo-arclength continuation adds the
+    parameter (:mod:`.continuation`: c = ∂F/∂p, r = the tangent's state part).
+
+    Attributes:
+        columns: c_j, grid values, shape ``(k, n1, n2)``.
+        rows: r_i, grid values, shape ``(k, n1, n2)``.
+        corner: D, shape ``(k, k)``.
+        values: e, shape ``(k,)``.
+    """
+
+    columns: Array
+    rows: Array
+    corner: Array
+    values: Array
+
+    @classmethod
+    def phase(cls, directions: Array) -> Border:
+        """The phase conditions ⟨g_k, δ⟩ = 0 with multipliers μ_k."""
+        m = len(directions)
+        return cls(directions, directions, np.zeros((m, m)), np.zeros(m))
+
+    @property
+    def size(self) -> int:
+        return len(self.columns)
+
+    def __add__(self, other: Border) -> Border:
+        """Both borders: this one's unknowns first (the corner block diagonal)."""
+        k, m = self.size, other.size
+        corner = np.zeros((k + m, k + m))
+        corner[:k, :k], corner[k:, k:] = self.corner, other.corner
+        return Border(
+            np.concatenate([self.columns, other.columns]),
+            np.concatenate([self.rows, other.rows]),
+            corner,
+            np.concatenate([self.values, other.values]),
+        )
+
+
+class BorderedSolution(NamedTuple):
+    """δ and the extra unknowns q of a :class:`Border`, the Krylov iterations, and
+    whether GMRES reached its tolerance."""
+
+    delta: Array
+    extra: Array
+    iterations: int
+    converged: bool
+
+
 def bordered_solve(
     system: SteadySystem,
     jacobian,
     rhs: Array,
-    directions: Array,
+    border: Border | None,
     rtol: float,
     preconditioner=None,
     max_krylov: int = 600,
-) -> tuple[Array, Array, int, bool]:
-    """(δ, μ, Krylov iterations, converged) of J δ + Σ μ_k g_k = rhs, ⟨g_k, δ⟩ = 0.
+) -> BorderedSolution:
+    """δ and q of the bordered system of ``border`` (none: J δ = rhs).
 
     GMRES in Krylov coordinates with the right preconditioner blockdiag(M, 1)
-    (M: ``preconditioner``, default the system's M_s = (L − s)^{-1}). ``jacobian`` may be any linear
-    map of grid values (J − σ for the shift-invert of :mod:`.stability`)."""
+    (M: ``preconditioner``, default the system's M_s = (L − s)^{-1}). ``jacobian`` may be
+    any linear map of grid values (J − σ for the shift-invert of :mod:`.stability`)."""
     precondition = preconditioner or system.shifted_inverse()
-    m, n = len(directions), system.size
-    if not np.any(rhs):
-        return np.zeros(system.shape), np.zeros(m), 0, True
-    columns = np.array([system.to_krylov(g) for g in directions]).reshape(m, n)
+    n = system.size
+    if border is None:
+        border = Border.phase(np.zeros((0, *system.shape)))
+    k = border.size
+    if not np.any(rhs) and not np.any(border.values):
+        return BorderedSolution(np.zeros(system.shape), np.zeros(k), 0, True)
+    columns = np.array([system.to_krylov(c) for c in border.columns]).reshape(k, n)
+    rows = np.array([system.to_krylov(r) for r in border.rows]).reshape(k, n)
 
     def operator(z: Array) -> Array:
         delta = precondition(system.from_krylov(z[:n]))
-        out = np.empty(n + m)
+        out = np.empty(n + k)
         out[:n] = system.to_krylov(jacobian(delta))
-        if m:
+        if k:
             out[:n] += columns.T @ z[n:]
-            out[n:] = columns @ system.to_krylov(delta)
+            out[n:] = rows @ system.to_krylov(delta) + border.corner @ z[n:]
         return out
 
-    linear = scipy.sparse.linalg.LinearOperator((n + m, n + m), matvec=operator, dtype=float)
-    b = np.concatenate([system.to_krylov(rhs), np.zeros(m)])
+    linear = scipy.sparse.linalg.LinearOperator((n + k, n + k), matvec=operator, dtype=float)
+    b = np.concatenate([system.to_krylov(rhs), border.values])
     count = [0]
 
     def counted(_residual: float) -> None:
@@ -130,13 +190,32 @@ def bordered_solve(
         b,
         rtol=rtol,
         atol=0.0,
-        restart=min(RESTART, n + m),
+        restart=min(RESTART, n + k),
         maxiter=max(1, -(-max_krylov // RESTART)),
         callback=counted,
         callback_type="pr_norm",
     )
     delta = precondition(system.from_krylov(solution[:n]))
-    return delta, solution[n:], count[0], info == 0
+    return BorderedSolution(delta, solution[n:], count[0], info == 0)
+
+
+def _deflation_factor(system: SteadySystem, u: Array, known, deflation) -> float:
+    """η(u) = Π_k (‖u − u_k‖^{-q} + σ) (1 without known states)."""
+    power, shift = deflation
+    return float(np.prod([system.rms(u - k) ** -power + shift for k in known]))
+
+
+def _deflation_slope(system: SteadySystem, u: Array, delta: Array, known, deflation) -> float:
+    """⟨∇ log η(u), δ⟩ = Σ_k −q ‖d_k‖^{-q-2} ⟨d_k, δ⟩ / (‖d_k‖^{-q} + σ), d_k = u − u_k
+    (⟨·,·⟩ the area mean, as ‖·‖)."""
+    power, shift = deflation
+    slope = 0.0
+    for k in known:
+        d = u - k
+        size = system.rms(d)
+        along = system.inner(d, delta) / system.area
+        slope += -power * size ** (-power - 2) * along / (size**-power + shift)
+    return slope
 
 
 def solve(
@@ -147,9 +226,17 @@ def solve(
     max_iterations: int = MAX_ITERATIONS,
     phase_conditions: bool = True,
     forcing: tuple[float, float] = (1e-12, 1e-2),
+    deflate: Sequence[Array] = (),
+    deflation: tuple[float, float] = (2.0, 1.0),
     verbose: bool = False,
 ) -> SteadyState:
     """The steady state of ``pde_model`` nearest ``state`` by Newton–Krylov.
+
+    With ``deflate`` (known steady states u_k), Newton runs on the deflated residual
+    G(u) = η(u) F(u), η = Π_k (‖u − u_k‖^{-q} + σ) ((q, σ) = ``deflation``, ‖·‖ the
+    area RMS; Farrell, Birkisson & Funke 2015), whose zeros are F's other zeros: the step
+    is F's Newton step δ scaled by 1/(1 − ⟨∇ log η, δ⟩) (Sherman–Morrison on the rank-one
+    term of G's Jacobian), and the line search decreases η‖F‖.
 
     Args:
         pde_model: a :class:`~sandbox.models.base.WrinklingPDE` with ``nonlinear_jvp``.
@@ -158,6 +245,8 @@ def solve(
         max_iterations: most Newton steps.
         phase_conditions: impose ⟨δ, G_k u⟩ = 0 for the surface's symmetry generators.
         forcing: (η_min, η_max) of the GMRES tolerance η_k = clip(r_k, η_min, η_max).
+        deflate: steady states to deflate (none: plain Newton).
+        deflation: (q, σ): the power and shift of the deflation operator.
         verbose: print a line per iteration.
 
     Returns:
@@ -183,19 +272,29 @@ def solve(
             msg = f"Newton did not reach ‖F‖/‖u‖ ≤ {tol:g} in {max_iterations} iterations"
             raise NewtonError(msg, residuals)
         directions, names = (
-            symmetry_directions(system, u) if phase_conditions else (np.zeros((0,)), [])
+            symmetry_directions(system, u)
+            if phase_conditions
+            else (np.zeros((0, *system.shape)), [])
         )
         eta = float(np.clip(residuals[-1], *forcing))
         delta, multipliers, iterations, _ = bordered_solve(
-            system, system.jacobian(u), -rate, directions, eta, system.preconditioner(u)
+            system,
+            system.jacobian(u),
+            -rate,
+            Border.phase(directions),
+            eta,
+            system.preconditioner(u),
         )
         krylov.append(iterations)
-        merit = system.norm(rate)
+        delta = delta / (1.0 - _deflation_slope(system, u, delta, deflate, deflation))
+        merit = system.norm(rate) * _deflation_factor(system, u, deflate, deflation)
         step = 1.0
         while True:
             trial = u + step * delta
             trial_rate = system.rate(trial)
-            trial_merit = system.norm(trial_rate)
+            trial_merit = system.norm(trial_rate) * _deflation_factor(
+                system, trial, deflate, deflation
+            )
             if np.isfinite(trial_merit) and trial_merit <= (1 - ARMIJO * step) * merit:
                 break
             step /= 2

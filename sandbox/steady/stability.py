@@ -127,9 +127,8 @@ def stability(
             return jacobian(v) - sigma * v
 
         def inverse(b: Array, shifted=shifted, preconditioner=preconditioner) -> Array:
-            empty = np.zeros((0, *system.shape))
             rhs = system.project(system.from_krylov(b))  # T = (J − σ)^{-1} P
-            x, _, _, _ = bordered_solve(system, shifted, rhs, empty, inner_tol, preconditioner)
+            x = bordered_solve(system, shifted, rhs, None, inner_tol, preconditioner).delta
             return system.to_krylov(x)
 
         nu, vectors = _deflated_eigs(inverse, n, k, start, tol)

@@ -1,0 +1,552 @@
+r"""Pseudo-arclength continuation of steady states in one parameter (issue 21, item 3).
+
+A branch is a curve (u(s), p(s)) of zeros of F(u, p) = P(L_p u + N_p(u)), p a number the
+model is built from (a scene key such as ``model.material.sigma_e``; :class:`Family`
+builds the model of each p). From a point (u₀, p₀) with unit tangent τ₀ = (u̇₀, ṗ₀) the
+next point is predicted at (u₀, p₀) + ds τ₀ and corrected by Newton's method on Keller's
+pseudo-arclength system
+
+    F(u, p) = 0,        n(u, p) = ⟨u̇₀, u − u₀⟩ + ṗ₀ (p − p₀) − ds = 0,
+
+with the phase conditions of :mod:`.symmetry`. ⟨f, g⟩ = ∫ f g dω / |S| is the area mean,
+so that u's part of the arclength weighs as its RMS whatever the surface's size. Each
+Newton step solves the bordered system (:class:`~.newton.Border`)
+
+    [ J    F_p   G ] [δu]   [−F]
+    [ u̇₀ᵀ  ṗ₀    0 ] [δp] = [−n]
+    [ Gᵀ   0     0 ] [μ ]   [ 0]
+
+which stays regular at a simple fold, where J alone is singular. J v is exact (the
+model's linearisation); F_p = ∂F/∂p is the central difference of F in p (F is affine in
+the coefficients, and they are smooth in p). The tangent at a new point solves the same
+matrix with right-hand side (0, 1, 0) and keeps the sense of the previous tangent.
+
+Step control: a correction that needs more than :data:`MAX_CORRECTOR` Newton steps, whose
+residual grows, or whose tangent turns by more than arccos(:data:`MIN_COSINE`) is
+rejected and ds halved, down to ``min_step``; an easy one (≤ 3 steps) grows ds by
+:data:`GROWTH`, up to ``max_step``.
+
+Special points between consecutive points a and c:
+
+- a fold: ṗ changes sign;
+- a branch point (a real eigenvalue through 0) or a Hopf point (a complex pair): the count
+  of unstable modes (symmetry modes excluded, :mod:`.stability`) changes without a fold.
+
+Each is located by regula falsi (the Illinois variant) on the arclength from a, on the
+test function ṗ (fold) or Re λ_{m+1} (branch/Hopf: the (m+1)-th eigenvalue, m the smaller
+count, which is stable on one side and unstable on the other), to
+|Δs| ≤ ``locate_tol`` × ds; the located point is inserted into the branch before c, with
+its multiplicity (the change of the count: 2l + 1 where a degree l of the sphere's trivial
+branch crosses).
+
+Branch switching: :func:`switch_tangent` gives the tangent (φ, 0) along a critical
+eigenvector at a located branch point, from which :func:`trace` follows the new branch;
+:func:`deflated_solutions` (with :func:`~.newton.solve`'s ``deflate``) finds distinct
+steady states at one parameter (Farrell, Birkisson & Funke 2015).
+
+Library choice: pacopy was evaluated first. Its PyPI release (0.2.29) is proprietary (a
+license manager, compiled code) and its GPL-3 sources (0.1) continue without phase
+conditions, without eigenvalue-based detection and without branch switching; the
+bordered Krylov solves here use scipy's ``gmres`` and ``eigs`` directly.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from geometries.fields import SurfaceScalarField
+
+from .newton import TOLERANCE, Border, bordered_solve
+from .stability import Stability, stability
+from .symmetry import symmetry_directions
+from .system import SteadySystem
+
+Array = np.ndarray
+
+MAX_CORRECTOR = 8
+"""Most Newton steps of one correction before the step is halved."""
+GROWTH = 1.5
+"""Factor of ds after an easy correction (≤ 3 Newton steps)."""
+MIN_COSINE = 0.9
+"""Consecutive tangents must agree to this cosine (else the step jumped: halve it)."""
+DERIVATIVE_STEP = 1e-6
+"""Relative step of the central difference ∂F/∂p."""
+KINDS = ("fold", "branch", "hopf")
+"""Kinds of special points."""
+
+
+class ContinuationError(RuntimeError):
+    """A branch could not be started (Newton failed at the start)."""
+
+
+# --- the family of models --------------------------------------------------------------------
+class Family:
+    """The models of a parameter p on one grid: p ↦ model, F(u, p), ∂F/∂p.
+
+    Args:
+        model_at: p ↦ the model (a :class:`~sandbox.models.base.WrinklingPDE` with
+            ``nonlinear_jvp``).
+        grid: the surface grid.
+        name: the parameter's name (for messages and files).
+    """
+
+    def __init__(self, model_at: Callable[[float], Any], grid, name: str = "p"):
+        self.model_at = model_at
+        self.grid = grid
+        self.name = name
+        self._systems: dict[float, SteadySystem] = {}
+
+    def system(self, p: float) -> SteadySystem:
+        """The :class:`SteadySystem` of the model at p (the last few are kept)."""
+        p = float(p)
+        if p not in self._systems:
+            if len(self._systems) >= 8:
+                self._systems.pop(next(iter(self._systems)))
+            self._systems[p] = SteadySystem(self.model_at(p), self.grid)
+        return self._systems[p]
+
+    def model(self, p: float):
+        return self.system(p).pde
+
+    def parameter_derivative(self, u: Array, p: float) -> Array:
+        """∂F/∂p at (u, p), the central difference with step DERIVATIVE_STEP × max(|p|, 1)."""
+        h = DERIVATIVE_STEP * max(abs(p), 1.0)
+        return (self.system(p + h).rate(u) - self.system(p - h).rate(u)) / (2 * h)
+
+
+# --- points of a branch ----------------------------------------------------------------------
+@dataclass
+class BranchPoint:
+    """One steady state on a branch.
+
+    Attributes:
+        parameter: p.
+        u: the state (grid values).
+        tangent: (u̇, ṗ), unit in the area-mean norm.
+        arclength: s from the branch's first point.
+        step: the ds that reached it (0 for the first point).
+        residual: ‖F(u)‖/‖u‖ (the RMS of F where u = 0).
+        newton_iterations: Newton steps of its correction.
+        krylov_iterations: GMRES iterations of each step.
+        amplitude: max |u|.
+        energy: the model's energy E(u).
+        stability: its leading eigenvalues (None where not computed).
+        kind: ``regular`` or the kind of special point it is.
+        multiplicity: of a special point: eigenvalues crossing there.
+    """
+
+    parameter: float
+    u: Array
+    tangent: tuple[Array, float]
+    arclength: float
+    step: float
+    residual: float
+    newton_iterations: int
+    krylov_iterations: list[int]
+    amplitude: float
+    energy: float
+    stability: Stability | None = None
+    kind: str = "regular"
+    multiplicity: int = 0
+
+    @property
+    def unstable_modes(self) -> int:
+        return -1 if self.stability is None else self.stability.unstable_modes
+
+    @property
+    def stable(self) -> bool | None:
+        return None if self.stability is None else self.stability.unstable_modes == 0
+
+
+@dataclass
+class SpecialPoint:
+    """A located fold, branch point or Hopf point: its kind, parameter, index in the
+    branch's points, the count of eigenvalues crossing and the critical eigenvalue."""
+
+    kind: str
+    parameter: float
+    index: int
+    multiplicity: int
+    eigenvalue: complex
+
+
+@dataclass
+class Branch:
+    """The points of a branch in arclength order, its special points, and why it ended."""
+
+    parameter: str
+    points: list[BranchPoint] = field(default_factory=list)
+    special: list[SpecialPoint] = field(default_factory=list)
+    ended: str = ""
+    seconds: float = 0.0
+
+
+# --- one corrected point ---------------------------------------------------------------------
+@dataclass
+class _Correction:
+    u: Array
+    p: float
+    residual: float
+    iterations: int
+    krylov: list[int]
+
+
+def _mean(system: SteadySystem, f: Array, g: Array) -> float:
+    return system.inner(f, g) / system.area
+
+
+def correct(
+    family: Family,
+    anchor: tuple[Array, float],
+    direction: tuple[Array, float],
+    target: float,
+    guess: tuple[Array, float],
+    tol: float = TOLERANCE,
+) -> _Correction | None:
+    """Newton on F(u, p) = 0, ⟨r_u, u − u₀⟩ + r_p (p − p₀) = target, phase conditions.
+
+    ``anchor`` is (u₀, p₀), ``direction`` (r_u, r_p): the tangent for the arclength
+    condition (target ds), or (0, 1) to fix p = p₀ + target. Returns None where Newton
+    does not converge in :data:`MAX_CORRECTOR` steps or its residual grows."""
+    (u0, p0), (row_u, row_p) = anchor, direction
+    u, p = np.array(guess[0], dtype=float), float(guess[1])
+    krylov: list[int] = []
+    previous = math.inf
+    for _ in range(MAX_CORRECTOR + 1):
+        system = family.system(p)
+        rate = system.rate(u)
+        condition = _mean(system, row_u, u - u0) + row_p * (p - p0) - target
+        # relative to the larger of u and the anchor: where a branch passes through u = 0
+        # (a transcritical crossing of the trivial branch) ‖F‖/‖u‖ alone cannot be met
+        residual = system.rms(rate) / (max(system.rms(u), system.rms(u0)) or 1.0)
+        if not (np.isfinite(residual) and np.isfinite(condition)):
+            return None
+        done = residual <= tol and abs(condition) <= tol * max(abs(target), 1.0)
+        if done:
+            return _Correction(u, p, residual, len(krylov), krylov)
+        if len(krylov) == MAX_CORRECTOR or (len(krylov) > 1 and residual > 2 * previous):
+            return None
+        previous = residual
+        directions, _ = symmetry_directions(system, u)
+        arclength = Border(
+            family.parameter_derivative(u, p)[None],
+            (row_u / system.area)[None],
+            np.array([[row_p]]),
+            np.array([-condition]),
+        )
+        eta = float(np.clip(residual, 1e-12, 1e-2))
+        solved = bordered_solve(
+            system,
+            system.jacobian(u),
+            -rate,
+            arclength + Border.phase(directions),
+            eta,
+            system.preconditioner(u),
+        )
+        krylov.append(solved.iterations)
+        u = system.project(u + solved.delta)
+        p = p + float(solved.extra[0])
+    return None
+
+
+def tangent(
+    family: Family, u: Array, p: float, previous: tuple[Array, float]
+) -> tuple[Array, float]:
+    """The unit tangent (u̇, ṗ) of the branch at (u, p), in the sense of ``previous``:
+
+    [J F_p G; u̇ₚᵀ ṗₚ 0; Gᵀ 0 0] (z, a, μ) = (0, 1, 0), then (z, a)/‖(z, a)‖."""
+    system = family.system(p)
+    row_u, row_p = previous
+    directions, _ = symmetry_directions(system, u)
+    border = Border(
+        family.parameter_derivative(u, p)[None],
+        (row_u / system.area)[None],
+        np.array([[row_p]]),
+        np.array([1.0]),
+    ) + Border.phase(directions)
+    solved = bordered_solve(
+        system,
+        system.jacobian(u),
+        np.zeros(system.shape),
+        border,
+        1e-10,
+        system.preconditioner(u),
+    )
+    z, a = system.project(solved.delta), float(solved.extra[0])
+    size = math.sqrt(_mean(system, z, z) + a * a)
+    return z / size, a / size
+
+
+def _cosine(system: SteadySystem, first: tuple[Array, float], second: tuple[Array, float]) -> float:
+    return _mean(system, first[0], second[0]) + first[1] * second[1]
+
+
+# --- tracing ---------------------------------------------------------------------------------
+def trace(
+    family: Family,
+    state: Array,
+    start: float,
+    stop: float,
+    step: float,
+    *,
+    max_points: int = 100,
+    direction: int | None = None,
+    max_step: float | None = None,
+    min_step: float | None = None,
+    eigenvalues: int = 8,
+    tol: float = TOLERANCE,
+    locate_tol: float = 1e-4,
+    first_tangent: tuple[Array, float] | None = None,
+    resume: list[BranchPoint] | None = None,
+    on_point: Callable[[BranchPoint], None] | None = None,
+    on_special: Callable[[SpecialPoint], None] | None = None,
+) -> Branch:
+    """Follow the branch through the steady state nearest ``state`` at p = ``start``.
+
+    Args:
+        family: the models of p.
+        state: the guess at ``start`` (grid values or a field); on a branch point with
+            ``first_tangent`` given, the steady state there.
+        start, stop: the branch ends where p leaves the interval between them.
+        step: the first arclength step ds (in units of p where the tangent is along p).
+        max_points: most points (special points included).
+        direction: +1 or −1, the sign of dp/ds at the start (default: towards ``stop``).
+        max_step, min_step: bounds of ds (default 4 × and 1/1024 × ``step``).
+        eigenvalues: leading eigenvalues per point (0: no stability, no branch points).
+        tol: Newton's ‖F‖/‖u‖.
+        locate_tol: a special point is located to this fraction of its step.
+        first_tangent: the tangent at the start (branch switching: :func:`switch_tangent`).
+        resume: the points of a branch computed before (its last two give the tangent).
+        on_point, on_special: called with each point and special point as it is found
+            (to stream them to a file).
+
+    Raises:
+        ContinuationError: Newton fails at the start.
+    """
+    started = time.perf_counter()
+    if direction is None:
+        direction = 1 if stop >= start else -1
+    low, high = min(start, stop), max(start, stop)
+    max_step = 4 * step if max_step is None else max_step
+    min_step = step / 1024 if min_step is None else min_step
+    branch = Branch(family.name)
+    ds = step
+
+    def keep(point: BranchPoint) -> None:
+        branch.points.append(point)
+        if on_point:
+            on_point(point)
+
+    def mark(point: BranchPoint, kind: str, multiplicity: int, eigenvalue: complex) -> None:
+        point.kind, point.multiplicity = kind, multiplicity
+        keep(point)
+        special = SpecialPoint(
+            kind, point.parameter, len(branch.points) - 1, multiplicity, eigenvalue
+        )
+        branch.special.append(special)
+        if on_special:
+            on_special(special)
+
+    def describe(
+        corrected: _Correction,
+        tangent_: tuple[Array, float],
+        s: float,
+        ds_: float,
+        with_stability: bool = True,
+    ) -> BranchPoint:
+        model = family.model(corrected.p)
+        u_field = SurfaceScalarField(family.grid, corrected.u, label="u")
+        stable = None
+        if eigenvalues and with_stability:
+            stable = stability(model, u_field, eigenvalues, system=family.system(corrected.p))
+        return BranchPoint(
+            parameter=corrected.p,
+            u=corrected.u,
+            tangent=tangent_,
+            arclength=s,
+            step=ds_,
+            residual=corrected.residual,
+            newton_iterations=corrected.iterations,
+            krylov_iterations=corrected.krylov,
+            amplitude=float(np.max(np.abs(corrected.u))),
+            energy=float(model.energy(u_field)),
+            stability=stable,
+        )
+
+    if resume:
+        branch.points.extend(resume)
+        current = resume[-1]
+        if len(resume) > 1:
+            before = resume[-2]
+            secant = (current.u - before.u, current.parameter - before.parameter)
+            current.tangent = tangent(family, current.u, current.parameter, secant)
+            ds = current.step or step
+    else:
+        u0 = np.asarray(getattr(state, "data", state), dtype=float)
+        system = family.system(start)
+        fixed = correct(
+            family,
+            (u0, start),
+            (np.zeros(system.shape), 1.0),
+            0.0,
+            (system.project(u0), start),
+            tol,
+        )
+        if fixed is None:
+            msg = (
+                f"Newton found no steady state at {family.name} = {start:g} from the initial "
+                "state; start from a state closer to one (e.g. a time-integrated one)"
+            )
+            raise ContinuationError(msg)
+        previous = first_tangent or (np.zeros(system.shape), float(direction))
+        start_tangent = first_tangent or tangent(family, fixed.u, start, previous)
+        current = describe(fixed, start_tangent, 0.0, 0.0)
+        keep(current)
+
+    while len(branch.points) < max_points:
+        if not low - 1e-12 <= current.parameter <= high + 1e-12:
+            branch.ended = f"{family.name} left [{low:g}, {high:g}]"
+            break
+        candidate = _step(family, current, ds, tol)
+        if candidate is None:
+            ds /= 2
+            if ds < min_step:
+                branch.ended = (
+                    f"Newton failed at the smallest step ds = {ds * 2:.3g} after {family.name} = "
+                    f"{current.parameter:.6g}: the branch may end or turn sharply there; lower "
+                    "the continuation's step or raise max_points"
+                )
+                break
+            continue
+        corrected, new_tangent = candidate
+        point = describe(corrected, new_tangent, current.arclength + ds, ds)
+        _locate_between(family, current, point, ds, tol, locate_tol, eigenvalues, describe, mark)
+        if len(branch.points) >= max_points:
+            break
+        keep(point)
+        current = point
+        ds = min(max_step, ds * GROWTH) if corrected.iterations <= 3 else ds
+    else:
+        branch.ended = f"max_points = {max_points} reached"
+    branch.seconds = time.perf_counter() - started
+    return branch
+
+
+def _step(family: Family, point: BranchPoint, ds: float, tol: float):
+    """The corrected point at arclength ds from ``point`` and its tangent, or None."""
+    u_dot, p_dot = point.tangent
+    guess = (point.u + ds * u_dot, point.parameter + ds * p_dot)
+    corrected = correct(family, (point.u, point.parameter), point.tangent, ds, guess, tol)
+    if corrected is None:
+        return None
+    new_tangent = tangent(family, corrected.u, corrected.p, point.tangent)
+    if _cosine(family.system(corrected.p), point.tangent, new_tangent) < MIN_COSINE:
+        return None
+    return corrected, new_tangent
+
+
+def _crossing(point: BranchPoint, index: int) -> complex:
+    """The index-th leading eigenvalue of a point that is not a symmetry mode."""
+    found = point.stability
+    values = found.eigenvalues[~found.symmetry]
+    return complex(values[min(index, len(values) - 1)])
+
+
+def _locate_between(family, a, c, ds, tol, locate_tol, eigenvalues, describe, mark) -> None:
+    """Locate a fold or branch/Hopf point between a and c (module docstring) and mark it."""
+    fold = a.tangent[1] * c.tangent[1] < 0
+    counts = (a.unstable_modes, c.unstable_modes)
+    if not (fold or (eigenvalues and counts[0] != counts[1])):
+        return
+    index = min(counts)
+
+    def test(point: BranchPoint) -> float:
+        return point.tangent[1] if fold else _crossing(point, index).real
+
+    def at(s: float) -> tuple[BranchPoint, float] | None:
+        candidate = _step(family, a, s, tol)
+        if candidate is None:
+            return None
+        # a fold's test is the tangent: its stability is computed once, where located
+        point = describe(*candidate, a.arclength + s, s, with_stability=not fold)
+        return point, test(point)
+
+    point = _regula_falsi(at, (0.0, test(a)), (ds, test(c)), locate_tol * abs(ds))
+    if point is None:
+        return
+    if fold and eigenvalues:
+        corrected = _Correction(
+            point.u,
+            point.parameter,
+            point.residual,
+            point.newton_iterations,
+            point.krylov_iterations,
+        )
+        point = describe(corrected, point.tangent, point.arclength, point.step)
+    crossing = _crossing(point, index) if point.stability is not None else 0j
+    complex_pair = abs(crossing.imag) > 1e-6 * point.stability.scale if point.stability else False
+    kind = "fold" if fold else ("hopf" if complex_pair else "branch")
+    multiplicity = abs(counts[1] - counts[0]) if eigenvalues else 1
+    mark(point, kind, max(multiplicity, 1), crossing)
+
+
+def _regula_falsi(at, low, high, tol) -> BranchPoint | None:
+    """The point where the test function of ``at`` changes sign between ``low`` and
+    ``high`` ((s, test) pairs of opposite signs): Illinois' regula falsi to |Δs| ≤ tol.
+    Where a correction fails (at a simple branch point the bordered system is itself
+    singular: Newton slows down right at it) the trial moves halfway to an end of the
+    bracket; the last point found is returned."""
+    (s0, f0), (s1, f1) = low, high
+    best = None
+    side = 0
+    for _ in range(40):
+        s = s1 - f1 * (s1 - s0) / (f1 - f0) if f1 != f0 else 0.5 * (s0 + s1)
+        if not min(s0, s1) < s < max(s0, s1):
+            s = 0.5 * (s0 + s1)
+        found = at(s)
+        for end in (s0, s1, s0, s1):
+            if found is not None:
+                break
+            s = 0.5 * (s + end)
+            found = at(s)
+        if found is None:
+            return best
+        best, f = found
+        if f == 0:
+            return best
+        if (f > 0) == (f1 > 0):
+            s1, f1 = s, f
+            if side == -1:
+                f0 /= 2
+            side = -1
+        else:
+            s0, f0 = s, f
+            if side == 1:
+                f1 /= 2
+            side = 1
+        if abs(s1 - s0) <= tol:
+            return best
+    return best
+
+
+# --- branch switching --------------------------------------------------------------------------
+def switch_tangent(
+    family: Family, point: BranchPoint, which: int = 0, sense: int = 1
+) -> tuple[Array, float]:
+    """The tangent (φ/‖φ‖, 0) along the ``which``-th critical eigenvector of a located
+    branch point (the eigenvectors of the eigenvalues nearest zero that are not symmetry
+    modes), in the sense ``sense`` (±1): the start of :func:`trace` on the new branch."""
+    found = point.stability
+    if found is None:
+        raise ValueError("the point has no eigenvectors: compute its stability first")
+    candidates = np.flatnonzero(~found.symmetry)
+    order = candidates[np.argsort(np.abs(found.eigenvalues[candidates]))]
+    system = family.system(point.parameter)
+    vector = system.project(np.real(found.eigenvectors[order[which]]))
+    return sense * vector / math.sqrt(_mean(system, vector, vector)), 0.0
