@@ -12,7 +12,13 @@ A study is two modules. Its numerical module here defines ``compute(ds: xarray.D
 -> Result`` (its tables and the data of its figure, no words), and may define ``check(ds,
 reference) -> table``: ``sandbox report RERUN --reference RESULT`` then sets a rerun of
 some of RESULT's points (finer grids, longer times) against it and writes a
-``<stem>.<study>.check.csv`` (every study here has one). Its page module,
+``<stem>.<study>.check.csv`` (every study here has one). A check is made of three
+reruns of the same points: on a finer grid, for longer, and at a tighter time step
+(rtol/10 of an adaptive step, or a smaller fixed dt; ``--also RERUN`` gives the further
+reruns); each row of a check says which of the three its rerun changed
+(:func:`rerun_changes`), and :func:`confirm` puts the reruns together: a class (an edge,
+a degree) counts as confirmed only where it survives all three
+(``<stem>.<study>.confirmed.csv``). Its page module,
 ``sandbox.studies.pages.<study>``, writes the findings and draws the figure from that
 (:mod:`sandbox.studies.pages`, which also holds :func:`~sandbox.studies.pages.report`
 and :func:`~sandbox.studies.pages.write_report`); a numerical module never imports a page
@@ -22,20 +28,27 @@ naming a study in a sweep file costs nothing.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
+
+import numpy as np
 
 if TYPE_CHECKING:
     import pandas as pd
     import xarray as xr
 
 __all__ = [
+    "ASPECTS",
     "STUDIES",
     "ReportError",
     "Result",
+    "confirm",
     "paired",
+    "rerun_changes",
     "run_files",
+    "run_settings",
     "run_shape",
     "transition",
 ]
@@ -172,3 +185,114 @@ def study_of(ds: xr.Dataset) -> str:
     if name not in STUDIES:
         raise ReportError(f"{source}: study {name!r} is not one of {sorted(STUDIES)}")
     return str(name)
+
+
+ASPECTS = ("finer grid", "longer", "tighter time step")
+"""What a rerun of a check changes; a result counts as confirmed only where reruns that
+change each of them keep it (:func:`confirm`)."""
+
+
+def run_settings(path: str | Path) -> dict[str, Any]:
+    """What a check compares of a run file's scene: its grid points (``cells``), its
+    horizon (a continuation's t_max per stage, else time.t_end) and its time step
+    (``adaptive``, ``rtol``, ``dt``, ``dt_max``); empty for no file."""
+    import xarray as xr
+
+    from ..yamlio import read_yaml
+
+    if not str(path) or not Path(path).exists():
+        return {}
+    with xr.open_dataset(path) as run:
+        scene = read_yaml(str(run.attrs.get("config", "{}"))) or {}
+    shape = scene.get("grid", {}).get("shape") or []
+    solver = scene.get("solver", {})
+    continuation = (scene.get("protocol") or {}).get("continuation") or {}
+    horizon = continuation.get("t_max") or scene.get("time", {}).get("t_end")
+    return {
+        "cells": int(np.prod(shape)) if shape else 0,
+        "horizon": float(horizon) if horizon is not None else float("nan"),
+        "adaptive": bool(solver.get("adaptive", False)),
+        "rtol": float(solver.get("rtol", float("nan"))),
+        "dt": float(solver.get("dt", float("nan"))),
+        "dt_max": float(solver.get("dt_max", float("inf"))),
+    }
+
+
+def tighter_time_step(old: dict[str, Any], new: dict[str, Any]) -> bool:
+    """Whether ``new`` (:func:`run_settings`) steps in time at least ten times more
+    accurately than ``old``: an adaptive step at rtol ≤ rtol/10 (or with a dt cap below
+    the old one), or a step (fixed dt, or an adaptive step's cap) at most half the old
+    fixed dt. An adaptive run's steps are not known from its scene, so a fixed-step rerun
+    of one does not count (its accepted steps are not recorded)."""
+    if not old or not new:
+        return False
+    if old["adaptive"]:
+        if not new["adaptive"]:
+            return False
+        return new["rtol"] <= old["rtol"] / 10 * (1 + 1e-9) or new["dt_max"] < old["dt_max"]
+    largest = new["dt_max"] if new["adaptive"] else new["dt"]
+    return largest <= old["dt"] / 2
+
+
+def rerun_changes(old_file: str | Path, new_file: str | Path) -> dict[str, Any]:
+    """Which of :data:`ASPECTS` the run ``new_file`` changes against ``old_file`` (a
+    finer grid: more grid points; longer: a longer horizon; a tighter time step:
+    :func:`tighter_time_step`), and the time step of each in words (``time step``,
+    ``time step rerun``)."""
+    old, new = run_settings(old_file), run_settings(new_file)
+    changes: dict[str, Any] = {
+        "finer grid": bool(old and new and new["cells"] > old["cells"]),
+        "longer": bool(old and new and new["horizon"] > old["horizon"]),
+        "tighter time step": tighter_time_step(old, new),
+    }
+    changes["time step"], changes["time step rerun"] = _step(old), _step(new)
+    return changes
+
+
+def _step(settings: dict[str, Any]) -> str:
+    if not settings:
+        return ""
+    if settings["adaptive"]:
+        cap = f", dt ≤ {settings['dt_max']:g}" if math.isfinite(settings["dt_max"]) else ""
+        return f"rtol {settings['rtol']:g}{cap}"
+    return f"dt {settings['dt']:g}"
+
+
+def confirm(checks: list[pd.DataFrame], keys: list[str], verdict: str) -> pd.DataFrame:
+    """The check tables of several reruns of the same points (each with the columns
+    ``keys``, the boolean ``verdict`` — the point kept its class, edges or degrees — and
+    :data:`ASPECTS`, which its rerun changed) put together: the first table's rows and
+    columns, each further rerun's verdict and time step as ``<verdict> (rerun k)`` and
+    ``time step (rerun k)`` (None where it lacks the point), and per aspect
+    ``kept: <aspect>``: True where every rerun that changed it kept the point, False where
+    one did not, None where no rerun changed it. ``confirmed``: kept on all three aspects
+    (a point not rerun at a tighter time step, say, is not confirmed)."""
+    if not checks:
+        raise ReportError("no check table to confirm")
+    table = checks[0].reset_index(drop=True).copy()
+    index = table.set_index(keys).index
+    reruns: list[tuple[list[bool | None], dict[str, list[bool]]]] = []
+    for k, check in enumerate(checks, start=1):
+        other = table if k == 1 else check.set_index(keys).reindex(index).reset_index(drop=True)
+        present = other[verdict].notna().tolist()
+        kept = [bool(v) if p else None for v, p in zip(other[verdict], present, strict=True)]
+        changed = {
+            aspect: [bool(v) and p for v, p in zip(other[aspect], present, strict=True)]
+            for aspect in ASPECTS
+        }
+        if k > 1:
+            table[f"{verdict} (rerun {k})"] = kept
+            steps = other["time step rerun"] if "time step rerun" in other else [""] * len(kept)
+            steps = [step if p else "" for step, p in zip(steps, present, strict=True)]
+            table[f"time step (rerun {k})"] = steps
+        reruns.append((kept, changed))
+    confirmed = [True] * len(table)
+    for aspect in ASPECTS:
+        column: list[bool | None] = []
+        for row in range(len(table)):
+            seen = [bool(kept[row]) for kept, changed in reruns if changed[aspect][row]]
+            column.append(all(seen) if seen else None)
+        table[f"kept: {aspect}"] = column
+        confirmed = [c and value is True for c, value in zip(confirmed, column, strict=True)]
+    table["confirmed"] = confirmed
+    return table

@@ -14,9 +14,17 @@ degree of most power against λc, the six-fold fraction, the defect charge Σ(6 
 against 12, and the time reached; per run that does not end as hexagons, the votes of the
 classifier that it failed (:func:`sandbox.patterns.classify`).
 
-:func:`check` sets a rerun of the study (finer grids, longer times) against it, run by run
-(radius and seed): does each keep its class, and by how much do U, the wavelength and the
-lattice move?
+The lattice's strain: a sphere of radius R holds N_d = 4πR²/((√3/2) d²) cells of the
+hexagons of Eq. (71), d = 4π/(√3 k_c) = 2λc/√3. A lattice of N dimples has the
+area-equivalent spacing d_N = d √(N_d/N), a strain d_N/d − 1 against λc. The phase
+study's hexagons start is the geodesic lattice N = 10m² + 2 of the frequency m nearest
+N_d (:func:`geodesic_start`), stretched or compressed by several per cent (+2.4 % at
+R = 80 h, +4.5 % at 100 h, −1.5 % at 120 h); the report gives that strain per radius and,
+per run, the strain of the lattice that formed from random data (its dimple count).
+
+:func:`check` sets a rerun of the study (finer grids, longer times, or a tighter time
+step) against it, run by run (radius and seed): does each keep its class, and by how much
+do U, the wavelength and the lattice move?
 """
 
 from __future__ import annotations
@@ -28,13 +36,48 @@ import numpy as np
 import xarray as xr
 
 from .. import theory
-from . import ReportError, Result, paired, provenance, run_files, run_shape
+from . import ReportError, Result, paired, provenance, rerun_changes, run_files, run_shape
 
-__all__ = ["GROWN", "check", "compute"]
+__all__ = ["CHECK_KEYS", "CHECK_VERDICT", "GROWN", "check", "compute", "geodesic_start", "strain"]
+
+CHECK_KEYS = ["radius", "seed"]
+CHECK_VERDICT = "same class"
+"""What identifies a run of :func:`check`'s table, and its column saying that the run
+kept its class (:func:`sandbox.studies.confirm`)."""
 
 GROWN = 0.5
 """A run counts as grown where U ≥ GROWN × U_H (78, 79); the others are still growing at
 their end and are left out of the amplitude comparison."""
+
+
+def ideal_dimples(radius: float, wavelength: float) -> float:
+    """N_d = 4πR²/((√3/2) d²): the cells of Eq. (71)'s hexagons, d = 2λc/√3, that cover a
+    sphere of radius R (not an integer)."""
+    d = 2 * wavelength / math.sqrt(3)
+    return 4 * math.pi * radius**2 / (math.sqrt(3) / 2 * d * d)
+
+
+def strain(radius: float, wavelength: float, dimples: float) -> float:
+    """The strain of a lattice of ``dimples`` on a sphere of ``radius`` against the
+    hexagons of Eq. (71) at ``wavelength`` λc: its area-equivalent spacing over
+    d = 2λc/√3, minus 1, i.e. √(N_d/N) − 1 (> 0: stretched, fewer and wider cells)."""
+    if not dimples or dimples <= 0:
+        return math.nan
+    return math.sqrt(ideal_dimples(radius, wavelength) / dimples) - 1
+
+
+def geodesic_start(radius: float, wavelength: float) -> dict[str, float]:
+    """The geodesic lattice a hexagons start lays on a sphere
+    (:func:`sandbox.patterns.synthetic.sphere_hexagons`): the frequency m nearest
+    √((N_d − 2)/10), its N = 10m² + 2 dimples and its :func:`strain`."""
+    n = ideal_dimples(radius, wavelength)
+    frequency = max(1, round(math.sqrt(max(n - 2, 0) / 10)))
+    dimples = 10 * frequency**2 + 2
+    return {
+        "frequency": frequency,
+        "dimples": dimples,
+        "strain": strain(radius, wavelength, dimples),
+    }
 
 
 def _coefficients(ds: xr.Dataset) -> dict[float, dict]:
@@ -114,6 +157,8 @@ def compute(ds: xr.Dataset) -> Result:
                 "defect_charge": float(np.mean(values("defect_charge"))),
                 "defect_charges": " ".join(f"{v:g}" for v in values("defect_charge")),
                 "t_reached": float(np.min(values("t_reached"))),
+                "geodesic_frequency": geodesic_start(radius, lambda_c)["frequency"],
+                "geodesic_strain": geodesic_start(radius, lambda_c)["strain"],
             }
         )
     if not rows:
@@ -124,7 +169,14 @@ def compute(ds: xr.Dataset) -> Result:
     # a pattern still growing at the end says nothing about the saturated amplitude
     table["grown"] = table["U"] >= GROWN * table["U_H_averaged"]
     notes = provenance(ds, int(table["runs"].sum()))
-    return Result("hexagons", table, notes, tables={"runs": _runs(ds)})
+    runs = _runs(ds)
+    if len(runs):
+        wavelengths = dict(zip(table["radius"], table["lambda_c"], strict=True))
+        runs["lattice_strain"] = [
+            strain(r, wavelengths[r], n) if r in wavelengths else math.nan
+            for r, n in zip(runs["radius"], runs["n_dimples"], strict=True)
+        ]
+    return Result("hexagons", table, notes, tables={"runs": runs})
 
 
 def _runs(ds: xr.Dataset):
@@ -168,6 +220,7 @@ def _runs(ds: xr.Dataset):
                 "euler_density": measured.euler_density,
                 "hex_area_relative": measured.hex_area_relative,
                 "reason": measured.reason,
+                "file": str(path),
             }
         )
     return pd.DataFrame(rows)
@@ -179,9 +232,10 @@ def _spectral_wavelength(radius: float, degree: float) -> float:
 
 
 def check(ds: xr.Dataset, reference: xr.Dataset) -> Any:
-    """The runs of ``ds`` (a rerun: finer grids, longer times) against the same runs
-    (radius, seed) of the ``reference`` hexagons sweep: does each keep its class, and how
-    far do U, the wavelength and the lattice move? One row per run."""
+    """The runs of ``ds`` (a rerun: finer grids, longer times, or a tighter time step)
+    against the same runs (radius, seed) of the ``reference`` hexagons sweep: does each
+    keep its class, how far do U, the wavelength and the lattice move, and what did the
+    rerun change (:func:`sandbox.studies.rerun_changes`)? One row per run."""
     import pandas as pd
 
     rows = []
@@ -194,5 +248,6 @@ def check(ds: xr.Dataset, reference: xr.Dataset) -> Any:
         entry["same class"] = run["pattern"] == old["pattern"]
         entry["U change"] = run["U"] / old["U"] - 1
         entry["wavelength change"] = run["wavelength_spectral"] / old["wavelength_spectral"] - 1
+        entry.update(rerun_changes(old["file"], run["file"]))
         rows.append(entry)
     return pd.DataFrame(rows)

@@ -28,6 +28,15 @@ Measured per run, from the stages (each the steady state or the state at ``t_max
 
 An edge is given as the interval between the last stage in the old state and the first in
 the new one: its width is the continuation's step there.
+
+An edge found this way depends on the realisation: the seed of the random start, the
+lattice history it leads to, and, with ``protocol.continuation.kick`` (a small seeded
+perturbation at the start of every stage, so that a flat state is not a noise-free
+u ~ 1e-59 that no instability can grow from in a stage), the seed of the kicks. Where a
+sweep holds several realisations of one radius (experiments/hysteresis_realisations_sweep.yaml:
+three seeds), :func:`spread` gives each edge over them as min, median and max of the
+intervals' middles, with the lowest and highest end, and how many realisations keep the
+state to the end of the range or never have it.
 """
 
 from __future__ import annotations
@@ -39,10 +48,27 @@ import numpy as np
 import xarray as xr
 
 from .. import theory
-from . import ReportError, Result, paired, provenance, run_files
+from . import ReportError, Result, paired, provenance, rerun_changes, run_files
 from .phase import uniform_onset
 
-__all__ = ["ABSENT", "EDGES", "NEVER_LEFT", "branches", "check", "closest", "compute", "inside"]
+__all__ = [
+    "ABSENT",
+    "CHECK_KEYS",
+    "CHECK_VERDICT",
+    "EDGES",
+    "NEVER_LEFT",
+    "branches",
+    "check",
+    "closest",
+    "compute",
+    "inside",
+    "spread",
+]
+
+CHECK_KEYS = ["radius", "seed"]
+CHECK_VERDICT = "same edges"
+"""What identifies a continuation of :func:`check`'s table (its radius and the seed of its
+start), and its column saying that it kept every edge (:func:`sandbox.studies.confirm`)."""
 
 REDUCTIONS = ("averaged", "triad")
 
@@ -107,8 +133,11 @@ def _run(path) -> dict:
         if key is None:
             raise ReportError(f"{path}: the continuation is not one of model.material.sigma_e")
         finished = np.isfinite(np.asarray(run["t_stage"].values, dtype=float))
+        kick = scene["protocol"]["continuation"].get("kick") or {}
         return {
             "scene": scene,
+            "seed": int(scene["initial"].get("seed") or 0),
+            "kick": kick,
             "sigma": np.asarray(run[key].values, dtype=float)[finished],
             "U": np.asarray(run["amplitude_stage"].values, dtype=float)[finished],
             "pattern": [str(p) for p in np.asarray(run["pattern_stage"].values)[finished]],
@@ -140,8 +169,10 @@ def _tables(ds: xr.Dataset):
         # Table I's a vanishes here: beyond it the uniform mode of Eq. (43) grows
         table1 = {"c1": c1, "eta": float(material["eta"]), "nu": float(material.get("nu", 0.5))}
         a_zero = uniform_onset(kappa, table1) * rho_k2
+        realisation = _realisation(run["seed"], run["kick"])
         for k, (s, u, c, label) in enumerate(zip(sigma, U, classes, labels, strict=True)):
-            row = {"radius": radius, "stage": k, "branch": label, "sigma_e": s, "U": u}
+            row = {"radius": radius, "seed": run["seed"], "realisation": realisation}
+            row |= {"stage": k, "branch": label, "sigma_e": s, "U": u}
             row["sigma_over_rho_kappa2"] = s / rho_k2
             row["a_negative"] = bool(s > a_zero)
             row["pattern"] = c
@@ -152,14 +183,25 @@ def _tables(ds: xr.Dataset):
             row["U_L"] = float(theory.labyrinth_peak_to_peak(s)) if s >= 0 else math.nan
             stages.append(row)
         summary.append(
-            _summary(radius, kappa, c1, sigma, U, classes, run["steady"], labels, theories)
+            {"radius": radius, "seed": run["seed"], "realisation": realisation}
+            | _summary(radius, kappa, c1, sigma, U, classes, run["steady"], labels, theories)
             | {"sigma_a_zero": a_zero, "stages_a_negative": int(np.sum(sigma > a_zero))}
             | {
                 "shape": "x".join(str(n) for n in scene["grid"]["shape"]),
                 "t_max": float(scene["protocol"]["continuation"].get("t_max") or math.nan),
+                "kick_amplitude": float(run["kick"].get("amplitude", 0.0)),
+                "kick_seed": run["kick"].get("seed", ""),
+                "file": str(files[index]),
             }
         )
     return pd.DataFrame(summary), pd.DataFrame(stages)
+
+
+def _realisation(seed: int, kick: dict) -> str:
+    """A continuation's realisation in words: the seed of its start and of its kicks."""
+    if not kick:
+        return f"seed {seed}"
+    return f"seed {seed}, kicks {kick['amplitude']:g} (seed {kick['seed']})"
 
 
 EDGES = ("hexagons_up_to", "labyrinths_down_to", "pattern_down_to", "pattern_returns_at")
@@ -172,18 +214,79 @@ def compute(ds: xr.Dataset) -> Result:
     table, stage_table = _tables(ds)
     notes = {**provenance(ds, len(run_files(ds))), "stages": len(stage_table)}
     notes["stages of every run"] = "the .stages.csv beside this page (U against the theory)"
-    return Result("hysteresis", table, notes, {"stages": stage_table})
+    tables = {"stages": stage_table, "spread": spread(table)}
+    return Result("hysteresis", table, notes, tables)
 
 
-def check(ds: xr.Dataset, reference: xr.Dataset):
-    """The radii of ``ds`` (a rerun: finer grids, longer stages) against the same radii of
-    the ``reference`` hysteresis sweep: does each branch edge fall in the same interval?
-    One row per radius."""
+SPREAD_MEASURES = ("B_u_star_measured", "dU_H_measured")
+"""The numbers of a continuation whose spread over realisations :func:`spread` gives
+beside the edges."""
+
+
+def _ends(interval: str) -> tuple[float, float] | None:
+    """(low, high) of an edge's interval ``"a → b"``; None for NEVER_LEFT or ABSENT."""
+    if interval in (NEVER_LEFT, ABSENT) or " → " not in str(interval):
+        return None
+    low, high = sorted(float(v) for v in str(interval).split(" → "))
+    return low, high
+
+
+def spread(table):
+    """Per radius and edge (:data:`EDGES`, then :data:`SPREAD_MEASURES`): the realisations
+    (rows of ``table``, one per continuation), how many of them have the edge inside the
+    range (``found``), the min, median and max of the intervals' middles, the lowest and
+    the highest end of the intervals, and how many keep the state to the end
+    (NEVER_LEFT) or never have it (ABSENT). A measure gives min, median and max of its
+    finite values."""
     import pandas as pd
 
     rows = []
-    for row, old in paired(_tables(ds)[0], _tables(reference)[0], ["radius"], "radius"):
-        entry = {"radius": row["radius"]}
+    for radius, group in table.groupby("radius", sort=True):
+        for edge in (*EDGES, *SPREAD_MEASURES):
+            values = group[edge].tolist()
+            row: dict = {"radius": radius, "edge": edge, "realisations": len(values)}
+            if edge in SPREAD_MEASURES:
+                numbers = np.asarray(values, dtype=float)
+                middles = numbers[np.isfinite(numbers)]
+                lows = highs = middles
+                row.update(never_left=0, absent=0)
+            else:
+                ends = [e for e in (_ends(v) for v in values) if e is not None]
+                middles = np.array([(low + high) / 2 for low, high in ends])
+                lows = np.array([low for low, _ in ends])
+                highs = np.array([high for _, high in ends])
+                row.update(
+                    never_left=sum(v == NEVER_LEFT for v in values),
+                    absent=sum(v == ABSENT for v in values),
+                )
+            row["found"] = len(middles)
+            if len(middles):
+                row.update(
+                    min=float(np.min(middles)),
+                    median=float(np.median(middles)),
+                    max=float(np.max(middles)),
+                    lowest=float(np.min(lows)),
+                    highest=float(np.max(highs)),
+                )
+            else:
+                row.update(min=math.nan, median=math.nan, max=math.nan)
+                row.update(lowest=math.nan, highest=math.nan)
+            row["intervals"] = "; ".join(str(v) for v in values)
+            rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def check(ds: xr.Dataset, reference: xr.Dataset):
+    """The continuations of ``ds`` (a rerun: finer grids, longer stages, or a tighter time
+    step) against the same radius and seed of the ``reference`` hysteresis sweep: does
+    each branch edge fall in the same interval, and what did the rerun change
+    (:func:`sandbox.studies.rerun_changes`)? One row per continuation."""
+    import pandas as pd
+
+    rows = []
+    pairs = paired(_tables(ds)[0], _tables(reference)[0], CHECK_KEYS, "radius and seed")
+    for row, old in pairs:
+        entry = {"radius": row["radius"], "seed": row["seed"]}
         for name in ("shape", "t_max"):
             entry[name], entry[f"{name}_rerun"] = old[name], row[name]
         for edge in EDGES:
@@ -191,6 +294,7 @@ def check(ds: xr.Dataset, reference: xr.Dataset):
         entry["B_u_star_measured"] = old["B_u_star_measured"]
         entry["B_u_star_measured_rerun"] = row["B_u_star_measured"]
         entry["same edges"] = all(entry[e] == entry[f"{e}_rerun"] for e in EDGES)
+        entry.update(rerun_changes(old["file"], row["file"]))
         rows.append(entry)
     return pd.DataFrame(rows)
 

@@ -36,6 +36,20 @@ Eq. (43) grows at the rate −a, the flat state is unstable at every scale, and 
 form behind Eqs. (75), (76) (A = a/a_c > 0) does not apply. With c1 = 0.0188 this is
 Σe ≳ 2.8 (the exact value depends on κ): beyond ρκ² for R ≲ 30 h and beyond 4ρκ² for
 R ≲ 70 h, so at small radii the seed's bistable and labyrinth regions lie outside it.
+
+Where a theory predicts that a start persists (a hexagons start stays hexagons, a stripes
+start stays labyrinths — the classifier's name for stripes —, a random start stays flat)
+it predicts what the null model "the start never changes" predicts; only where it
+predicts that the start must change does it say more. :func:`persistence` gives each
+theory's agreement on the two apart, beside the null model's on the same points, and
+every theory and the null model on one common set of points (those where each theory
+makes a definite prediction).
+
+The hexagons start is a geodesic lattice of N = 10m² + 2 dimples, m the frequency whose
+spacing is nearest d = 4π/(√3 k_c) (Eq. 71); its area-equivalent spacing differs from d by
+a strain of several per cent that changes sign with R
+(:func:`sandbox.studies.hexagons.geodesic_start`). :func:`strain_edges` sets the
+hexagons start's upper edge per radius beside that strain.
 """
 
 from __future__ import annotations
@@ -47,17 +61,34 @@ import numpy as np
 import xarray as xr
 
 from .. import theory
-from . import ReportError, Result, paired, provenance, run_files, run_shape, transition
+from . import (
+    ReportError,
+    Result,
+    paired,
+    provenance,
+    rerun_changes,
+    run_files,
+    run_shape,
+    transition,
+)
+from .hexagons import geodesic_start
 
 __all__ = [
+    "CHECK_KEYS",
+    "CHECK_VERDICT",
     "EDGES",
+    "NULL_MODEL",
     "STARTS",
+    "START_CLASS",
     "THEORIES",
     "boundaries",
     "boundary_curves",
     "check",
+    "common_points",
     "compute",
+    "persistence",
     "predicted",
+    "strain_edges",
     "uniform_onset",
 ]
 
@@ -71,6 +102,17 @@ EDGES = ("hexagon_lower", "hexagon_bistable", "bistable_labyrinth")
 
 GROWN = 3.0
 """A random start counts as grown once its U exceeds GROWN × the U of its start."""
+
+START_CLASS = {"hexagons": "hexagons", "stripes": "labyrinths", "random": "flat"}
+"""The class of each start as it begins (the classifier names stripes labyrinths; small
+random data are flat): what the null model predicts for it at every point."""
+
+NULL_MODEL = "null model (the start never changes)"
+
+CHECK_KEYS = ["radius", "ratio", "start"]
+CHECK_VERDICT = "same class"
+"""What identifies a point of :func:`check`'s table, and its column saying that the point
+kept its class (:func:`sandbox.studies.confirm`)."""
 
 
 def uniform_onset(kappa: float, material: dict[str, float]) -> float:
@@ -204,10 +246,174 @@ def _runs(ds: xr.Dataset, settings: tuple[dict[str, float], float]):
             }
             for name in THEORIES:
                 row[f"predicted {name}"] = predicted(start, ratio, bounds[name]) or "either"
+            row.update(_lattice(start, radius, kappa, sigma_e, material))
             rows.append(row)
     if not rows:
         raise ReportError("no finished run: nothing to report")
     return pd.DataFrame(rows)
+
+
+def _lattice(
+    start: str, radius: float, kappa: float, sigma_e: float, material: dict[str, float]
+) -> dict[str, float]:
+    """The geodesic lattice of a hexagons start (its frequency m, N = 10m² + 2 dimples
+    and its strain against d of Eq. 71 at the model's λc, Eq. 47b); NaN for other
+    starts."""
+    if start != "hexagons":
+        return {"lattice_frequency": math.nan, "lattice_dimples": math.nan, "strain": math.nan}
+    table = theory.table1(kappa, material["eta"], material["nu"], material["c1"], sigma_e)
+    wavelength = float(theory.critical_wavelength(table["gamma0"], table["gamma2"]))
+    lattice = geodesic_start(radius, wavelength)
+    return {
+        "lattice_frequency": lattice["frequency"],
+        "lattice_dimples": lattice["dimples"],
+        "strain": lattice["strain"],
+    }
+
+
+def simulated_class(runs) -> Any:
+    """The class of each run as the agreement counts it: its pattern, or flat for a
+    random start that did not grow."""
+    return runs["pattern"].where(runs["grown"], "flat")
+
+
+def _eligible(runs, name: str) -> Any:
+    """The runs a theory is scored on: inside the normal form, a definite prediction, and
+    grown (a random start that did not grow counts only where flat is predicted)."""
+    expected = runs[f"predicted {name}"]
+    return runs["normal_form"] & (expected != "either") & (runs["grown"] | (expected == "flat"))
+
+
+def common_points(runs) -> Any:
+    """The runs every theory is scored on (:func:`_eligible` for each of
+    :data:`THEORIES`): one set on which the theories and the null model are compared."""
+    mask = runs["normal_form"].astype(bool)
+    for name in THEORIES:
+        mask = mask & _eligible(runs, name)
+    return mask
+
+
+def persistence(runs) -> Any:
+    """Per theory (and the null model "the start never changes", :data:`START_CLASS`),
+    per start and over all starts: agreement where the theory predicts that the start
+    persists and where it predicts that the start must change, the null model's
+    agreement on the theory's own points (and where the theory predicts a change: the
+    runs whose start persisted against it), and every model on the common points
+    (:func:`common_points`). Counts, one row per (model, start)."""
+    import pandas as pd
+
+    simulated = simulated_class(runs)
+    persists_class = runs["start"].map(START_CLASS)
+    null_agrees = simulated == persists_class
+    common = common_points(runs)
+    rows = []
+    for name in (*THEORIES, NULL_MODEL):
+        for start in ("all", *STARTS):
+            mine = runs["start"] == start if start != "all" else runs["start"].notna()
+            row: dict[str, Any] = {"model": name, "start": start}
+            if name == NULL_MODEL:
+                expected, eligible = persists_class, common
+            else:
+                expected, eligible = runs[f"predicted {name}"], _eligible(runs, name)
+            agrees = simulated == expected
+            own = mine & eligible
+            stays = own & (expected == persists_class)
+            changes = own & (expected != persists_class)
+            shared = mine & common
+            row.update(
+                {
+                    "points": int(own.sum()),
+                    "agree": int((own & agrees).sum()),
+                    "persists points": int(stays.sum()),
+                    "persists agree": int((stays & agrees).sum()),
+                    "must change points": int(changes.sum()),
+                    "must change agree": int((changes & agrees).sum()),
+                    "null model agree": int((own & null_agrees).sum()),
+                    "null model agree where it must change": int((changes & null_agrees).sum()),
+                    "common points": int(shared.sum()),
+                    "common agree": int((shared & agrees).sum()),
+                }
+            )
+            rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def strain_edges(runs, edges, material: dict[str, float]) -> Any:
+    """Per radius: the hexagons start's geodesic lattice (m, N, strain against Eq. 71's
+    spacing) beside where it gave way going up in Σe (``edges``' bistable_labyrinth
+    interval of :func:`simulated_edges`, in ρκ²), the largest Σe at which it was still
+    hexagons and the smallest above the start at which it was not (any point, those
+    outside the normal form included, marked by ``beyond_a_zero``), and whether the
+    runs inside the normal form reach beyond Eq. (76)'s b2 = 4ρκ² (``tested``: only
+    there can they show the upper edge)."""
+    import pandas as pd
+
+    rows = []
+    hexagons = runs[(runs["start"] == "hexagons") & (runs["ratio"] > 0)]
+    for radius, group in hexagons.groupby("radius"):
+        group = group.sort_values("ratio")
+        kept = group[group["pattern"] == "hexagons"]
+        lost = group[group["pattern"] != "hexagons"]
+        above = lost[lost["ratio"] > (kept["ratio"].max() if len(kept) else -math.inf)]
+        edge = edges[
+            (edges["radius"] == radius)
+            & (edges["start"] == "hexagons")
+            & (edges["edge"] == "bistable_labyrinth")
+        ]
+        top = kept["ratio"].max() if len(kept) else math.nan
+        inside = group[group["normal_form"]]
+        b2 = boundaries(1 / radius, material)["Eq. (76)"]["bistable_labyrinth"]
+        reach = float(inside["ratio"].max()) if len(inside) else math.nan
+        rows.append(
+            {
+                "radius": radius,
+                "lattice_frequency": int(group["lattice_frequency"].iloc[0]),
+                "lattice_dimples": int(group["lattice_dimples"].iloc[0]),
+                "strain": float(group["strain"].iloc[0]),
+                "edge_low": float(edge["low"].iloc[0]) if len(edge) else math.nan,
+                "edge_high": float(edge["high"].iloc[0]) if len(edge) else math.nan,
+                "edge_note": str(edge["note"].iloc[0]) if len(edge) else "",
+                "hexagons_up_to": top,
+                "beyond_a_zero": bool(
+                    len(kept) and not kept.loc[kept["ratio"] == top, "normal_form"].iloc[0]
+                ),
+                "first_lost_at": float(above["ratio"].min()) if len(above) else math.nan,
+                "largest_ratio_run": float(group["ratio"].max()),
+                "largest_ratio_normal_form": reach,
+                "tested": bool(reach > b2),
+                "kept_to_normal_form_end": bool(
+                    len(inside)
+                    and inside.loc[inside["ratio"] == reach, "pattern"].iloc[0] == "hexagons"
+                ),
+            }
+        )
+    return pd.DataFrame(rows)
+
+
+def strain_separates(table) -> dict[str, Any]:
+    """Among the radii whose runs inside the normal form reach beyond b2 (``tested`` of
+    :func:`strain_edges`): whether a threshold on the strain (signed, or its size) puts
+    those whose hexagons start gave way there (``edge_low`` found) on one side and those
+    that kept hexagons to the end of the normal form on the other; with the two groups'
+    radii and strains, and the chance that a random assignment of the strains to the
+    groups would be separated by some threshold, 2 / C(n, g) (n radii, g gave way)."""
+    tested = table[table["tested"]]
+    gave = tested[np.isfinite(tested["edge_low"])]
+    kept = tested[~np.isfinite(tested["edge_low"]) & tested["kept_to_normal_form_end"]]
+
+    def split(a, b) -> bool:
+        return bool(len(a) and len(b) and (a.max() < b.min() or b.max() < a.min()))
+
+    n, g = len(gave) + len(kept), len(gave)
+    return {
+        "gave way": gave["strain"].to_numpy(),
+        "kept": kept["strain"].to_numpy(),
+        "radii gave way": gave["radius"].to_numpy(),
+        "radii kept": kept["radius"].to_numpy(),
+        "signed": split(gave["strain"].to_numpy(), kept["strain"].to_numpy()),
+        "size": split(np.abs(gave["strain"].to_numpy()), np.abs(kept["strain"].to_numpy())),
+        "chance": 2 / math.comb(n, g) if 0 < g < n else math.nan,
+    }
 
 
 def agreement(runs) -> Any:
@@ -302,7 +508,12 @@ def compute(ds: xr.Dataset) -> Result:
     edges = simulated_edges(runs[runs["normal_form"]], material)
     notes = provenance(ds, len(runs))
     notes.update(_budget(runs))
-    tables = {"runs": runs, "edges": edges}
+    tables = {
+        "runs": runs,
+        "edges": edges,
+        "persistence": persistence(runs),
+        "strain": strain_edges(runs, edges, material),
+    }
     return Result("phase", table, notes, tables, data={"curves": boundary_curves(runs, material)})
 
 
@@ -321,9 +532,10 @@ def boundary_curves(runs, material: dict[str, float]) -> dict[str, Any]:
 
 
 def check(ds: xr.Dataset, reference: xr.Dataset) -> Any:
-    """Points of ``ds`` (a rerun: finer grids, longer times) against the same points
-    (radius, Σe, start) of the ``reference`` phase sweep: does each keep its class? One
-    row per point."""
+    """Points of ``ds`` (a rerun: finer grids, longer times, or a tighter time step)
+    against the same points (radius, Σe, start) of the ``reference`` phase sweep: does
+    each keep its class, and what did its rerun change
+    (:func:`sandbox.studies.rerun_changes`)? One row per point."""
     import pandas as pd
 
     rows = []
@@ -344,6 +556,7 @@ def check(ds: xr.Dataset, reference: xr.Dataset) -> Any:
                 "same class": run["pattern"] == old["pattern"],
                 "Eq. (76)": run["predicted Eq. (76)"],
                 "triad (76)": run["predicted triad (76)"],
+                **rerun_changes(old["file"], run["file"]),
             }
         )
     return pd.DataFrame(rows)

@@ -21,9 +21,23 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
-from . import ReportError, Result, paired, provenance, run_files, run_shape, transition
+from . import (
+    ReportError,
+    Result,
+    paired,
+    provenance,
+    rerun_changes,
+    run_files,
+    run_shape,
+    transition,
+)
 
-__all__ = ["REGIONS", "SEED", "check", "compute", "hexagon_edges"]
+__all__ = ["CHECK_KEYS", "CHECK_VERDICT", "REGIONS", "SEED", "check", "compute", "hexagon_edges"]
+
+CHECK_KEYS = ["a"]
+CHECK_VERDICT = "same classes"
+"""What identifies a value of :func:`check`'s table, and its column saying that both
+regions kept their classes (:func:`sandbox.studies.confirm`)."""
 
 SEED = {
     0.017: ("hexagons", "hexagons"),
@@ -73,6 +87,7 @@ def _table(ds: xr.Dataset):
             "pattern": str(point["pattern"].values),
             "pattern_outer": regional["outer"]["pattern"],
             "pattern_inner": regional["inner"]["pattern"],
+            "file": str(files[(index,)]),
         }
         for region in REGIONS:
             for name in MEASURES:
@@ -105,8 +120,10 @@ def hexagon_edges(table) -> dict[str, tuple[float, float] | None]:
 
 
 def check(ds: xr.Dataset, reference: xr.Dataset):
-    """The values of a of ``ds`` (a rerun: finer grid, longer time) against the same a of
-    the ``reference`` torus sweep: does each region keep its class? (One row per value.)"""
+    """The values of a of ``ds`` (a rerun: finer grid, longer time, or a tighter time
+    step) against the same a of the ``reference`` torus sweep: does each region keep its
+    class, and what did the rerun change (:func:`sandbox.studies.rerun_changes`)? (One
+    row per value.)"""
     import pandas as pd
 
     rows = []
@@ -122,5 +139,6 @@ def check(ds: xr.Dataset, reference: xr.Dataset):
             entry[f"pattern_{r}"] == entry[f"pattern_{r}_rerun"] for r in REGIONS
         )
         entry["seed_outer"], entry["seed_inner"] = row["seed_outer"], row["seed_inner"]
+        entry.update(rerun_changes(old["file"], row["file"]))
         rows.append(entry)
     return pd.DataFrame(rows)

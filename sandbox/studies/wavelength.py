@@ -43,9 +43,14 @@ import numpy as np
 import xarray as xr
 
 from .. import theory
-from . import ReportError, Result, paired, provenance, run_files
+from . import ReportError, Result, paired, provenance, rerun_changes, run_files
 
-__all__ = ["check", "compute", "linear_degree"]
+__all__ = ["CHECK_KEYS", "CHECK_VERDICT", "check", "compute", "linear_degree"]
+
+CHECK_KEYS = ["radius"]
+CHECK_VERDICT = "same degrees"
+"""What identifies a radius of :func:`check`'s table, and its column saying that the
+radius kept its degrees (:func:`sandbox.studies.confirm`)."""
 
 
 def linear_degree(radius: float, gamma0: float, gamma2: float) -> int:
@@ -95,6 +100,7 @@ def _run_settings(ds: xr.Dataset) -> dict[float, dict[str, Any]]:
             "gamma2": gamma2,
             "material": scene["model"].get("material"),
             "seed": scene["initial"].get("seed"),
+            "file": str(path),
         }
     return settings
 
@@ -133,6 +139,7 @@ def _table(ds: xr.Dataset):
             "radius": radius,
             "kappa": 1 / radius,
             "shape": "x".join(str(n) for n in setting["shape"]),
+            "file": setting["file"],
             "runs": int(degrees.size),
             "degree": degree,
             "degrees_seen": " ".join(str(int(d)) for d in sorted(set(degrees.astype(int)))),
@@ -180,6 +187,7 @@ def check(ds: xr.Dataset, reference: xr.Dataset) -> Any:
             entry[f"{name}_rerun"] = row[name]
         entry["same degrees"] = row["degrees_seen"] == old["degrees_seen"]
         entry["degree change"] = int(row["degree"] - old["degree"])
+        entry.update(rerun_changes(old["file"], row["file"]))
         if "resolved" in row:
             entry["shift_47b"] = row["shift_47b"]
             for verdict in ("resolved", "agrees"):

@@ -8,7 +8,10 @@ the tables and the figure's data, no sentences) and its page module here,
 
 - ``findings(result) -> list[str]``: the sentences stating agreement and disagreement;
 - ``figure(result) -> matplotlib.figure.Figure``;
-- ``check_findings(table) -> list[str]``: the sentences on a ``check`` table.
+- ``check_findings(table) -> list[str]``: the sentences on a ``check`` table;
+- optionally ``confirmation_findings(table) -> list[str]``: the sentences on the reruns
+  put together (:func:`sandbox.studies.confirm`); :func:`confirmation_findings` here
+  otherwise.
 
 Imports run one way: a page module reads its numerical module's constants and helpers,
 a numerical module never imports a page. :func:`page` puts the two together into a
@@ -20,18 +23,28 @@ page, tables and figure.
 from __future__ import annotations
 
 import importlib
+from collections.abc import Sequence
+from contextlib import ExitStack
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from .. import STUDIES, ReportError, Result, study_of
+from .. import ASPECTS, STUDIES, ReportError, Result, confirm, study_of
 
 if TYPE_CHECKING:
     import matplotlib.figure
     import pandas as pd
     import xarray as xr
 
-__all__ = ["Report", "markdown", "page", "report", "write_report"]
+__all__ = [
+    "Report",
+    "confirmation_findings",
+    "markdown",
+    "page",
+    "report",
+    "rerun_in_words",
+    "write_report",
+]
 
 
 @dataclass
@@ -54,18 +67,89 @@ class Report:
         return markdown(self, title)
 
 
-def page(result: Result, check: pd.DataFrame | None = None) -> Report:
+def page(
+    result: Result, check: pd.DataFrame | None = None, also: Sequence[pd.DataFrame] = ()
+) -> Report:
     """The report of a study's ``result``: its findings and figure from the study's page
     module; with ``check`` (the study's check table of a rerun against a reference), the
-    check's findings after the others and the table as ``tables["check"]``."""
+    check's findings after the others and the table as ``tables["check"]``; with
+    ``also`` (the check tables of further reruns of the same points, e.g. at a tighter
+    time step), theirs as ``tables["check_2"]``, ... and all of them put together
+    (:func:`sandbox.studies.confirm`: a point is confirmed only where it survives a finer
+    grid, a longer time and a tighter time step) as ``tables["confirmed"]``."""
     module = importlib.import_module(f"{__name__}.{result.study}")
     findings = module.findings(result)
     figure = module.figure(result)
     tables = dict(result.tables)
     if check is not None:
+        numbers = importlib.import_module(f"sandbox.studies.{result.study}")
         findings.extend(module.check_findings(check))
         tables["check"] = check
+        for k, other in enumerate(also, start=2):
+            findings.extend(f"Rerun {k}: {text}" for text in module.check_findings(other))
+            tables[f"check_{k}"] = other
+        confirmed = confirm([check, *also], numbers.CHECK_KEYS, numbers.CHECK_VERDICT)
+        words = getattr(module, "confirmation_findings", None)
+        if words is None:
+            findings.extend(confirmation_findings(confirmed, numbers.CHECK_KEYS))
+        else:
+            findings.extend(words(confirmed))
+        tables["confirmed"] = confirmed
     return Report(result.study, result.table, findings, figure, dict(result.notes), tables)
+
+
+def rerun_in_words(table: pd.DataFrame) -> str:
+    """What the reruns of a check table changed (its :data:`~sandbox.studies.ASPECTS`
+    columns), e.g. "on finer grids for longer" or "at a tighter time step (rtol 0.001 →
+    rtol 0.0001)"."""
+    if not len(table) or not all(aspect in table for aspect in ASPECTS):
+        return "with the same settings"
+    parts = []
+    if table["finer grid"].any():
+        parts.append("on finer grids")
+    if table["longer"].any():
+        parts.append("for longer")
+    if table["tighter time step"].any():
+        pairs = zip(table["time step"], table["time step rerun"], strict=True)
+        steps = sorted({f"{before} → {after}" for before, after in pairs})
+        parts.append(f"at a tighter time step ({', '.join(steps)})")
+    return " ".join(parts) if parts else "with the same grid, horizon and time step"
+
+
+def confirmation_findings(table: pd.DataFrame, keys: list[str]) -> list[str]:
+    """How many points of a :func:`~sandbox.studies.confirm` table survive all three
+    reruns, which were not rerun on one of them, and which changed on one."""
+
+    def named(rows: pd.DataFrame) -> str:
+        return "; ".join(
+            ", ".join(f"{key} = {_cell(row[key])}" for key in keys)
+            for row in rows.to_dict("records")
+        )
+
+    n, confirmed = len(table), int(table["confirmed"].sum())
+    findings = [
+        "Confirmed (kept on a finer grid, for longer and at a tighter time step): "
+        f"{confirmed} of {n}."
+    ]
+    for aspect in ASPECTS:
+        column = table[f"kept: {aspect}"]
+        missing = table[column.isna()]
+        changed = table[column.eq(False)]
+        if len(missing) == n:
+            findings.append(f"No point was rerun {ASPECT_WORDS[aspect]}: none is confirmed.")
+        elif len(missing):
+            findings.append(f"Not rerun {ASPECT_WORDS[aspect]}: {named(missing)}.")
+        if len(changed):
+            findings.append(f"Changed {ASPECT_WORDS[aspect]}: {named(changed)}.")
+    return findings
+
+
+ASPECT_WORDS = {
+    "finer grid": "on a finer grid",
+    "longer": "for longer",
+    "tighter time step": "at a tighter time step (rtol/10 or a dt cap)",
+}
+"""Each of :data:`~sandbox.studies.ASPECTS` as the findings write it."""
 
 
 def markdown(report: Report, title: str) -> str:
@@ -88,20 +172,33 @@ def _cell(value: Any) -> str:
     return str(value)
 
 
-def report(ds: xr.Dataset, reference: xr.Dataset | None = None) -> Report:
+def report(
+    ds: xr.Dataset, reference: xr.Dataset | None = None, also: Sequence[xr.Dataset] = ()
+) -> Report:
     """The report of the study ``ds`` belongs to (:func:`study_of`); with ``reference``
     (a result of the same study), also the study's ``check`` of ``ds`` against it (a
-    rerun of some points at finer resolution and longer times): a ``check`` table."""
+    rerun of some points at finer resolution and longer times): a ``check`` table; with
+    ``also`` (further reruns of points of ``reference``, e.g. at a tighter time step),
+    their checks and all of them put together (:func:`page`)."""
     name = study_of(ds)
     module = importlib.import_module(f"sandbox.studies.{name}")
+    if also and reference is None:
+        raise ReportError("further reruns (--also) are checked against a --reference result")
     if reference is not None:
         if study_of(reference) != name:
             msg = f"the reference is a {study_of(reference)!r} result, not a {name!r} one"
             raise ReportError(msg)
         if not hasattr(module, "check"):
             raise ReportError(f"the {name} study has no check against a reference result")
+    for other in also:
+        if study_of(other) != name:
+            msg = f"a further rerun is a {study_of(other)!r} result, not a {name!r} one"
+            raise ReportError(msg)
     computed = module.compute(ds)
-    return page(computed, None if reference is None else module.check(ds, reference))
+    if reference is None:
+        return page(computed)
+    checks = [module.check(other, reference) for other in also]
+    return page(computed, module.check(ds, reference), checks)
 
 
 def write_report(
@@ -109,11 +206,12 @@ def write_report(
     out_dir: str | Path | None = None,
     overwrite: bool = False,
     reference: str | Path | None = None,
+    also: Sequence[str | Path] = (),
 ):
     """Write the report of the result file ``path``: ``.md``, ``.csv`` and ``.png`` named
     ``<stem>.<study>.*`` in ``out_dir`` (default: beside the result); returns the paths.
-    ``reference``: a result file of the same study that ``path`` reruns points of
-    (:func:`report`).
+    ``reference``: a result file of the same study that ``path`` reruns points of;
+    ``also``: further reruns of points of ``reference`` (:func:`report`).
 
     Raises:
         ReportError: no study, or an existing report file without ``overwrite``.
@@ -142,11 +240,14 @@ def write_report(
         existing = [str(p) for p in targets.values() if p.exists()]
         if existing and not overwrite:
             raise ReportError(f"{', '.join(existing)} exists; pass --overwrite to replace it")
+        if reference is None and also:
+            raise ReportError("further reruns (--also) are checked against a --reference")
         if reference is None:
             result = report(ds)
         else:
-            with opened(Path(reference)) as against:
-                result = report(ds, against)
+            with opened(Path(reference)) as against, ExitStack() as stack:
+                others = [stack.enter_context(opened(Path(other))) for other in also]
+                result = report(ds, against, others)
     for table in result.tables:
         targets[table] = folder / f"{path.stem}.{name}.{table}.csv"
         if problem := output_problem(targets[table], creates_folders=True):

@@ -7,13 +7,49 @@ from __future__ import annotations
 import numpy as np
 
 from ..hexagons import GROWN
+from . import rerun_in_words
 
 __all__ = ["check_findings", "figure", "findings"]
 
 
 def findings(result) -> list[str]:
-    """The findings on the table, then on the runs that do not end as hexagons."""
-    return _findings(result.table) + _not_hexagons(result.tables["runs"])
+    """The findings on the table, the lattices' strain, then on the runs that do not end
+    as hexagons."""
+    runs = result.tables["runs"]
+    return _findings(result.table) + _strain(result.table, runs) + _not_hexagons(runs)
+
+
+def _strain(table, runs) -> list[str]:
+    """The geodesic start's strain per radius (the phase study's hexagons start) and the
+    strain of the lattices that formed from random data (their dimple counts)."""
+    findings = [
+        "The geodesic lattice N = 10m² + 2 nearest Eq. (71)'s spacing (the phase study's "
+        "hexagons start) is strained against 2λc/√3 by "
+        + ", ".join(
+            f"{s:+.1%} (m = {m}) at R = {r:g}"
+            for r, m, s in zip(
+                table["radius"], table["geodesic_frequency"], table["geodesic_strain"], strict=True
+            )
+        )
+        + "."
+    ]
+    if "lattice_strain" in runs and len(runs):
+        findings.append(
+            "The lattices that formed from random data (their dimple count N against "
+            "4πR²/((√3/2)(2λc/√3)²)) have strains "
+            + ", ".join(
+                f"{s:+.1%} (N = {n}, R = {r:g}, seed {k})"
+                for r, k, n, s in zip(
+                    runs["radius"],
+                    runs["seed"],
+                    runs["n_dimples"],
+                    runs["lattice_strain"],
+                    strict=True,
+                )
+            )
+            + "."
+        )
+    return findings
 
 
 def _findings(table) -> list[str]:
@@ -92,7 +128,7 @@ def check_findings(table) -> list[str]:
     same = int(table["same class"].sum())
     factor_t = float(np.median(table["t_reached_rerun"] / table["t_reached"]))
     findings = [
-        f"Rerun on finer grids for longer (t × {factor_t:g}): {same} of {len(table)} runs "
+        f"Rerun {rerun_in_words(table)} (t × {factor_t:g}): {same} of {len(table)} runs "
         f"keep their class; U moves by {table['U change'].abs().max():.1%} at most, the "
         f"wavelength of the degree of most power by {table['wavelength change'].abs().max():.1%}."
     ]

@@ -7,15 +7,18 @@ from __future__ import annotations
 import numpy as np
 
 from ..hysteresis import ABSENT, EDGES, NEVER_LEFT, closest, inside
+from . import rerun_in_words
 
 __all__ = ["check_findings", "figure", "findings"]
 
 
 def findings(result) -> list[str]:
     table = result.table
-    findings = []
-    for row in table.itertuples():
+    several = table.groupby("radius")["realisation"].transform("count") > 1
+    findings = _spread(result.tables["spread"])
+    for row, more in zip(table.itertuples(), several, strict=True):
         r = f"R = {row.radius:g} h (ρκ² = {row.rho_kappa2:.3g})"
+        r += f", {row.realisation}" if more else ""
         findings.append(
             f"{r}: {row.steady_stages} of {row.stages} stages ended on the steady-state "
             f"criterion, the others ran for t_max: each edge below is where the state "
@@ -82,12 +85,53 @@ def findings(result) -> list[str]:
     return findings
 
 
+EDGE_WORDS = {
+    "hexagons_up_to": "hexagons survive going up to",
+    "labyrinths_down_to": "labyrinths survive coming down to",
+    "pattern_down_to": "the pattern survives going down to",
+    "pattern_returns_at": "the pattern returns going up again at",
+    "B_u_star_measured": "Bu* (Eq. 78 inverted)",
+    "dU_H_measured": "U_H at Σe = 0",
+}
+
+
+def _spread(spread) -> list[str]:
+    """Per radius with several realisations: each edge's spread over them."""
+    findings = []
+    for radius, group in spread.groupby("radius"):
+        n = int(group["realisations"].iloc[0])
+        if n < 2:
+            continue
+        parts = []
+        for row in group.to_dict("records"):
+            words = EDGE_WORDS.get(row["edge"], row["edge"])
+            if row["found"]:
+                text = (
+                    f"{words} Σe ≈ {row['min']:.4g} / {row['median']:.4g} / {row['max']:.4g} "
+                    f"(min / median / max of {row['found']}; ends {row['lowest']:.4g} … "
+                    f"{row['highest']:.4g})"
+                    if row["edge"] in EDGES
+                    else f"{words} {row['min']:.3g} / {row['median']:.3g} / {row['max']:.3g}"
+                )
+            else:
+                text = f"{words}: no edge in the range"
+            others = [
+                f"{row[key]} {words_}"
+                for key, words_ in (("never_left", NEVER_LEFT), ("absent", ABSENT))
+                if row[key]
+            ]
+            parts.append(text + (f" [{', '.join(others)}]" if others else ""))
+        findings.append(f"R = {radius:g} h over {n} realisations: " + "; ".join(parts) + ".")
+    return findings
+
+
 def check_findings(table) -> list[str]:
     findings = [
-        f"Rerun: {int(table['same edges'].sum())} of {len(table)} radii keep every branch "
-        "edge: "
+        f"Rerun {rerun_in_words(table)}: {int(table['same edges'].sum())} of {len(table)} "
+        "continuations keep every branch edge: "
         + "; ".join(
-            f"R = {r['radius']:g} ({r['shape']}, t_max {r['t_max']:g} → {r['shape_rerun']}, "
+            f"R = {r['radius']:g}, seed {r['seed']} ({r['shape']}, t_max {r['t_max']:g} → "
+            f"{r['shape_rerun']}, "
             f"t_max {r['t_max_rerun']:g}): "
             + ", ".join(
                 f"{edge.replace('_', ' ')} {r[edge]}"
@@ -117,7 +161,8 @@ def figure(result):
     }
     for axis, radius in zip(axes[0], radii, strict=True):
         run = stages[stages["radius"] == radius]
-        axis.plot(run["sigma_e"], run["U"], "-", color="lightgrey", lw=0.8, zorder=0)
+        for _, realisation in run.groupby("realisation"):
+            axis.plot(realisation["sigma_e"], realisation["U"], "-", color="lightgrey", lw=0.8)
         for pattern, colour in colours.items():
             chosen = run[run["pattern"] == pattern]
             for branch, marker in (("up", "^"), ("down", "v"), ("start", "o")):
@@ -131,6 +176,7 @@ def figure(result):
                         ms=5,
                         label=f"{pattern} ({branch})",
                     )
+        run = run[run["realisation"] == run["realisation"].iloc[0]]  # the theory: once
         order = np.argsort(run["sigma_e"].to_numpy())
         s = run["sigma_e"].to_numpy()[order]
         axis.plot(s, run["U_H_averaged"].to_numpy()[order], "k-", lw=1, label="U_H (78, 79)")

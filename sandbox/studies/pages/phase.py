@@ -8,9 +8,11 @@ import math
 
 import numpy as np
 
-from ..phase import EDGES, GROWN, STARTS, THEORIES
+from ..phase import CHECK_KEYS, EDGES, GROWN, NULL_MODEL, STARTS, THEORIES, strain_separates
+from . import confirmation_findings as confirmed_points
+from . import rerun_in_words
 
-__all__ = ["MARKERS", "check_findings", "figure", "findings"]
+__all__ = ["MARKERS", "check_findings", "confirmation_findings", "figure", "findings"]
 
 
 def findings(result) -> list[str]:
@@ -69,6 +71,8 @@ def findings(result) -> list[str]:
             + ", ".join(f"{name} {found[f'{name} off by'].max():.2g}" for name in THEORIES)
             + " ρκ²."
         )
+    findings.extend(_persistence(result.tables["persistence"]))
+    findings.extend(_strain(result.tables["strain"]))
     lower = edges[edges["edge"] == "hexagon_lower"]
     if len(lower):
         findings.append(
@@ -117,6 +121,158 @@ def findings(result) -> list[str]:
     return findings
 
 
+def _share(agree: int, points: int) -> str:
+    return f"{agree}/{points}" + (f" ({agree / points:.0%})" if points else "")
+
+
+def _persistence(table) -> list[str]:
+    """Each theory where it predicts that the start persists and where it must change,
+    beside the null model "the start never changes", and all on the common points."""
+    every = table[table["start"] == "all"].set_index("model")
+    findings = []
+    for name in THEORIES:
+        row = every.loc[name]
+        findings.append(
+            f"{name} where it predicts that the start persists: "
+            f"{_share(row['persists agree'], row['persists points'])} agree; where it "
+            f"predicts that the start must change: "
+            f"{_share(row['must change agree'], row['must change points'])} (the start "
+            f"persisted against it on {row['null model agree where it must change']}). The "
+            f"null model 'the start never changes' agrees on "
+            f"{_share(row['null model agree'], row['points'])} of the same points "
+            f"({name}: {_share(row['agree'], row['points'])})."
+        )
+    common = int(every.loc[NULL_MODEL, "common points"])
+    by_start = table[table["start"] != "all"]
+    findings.append(
+        f"On the {common} points where every theory makes a definite prediction (inside "
+        "the normal form, outside each bistable band, grown): "
+        + ", ".join(
+            f"{name} {_share(every.loc[name, 'common agree'], common)}"
+            for name in (*THEORIES, NULL_MODEL)
+        )
+        + "; per start ("
+        + ", ".join(STARTS)
+        + "): "
+        + "; ".join(
+            f"{name} "
+            + ", ".join(
+                f"{r['common agree']}/{r['common points']}"
+                for r in by_start[by_start["model"] == name].to_dict("records")
+            )
+            for name in (*THEORIES, NULL_MODEL)
+        )
+        + "."
+    )
+    return findings
+
+
+def _strain(table) -> list[str]:
+    """The hexagons start's lattice strain per radius against where it gave way."""
+    if not len(table):
+        return []
+    findings = [
+        "The hexagons start is the geodesic lattice N = 10m² + 2 nearest Eq. (71)'s "
+        "spacing; its strain (area-equivalent spacing against 2λc/√3) and the largest Σe "
+        "at which it stayed hexagons: "
+        + "; ".join(
+            f"R = {r['radius']:g}: m = {r['lattice_frequency']}, N = {r['lattice_dimples']}, "
+            f"{r['strain']:+.1%}, "
+            + (
+                f"hexagons up to {r['hexagons_up_to']:g} ρκ²"
+                if math.isfinite(r["hexagons_up_to"])
+                else "never hexagons at Σe > 0"
+            )
+            + (" (a < 0 there)" if r["beyond_a_zero"] else "")
+            + (
+                f", gave way at {r['edge_low']:g}–{r['edge_high']:g}"
+                if math.isfinite(r["edge_low"])
+                else (
+                    f", lost at {r['first_lost_at']:g}"
+                    if math.isfinite(r["first_lost_at"])
+                    else ", to the largest Σe run"
+                )
+            )
+            for r in table.to_dict("records")
+        )
+        + "."
+    ]
+    split = strain_separates(table)
+    gave, kept = split["gave way"], split["kept"]
+    untested = table[~table["tested"]]["radius"]
+    if len(untested):
+        findings.append(
+            "Where the runs inside the normal form end below Eq. (76)'s b2 = 4ρκ² (R = "
+            + ", ".join(f"{r:g}" for r in untested)
+            + " h: Table I's a reaches 0 first) they cannot show the upper edge."
+        )
+    if len(gave) and len(kept):
+        verdict = (
+            "a threshold on the signed strain separates them"
+            if split["signed"]
+            else (
+                "a threshold on the size of the strain separates them"
+                if split["size"]
+                else "no threshold on the strain or on its size separates them: the strain "
+                "does not explain where the upper edge lies"
+            )
+        )
+        chance = split["chance"]
+        findings.append(
+            "Of the radii whose runs reach beyond b2 inside the normal form, the hexagons "
+            "start gave way to labyrinths at R = "
+            + ", ".join(
+                f"{r:g} ({v:+.1%})" for r, v in zip(split["radii gave way"], gave, strict=True)
+            )
+            + " and kept hexagons to the end of the normal form at R = "
+            + ", ".join(f"{r:g} ({v:+.1%})" for r, v in zip(split["radii kept"], kept, strict=True))
+            + f": {verdict}"
+            + (
+                f" (with {len(gave)} and {len(kept)} radii a random assignment of these "
+                f"strains is separated by chance with probability {chance:.2g}: suggestive, "
+                "not shown)"
+                if split["signed"] or split["size"]
+                else ""
+            )
+            + "."
+        )
+    return findings
+
+
+def confirmation_findings(table) -> list[str]:
+    """The points confirmed by all three reruns (:func:`sandbox.studies.confirm`), and
+    the disagreements with Eq. (76) among them."""
+    findings = confirmed_points(table, CHECK_KEYS)
+    definite = table[(table["Eq. (76)"] != "either") & (table["pattern"] != table["Eq. (76)"])]
+    if not len(definite):
+        return findings
+
+    def listed(rows) -> str:
+        return "; ".join(
+            f"{r['start']} at R = {r['radius']:g}, Σe = {r['ratio']:g} ρκ²: {r['pattern']}, "
+            f"Eq. (76) {r['Eq. (76)']}"
+            for r in rows.to_dict("records")
+        )
+
+    confirmed = definite[definite["confirmed"]]
+    findings.append(
+        f"Disagreements with Eq. (76) confirmed by all three reruns: {len(confirmed)} of "
+        f"{len(definite)}" + (f" ({listed(confirmed)})" if len(confirmed) else "") + "."
+    )
+    waiting = definite[
+        ~definite["confirmed"]
+        & definite["kept: finer grid"].eq(True)
+        & definite["kept: longer"].eq(True)
+        & definite["kept: tighter time step"].isna()
+    ]
+    if len(waiting):
+        findings.append(
+            f"Kept on a finer grid and for longer but not yet rerun at a tighter time step "
+            f"(not confirmed): {len(waiting)} ({listed(waiting)})."
+        )
+    return findings
+
+
 def check_findings(table) -> list[str]:
     same = int(table["same class"].sum())
     factor_t = float(np.median(table["t_reached rerun"] / table["t_reached"]))
@@ -130,7 +286,7 @@ def check_findings(table) -> list[str]:
         )
 
     findings = [
-        f"Rerun on finer grids for longer (t × {factor_t:g}): {same} of {len(table)} points "
+        f"Rerun {rerun_in_words(table)} (t × {factor_t:g}): {same} of {len(table)} points "
         "keep their class."
     ]
     if same < len(table):
@@ -145,7 +301,7 @@ def check_findings(table) -> list[str]:
     if len(confirmed):
         triad = int(np.sum(confirmed["pattern"] == confirmed["triad (76)"]))
         findings.append(
-            f"Disagreements with Eq. (76) the rerun confirms: {len(confirmed)} ("
+            f"Disagreements with Eq. (76) this rerun keeps: {len(confirmed)} ("
             + "; ".join(
                 f"{r['start']} at R = {r['radius']:g}, Σe = {r['ratio']:g} ρκ²: {r['pattern']}, "
                 f"Eq. (76) {r['Eq. (76)']}"

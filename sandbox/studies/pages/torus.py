@@ -4,6 +4,7 @@ hexagons against the seed's Fig. S2, and the regional measures against a."""
 from __future__ import annotations
 
 from ..torus import SEED
+from . import rerun_in_words
 
 __all__ = ["check_findings", "figure", "findings"]
 
@@ -57,7 +58,7 @@ def findings(result) -> list[str]:
 
 def check_findings(table) -> list[str]:
     return [
-        f"Rerun on finer grids for longer: {int(table['same classes'].sum())} of {len(table)} "
+        f"Rerun {rerun_in_words(table)}: {int(table['same classes'].sum())} of {len(table)} "
         "values of a keep both regional classes: "
         + "; ".join(
             f"a = {r['a']:g}: outer {r['pattern_outer']} → {r['pattern_outer_rerun']}, inner "

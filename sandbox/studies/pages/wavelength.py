@@ -6,6 +6,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from . import rerun_in_words
+
 __all__ = ["check_findings", "figure", "findings"]
 
 
@@ -68,7 +70,7 @@ def findings(result) -> list[str]:
 def check_findings(table) -> list[str]:
     moved = table[~table["same degrees"]]
     findings = [
-        f"Rerun on finer grids for longer: the degrees of most power seen over the seeds are "
+        f"Rerun {rerun_in_words(table)}: the degrees of most power seen over the seeds are "
         f"the same on {len(table) - len(moved)} of {len(table)} radii"
         + (
             "."
