@@ -164,3 +164,95 @@ def test_a_reference_of_another_study_is_refused(monkeypatch):
     hexagons = xr.Dataset(attrs={"study": "hexagons"})
     with pytest.raises(ReportError, match="the hexagons study has no check"):
         report(hexagons, hexagons)
+
+
+def _synthetic_runs(rows) -> pd.DataFrame:
+    """A runs table at R = 80 h with every theory's prediction (phase._runs' columns)."""
+    edges = boundaries(1 / 80, MATERIAL)
+    runs = pd.DataFrame([{"grown": True, "normal_form": True} | row for row in rows])
+    for name, values in edges.items():
+        runs[f"predicted {name}"] = [
+            predicted(s, r, values) or "either"
+            for s, r in zip(runs["start"], runs["ratio"], strict=True)
+        ]
+    return runs
+
+
+def test_persistence_and_the_null_model_are_counted_as_by_hand():
+    from sandbox.studies.phase import NULL_MODEL, common_points, persistence
+
+    runs = _synthetic_runs(
+        [
+            {"start": "hexagons", "ratio": 3.0, "pattern": "hexagons"},  # 1: all: persists
+            {"start": "hexagons", "ratio": 6.0, "pattern": "hexagons"},  # 2: Eq. 76 change
+            {"start": "stripes", "ratio": 0.5, "pattern": "hexagons"},  # 3: all: change
+            {"start": "stripes", "ratio": 1.5, "pattern": "labyrinths"},  # 4: triad change
+            {"start": "random", "ratio": 0.5, "pattern": "hexagons"},  # 5: all: change
+            {"start": "random", "ratio": 2.0, "pattern": "labyrinths"},  # 6: Eq. 76 either
+            {"start": "random", "ratio": -0.5, "pattern": "flat", "grown": False},  # 7: flat
+        ]
+    )
+    assert common_points(runs).tolist() == [True] * 5 + [False, True]
+    table = persistence(runs).set_index(["model", "start"])
+    eq76, triad, null = (table.loc[(m, "all")] for m in ("Eq. (76)", "triad (76)", NULL_MODEL))
+    # Eq. (76): persists on 1, 4, 7 (all agree); must change on 2, 3, 5 (3 and 5 agree)
+    assert (eq76["points"], eq76["agree"]) == (6, 5)
+    assert (eq76["persists points"], eq76["persists agree"]) == (3, 3)
+    assert (eq76["must change points"], eq76["must change agree"]) == (3, 2)
+    # the null model (hexagons stay hexagons, stripes labyrinths, random flat): 1, 2, 4, 7
+    assert eq76["null model agree"] == 4 and eq76["null model agree where it must change"] == 1
+    # triad: persists on 1, 2, 7; must change on 3, 4, 5, 6 (3 and 5 agree); 6 is counted
+    assert (triad["persists points"], triad["persists agree"]) == (3, 3)
+    assert (triad["must change points"], triad["must change agree"]) == (4, 2)
+    assert triad["null model agree"] == 4 and triad["null model agree where it must change"] == 1
+    # one common set (1-5, 7) for all: Eq. (76) 5, triad 5 (not 4), null model 4
+    assert [table.loc[(m, "all"), "common points"] for m in ("Eq. (76)", "triad (76)")] == [6, 6]
+    assert (eq76["common agree"], triad["common agree"], null["common agree"]) == (5, 5, 4)
+    assert (null["points"], null["agree"], null["must change points"]) == (6, 4, 0)
+    per_start = [table.loc[(NULL_MODEL, s), "common agree"] for s in ("hexagons", "stripes")]
+    assert per_start == [2, 1] and table.loc[(NULL_MODEL, "random"), "common agree"] == 1
+
+
+def test_the_strain_of_a_geodesic_lattice_against_lambda_c():
+    import math
+
+    from sandbox.patterns.synthetic import geodesic_points
+    from sandbox.studies.hexagons import geodesic_start, ideal_dimples, strain
+
+    radius, m = 20.0, 3
+    dimples = 10 * m**2 + 2
+    # the λc at which 92 cells of Eq. (71)'s hexagons, d = 2λc/√3, cover the sphere exactly
+    spacing = math.sqrt(4 * math.pi * radius**2 / (math.sqrt(3) / 2 * dimples))
+    wavelength = spacing * math.sqrt(3) / 2
+    assert ideal_dimples(radius, wavelength) == pytest.approx(dimples, rel=1e-12)
+    start = geodesic_start(radius, wavelength)
+    assert (start["frequency"], start["dimples"]) == (m, len(geodesic_points(m)))
+    assert start["strain"] == pytest.approx(0.0, abs=1e-12)
+    assert strain(radius, wavelength, 4 * dimples) == pytest.approx(-0.5)  # spacing halved
+    assert strain(radius, wavelength, dimples / 4) == pytest.approx(1.0)  # doubled
+    assert math.isnan(strain(radius, wavelength, 0))
+    # the phase study's starts with Table I's λc (issue 21: +2.4 %, +4.5 %, −1.5 %)
+    for r, expected in ((80, 0.024), (100, 0.045), (120, -0.015)):
+        coefficients = theory.table1(1 / r, MATERIAL["eta"], MATERIAL["nu"], MATERIAL["c1"], 0.0)
+        lambda_c = float(theory.critical_wavelength(coefficients["gamma0"]))
+        assert geodesic_start(r, lambda_c)["strain"] == pytest.approx(expected, abs=1.5e-3)
+
+
+def test_the_strain_threshold_is_tested_only_where_the_runs_reach_b2():
+    from sandbox.studies.phase import strain_separates
+
+    nan = float("nan")
+    table = pd.DataFrame(
+        {
+            "radius": [60, 80, 100, 120, 200],
+            "strain": [-0.009, 0.024, 0.045, -0.015, -0.003],
+            "edge_low": [nan, nan, nan, 3.3, 5.0],
+            "tested": [False, True, True, True, True],
+            "kept_to_normal_form_end": [True, True, True, False, False],
+        }
+    )
+    split = strain_separates(table)
+    assert split["radii gave way"].tolist() == [120, 200]
+    assert split["radii kept"].tolist() == [80, 100]  # R = 60 cannot show the edge
+    assert split["signed"] and split["size"]  # stretched and larger strains kept them
+    assert split["chance"] == pytest.approx(1 / 3)  # 2 of the C(4, 2) = 6 assignments

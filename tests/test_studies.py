@@ -458,3 +458,150 @@ def test_the_page_of_a_report_is_its_findings_notes_and_table():
             "| radius | pattern |\n| --- | --- |\n| 20 | hexagons |\n| 30 | mixed |\n"
         )
     )
+
+
+def test_the_spread_of_three_realisations_of_a_continuation():
+    from sandbox.studies.hysteresis import ABSENT, NEVER_LEFT, spread
+    from sandbox.studies.pages.hysteresis import _spread
+
+    nan = float("nan")
+    table = pd.DataFrame(
+        {
+            "radius": [60.0] * 3,
+            "realisation": ["seed 0", "seed 1", "seed 2"],
+            "hexagons_up_to": ["1 → 2", "2 → 3", "4 → 5"],
+            "labyrinths_down_to": [NEVER_LEFT, "1 → 0.5", ABSENT],
+            "pattern_down_to": ["0 → -0.1"] * 3,
+            "pattern_returns_at": [NEVER_LEFT] * 3,
+            "B_u_star_measured": [0.3, 0.5, nan],
+            "dU_H_measured": [1.0, 2.0, 4.0],
+        }
+    )
+    rows = spread(table).set_index("edge")
+    up = rows.loc["hexagons_up_to"]
+    assert (up["realisations"], up["found"]) == (3, 3)
+    assert [up[k] for k in ("min", "median", "max", "lowest", "highest")] == [1.5, 2.5, 4.5, 1, 5]
+    down = rows.loc["labyrinths_down_to"]
+    assert (down["found"], down["never_left"], down["absent"]) == (1, 1, 1)
+    assert down["min"] == down["median"] == down["max"] == 0.75
+    assert rows.loc["pattern_down_to", "median"] == pytest.approx(-0.05)
+    back = rows.loc["pattern_returns_at"]
+    assert back["found"] == 0 and back["never_left"] == 3 and np.isnan(back["median"])
+    bu = rows.loc["B_u_star_measured"]
+    assert (bu["found"], bu["min"], bu["median"], bu["max"]) == (2, 0.3, 0.4, 0.5)
+    assert rows.loc["dU_H_measured", "median"] == 2.0
+    (finding,) = _spread(spread(table))
+    assert finding.startswith("R = 60 h over 3 realisations")
+    assert "1.5 / 2.5 / 4.5 (min / median / max of 3; ends 1 … 5)" in finding
+    assert f"1 {NEVER_LEFT}, 1 {ABSENT}" in finding
+    assert _spread(spread(table.iloc[:1])) == []  # one realisation: no spread to state
+
+
+def test_a_class_is_confirmed_only_where_it_survives_all_three_reruns():
+    from sandbox.studies import confirm
+
+    keys = {"radius": [40.0, 80.0, 120.0]}
+    grid = pd.DataFrame(
+        keys
+        | {
+            "same class": [True, True, False],
+            "finer grid": True,
+            "longer": True,
+            "tighter time step": False,
+            "time step": "rtol 0.001",
+            "time step rerun": "rtol 0.001",
+        }
+    )
+    tolerance = pd.DataFrame(
+        {
+            "radius": [80.0, 40.0],  # another order, and R = 120 h not rerun
+            "same class": [False, True],
+            "finer grid": False,
+            "longer": False,
+            "tighter time step": True,
+            "time step": "rtol 0.001",
+            "time step rerun": "rtol 0.0001",
+        }
+    )
+    alone = confirm([grid], ["radius"], "same class")
+    assert alone["kept: finer grid"].tolist() == [True, True, False]
+    assert alone["kept: tighter time step"].tolist() == [None, None, None]
+    assert not alone["confirmed"].any()  # never rerun at a tighter time step
+    table = confirm([grid, tolerance], ["radius"], "same class")
+    assert table["same class (rerun 2)"].tolist() == [True, False, None]
+    assert table["time step (rerun 2)"].tolist() == ["rtol 0.0001", "rtol 0.0001", ""]
+    assert table["kept: tighter time step"].tolist() == [True, False, None]
+    assert table["kept: longer"].tolist() == [True, True, False]
+    assert table["confirmed"].tolist() == [True, False, False]
+
+
+def test_a_tighter_time_step_is_rtol_over_ten_or_a_smaller_step(tmp_path):
+    from sandbox.studies import rerun_changes, tighter_time_step
+    from sandbox.yamlio import dump_yaml
+
+    def settings(**solver):
+        return {"adaptive": True, "rtol": 1e-3, "dt": 1.0, "dt_max": math.inf} | solver
+
+    assert tighter_time_step(settings(), settings(rtol=1e-4))
+    assert not tighter_time_step(settings(), settings(rtol=5e-4))  # not ten times
+    assert tighter_time_step(settings(), settings(dt_max=2.5))  # a cap added
+    assert not tighter_time_step(settings(), settings(adaptive=False, dt=0.1))  # unknown
+    fixed = settings(adaptive=False, dt=2.5)
+    assert tighter_time_step(fixed, settings(adaptive=False, dt=1.25))
+    assert not tighter_time_step(fixed, settings(adaptive=False, dt=2.0))
+    assert tighter_time_step(fixed, settings(dt_max=1.0)) and not tighter_time_step({}, fixed)
+
+    def run_file(name, shape, t_end, **solver):
+        config = {"grid": {"shape": shape}, "time": {"t_end": t_end}, "solver": solver}
+        path = tmp_path / f"{name}.nc"
+        xr.Dataset(attrs={"config": dump_yaml(config)}).to_netcdf(path)
+        return path
+
+    study = run_file("study", [192, 96], 1e4, adaptive=True, rtol=1e-3)
+    finer = run_file("finer", [288, 144], 2e4, adaptive=True, rtol=1e-3)
+    tight = run_file("tight", [192, 96], 1e4, adaptive=True, rtol=1e-4)
+    assert rerun_changes(study, finer) == {
+        "finer grid": True,
+        "longer": True,
+        "tighter time step": False,
+        "time step": "rtol 0.001",
+        "time step rerun": "rtol 0.001",
+    }
+    changes = rerun_changes(study, tight)
+    assert [changes[a] for a in ("finer grid", "longer", "tighter time step")] == [0, 0, 1]
+    assert changes["time step rerun"] == "rtol 0.0001"
+    assert not any(rerun_changes(study, "").get(a) for a in ("finer grid", "longer"))
+
+
+@pytest.mark.slow
+def test_a_tiny_realisations_sweep_reports_the_spread_of_its_edges(tmp_path):
+    """experiments/hysteresis_realisations_sweep.yaml shrunk to R = 24 h and 4 short
+    stages: three seeded, kicked continuations and the spread of their edges."""
+    from pathlib import Path
+
+    from sandbox.config import read_scene_file
+
+    path = Path(__file__).resolve().parent.parent / "experiments"
+    data = read_scene_file(path / "hysteresis_realisations_sweep.yaml")
+    assert data["base"]["protocol"]["continuation"]["kick"] == {"amplitude": 1e-3, "seed": 0}
+    assert data["vary"]["initial.seed"] == data["vary"]["protocol.continuation.kick.seed"]
+    data["base"]["protocol"]["continuation"].update(values=[1.0, 3.0, -0.5, 0.5], t_max=150)
+    data["base"]["time"] = {"save_every": 150}
+    data["base"]["initial"]["amplitude"] = 0.3
+    for key in ("geometry.radius", "grid.shape", "protocol.continuation.values"):
+        del data["vary"][key]
+    data["base"]["geometry"]["radius"] = 24
+    data["zip"] = [["initial.seed", "protocol.continuation.kick.seed"]]
+    data["output"] = {"path": str(tmp_path / "out" / "realisations.nc")}
+    with open(tmp_path / "progress.txt", "w") as stream:
+        ds = sweep.run(data, workers=1, stream=stream)
+    assert ds["status"].values.tolist() == ["ok"] * 3
+    written = write_report(tmp_path / "out" / "realisations.nc")
+    summary = pd.read_csv(written["csv"])
+    assert summary["realisation"].tolist() == [
+        f"seed {k}, kicks 0.001 (seed {k})" for k in range(3)
+    ]
+    spread = pd.read_csv(written["spread"]).set_index("edge")
+    assert (spread["realisations"] == 3).all()
+    assert spread.loc["pattern_down_to", "found"] + spread.loc["pattern_down_to", "never_left"] == 3
+    assert "over 3 realisations" in written["md"].read_text(encoding="utf-8")
