@@ -208,7 +208,9 @@ def _strain(table) -> list[str]:
         )
     if len(gave) and len(kept):
         verdict = (
-            "a threshold on the signed strain separates them"
+            "a threshold on the signed strain separates them, and one on its size too"
+            if split["signed"] and split["size"]
+            else "a threshold on the signed strain separates them"
             if split["signed"]
             else (
                 "a threshold on the size of the strain separates them"
