@@ -104,6 +104,7 @@ from typing import IO, Any
 import xarray as xr
 
 from ..experiment import Stopped
+from ..locking import ResultLock
 from . import folder
 from .combined import check_owner, rebuild
 from .executors import ProcessPool, capacity
@@ -138,6 +139,8 @@ def run(
     Raises:
         SceneError: a problem of the sweep, its points, its run folder or its output
             (one that cannot be written: the cause), found before any run.
+        LockedError: another sweep writes the same combined file (through any of its
+            names: :class:`~sandbox.locking.ResultLock`).
         Stopped: SIGINT/SIGTERM; the combined file holds what finished (the others
             pending), ``exit_status`` is 130 or 143.
     """
@@ -145,6 +148,15 @@ def run(
     stream = sys.stderr if stream is None else stream
     folder.check_writable(spec)  # an output that cannot be written: the cause, before a run
     check_owner(spec)
+    with ResultLock(spec.output, what="sweep", in_place=False):  # one sweep per output
+        check_owner(spec)  # again under the lock: another sweep may have written it
+        return _run_locked(spec, executor, workers, resume, stream)
+
+
+def _run_locked(
+    spec: Sweep, executor: Executor | None, workers: int | None, resume: bool, stream: IO[str]
+) -> xr.Dataset:
+    """:func:`run` under the lock of the combined file."""
     if executor is None:
         with ProcessPool(workers) as pool:
             result = drive(
@@ -188,4 +200,5 @@ def combine(sweep: str | os.PathLike | Mapping[str, Any] | Sweep) -> xr.Dataset:
     unfinished runs are "pending"), write it to ``output.path`` and return it."""
     spec = load(sweep)
     folder.check_writable(spec, run_folder=False)
-    return rebuild(spec)
+    with ResultLock(spec.output, what="sweep", in_place=False):
+        return rebuild(spec)
