@@ -21,8 +21,8 @@ import numpy as np
 import xarray as xr
 
 from .patterns import classify, pattern_wavelength
+from .received import check_grid_matches, check_grid_state, parse_json, read_config
 from .trackers.netcdf import ResultFileError, check_result_file
-from .yamlio import YAMLError, read_yaml
 
 
 def open_result(path: str | Path, frames: str = "all") -> xr.Dataset:
@@ -41,34 +41,58 @@ def _source(ds: xr.Dataset) -> str:
 
 
 def scene_of(ds: xr.Dataset) -> dict[str, Any]:
-    """The resolved scene stored in the file's ``config`` attribute (read as data)."""
-    try:
-        scene = read_yaml(str(ds.attrs["config"]))
-    except (KeyError, YAMLError) as err:
-        raise ResultFileError(f"{_source(ds)}: no readable config attribute ({err})") from None
-    if not isinstance(scene, dict):
-        raise ResultFileError(f"{_source(ds)}: the config attribute is not a scene")
-    return scene
+    """The resolved scene stored in the file's ``config`` attribute (read as data: within
+    limits and type-checked, :func:`sandbox.received.read_config`)."""
+    if "config" not in ds.attrs:
+        raise ResultFileError(f"{_source(ds)}: no config attribute (not a sandbox result)")
+    return read_config(ds.attrs["config"], _source(ds))
 
 
 def grid_of(ds: xr.Dataset):
     """The py-pde grid the data were computed on (from the file's ``grid`` attribute, or
-    the geometry and grid sections of its config)."""
+    the geometry and grid sections of its config), refused where it contradicts the
+    data (:func:`sandbox.received.check_grid_matches`: axes, shape, coordinates,
+    curvature) or the config's geometry."""
     from geometries.grid import SurfaceGrid
 
+    where = _source(ds)
+    config = scene_of(ds) if "config" in ds.attrs else None
     try:
         if "grid" in ds.attrs:
-            state = json.loads(str(ds.attrs["grid"]))
+            state = check_grid_state(parse_json(ds.attrs["grid"], "grid", where), where)
         else:
-            scene = scene_of(ds)
+            scene = config if config is not None else scene_of(ds)
             state = {"geometry": scene["geometry"], **scene["grid"]}
         if "u" in ds and list(state["shape"]) != list(ds["u"].shape[1:]):
-            msg = f"{_source(ds)}: the grid {state['shape']} is not the shape of u"
+            msg = f"{where}: the grid {state['shape']} is not the shape of u"
             raise ResultFileError(msg)
-        return SurfaceGrid.from_state(state)
-    except (KeyError, TypeError, ValueError) as err:
-        msg = f"{_source(ds)}: the grid cannot be rebuilt from the file: {err}"
+        grid = SurfaceGrid.from_state(state)
+    except ResultFileError:
+        raise
+    except Exception as err:  # a geometry (a plugin: code) refuses what it was given
+        msg = f"{where}: the grid cannot be rebuilt from the file: {type(err).__name__}: {err}"
         raise ResultFileError(msg) from None
+    if config is not None and isinstance(config.get("geometry"), dict):
+        _same_geometry(config["geometry"], grid, where)
+    check_grid_matches(ds, grid, where)
+    return grid
+
+
+def _same_geometry(section: dict[str, Any], grid, where: str) -> None:
+    """Refuse a config whose geometry is not the grid attribute's."""
+    import geometries
+
+    try:
+        stored = geometries.get(**section).description
+    except Exception as err:  # a geometry (a plugin: code) refuses what it was given
+        msg = f"{where}: the config's geometry {section!r} cannot be built: {err}"
+        raise ResultFileError(msg) from None
+    if json.loads(json.dumps(stored)) != json.loads(json.dumps(grid.geometry.description)):
+        msg = (
+            f"{where}: the config's geometry {stored} is not that of the grid attribute "
+            f"{grid.geometry.description}; the header contradicts itself"
+        )
+        raise ResultFileError(msg)
 
 
 def _frames(ds: xr.Dataset, time: Any) -> xr.DataArray:

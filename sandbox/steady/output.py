@@ -14,7 +14,8 @@ Newton's guess (``initial.kind: file`` continues a time-integrated state). Layou
                  eigenvalue_residual(eigenvalue)  ‖Jv − λv‖/‖v‖
                  symmetry_mode(eigenvalue)     1 where the mode is a symmetry's
                  unstable_modes, symmetry_modes
-    attributes   config (the scene as YAML), geometry, grid, model (JSON), the
+    attributes   config (the scene as YAML), geometry, grid, model (JSON),
+                 header_checksum (of those four, as in run files), the
                  versions of run files (:func:`sandbox.trackers.netcdf.versions`),
                  symmetries (the phase conditions imposed), created
 """
@@ -27,6 +28,7 @@ from typing import Any
 
 import numpy as np
 
+from sandbox.received import stamp_header
 from sandbox.trackers.netcdf import DEFAULT_FORMAT, _now, create_time_and_axes, versions
 
 from .newton import SteadyState
@@ -91,6 +93,7 @@ def write_steady(
         ds.geometry = json.dumps(getattr(geometry, "description", {"repr": repr(geometry)}))
         ds.grid = json.dumps(grid.state if isinstance(grid.state, dict) else {})
         ds.model = json.dumps(plan.model.description)
+        stamp_header(ds)  # the header attributes the readers use (sandbox.received)
         ds.symmetries = " ".join(result.symmetries)
         ds.newton_seconds = result.seconds
     return path

@@ -14,7 +14,8 @@ Layout (``xarray.open_dataset(output.path)`` opens it as it is)::
                  wall_time (NaN where a run has none: the pattern measures are those of
                  ok runs)
     attributes   sweep (the sweep file's text), study (its ``study``, where it names
-                 one), sweep_source, sweep_identity, run_folder, created, and the
+                 one), sweep_source, sweep_identity, run_folder, header_checksum (of
+                 those five: :mod:`sandbox.received`), created, and the
                  versions as the result files have them
                  (``<package>_version``, ``platform``)
 
@@ -28,12 +29,27 @@ from __future__ import annotations
 
 import datetime
 import math
+import os
+import shlex
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 import xarray as xr
 
 from ..config import SceneError
+from ..received import (
+    COMBINED_HEADER,
+    MAX_DEGREE,
+    MAX_MAGNITUDE,
+    NUMERIC_KEYS,
+    NUMERIC_NAMES,
+    file_error,
+    shown,
+    stamp_attributes,
+    verify_header,
+)
+from ..trackers.netcdf import ResultFileError
 from . import folder
 from .measures import FLOATS, REGION_PREFIX, STATUSES, STRINGS, measure
 from .spec import Point, Sweep, describe_value, difference
@@ -120,6 +136,7 @@ def dataset(sweep: Sweep) -> xr.Dataset:
         attrs["study"] = sweep.study
     for name, version in versions().items():
         attrs[name if name == "platform" else f"{name.replace('-', '_')}_version"] = version
+    stamp_attributes(attrs, COMBINED_HEADER)  # the header the readers use (sandbox.received)
     return xr.Dataset(variables, coords=coords, attrs=attrs)
 
 
@@ -135,16 +152,37 @@ def check_owner(sweep: Sweep) -> None:
     if path.is_file():
         try:
             with netCDF4.Dataset(path) as ds:
-                attributes = ds.ncattrs()
-                stored = ds.getncattr("sweep_identity") if "sweep_identity" in attributes else None
-                other = ds.getncattr("sweep_source") if "sweep_source" in attributes else "?"
+                attributes = {name: ds.getncattr(name) for name in ds.ncattrs()}
         except OSError:
+            attributes = {}
+        stored = attributes.get("sweep_identity")
+        other = attributes.get("sweep_source", "?")
+        if stored is not None:
+            try:
+                verify_header(attributes, COMBINED_HEADER, str(path))
+            except ResultFileError as err:
+                msg = (
+                    f"output.path: {err}; it is derived data: delete it, and the sweep "
+                    "rebuilds it from its run folder"
+                )
+                raise SceneError([msg], sweep.source) from None
+        if not isinstance(stored, str):
             stored = None
     if stored is None:
         msg = (
             f"output.path: {str(path)!r} exists and is not the combined file of a sweep; "
             "choose another output.path"
         )
+        marker = folder.read_json(sweep.run_folder / folder.MARKER)
+        if path.is_file() and marker is not None and marker.get("identity") == sweep.identity:
+            # this sweep's run folder: the file is its combined file, damaged or cut off
+            msg = (
+                f"output.path: {str(path)!r} cannot be read as a combined file (damaged or "
+                f"cut off), but the run folder {str(sweep.run_folder)!r} is this sweep's: the "
+                f"combined file is derived data; delete it (rm {shlex.quote(str(path))}) and "
+                f"run sandbox sweep {shlex.quote(sweep.source)} --resume: it is rebuilt from "
+                "the run folder, and nothing finished is recomputed"
+            )
         raise SceneError([msg], sweep.source)
     if stored != sweep.identity:
         msg = (
@@ -157,7 +195,9 @@ def check_owner(sweep: Sweep) -> None:
 def write(ds: xr.Dataset, sweep: Sweep) -> None:
     """Write ``ds`` to ``sweep.output`` atomically (after :func:`check_owner`)."""
     check_owner(sweep)
-    with folder.replacing(sweep.output) as temporary:
+    # the real path: an output.path that is a symbolic link is written where it points
+    # (where its lock is), not replaced by a file
+    with folder.replacing(Path(os.path.realpath(sweep.output))) as temporary:
         ds.to_netcdf(temporary, format=FORMAT, engine="netcdf4")
 
 
@@ -170,3 +210,95 @@ def rebuild(sweep: Sweep, *, write_file: bool = True) -> xr.Dataset:
     write(ds, sweep)
     with xr.open_dataset(sweep.output, engine="netcdf4") as stored:
         return stored.load()
+
+
+# --- reading a received combined file as data ---------------------------------------------
+def check_combined(ds: Any, where: str | None = None, *, layout: bool = True) -> bool:
+    """Check a sweep's combined dataset (xarray) as data before a report reads it: its
+    header checksum (legacy files have none: False is returned), the ``study`` attribute
+    is text, the text variables ``status``, ``pattern``, ``path`` are there and text,
+    the number variables (:data:`~sandbox.sweep.measures.FLOATS`) are finite numbers (or
+    NaN), ``degree`` integers from 0 to :data:`MAX_DEGREE`, and every dimension of them
+    has a coordinate of finite numbers or text (numbers where the studies read numbers:
+    :data:`NUMERIC_KEYS`, :data:`NUMERIC_NAMES`), as have the coordinates along it. A
+    dataset without a ``study`` is left to :func:`sandbox.studies.study_of` after the
+    header; ``layout=False`` checks only the header and the study attribute.
+
+    Raises:
+        ResultFileError: naming the attribute or variable, the value and the remedy.
+    """
+    where = where or str(ds.encoding.get("source", "<dataset>"))
+    verified = verify_header(ds.attrs, COMBINED_HEADER, where)
+    study = ds.attrs.get("study")
+    if study is not None and not isinstance(study, str):
+        msg = f"{where}: the study attribute is {shown(study)}, not the name of a study"
+        raise file_error(msg)
+    if study is None or not layout:
+        return verified  # no study: the report says so (sandbox.studies.study_of)
+    remedy = "rebuild it from its run folder (delete it and run the sweep with --resume)"
+    problems: list[str] = []
+    for name in ("status", "pattern", "path"):
+        if name not in ds.variables:
+            problems.append(f"the variable {name!r} is missing")
+        elif ds[name].dtype.kind not in "OUS":
+            problems.append(f"the variable {name!r} holds {ds[name].dtype}, not text")
+    for name in FLOATS:
+        if name not in ds.variables:
+            continue
+        if ds[name].dtype.kind not in "fiu":
+            problems.append(f"the variable {name!r} holds {ds[name].dtype}, not numbers")
+            continue
+        values = np.asarray(ds[name].values, dtype=float)
+        finite = values[~np.isnan(values)]
+        bad = finite[~np.isfinite(finite) | (np.abs(finite) > MAX_MAGNITUDE)]
+        if name == "degree":
+            bad = finite[(finite != np.round(finite)) | (finite < 0) | (finite > MAX_DEGREE)]
+        if bad.size:
+            what = (
+                f"integers from 0 to {MAX_DEGREE}"
+                if name == "degree"
+                else f"finite numbers of magnitude at most {MAX_MAGNITUDE:g}"
+            )
+            first = float(bad.flat[0])
+            problems.append(f"the variable {name!r} holds {first!r}, not {what} (or NaN)")
+    dims = {d for name in (*STRINGS, *FLOATS) if name in ds.variables for d in ds[name].dims}
+    for dim in sorted(dims):
+        if dim not in ds.coords:
+            problems.append(f"the dimension {dim!r} has no coordinate")
+            continue
+        for name in (dim, *(c for c in ds.coords if ds[c].dims == (dim,) and c != dim)):
+            problem = _coordinate_problem(ds[name])
+            if problem:
+                problems.append(f"the coordinate {name!r} {problem}")
+    if problems:
+        raise file_error(
+            f"{where}: {'; '.join(problems)}: not a combined file of a sweep; {remedy}"
+        )
+    return verified
+
+
+def _numeric_key(name: str, key: Any) -> bool:
+    """Whether a combined file's coordinate ``name`` (scene key ``key``) holds numbers."""
+    if isinstance(key, str) and (
+        key in NUMERIC_KEYS or key.startswith(("model.material.", "model.coefficients.", "time."))
+    ):
+        return True
+    return name in NUMERIC_NAMES
+
+
+def _coordinate_problem(coordinate: Any) -> str | None:
+    key = coordinate.attrs.get("key")
+    if key is not None and not isinstance(key, str):
+        return f"has a key attribute {shown(key)}, not text"
+    kind = coordinate.dtype.kind
+    if kind in "fiu":
+        values = np.asarray(coordinate.values, dtype=float)
+        if not np.all(np.isfinite(values)) or np.any(np.abs(values) > MAX_MAGNITUDE):
+            return f"holds numbers that are not finite (or above {MAX_MAGNITUDE:g})"
+        return None
+    if kind not in "OUSb":
+        return f"holds {coordinate.dtype}"
+    if _numeric_key(str(coordinate.name), key):
+        values = np.asarray(coordinate.values).ravel().tolist()
+        return f"({key or 'a number'}) holds {shown(values)}, not numbers"
+    return None

@@ -46,6 +46,8 @@ Layout (``theta1``, ``theta2`` are ``x``, ``y`` on the plane: the names of ``gri
                  attribute ``key``
     attributes   config (the scene as YAML text), sandbox_version, created (ISO 8601,
                  UTC), geometry, grid and model (JSON: equation, class, coefficients),
+                 header_checksum (CRC-32 of config, geometry, grid and model; the names
+                 in header_checksum_covers: :mod:`sandbox.received`),
                  history (appends), the
                  versions of what computed the file (``<package>_version`` for py-pde,
                  numba, numpy, scipy, ducc0, netCDF4, the netCDF library, Python) and
@@ -87,6 +89,18 @@ from pde.trackers.base import InfoDict, TrackerBase
 from pde.trackers.interrupts import InterruptData
 
 from ..patterns import FLAT_AMPLITUDE, PATTERNS, classify
+from ..received import (
+    HEADER_CHECKSUM,
+    HEADER_COVERS,
+    RUN_HEADER,
+    ResultFileError,
+    check_grid_matches,
+    check_grid_state,
+    parse_json,
+    read_config,
+    stamp_header,
+    verify_header,
+)
 from .interrupts import called_early, scheduled
 from .resolution import TAIL_TOLERANCE
 from .statistics import FrameStatistics, spectral_tail
@@ -137,10 +151,6 @@ STAGE_VARIABLES = (
     ("amplitude_stage", "h", "max u - min u of the stage's final state"),
     ("rate_l2_stage", "h / tau_h", "area-RMS of du/dt at the stage's end"),
 )
-
-
-class ResultFileError(ValueError):
-    """A file that cannot be read as a sandbox result; the message says what is wrong."""
 
 
 class ResultWriteError(OSError):
@@ -348,6 +358,12 @@ class NetCDFWriter(TrackerBase):
                 f"{tuple(grid.shape)} to {problem}"
             )
             raise ValueError(msg)
+        if hasattr(grid, "geometry"):
+            try:  # coordinates and curvature: the frames there are of this surface
+                check_grid_matches(ds, grid, str(self.path))
+            except ResultFileError:
+                ds.close()
+                raise
 
     @staticmethod
     def _pattern_variable(ds, name: str, long_name: str):
@@ -416,6 +432,7 @@ class NetCDFWriter(TrackerBase):
         ds.grid = json.dumps(state if isinstance(state, dict) else {"shape": list(grid.shape)})
         description = getattr(self.model, "description", None)
         ds.model = json.dumps(description) if description else repr(self.model or "")
+        stamp_header(ds)  # last of the header attributes the readers use
         ds.history = f"{_now()} created"
         ds.sync()
 
@@ -621,9 +638,13 @@ def check_result_file(
     a ``config``), that it holds at least one frame (``allow_empty``: or none, as a run
     killed before its first frame leaves it), that it is not shorter than its
     records, and that the ``frames`` ("last" or "all") match their checksums (files
-    written before checksums existed are checked by their size only). Returns the
-    number of frames, the times, the axes, the shape, the config text and the grid
-    description (JSON-decoded, or None).
+    written before checksums existed are checked by their size only), that the header
+    attributes match their checksum (:func:`sandbox.received.verify_header`; files
+    written before it existed are "legacy"), and that the ``grid`` attribute is JSON
+    within limits, of the right types and of the shape of ``u``, and the ``config``
+    YAML too (:func:`sandbox.received.read_config`). Returns the number of frames, the
+    times, the axes, the shape, the config text, the grid description (JSON-decoded, or
+    None), the ``scene`` (the config's data) and ``header`` ("verified" or "legacy").
 
     Raises:
         ResultFileError: what is wrong with the file.
@@ -646,8 +667,17 @@ def check_result_file(
         u = ds["u"]
         if u.ndim != 3 or u.dimensions[0] != "time":
             raise ResultFileError(f"{path}: u{u.dimensions} is not u(time, theta1, theta2)")
-        if "config" not in ds.ncattrs():
+        attributes = ds.ncattrs()
+        if "config" not in attributes:
             raise ResultFileError(f"{path}: not a sandbox result file (no config attribute)")
+        header = {name: ds.getncattr(name) for name in RUN_HEADER if name in attributes}
+        if HEADER_CHECKSUM in attributes:
+            header.update({name: ds.getncattr(name) for name in (HEADER_CHECKSUM, HEADER_COVERS)})
+            header.update(
+                {name: ds.getncattr(name) for name in _covered(header) if name in attributes}
+            )
+        verified = verify_header(header, RUN_HEADER, str(path))
+        scene = read_config(header["config"], str(path))  # within limits, type-checked
         n = len(ds.dimensions["time"])
         if n == 0 and not allow_empty:
             raise ResultFileError(f"{path}: the file holds no saved frame")
@@ -669,19 +699,30 @@ def check_result_file(
         if not np.all(np.isfinite(times)):
             raise ResultFileError(f"{path}: the saved times are not all finite")
         grid = None
-        if "grid" in ds.ncattrs():
-            try:
-                grid = json.loads(str(ds.getncattr("grid")))
-            except ValueError:
-                raise ResultFileError(f"{path}: its grid attribute is not JSON") from None
+        shape = tuple(int(s) for s in u.shape[1:])
+        if "grid" in header:
+            grid = check_grid_state(parse_json(header["grid"], "grid", str(path)), str(path))
+            if "shape" in grid and tuple(grid["shape"]) != shape:
+                msg = (
+                    f"{path}: its grid attribute has shape {list(grid['shape'])}, the data u "
+                    f"{list(shape)}; the header does not describe these data"
+                )
+                raise ResultFileError(msg)
         return {
             "frames": n,
             "times": times,
             "axes": list(u.dimensions[1:]),
-            "shape": tuple(int(s) for s in u.shape[1:]),
-            "config": str(ds.getncattr("config")),
+            "shape": shape,
+            "config": header["config"],
             "grid": grid,
+            "scene": scene,
+            "header": "verified" if verified else "legacy",
         }
+
+
+def _covered(header: Mapping[str, Any]) -> list[str]:
+    covers = header.get(HEADER_COVERS)
+    return covers.split() if isinstance(covers, str) else []
 
 
 def read_last_frame(path: str | os.PathLike) -> tuple[float, np.ndarray, str]:

@@ -29,7 +29,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from .. import ASPECTS, STUDIES, ReportError, Result, confirm, study_of
+from ...sweep.combined import check_combined
+from .. import ASPECTS, STUDIES, ReportError, Result, confirm, run_files, study_of
+from .files import guard_outputs, replace_file, study_data
 
 if TYPE_CHECKING:
     import matplotlib.figure
@@ -159,9 +161,10 @@ def markdown(report: Report, title: str) -> str:
         lines += ["| setting | value |", "| --- | --- |"]
         lines += [f"| {key} | {value} |" for key, value in report.notes.items()]
         lines.append("")
-    header = list(report.table.columns)
+    shown = report.table.drop(columns=["file"], errors="ignore")  # the .csv keeps the paths
+    header = list(shown.columns)
     lines += ["| " + " | ".join(header) + " |", "|" + " --- |" * len(header)]
-    for row in report.table.itertuples(index=False):
+    for row in shown.itertuples(index=False):
         lines.append("| " + " | ".join(_cell(v) for v in row) + " |")
     return "\n".join(lines) + "\n"
 
@@ -194,11 +197,11 @@ def report(
         if study_of(other) != name:
             msg = f"a further rerun is a {study_of(other)!r} result, not a {name!r} one"
             raise ReportError(msg)
-    computed = module.compute(ds)
+    computed = study_data(name, lambda: module.compute(ds))
     if reference is None:
         return page(computed)
-    checks = [module.check(other, reference) for other in also]
-    return page(computed, module.check(ds, reference), checks)
+    checks = study_data(name, lambda: [module.check(other, reference) for other in also])
+    return page(computed, study_data(name, lambda: module.check(ds, reference)), checks)
 
 
 def write_report(
@@ -213,9 +216,15 @@ def write_report(
     ``reference``: a result file of the same study that ``path`` reruns points of;
     ``also``: further reruns of points of ``reference`` (:func:`report`).
 
+    The result files are checked as data first (:func:`sandbox.sweep.combined.check_combined`);
+    a report file that is one of the inputs (through a link or as another name) is
+    refused, and each is written beside its place and renamed over it.
+
     Raises:
-        ReportError: no study, or an existing report file without ``overwrite``.
-        sandbox.trackers.netcdf.ResultFileError: not a readable result file.
+        ReportError: no study, an existing report file without ``overwrite``, a report
+            file that is an input, or data the study cannot read.
+        sandbox.trackers.netcdf.ResultFileError: not a readable result file, or one
+            whose header or data are not what the sandbox writes.
     """
     import matplotlib.pyplot as plt
     import xarray as xr
@@ -231,6 +240,7 @@ def write_report(
 
     path = Path(path)
     with opened(path) as ds:
+        check_combined(ds, layout=False)  # its header and study, before they are read
         name = study_of(ds)
         folder = Path(out_dir) if out_dir is not None else path.parent
         targets = {kind: folder / f"{path.stem}.{name}.{kind}" for kind in ("md", "csv", "png")}
@@ -242,11 +252,18 @@ def write_report(
             raise ReportError(f"{', '.join(existing)} exists; pass --overwrite to replace it")
         if reference is None and also:
             raise ReportError("further reruns (--also) are checked against a --reference")
+        check_combined(ds)  # the variables and coordinates, before the study reads them
+        inputs = [path, *run_files(ds).values()]
         if reference is None:
+            guard_outputs(targets.values(), inputs)
             result = report(ds)
         else:
             with opened(Path(reference)) as against, ExitStack() as stack:
                 others = [stack.enter_context(opened(Path(other))) for other in also]
+                for other, source in ((against, reference), *zip(others, also, strict=True)):
+                    check_combined(other)
+                    inputs += [Path(source), *run_files(other).values()]
+                guard_outputs(targets.values(), inputs)
                 result = report(ds, against, others)
     for table in result.tables:
         targets[table] = folder / f"{path.stem}.{name}.{table}.csv"
@@ -254,11 +271,14 @@ def write_report(
             raise ReportError(f"the report file {shown(targets[table])}: {problem}")
         if targets[table].exists() and not overwrite:
             raise ReportError(f"{targets[table]} exists; pass --overwrite to replace it")
+    guard_outputs(targets.values(), inputs)  # never an input, through a link or not
     folder.mkdir(parents=True, exist_ok=True)
-    for table, frame in result.tables.items():
-        frame.to_csv(targets[table], index=False)
-    targets["md"].write_text(result.markdown(f"{STUDIES[name]} ({path.name})"), encoding="utf-8")
-    result.table.to_csv(targets["csv"], index=False)
-    result.figure.savefig(targets["png"], dpi=120, bbox_inches="tight")
+    for table, frame in result.tables.items():  # each replaces its file: never through a link
+        replace_file(targets[table], lambda to, frame=frame: frame.to_csv(to, index=False))
+    text = result.markdown(f"{STUDIES[name]} ({path.name})")
+    replace_file(targets["md"], lambda to: to.write_text(text, encoding="utf-8"))
+    replace_file(targets["csv"], lambda to: result.table.to_csv(to, index=False))
+    figure = result.figure
+    replace_file(targets["png"], lambda to: figure.savefig(to, dpi=120, bbox_inches="tight"))
     plt.close(result.figure)
     return targets
