@@ -12,6 +12,7 @@ the frames saved before stay resumable).
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import sys
 
@@ -88,7 +89,7 @@ def _validate_sweep(args: argparse.Namespace) -> int:
     if args.set:
         msg = "--set: a sweep file takes its overrides in its own set: {key: value}"
         raise SceneError([msg], args.scene)
-    spec = sweep.load(args.scene)
+    spec = sweep.load(args.scene, max_runs=_max_runs(args))
     built = check_points(spec)
     print("\n".join(summary(spec, built)))
     return EXIT_OK
@@ -157,6 +158,9 @@ def _plot(args: argparse.Namespace) -> int:
 
     result = Path(args.result)
     image = Path(args.output) if args.output else result.with_suffix(".png")
+    if args.time is not None and not math.isfinite(args.time):
+        msg = f"plot --time: {args.time!r} is not a time; give a finite number (default: the last)"
+        return _fail(msg, EXIT_INPUT)
     # savefig creates no folder; beside a missing result, the result's error comes first
     if (args.output or os.path.exists(result)) and (
         problem := output_problem(image, creates_folders=False)
@@ -190,7 +194,10 @@ def _steady(args: argparse.Namespace) -> int:
     from .config import load_scene
     from .steady.output import steady_scene
 
-    scene = load_scene(args.scene, args.set or [])
+    if args.tol is not None and not (math.isfinite(args.tol) and args.tol > 0):
+        msg = f"steady --tol: {args.tol!r} must be a finite number > 0, e.g. 1e-10 (the default)"
+        return _fail(msg, EXIT_INPUT)
+    scene = load_scene(args.scene, args.set or [], steady=True)
     found = steady_scene(
         scene, args.output, eigenvalues=args.eigenvalues, overwrite=args.overwrite, tol=args.tol
     )
@@ -208,6 +215,35 @@ def _steady(args: argparse.Namespace) -> int:
             f"eigenvalues: {leading}; unstable modes {stability.unstable_modes}{bound}, "
             f"symmetry modes {stability.symmetry_modes}"
         )
+    return EXIT_OK
+
+
+def _continue(args: argparse.Namespace) -> int:
+    """``sandbox continue``: the scene's branch of steady states (sandbox.steady), streamed
+    point by point; exit 3 when Newton fails at the start or before the branch's end
+    (every point found is in the file; --resume goes on)."""
+    from .config import load_scene
+    from .steady.branch_file import continue_scene
+    from .steady.continuation import ContinuationError
+
+    scene = load_scene(args.scene, args.set or [], steady=True)
+    try:
+        found = continue_scene(scene, args.output, resume=args.resume, overwrite=args.overwrite)
+    except ContinuationError as err:
+        return _fail(str(err), EXIT_NUMERICAL)
+    branch = found["branch"]
+    specials = "; ".join(
+        f"{s.kind} at {branch.parameter} = {s.parameter:.6g} "
+        f"(x{s.multiplicity}{'' if s.exact else ' at least'})"
+        for s in branch.special
+    )
+    new = len(branch.points) - found["resumed"]
+    print(
+        f"wrote {found['path']}: {len(branch.points)} points ({new} new) in "
+        f"{branch.seconds:.1f} s, {branch.ended}; special points: {specials or 'none'}"
+    )
+    if not found["complete"]:
+        return _fail(f"continuation stopped early: {branch.ended}", EXIT_NUMERICAL)
     return EXIT_OK
 
 
@@ -230,7 +266,19 @@ def _sweep(args: argparse.Namespace) -> int:
         if value is not None and value < 1:
             flag = "--" + option.replace("_", "-")
             raise SceneError([f"{flag}: {value} must be an integer >= 1"], args.sweep)
-    spec = sweep.load(args.sweep)  # every problem of the file, before a cluster starts
+    # every problem of the file, before a cluster starts
+    spec = sweep.load(args.sweep, max_runs=_max_runs(args))
+    if args.dask_workers:  # a LocalCluster: at most the cores and the memory here
+        from .sweep.executors import worker_cap
+        from .sweep.preview import estimates
+
+        cap, why = worker_cap(args.dask_workers, estimates(spec)["memory"])
+        if why:
+            print(
+                f"sandbox: --dask-workers {args.dask_workers}: {cap} used, at most {why}",
+                file=sys.stderr,
+            )
+            args.dask_workers = cap
     if args.dry_run:
         from .sweep.preview import dry_run
 
@@ -242,8 +290,42 @@ def _sweep(args: argparse.Namespace) -> int:
     else:
         result = sweep.run(spec, workers=args.workers, resume=args.resume)
     if bool((result["status"] == "pending").any()):
-        return _fail(f"sweep: runs are left pending; {args.sweep} --resume runs them", EXIT_ERROR)
+        pending = int((result["status"] == "pending").sum())
+        return _fail(
+            f"sweep: {pending} run(s) left pending (the reasons are above); continue with: "
+            f"sandbox sweep {args.sweep} --resume",
+            EXIT_ERROR,
+        )
     return EXIT_OK
+
+
+def _max_runs(args: argparse.Namespace) -> int | None:
+    """The most runs a sweep may have: --max-runs, or the default (sandbox.resources.
+    MAX_RUNS); None (no confirmation needed) with --yes."""
+    from .config import SceneError
+    from .resources import MAX_RUNS
+
+    given = getattr(args, "max_runs", None)
+    if given is not None and given < 1:
+        raise SceneError([f"--max-runs: {given} must be an integer >= 1"], "--max-runs")
+    return None if getattr(args, "yes", False) else given or MAX_RUNS
+
+
+def _add_run_limits(parser: argparse.ArgumentParser) -> None:
+    """--yes and --max-runs of ``sweep`` and ``validate``."""
+    from .resources import LIMIT_RUNS, MAX_RUNS
+
+    parser.add_argument(
+        "--yes",
+        action="store_true",
+        help=f"confirm a sweep of more than --max-runs runs (at most {LIMIT_RUNS})",
+    )
+    parser.add_argument(
+        "--max-runs",
+        type=int,
+        metavar="N",
+        help=f"the most runs a sweep may have without --yes (default {MAX_RUNS})",
+    )
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -283,6 +365,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     validate.add_argument("scene", help="scene file, or sweep file (keys base, vary, ...)")
     validate.add_argument("--set", action="append", metavar="KEY.SUB=VALUE")
+    _add_run_limits(validate)
     validate.set_defaults(handler=_validate)
 
     info = commands.add_parser("info", help="geometries, methods, equations, solvers, trackers")
@@ -323,6 +406,18 @@ def build_parser() -> argparse.ArgumentParser:
     steady.add_argument("--tol", type=float, help="Newton's ||F||/||u|| (default 1e-10)")
     steady.add_argument("--overwrite", action="store_true", help="replace an existing file")
     steady.set_defaults(handler=_steady)
+
+    branch = commands.add_parser(
+        "continue",
+        help="a branch of steady states by pseudo-arclength continuation in the scene's "
+        "continuation.key, with folds and branch points (sandbox.steady)",
+    )
+    branch.add_argument("scene", help="scene file (YAML) with a continuation section")
+    branch.add_argument("-o", "--output", help="result file (default: <scene>_branch.nc)")
+    branch.add_argument("--set", action="append", metavar="KEY.SUB=VALUE")
+    branch.add_argument("--resume", action="store_true", help="go on from the file's last points")
+    branch.add_argument("--overwrite", action="store_true", help="replace an existing file")
+    branch.set_defaults(handler=_continue)
 
     bench = commands.add_parser(
         "bench", help="error against wall time of the solvers (CSV, netCDF, plots)"
@@ -365,6 +460,7 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="list the runs (index, values, seed, file) and their count; run and write nothing",
     )
+    _add_run_limits(sweep)
     sweep.set_defaults(handler=_sweep)
     return parser
 
@@ -373,14 +469,34 @@ def _user_errors() -> tuple[type[Exception], ...]:
     """Exceptions that are the user's to fix: exit 2, the message, no traceback."""
     from .config import SceneError
     from .locking import LockedError
+    from .plotting import PlotError
     from .studies import ReportError
     from .trackers.netcdf import ResultFileError
 
-    return SceneError, LockedError, ResultFileError, ReportError
+    return SceneError, LockedError, ResultFileError, ReportError, PlotError
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Entry point of the ``sandbox`` console script."""
+    """Entry point of the ``sandbox`` console script. A stdout that is closed or fails
+    (a reader gone, /dev/full) drops what is printed, the command finishes its work, and
+    it exits 141 where it would exit 0 (:mod:`sandbox.streams`); never a traceback."""
+    from .streams import guarded_streams
+
+    with guarded_streams() as (out, _):
+        status = _main(argv)
+        out.flush()
+        if out.error is not None and status == EXIT_OK:
+            if not isinstance(out.error, BrokenPipeError):  # a pipe's reader left: silent
+                print(
+                    f"sandbox: stdout {out.reason()}; what the command printed is lost "
+                    "(the files it wrote are complete)",
+                    file=sys.stderr,
+                )
+            status = EXIT_BROKEN_PIPE
+    return status
+
+
+def _main(argv: list[str] | None) -> int:
     args = build_parser().parse_args(argv)
     try:
         status = int(args.handler(args))
@@ -414,6 +530,15 @@ def main(argv: list[str] | None = None) -> int:
             return _fail(str(error), EXIT_NUMERICAL)
         if isinstance(error, ResultWriteError):
             return _fail(str(error), EXIT_ERROR)
+        if isinstance(error, OSError):  # an output (or a lock beside it) that cannot be made
+            from .streams import os_error_message
+
+            return _fail(os_error_message(error), EXIT_INPUT)
+        if isinstance(error, UnicodeEncodeError):  # a file name the netCDF library refuses
+            return _fail(
+                f"a file name is not UTF-8 text ({error.object!r}); choose a UTF-8 name",
+                EXIT_INPUT,
+            )
         if isinstance(error, MemoryError):
             return _fail(
                 "out of memory while setting up or running the scene: choose a smaller "

@@ -31,7 +31,8 @@ from typing import Any
 
 from geometries.validation import checked_number, merged_with_defaults, unknown_key
 
-from .resources import MAX_FRAMES, MAX_POINTS_PER_AXIS, MAX_STEPS
+from .branch_spec import DEFAULTS as BRANCH_DEFAULTS
+from .resources import MAX_FRAMES, MAX_POINTS_PER_AXIS, MAX_STAGES, MAX_STEPS
 from .solvers.options import ACCURACY_KEYS, SolverOptions
 from .yamlio import MAX_BYTES, YAMLError, dump_yaml, read_yaml
 
@@ -62,6 +63,7 @@ SCHEMA: dict[str, dict[str, Any]] = {
     "trackers": {"progress": True, "steady_state": None, "pattern": True, "resolution": True},
     "output": {"path": None},
     "protocol": {"continuation": None, "ramp": None},  # sandbox.protocol: KEYS
+    "continuation": dict(BRANCH_DEFAULTS),  # a branch of steady states: sandbox.branch_spec
 }
 TRACKER_KEYS = {
     "steady_state": {"tol": 1e-7, "rtol": None},
@@ -93,6 +95,7 @@ class Checked:
     coefficients: Any
     protocol: Any  # sandbox.protocol.Continuation | Ramp | None
     solver: SolverOptions
+    branch: Any = None  # sandbox.branch_spec.BranchSpec of a continuation section, or None
 
 
 @dataclass
@@ -154,28 +157,36 @@ def apply_overrides(raw: dict[str, Any], overrides: list[str] | tuple[str, ...],
         target[keys[-1]] = value
 
 
-def load_scene(path: str | Path, overrides: list[str] | tuple[str, ...] = ()) -> Scene:
-    """Read, override, complete and validate a scene file (raises :class:`SceneError`)."""
+def load_scene(
+    path: str | Path, overrides: list[str] | tuple[str, ...] = (), *, steady: bool = False
+) -> Scene:
+    """Read, override, complete and validate a scene file (raises :class:`SceneError`);
+    ``steady``: for ``sandbox steady`` / ``continue`` (see :func:`validate`)."""
     source = str(path)
     raw = read_scene_file(path)
     if not isinstance(raw, dict):
         raise SceneError(["the scene must be a mapping of sections"], source)
     apply_overrides(raw, overrides, source)
-    return validate(raw, source)
+    return validate(raw, source, steady=steady)
 
 
-def validate(raw: dict[str, Any], source: str = "<scene>", *, resolved: bool = False) -> Scene:
+def validate(
+    raw: dict[str, Any], source: str = "<scene>", *, resolved: bool = False, steady: bool = False
+) -> Scene:
     """Complete ``raw`` with defaults and check it; raises :class:`SceneError`.
 
     Every problem is reported, unknown keys and the problems of the known ones alike.
     ``resolved``: ``raw`` is the configuration of a validated scene (a sweep's point sent
     to a worker), whose ``grid.shape: auto`` was replaced by the shape it chose; its
-    ``grid.points_per_wavelength`` then stands beside a shape."""
+    ``grid.points_per_wavelength`` then stands beside a shape. ``steady``: the scene is
+    for steady states (``sandbox steady`` / ``continue``), which have no time:
+    ``time.t_end`` is not required there, and a ``continuation`` section is only
+    accepted there."""
     problems: list[str] = []
     if not isinstance(raw, dict):
         raise SceneError(["the scene must be a mapping of sections"], source)
     config, broken = _with_defaults(copy.deepcopy(raw), problems)
-    checked = _check(config, broken, problems, resolved)
+    checked = _check(config, broken, problems, resolved, steady)
     if problems:
         raise SceneError(problems, source)
     return Scene(config, source, checked)
@@ -207,6 +218,8 @@ def _with_defaults(raw: dict[str, Any], problems: list[str]) -> tuple[dict[str, 
         if section == "geometry":  # the geometry's parameters are checked against its class
             config[section] = dict(given)
             continue
+        if section == "continuation" and not given:
+            continue  # a run's stored configuration has no branch section
         config[section] = merged_with_defaults(given, defaults, f"{section}.", problems)
     solver = config["solver"]
     if solver.get("accuracy", 0) is None:
@@ -238,14 +251,19 @@ def _required(problems: list[str], key: str, value: Any) -> bool:
 
 
 def _check(
-    config: dict[str, Any], broken: set[str], problems: list[str], resolved: bool = False
+    config: dict[str, Any],
+    broken: set[str],
+    problems: list[str],
+    resolved: bool = False,
+    steady: bool = False,
 ) -> Checked | None:
     """Check every section that is a mapping; sections depend on each other only where
     a check needs another's value (the resolution: geometry, grid and model). Returns
     what the checks built where there was no problem."""
+    from . import branch_spec
     from . import protocol as protocols
 
-    geometry = shape = model = protocol = solver = None
+    geometry = shape = model = protocol = solver = branch = None
     if "geometry" not in broken:
         geometry = _check_geometry(config["geometry"], problems)
     if "grid" not in broken:
@@ -253,6 +271,22 @@ def _check(
     if not {"protocol", "model", "time", "trackers", "solver"} & broken:
         # before the model and time: the protocol sets the controlled keys and t_end
         protocol = protocols.check(config, problems)
+        stages = getattr(protocol, "stages", 0)
+        if stages > MAX_STAGES:  # before a model is built for each
+            problems.append(
+                f"protocol.continuation.values: {stages} stages are more than the "
+                f"{MAX_STAGES} a run may have; step the values more coarsely, or split the "
+                f"continuation into runs of at most {MAX_STAGES} stages"
+            )
+            protocol = None
+    wants_branch = "continuation" in config and "continuation" not in broken
+    if wants_branch and not steady:
+        problems.append(
+            "continuation: a branch of steady states is computed by `sandbox continue` "
+            "(sandbox run integrates in time); remove the section to run the scene"
+        )
+    elif wants_branch and "model" not in broken:  # before the model: it sets the start
+        branch = branch_spec.check(config, problems)
     if "model" not in broken:
         model = _check_model(config["model"], geometry, problems)
     if shape == "auto":
@@ -263,25 +297,29 @@ def _check(
         problems.append(f"grid.resolution_check: {check!r} must be true or false")
     elif resolution and shape is not None and model is not None:
         _check_resolution(geometry, shape, config["grid"]["method"], model, problems)
+
+    def model_at(section: dict[str, Any], where: str, found: list[str]):
+        """The model of a stage or branch end: checked as the scene's (and its resolution)."""
+        own: list[str] = []
+        stage = _check_model(copy.deepcopy(section), geometry, own)
+        if stage is not None and resolution and shape is not None:
+            _check_resolution(geometry, shape, config["grid"]["method"], stage, own)
+        found.extend(f"{where}: {p}" for p in own if p not in problems)  # not twice
+        return stage
+
     if protocol is not None and model is not None:
-
-        def model_at(section: dict[str, Any], where: str, found: list[str]):
-            """The model of a stage: checked as the scene's (and its resolution)."""
-            own: list[str] = []
-            stage = _check_model(copy.deepcopy(section), geometry, own)
-            if stage is not None and resolution and shape is not None:
-                _check_resolution(geometry, shape, config["grid"]["method"], stage, own)
-            found.extend(f"{where}: {p}" for p in own if p not in problems)  # not twice
-            return stage
-
         protocols.check_models(protocol, config, model_at, problems)
+    if branch is not None and model is not None:
+        section = protocols.model_section_at(config["model"], {branch.key: branch.stop})
+        model_at(section, f"continuation at {branch.key}={branch.stop!r}", problems)
     if "initial" not in broken:
         _check_initial(config["initial"], geometry, model, problems)
     if "solver" not in broken:
         solver = SolverOptions.from_section(config["solver"], problems)
     # a protocol with problems (reported above) decides t_end: the time section waits
     protocol_failed = protocol is None and protocols.given(config["protocol"])
-    if "time" not in broken and not protocol_failed:
+    timeless = steady and config["time"]["t_end"] is None  # a steady state has no time
+    if "time" not in broken and not protocol_failed and not timeless:
         _check_time(config["time"], config["solver"], problems)
     if "trackers" not in broken:
         _check_trackers(config["trackers"], problems)
@@ -292,7 +330,7 @@ def _check(
         _check_memory(geometry, shape, config["grid"]["method"], problems)
     if problems:
         return None
-    return Checked(geometry, tuple(shape), *model, protocol, solver)
+    return Checked(geometry, tuple(shape), *model, protocol, solver, branch)
 
 
 def _check_geometry(section: dict[str, Any], problems: list[str]):
@@ -316,7 +354,8 @@ def _check_geometry(section: dict[str, Any], problems: list[str]):
     except TypeError as err:  # a missing parameter
         problems.append(f"geometry: {err}; parameters of {kind!r}: {accepted}")
     except ValueError as err:
-        problems.append(f"geometry.{_parameter_named(err, accepted)}{err}")
+        named = _parameter_named(err, accepted)
+        problems.append(f"geometry.{named}{err}" if named else f"geometry: {err}")
     except Exception as err:  # plugins are code: whatever they raise names the geometry
         problems.append(f"geometry: {kind!r} cannot be built: {type(err).__name__}: {err}")
     return None
@@ -464,7 +503,7 @@ def _auto_shape(section: dict[str, Any], geometry, model, problems: list[str]):
 def _check_resolution(geometry, shape, method: str, model, problems: list[str]) -> None:
     """At least the points per λc that :mod:`sandbox.resolution`'s calibrated rule asks
     for at the model's nonlinearity B (on the coarsest grid spacing)."""
-    from .resolution import coarsest_spacing, points_needed, suggested_shape
+    from .resolution import coarsest_spacing, points_needed
 
     cls, coefficients = model
     wavelength = cls.pattern_wavelength(coefficients)
@@ -483,9 +522,31 @@ def _check_resolution(geometry, shape, method: str, model, problems: list[str]) 
             f"grid.shape: {list(shape)} gives {points:.1f} points per pattern wavelength "
             f"λc = {wavelength:.3g} h (grid spacing up to {spacing:.3g} h); the pattern "
             f"(normal-form B = {nonlinearity:.2f}) needs at least {needed:.1f} with method "
-            f"{method!r} (README, 'Resolution'), e.g. shape: "
-            f"{suggested_shape(shape, points, needed)}"
+            f"{method!r} (README, 'Resolution'), "
+            f"{_shape_remedy(geometry, shape, method, points, needed)}"
         )
+
+
+def _shape_remedy(geometry, shape, method: str, points: float, needed: float) -> str:
+    """``e.g. shape: [n1, n2]`` that resolves the pattern, where such a grid is possible
+    (at most MAX_POINTS_PER_AXIS along an axis, within this machine's memory); else why
+    none is."""
+    from .resolution import suggested_shape
+    from .resources import gib, machine_memory, memory_estimate
+
+    suggested = suggested_shape(shape, points, needed)
+    kind = getattr(geometry, "kind", None)
+    if max(suggested) <= MAX_POINTS_PER_AXIS:
+        memory = memory_estimate(tuple(suggested), method, kind)
+        if memory <= machine_memory():
+            return f"e.g. shape: {suggested}"
+        why = f"about {gib(memory)} of memory, this machine has {gib(machine_memory())}"
+    else:
+        why = f"more than the {MAX_POINTS_PER_AXIS} points along an axis a grid may have"
+    return (
+        f"which would take a grid of {suggested} ({why}): this surface is too large for "
+        "its pattern wavelength; choose a smaller surface (geometry) or another model"
+    )
 
 
 def _check_initial(section: dict[str, Any], geometry, model, problems: list[str]) -> None:

@@ -292,7 +292,7 @@ def check(config: dict[str, Any], problems: list[str]) -> Protocol | None:
     else:
         controls = _check_ramp(body, problems)
         points = None
-    if controls is None or not _check_keys(kind, body, controls, config, problems):
+    if controls is None or not check_model_keys(kind, body, controls, config, problems):
         return None
     first = {key: values[0] for key, values in controls.items()}
     if not _set_model_keys(kind, first, config["model"], problems) or len(problems) > found:
@@ -450,19 +450,23 @@ def _check_ramp(body: dict[str, Any], problems: list[str]) -> dict[str, list[flo
     return {key: ends}
 
 
-def _check_keys(
+def check_model_keys(
     kind: str,
     body: dict[str, Any],
     controls: dict[str, list[float]],
     config: dict[str, Any],
     problems: list[str],
+    where: str | None = None,
 ) -> bool:
     """Each key names a number the model is built from (model.material.* where the scene
-    gives the material, model.coefficients.* where it gives the coefficients)."""
+    gives the material, model.coefficients.* where it gives the coefficients); problems
+    are named after ``where`` (default: the protocol's key or values). Also the check of
+    the ``continuation`` section's key (:mod:`sandbox.branch_spec`)."""
     from sandbox.models.coefficients import TableI
     from sandbox.models.registry import model_class
 
-    where = f"protocol.{kind}.key" if body.get("key") is not None else f"protocol.{kind}.values"
+    if where is None:
+        where = f"protocol.{kind}.{'key' if body.get('key') is not None else 'values'}"
     model = config["model"]
     ok = True
     for key in controls:

@@ -38,6 +38,18 @@ MAX_FRAMES = 100_000
 """Most frames a run may save (t_end / save_every)."""
 MAX_POINTS_PER_AXIS = 1 << 16
 """Most grid points along one axis."""
+MAX_RUNS = 10_000
+"""Most runs a sweep may have unless its user confirms more (``sandbox sweep --yes``, or
+``--max-runs N``; :func:`sandbox.sweep.load`'s ``max_runs``)."""
+LIMIT_RUNS = 1_000_000
+"""Most runs a sweep may have at all (each point is validated and kept in memory; a
+larger study is several sweeps)."""
+MAX_STAGES = 10_000
+"""Most stages a continuation may have (each is a model built and checked, and a run)."""
+SECONDS_PER_POINT_STEP = 1.5e-6
+"""Wall time of one step per grid point on one core, for estimates: measured 0.6 to
+1.7 µs (ETDRK2 and ETDRK4; plane, sphere and torus spectral, sphere fd; 128² to 256 × 96
+grids, set-up included) on a 2-core machine; it is a rough guide."""
 
 
 def memory_estimate(shape: tuple[int, int], method: str, kind: str | None) -> int:
@@ -80,6 +92,37 @@ def free_disk(path: str | os.PathLike) -> int:
     while not os.path.exists(folder) and folder != folder.parent:
         folder = folder.parent
     return shutil.disk_usage(folder).free
+
+
+def steps_estimate(scene_config: dict) -> float | None:
+    """Steps a run takes to time.t_end: t_end / dt for fixed steps, t_end / dt_max for
+    adaptive ones with a finite dt_max (at least), None where adaptive steps are not
+    bounded (not estimated)."""
+    solver, t_end = scene_config["solver"], float(scene_config["time"]["t_end"])
+    if solver.get("adaptive") is True:
+        dt_max = float(solver.get("dt_max", float("inf")))
+        return t_end / dt_max if dt_max < float("inf") else None
+    return t_end / float(solver["dt"])
+
+
+def seconds_estimate(shape: tuple[int, int], steps: float) -> float:
+    """Wall time of ``steps`` steps on a grid of ``shape`` on one core (rough:
+    :data:`SECONDS_PER_POINT_STEP`)."""
+    n1, n2 = (int(n) for n in shape)
+    return steps * n1 * n2 * SECONDS_PER_POINT_STEP
+
+
+def available_memory() -> int:
+    """Bytes of memory free for new processes now: MemAvailable of /proc/meminfo (never
+    more than :func:`machine_memory`), else :func:`machine_memory`."""
+    total = machine_memory()
+    try:
+        for line in Path("/proc/meminfo").read_text().splitlines():
+            if line.startswith("MemAvailable:"):
+                return min(total, int(line.split()[1]) * 1024)
+    except (OSError, ValueError, IndexError):
+        pass
+    return total
 
 
 def gib(n_bytes: float) -> str:

@@ -167,13 +167,16 @@ class BranchPoint:
 @dataclass
 class SpecialPoint:
     """A located fold, branch point or Hopf point: its kind, parameter, index in the
-    branch's points, the count of eigenvalues crossing and the critical eigenvalue."""
+    branch's points, the count of eigenvalues crossing, the critical eigenvalue, and
+    whether the count is exact (False: every computed eigenvalue was unstable on one side,
+    so more may cross: ask for more eigenvalues)."""
 
     kind: str
     parameter: float
     index: int
     multiplicity: int
     eigenvalue: complex
+    exact: bool = True
 
 
 @dataclass
@@ -343,12 +346,13 @@ def trace(
         if on_point:
             on_point(point)
 
-    def mark(point: BranchPoint, kind: str, multiplicity: int, eigenvalue: complex) -> None:
+    def mark(
+        point: BranchPoint, kind: str, multiplicity: int, eigenvalue: complex, exact: bool
+    ) -> None:
         point.kind, point.multiplicity = kind, multiplicity
         keep(point)
-        special = SpecialPoint(
-            kind, point.parameter, len(branch.points) - 1, multiplicity, eigenvalue
-        )
+        index = len(branch.points) - 1
+        special = SpecialPoint(kind, point.parameter, index, multiplicity, eigenvalue, exact)
         branch.special.append(special)
         if on_special:
             on_special(special)
@@ -382,11 +386,12 @@ def trace(
     if resume:
         branch.points.extend(resume)
         current = resume[-1]
-        if len(resume) > 1:
+        previous = (np.zeros(current.u.shape), float(direction))
+        if len(resume) > 1:  # the secant of the last two points gives the sense
             before = resume[-2]
-            secant = (current.u - before.u, current.parameter - before.parameter)
-            current.tangent = tangent(family, current.u, current.parameter, secant)
+            previous = (current.u - before.u, current.parameter - before.parameter)
             ds = current.step or step
+        current.tangent = tangent(family, current.u, current.parameter, previous)
     else:
         u0 = np.asarray(getattr(state, "data", state), dtype=float)
         system = family.system(start)
@@ -493,7 +498,8 @@ def _locate_between(family, a, c, ds, tol, locate_tol, eigenvalues, describe, ma
     complex_pair = abs(crossing.imag) > 1e-6 * point.stability.scale if point.stability else False
     kind = "fold" if fold else ("hopf" if complex_pair else "branch")
     multiplicity = abs(counts[1] - counts[0]) if eigenvalues else 1
-    mark(point, kind, max(multiplicity, 1), crossing)
+    exact = all(p.stability is None or p.stability.complete for p in (a, c))
+    mark(point, kind, max(multiplicity, 1), crossing, exact)
 
 
 def _regula_falsi(at, low, high, tol) -> BranchPoint | None:

@@ -37,7 +37,9 @@ def invariants(model, state: pde.ScalarField) -> tuple[float, float]:
 
 
 def _same(first: tuple[float, float], second: tuple[float, float], rtol: float) -> bool:
-    return all(abs(a - b) <= rtol * max(abs(a), abs(b), 1e-12) for a, b in zip(first, second))
+    return all(
+        abs(a - b) <= rtol * max(abs(a), abs(b), 1e-12) for a, b in zip(first, second, strict=True)
+    )
 
 
 def distinct_solutions(

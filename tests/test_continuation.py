@@ -1,0 +1,233 @@
+"""Continuation of steady states (sandbox.steady.continuation), against exact and classical results.
+
+- the trivial branch u = 0 on a sphere: J = L, so it loses stability exactly where L's
+  symbol at the first degree crosses zero, a_c = max_l (−γ0 λ_l − γ2 λ_l²), λ_l = l(l+1)/R²,
+  with 2l + 1 eigenvalues crossing together (the multiplicity is reported);
+- the standard Swift–Hohenberg equation ∂t u = εu − (1 + Δ)²u + gu² − u³ as Eq. (43) on a
+  box of one hexagon cell: the amplitude equations εA + 2gĀĀ − 15A³ = 0 put the hexagon
+  fold at ε = −g²/15 (within 10 % at g = 0.3), the branch crosses the trivial one
+  transcritically at ε = 0 (two modes of the triad cross there), hexagons are stable above
+  the fold and the lower branch is unstable;
+- deflation finds a steady state other than the known ones from a guess that Newton alone
+  takes to a known one;
+- the ``continuation`` section's checks, ``sandbox continue`` (file layout, --resume, exit
+  codes) and ``sandbox run`` refusing a branch scene.
+"""
+
+from __future__ import annotations
+
+import math
+
+import netCDF4
+import numpy as np
+import pytest
+
+import geometries
+from geometries.fields import SurfaceScalarField
+from sandbox.cli import main
+from sandbox.config import SceneError, validate
+from sandbox.models import SphereWrinklingPDE
+from sandbox.steady import solve
+from sandbox.steady.continuation import Family, trace
+from sandbox.steady.deflation import distinct_solutions, invariants
+
+G = 0.3
+LX, LY = 4 * math.pi, 4 * math.pi / math.sqrt(3)  # one rectangular cell of hexagons, k = 1
+
+
+def sh_model(epsilon: float, g: float = G) -> SphereWrinklingPDE:
+    return SphereWrinklingPDE(gamma0=-2.0, gamma2=1.0, a=1 - epsilon, b=-g, c=1.0)
+
+
+def hexagons(grid, amplitude: float) -> np.ndarray:
+    x, y = grid.coordinate_arrays
+    x, y = x - LX / 2, y - LY / 2
+    root = math.sqrt(3) / 2
+    return amplitude * (np.cos(x) + np.cos(x / 2 + root * y) + np.cos(x / 2 - root * y))
+
+
+@pytest.fixture(scope="module")
+def hexagon_branch():
+    """The hexagon branch of SH at g = 0.3 from ε = 0.03 down through its fold and back."""
+    grid = geometries.Plane(LX, LY).make_grid((32, 20))
+    start = SurfaceScalarField(grid, hexagons(grid, 0.1))
+    guess = sh_model(0.03).solve(start, t_range=200, dt=0.5, solver="etdrk4", tracker=None)
+    family = Family(sh_model, grid, "epsilon")
+    return trace(family, guess.data, 0.03, -0.02, 0.005, max_points=30, eigenvalues=6)
+
+
+@pytest.mark.slow
+def test_hexagon_fold_is_at_the_amplitude_equations_value(hexagon_branch):
+    folds = [s for s in hexagon_branch.special if s.kind == "fold"]
+    assert len(folds) == 1
+    expected = -(G**2) / 15  # ε R + 2 g R² − 15 R³ = 0 has a double root there
+    assert abs(folds[0].parameter - expected) <= 0.1 * abs(expected)  # measured: 5.8 %
+    fold = hexagon_branch.points[folds[0].index]
+    assert abs(fold.tangent[1]) < 1e-3 * math.hypot(*[1.0, 1.0])  # dp/ds = 0 at the fold
+    # the branch turns: p decreases before the fold and increases after it
+    before = hexagon_branch.points[: folds[0].index]
+    after = hexagon_branch.points[folds[0].index + 1 :]
+    assert all(p.tangent[1] < 0 for p in before) and all(p.tangent[1] > 0 for p in after)
+
+
+@pytest.mark.slow
+def test_hexagons_are_stable_above_the_fold_and_the_lower_branch_unstable(hexagon_branch):
+    fold = next(s for s in hexagon_branch.special if s.kind == "fold").index
+    upper = hexagon_branch.points[:fold]
+    lower = hexagon_branch.points[fold + 1 :]
+    assert all(p.unstable_modes == 0 for p in upper)
+    assert all(p.unstable_modes >= 1 for p in lower)
+    assert all(p.stability.symmetry_modes == 2 for p in upper)  # the two translations
+    assert all(p.residual < 1e-9 for p in hexagon_branch.points)
+
+
+@pytest.mark.slow
+def test_lower_hexagon_branch_crosses_the_trivial_one_at_zero(hexagon_branch):
+    crossings = [s for s in hexagon_branch.special if s.kind == "branch"]
+    assert len(crossings) == 1
+    crossing = crossings[0]
+    # at ε = 0 the flat state's triad modes are neutral: two more cross with the branch
+    assert abs(crossing.parameter) < 2e-4  # measured −7.8e-5 (the fold is at −6e-3)
+    assert crossing.multiplicity == 2 and crossing.exact
+    assert hexagon_branch.points[crossing.index].amplitude < 0.01
+
+
+def sphere_scene(tmp_path, **continuation) -> dict:
+    section = {"key": "model.coefficients.a", "start": 1.02, "stop": 0.96, "step": 0.02}
+    section.update(continuation)
+    return {
+        "geometry": {"kind": "sphere", "radius": 3.5},
+        "grid": {"shape": [24, 12], "method": "spectral"},
+        "model": {
+            "equation": "eq43",
+            "coefficients": {"gamma0": -2.0, "gamma2": 1.0, "b": -1.0, "c": 1.0},
+        },
+        "initial": {"kind": "expression", "expression": "0"},
+        "continuation": section,
+        "output": {"path": str(tmp_path / "branch.nc")},
+    }
+
+
+def exact_onset(radius: float, lmax: int) -> tuple[float, int]:
+    """(a_c, l_c): the largest −γ0λ_l − γ2λ_l² over the degrees, γ0 = −2, γ2 = 1."""
+    rates = [2 * (l * (l + 1) / radius**2) - (l * (l + 1) / radius**2) ** 2 for l in range(lmax)]
+    degree = int(np.argmax(rates))
+    return rates[degree], degree
+
+
+def test_trivial_branch_on_a_sphere_loses_stability_at_the_linear_degree(tmp_path):
+    import yaml
+
+    scene = tmp_path / "branch.yaml"
+    scene.write_text(yaml.safe_dump(sphere_scene(tmp_path, eigenvalues=10)))
+    assert main(["continue", str(scene)]) == 0
+    a_c, degree = exact_onset(3.5, 12)
+    assert degree == 3
+    with netCDF4.Dataset(tmp_path / "branch.nc") as ds:
+        kinds = ds["special_point"][:]
+        located = np.flatnonzero(kinds == 2)  # flag 2: branch
+        assert len(located) == 1
+        i = int(located[0])
+        assert abs(float(ds["parameter"][i]) - a_c) < 1e-8  # J = L is affine in a: exact
+        assert int(ds["multiplicity_point"][i]) == 2 * degree + 1
+        unstable = np.asarray(ds["unstable_modes_point"][:])
+        parameter = np.asarray(ds["parameter"][:])
+        assert np.all(unstable[parameter > a_c + 1e-6] == 0)
+        assert np.all(unstable[parameter < a_c - 1e-6] == 2 * degree + 1)
+        assert np.all(np.asarray(ds["u_point"][:]) == 0)  # the trivial branch stays flat
+        assert ds.continuation_key == "model.coefficients.a"
+        assert "left" in ds.ended
+
+
+def test_continue_resume_appends_to_the_branch_and_refuses_another_scene(tmp_path):
+    import yaml
+
+    scene = tmp_path / "branch.yaml"
+    scene.write_text(yaml.safe_dump(sphere_scene(tmp_path, eigenvalues=0, max_points=3)))
+    assert main(["continue", str(scene)]) == 0
+    with netCDF4.Dataset(tmp_path / "branch.nc") as ds:
+        first = np.asarray(ds["parameter"][:])
+    assert len(first) == 3
+    assert main(["continue", str(scene)]) == 2  # exists: --resume or --overwrite
+    more = sphere_scene(tmp_path, eigenvalues=0, max_points=5)
+    scene.write_text(yaml.safe_dump(more))
+    # another configuration (max_points changed) is another branch: refused, file kept
+    assert main(["continue", str(scene), "--resume"]) == 2
+    scene.write_text(yaml.safe_dump(sphere_scene(tmp_path, eigenvalues=0, max_points=3)))
+    assert main(["continue", str(scene), "--resume"]) == 0  # nothing left to do
+    with netCDF4.Dataset(tmp_path / "branch.nc") as ds:
+        np.testing.assert_array_equal(np.asarray(ds["parameter"][:]), first)
+
+
+def test_continue_exits_3_when_newton_finds_no_state_at_the_start(tmp_path, capsys):
+    import yaml
+
+    raw = sphere_scene(tmp_path, eigenvalues=0)
+    raw["initial"] = {"kind": "random", "amplitude": 5.0, "seed": 3}  # far from any state
+    scene = tmp_path / "branch.yaml"
+    scene.write_text(yaml.safe_dump(raw))
+    assert main(["continue", str(scene)]) == 3
+    assert "Newton found no steady state at a = 1.02" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    ("change", "message"),
+    [
+        ({"key": "model.equation"}, "continuation.key: 'model.equation' is not valid"),
+        ({"key": "model.coefficients.zeta"}, "unknown key"),
+        ({"start": "high"}, "continuation.start: 'high' must be a finite number"),
+        ({"stop": 1.02}, "continuation.stop: 1.02 equals start"),
+        ({"step": -0.1}, "continuation.step: -0.1 must be > 0"),
+        ({"max_points": 10**6}, "continuation.max_points: 1000000 must be an integer"),
+        ({"eigenvalues": 2.5}, "continuation.eigenvalues: 2.5 must be an integer"),
+        ({"direction": "up"}, "continuation.direction: 'up' must be one of"),
+        ({"direction": "increasing"}, "leaves [start, stop] at once"),
+        ({"max_step": 0.001}, "continuation.max_step: 0.001 is smaller than step"),
+        ({"tol": 0.5}, "continuation.tol: 0.5 must be < 0.01"),
+    ],
+)
+def test_continuation_section_problems_name_the_key_and_the_remedy(tmp_path, change, message):
+    raw = sphere_scene(tmp_path)
+    raw["continuation"].update(change)
+    with pytest.raises(SceneError) as err:
+        validate(raw, "scene.yaml", steady=True)
+    assert message in str(err.value)
+
+
+def test_continuation_start_sets_the_model_and_conflicts_are_named(tmp_path):
+    raw = sphere_scene(tmp_path)
+    scene = validate(raw, "scene.yaml", steady=True)
+    assert scene["model"]["coefficients"]["a"] == 1.02
+    assert scene.checked.branch.direction == -1
+    raw["model"]["coefficients"]["a"] = 0.5
+    with pytest.raises(SceneError, match=r"differs from continuation.start 1\.02"):
+        validate(raw, "scene.yaml", steady=True)
+
+
+def test_run_refuses_a_branch_scene_and_steady_needs_no_time(tmp_path, capsys):
+    import yaml
+
+    scene = tmp_path / "branch.yaml"
+    scene.write_text(yaml.safe_dump(sphere_scene(tmp_path)))
+    assert main(["run", str(scene)]) == 2
+    assert "sandbox continue" in capsys.readouterr().err
+    raw = sphere_scene(tmp_path)
+    del raw["continuation"]
+    raw["model"]["coefficients"]["a"] = 1.1
+    validate(raw, "scene.yaml", steady=True)  # no time.t_end needed for a steady state
+    with pytest.raises(SceneError, match=r"time\.t_end: required"):
+        validate(raw, "scene.yaml")
+
+
+def test_deflation_finds_a_state_newton_alone_does_not():
+    grid = geometries.Plane(LX, LY).make_grid((32, 20))
+    model = sh_model(0.1)
+    guess = SurfaceScalarField(grid, hexagons(grid, 0.3))
+    known = solve(model, guess)  # plain Newton: the (up-)hexagons
+    flat = SurfaceScalarField(grid, np.zeros(grid.shape))
+    found = distinct_solutions(model, [guess], known=[known.u, flat], max_iterations=60)
+    assert len(found) == 1
+    other = found[0]
+    assert other.residual <= 1e-10
+    for state in (known.u, flat):
+        assert not np.allclose(invariants(model, other.u), invariants(model, state), rtol=1e-3)
