@@ -28,7 +28,12 @@ import numpy as np
 from .base import Array, Geometry
 from .expressions import Expression, ExpressionError
 from .expressions import parse as parse_expression
-from .validation import real_number
+from .validation import LENGTHS, real_number
+
+REGULAR = 1e-6
+"""The smallest |(r', z')| a profile may have inside its range, relative to its largest:
+below it the metric g22 = r'² + z'² is singular for the operators (a profile such as
+z = a cos³θ2 with r = a sin θ2 stops at θ2 = π/2 and runs to a nonsense energy)."""
 
 
 class SurfaceOfRevolution(Geometry):
@@ -76,14 +81,15 @@ class SurfaceOfRevolution(Geometry):
 
         profile = []
         for name, text in (("r", r), ("z", z)):
-            try:
+            try:  # the derivatives too: one that cannot be formed names its profile
                 expression = parse_expression(text, ("theta2",), self.constants)
+                first = expression.derivative("theta2")
+                profile.append([expression, first, first.derivative("theta2")])
             except ExpressionError as err:
                 raise ValueError(f"{owner}: {name}={text!r}: {err}") from None
-            first = expression.derivative("theta2")
-            profile.append([expression, first, first.derivative("theta2")])
         self._r, self._z = profile
-        self._check_profile()
+        with np.errstate(all="ignore"):
+            self._check_profile()
 
     def _check_profile(self) -> None:
         lo, hi = self.theta2_range
@@ -103,6 +109,8 @@ class SurfaceOfRevolution(Geometry):
         if np.any(self._eval(self._r[0], t) <= 0):
             msg = f"surface_of_revolution: r={self.r!r} must be > 0 inside theta2_range"
             raise ValueError(msg)
+        self._check_size(t)
+        self._check_regular(t)
         if self.theta2_ends == "poles":
             ends = np.abs(self._eval(self._r[0], np.array([lo, hi])))
             scale = np.max(self._eval(self._r[0], t))
@@ -112,6 +120,58 @@ class SurfaceOfRevolution(Geometry):
                     f"both ends, but r={self.r!r} is {ends.tolist()} at theta2={[lo, hi]}"
                 )
                 raise ValueError(msg)
+
+    def _speed(self, theta2: Array) -> Array:
+        """|(r', z')| at ``theta2``: the length of a_2, √g22."""
+        return np.hypot(self._eval(self._r[1], theta2), self._eval(self._z[1], theta2))
+
+    def _check_size(self, t: Array) -> None:
+        """The surface's size (the largest |r|, |z| and |(r', z')|) within the lengths a
+        geometry may have (:data:`~geometries.validation.LENGTHS`): the metric holds
+        r² and r'² + z'², which over- or underflow float64 beyond them."""
+        low, high = LENGTHS
+        sizes = [np.max(np.abs(self._eval(e[k], t))) for e in (self._r, self._z) for k in (0, 1)]
+        size = float(max(sizes))
+        if not low <= size <= high:
+            given = f"constants={self.constants!r} make " if self.constants else ""
+            msg = (
+                f"surface_of_revolution: {given}the profile r={self.r!r}, z={self.z!r} "
+                f"{'reach' if given else 'reaches'} a size of {size:.3g} h; expected sizes from "
+                f"{low:g} to {high:g} h (in units of the film thickness h: beyond them the "
+                "metric over- or underflows float64)"
+            )
+            raise ValueError(msg)
+
+    def _check_regular(self, t: Array) -> None:
+        """The metric regular inside the range: (r', z') nowhere (numerically) zero, so
+        that g22 = r'² + z'² > 0; the smallest |(r', z')| is looked for between the
+        samples too (a bounded minimisation around the smallest sample)."""
+        speed = self._speed(t)
+        top = float(np.max(speed))
+        k = int(np.argmin(speed))
+        where, smallest = float(t[k]), float(speed[k])
+        if smallest > 1e-3 * top:
+            return
+        from scipy.optimize import minimize_scalar
+
+        lo, hi = t[max(k - 1, 0)], t[min(k + 1, len(t) - 1)]
+        found = minimize_scalar(
+            lambda x: float(self._speed(np.array([x]))[0]),
+            bounds=(lo, hi),
+            method="bounded",
+            options={"xatol": 1e-12},
+        )
+        if found.success and np.isfinite(found.fun) and found.fun < smallest:
+            where, smallest = float(found.x), float(found.fun)
+        if smallest <= REGULAR * top:
+            msg = (
+                f"surface_of_revolution: r={self.r!r}, z={self.z!r}: the metric is singular "
+                f"at theta2={where:.6g} inside theta2_range: |(dr/dtheta2, dz/dtheta2)| = "
+                f"{smallest:.3g} there (up to {top:.3g} elsewhere), so g22 = r'^2 + z'^2 "
+                "vanishes; give a regular profile, whose derivative is nowhere zero inside "
+                "the range (e.g. r: a*sin(theta2), z: a*cos(theta2))"
+            )
+            raise ValueError(msg)
 
     @staticmethod
     def _eval(expression: Expression, theta2: Array) -> Array:

@@ -50,12 +50,22 @@ def checked_number(
     return number
 
 
+LENGTHS = (1e-6, 1e12)
+"""The lengths a geometry may have, in units of the film thickness h: beyond them the
+metric (R², R⁴), the Laplacian's eigenvalues l(l+1)/R² and the areas over- or underflow
+float64 (a sphere of radius 1e160 h fails in the resolution check with an OverflowError;
+the seed's surfaces are 10 to 10³ h)."""
+
+
 def positive_length(owner: str, name: str, value: Any) -> float:
-    """``value`` as a float that is finite and > 0, or a ValueError saying why not."""
+    """``value`` as a float within :data:`LENGTHS`, or a ValueError saying why not."""
+    low, high = LENGTHS
+    expected = f"a length from {low:g} to {high:g} (in units of the film thickness h)"
     number = real_number(owner, name, value, "a finite length > 0")
-    if not math.isfinite(number) or number <= 0:
-        msg = f"{owner}: {name}={value!r} is invalid; expected a finite length > 0"
-        raise ValueError(msg)
+    if number <= 0:
+        raise ValueError(f"{owner}: {name}={value!r} is invalid; expected a finite length > 0")
+    if not low <= number <= high:
+        raise ValueError(f"{owner}: {name}={value!r} is invalid; expected {expected}")
     return number
 
 

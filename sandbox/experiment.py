@@ -21,6 +21,7 @@ the last finished one.
 from __future__ import annotations
 
 import os
+import shlex
 import signal
 import sys
 from pathlib import Path
@@ -132,7 +133,12 @@ def _resume_point(path: Path, scene: Scene) -> tuple[float, np.ndarray] | None:
         info = check_result_file(path, allow_empty=True)
         stored = read_yaml(info["config"])
     except (ResultFileError, YAMLError) as err:
-        msg = f"--resume: {err}; to start the run again instead, use --overwrite"
+        aside = shlex.quote(str(path.with_name(path.name + ".damaged")))
+        msg = (
+            f"--resume: {err}; to keep what it holds, move it aside (mv "
+            f"{shlex.quote(str(path))} {aside}: the frames before the damage stay readable) "
+            "and run again; or replace it with --overwrite"
+        )
         raise SceneError([msg], scene.source) from None
     if not isinstance(stored, dict) or _comparable(stored) != _comparable(scene.config):
         msg = (

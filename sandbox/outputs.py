@@ -7,6 +7,8 @@ names the path, the cause and the remedy, one of:
 
 - a name (one part of the path) or the whole path longer than the file system allows
   (ENAMETOOLONG);
+- a path that is not UTF-8 text (bytes of another encoding in a name), which the netCDF
+  library cannot open;
 - the path lies under a regular file (``a_file/out.nc``);
 - the folder does not exist, where the command does not create folders (``plot``);
 - the folder, or, where it does not exist and the command would create it with its
@@ -95,6 +97,13 @@ def _folder_problem(
                 f"the name {shown(part, 40)} is {len(os.fsencode(part))} bytes long, more than the "
                 f"{limit} the file system allows (in {shown(existing)}); choose a shorter name"
             )
+    try:
+        os.fsencode(full).decode("utf-8")
+    except UnicodeDecodeError:
+        return (
+            f"the path {shown(full)} is not UTF-8 text (the netCDF library, and the names "
+            "stored in results and messages, take UTF-8 only); choose a UTF-8 name"
+        )
     if not os.path.isdir(existing):
         kind = "a regular file" if os.path.isfile(existing) else "not a folder"
         return (

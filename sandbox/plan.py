@@ -200,7 +200,24 @@ def _initial_from_file(path: str, grid, source: str) -> np.ndarray:
             f"{stored.get('method')!r}, which are not those of {grid.method!r}"
         )
         raise SceneError([msg], source)
+    if stored.get("method") == grid.method:
+        _data_match(path, grid, source)
     return u
+
+
+def _data_match(path: str, grid, source: str) -> None:
+    """Refuse a file whose coordinates or curvature are not those of ``grid`` (a header
+    that does not describe its data: :func:`sandbox.received.check_grid_matches`)."""
+    import netCDF4
+
+    from .received import check_grid_matches
+
+    with netCDF4.Dataset(path) as ds:
+        ds.set_auto_mask(False)
+        try:
+            check_grid_matches(ds, grid, repr(path))
+        except ResultFileError as err:
+            raise SceneError([f"initial.path: {err}"], source) from None
 
 
 def _same_points(path: str, grid) -> bool:

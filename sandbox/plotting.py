@@ -15,10 +15,34 @@ import numpy as np
 import xarray as xr
 
 
+class PlotError(ValueError):
+    """A request the result file cannot answer (a time outside its frames)."""
+
+
 def _frame(ds: xr.Dataset, time: Any) -> xr.DataArray:
     if time is None:
         return ds["u"].isel(time=-1)
     return ds["u"].sel(time=time, method="nearest")
+
+
+def check_time(ds: xr.Dataset, time: Any, name: str = "the result") -> None:
+    """Refuse (PlotError) a ``time`` that is not a finite number within the saved frames
+    (the nearest frame is drawn for a time between two)."""
+    if time is None:
+        return
+    times = ds["time"].values
+    if isinstance(time, bool) or not isinstance(time, int | float) or not np.isfinite(time):
+        raise PlotError(f"plot --time: {time!r} is not a time; give a finite number")
+    if times.size == 0:
+        raise PlotError(f"plot: {name} has no frame to draw")
+    first, last = float(times.min()), float(times.max())
+    slack = 1e-9 * max(1.0, abs(first), abs(last))
+    if not first - slack <= time <= last + slack:
+        raise PlotError(
+            f"plot --time: {time:g} is outside the frames of {name} (t = {first:g} to "
+            f"{last:g}); give a time in that range (the nearest frame is drawn), or leave "
+            "--time out for the last"
+        )
 
 
 def plot_surface(ax, ds: xr.Dataset, time: Any = None, cmap: str = "viridis") -> None:
@@ -101,6 +125,7 @@ def plot_result(path: str | Path, output: str | Path | None = None, time: Any = 
     path = Path(path)
     output = Path(output) if output is not None else path.with_suffix(".png")
     with open_result(path) as ds:
+        check_time(ds, time, str(path))
         curved = "K" in ds
         fig = plt.figure(figsize=(15 if curved else 10, 4.8))
         columns = 3 if curved else 2

@@ -17,6 +17,9 @@ DIGITS = 12
 so that coordinates read well and file names stay the same when values are added."""
 FORMS = "a list of values, or {linspace: [a, b, n]} / {logspace: [a, b, n]}"
 """What a value list may be, in words (for messages)."""
+MAX_GENERATED = 1_000_000
+"""Most values a generated range may have (n): more than any sweep or continuation may
+use, and refused before numpy allocates them."""
 
 
 def is_number(value: Any) -> bool:
@@ -40,17 +43,25 @@ def value_list(where: str, spec: Any, problems: list[str]) -> list[Any] | None:
             or not all(is_number(a) and math.isfinite(a) for a in args[:2])
             or isinstance(args[2], bool)
             or not isinstance(args[2], int)
-            or args[2] < 1
+            or not 1 <= args[2] <= MAX_GENERATED
         ):
             problems.append(
                 f"{where}: {{{form}: {args!r}}} must be {{{form}: [a, b, n]}} with finite "
-                "numbers a, b and an integer n >= 1"
+                f"numbers a, b and an integer n from 1 to {MAX_GENERATED}"
             )
             return None
         import numpy as np
 
         generate = np.linspace if form == "linspace" else np.logspace
-        return [float(f"{v:.{DIGITS}g}") for v in generate(args[0], args[1], args[2])]
+        with np.errstate(over="ignore"):
+            values = [float(f"{v:.{DIGITS}g}") for v in generate(args[0], args[1], args[2])]
+        if not all(math.isfinite(v) for v in values):
+            problems.append(
+                f"{where}: {{{form}: {args!r}}} gives values beyond the largest float "
+                "(10**308); give smaller exponents"
+            )
+            return None
+        return values
     if not isinstance(spec, list):
         problems.append(f"{where}: {spec!r} is not valid; give {FORMS}")
         return None

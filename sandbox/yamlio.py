@@ -6,7 +6,8 @@ Scene files are data. They are read with ruamel.yaml's safe loader in YAML 1.2, 
 duplicate keys are an error. Before the text is parsed its size is bounded
 (:data:`MAX_BYTES`), and after it the data are walked once with every alias expanded, so
 a "billion laughs" file is refused after :data:`MAX_NODES` nodes instead of exhausting
-memory in whatever expands it later; recursive aliases are refused too.
+memory in whatever expands it later; recursive aliases are refused too. A ``%YAML``
+directive other than ``%YAML 1.2`` is refused (ruamel would honour ``%YAML 1.1``).
 
 :func:`dump_yaml` writes what :func:`read_yaml` reads back to equal data (the ``config``
 attribute of every result file).
@@ -51,6 +52,7 @@ def read_yaml(text: str | bytes) -> Any:
             raise YAMLError(msg) from None
     if len(text.encode("utf-8", "surrogatepass")) > MAX_BYTES:
         raise YAMLError(f"the text is longer than {MAX_BYTES} bytes")
+    _check_directives(text)
     try:
         data = _yaml().load(io.StringIO(text))
     except MarkedYAMLError as err:
@@ -64,6 +66,23 @@ def read_yaml(text: str | bytes) -> Any:
         raise YAMLError("not valid YAML: nested too deeply") from None
     _count_nodes(data)
     return data
+
+
+def _check_directives(text: str) -> None:
+    """Refuse a ``%YAML`` directive other than ``%YAML 1.2``: the parser would honour
+    ``%YAML 1.1`` (``010`` read as 8, ``1:30`` as 90, ``off`` as false), so that the
+    same text would mean other values than the README's YAML 1.2 says."""
+    for number, line in enumerate(text.lstrip("\ufeff").splitlines(), start=1):
+        if not line.startswith("%YAML") or not (len(line) == 5 or line[5].isspace()):
+            continue
+        words = line[5:].split("#", 1)[0].split()
+        version = words[0] if words else ""
+        if version != "1.2" or len(words) > 1:
+            shown = " ".join(["%YAML", *words])
+            raise YAMLError(
+                f"the directive {shown!r} (line {number}): scene and sweep files are read as "
+                "YAML 1.2 only; remove the directive (or write %YAML 1.2)"
+            )
 
 
 def _count_nodes(data: Any) -> None:

@@ -260,3 +260,14 @@ def test_two_sweeps_never_write_one_combined_file(tmp_path, monkeypatch, name):
         with pytest.raises(LockedError):
             sweep.combine(path)
     assert not (tmp_path / name.removesuffix(".nc")).exists()  # no run folder: nothing ran
+
+
+def test_a_sweep_through_a_linked_output_writes_the_target(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "alias.nc").symlink_to("combined.nc")
+    path = _sweep_file(tmp_path, "alias.nc")
+    ds = sweep.combine(path)
+    assert list(ds["status"].values) == ["pending", "pending"]
+    assert (tmp_path / "alias.nc").is_symlink()  # the link stays a link
+    assert (tmp_path / "combined.nc").is_file()
+    assert not (tmp_path / "combined.nc.lock").exists()

@@ -104,9 +104,15 @@ def copy_of(path: Path, folder: Path, name: str = "copy.nc") -> Path:
 
 
 def set_attributes(path: Path, **attributes: str) -> None:
+    """Edit header attributes as a file of an older version holds them: without the
+    header checksum (a file whose header was edited and kept its checksum is refused:
+    tests/test_received.py)."""
     with netCDF4.Dataset(path, "a") as ds:
         for key, value in attributes.items():
             ds.setncattr(key, value)
+        for key in ("header_checksum", "header_checksum_covers"):
+            if key in ds.ncattrs():
+                ds.delncattr(key)
 
 
 # --- 1. no code runs from data ------------------------------------------------------------------
@@ -775,7 +781,7 @@ def test_every_user_error_is_exit_2_without_traceback(
 # --- 6. YAML without traps ----------------------------------------------------------------------
 YAML_CASES = [
     ("solver:\n  rtol: 1e-4\n", lambda s: s["solver"]["rtol"] == 1e-4),
-    ("solver:\n  max_amplitude: 1.0e300\n", lambda s: s["solver"]["max_amplitude"] == 1e300),
+    ("solver:\n  max_amplitude: 1.0e100\n", lambda s: s["solver"]["max_amplitude"] == 1e100),
     ("solver:\n  stabilization: off\n", lambda s: s["solver"]["stabilization"] == "off"),
     ("solver:\n  stabilization: 'off'\n", lambda s: s["solver"]["stabilization"] == "off"),
     ("output:\n  path: no\n", lambda s: s["output"]["path"] == "no"),

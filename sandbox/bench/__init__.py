@@ -136,6 +136,13 @@ def run_bench(
         dts = tuple(float(dt) for dt in dts)
         if not dts or any(not (math.isfinite(dt) and dt > 0) for dt in dts):
             raise BenchInputError(f"dts must be positive numbers, not {list(dts)}")
+    if budget_s is not None and (
+        isinstance(budget_s, bool) or not math.isfinite(float(budget_s)) or float(budget_s) <= 0
+    ):
+        raise BenchInputError(
+            f"--budget: {budget_s!r} must be a number of seconds > 0 (default 5 with "
+            "--quick, else 180)"
+        )
     if problem := folder_problem(out_dir, creates_folders=True):  # before any run
         raise BenchInputError(f"--out-dir {shown(out_dir)}: {problem}")
     loaded = [load(name, quick) for name in scene_names]

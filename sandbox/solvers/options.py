@@ -33,6 +33,38 @@ def _positive_or_inf(key: str, value: Any, problems: list[str]) -> float | None:
     return checked_number(problems, key, value, positive=True, allow_inf=True)
 
 
+ADAPTIVE_FLOOR = 100.0
+"""The first adaptive step must be at least this many times the solvers' dt_min: from
+dt = 1e-17 a run stays at its first frame (and never polls SIGTERM), and from dt = dt_min
+it ends a frame short of t_end."""
+
+
+def adaptive_dt_min() -> float:
+    """The smallest adaptive step: the stiff solvers' ``dt_min``
+    (:class:`sandbox.solvers.base.StiffSolver`)."""
+    import inspect
+
+    from .base import StiffSolver
+
+    return float(inspect.signature(StiffSolver.__init__).parameters["dt_min"].default)
+
+
+AMPLITUDE_LIMIT = 1e100
+"""The largest solver.max_amplitude: the models' cubic terms (u³, u |∇u|²) of a state
+within it stay finite in float64 (1e300 would overflow to inf in the first step)."""
+
+
+def _amplitude(key: str, value: Any, problems: list[str]) -> float | None:
+    number = checked_number(problems, key, value, positive=True)
+    if number is not None and number > AMPLITUDE_LIMIT:
+        problems.append(
+            f"{key}: {value!r} is above {AMPLITUDE_LIMIT:g}, where the cubic terms of the "
+            f"models overflow float64; give at most {AMPLITUDE_LIMIT:g} (default 1e6)"
+        )
+        return None
+    return number
+
+
 def _flag(key: str, value: Any, problems: list[str]) -> bool | None:
     if not isinstance(value, bool):
         problems.append(f"{key}: {value!r} must be true or false")
@@ -114,7 +146,7 @@ class SolverOptions:
     rtol: float = field(default=1e-4, metadata=_checked(_positive, solver=True))
     atol: float = field(default=1e-8, metadata=_checked(_positive, solver=True))
     dt_max: float = field(default=math.inf, metadata=_checked(_positive_or_inf, solver=True))
-    max_amplitude: float = field(default=1e6, metadata=_checked(_positive, solver=True))
+    max_amplitude: float = field(default=1e6, metadata=_checked(_amplitude, solver=True))
     """max |u| beyond which a run counts as blown up."""
     stabilization: Any = field(default="auto", metadata=_checked(_stabilization, solver=True))
     threads: Any = field(default="auto", metadata=_checked(_threads, solver=False))
@@ -140,6 +172,15 @@ class SolverOptions:
             adaptive = cls._adaptive_problem(values["name"])
             if adaptive:
                 found.append(adaptive)
+        if values.get("adaptive") is True and values.get("dt") is not None:
+            floor = ADAPTIVE_FLOOR * adaptive_dt_min()
+            if values["dt"] < floor:
+                found.append(
+                    f"solver.dt: {section['dt']!r} is below {floor:g}, the smallest first "
+                    f"adaptive step ({ADAPTIVE_FLOOR:g} × the solvers' dt_min "
+                    f"{adaptive_dt_min():g}, room for the controller to halve it); give dt >= "
+                    f"{floor:g}: the steps adapt from there"
+                )
         problems.extend(found)
         return None if found else cls(**values)
 

@@ -51,6 +51,31 @@ def default_workers() -> int:
     return available()
 
 
+def worker_cap(requested: int | None, memory_per_run: int | None = None) -> tuple[int, str]:
+    """How many runs may go at once on this machine: ``requested`` (default: every core),
+    at most the cores this process may use and, given ``memory_per_run`` (bytes, the
+    largest run's estimate: :func:`sandbox.resources.memory_estimate`), at most the runs
+    whose memory fits in what is available now; and why it is lower than requested
+    ("" where it is not)."""
+    from ..resources import available_memory, gib
+
+    cores = default_workers()
+    wanted = requested or cores
+    workers, why = wanted, ""
+    if workers > cores:
+        workers, why = cores, f"the {cores} core(s) this process may use"
+    if memory_per_run:
+        available = available_memory()
+        fit = max(1, available // int(memory_per_run))
+        if workers > fit:
+            workers = int(fit)
+            why = (
+                f"the memory: {fit} run(s) of about {gib(memory_per_run)} each fit in the "
+                f"{gib(available)} available"
+            )
+    return workers, why
+
+
 @contextlib.contextmanager
 def _kept_environ() -> Iterator[None]:
     """:data:`THREAD_VARIABLES` of ``os.environ`` as they were before the block, after it."""
@@ -134,7 +159,8 @@ def init_pool_worker() -> None:
 
 
 class ProcessPool(ProcessPoolExecutor):
-    """A local pool of ``workers`` (default: every core) fresh worker processes.
+    """A local pool of ``workers`` (default, and at most: every core) fresh worker
+    processes.
 
     Workers are started with "spawn" (not "fork": a fork would copy the thread pools and
     locks of the parent) when the first runs are submitted, with :data:`THREAD_VARIABLES`
@@ -142,7 +168,9 @@ class ProcessPool(ProcessPoolExecutor):
     """
 
     def __init__(self, workers: int | None = None):
-        self.workers = workers or default_workers()
+        self.requested = workers
+        """The workers asked for (None: every core); :attr:`workers` is at most the cores."""
+        self.workers = worker_cap(workers)[0]
         super().__init__(
             max_workers=self.workers,
             mp_context=multiprocessing.get_context("spawn"),
@@ -175,6 +203,64 @@ def capacity(executor: Executor, default: int | None = None) -> int:
     return max(1, int(count or default or default_workers()))
 
 
+SCHEDULER_TIMEOUT = 10.0
+"""Seconds a scheduler address has to answer with the dask protocol's greeting."""
+
+
+def probe_scheduler(address: str, timeout: float = SCHEDULER_TIMEOUT) -> None:
+    """Refuse (SceneError, naming the address) a ``tcp://host:port`` (or ``host:port``)
+    that does not greet as a dask scheduler within ``timeout`` seconds: a dask listener
+    sends its handshake first, as one message framed by two little-endian 64-bit counts
+    (its bytes, then its frames); a web server, a database or a closed port does not
+    (``distributed.Client`` would wait on them for minutes). Other schemes (tls://,
+    ucx://) are left to ``distributed``."""
+    import socket
+    import struct
+    import time
+
+    scheme, _, rest = address.rpartition("://")
+    if scheme not in ("", "tcp"):
+        return
+    host, _, port_text = (
+        rest.rpartition(":") if ":" in rest.rsplit("]", 1)[-1] else (rest, "", "8786")
+    )
+    host = host.strip("[]")
+    where = "--scheduler"
+    if not host or not port_text.isdigit() or not 0 < int(port_text) < 65536:
+        msg = f"{address!r} is not a scheduler address; give tcp://HOST:PORT (dask's 8786)"
+        raise SceneError([msg], where)
+    deadline = time.monotonic() + timeout
+    try:
+        with socket.create_connection((host, int(port_text)), timeout=timeout) as sock:
+            data = b""
+            while len(data) < 16:
+                left = deadline - time.monotonic()
+                if left <= 0:
+                    raise TimeoutError
+                sock.settimeout(left)
+                chunk = sock.recv(16 - len(data))
+                if not chunk:
+                    break
+                data += chunk
+    except TimeoutError:
+        msg = (
+            f"{address} did not answer with the dask protocol within {timeout:g} s (it "
+            "accepts connections but sends no dask greeting: is it the scheduler's port, "
+            "not its dashboard's or another server's?)"
+        )
+        raise SceneError([msg], where) from None
+    except OSError as err:
+        msg = f"cannot reach the scheduler at {address}: {err.strerror or err}"
+        raise SceneError([msg], where) from None
+    if len(data) < 16:
+        msg = f"{address} closed the connection without the dask protocol's greeting"
+        raise SceneError([msg], where)
+    size, frames = struct.unpack("<QQ", data)
+    if not (16 <= size <= 1 << 26 and 1 <= frames <= 1 << 10):
+        msg = f"{address} answers, but not with the dask protocol (its first bytes: {data!r})"
+        raise SceneError([msg], where)
+
+
 @contextlib.contextmanager
 def dask_executor(scheduler: str | None = None, n_workers: int | None = None) -> Iterator[Executor]:
     """A dask.distributed executor: on the cluster at ``scheduler`` (``tcp://host:port``),
@@ -192,6 +278,7 @@ def dask_executor(scheduler: str | None = None, n_workers: int | None = None) ->
         raise SceneError([msg], "--scheduler/--dask-workers") from None
     cluster = None
     if scheduler:
+        probe_scheduler(scheduler)  # an address that is not a dask scheduler hangs Client
         try:
             client = Client(scheduler, timeout=30)
         except (OSError, TimeoutError, ValueError) as err:

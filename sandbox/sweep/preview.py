@@ -14,7 +14,15 @@ from collections.abc import Iterable
 from typing import Any
 
 from ..config import SceneError
-from ..resources import file_estimate, gib, machine_memory, memory_estimate
+from ..resources import (
+    file_estimate,
+    free_disk,
+    gib,
+    machine_memory,
+    memory_estimate,
+    seconds_estimate,
+    steps_estimate,
+)
 from . import folder
 from .combined import check_owner
 from .spec import SEED_DIM, SEED_KEY, Point, Sweep, _label, describe_value
@@ -169,3 +177,69 @@ def dry_run(sweep: Sweep, *, resume: bool = False) -> list[str]:
         f"runs in {sweep.run_folder}/; nothing was run or written (--dry-run)"
     )
     return lines
+
+
+def estimates(sweep: Sweep, points: Iterable[Point] | None = None) -> dict[str, Any]:
+    """What the runs of ``sweep`` (or ``points``) need: ``runs``, ``seconds`` (one core,
+    the runs whose steps can be estimated), ``unestimated`` (runs with unbounded adaptive
+    steps), ``disk`` (bytes of their result files), ``memory`` (the largest run's bytes)."""
+    from ..plan import saved_frames
+
+    seconds, disk, memory, unestimated, runs = 0.0, 0, 0, 0, 0
+    for point in sweep.points if points is None else points:
+        scene = point.scene
+        shape = scene["grid"]["shape"]
+        runs += 1
+        disk += file_estimate(shape, saved_frames(scene))
+        memory = max(
+            memory, memory_estimate(shape, scene["grid"]["method"], scene["geometry"]["kind"])
+        )
+        steps = steps_estimate(scene.config)
+        if steps is None:
+            unestimated += 1
+        else:
+            seconds += seconds_estimate(shape, steps)
+    return {
+        "runs": runs,
+        "seconds": seconds,
+        "unestimated": unestimated,
+        "disk": disk,
+        "memory": memory,
+    }
+
+
+def announce(sweep: Sweep, todo: Iterable[Point], workers: int) -> str:
+    """The line a sweep prints before it starts: its runs, the estimated time on
+    ``workers`` and the disk its result files take."""
+    from .progress import duration
+
+    todo = list(todo)
+    found = estimates(sweep, todo)
+    wall = found["seconds"] / max(1, min(workers, max(1, len(todo))))
+    rough = (
+        ""
+        if not found["unestimated"]
+        else (f" (not counting {found['unestimated']} run(s) with unbounded adaptive steps)")
+    )
+    return (
+        f"{_runs(len(sweep.points))} ({dimensions(sweep)}), {len(todo)} to run: about "
+        f"{duration(wall)} on {workers} worker(s){rough}, result files about "
+        f"{gib(found['disk'])}"
+    )
+
+
+def check_disk(sweep: Sweep, todo: Iterable[Point]) -> None:
+    """Refuse (SceneError) runs whose result files cannot fit on the disk of the run
+    folder."""
+    found = estimates(sweep, todo)
+    free = free_disk(sweep.run_folder)
+    if found["disk"] > free:
+        raise SceneError(
+            [
+                f"output.path: the {_runs(found['runs'])} to run need about "
+                f"{gib(found['disk'])} of result files; the disk of {str(sweep.run_folder)!r} "
+                f"has {gib(free)} free (raise time.save_every, run fewer points, or choose "
+                "an output.path on a larger disk)"
+            ],
+            sweep.source,
+        )

@@ -29,7 +29,7 @@ import signal
 import socket
 import time
 import traceback
-from collections import deque
+from collections import Counter, deque
 from concurrent.futures import FIRST_COMPLETED, Executor, Future, wait
 from dataclasses import dataclass
 from pathlib import Path
@@ -169,14 +169,31 @@ def drive(
     Returns:
         ``{"stopped": signal number or None, "failure": text or None}``.
     """
-    folder.claim(sweep, resume=resume)
+    from .executors import ProcessPool, worker_cap
+    from .preview import announce, check_disk, estimates
+
+    folder.check_claim(sweep, resume=resume)
     done, todo = folder.plan(sweep)
+    check_disk(sweep, todo)  # before the folder is claimed: nothing written yet
+    capped = ""
+    if isinstance(executor, ProcessPool):  # local: the cores and the memory of this machine
+        memory = estimates(sweep, todo)["memory"] if todo else None
+        cap, why = worker_cap(executor.requested, memory)
+        workers = min(workers, cap)
+        if why:
+            asked = f"the {executor.requested} asked for" if executor.requested else "one per core"
+            capped = f"{workers} worker(s), not {asked}: at most {why}"
+    folder.claim(sweep, resume=resume)
     todo.sort(key=_cost, reverse=True)  # the longest first: the last to end are short ones
     progress = Progress(stream, str(sweep.output), len(sweep.points), workers)
+    if capped:
+        progress.say(capped)
+    progress.say(announce(sweep, todo, workers))
     failed = sum(1 for outcome in done.values() if outcome["status"] != "ok")
     progress.begin(len(done), failed, len(todo), describe or type(executor).__name__)
     queue, running = deque(todo), {}
     failure: str | None = None
+    pending: dict[str, str] = {}
     with RunSignals() as signals:
         while queue or running:
             stopping = signals.requested()
@@ -201,8 +218,18 @@ def drive(
                 outcome = _outcome(future)
                 if outcome.get("executor_failed") and failure is None:
                     failure = outcome["message"]
+                if outcome.get("status") == "pending" and outcome.get("message"):
+                    pending[point.name] = str(outcome["message"])
                 progress.finished(point.name, outcome)
     progress.flush()
+    if pending and signals.received is None:  # why (a run that cannot write its file, ...)
+        reasons = Counter(pending.values())
+        shown = "; ".join(
+            f"{message} ({n} run(s), e.g. {next(k for k, v in pending.items() if v == message)})"
+            for message, n in reasons.most_common(3)
+        )
+        more = f"; and {len(reasons) - 3} other reason(s)" if len(reasons) > 3 else ""
+        progress.say(f"{len(pending)} run(s) left pending: {shown}{more}")
     return {"stopped": signals.received, "failure": failure}
 
 

@@ -24,6 +24,7 @@ from typing import Any
 from geometries.validation import unknown_key
 
 from ..config import SCHEMA, Scene, SceneError, read_scene_file, validate
+from ..resources import LIMIT_RUNS, MAX_RUNS
 from ..values import value_list
 from ..yamlio import dump_yaml
 from .measures import REGION_PREFIX, VARIABLES
@@ -108,9 +109,14 @@ def is_sweep(raw: Any) -> bool:
     return isinstance(raw, dict) and any(key in KEYS and key not in SCHEMA for key in raw)
 
 
-def load(sweep: str | os.PathLike | Mapping[str, Any] | Sweep) -> Sweep:
+def load(
+    sweep: str | os.PathLike | Mapping[str, Any] | Sweep, *, max_runs: int | None = MAX_RUNS
+) -> Sweep:
     """Read and validate a sweep file (or an inline mapping; relative ``base`` paths are
     then relative to the current directory) and expand it into its points.
+
+    ``max_runs``: the most runs accepted (None: up to :data:`LIMIT_RUNS`); the count is
+    checked before any point is expanded or validated.
 
     Raises:
         SceneError: every problem of the sweep and of its points' scenes, at once.
@@ -139,6 +145,8 @@ def load(sweep: str | os.PathLike | Mapping[str, Any] | Sweep) -> Sweep:
     if axes is not None:
         _check_repeats(axes, groups, problems)
     repeat = _repeat(raw.get("repeat"), problems)
+    if axes is not None:
+        _check_count(axes, groups, repeat, max_runs, problems)
     study = _study(raw.get("study"), problems)
     # output.path is checked apart: the points are validated even when only it is wrong
     output_problems: list[str] = []
@@ -266,22 +274,93 @@ def _values(where: str, spec: Any, problems: list[str]) -> list[Any] | None:
     return value_list(where, spec, problems)
 
 
+def run_count(
+    axes: Mapping[str, list[Any]], groups: list[list[str]], repeat: int | None
+) -> tuple[int, str]:
+    """The number of runs of the product of ``axes`` (a zip group one dimension) times the
+    seeds, and its shape in words (``sigma_e 3 × radius 2 × seed 4``)."""
+    along = {key for group in groups for key in group[1:]}
+    sizes = [(key.rsplit(".", 1)[-1], len(values)) for key, values in axes.items()]
+    sizes = [size for size, key in zip(sizes, axes, strict=True) if key not in along]
+    if repeat is not None:
+        sizes.append((SEED_DIM, repeat))
+    count = 1
+    for _, n in sizes:
+        count *= n
+    return count, " × ".join(f"{name} {n}" for name, n in sizes)
+
+
+def _check_count(
+    axes: dict[str, list[Any]],
+    groups: list[list[str]],
+    repeat: int | None,
+    max_runs: int | None,
+    problems: list[str],
+) -> None:
+    """Refuse more runs than ``max_runs`` (the user may confirm them) or than
+    :data:`LIMIT_RUNS` (never), before the points are expanded."""
+    count, shape = run_count(axes, groups, repeat)
+    if count > LIMIT_RUNS:
+        problems.append(
+            f"vary/repeat: {count} runs ({shape}) are more than the {LIMIT_RUNS} a sweep may "
+            "have; give fewer values (or seeds), or split the study into several sweeps"
+        )
+    elif max_runs is not None and count > max_runs:
+        problems.append(
+            f"vary/repeat: {count} runs ({shape}) are more than the {max_runs} a sweep runs "
+            f"without confirmation; give fewer values (or seeds), or confirm with --yes "
+            f"(or --max-runs {count}) to run them all"
+        )
+
+
+def same_value(value: Any) -> Any:
+    """``value`` normalised so that values YAML types differently but a scene reads alike
+    compare equal: numbers as floats (``1`` and ``1.0``; a boolean stays a boolean),
+    lists element by element, mappings key by key."""
+    if isinstance(value, bool) or value is None or isinstance(value, str):
+        return (type(value).__name__, value)
+    if isinstance(value, int | float):
+        return ("number", float(value)) if abs(value) < 2**53 else ("number", value)
+    if isinstance(value, list | tuple):
+        return ("list", tuple(same_value(v) for v in value))
+    if isinstance(value, dict):
+        return ("map", tuple(sorted((str(k), same_value(v)) for k, v in value.items())))
+    return ("other", repr(value))
+
+
 def _check_repeats(axes: dict[str, list[Any]], groups: list[list[str]], problems: list[str]):
     """A value names a run, so it may appear once along its dimension: in every key that
     is a dimension (not zipped, or the first of its zip group). The other keys of a zip
-    group are coordinates along the first's and may repeat (the radius of each Σe)."""
+    group are coordinates along the first's and may repeat (the radius of each Σe).
+    Values are compared as the scene reads them (:func:`same_value`: ``1`` and ``1.0``
+    are one value) and as file names (``_format``)."""
     along = {key for group in groups for key in group[1:]}
     for key, values in axes.items():
         if key in along:
             continue
-        names = Counter(_format(v) for v in values)
+        first: dict[Any, Any] = {}
         for value in values:
-            if names[_format(value)] > 1:
-                problems.append(
-                    f"vary.{key}: the value {describe_value(value)} appears more than once"
-                    + (" (only the first key of a zip group must not repeat)" if groups else "")
-                )
-                break
+            for token in (same_value(value), ("name", _format(value))):
+                if token in first:
+                    other = first[token]
+                    alike = (
+                        ""
+                        if other == value and type(other) is type(value)
+                        else (
+                            f" ({describe_value(other)} and {describe_value(value)} are the same "
+                            "value)"
+                        )
+                    )
+                    problems.append(
+                        f"vary.{key}: the value {describe_value(value)} appears more than once"
+                        f"{alike}; give each value once"
+                        + (" (only the first key of a zip group must not repeat)" if groups else "")
+                    )
+                    break
+                first[token] = value
+            else:
+                continue
+            break
 
 
 def _zip_groups(value: Any, axes: dict[str, list[Any]] | None, problems: list[str]):
@@ -321,6 +400,12 @@ def _repeat(value: Any, problems: list[str]) -> int | None:
     if isinstance(value, bool) or not isinstance(value, int) or value < 1:
         problems.append(
             f"repeat: {value!r} must be a positive integer (the number of seeds 0, 1, ...)"
+        )
+        return None
+    if value > LIMIT_RUNS:
+        problems.append(
+            f"repeat: {value} seeds are more than the {LIMIT_RUNS} runs a sweep may have; "
+            "give fewer seeds"
         )
         return None
     return value
