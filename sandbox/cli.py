@@ -63,19 +63,31 @@ def _validate(args: argparse.Namespace) -> int:
         raw = None  # load_scene says why
     if is_sweep(raw):
         return _validate_sweep(args)
-    scene = load_scene(args.scene, args.set or [])
+    steady = isinstance(raw, dict) and raw.get("continuation") is not None
+    scene = load_scene(args.scene, args.set or [], steady=steady)  # a branch: no time
     plan = make_plan(scene)  # what only building finds (e.g. an initial file's grid)
     model = type(plan.model).__name__
+    branch = scene.checked.branch
+    what = (
+        f"solver {plan.solver.name}, t_end {scene['time']['t_end']:g}"
+        if branch is None
+        else f"a branch (sandbox continue) in {branch.key} from {branch.start:g} to "
+        f"{branch.stop:g}, step {branch.step:g}, at most {branch.max_points} points, "
+        f"{branch.eigenvalues} eigenvalues per point"
+    )
     print(
         f"{args.scene}: ok — {plan.geometry.kind} {list(plan.grid.shape)} "
-        f"{scene['grid']['method']}, {model}, solver {plan.solver.name}, "
-        f"t_end {scene['time']['t_end']:g}"
+        f"{scene['grid']['method']}, {model}, {what}"
     )
     print(f"grid.shape: {list(plan.grid.shape)}")
     protocol = describe_protocol(plan.protocol)
     if protocol:
         print(f"protocol: {protocol}")
-    print(f"estimates: {plan.estimates()}")
+    if branch is None:
+        print(f"estimates: {plan.estimates()}")
+    else:  # a branch file holds one state per point
+        size = branch.max_points * math.prod(plan.grid.shape) * 8 / 2**20
+        print(f"estimates: branch file at most about {size:.1f} MiB ({branch.max_points} points)")
     return EXIT_OK
 
 
@@ -155,6 +167,8 @@ def _plot(args: argparse.Namespace) -> int:
 
     from .outputs import output_problem, shown
     from .plotting import plot_result
+    from .studies.branch import is_branch_path
+    from .studies.pages.branch import plot_branch
 
     result = Path(args.result)
     image = Path(args.output) if args.output else result.with_suffix(".png")
@@ -173,6 +187,11 @@ def _plot(args: argparse.Namespace) -> int:
         return _fail(msg, EXIT_INPUT)
     if image.exists() and not image.is_file():
         return _fail(f"plot: {str(image)!r} is not a regular file", EXIT_INPUT)
+    if is_branch_path(result):  # a branch of steady states: its bifurcation diagram
+        if args.time is not None:
+            return _fail("plot --time: a branch file has no time; leave --time out", EXIT_INPUT)
+        print(f"wrote {plot_branch(result, image)}")
+        return EXIT_OK
     print(f"wrote {plot_result(result, image, time=args.time)}")
     return EXIT_OK
 

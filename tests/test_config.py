@@ -6,7 +6,7 @@ import copy
 
 import pytest
 
-from sandbox.config import SceneError, load_scene, validate
+from sandbox.config import SceneError, load_scene, read_scene_file, validate
 from sandbox.yamlio import dump_yaml, read_yaml
 
 GOOD = {
@@ -165,5 +165,5 @@ def test_the_shipped_experiments_validate():
     # sweep files (names with "sweep") are checked by tests/test_sweep.py
     files = sorted(f for f in glob.glob("experiments/*.yaml") if "sweep" not in f)
     assert len(files) >= 7
-    for path in files:
-        load_scene(path)
+    for path in files:  # a branch scene (a continuation section) is a steady one
+        load_scene(path, steady="continuation" in read_scene_file(path))

@@ -17,6 +17,7 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import netCDF4
 import numpy as np
@@ -115,15 +116,23 @@ def exact_onset(radius: float, lmax: int) -> tuple[float, int]:
     return rates[degree], degree
 
 
-def test_trivial_branch_on_a_sphere_loses_stability_at_the_linear_degree(tmp_path):
+@pytest.fixture(scope="module")
+def sphere_branch(tmp_path_factory) -> Path:
+    """The trivial branch of a small sphere in a across its onset (a_c, 7 modes), by
+    ``sandbox continue``: the file."""
     import yaml
 
-    scene = tmp_path / "branch.yaml"
-    scene.write_text(yaml.safe_dump(sphere_scene(tmp_path, eigenvalues=10)))
+    folder = tmp_path_factory.mktemp("sphere_branch")
+    scene = folder / "branch.yaml"
+    scene.write_text(yaml.safe_dump(sphere_scene(folder, eigenvalues=10)))
     assert main(["continue", str(scene)]) == 0
+    return folder / "branch.nc"
+
+
+def test_trivial_branch_on_a_sphere_loses_stability_at_the_linear_degree(sphere_branch):
     a_c, degree = exact_onset(3.5, 12)
     assert degree == 3
-    with netCDF4.Dataset(tmp_path / "branch.nc") as ds:
+    with netCDF4.Dataset(sphere_branch) as ds:
         kinds = ds["special_point"][:]
         located = np.flatnonzero(kinds == 2)  # flag 2: branch
         assert len(located) == 1
@@ -137,6 +146,52 @@ def test_trivial_branch_on_a_sphere_loses_stability_at_the_linear_degree(tmp_pat
         assert np.all(np.asarray(ds["u_point"][:]) == 0)  # the trivial branch stays flat
         assert ds.continuation_key == "model.coefficients.a"
         assert "left" in ds.ended
+
+
+def test_report_tables_the_branch_and_plot_draws_its_diagram(sphere_branch, tmp_path, capsys):
+    import pandas as pd
+    from matplotlib.image import imread
+
+    a_c, degree = exact_onset(3.5, 12)
+    assert main(["report", str(sphere_branch), "-o", str(tmp_path)]) == 0
+    page = capsys.readouterr().out
+    assert f"Branch point at a = {a_c:.6g}" in page
+    assert f"{2 * degree + 1} real eigenvalue(s) cross zero" in page
+    assert "Unstable with 7 unstable mode(s) for a from" in page
+    points = pd.read_csv(tmp_path / "branch.branch.csv")
+    special = pd.read_csv(tmp_path / "branch.branch.special.csv")
+    intervals = pd.read_csv(tmp_path / "branch.branch.stability.csv")
+    assert list(special["kind"]) == ["branch"]
+    assert special["a"].iloc[0] == pytest.approx(a_c, abs=1e-8)
+    assert special["multiplicity"].iloc[0] == 2 * degree + 1
+    assert points.loc[special["point"].iloc[0], "special"] == "branch"
+    # stable above a_c, 7 unstable modes below (the located point itself is either)
+    above, below = intervals.iloc[0], intervals.iloc[-1]
+    assert (above["stability"], above["from"]) == ("stable", 1.02)
+    assert above["to"] >= a_c - 1e-6
+    assert (below["stability"], below["unstable_modes"]) == ("unstable", 7)
+    assert below["to"] < a_c
+    assert len(points) == below["last_point"] + 1
+    # the diagram
+    image = tmp_path / "diagram.png"
+    assert main(["plot", str(sphere_branch), "-o", str(image)]) == 0
+    assert imread(image).shape[0] > 100
+    assert main(["plot", str(sphere_branch), "-o", str(image), "--overwrite", "--time", "1"]) == 2
+    assert "a branch file has no time" in capsys.readouterr().err
+
+
+def test_a_changed_branch_header_is_refused_by_report_and_plot(sphere_branch, tmp_path, capsys):
+    import shutil
+
+    changed = tmp_path / "changed.nc"
+    shutil.copy(sphere_branch, changed)
+    with netCDF4.Dataset(changed, "a") as ds:
+        ds.grid = ds.grid.replace("3.5", "9.5")
+    assert main(["report", str(changed)]) == 2
+    assert "do not match their checksum" in capsys.readouterr().err
+    assert main(["plot", str(changed)]) == 2
+    assert "do not match their checksum" in capsys.readouterr().err
+    assert not list(tmp_path.glob("changed.branch.*")) and not (tmp_path / "changed.png").exists()
 
 
 def test_continue_resume_appends_to_the_branch_and_refuses_another_scene(tmp_path):
@@ -231,3 +286,30 @@ def test_deflation_finds_a_state_newton_alone_does_not():
     assert other.residual <= 1e-10
     for state in (known.u, flat):
         assert not np.allclose(invariants(model, other.u), invariants(model, state), rtol=1e-3)
+
+
+def test_validate_describes_a_branch_scene(capsys):
+    scene = Path(__file__).resolve().parents[1] / "experiments" / "sh_hexagon_branch.yaml"
+    assert main(["validate", str(scene)]) == 0
+    out = capsys.readouterr().out
+    assert "a branch (sandbox continue) in model.coefficients.a from 0.97 to 1.02" in out
+    assert "at most 40 points, 6 eigenvalues per point" in out
+    assert "t_end" not in out and "frames" not in out
+
+
+@pytest.mark.slow
+def test_the_shipped_hexagon_branch_folds_at_the_amplitude_equations_value(tmp_path, capsys):
+    import pandas as pd
+
+    scene = Path(__file__).resolve().parents[1] / "experiments" / "sh_hexagon_branch.yaml"
+    output = tmp_path / "sh.nc"
+    assert main(["continue", str(scene), "-o", str(output)]) == 0
+    assert main(["report", str(output)]) == 0
+    special = pd.read_csv(tmp_path / "sh.branch.special.csv")
+    fold = special[special["kind"] == "fold"]["a"].to_numpy()
+    assert len(fold) == 1
+    assert abs((1 - fold[0]) / (-(G**2) / 15) - 1) < 0.1  # epsilon = 1 - a
+    crossing = special[special["kind"] == "branch"]
+    assert len(crossing) == 1 and abs(crossing["a"].iloc[0] - 1) < 1e-3
+    assert crossing["multiplicity"].iloc[0] == 2
+    assert "Fold at a = " in capsys.readouterr().out

@@ -29,8 +29,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from ...received import RUN_HEADER, verify_header
 from ...sweep.combined import check_combined
 from .. import ASPECTS, STUDIES, ReportError, Result, confirm, run_files, study_of
+from ..branch import STUDY as BRANCH
+from ..branch import compute as compute_branch
+from ..branch import is_branch
 from .files import guard_outputs, replace_file, study_data
 
 if TYPE_CHECKING:
@@ -240,8 +244,12 @@ def write_report(
 
     path = Path(path)
     with opened(path) as ds:
-        check_combined(ds, layout=False)  # its header and study, before they are read
-        name = study_of(ds)
+        if is_branch(ds):  # a branch of steady states (sandbox continue): no study
+            name = BRANCH
+            verify_header(ds.attrs, RUN_HEADER, str(path))
+        else:
+            check_combined(ds, layout=False)  # its header and study, before they are read
+            name = study_of(ds)
         folder = Path(out_dir) if out_dir is not None else path.parent
         targets = {kind: folder / f"{path.stem}.{name}.{kind}" for kind in ("md", "csv", "png")}
         for target in targets.values():  # before the report is computed; folders are made
@@ -252,19 +260,26 @@ def write_report(
             raise ReportError(f"{', '.join(existing)} exists; pass --overwrite to replace it")
         if reference is None and also:
             raise ReportError("further reruns (--also) are checked against a --reference")
-        check_combined(ds)  # the variables and coordinates, before the study reads them
-        inputs = [path, *run_files(ds).values()]
-        if reference is None:
+        if name == BRANCH:
+            if reference is not None:
+                raise ReportError("a branch file is reported alone (no --reference)")
+            inputs = [path]
             guard_outputs(targets.values(), inputs)
-            result = report(ds)
+            result = page(study_data(name, lambda: compute_branch(ds)))
         else:
-            with opened(Path(reference)) as against, ExitStack() as stack:
-                others = [stack.enter_context(opened(Path(other))) for other in also]
-                for other, source in ((against, reference), *zip(others, also, strict=True)):
-                    check_combined(other)
-                    inputs += [Path(source), *run_files(other).values()]
+            check_combined(ds)  # the variables and coordinates, before the study reads them
+            inputs = [path, *run_files(ds).values()]
+            if reference is None:
                 guard_outputs(targets.values(), inputs)
-                result = report(ds, against, others)
+                result = report(ds)
+            else:
+                with opened(Path(reference)) as against, ExitStack() as stack:
+                    others = [stack.enter_context(opened(Path(other))) for other in also]
+                    for other, source in ((against, reference), *zip(others, also, strict=True)):
+                        check_combined(other)
+                        inputs += [Path(source), *run_files(other).values()]
+                    guard_outputs(targets.values(), inputs)
+                    result = report(ds, against, others)
     for table in result.tables:
         targets[table] = folder / f"{path.stem}.{name}.{table}.csv"
         if problem := output_problem(targets[table], creates_folders=True):
@@ -275,7 +290,8 @@ def write_report(
     folder.mkdir(parents=True, exist_ok=True)
     for table, frame in result.tables.items():  # each replaces its file: never through a link
         replace_file(targets[table], lambda to, frame=frame: frame.to_csv(to, index=False))
-    text = result.markdown(f"{STUDIES[name]} ({path.name})")
+    title = STUDIES.get(name, "branch of steady states")
+    text = result.markdown(f"{title} ({path.name})")
     replace_file(targets["md"], lambda to: to.write_text(text, encoding="utf-8"))
     replace_file(targets["csv"], lambda to: result.table.to_csv(to, index=False))
     figure = result.figure
