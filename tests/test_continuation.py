@@ -313,3 +313,47 @@ def test_the_shipped_hexagon_branch_folds_at_the_amplitude_equations_value(tmp_p
     assert len(crossing) == 1 and abs(crossing["a"].iloc[0] - 1) < 1e-3
     assert crossing["multiplicity"].iloc[0] == 2
     assert "Fold at a = " in capsys.readouterr().out
+
+
+def _stability_change(g: float, start: np.ndarray, first: float, last: float, step: float):
+    """SH's branch (u² coefficient g) from the state ``start(grid)`` at ε = first."""
+    grid = geometries.Plane(LX, LY).make_grid((32, 20))
+    family = Family(lambda epsilon: sh_model(epsilon, g), grid, "epsilon")
+    branch = trace(family, start(grid), first, last, step, max_points=40, eigenvalues=8)
+    return branch
+
+
+@pytest.mark.slow
+def test_stripes_and_hexagons_exchange_stability_at_the_amplitude_equations_values():
+    """Amplitude equations of SH with u² coefficient g (cubic self 3, cross 6, quadratic
+    2g; Cross & Hohenberg 1993): stripes are stable above ε_R = 4g²/3, hexagons unstable
+    above ε_B = 16g²/3, both to the mixed modes of the hexagon cell (two eigenvalues:
+    the stripe's two oblique modes, the hexagon's two amplitude differences). At g = 0.05
+    the continuation finds ε_R −1.7 % and ε_B +2.2 % off (at g = 0.1: −6.6 %, +10.5 %):
+    the reduction holds to O(g²) relative."""
+    g = 0.05
+    eps_r, eps_b = 4 * g**2 / 3, 16 * g**2 / 3
+
+    def stripes(grid):
+        x, _ = grid.coordinate_arrays
+        return 2 * math.sqrt(2 * eps_r / 3) * np.cos(x)  # u = 2A cos x, 3A² = ε at 2ε_R
+
+    def hexagon_start(grid):
+        amplitude = (2 * g + math.sqrt(4 * g**2 + 90 * eps_b)) / 30  # at ε = 1.5 ε_B
+        return hexagons(grid, 2 * amplitude)
+
+    branch = _stability_change(g, stripes, 2 * eps_r, 0.5 * eps_r, 0.15 * eps_r)
+    (change,) = [s for s in branch.special if s.kind == "branch"]
+    assert abs(change.parameter / eps_r - 1) < 0.05
+    assert change.multiplicity == 2 and change.exact
+    counts = {p.parameter: p.unstable_modes for p in branch.points}
+    assert all(n == 0 for e, n in counts.items() if e > change.parameter + 1e-9)
+    assert all(n == 2 for e, n in counts.items() if e < change.parameter - 1e-9)
+
+    branch = _stability_change(g, hexagon_start, 1.5 * eps_b, 0.5 * eps_b, 0.05 * eps_b)
+    (change,) = [s for s in branch.special if s.kind == "branch"]
+    assert abs(change.parameter / eps_b - 1) < 0.05
+    assert change.multiplicity == 2 and change.exact
+    counts = {p.parameter: p.unstable_modes for p in branch.points}
+    assert all(n == 2 for e, n in counts.items() if e > change.parameter + 1e-9)
+    assert all(n == 0 for e, n in counts.items() if e < change.parameter - 1e-9)
