@@ -26,15 +26,13 @@ continuation loses nothing and ``--resume`` goes on from the last two points. La
 
 from __future__ import annotations
 
-import json
 import os
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from sandbox.received import stamp_header
-from sandbox.trackers.netcdf import DEFAULT_FORMAT, _now, versions
+from sandbox.trackers.netcdf import DEFAULT_FORMAT, write_header
 
 from .continuation import KINDS, Branch, BranchPoint, Family, SpecialPoint, trace
 from .stability import stability
@@ -126,18 +124,8 @@ class BranchWriter:
             special.flag_meanings = " ".join(SPECIAL_KINDS)
             for name, (kind, long_name) in SPECIAL_VARIABLES.items():
                 ds.createVariable(name, kind, ("point",)).long_name = long_name
-            ds.Conventions = "CF-1.8"
-            ds.title = "wrinkling sandbox branch of steady states"
-            ds.config = plan.scene.to_yaml()
-            for name, version in versions().items():
-                ds.setncattr(
-                    name if name == "platform" else f"{name.replace('-', '_')}_version", version
-                )
-            ds.created = _now()
-            ds.geometry = json.dumps(getattr(plan.geometry, "description", {}))
-            ds.grid = json.dumps(grid.state if isinstance(grid.state, dict) else {})
-            ds.model = json.dumps(plan.model.description)
-            stamp_header(ds)
+            title = "wrinkling sandbox branch of steady states"
+            write_header(ds, title, plan.scene.to_yaml(), plan.geometry, grid, plan.model)
             ds.continuation_key = key
             ds.ended = ""
         return cls(path)

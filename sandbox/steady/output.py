@@ -22,14 +22,12 @@ Newton's guess (``initial.kind: file`` continues a time-integrated state). Layou
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from sandbox.received import stamp_header
-from sandbox.trackers.netcdf import DEFAULT_FORMAT, _now, create_time_and_axes, versions
+from sandbox.trackers.netcdf import DEFAULT_FORMAT, create_time_and_axes, write_header
 
 from .newton import SteadyState
 from .stability import Stability
@@ -82,18 +80,9 @@ def write_steady(
             var.long_name = f"{name.replace('_', ' ')} among the leading eigenvalues"
             if stability is not None and name == "unstable_modes":
                 var.complete = int(stability.complete)
-        ds.Conventions = "CF-1.8"
-        ds.title = "wrinkling sandbox steady state"
-        ds.config = plan.scene.to_yaml()
-        for name, version in versions().items():
-            ds.setncattr(
-                name if name == "platform" else f"{name.replace('-', '_')}_version", version
-            )
-        ds.created = _now()
-        ds.geometry = json.dumps(getattr(geometry, "description", {"repr": repr(geometry)}))
-        ds.grid = json.dumps(grid.state if isinstance(grid.state, dict) else {})
-        ds.model = json.dumps(plan.model.description)
-        stamp_header(ds)  # the header attributes the readers use (sandbox.received)
+        write_header(
+            ds, "wrinkling sandbox steady state", plan.scene.to_yaml(), geometry, grid, plan.model
+        )
         ds.symmetries = " ".join(result.symmetries)
         ds.newton_seconds = result.seconds
     return path

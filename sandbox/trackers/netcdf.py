@@ -117,6 +117,7 @@ __all__ = [
     "read_last_frame",
     "read_stage",
     "versions",
+    "write_header",
 ]
 
 DEFAULT_FORMAT = "NETCDF3_64BIT_OFFSET"
@@ -185,6 +186,25 @@ def _checksum(t: float, u: np.ndarray, statistics: tuple[float, float, float]) -
     scalars = np.array([t, *statistics], dtype="<f8")
     value = zlib.crc32(np.ascontiguousarray(u).astype(u.dtype.newbyteorder("<")).tobytes())
     return float(zlib.crc32(scalars.tobytes(), value))
+
+
+def write_header(ds, title: str, config_text: str, geometry: Any, grid: Any, model: Any) -> None:
+    """The global attributes every file of the sandbox carries (run, steady state and
+    branch files): CF conventions, ``title``, the scene as YAML (``config``), the versions
+    (:func:`versions`), ``created``, the geometry, grid and model as JSON, and last the
+    checksum over those the readers use (:func:`sandbox.received.stamp_header`)."""
+    ds.Conventions = "CF-1.8"
+    ds.title = title
+    ds.config = config_text
+    for name, version in versions().items():
+        ds.setncattr(name if name == "platform" else f"{name.replace('-', '_')}_version", version)
+    ds.created = _now()
+    ds.geometry = json.dumps(getattr(geometry, "description", {"repr": repr(geometry)}))
+    state = getattr(grid, "state", None)
+    ds.grid = json.dumps(state if isinstance(state, dict) else {"shape": list(grid.shape)})
+    description = getattr(model, "description", None)
+    ds.model = json.dumps(description) if description else repr(model or "")
+    stamp_header(ds)  # last of the header attributes the readers use
 
 
 def create_time_and_axes(ds, grid, frames: int | None) -> None:
@@ -419,20 +439,7 @@ class NetCDFWriter(TrackerBase):
                 var[:] = np.asarray(fields[name].data, dtype=float)
                 var.units = units
                 var.long_name = long_name
-        ds.Conventions = "CF-1.8"
-        ds.title = "wrinkling sandbox run"
-        ds.config = self.config_text
-        for name, version in versions().items():
-            ds.setncattr(
-                name if name == "platform" else f"{name.replace('-', '_')}_version", version
-            )
-        ds.created = _now()
-        ds.geometry = json.dumps(getattr(geometry, "description", {"repr": repr(geometry)}))
-        state = getattr(grid, "state", None)
-        ds.grid = json.dumps(state if isinstance(state, dict) else {"shape": list(grid.shape)})
-        description = getattr(self.model, "description", None)
-        ds.model = json.dumps(description) if description else repr(self.model or "")
-        stamp_header(ds)  # last of the header attributes the readers use
+        write_header(ds, "wrinkling sandbox run", self.config_text, geometry, grid, self.model)
         ds.history = f"{_now()} created"
         ds.sync()
 
