@@ -271,3 +271,27 @@ def test_a_sweep_through_a_linked_output_writes_the_target(tmp_path, monkeypatch
     assert (tmp_path / "alias.nc").is_symlink()  # the link stays a link
     assert (tmp_path / "combined.nc").is_file()
     assert not (tmp_path / "combined.nc.lock").exists()
+
+
+@pytest.mark.parametrize("command", ["steady", "continue"])
+def test_steady_and_continue_hold_the_files_lock(tmp_path, capsys, monkeypatch, command):
+    scene = copy.deepcopy(PLANE)
+    del scene["solver"], scene["time"]  # a steady state has no time
+    scene["initial"] = {"kind": "expression", "expression": "0"}
+    if command == "continue":
+        scene["continuation"] = {
+            "key": "model.coefficients.a",
+            "start": 0.0151,
+            "stop": 0.02,
+            "step": 0.001,
+            "eigenvalues": 0,
+        }
+    (tmp_path / "s.yaml").write_text(dump_yaml(scene), encoding="utf-8")
+    output = ["-o", "x.nc"]  # steady's default is <scene>_steady.nc; continue's output.path
+    with ResultLock(tmp_path / "x.nc"):
+        status, err = run_main(capsys, monkeypatch, tmp_path, command, "s.yaml", *output)
+    assert status == 2
+    assert f"process {os.getpid()}" in err
+    assert not (tmp_path / "x.nc").exists()  # nothing written while another writer holds it
+    status, _ = run_main(capsys, monkeypatch, tmp_path, command, "s.yaml", *output)
+    assert status == 0 and (tmp_path / "x.nc").exists()

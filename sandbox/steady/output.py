@@ -124,6 +124,7 @@ def steady_scene(
     """
     from sandbox.config import SceneError
     from sandbox.experiment import check_output
+    from sandbox.locking import ResultLock
     from sandbox.plan import make_plan
 
     from .newton import TOLERANCE, solve
@@ -142,9 +143,10 @@ def steady_scene(
         model.nonlinear_jvp(plan.state.data, plan.state.data, plan.grid)
     except NotImplementedError as err:
         raise SceneError([f"model.equation: {err}"], scene.source) from None
-    result = solve(model, plan.state, tol=TOLERANCE if tol is None else tol)
-    stable = None
-    if eigenvalues:
-        stable = leading(model, result.u, eigenvalues, system=result.system)
-    write_steady(path, plan, result, stable)
+    with ResultLock(path):  # one writer per file, as for runs (sandbox.locking)
+        result = solve(model, plan.state, tol=TOLERANCE if tol is None else tol)
+        stable = None
+        if eigenvalues:
+            stable = leading(model, result.u, eigenvalues, system=result.system)
+        write_steady(path, plan, result, stable)
     return {"path": path, "result": result, "stability": stable}
