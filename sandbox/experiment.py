@@ -24,6 +24,7 @@ import os
 import shlex
 import signal
 import sys
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import IO, Any
 
@@ -159,11 +160,21 @@ def run_scene(
     resume: bool = False,
     overwrite: bool = False,
     stream: IO[str] | None = None,
+    trackers: Sequence[Any] = (),
+    callback: Callable[..., Any] | None = None,
 ) -> dict[str, Any]:
     """:func:`run` of the plan of ``scene``, its output checked before the plan is built
     (an output that would be refused costs no build)."""
     check_output(output_path(scene, output), scene, resume=resume, overwrite=overwrite)
-    return run(make_plan(scene), output, resume=resume, overwrite=overwrite, stream=stream)
+    return run(
+        make_plan(scene),
+        output,
+        resume=resume,
+        overwrite=overwrite,
+        stream=stream,
+        trackers=trackers,
+        callback=callback,
+    )
 
 
 def run(
@@ -173,6 +184,8 @@ def run(
     resume: bool = False,
     overwrite: bool = False,
     stream: IO[str] | None = None,
+    trackers: Sequence[Any] = (),
+    callback: Callable[..., Any] | None = None,
 ) -> dict[str, Any]:
     """Run a plan, writing its result file; returns a summary of the run (``path``, the
     time ``t`` reached, the ``amplitude`` max u − min u, the ``threads`` each library ran
@@ -184,6 +197,11 @@ def run(
     steps with the state saved (:class:`Stopped`). The run computes with
     ``solver.threads`` threads (:func:`geometries.operators.threads.using`: ducc0, the
     FFTs, numba and the BLAS); the results do not depend on it.
+
+    ``trackers``: further py-pde trackers, run beside the scene's (each stage of a
+    continuation runs them again); ``callback(state, t)`` (or ``callback(state)``) is
+    called at every saved frame's time with a copy of the state, as py-pde's
+    CallbackTracker calls it (raising StopIteration there ends the run, as in py-pde).
 
     Raises:
         SceneError: bad input found before the run (output, resume mismatch).
@@ -199,13 +217,13 @@ def run(
     with ResultLock(path), RunSignals() as signals, threads.using(plan.solver.threads):
         # again under the lock: another run may have written the file meanwhile
         check_output(path, scene, resume=resume, overwrite=overwrite)
-        return _run_locked(plan, path, resume, signals, stream)
+        run = _Run(plan, path, signals, sys.stderr if stream is None else stream)
+        run.extra_trackers, run.callback = list(trackers), callback
+        return _run_locked(run, resume)
 
 
-def _run_locked(
-    plan: Plan, path: Path, resume: bool, signals: RunSignals, stream: IO[str] | None
-) -> dict[str, Any]:
-    run = _Run(plan, path, signals, sys.stderr if stream is None else stream)
+def _run_locked(run: _Run, resume: bool) -> dict[str, Any]:
+    plan, path = run.plan, run.path
     protocol = plan.protocol
     if isinstance(protocol, Continuation):
         return run.continuation(protocol, resume)
@@ -247,6 +265,10 @@ class _Run:
         self.time_error = None if self.accuracy["action"] == "off" else TimeErrorEstimate()
         """The run's time-error estimate, shared by its stages and the writer."""
         self.dt_last = plan.solver.dt
+        self.extra_trackers: list[Any] = []
+        """Further py-pde trackers of the caller (:func:`run`'s ``trackers``)."""
+        self.callback: Callable[..., Any] | None = None
+        """Called at every saved frame's time (:func:`run`'s ``callback``)."""
 
     def writer(self, mode: str, **layout: Any) -> NetCDFWriter:
         """The result file's writer (``layout``: stages or controls of a protocol)."""
@@ -319,6 +341,10 @@ class _Run:
                 interrupts=ScheduledInterrupts(save_every, start=start),
             )
             trackers.append(steady_stop)
+        if self.callback is not None:
+            frames = ScheduledInterrupts(save_every, times=(t_end,), start=start)
+            trackers.append(pde.CallbackTracker(_copying(self.callback), interrupts=frames))
+        trackers.extend(self.extra_trackers)
         solver = self.plan.solver
         kwargs = solver.solver_kwargs()
         kwargs["time_error"] = self.time_error if self.time_error is not None else False
@@ -436,6 +462,24 @@ class _Run:
             f"{protocol.stages - first} stage(s), {steady_stages} ended at the steady state"
         )
         return self.judge_accuracy(summary)
+
+
+def _copying(callback: Callable[..., Any]) -> Callable[..., Any]:
+    """``callback`` called with a copy of the state (py-pde hands trackers a live view),
+    taking (state, t) or (state) as py-pde's CallbackTracker does."""
+    import inspect
+
+    try:
+        parameters = inspect.signature(callback).parameters.values()
+        positional = [
+            p for p in parameters if p.kind in (p.POSITIONAL_ONLY, p.POSITIONAL_OR_KEYWORD)
+        ]
+        takes_time = len(positional) != 1 or any(p.kind == p.VAR_POSITIONAL for p in parameters)
+    except (TypeError, ValueError):  # no signature (a builtin): as py-pde, (state, t)
+        takes_time = True
+    if takes_time:
+        return lambda state, t: callback(state.copy(), t)
+    return lambda state: callback(state.copy())
 
 
 def _resume_stages(path: Path, scene: Scene, protocol: Continuation) -> int | None:

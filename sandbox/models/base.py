@@ -291,6 +291,7 @@ class WrinklingPDE(PDEBase):
         if not isinstance(state, pde.ScalarField):
             msg = f"{type(self).__name__} evolves a ScalarField, not {type(state).__name__}"
             raise TypeError(msg)
+        require_surface_grid(state.grid, type(self).__name__)
         return SurfaceScalarField(
             state.grid, self._rate_array(state.data, state.grid), label="evolution rate"
         )
@@ -299,9 +300,8 @@ class WrinklingPDE(PDEBase):
         """py-pde's ``solve``, from ``state`` as a
         :class:`~geometries.fields.SurfaceScalarField` on surface grids (a py-pde
         ScalarField is converted), so that the states it returns are of that class."""
-        if is_surface_grid(state.grid):
-            state = surface_field(state)
-        return super().solve(state, *args, **kwargs)
+        require_surface_grid(getattr(state, "grid", None), type(self).__name__)
+        return super().solve(surface_field(state), *args, **kwargs)
 
     def make_evolution_rate(self, state: pde.ScalarField, backend: Any) -> Callable:
         """``rhs(state_data, t)`` for py-pde's numpy or numba backend.
@@ -312,6 +312,7 @@ class WrinklingPDE(PDEBase):
         """
         name = getattr(backend, "name", backend)
         grid = state.grid
+        require_surface_grid(grid, type(self).__name__)
         rate_array = self._rate_array
 
         def rate_py(state_data: Array, out: Array) -> None:
@@ -356,3 +357,34 @@ class WrinklingPDE(PDEBase):
     def integrate(grid, density: Array) -> float:
         """∫ density dω with the grid's cell volumes."""
         return float(np.sum(grid.cell_volumes * density))
+
+
+def require_surface_grid(grid: Any, who: str) -> None:
+    """Refuse a grid that is not a sandbox surface grid (a py-pde CartesianGrid, say):
+    the models' operators (Laplace–Beltrami, curvature) come from a geometry, which
+    ``geometry.make_grid(shape)`` attaches. For a 2-D Cartesian grid the message names
+    the plane grid of the same cells.
+
+    Raises:
+        TypeError: naming the grid and the grid to use instead.
+    """
+    if is_surface_grid(grid):
+        return
+    name = type(grid).__name__
+    msg = (
+        f"{who} needs a surface grid of the sandbox (geometry.make_grid(shape), e.g. "
+        f"geometries.Sphere(40).make_grid((128, 64))), not a {name}: its operators "
+        "(Laplace–Beltrami, curvature) come from the geometry"
+    )
+    bounds, shape = getattr(grid, "axes_bounds", None), getattr(grid, "shape", ())
+    if isinstance(grid, pde.CartesianGrid) and len(shape) == 2:
+        (x0, x1), (y0, y1) = bounds
+        lengths = f"{x1 - x0:g}, {y1 - y0:g}"
+        shifted = "" if x0 == y0 == 0 else f" (with x, y shifted by {-x0:g}, {-y0:g})"
+        periodic = "" if all(grid.periodic) else "; the sandbox's plane is periodic"
+        msg += (
+            f". For the plane this {name} means, use geometries.Plane({lengths})"
+            f".make_grid(({shape[0]}, {shape[1]})): the same cell centres{shifted}{periodic}; "
+            "a field moves over as SurfaceScalarField(plane_grid, field.data)"
+        )
+    raise TypeError(msg)

@@ -108,6 +108,10 @@ class StepFailureError(ArithmeticError):
     """Raised inside a step when its result cannot be used (the run is then stopped)."""
 
 
+DEFAULT_RTOL = 1e-4
+"""The adaptive tolerance of the stiff solvers where neither rtol nor tolerance is given."""
+
+
 class StiffSolver(SolverBase):
     """Base of the sandbox's stiff solvers (registered with py-pde by ``name``).
 
@@ -115,6 +119,8 @@ class StiffSolver(SolverBase):
         pde: a :class:`~sandbox.models.base.WrinklingPDE`.
         adaptive: choose dt from an embedded error estimate (schemes that have one).
         rtol, atol: tolerances of the error estimate (RMS over the surface).
+        tolerance: py-pde's name of the adaptive tolerance (its ``AdaptiveSolverBase``):
+            the same as ``rtol`` (give one of them, or both equal).
         dt_min, dt_max: bounds of the adaptive step.
         max_amplitude: max |u| beyond which the run counts as blown up.
         stabilization: "auto" (shift the split by S = s0 − s1Δ where N is stiff at the
@@ -147,7 +153,7 @@ class StiffSolver(SolverBase):
         *,
         backend: str = "auto",
         adaptive: bool = False,
-        rtol: float = 1e-4,
+        rtol: float | None = None,
         atol: float = 1e-8,
         dt_min: float = 1e-10,
         dt_max: float = math.inf,
@@ -156,8 +162,17 @@ class StiffSolver(SolverBase):
         should_stop: Callable[[], bool] | None = None,
         time_error: TimeErrorEstimate | bool = True,
         nonlinear_step: float = NONLINEAR_STEP,
+        tolerance: float | None = None,
     ):
         super().__init__(pde, backend=backend)
+        if tolerance is not None and rtol is not None and float(tolerance) != float(rtol):
+            msg = (
+                f"solver {self.name!r}: tolerance={tolerance!r} (py-pde's name) and "
+                f"rtol={rtol!r} are the same option; give one of them"
+            )
+            raise ValueError(msg)
+        if rtol is None:
+            rtol = DEFAULT_RTOL if tolerance is None else tolerance
         from sandbox.models.base import WrinklingPDE
 
         if not isinstance(pde, WrinklingPDE):
