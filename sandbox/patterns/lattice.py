@@ -1,6 +1,7 @@
 """The lattice of the dimples: triangulation, coordination numbers, defect charge, spacing.
 
-The dimples, placed on the surface with the embedding, are triangulated: closed surfaces
+The dimples, placed on the surface with the embedding, are triangulated
+(:func:`.defects.triangulate`, shared with the defect analysis): closed surfaces
 with poles by the convex hull of the points projected radially onto a sphere (on a sphere:
 exactly the spherical Delaunay triangulation, Σ(6 − z) = 12); doubly periodic surfaces by a
 periodic Delaunay triangulation in isothermal coordinates (θ1, ψ), ψ = ∫ sqrt(a22/a11) dθ2,
@@ -32,7 +33,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .surface import Isothermal, cell_weights, grid_info
+from .defects import triangulate
 
 if TYPE_CHECKING:
     from geometries.grid import SurfaceGrid
@@ -46,12 +47,11 @@ _Triangulation = tuple[np.ndarray, np.ndarray, np.ndarray]
 def coordination_numbers(theta: np.ndarray, grid: SurfaceGrid) -> _Triangulation:
     """Coordination number z of each point of a triangulation of the points on the surface.
 
-    Surfaces with poles (sphere-like): convex hull of the embedded points projected
-    radially onto a unit sphere about the surface's centroid (for a sphere this is the
-    spherical Delaunay triangulation); Σ(6 − z) = 12. Doubly periodic surfaces: periodic
-    Delaunay triangulation in isothermal coordinates (3 × 3 tiling); Σ(6 − z) = 0.
-    Points get a deterministic jitter of 1e-9 of their spacing so that degenerate (e.g.
-    cocircular) configurations are triangulated consistently in every periodic copy.
+    The triangulation is :func:`.defects.triangulate` (the one the defect analysis uses):
+    surfaces with poles by the convex hull of the points projected radially onto a unit
+    sphere (for a sphere the spherical Delaunay triangulation), Σ(6 − z) = 12; doubly
+    periodic surfaces by a periodic Delaunay triangulation in isothermal coordinates
+    (3 × 3 tiling), Σ(6 − z) = 0.
 
     Args:
         theta: coordinates (θ1, θ2) of the points, shape (n, 2).
@@ -62,80 +62,8 @@ def coordination_numbers(theta: np.ndarray, grid: SurfaceGrid) -> _Triangulation
         edges as pairs of point indices, shape (m, 2) (each edge once), and their
         lengths on the surface, shape (m,).
     """
-    theta = np.asarray(theta, dtype=float).reshape(-1, 2)
-    if len(theta) < 4:
-        return _empty()
-    rng = np.random.default_rng(12345)
-    _, _, poles = grid_info(grid)
-    if poles:
-        return _hull_triangulation(theta, grid, rng)
-    return _periodic_triangulation(theta, grid, rng)
-
-
-def _empty() -> _Triangulation:
-    return np.zeros(0, dtype=int), np.zeros((0, 2), dtype=int), np.zeros(0)
-
-
-def _hull_triangulation(
-    theta: np.ndarray, grid: SurfaceGrid, rng: np.random.Generator
-) -> _Triangulation:
-    """Sphere-like surfaces: convex hull of the points projected onto a unit sphere."""
-    from scipy.spatial import ConvexHull, QhullError
-
-    n = len(theta)
-    geometry = grid.geometry
-    points = np.asarray(geometry.embedding(theta[:, 0], theta[:, 1]), dtype=float).T
-    t1, t2 = grid.coordinate_arrays
-    cells = np.asarray(geometry.embedding(t1, t2), dtype=float).reshape(3, -1)
-    weights = cell_weights(grid).ravel()
-    centre = cells @ weights / weights.sum()
-    radial = points - centre
-    radial /= np.linalg.norm(radial, axis=1, keepdims=True)
-    radial += rng.normal(scale=1e-9 / math.sqrt(n), size=radial.shape)
-    try:
-        hull = ConvexHull(radial)
-    except QhullError:
-        return _empty()
-    simplices = hull.simplices
-    edges = np.concatenate([simplices[:, [0, 1]], simplices[:, [1, 2]], simplices[:, [2, 0]]])
-    edges = np.unique(np.sort(edges, axis=1), axis=0)
-    z = np.bincount(edges.ravel(), minlength=n)
-    lengths = np.linalg.norm(points[edges[:, 0]] - points[edges[:, 1]], axis=1)
-    return z, edges, lengths
-
-
-def _periodic_triangulation(
-    theta: np.ndarray, grid: SurfaceGrid, rng: np.random.Generator
-) -> _Triangulation:
-    """Doubly periodic surfaces: Delaunay triangulation of a 3 × 3 tiling in (θ1, ψ)."""
-    from scipy.spatial import Delaunay, QhullError
-
-    n = len(theta)
-    iso = Isothermal(grid)
-    s = iso.coordinates(theta)
-    periods = iso.periods
-    spacing = math.sqrt(periods[0] * periods[1] / n)
-    s = s + rng.normal(scale=1e-9 * spacing, size=s.shape)
-    shifts = np.array([(k1, k2) for k1 in (-1, 0, 1) for k2 in (-1, 0, 1)], dtype=int)
-    tiled = (s[None, :, :] + shifts[:, None, :] * periods).reshape(-1, 2)
-    try:
-        tri = Delaunay(tiled)
-    except QhullError:
-        return _empty()
-    indptr, indices = tri.vertex_neighbor_vertices
-    central = 4 * n + np.arange(n)  # shifts[4] == (0, 0): the copies in the original cell
-    z = (indptr[central + 1] - indptr[central]).astype(int)
-    src = np.repeat(np.arange(n), z)
-    neighbours = np.concatenate([indices[indptr[v] : indptr[v + 1]] for v in central])
-    dst = neighbours % n
-    shift = shifts[neighbours // n]
-    # every periodic edge (k, m, shift) is also seen from m as (m, k, −shift): keep one
-    forward = (shift[:, 0] > 0) | ((shift[:, 0] == 0) & (shift[:, 1] > 0))
-    keep = (src < dst) | ((src == dst) & forward)
-    d = tiled[neighbours[keep]] - tiled[central[src[keep]]]
-    rho = 0.5 * (iso.rho(theta[src[keep], 1]) + iso.rho(theta[dst[keep], 1]))
-    edges = np.stack([src[keep], dst[keep]], axis=-1)
-    return z, edges, rho * np.linalg.norm(d, axis=1)
+    triangulation = triangulate(theta, grid)
+    return triangulation.z, triangulation.edges, triangulation.lengths
 
 
 @dataclass

@@ -103,6 +103,11 @@ class Isothermal:
         s2 = np.interp(theta[:, 1], self._t2, self._psi)
         return np.stack([s1, s2], axis=-1)
 
+    def theta2(self, psi: np.ndarray) -> np.ndarray:
+        """θ2 at the isothermal coordinate ψ (the inverse of :meth:`coordinates`' second
+        axis, within one period)."""
+        return np.interp(psi, self._psi, self._t2)
+
     def rho(self, theta2: np.ndarray) -> np.ndarray:
         """Conformal factor sqrt(a11) at θ2."""
         return np.interp(theta2, self._t2, self._rho)

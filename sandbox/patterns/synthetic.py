@@ -10,6 +10,11 @@
   periodic surface (ℓα the mean length of a unit of θα: the plane's x, y; on a torus
   R1 and R2), with the triad k1 = (k_x, 0), k2,3 = (−k_x/2, ±k_y) rounded to the periods,
   so that it closes on itself (its spacing then varies with the metric, as on a torus).
+* :func:`ring_lattice`: points in rows of constant θ2 on a doubly periodic surface (plane,
+  torus), uniform in the isothermal coordinates (θ1, ψ) with ``counts[j]`` points in row
+  j: a conformal image of a triangular lattice, without defects where the counts are
+  equal; a row with fewer points beside one with more inserts bound 5–7 pairs
+  (dislocations) at their seam, one per point of difference.
 * :func:`zonal_stripes`: stripes cos(k_c s) along the arc length s of θ2 (rings around
   the axis of a surface of revolution; on a sphere, concentric about the poles).
 
@@ -35,6 +40,7 @@ __all__ = [
     "hexagon_spacing",
     "hexagons_possible",
     "known_pattern",
+    "ring_lattice",
     "sphere_hexagons",
     "triad_hexagons",
     "zonal_stripes",
@@ -146,6 +152,33 @@ def triad_hexagons(grid: SurfaceGrid, k_c: float, amplitude: float = 1.0) -> np.
     t1, t2 = np.broadcast_arrays(*grid.coordinate_arrays)
     x, y = l1 * (t1 - lo1), l2 * (t2 - lo2)
     return -amplitude * (np.cos(kx * x) + 2 * np.cos(kx * x / 2) * np.cos(ky * y))
+
+
+def ring_lattice(grid: SurfaceGrid, counts: list[int] | np.ndarray) -> np.ndarray:
+    """Points (θ1, θ2), shape (Σ counts, 2), in rows of constant θ2 on a doubly periodic
+    surface: row j at ψ_j = (j + ½) P_ψ/M (M = len(counts) rows, ψ the isothermal
+    coordinate of :class:`~.surface.Isothermal`, P_ψ its period) with ``counts[j]`` points
+    at θ1 = (k + ½[j odd]) P1/counts[j].
+
+    With equal counts n and P1/n ≈ (2/√3) P_ψ/M it is a triangular lattice in (θ1, ψ) and,
+    the map being conformal, locally one on the surface (its spacing scales with
+    sqrt(a11): on a torus by (R1 + R2)/(R1 − R2) from the inner to the outer rim), with
+    every point six-fold. Where counts differ by k between two neighbouring rows, k
+    dislocations (bound 5–7 pairs) sit on their seam; periodicity needs them in pairs of
+    seams (M even keeps the rows' alternating offsets consistent)."""
+    from .surface import Isothermal
+
+    iso = Isothermal(grid)
+    period1, period2 = iso.periods
+    lo1 = grid.axes_bounds[0][0]
+    rows = len(counts)
+    psi = (np.arange(rows) + 0.5) * period2 / rows
+    theta2 = iso.theta2(psi)
+    points = []
+    for j, n in enumerate(int(c) for c in counts):
+        t1 = lo1 + (np.arange(n) + 0.5 * (j % 2)) * period1 / n
+        points.append(np.stack([t1, np.full(n, theta2[j])], axis=-1))
+    return np.concatenate(points)
 
 
 def zonal_stripes(grid: SurfaceGrid, k_c: float, amplitude: float = 1.0) -> np.ndarray:
