@@ -33,7 +33,8 @@ def open_result(path: str | Path, frames: str = "all") -> xr.Dataset:
         ResultFileError: the file is not a readable, complete sandbox result.
     """
     check_result_file(path, frames=frames)
-    return xr.open_dataset(path)
+    # "all": the cell bounds (theta1_bnds, latitude_bnds, ...) are coordinates too
+    return xr.open_dataset(path, decode_coords="all")
 
 
 def _source(ds: xr.Dataset) -> str:

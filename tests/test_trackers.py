@@ -237,11 +237,13 @@ def test_writer_layout_plane(tmp_path, grid, model):
     )
     assert writer.frames_written == 6
     with xr.open_dataset(path) as ds:
-        assert dict(ds.sizes) == {"time": 6, "x": 32, "y": 32}
+        assert dict(ds.sizes) == {"time": 6, "x": 32, "y": 32, "nv": 2}  # nv: cell bounds
         assert ds["u"].dims == ("time", "x", "y")
         np.testing.assert_allclose(ds["time"], [0, 10, 20, 30, 40, 50])
-        assert ds["time"].attrs["units"] == "tau_h"
-        assert ds["x"].attrs["units"] == "h" and ds["y"].attrs["units"] == "h"
+        # CF: dimensionless numbers (units "1"), the scale named in sandbox_units
+        assert ds["time"].attrs["units"] == "1" and ds["time"].attrs["sandbox_units"] == "tau_h"
+        for axis in ("x", "y"):
+            assert ds[axis].attrs["units"] == "1" and ds[axis].attrs["sandbox_units"] == "h"
         np.testing.assert_allclose(ds["x"], grid.axes_coords[0])
         np.testing.assert_array_equal(ds["u"].isel(time=-1), result.data)
         np.testing.assert_allclose(ds["energy"], stats.energy, rtol=1e-12)
@@ -255,7 +257,8 @@ def test_writer_layout_plane(tmp_path, grid, model):
         created = datetime.datetime.fromisoformat(ds.attrs["created"])
         assert abs(datetime.datetime.now(datetime.UTC) - created).total_seconds() < 600
         for name in ("amplitude", "u"):
-            assert ds[name].attrs["units"] == "h"
+            assert ds[name].attrs["units"] == "1" and ds[name].attrs["sandbox_units"] == "h"
+            assert "in units of the film thickness h" in ds[name].attrs["long_name"]
 
 
 def test_writer_layout_sphere(tmp_path):
@@ -268,7 +271,7 @@ def test_writer_layout_sphere(tmp_path):
         random_state(grid, scale=0.01), t_range=2, dt=0.5, solver="etdrk2", tracker=[writer]
     )
     with xr.open_dataset(path) as ds:
-        assert dict(ds.sizes) == {"time": 3, "theta1": 32, "theta2": 16}
+        assert dict(ds.sizes) == {"time": 3, "theta1": 32, "theta2": 16, "nv": 2}
         assert ds["u"].dims == ("time", "theta1", "theta2")
         assert ds["theta1"].attrs["units"] == "radian"
         assert ds["theta2"].attrs["units"] == "radian"

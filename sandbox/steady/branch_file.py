@@ -32,7 +32,14 @@ from typing import Any
 
 import numpy as np
 
-from sandbox.trackers.netcdf import DEFAULT_FORMAT, write_header
+from sandbox.trackers.netcdf import (
+    DEFAULT_FORMAT,
+    auxiliary_coordinates,
+    create_axes,
+    set_attributes,
+    unit_attributes,
+    write_header,
+)
 
 from .continuation import KINDS, Branch, BranchPoint, Family, SpecialPoint, trace
 from .stability import stability
@@ -100,21 +107,20 @@ class BranchWriter:
             ds.createDimension("point", None)
             if eigenvalues:  # none asked for: no eigenvalue variables (netCDF-3 reads a
                 ds.createDimension("eigenvalue", eigenvalues)  # 0-size one as unlimited)
-            for axis, n in zip(grid.axes, grid.shape, strict=True):
-                ds.createDimension(axis, n)
-            for axis, coords in zip(grid.axes, grid.axes_coords, strict=True):
-                ds.createVariable(axis, "f8", (axis,))[:] = np.asarray(coords, dtype=float)
+            create_axes(ds, grid)  # as in run files (CF attributes, bounds, latitude)
             ds.createVariable("point", "i4", ("point",)).long_name = "index along the branch"
             key = plan.scene["continuation"]["key"]
             parameter = ds.createVariable("parameter", "f8", ("point",))
             parameter.long_name = f"continuation parameter {key}"
             u = ds.createVariable("u_point", "f8", ("point", *grid.axes))
-            u.units, u.long_name = "h", "steady states along the branch"
+            set_attributes(u, unit_attributes("h", "steady states along the branch"))
+            if auxiliary_coordinates(grid):
+                u.coordinates = auxiliary_coordinates(grid)
             for name, (kind, long_name, units) in POINT_VARIABLES.items():
                 var = ds.createVariable(name, kind, ("point",))
                 var.long_name = long_name
                 if units:
-                    var.units = units
+                    set_attributes(var, unit_attributes(units, long_name))
             for part in ("real", "imag") if eigenvalues else ():
                 var = ds.createVariable(f"eigenvalues_{part}_point", "f8", ("point", "eigenvalue"))
                 var.long_name = f"{part} parts of the leading eigenvalues of J (NaN: none)"

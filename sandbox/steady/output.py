@@ -27,7 +27,14 @@ from typing import Any
 
 import numpy as np
 
-from sandbox.trackers.netcdf import DEFAULT_FORMAT, create_time_and_axes, write_header
+from sandbox.trackers.netcdf import (
+    DEFAULT_FORMAT,
+    auxiliary_coordinates,
+    create_time_and_axes,
+    set_attributes,
+    unit_attributes,
+    write_header,
+)
 
 from .newton import SteadyState
 from .stability import Stability
@@ -60,8 +67,9 @@ def write_steady(
         ds["time"][:] = [0.0]
         u = ds.createVariable("u", "f8", ("time", ax1, ax2))
         u[0] = np.asarray(result.u.data, dtype=float)
-        u.units = "h"
-        u.long_name = "steady state u (Newton-Krylov)"
+        set_attributes(u, unit_attributes("h", "steady state u (Newton-Krylov)"))
+        if auxiliary_coordinates(grid):
+            u.coordinates = auxiliary_coordinates(grid)
         residual = ds.createVariable("residual", "f8", ("iteration",))
         residual[:] = result.residuals
         residual.long_name = "||F(u)|| / ||u|| (area-weighted) of the guess and each iterate"

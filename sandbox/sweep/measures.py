@@ -78,7 +78,8 @@ def measure(path: str | Path, *, classify: bool) -> dict[str, Any]:
             values["sixfold_fraction"] = float(report.six_fold_fraction)
             values["defect_charge"] = float(report.defect_charge)
             for name in ds.data_vars:
-                if str(name).startswith(REGION_PREFIX):
+                # the classes as text (not their CF flag codes, ``pattern_flag``)
+                if str(name).startswith(REGION_PREFIX) and ds[name].dtype.kind in "OSU":
                     values[str(name)] = str(ds[name].values[-1])
     # JSON has no NaN: an undefined measure (no dimples, a flat field) is None
     return {

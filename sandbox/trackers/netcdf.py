@@ -7,25 +7,44 @@ saved so far. ``xarray.open_dataset(path)`` opens the file without help.
 
 Layout (``theta1``, ``theta2`` are ``x``, ``y`` on the plane: the names of ``grid.axes``)::
 
-    dimensions   time (unlimited), theta1, theta2
-    coordinates  time(time)          units "tau_h"  (dimensionless time of Eq. 45)
-                 theta1(theta1)      units "radian" (plane: x, units "h")
-                 theta2(theta2)      units "radian" (plane: y, units "h")
-    variables    u(time, theta1, theta2)   units "h"   normal displacement
+    dimensions   time (unlimited), theta1, theta2, nv (2: cell bounds)
+    coordinates  time(time)          time t in units of tau_h (dimensionless time of
+                                     Eq. 45), axis "T"
+                 theta1(theta1)      units "radian" (plane: x in units of h), axis "X",
+                                     bounds theta1_bnds(theta1, nv)
+                 theta2(theta2)      units "radian" (plane: y in units of h), axis "Y",
+                                     bounds theta2_bnds(theta2, nv)
+                 latitude(theta2), longitude(theta1)   spheres only: 90° − θ2
+                                     (degrees_north) and θ1 (degrees_east), standard
+                                     names latitude / longitude, with bounds; named in
+                                     the ``coordinates`` of u, H, K (a map:
+                                     ``ds.u.plot(x="longitude", y="latitude")``)
+    variables    u(time, theta1, theta2)   normal displacement in units of h
                  energy(time)              E of the model (Eq. 37 / 33b)
-                 amplitude(time)           max u − min u, units "h"
-                 rate_l2(time)             sqrt(∫(∂t u)² dω / ∫dω), units "h / tau_h"
+                 amplitude(time)           max u − min u in units of h
+                 rate_l2(time)             sqrt(∫(∂t u)² dω / ∫dω) in units of h/tau_h
                  spectral_tail(time)       share of ∫u² dω in the top third of the
                                            resolved modes; frames above its attribute
                                            ``warning_above`` are suspect (under-resolved)
                  pattern(time)             "flat" | "hexagons" | "labyrinths" | "mixed"
-                                           ("none" where not classified)
-                 pattern_<region>(time)    the same per named region (if regions given)
-                 H, K(theta1, theta2)      mean and Gaussian curvature (not on the plane)
+                                           ("none" where not classified), as text
+                 pattern_flag(time)        the same as a CF flag code (flag_values 0–4,
+                                           flag_meanings "flat hexagons labyrinths
+                                           mixed none")
+                 pattern_<region>(time)    the same per named region (if regions given),
+                                           with pattern_<region>_flag
+                 H, K(theta1, theta2)      mean and Gaussian curvature in units of 1/h,
+                                           1/h² (not on the plane)
                  checksum(time)            CRC-32 of the frame's time, u, energy,
                                            amplitude and rate_l2 (little-endian bytes of
                                            their stored values); the last variable of a
                                            record, so a cut-off record never verifies
+    units        CF-1.8 / UDUNITS: lengths, times and curvatures are dimensionless
+                 numbers in the scales h (the film thickness) and tau_h: ``units`` "1",
+                 the scale in the ``long_name`` ("…, in units of the film thickness h")
+                 and in ``sandbox_units`` ("h", "1/h", "1/h^2", "tau_h", "h / tau_h";
+                 UDUNITS would read "h" as hours). Files written before kept the scale
+                 in ``units``; :func:`sandbox_units` reads either.
     with stages (a protocol's continuation, :class:`StageAxis`):
     dimensions   stage (fixed: one per stage)
     coordinates  stage(stage)              stage number 0, 1, …
@@ -60,8 +79,10 @@ what is wrong; nothing is ever read as u ≡ 0. A frame that cannot be written (
 disk) raises :class:`ResultWriteError`; the frames before it stay readable.
 
 ``pattern`` is stored as text (a netCDF character array with ``_Encoding = "utf-8"``):
-xarray decodes it to Python strings, ``ds.pattern.values == array(['flat', ...])``.
-Its attribute ``flag_meanings`` lists the possible values.
+xarray decodes it to Python strings, ``ds.pattern.values == array(['flat', ...])``;
+``pattern_flag`` holds the same classes as CF flags (``ds.pattern_flag.cf == "hexagons"``
+with cf-xarray). Files written before ``pattern_flag`` existed have ``flag_meanings`` on
+``pattern`` itself and no codes.
 
 File format: the netCDF "64-bit offset" format (``NETCDF3_64BIT_OFFSET``) by default,
 written with the netCDF4 library. Its record count lives in the header and advances
@@ -108,16 +129,25 @@ from .statistics import FrameStatistics, spectral_tail
 __all__ = [
     "DEFAULT_FORMAT",
     "PATTERN_NONE",
+    "UNIT_PHRASES",
     "NetCDFWriter",
     "ResultFileError",
     "ResultWriteError",
     "StageAxis",
+    "auxiliary_coordinates",
     "check_result_file",
+    "create_axes",
+    "create_time_and_axes",
     "finished_stages",
+    "pattern_variables",
     "read_last_frame",
     "read_stage",
+    "sandbox_units",
+    "set_attributes",
+    "unit_attributes",
     "versions",
     "write_header",
+    "write_pattern",
 ]
 
 DEFAULT_FORMAT = "NETCDF3_64BIT_OFFSET"
@@ -207,35 +237,167 @@ def write_header(ds, title: str, config_text: str, geometry: Any, grid: Any, mod
     stamp_header(ds)  # last of the header attributes the readers use
 
 
+UNIT_PHRASES = {
+    "h": "in units of the film thickness h",
+    "1/h": "in units of 1/h (h: the film thickness)",
+    "1/h^2": "in units of 1/h^2 (h: the film thickness)",
+    "tau_h": "in units of tau_h (the dimensionless time of Eq. 45)",
+    "h / tau_h": "in units of h/tau_h",
+}
+"""The sandbox's scales and how a ``long_name`` says them. Quantities in these scales
+are dimensionless numbers: their ``units`` attribute is ``"1"`` (UDUNITS reads ``h`` as
+hours), the ``long_name`` says the scale and ``sandbox_units`` names it (files written
+before CF-1.8 cleanliness stored the scale in ``units``: :func:`sandbox_units` reads
+both)."""
+
+
+def unit_attributes(units: str, long_name: str) -> dict[str, str]:
+    """The CF attributes of a quantity measured in ``units``: a scale of
+    :data:`UNIT_PHRASES` becomes units "1", the phrase in the ``long_name`` and the scale
+    in ``sandbox_units``; any other unit (UDUNITS-valid: "1", "radian") is kept."""
+    phrase = UNIT_PHRASES.get(units)
+    if phrase is None:
+        return {"units": units, "long_name": long_name}
+    return {"units": "1", "long_name": f"{long_name}, {phrase}", "sandbox_units": units}
+
+
+def set_attributes(var, attributes: Mapping[str, Any]) -> None:
+    """Set netCDF attributes of a variable (a netCDF4 Variable)."""
+    for key, value in attributes.items():
+        var.setncattr(key, value)
+
+
+def sandbox_units(attrs: Mapping[str, Any]) -> str | None:
+    """The sandbox scale of a variable from its attributes (an xarray ``attrs`` or a
+    netCDF4 variable's ``__dict__``): ``sandbox_units``, else ``units`` (older files)."""
+    return attrs.get("sandbox_units", attrs.get("units"))
+
+
+BOUNDS_DIMENSION = "nv"
+"""The dimension of cell bounds (CF: two vertices per cell of an axis)."""
+
+
+def cell_edges(grid, axis: int) -> np.ndarray:
+    """The edges of the cells along ``axis``: the axis' bounds at the ends, the midpoints
+    of neighbouring nodes between (the cell centres of a uniform axis are midway; the
+    rings of a Gauss–Legendre axis are cells of py-pde's piecewise-linear coordinate)."""
+    coords = np.asarray(grid.axes_coords[axis], dtype=float)
+    lo, hi = (float(v) for v in grid.axes_bounds[axis])
+    return np.concatenate([[lo], (coords[:-1] + coords[1:]) / 2, [hi]])
+
+
+def has_latitude(geometry) -> bool:
+    """Whether result files of ``geometry`` carry latitude and longitude (spheres)."""
+    return getattr(geometry, "kind", None) == "sphere"
+
+
+def auxiliary_coordinates(grid) -> str:
+    """The ``coordinates`` attribute of the fields on ``grid`` ("" where none)."""
+    return "latitude longitude" if has_latitude(getattr(grid, "geometry", None)) else ""
+
+
 def create_time_and_axes(ds, grid, frames: int | None) -> None:
     """The ``time`` dimension (``frames`` long; None: unlimited) and variable, and the grid's
-    axes as dimensions and coordinate variables with their attributes: the layout that run
-    files and steady-state files share."""
+    axes (:func:`create_axes`): the layout that run files and steady-state files share."""
     ds.createDimension("time", frames)
+    time = ds.createVariable("time", "f8", ("time",))
+    set_attributes(time, unit_attributes("tau_h", "time t"))
+    time.axis = "T"
+    create_axes(ds, grid)
+
+
+def create_axes(ds, grid) -> None:
+    """The grid's axes as dimensions and coordinate variables with their CF attributes
+    (``units``, ``long_name``, ``axis``: θ1 / x is X, θ2 / y is Y; ``bounds``: the cells'
+    edges in ``<axis>_bnds``), and on spheres the auxiliary coordinates ``latitude``
+    (90° − θ2, degrees_north) and ``longitude`` (θ1, degrees_east) with their bounds, so
+    that ``ds.u.plot(x="longitude", y="latitude")`` draws the map north-up. Fields on the
+    grid name them in their ``coordinates`` (:func:`auxiliary_coordinates`)."""
     for axis, n in zip(grid.axes, grid.shape, strict=True):
         ds.createDimension(axis, n)
-    time = ds.createVariable("time", "f8", ("time",))
-    time.units = "tau_h"
-    time.long_name = "time in units of tau_h (dimensionless time of Eq. 45)"
-    for axis, coords in zip(grid.axes, grid.axes_coords, strict=True):
+    ds.createDimension(BOUNDS_DIMENSION, 2)
+    geometry = getattr(grid, "geometry", None)
+    for index, (axis, coords) in enumerate(zip(grid.axes, grid.axes_coords, strict=True)):
         var = ds.createVariable(axis, "f8", (axis,))
         var[:] = np.asarray(coords, dtype=float)
-        for key, value in _axis_attributes(grid.geometry, axis).items():
-            var.setncattr(key, value)
+        set_attributes(var, _axis_attributes(geometry, axis))
+        var.axis = "XY"[index]
+        var.bounds = f"{axis}_bnds"
+        edges = cell_edges(grid, index)
+        bounds = ds.createVariable(f"{axis}_bnds", "f8", (axis, BOUNDS_DIMENSION))
+        bounds[:] = np.stack([edges[:-1], edges[1:]], axis=-1)
+    if has_latitude(geometry):
+        ax1, ax2 = grid.axes
+        for name, axis, values, edges, attributes in (
+            (
+                "latitude",
+                ax2,
+                90.0 - np.degrees(grid.axes_coords[1]),
+                90.0 - np.degrees(cell_edges(grid, 1)),
+                {"units": "degrees_north", "standard_name": "latitude"},
+            ),
+            (
+                "longitude",
+                ax1,
+                np.degrees(grid.axes_coords[0]),
+                np.degrees(cell_edges(grid, 0)),
+                {"units": "degrees_east", "standard_name": "longitude"},
+            ),
+        ):
+            var = ds.createVariable(name, "f8", (axis,))
+            var[:] = values
+            set_attributes(var, attributes)
+            var.long_name = f"{name} (from {axis})"
+            var.bounds = f"{name}_bnds"
+            bounds = ds.createVariable(f"{name}_bnds", "f8", (axis, BOUNDS_DIMENSION))
+            bounds[:] = np.stack([edges[:-1], edges[1:]], axis=-1)
 
 
 def _axis_attributes(geometry, axis: str) -> dict[str, str]:
     flat = bool(getattr(geometry, "flat", False)) and axis in ("x", "y")
     if flat:
-        return {"units": "h", "long_name": f"coordinate {axis} on the plane"}
+        return unit_attributes("h", f"coordinate {axis} on the plane")
     names = {
-        ("sphere", "theta1"): "azimuthal angle",
-        ("sphere", "theta2"): "polar angle",
+        ("sphere", "theta1"): "azimuthal angle (longitude)",
+        ("sphere", "theta2"): "polar angle from the north pole (colatitude)",
         ("torus", "theta1"): "toroidal angle",
         ("torus", "theta2"): "poloidal angle",
     }
     kind = getattr(geometry, "kind", "")
     return {"units": "radian", "long_name": names.get((kind, axis), f"surface coordinate {axis}")}
+
+
+PATTERN_FLAG_SUFFIX = "_flag"
+"""A text pattern variable ``<name>`` has its CF flag variable ``<name>_flag``."""
+
+
+def pattern_variables(ds, name: str, long_name: str, dimension: str = "time"):
+    """The text variable ``name`` (a class per ``dimension``: "flat", "hexagons", …) and
+    its CF flag variable ``name_flag`` (byte codes with ``flag_values`` and
+    ``flag_meanings``: ``ds.pattern_flag.cf == "hexagons"`` with cf-xarray); returns the
+    text variable."""
+    if "pattern_strlen" not in ds.dimensions:
+        ds.createDimension("pattern_strlen", _PATTERN_LENGTH)
+    meanings = [*PATTERNS, PATTERN_NONE]
+    var = ds.createVariable(name, "S1", (dimension, "pattern_strlen"))
+    var._Encoding = "utf-8"
+    var.long_name = long_name
+    var.comment = f"one of: {' '.join(meanings)} (as codes in {name}{PATTERN_FLAG_SUFFIX})"
+    flag = ds.createVariable(name + PATTERN_FLAG_SUFFIX, "i1", (dimension,))
+    flag.long_name = f"{long_name}, as a code"
+    flag.flag_values = np.arange(len(meanings), dtype="i1")
+    flag.flag_meanings = " ".join(meanings)
+    return var
+
+
+def write_pattern(ds, name: str, index: int, pattern: str) -> None:
+    """Store a class in the text variable ``name`` and, where the file has it (files
+    written before it did not), its code in ``name_flag``."""
+    ds[name][index] = pattern
+    flag = name + PATTERN_FLAG_SUFFIX
+    if flag in ds.variables:
+        meanings = [*PATTERNS, PATTERN_NONE]
+        ds[flag][index] = meanings.index(pattern) if pattern in meanings else len(PATTERNS)
 
 
 class NetCDFWriter(TrackerBase):
@@ -386,31 +548,26 @@ class NetCDFWriter(TrackerBase):
                 raise
 
     @staticmethod
-    def _pattern_variable(ds, name: str, long_name: str):
-        if "pattern_strlen" not in ds.dimensions:
-            ds.createDimension("pattern_strlen", _PATTERN_LENGTH)
-        var = ds.createVariable(name, "S1", ("time", "pattern_strlen"))
-        var._Encoding = "utf-8"
-        var.long_name = long_name
-        var.flag_meanings = " ".join(PATTERNS) + f" {PATTERN_NONE}"
-        return var
+    def _pattern_variable(ds, name: str, long_name: str, dimension: str = "time"):
+        return pattern_variables(ds, name, long_name, dimension)
 
     def _create(self, ds, grid) -> None:
         geometry = grid.geometry
         ds.set_fill_off()
         ax1, ax2 = grid.axes
         create_time_and_axes(ds, grid, frames=None)
+        coordinates = auxiliary_coordinates(grid)
         u = ds.createVariable("u", self.dtype, ("time", ax1, ax2))
-        u.units = "h"
-        u.long_name = "normal displacement u of the film"
+        set_attributes(u, unit_attributes("h", "normal displacement u of the film"))
+        if coordinates:
+            u.coordinates = coordinates
         for name, units, long_name in (
             ("energy", "1", "energy E of the model (Eq. 37 / 33b)"),
             ("amplitude", "h", "peak-to-peak amplitude max u - min u"),
             ("rate_l2", "h / tau_h", "area-RMS of du/dt: sqrt(int (du/dt)^2 dw / int dw)"),
         ):
             var = ds.createVariable(name, "f8", ("time",))
-            var.units = units
-            var.long_name = long_name
+            set_attributes(var, unit_attributes(units, long_name))
         tail = ds.createVariable("spectral_tail", "f8", ("time",))
         tail.units = "1"
         tail.long_name = "share of int u^2 dw in the top third of the resolved modes"
@@ -437,8 +594,9 @@ class NetCDFWriter(TrackerBase):
             ):
                 var = ds.createVariable(name, "f8", (ax1, ax2))
                 var[:] = np.asarray(fields[name].data, dtype=float)
-                var.units = units
-                var.long_name = long_name
+                set_attributes(var, unit_attributes(units, long_name))
+                if coordinates:
+                    var.coordinates = coordinates
         write_header(ds, "wrinkling sandbox run", self.config_text, geometry, grid, self.model)
         ds.history = f"{_now()} created"
         ds.sync()
@@ -470,17 +628,16 @@ class NetCDFWriter(TrackerBase):
         coordinates = " ".join(names)
         u = ds.createVariable("u_stage", self.dtype, ("stage", ax1, ax2))
         u[:] = np.full((n, *grid.shape), np.nan)
-        u.units, u.long_name = "h", "final state u of each stage"
+        set_attributes(u, unit_attributes("h", "final state u of each stage"))
         for name, units, long_name in STAGE_VARIABLES:
             var = ds.createVariable(name, "f8", ("stage",))
             var[:] = np.nan
-            var.units, var.long_name = units, long_name
-        pattern = ds.createVariable("pattern_stage", "S1", ("stage", "pattern_strlen"))
-        pattern._Encoding = "utf-8"
-        pattern.long_name = "pattern class of each stage's final state"
-        pattern.flag_meanings = " ".join(PATTERNS) + f" {PATTERN_NONE}"
+            set_attributes(var, unit_attributes(units, long_name))
+        self._pattern_variable(
+            ds, "pattern_stage", "pattern class of each stage's final state", "stage"
+        )
         for k in range(n):
-            pattern[k] = PATTERN_NONE
+            write_pattern(ds, "pattern_stage", k, PATTERN_NONE)
         steady = ds.createVariable("steady_stage", "i1", ("stage",))
         steady[:] = -1
         steady.long_name = "1: the stage ended at the steady state, 0: at t_max, -1: not run"
@@ -488,9 +645,10 @@ class NetCDFWriter(TrackerBase):
         checksum[:] = np.nan
         checksum.long_name = "CRC-32 of the stage's t, u, energy, amplitude, rate_l2"
         checksum.comment = "written last: a stage is finished once it verifies"
-        for name in ("u_stage", *(v[0] for v in STAGE_VARIABLES), "pattern_stage"):
+        for name in (*(v[0] for v in STAGE_VARIABLES), "pattern_stage", "pattern_stage_flag"):
             ds[name].coordinates = coordinates
         ds["steady_stage"].coordinates = coordinates
+        ds["u_stage"].coordinates = " ".join([coordinates, auxiliary_coordinates(grid)]).strip()
         frame_stage = ds.createVariable("frame_stage", "i4", ("time",))
         frame_stage.long_name = "the stage of protocol.continuation a frame belongs to"
 
@@ -509,7 +667,7 @@ class NetCDFWriter(TrackerBase):
             ds["t_stage"][stage] = float(t)
             ds["energy_stage"][stage], ds["amplitude_stage"][stage] = summary[:2]
             ds["rate_l2_stage"][stage] = summary[2]
-            ds["pattern_stage"][stage] = self._classified(field, None)
+            write_pattern(ds, "pattern_stage", stage, self._classified(field, None))
             ds["steady_stage"][stage] = 1 if steady else 0
             ds["checksum_stage"][stage] = _checksum(float(t), u, summary)
             ds.sync()
@@ -561,9 +719,9 @@ class NetCDFWriter(TrackerBase):
             ds["energy"][n], ds["amplitude"][n], ds["rate_l2"][n] = summary
             if "spectral_tail" in ds.variables:
                 ds["spectral_tail"][n] = spectral_tail(field)
-            ds["pattern"][n] = self._classified(field, None)
+            write_pattern(ds, "pattern", n, self._classified(field, None))
             for name, mask in self.regions.items():
-                ds[f"pattern_{name}"][n] = self._classified(field, mask)
+                write_pattern(ds, f"pattern_{name}", n, self._classified(field, mask))
             for name, (_, value_at) in self.controls.items():
                 ds[name][n] = value_at(t)
             if self.time_error is not None:
