@@ -481,6 +481,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     _add_run_limits(sweep)
     sweep.set_defaults(handler=_sweep)
+    parser.description = f"The sandbox command line: {' | '.join(commands.choices)}."
     return parser
 
 

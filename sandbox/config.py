@@ -534,7 +534,7 @@ def _shape_remedy(geometry, shape, method: str, points: float, needed: float) ->
     from .resolution import suggested_shape
     from .resources import gib, machine_memory, memory_estimate
 
-    suggested = suggested_shape(shape, points, needed)
+    suggested = suggested_shape(shape, points, needed, geometry)
     kind = getattr(geometry, "kind", None)
     if max(suggested) <= MAX_POINTS_PER_AXIS:
         memory = memory_estimate(tuple(suggested), method, kind)

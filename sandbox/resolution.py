@@ -35,6 +35,7 @@ __all__ = [
     "RULE",
     "auto_shape",
     "coarsest_spacing",
+    "friendly_shape",
     "points_needed",
     "suggested_shape",
 ]
@@ -92,7 +93,13 @@ def auto_shape(geometry, wavelength: float, points: float) -> tuple[int, int]:
     along both axes; surfaces with poles get n_theta1 = 2 n_theta2 (the spherical-harmonic
     grid of lmax = n_theta2 − 1; finite volumes there need an even n_theta1)."""
     length1, length2 = _lengths(geometry)
-    n1, n2 = length1 * points / wavelength, length2 * points / wavelength
+    return friendly_shape(geometry, length1 * points / wavelength, length2 * points / wavelength)
+
+
+def friendly_shape(geometry, n1: float, n2: float) -> tuple[int, int]:
+    """The smallest shape of at least ``n1`` × ``n2`` points that keeps the grid rules:
+    even sizes with prime factors 2, 3 and 5, and n_theta1 = 2 n_theta2 on surfaces with
+    poles."""
     if getattr(geometry, "theta2_ends", None) == "poles":
         n2 = _friendly(max(n2, n1 / 2))
         while _friendly(2 * n2) != 2 * n2:
@@ -101,7 +108,17 @@ def auto_shape(geometry, wavelength: float, points: float) -> tuple[int, int]:
     return _friendly(n1), _friendly(n2)
 
 
-def suggested_shape(shape: tuple[int, int], points: float, needed: float) -> list[int]:
-    """``shape`` scaled up (to even sizes) so that ``points`` per λc become ``needed``."""
-    factor = math.ceil(needed / points * 8) / 8
-    return [int(2 * math.ceil(n * factor / 2)) for n in shape]
+SUGGESTION_MARGIN = 1e-9
+"""Relative headroom of a suggested shape over the points it must reach (a size that
+meets the need exactly is not lost to rounding)."""
+
+
+def suggested_shape(
+    shape: tuple[int, int], points: float, needed: float, geometry=None
+) -> list[int]:
+    """``shape`` scaled up so that ``points`` per λc (on the coarsest spacing) become at
+    least ``needed``, kept to the grid rules of :func:`friendly_shape` (of ``geometry``;
+    None: a surface without poles): scaling every axis by needed/points scales the
+    coarsest spacing by points/needed, and rounding up only refines it."""
+    factor = needed / points * (1 + SUGGESTION_MARGIN)
+    return list(friendly_shape(geometry, shape[0] * factor, shape[1] * factor))
