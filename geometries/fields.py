@@ -184,6 +184,14 @@ class SurfaceScalarField(_SurfaceField, ScalarField):
             )
         return cls._parsed(grid, expression, consts, user_funcs, label, dtype)
 
+    def slice(self, position, *, method="nearest", label: str | None = None) -> ScalarField:
+        """py-pde's ``slice``: the values on a coordinate line, ``{"theta1": φ}`` (a
+        meridian on the sphere, θ2 from pole to pole) or ``{"theta2": θ}`` (a circle of
+        latitude), at the nearest cells, as a py-pde ScalarField on the 1-D
+        ``CartesianGrid`` of the kept axis (:meth:`~geometries.grid.SurfaceGrid.slice`)."""
+        sliced = ScalarField.slice(self, position, method=method, label=label)
+        return ScalarField(sliced.grid, sliced.data, label=sliced.label)
+
 
 class SurfaceVectorField(_SurfaceField, VectorField):
     """A :class:`pde.VectorField` (orthonormal frame on surface grids) that asks its grid."""

@@ -74,6 +74,7 @@ from pde.backends.numba.backend import NumbaBackend
 from pde.backends.numpy.backend import NumpyBackend
 from pde.grids.base import GridBase
 from pde.grids.coordinates.base import CoordinatesBase, DimensionError
+from pde.tools.plotting import plot_on_axes
 
 from .fields import SurfaceScalarField
 from .operators.base import OperatorFamily, SurfaceGeometry
@@ -306,6 +307,14 @@ class SurfaceGrid(GridBase):
         faces = np.concatenate([theta[:1], 0.5 * (theta[1:-2] + theta[2:-1]), theta[-1:]])
         return np.diff(faces)
 
+    def cell_edges(self, axis: int) -> np.ndarray:
+        """The ``n + 1`` faces of the cells along ``axis`` (in its coordinate): the axis'
+        bounds at the ends, the midpoints of neighbouring nodes between (on a uniform axis
+        the cell boundaries; on a non-uniform θ2 axis the faces of :meth:`cell_widths`)."""
+        coords = np.asarray(self.axes_coords[axis], dtype=float)
+        lo, hi = (float(v) for v in self.axes_bounds[axis])
+        return np.concatenate([[lo], 0.5 * (coords[:-1] + coords[1:]), [hi]])
+
     def _cells(self, grid_coords: np.ndarray) -> np.ndarray:
         """py-pde's cell coordinates of points in grid coordinates (θ1, θ2)."""
         lower = np.array(self.axes_bounds)[:, 0]
@@ -335,6 +344,66 @@ class SurfaceGrid(GridBase):
         return lower + self._cells(points) * self.discretization
 
     # --- plotting -------------------------------------------------------------------------
+    @plot_on_axes()
+    def plot(self, ax, **kwargs):
+        r"""The grid's cells on the (θ1, θ2) parameter rectangle (as py-pde draws a
+        CartesianGrid's): a line at every cell face, the axes labelled with their names
+        and units, θ2 downwards on surfaces with poles (the north pole at the top).
+
+        Args:
+            {PLOT_ARGS}
+            \**kwargs: passed on to matplotlib's ``axvline`` / ``axhline`` (e.g. color)
+        """
+        kwargs.setdefault("color", "k")
+        kwargs.setdefault("linewidth", 0.5)
+        for x in self.cell_edges(0):
+            ax.axvline(x, **kwargs)
+        for y in self.cell_edges(1):
+            ax.axhline(y, **kwargs)
+        (x0, x1), (y0, y1) = self.axes_bounds
+        ax.set_xlim(x0, x1)
+        poles = getattr(self.geometry, "theta2_ends", None) == "poles"
+        ax.set_ylim((y1, y0) if poles else (y0, y1))
+        flat = bool(getattr(self.geometry, "flat", False))
+        unit = "h" if flat else "rad"
+        ax.set_xlabel(f"{self.axes[0]} [{unit}]")
+        ax.set_ylabel(f"{self.axes[1]} [{unit}]")
+        if flat:
+            ax.set_aspect(1)
+
+    def slice(self, indices) -> GridBase:
+        """The 1-D grid of the axes ``indices`` keeps (py-pde's ``field.slice`` along θ1
+        or θ2: the values on a coordinate line): a py-pde ``CartesianGrid`` over that
+        axis' coordinate, with its name, bounds, cells and periodicity.
+
+        Raises:
+            NotImplementedError: a non-uniform axis (Gauss–Legendre θ2 rings: py-pde's
+                1-D grids are uniform; ``get_line_data`` gives the values with their
+                coordinates), or not exactly one axis kept.
+        """
+        from pde import CartesianGrid
+
+        indices = [int(i) for i in indices]
+        if len(indices) != 1 or indices[0] not in (0, 1):
+            msg = (
+                f"a slice of a surface grid keeps one axis (0 or 1), not {indices}: give "
+                "the position of the other, e.g. field.slice({'theta1': 0.0})"
+            )
+            raise NotImplementedError(msg)
+        (axis,) = indices
+        if axis == 1 and self.nodes != "uniform":
+            msg = (
+                f"the {self.nodes} θ2 rings are not uniform and py-pde's 1-D grids are; "
+                f"use field.get_line_data('cut_{self.axes[1]}') for the values with their "
+                "coordinates"
+            )
+            raise NotImplementedError(msg)
+        grid = CartesianGrid(
+            [self.axes_bounds[axis]], self.shape[axis], periodic=self.periodic[axis]
+        )
+        grid.axes = [self.axes[axis]]
+        return grid
+
     def get_image_data(self, data: np.ndarray) -> dict[str, Any]:
         """The data on the (θ1, θ2) rectangle, for py-pde's image plots."""
         if data.shape[-2:] != self.shape:

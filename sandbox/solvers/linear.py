@@ -179,6 +179,9 @@ def laplacian_basis(grid) -> LaplacianBasis:
     harmonics, the plane's FFT, or the θ1-mode eigenvectors of the torus and of finite
     volumes on surfaces of revolution), and this wrapper once per family, so every solver
     and the heat kernel reuse the same eigenvectors and factorisations."""
+    from sandbox.models.base import require_surface_grid
+
+    require_surface_grid(grid, "a stiff solver of the sandbox")  # e.g. not a CartesianGrid
     operators = grid.operators
     if operators in _BASES:
         return _BASES[operators]
