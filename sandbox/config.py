@@ -96,6 +96,7 @@ class Checked:
     protocol: Any  # sandbox.protocol.Continuation | Ramp | None
     solver: SolverOptions
     branch: Any = None  # sandbox.branch_spec.BranchSpec of a continuation section, or None
+    noise: Any = None  # sandbox.solvers.noise.Noise of model.noise, or None
 
 
 @dataclass
@@ -220,6 +221,14 @@ def _with_defaults(raw: dict[str, Any], problems: list[str]) -> tuple[dict[str, 
             continue
         if section == "continuation" and not given:
             continue  # a run's stored configuration has no branch section
+        if section == "model" and "noise" in given:
+            # model.noise has no default: a scene without it resolves (and is stored) as before
+            given = dict(given)
+            noise = given.pop("noise")
+            config[section] = merged_with_defaults(given, defaults, f"{section}.", problems)
+            if noise is not None:
+                config[section]["noise"] = noise
+            continue
         config[section] = merged_with_defaults(given, defaults, f"{section}.", problems)
     solver = config["solver"]
     if solver.get("accuracy", 0) is None:
@@ -287,8 +296,15 @@ def _check(
         )
     elif wants_branch and "model" not in broken:  # before the model: it sets the start
         branch = branch_spec.check(config, problems)
+    noise = None
     if "model" not in broken:
         model = _check_model(config["model"], geometry, problems)
+        if config["model"].get("noise") is not None:  # sandbox.solvers.noise
+            from .solvers.noise import check_noise
+
+            noise = check_noise(config["model"]["noise"], problems, steady=steady)
+            if noise is not None:
+                config["model"]["noise"] = noise.as_dict()
     if shape == "auto":
         shape = _auto_shape(config["grid"], geometry, model, problems)
     check = config["grid"]["resolution_check"]
@@ -330,7 +346,7 @@ def _check(
         _check_memory(geometry, shape, config["grid"]["method"], problems)
     if problems:
         return None
-    return Checked(geometry, tuple(shape), *model, protocol, solver, branch)
+    return Checked(geometry, tuple(shape), *model, protocol, solver, branch, noise)
 
 
 def _check_geometry(section: dict[str, Any], problems: list[str]):

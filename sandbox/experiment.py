@@ -348,6 +348,8 @@ class _Run:
         solver = self.plan.solver
         kwargs = solver.solver_kwargs()
         kwargs["time_error"] = self.time_error if self.time_error is not None else False
+        if self.plan.noise is not None:  # model.noise: added by the solver once per step
+            kwargs["noise"] = self.plan.noise
         try:
             final, info = model.solve(
                 state,

@@ -45,6 +45,8 @@ class Plan:
     state: pde.ScalarField
     protocol: Continuation | Ramp | None
     solver: SolverOptions
+    noise: Any = None
+    """The :class:`~sandbox.solvers.noise.Noise` of ``model.noise`` (None: none)."""
 
     @property
     def frames(self) -> int:
@@ -103,7 +105,7 @@ def make_plan(scene: Scene) -> Plan:
         max_amplitude=checked.solver.max_amplitude,
         wavelength=wavelength,
     )
-    return Plan(scene, geometry, grid, model, state, protocol, checked.solver)
+    return Plan(scene, geometry, grid, model, state, protocol, checked.solver, checked.noise)
 
 
 def make_model(model: dict[str, Any], geometry: Any):

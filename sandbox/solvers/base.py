@@ -23,6 +23,12 @@ N(u, t): the loop sets :attr:`StiffSolver.t_step` to the start time of each step
 scheme evaluates its stages with :meth:`StiffSolver.nonlinear` ``(c, at)``, ``at`` the
 stage's offset from that start, so that ``nonlinear_rate(u, grid, ..., t=t_step + at)``
 gets the stage's own time (the schemes then keep their order, tests/test_protocols.py).
+
+Additive noise (``noise``: a :class:`~.noise.Noise`, the scene's ``model.noise``) enters
+in one place for every scheme: :meth:`StiffSolver._accept` adds the increment of each
+accepted main step to the scheme's deterministic result (and a frame between two steps
+its Brownian bridge, the time-error estimate's shadow the same increments), see
+:mod:`.noise`.
 """
 
 from __future__ import annotations
@@ -42,6 +48,7 @@ from geometries.plugins import PluginRegistry
 
 from .accuracy import TimeErrorEstimate
 from .linear import LaplacianBasis, Polynomial, laplacian_basis
+from .noise import Noise
 from .sequence import NONLINEAR_STEP, MainSequence, StepLadder
 from .shift import StabilizingShift
 
@@ -132,6 +139,8 @@ class StiffSolver(SolverBase):
             (:attr:`time_error`), False for none (no shadow steps).
         nonlinear_step: adaptive steps keep dt·σ ≤ this, σ the stiffness of N at the
             pattern's scale (:meth:`nonlinear_step_limit`); inf: no such bound.
+        noise: additive white noise ξ, ⟨ξξ⟩ = σ² δ_S δ(t − t′), added once per accepted
+            step after the deterministic one (:mod:`.noise`); None: none.
     """
 
     name: ClassVar[str] = ""
@@ -163,8 +172,14 @@ class StiffSolver(SolverBase):
         time_error: TimeErrorEstimate | bool = True,
         nonlinear_step: float = NONLINEAR_STEP,
         tolerance: float | None = None,
+        noise: Noise | None = None,
     ):
         super().__init__(pde, backend=backend)
+        if noise is not None and not isinstance(noise, Noise):
+            raise TypeError(f"noise={noise!r} must be a sandbox.solvers.noise.Noise or None")
+        self.noise: Noise | None = noise if noise is not None and noise.active else None
+        """The additive noise (None: a deterministic run)."""
+        self._increments: dict[int, Array] = {}  # main step -> its noise (the shadow's)
         if tolerance is not None and rtol is not None and float(tolerance) != float(rtol):
             msg = (
                 f"solver {self.name!r}: tolerance={tolerance!r} (py-pde's name) and "
@@ -257,6 +272,18 @@ class StiffSolver(SolverBase):
 
     def reset(self) -> None:
         """Forget history (multistep schemes): the next step starts afresh."""
+
+    def noise_response(self, increment: Array, dt: float) -> Array:
+        """What a noise increment ΔW (basis coordinates) adds to the state after the
+        step of size dt just taken: ΔW itself for one-step schemes (u' = Φ_dt(u) + ΔW); a
+        multistep scheme returns the response of its step to the forcing ΔW/dt (so that
+        its history does not extrapolate the noise, :mod:`.imex`)."""
+        return increment
+
+    def perturbed(self) -> None:
+        """The state the last step returned was changed after the step (the noise's
+        increment): a scheme that keeps a quantity of it (the energy of ``stabilized``)
+        refreshes it here."""
 
     # --- the stabilising shift S = s0 − s1Δ ------------------------------------------------------
     @property
@@ -370,7 +397,8 @@ class StiffSolver(SolverBase):
         sequence restarts from it."""
         self._cache.clear()  # per-dt functions belong to one grid and one model
         self.info.update({"steps": 0, "rejected": 0, "adaptive": self.adaptive})
-        self.info["stochastic"] = False
+        self.info["stochastic"] = self.noise is not None
+        self._increments = {}
         self.prepare(state.grid, laplacian_basis(state.grid))
         self.dt_initial = float(dt) if dt is not None else 1e-2
         self.info["dt"] = self.dt_initial
@@ -513,6 +541,8 @@ class StiffSolver(SolverBase):
         starts from this N), so no state out of bounds is ever handed out, saved or
         stepped from. Then the time-error estimate sees the step."""
         self.info["steps"] += 1  # the count the stiffness measurements are scheduled by
+        if self.noise is not None:  # ΔW of the step [main.t, t], after the scheme's step
+            new = self._with_noise(new, main.step + 1, main.t, dt)
         self.t_step = t
         try:
             rate = self._nonlinear_unshifted(new, measure=self._measures)
@@ -524,18 +554,46 @@ class StiffSolver(SolverBase):
             self.time_error.after_step(new, t, main.step, self._shadow)
             self.info["time_error_estimate"] = self.time_error.current
 
+    def _with_noise(self, new: Array, step: int, t: float, dt: float) -> Array:
+        """``new`` + ΔW of main step ``step`` ([t, t + dt]) in basis coordinates; the
+        increment is kept for the time-error estimate's shadow of the current window."""
+        increment = self.basis.forward(self.noise.increment(self.grid, t, dt))
+        if self.time_error is not None:
+            self._increments[step] = increment
+            while len(self._increments) > 2 * self.time_error.shadow_steps:
+                self._increments.pop(next(iter(self._increments)))
+        self.perturbed()
+        return new + self.noise_response(increment, dt)
+
+    def _shadow_increments(self, doubled: int) -> list[Array] | None:
+        """ΔW of each doubled step of the shadow that ends at the current main step: the
+        sum of the increments of its two main steps (None: no noise)."""
+        if self.noise is None:
+            return None
+        last = self._main.step
+        steps = range(last - 2 * doubled + 1, last + 1)
+        if any(k not in self._increments for k in steps):  # pragma: no cover - kept above
+            raise RuntimeError("the noise of the time-error window was not kept")
+        kept = [self._increments[k] for k in steps]
+        return [kept[2 * j] + kept[2 * j + 1] for j in range(doubled)]
+
     def _shadow(self, start: Array, t_start: float, sizes: list[float]) -> Array | None:
         """The state after steps of ``sizes`` from ``start`` at t_start (the time-error
         estimate's shadow), on a copy that leaves the solver as it was; None where a
-        step leaves the bounds."""
+        step leaves the bounds. With noise each doubled step adds the increments of its
+        two main steps (the same path: :mod:`.noise`)."""
+        increments = self._shadow_increments(len(sizes))
         with self._transient():
             self._keep_functions = True  # the shadow's step size recurs: keep its functions
             self.reset()
             coefficients, t = start, t_start
             try:
-                for size in sizes:
+                for k, size in enumerate(sizes):
                     self.t_step = t
                     coefficients, _ = self.step(coefficients, size, self.nonlinear(coefficients))
+                    if increments is not None:
+                        coefficients = coefficients + self.noise_response(increments[k], size)
+                        self.perturbed()
                     t += size
             except StepFailureError:
                 return None
@@ -582,6 +640,10 @@ class StiffSolver(SolverBase):
                     self._blowup(reason, main, gap, start_ok=True, transient=True)
             else:
                 self._blowup("no transient step reached the output time", main, gap)
+            if self.noise is not None:  # the Brownian bridge of the next main step's ΔW
+                step = self.ladder.next if self.adaptive else self.dt_initial
+                bridge = self.basis.forward(self.noise.bridge(self.grid, main.t, step, gap))
+                coefficients = coefficients + self.noise_response(bridge, step_size)
         return self._checked_output(coefficients, main, gap), t_end
 
     def _checked_output(self, coefficients: Array, main: MainSequence, gap: float) -> Array:

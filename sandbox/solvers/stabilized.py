@@ -57,6 +57,9 @@ class StabilizedSolver(StiffSolver):
         self.energy_shift = 0.0
         self._energy: float | None = None
 
+    def perturbed(self) -> None:
+        self._energy = None  # the noise moved the state: its energy is measured afresh
+
     def _energy_of(self, coefficients: Array) -> float:
         return self.pde.energy(SurfaceScalarField(self.grid, self.basis.backward(coefficients)))
 
