@@ -3,9 +3,9 @@
 The names a notebook needs, without deep imports::
 
     import sandbox
-    scene = sandbox.load_scene("experiments/quickstart.yaml")
-    sandbox.run_scene(scene, "out/q.nc")
-    ds = sandbox.open_result("out/q.nc")            # verified, then xarray.open_dataset
+    ds = sandbox.run("experiments/quickstart.yaml")  # checked, run, in memory (xarray)
+    ds = sandbox.run(scene, output="out/q.nc", callback=lambda state, t: ...)
+    ds = sandbox.open("out/q.nc")                    # verified, then xarray.open_dataset
     sandbox.pattern(ds), sandbox.wavelength(ds)
 
 models      SphereWrinklingPDE (Eq. 43), SurfaceWrinklingPDE (Eq. 34), NormalFormPDE
@@ -16,6 +16,8 @@ trackers    NetCDFWriter, ProgressLine, StatisticsTracker, SteadyStateStop,
             ResolutionGuard, PatternTracker, BlowupGuard
 scenes      load_scene, validate, make_plan, Plan, run_scene, SceneError
 analysis    open_result, wavelength, pattern, regional_statistics, grid_of, classify
+python API  run, open, to_xarray (sandbox.api: a scene to an xarray.Dataset; a file; a
+            py-pde storage)
 
 Importing the package registers the stiff solvers with py-pde by name; everything else
 is imported on first use, so ``import sandbox`` stays light.
@@ -61,9 +63,13 @@ _LAZY = {
     "regional_statistics": "sandbox.analysis",
     "grid_of": "sandbox.analysis",
     "classify": "sandbox.patterns",
+    "run": "sandbox.api",
+    "open": "sandbox.api",
+    "to_xarray": "sandbox.api",
 }
 
-__all__ = ["__version__", *sorted(_LAZY)]
+# ``open`` is left out of ``from sandbox import *``: it would shadow the builtin
+__all__ = ["__version__", *sorted(set(_LAZY) - {"open"})]
 
 
 def __getattr__(name: str) -> Any:
