@@ -34,6 +34,7 @@ from __future__ import annotations
 
 import copy
 import os
+import sys
 import tempfile
 from collections.abc import Callable, Iterable, Mapping
 from pathlib import Path
@@ -139,8 +140,9 @@ def run(
         with tempfile.TemporaryDirectory(prefix="sandbox-run-") as folder:
             path = Path(folder) / (Path(checked.source).stem.strip("<>") or "scene")
             path = path.with_suffix(".nc")
+            stream = _Renaming(sys.stderr, str(path), "the dataset")
             try:
-                run_scene(checked, path, trackers=trackers, callback=callback)
+                run_scene(checked, path, trackers=trackers, callback=callback, stream=stream)
             except Exception as error:
                 _attach_frames(error, path, in_memory=True)
                 _in_memory_message(error, path)
@@ -160,6 +162,20 @@ def run(
         _attach_frames(error, path, in_memory=False)
         raise
     return open(path)
+
+
+class _Renaming:
+    """A text stream that writes ``old`` as ``new`` (the temporary file's path as what
+    the caller gets), the rest as the stream it wraps."""
+
+    def __init__(self, stream: Any, old: str, new: str):
+        self._stream, self._old, self._new = stream, old, new
+
+    def write(self, text: str) -> int:
+        return self._stream.write(text.replace(self._old, self._new))
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self._stream, name)
 
 
 def _load(path: Path) -> xr.Dataset:
