@@ -60,7 +60,13 @@ SCHEMA: dict[str, dict[str, Any]] = {
     },
     "solver": SolverOptions.defaults(),  # one field of SolverOptions per key
     "time": {"t_end": None, "save_every": None},
-    "trackers": {"progress": True, "steady_state": None, "pattern": True, "resolution": True},
+    "trackers": {
+        "progress": True,
+        "steady_state": None,
+        "pattern": True,
+        "resolution": True,
+        "defects": False,
+    },
     "output": {"path": None},
     "protocol": {"continuation": None, "ramp": None},  # sandbox.protocol: KEYS
     "continuation": dict(BRANCH_DEFAULTS),  # a branch of steady states: sandbox.branch_spec
@@ -640,7 +646,7 @@ def _check_time(section: dict[str, Any], solver: dict[str, Any], problems: list[
 
 
 def _check_trackers(section: dict[str, Any], problems: list[str]) -> None:
-    for key in ("progress", "pattern"):
+    for key in ("progress", "pattern", "defects"):
         if not isinstance(section[key], bool):
             problems.append(f"trackers.{key}: {section[key]!r} must be true or false")
     steady = section["steady_state"]

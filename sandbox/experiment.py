@@ -286,6 +286,7 @@ class _Run:
             pattern=self.scene["trackers"]["pattern"],
             tail_tolerance=(self.resolution or TRACKER_KEYS["resolution"])["tol"],
             time_error=self.time_error,
+            defects=self.scene["trackers"].get("defects", False),
             **layout,
         )
 

@@ -3,7 +3,9 @@
 :func:`plot_result` draws one figure with the pattern on the actual surface (sphere,
 torus, any plugin: the grid's embedding, coloured by u, like the seed's Figs. S1 and
 S2), the equirectangular map of u over (θ1, θ2) (the box itself on the plane), and the
-time series of energy, amplitude and ‖∂t u‖ saved in the file. matplotlib only.
+time series of energy, amplitude and ‖∂t u‖ saved in the file; files with defect data
+(``trackers: {defects: true}``) also the lattice's defects in 3-D
+(:func:`sandbox.plotting_defects.plot_defects`). matplotlib only.
 """
 
 from __future__ import annotations
@@ -127,10 +129,15 @@ def plot_result(path: str | Path, output: str | Path | None = None, time: Any = 
     with open_result(path) as ds:
         check_time(ds, time, str(path))
         curved = "K" in ds
-        fig = plt.figure(figsize=(15 if curved else 10, 4.8))
-        columns = 3 if curved else 2
+        defects = curved and "lattice" in ds  # trackers.defects: the lattice's defects
+        columns = (3 if curved else 2) + defects
+        fig = plt.figure(figsize=(5 * columns, 4.8))
         if curved:
             plot_surface(fig.add_subplot(1, columns, 1, projection="3d"), ds, time)
+        if defects:
+            from .plotting_defects import plot_defects
+
+            plot_defects(fig.add_subplot(1, columns, 2, projection="3d"), ds, time)
         plot_map(fig.add_subplot(1, columns, columns - 1), ds, time)
         plot_statistics(fig.add_subplot(1, columns, columns), ds)
         t = float(_frame(ds, time)["time"])

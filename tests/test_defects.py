@@ -134,10 +134,7 @@ def test_clusters_of_a_chain():
     """A chain 5–7–5–7–5 is one scar of net charge +1 with two bound pairs; a separate
     5–7 pair a dislocation; a lone 7 a disclination; a 5–5 pair a pair."""
     z = np.array([5, 7, 5, 7, 5, 6, 5, 7, 6, 7, 6, 5, 5])
-    edges = np.array(
-        [[0, 1], [1, 2], [2, 3], [3, 4], [4, 5], [5, 6], [6, 7], [7, 8], [8, 9], [9, 10]]
-        + [[10, 11], [11, 12]]
-    )
+    edges = np.array([[k, k + 1] for k in range(12)])
     labels, members, bound = defect_clusters(z, edges)
     assert [m.tolist() for m in members] == [[0, 1, 2, 3, 4], [6, 7], [9], [11, 12]]
     assert labels.tolist() == [0, 0, 0, 0, 0, -1, 1, 1, -1, 2, -1, 3, 3]
@@ -154,3 +151,84 @@ def test_no_lattice_for_flat_and_stripes():
         assert all(scalars[k] == -1 for k in SCALARS if k != "n_dimples")
     few = analyse_points(np.array([[0.1, 1.0], [1.0, 1.0]]), grid)
     assert not few.lattice and "too few" in few.reason
+
+
+# ----------------------------------------------------------------------------- the tracker
+def _run(tmp_path, initial, name):
+    from sandbox.config import validate
+    from sandbox.experiment import run_scene
+
+    raw = {
+        "geometry": {"kind": "sphere", "radius": 24},
+        "grid": {"shape": [192, 96]},
+        "model": {"material": {"eta": 0.329, "sigma_e": 0.6}},
+        "initial": initial,
+        "solver": {"name": "etdrk2", "dt": 0.5},
+        "time": {"t_end": 2, "save_every": 1},
+        "trackers": {"progress": False, "defects": True},
+        "output": {"path": str(tmp_path / f"{name}.nc")},
+    }
+    scene = validate(raw, "<test>")
+    with open(tmp_path / "log.txt", "w") as log:
+        run_scene(scene, stream=log)
+    return tmp_path / f"{name}.nc"
+
+
+@pytest.mark.slow
+def test_defect_tracker_end_to_end(tmp_path):
+    import netCDF4
+
+    from sandbox.plotting import plot_result
+
+    path = _run(tmp_path, {"kind": "hexagons", "amplitude": 1.0, "seed": 1}, "hex")
+    with netCDF4.Dataset(path) as ds:
+        ds.set_auto_mask(False)
+        assert ds["lattice"][:].tolist() == [1, 1, 1]
+        assert ds["n_dimples"][:].tolist() == [92, 92, 92]
+        assert ds["n_disclinations"][:].tolist() == [12, 12, 12]
+        assert ds["defect_charge"][:].tolist() == [12, 12, 12]
+        assert ds["defect_charge"].expected == 12
+        assert ds["n_dislocations"][-1] == 0 and ds["n_scars"][-1] == 0
+        assert ds["excess_defects"][-1] == 0
+        z = ds["defect_z"][-1]
+        assert np.sum(z == 5) == 12 and np.all(z[12:] == -1)
+        np.testing.assert_allclose(ds["defect_K"][-1][:12], 1 / 24**2)
+        assert np.all(ds["chain_size"][-1][:12] == 1)
+    image = plot_result(path, tmp_path / "hex.png")  # sandbox plot: a defects panel
+    assert image.stat().st_size > 10_000
+    _picture(path)
+
+
+def _picture(path):
+    """plot_defects draws the dimples coloured by coordination (12 red five-folds)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from sandbox.analysis import open_result
+    from sandbox.plotting_defects import plot_defects
+
+    fig = plt.figure()
+    try:
+        with open_result(path) as ds:
+            drawn = plot_defects(fig.add_subplot(projection="3d"), ds)
+        colours = [c.get_facecolors() for c in fig.axes[0].collections[1:]]
+    finally:
+        plt.close(fig)
+    assert drawn["analysis"].n_disclinations == 12
+    assert 0 < drawn["visible"].sum() < 92  # the side facing the viewer
+    red = sum(int(np.sum(np.all(np.isclose(c, [1, 0, 0, 1]), axis=1))) for c in colours)
+    assert 0 < red <= 12
+
+
+def test_defect_tracker_no_lattice(tmp_path):
+    import netCDF4
+
+    path = _run(tmp_path, {"kind": "random", "amplitude": 0.01, "seed": 1}, "flat")
+    with netCDF4.Dataset(path) as ds:
+        ds.set_auto_mask(False)
+        assert ds["lattice"][:].tolist() == [0, 0, 0]
+        for name in SCALARS[1:]:
+            assert ds[name][:].tolist() == [-1, -1, -1], name
+        assert np.all(np.isnan(ds["defect_K"][:]))

@@ -122,6 +122,7 @@ from ..received import (
     stamp_header,
     verify_header,
 )
+from .defects import capacity_for, create_defect_variables, write_defect_frame
 from .interrupts import called_early, scheduled
 from .resolution import TAIL_TOLERANCE
 from .statistics import FrameStatistics, spectral_tail
@@ -429,6 +430,10 @@ class NetCDFWriter(TrackerBase):
             (the solver updates it): each frame stores its ``current`` value in the
             variable ``time_error``, and :meth:`close` its ``largest`` in the global
             attribute ``time_error_estimate`` (the larger of it and a resumed file's).
+        defects: analyse every frame's dimple lattice (``trackers.defects``): the
+            counts, flag and defect tables of :mod:`.defects` (``n_dimples``,
+            ``n_disclinations``, ``n_dislocations``, ``n_scars``, ``defect_charge``,
+            ``excess_defects``, ``lattice``, ``defect_*``, ``chain_*``).
 
     Attributes:
         frames_written: frames written by this writer.
@@ -457,6 +462,7 @@ class NetCDFWriter(TrackerBase):
         stages: StageAxis | None = None,
         controls: Mapping[str, tuple[str, Callable[[float], float]]] | None = None,
         time_error=None,
+        defects: bool = False,
     ):
         if mode not in ("w", "append"):
             msg = f"NetCDFWriter: mode={mode!r} must be 'w' or 'append'"
@@ -479,6 +485,8 @@ class NetCDFWriter(TrackerBase):
         self.stages = stages
         self.controls = dict(controls or {})
         self.time_error = time_error
+        self.defects = bool(defects)
+        self._whole = None  # the last frame's classification over the whole surface
         self.stage = 0
         self.frames_written = 0
         self._ds = None
@@ -514,6 +522,8 @@ class NetCDFWriter(TrackerBase):
                     self._pattern_variable(ds, f"pattern_{name}", f"pattern in region {name}")
             if self.time_error is not None and "time_error" not in ds.variables:
                 self._time_error_variable(ds)
+            if self.defects:
+                create_defect_variables(ds, grid, capacity_for(grid))
             ds.sync()
         else:
             self.path.parent.mkdir(parents=True, exist_ok=True)
@@ -577,6 +587,8 @@ class NetCDFWriter(TrackerBase):
             self._pattern_variable(ds, f"pattern_{name}", f"pattern in region {name}")
         if self.time_error is not None:
             self._time_error_variable(ds)
+        if self.defects:
+            create_defect_variables(ds, grid, capacity_for(grid))
         for name, (key, _) in self.controls.items():
             var = ds.createVariable(name, "f8", ("time",))
             var.key = key
@@ -687,7 +699,23 @@ class NetCDFWriter(TrackerBase):
             report = classify(field.data, field.grid, mask, flat_amplitude=self.flat_amplitude)
         except ValueError:
             return PATTERN_NONE
+        if mask is None:
+            self._whole = report
         return report.pattern
+
+    def _defects(self, field):
+        """The frame's :class:`~sandbox.patterns.defects.DefectAnalysis` (from the
+        classification just made, where the pattern tracker made one); None where it
+        cannot be analysed (not finite)."""
+        from ..patterns.defects import analyse_defects
+
+        try:
+            report = self._whole if self.pattern else None
+            if report is None:
+                report = classify(field.data, field.grid, flat_amplitude=self.flat_amplitude)
+            return analyse_defects(field.data, field.grid, report=report)
+        except ValueError:
+            return None
 
     def handle(self, field, t: float) -> None:
         if called_early(self, t):
@@ -719,7 +747,10 @@ class NetCDFWriter(TrackerBase):
             ds["energy"][n], ds["amplitude"][n], ds["rate_l2"][n] = summary
             if "spectral_tail" in ds.variables:
                 ds["spectral_tail"][n] = spectral_tail(field)
+            self._whole = None
             write_pattern(ds, "pattern", n, self._classified(field, None))
+            if self.defects:
+                write_defect_frame(ds, n, self._defects(field))
             for name, mask in self.regions.items():
                 write_pattern(ds, f"pattern_{name}", n, self._classified(field, mask))
             for name, (_, value_at) in self.controls.items():
