@@ -7,11 +7,14 @@ The known case (README, 'Resolution'): a Table I sphere of R = 24 h (Σe = 0.4) 
 from __future__ import annotations
 
 import copy
+import re
 
 import numpy as np
 import pde
 import pytest
 import xarray as xr
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 import geometries
 import sandbox.resolution
@@ -289,3 +292,122 @@ def test_a_run_at_the_auto_shape_agrees_with_twice_the_resolution():
     (shape, coarse), (_, fine) = amplitudes
     assert shape == [192, 96]
     assert abs(coarse - fine) <= 0.01 * fine, amplitudes
+
+
+# --- suggestions that satisfy their own rules (issue 24 item 5) -------------------------------
+SUGGESTED = re.compile(r"e\.g\. shape: \[(\d+), (\d+)\]")
+
+
+def _friendly(n: int) -> bool:
+    for prime in (2, 3, 5):
+        while n % prime == 0:
+            n //= prime
+    return n == 1
+
+
+@st.composite
+def under_resolved_scenes(draw):
+    kind = draw(st.sampled_from(["sphere", "torus", "plane"]))
+    method = draw(st.sampled_from(["spectral", "fd"]))
+    if kind == "sphere":
+        geometry = {"kind": "sphere", "radius": draw(st.floats(8, 60))}
+    elif kind == "torus":
+        r2 = draw(st.floats(4, 20))
+        geometry = {"kind": "torus", "R1": r2 * draw(st.floats(1.5, 5)), "R2": r2}
+    else:
+        geometry = {"kind": "plane", "Lx": draw(st.floats(20, 200)), "Ly": draw(st.floats(20, 200))}
+    n1 = draw(st.integers(4, 96))
+    n2 = draw(st.integers(4, 96))
+    if kind == "sphere" and method == "fd":
+        n1 += n1 % 2  # finite volumes across the poles: even n_theta1
+    scene = copy.deepcopy(R24)
+    scene["geometry"] = geometry
+    scene["grid"] = {"shape": [n1, n2], "method": method}
+    scene["model"] = {
+        "equation": "eq43",
+        "material": {
+            "eta": 0.329,
+            "sigma_e": draw(st.floats(0.3, 1.2)),
+            **({} if kind == "sphere" else {"kappa": draw(st.floats(0.0, 0.05))}),
+        },
+    }
+    return scene
+
+
+@pytest.mark.slow
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(under_resolved_scenes())
+def test_a_suggested_shape_keeps_the_rules_it_states_and_validates(scene):
+    try:
+        validate(scene, "scene.yaml")
+        return  # resolved as given
+    except SceneError as error:
+        found = [SUGGESTED.search(problem) for problem in error.problems]
+        others = [p for p, m in zip(error.problems, found, strict=True) if m is None]
+    suggestions = [m for m in found if m is not None]
+    if not suggestions:
+        return  # refused for another reason (memory, a model without λc), no shape offered
+    assert len(suggestions) == 1
+    n1, n2 = int(suggestions[0][1]), int(suggestions[0][2])
+    assert n1 % 2 == 0 and n2 % 2 == 0 and _friendly(n1) and _friendly(n2)
+    if scene["geometry"]["kind"] == "sphere":
+        assert n1 == 2 * n2
+    fixed = copy.deepcopy(scene)
+    fixed["grid"]["shape"] = [n1, n2]
+    if not others:
+        validate(fixed, "scene.yaml")  # the suggested scene validates
+    else:
+        with pytest.raises(SceneError) as again:
+            validate(fixed, "scene.yaml")
+        assert not any("grid.shape" in problem for problem in again.value.problems)
+
+
+def test_the_known_suggestion_keeps_the_rules():
+    """[112, 56] on R = 24 once suggested [126, 64]: 7 | 126 and 126 ≠ 2 · 64."""
+    with pytest.raises(SceneError) as error:
+        validate(r24((112, 56)), "r24.yaml")
+    assert "e.g. shape: [128, 64]" in str(error.value)
+    validate(r24((128, 64)), "r24.yaml")
+    sphere = geometries.Sphere(24)
+    assert sandbox.resolution.suggested_shape((112, 56), 6.4, 6.8, sphere) == [120, 60]
+    assert sandbox.resolution.suggested_shape((50, 70), 4.0, 5.0) == [64, 90]  # no poles
+
+
+DID_YOU_MEAN = re.compile(r"^(\S*?)(\w+): unknown key;.*did you mean '(\w+)'\?$")
+
+
+@st.composite
+def misspelt_keys(draw):
+    """The resolved R24 (128 × 64) with one key of a section misspelt (a letter dropped,
+    doubled or swapped)."""
+    scene = r24((128, 64))
+    section = draw(st.sampled_from(["grid", "initial", "solver", "time", "trackers"]))
+    key = draw(st.sampled_from(sorted(scene[section])))
+    i = draw(st.integers(0, len(key) - 1))
+    edit = draw(st.sampled_from(["drop", "double", "swap"]))
+    if edit == "drop" and len(key) > 2:
+        typo = key[:i] + key[i + 1 :]
+    elif edit == "swap" and i < len(key) - 1:
+        typo = key[:i] + key[i + 1] + key[i] + key[i + 2 :]
+    else:
+        typo = key[: i + 1] + key[i:]
+    if typo == key:
+        typo = key + key[-1]
+    scene[section][typo] = scene[section].pop(key)
+    return scene, section, typo
+
+
+@pytest.mark.slow
+@settings(max_examples=40, deadline=None)
+@given(misspelt_keys())
+def test_a_suggested_key_validates(case):
+    scene, section, typo = case
+    with pytest.raises(SceneError) as error:
+        validate(scene, "scene.yaml")
+    matches = [DID_YOU_MEAN.match(problem) for problem in error.value.problems]
+    suggested = [m[3] for m in matches if m is not None and m[2] == typo]
+    if not suggested:
+        return  # no close name: the message lists the valid keys
+    fixed = copy.deepcopy(scene)
+    fixed[section][suggested[0]] = fixed[section].pop(typo)
+    validate(fixed, "scene.yaml")
