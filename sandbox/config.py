@@ -643,6 +643,13 @@ def _check_time(section: dict[str, Any], solver: dict[str, Any], problems: list[
                 f"solver.dt: {dt!r} needs {t_end / dt:.3g} steps to t_end={t_end:g}; at most "
                 f"{MAX_STEPS:.0e} (raise dt, or use adaptive steps)"
             )
+    dt_max = solver.get("dt_max")
+    if not fixed and isinstance(dt_max, int | float) and not isinstance(dt_max, bool):
+        if 0 < dt_max < math.inf and t_end / dt_max > MAX_STEPS:  # adaptive steps <= dt_max
+            problems.append(
+                f"solver.dt_max: {dt_max!r} needs at least {t_end / dt_max:.3g} steps to "
+                f"t_end={t_end:g}; at most {MAX_STEPS:.0e} (raise dt_max, or leave it out)"
+            )
 
 
 def _check_trackers(section: dict[str, Any], problems: list[str]) -> None:

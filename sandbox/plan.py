@@ -171,9 +171,18 @@ def initial_state(
     if not np.all(np.isfinite(data)):
         problem = "is not finite everywhere (NaN or inf)"
     elif float(np.max(np.abs(data))) > max_amplitude:
+        from .solvers.options import AMPLITUDE_LIMIT
+
+        largest = float(np.max(np.abs(data)))
+        # raising max_amplitude is a remedy only up to the largest it may be
+        higher = (
+            ") or raise solver.max_amplitude"
+            if largest <= AMPLITUDE_LIMIT
+            else f"; solver.max_amplitude can be at most {AMPLITUDE_LIMIT:g})"
+        )
         problem = (
-            f"has max |u| = {float(np.max(np.abs(data))):.3g}, above solver.max_amplitude="
-            f"{max_amplitude:g}; lower it (initial.amplitude) or raise solver.max_amplitude"
+            f"has max |u| = {largest:.3g}, above solver.max_amplitude={max_amplitude:g}; "
+            f"lower it (initial.amplitude{higher}"
         )
     if problem:
         raise SceneError([f"initial: the initial state ({kind}) {problem}"], source)

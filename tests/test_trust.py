@@ -781,7 +781,7 @@ def test_every_user_error_is_exit_2_without_traceback(
 # --- 6. YAML without traps ----------------------------------------------------------------------
 YAML_CASES = [
     ("solver:\n  rtol: 1e-4\n", lambda s: s["solver"]["rtol"] == 1e-4),
-    ("solver:\n  max_amplitude: 1.0e100\n", lambda s: s["solver"]["max_amplitude"] == 1e100),
+    ("solver:\n  max_amplitude: 1.0e50\n", lambda s: s["solver"]["max_amplitude"] == 1e50),
     ("solver:\n  stabilization: off\n", lambda s: s["solver"]["stabilization"] == "off"),
     ("solver:\n  stabilization: 'off'\n", lambda s: s["solver"]["stabilization"] == "off"),
     ("output:\n  path: no\n", lambda s: s["output"]["path"] == "no"),

@@ -34,9 +34,9 @@ def _positive_or_inf(key: str, value: Any, problems: list[str]) -> float | None:
 
 
 ADAPTIVE_FLOOR = 100.0
-"""The first adaptive step must be at least this many times the solvers' dt_min: from
-dt = 1e-17 a run stays at its first frame (and never polls SIGTERM), and from dt = dt_min
-it ends a frame short of t_end."""
+"""The first adaptive step, and the largest (dt_max), must be at least this many times the
+solvers' dt_min: from dt = 1e-17 (or with dt_max = 1e-17) a run stays at its first frame
+(and never polls SIGTERM), and from dt = dt_min it ends a frame short of t_end."""
 
 
 def adaptive_dt_min() -> float:
@@ -49,9 +49,12 @@ def adaptive_dt_min() -> float:
     return float(inspect.signature(StiffSolver.__init__).parameters["dt_min"].default)
 
 
-AMPLITUDE_LIMIT = 1e100
-"""The largest solver.max_amplitude: the models' cubic terms (u³, u |∇u|²) of a state
-within it stay finite in float64 (1e300 would overflow to inf in the first step)."""
+AMPLITUDE_LIMIT = 1e50
+"""The largest solver.max_amplitude: the models' cubic terms (u³, u |∇u|²) and the energy's
+quartic ones (c u⁴/4, u² |∇u|², over areas up to (10¹² h)² and wavenumbers up to
+2¹⁶ points per 10⁻⁶ h: below 1e250) of a state within it stay finite in float64. 1e300
+overflows to inf in the first step; at 1e100 u⁴ does (a run from 1e99 ended with exit 0
+and an energy of inf in every frame)."""
 
 
 def _amplitude(key: str, value: Any, problems: list[str]) -> float | None:
@@ -59,7 +62,8 @@ def _amplitude(key: str, value: Any, problems: list[str]) -> float | None:
     if number is not None and number > AMPLITUDE_LIMIT:
         problems.append(
             f"{key}: {value!r} is above {AMPLITUDE_LIMIT:g}, where the cubic terms of the "
-            f"models overflow float64; give at most {AMPLITUDE_LIMIT:g} (default 1e6)"
+            f"models and the energy overflow float64; give at most {AMPLITUDE_LIMIT:g} "
+            "(default 1e6)"
         )
         return None
     return number
@@ -180,6 +184,15 @@ class SolverOptions:
                     f"adaptive step ({ADAPTIVE_FLOOR:g} × the solvers' dt_min "
                     f"{adaptive_dt_min():g}, room for the controller to halve it); give dt >= "
                     f"{floor:g}: the steps adapt from there"
+                )
+        if values.get("adaptive") is True and values.get("dt_max") is not None:
+            floor = ADAPTIVE_FLOOR * adaptive_dt_min()
+            if values["dt_max"] < floor:  # it caps every step, the first one included
+                found.append(
+                    f"solver.dt_max: {section['dt_max']!r} is below {floor:g}, the smallest "
+                    f"adaptive step ({ADAPTIVE_FLOOR:g} × the solvers' dt_min "
+                    f"{adaptive_dt_min():g}); give dt_max >= {floor:g}, or leave it out (no "
+                    "upper bound)"
                 )
         problems.extend(found)
         return None if found else cls(**values)
