@@ -151,7 +151,8 @@ def load(
     # output.path is checked apart: the points are validated even when only it is wrong
     output_problems: list[str] = []
     output = _output(raw.get("output"), output_problems)
-    if axes is not None and not axes and repeat is None:
+    # only where neither is given: a vary key or a repeat that is refused has its problem
+    if axes is not None and not axes and not raw.get("vary") and raw.get("repeat") is None:
         problems.append("vary: no varied key; give vary (or repeat for an ensemble)")
 
     reference = None
@@ -343,6 +344,16 @@ def _check_repeats(axes: dict[str, list[Any]], groups: list[list[str]], problems
             for token in (same_value(value), ("name", _format(value))):
                 if token in first:
                     other = first[token]
+                    zipped = (
+                        " (only the first key of a zip group must not repeat)" if groups else ""
+                    )
+                    if same_value(other) != same_value(value):  # two values, one file name
+                        problems.append(
+                            f"vary.{key}: the values {describe_value(other)} and "
+                            f"{describe_value(value)} give the same run name {token[1]!r}; "
+                            f"write one of them differently{zipped}"
+                        )
+                        break
                     alike = (
                         ""
                         if other == value and type(other) is type(value)
@@ -353,8 +364,7 @@ def _check_repeats(axes: dict[str, list[Any]], groups: list[list[str]], problems
                     )
                     problems.append(
                         f"vary.{key}: the value {describe_value(value)} appears more than once"
-                        f"{alike}; give each value once"
-                        + (" (only the first key of a zip group must not repeat)" if groups else "")
+                        f"{alike}; give each value once{zipped}"
                     )
                     break
                 first[token] = value
