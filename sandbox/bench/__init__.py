@@ -140,11 +140,12 @@ def run_bench(
         isinstance(budget_s, bool) or not math.isfinite(float(budget_s)) or float(budget_s) <= 0
     ):
         raise BenchInputError(
-            f"--budget: {budget_s!r} must be a number of seconds > 0 (default 5 with "
-            "--quick, else 180)"
+            f"--budget: {budget_s!r} must be a finite number of seconds > 0 (default 5 "
+            "with --quick, else 180)"
         )
     if problem := folder_problem(out_dir, creates_folders=True):  # before any run
         raise BenchInputError(f"--out-dir {shown(out_dir)}: {problem}")
+    _check_outputs(Path(out_dir), scene_names)
     loaded = [load(name, quick) for name in scene_names]
     if dts is not None:
         loaded = [_with_dts(scene, dts) for scene in loaded]
@@ -200,6 +201,20 @@ def run_bench(
     log(text.rstrip("\n"))
     log(f"wrote {csv_path}, {nc_path}, {', '.join(map(str, plots))}, {summary_path}")
     return BenchResult(rows, csv_path, nc_path, plots, summary_path, ratios)
+
+
+def _check_outputs(out: Path, scene_names: Sequence[str]) -> None:
+    """Refuse (BenchInputError) before any run an output that exists and is not a regular
+    file (a folder named bench.csv): writing it would fail after the runs. Regular files
+    are replaced, as every bench replaces the last one's."""
+    names = ["bench.csv", "bench.nc", "summary.txt", *(f"bench_{n}.png" for n in scene_names)]
+    for name in names:
+        path = out / name
+        if os.path.lexists(path) and not path.is_file():
+            raise BenchInputError(
+                f"--out-dir {shown(out)}: {shown(path)} exists and is not a regular file, so "
+                "the bench cannot write it; remove it, or choose another --out-dir"
+            )
 
 
 def main(args: Any) -> int:
