@@ -14,6 +14,7 @@ from __future__ import annotations
 import argparse
 import math
 import os
+import shlex
 import sys
 
 from . import __version__
@@ -312,7 +313,7 @@ def _sweep(args: argparse.Namespace) -> int:
         pending = int((result["status"] == "pending").sum())
         return _fail(
             f"sweep: {pending} run(s) left pending (the reasons are above); continue with: "
-            f"sandbox sweep {args.sweep} --resume",
+            f"sandbox sweep {shlex.quote(str(args.sweep))} --resume",
             EXIT_ERROR,
         )
     return EXIT_OK

@@ -1150,10 +1150,6 @@ def test_the_remedy_for_a_damaged_combined_file_rebuilds_it(tmp_path, capsys, mo
     assert "2 runs (Lx 2)" in out
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="sandbox/cli.py _sweep prints the sweep path unquoted (outside this file's fixes)",
-)
 def test_the_closing_hint_of_a_pending_sweep_is_a_runnable_command(tmp_path, capsys, monkeypatch):
     """Issue 25: the sweep's closing hint is not a runnable command (a path with a space)."""
     import sandbox.sweep

@@ -95,6 +95,7 @@ its combined file over the file) of the first.
 from __future__ import annotations
 
 import os
+import shlex
 import signal
 import sys
 from collections.abc import Mapping
@@ -189,7 +190,7 @@ def _run_locked(
         msg = (
             f"{name}: stopped the sweep; {finished} of {len(spec.points)} runs finished, the "
             f"others are pending (interrupted runs continue from their last frame); wrote "
-            f"{spec.output}; continue with: sandbox sweep {spec.source} --resume"
+            f"{spec.output}; continue with: sandbox sweep {shlex.quote(str(spec.source))} --resume"
         )
         raise Stopped(msg, 128 + int(result["stopped"]))
     return ds
