@@ -451,6 +451,9 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--solvers", help="comma-separated solver names (default all)")
     bench.add_argument("-o", "--out-dir", default="bench_out", help="output folder")
     bench.add_argument("--budget", type=float, help="seconds per run before it is cut off")
+    bench.add_argument(
+        "--overwrite", action="store_true", help="replace an earlier bench's files in --out-dir"
+    )
     bench.set_defaults(handler=_bench)
 
     sweep = commands.add_parser(

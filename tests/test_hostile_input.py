@@ -1163,3 +1163,17 @@ def test_the_closing_hint_of_a_pending_sweep_is_a_runnable_command(tmp_path, cap
     assert status == 1 and "Traceback" not in err, err
     hint = err.split("continue with: ")[1].strip()
     assert shlex.split(hint) == ["sandbox", "sweep", str(path), "--resume"]
+
+
+def test_bench_refuses_to_replace_an_earlier_bench_without_overwrite(tmp_path, capsys, monkeypatch):
+    """Nothing a user computed is replaced unasked: an earlier bench's files stay."""
+    import sandbox.bench
+
+    (tmp_path / "bench.csv").write_text("an earlier bench\n", encoding="utf-8")
+    ran = []
+    monkeypatch.setattr(sandbox.bench, "load", lambda *args: ran.append(args))
+    status = main(["bench", "--quick", "--scenes", "plane", "-o", str(tmp_path)])
+    err = capsys.readouterr().err
+    assert status == 2 and not ran  # refused before any run
+    assert "bench.csv" in err and "pass --overwrite" in err
+    assert (tmp_path / "bench.csv").read_text(encoding="utf-8") == "an earlier bench\n"

@@ -107,6 +107,7 @@ def run_bench(
     target_error: float = TARGET_ERROR,
     blas: int | None = 1,
     verbose: bool = True,
+    overwrite: bool = False,
 ) -> BenchResult:
     """Benchmark solvers on scenes; write CSV, netCDF, plots and a summary to ``out_dir``.
 
@@ -124,6 +125,7 @@ def run_bench(
             None: leave as is), restored afterwards; needs threadpoolctl (without it the
             summary says so and the threads stay as they are).
         verbose: print each run as it completes.
+        overwrite: replace the files of an earlier bench in ``out_dir`` (else refused).
 
     Raises:
         BenchInputError: an unknown scene or solver, bad ``dts``, or an ``out_dir`` that
@@ -145,7 +147,7 @@ def run_bench(
         )
     if problem := folder_problem(out_dir, creates_folders=True):  # before any run
         raise BenchInputError(f"--out-dir {shown(out_dir)}: {problem}")
-    _check_outputs(Path(out_dir), scene_names)
+    _check_outputs(Path(out_dir), scene_names, overwrite)
     loaded = [load(name, quick) for name in scene_names]
     if dts is not None:
         loaded = [_with_dts(scene, dts) for scene in loaded]
@@ -203,10 +205,10 @@ def run_bench(
     return BenchResult(rows, csv_path, nc_path, plots, summary_path, ratios)
 
 
-def _check_outputs(out: Path, scene_names: Sequence[str]) -> None:
-    """Refuse (BenchInputError) before any run an output that exists and is not a regular
-    file (a folder named bench.csv): writing it would fail after the runs. Regular files
-    are replaced, as every bench replaces the last one's."""
+def _check_outputs(out: Path, scene_names: Sequence[str], overwrite: bool) -> None:
+    """Refuse (BenchInputError) before any run an output that exists: one that is not a
+    regular file (a folder named bench.csv) always, since writing it would fail after the
+    runs; an earlier bench's files unless ``overwrite``."""
     names = ["bench.csv", "bench.nc", "summary.txt", *(f"bench_{n}.png" for n in scene_names)]
     for name in names:
         path = out / name
@@ -215,6 +217,12 @@ def _check_outputs(out: Path, scene_names: Sequence[str]) -> None:
                 f"--out-dir {shown(out)}: {shown(path)} exists and is not a regular file, so "
                 "the bench cannot write it; remove it, or choose another --out-dir"
             )
+    existing = [shown(out / name) for name in names if os.path.lexists(out / name)]
+    if existing and not overwrite:
+        raise BenchInputError(
+            f"--out-dir {shown(out)}: {', '.join(existing)} exist(s) (an earlier bench); pass "
+            "--overwrite to replace them, or choose another --out-dir"
+        )
 
 
 def main(args: Any) -> int:
@@ -227,6 +235,7 @@ def main(args: Any) -> int:
             out_dir=args.out_dir,
             quick=args.quick,
             budget_s=getattr(args, "budget", None),
+            overwrite=getattr(args, "overwrite", False),
         )
     except BenchInputError as error:
         print(f"sandbox bench: {error}", file=sys.stderr)
