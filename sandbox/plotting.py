@@ -5,7 +5,8 @@ torus, any plugin: the grid's embedding, coloured by u, like the seed's Figs. S1
 S2), the equirectangular map of u over (θ1, θ2) (the box itself on the plane), and the
 time series of energy, amplitude and ‖∂t u‖ saved in the file; files with defect data
 (``trackers: {defects: true}``) also the lattice's defects in 3-D
-(:func:`sandbox.plotting_defects.plot_defects`). matplotlib only.
+(:func:`plot_defects`: dimples coloured by coordination, 5 red, 7 blue, 6 grey, and the
+chains of defects drawn on the visible side). matplotlib only.
 """
 
 from __future__ import annotations
@@ -15,6 +16,9 @@ from typing import Any
 
 import numpy as np
 import xarray as xr
+
+ELEVATION, AZIMUTH = 25.0, -60.0
+"""The view of the 3-D pictures (:func:`plot_surface`, :func:`plot_defects`)."""
 
 
 class PlotError(ValueError):
@@ -83,7 +87,7 @@ def plot_surface(ax, ds: xr.Dataset, time: Any = None, cmap: str = "viridis") ->
         setter(c - span, c + span)
     ax.set_box_aspect((1, 1, 1))
     ax.set_axis_off()
-    ax.view_init(elev=25, azim=-60)
+    ax.view_init(elev=ELEVATION, azim=AZIMUTH)
 
 
 def plot_map(ax, ds: xr.Dataset, time: Any = None, cmap: str = "viridis") -> None:
@@ -135,8 +139,6 @@ def plot_result(path: str | Path, output: str | Path | None = None, time: Any = 
         if curved:
             plot_surface(fig.add_subplot(1, columns, 1, projection="3d"), ds, time)
         if defects:
-            from .plotting_defects import plot_defects
-
             plot_defects(fig.add_subplot(1, columns, 2, projection="3d"), ds, time)
         plot_map(fig.add_subplot(1, columns, columns - 1), ds, time)
         plot_statistics(fig.add_subplot(1, columns, columns), ds)
@@ -147,3 +149,60 @@ def plot_result(path: str | Path, output: str | Path | None = None, time: Any = 
         fig.savefig(output, dpi=110)
         plt.close(fig)
     return output
+
+
+COORDINATION_COLOURS: dict[int, str] = {5: "red", 6: "0.55", 7: "blue"}
+"""Colour of a dimple of coordination z (others: purple)."""
+
+
+def plot_defects(ax, ds: xr.Dataset, time: Any = None) -> dict[str, Any]:
+    """Dimples coloured by coordination and the chains of defects on the embedded surface
+    (a 3-D matplotlib axes); returns what was drawn (``analysis``, ``visible``: which
+    dimples face the viewer, ``segments``: the defect–defect edges drawn)."""
+    from .analysis import grid_of
+    from .patterns.defects import analyse_defects
+    from .patterns.triangulation import triangulate
+
+    grid = grid_of(ds)
+    u = _frame(ds, time).values
+    plot_surface(ax, ds, time, cmap="Greys")
+    analysis = analyse_defects(u, grid)
+    drawn: dict[str, Any] = {"analysis": analysis, "visible": np.zeros(0, bool), "segments": 0}
+    if not analysis.lattice:
+        ax.set_title(analysis.reason, fontsize="small")
+        return drawn
+    geometry = grid.geometry
+    theta = analysis.theta
+    normal = np.asarray(geometry.normal(theta[:, 0], theta[:, 1]), dtype=float).reshape(3, -1).T
+    e, a = np.radians(ELEVATION), np.radians(AZIMUTH)
+    view = np.array([np.cos(e) * np.cos(a), np.cos(e) * np.sin(a), np.sin(e)])
+    visible = normal @ view > 0
+    lift = 0.01 * float(np.ptp(analysis.positions, axis=0).max())
+    points = analysis.positions + lift * normal
+    z = analysis.z
+    colours = np.array([COORDINATION_COLOURS.get(int(k), "purple") for k in z], dtype=object)
+    sizes = np.where(z == 6, 6.0, 22.0)
+    ax.scatter(
+        *points[visible].T,
+        c=list(colours[visible]),
+        s=sizes[visible],
+        edgecolors="black",
+        linewidths=0.3,
+        depthshade=False,
+    )
+    edges = triangulate(theta, grid).edges
+    defect = z != 6
+    chain = defect[edges[:, 0]] & defect[edges[:, 1]]
+    chain &= visible[edges[:, 0]] & visible[edges[:, 1]]
+    chain &= analysis.cluster[edges[:, 0]] == analysis.cluster[edges[:, 1]]
+    for i, j in edges[chain]:
+        if np.linalg.norm(points[i] - points[j]) < 0.2 * lift / 0.01:  # not across a seam
+            ax.plot(*np.stack([points[i], points[j]]).T, color="black", linewidth=1.5)
+            drawn["segments"] += 1
+    ax.set_title(
+        f"{analysis.n_disclinations} disclinations, {analysis.n_dislocations} dislocations, "
+        f"{analysis.n_scars} scars (5 red, 7 blue)",
+        fontsize="small",
+    )
+    drawn["visible"] = visible
+    return drawn

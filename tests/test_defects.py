@@ -207,7 +207,7 @@ def _picture(path):
     import matplotlib.pyplot as plt
 
     from sandbox.analysis import open_result
-    from sandbox.plotting_defects import plot_defects
+    from sandbox.plotting import plot_defects
 
     fig = plt.figure()
     try:

@@ -1,7 +1,7 @@
 """The lattice of the dimples: triangulation, coordination numbers, defect charge, spacing.
 
 The dimples, placed on the surface with the embedding, are triangulated
-(:func:`.defects.triangulate`, shared with the defect analysis): closed surfaces
+(:func:`.triangulation.triangulate`, shared with the defect analysis): closed surfaces
 with poles by the convex hull of the points projected radially onto a sphere (on a sphere:
 exactly the spherical Delaunay triangulation, Σ(6 − z) = 12); doubly periodic surfaces by a
 periodic Delaunay triangulation in isothermal coordinates (θ1, ψ), ψ = ∫ sqrt(a22/a11) dθ2,
@@ -33,7 +33,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .defects import triangulate
+from .triangulation import triangulate
 
 if TYPE_CHECKING:
     from geometries.grid import SurfaceGrid
