@@ -47,7 +47,7 @@ _Triangulation = tuple[np.ndarray, np.ndarray, np.ndarray]
 def coordination_numbers(theta: np.ndarray, grid: SurfaceGrid) -> _Triangulation:
     """Coordination number z of each point of a triangulation of the points on the surface.
 
-    The triangulation is :func:`.defects.triangulate` (the one the defect analysis uses):
+    The triangulation is :func:`.triangulation.triangulate` (the one the defect analysis uses):
     surfaces with poles by the convex hull of the points projected radially onto a unit
     sphere (for a sphere the spherical Delaunay triangulation), Σ(6 − z) = 12; doubly
     periodic surfaces by a periodic Delaunay triangulation in isothermal coordinates
