@@ -10,10 +10,14 @@ symmetry directions g_k, an area-orthonormal basis of span{G_k u} at the current
 so the correction is orthogonal to the group orbit and J's null directions are gone:
 Newton converges quadratically to the state on the orbit nearest the guess. The system
 is solved by GMRES (scipy.sparse.linalg.gmres) in the coordinates √w f, right-
-preconditioned by blockdiag(M_s, 1), M_s = (L − s)^{-1} of :mod:`.system`, to the
-forcing tolerance η_k = min(η_max, max(r_k, η_min)) (r_k the relative residual: η_k ∝
-‖F_k‖ keeps the convergence quadratic). A backtracking line search on ‖F‖ (Armijo,
-halving the step) safeguards the steps far from the solution.
+preconditioned by blockdiag(M, 1), M ≈ J(u)^{-1} of :meth:`.system.SteadySystem.preconditioner`,
+to the forcing tolerance η_k = clip(max(r_k max(1, η_max/r_0), tol/(2 r_k)), η_min, η_max)
+(r_k the relative residual, r_0 the guess's: η_k ∝ ‖F_k‖ keeps the convergence
+quadratic; the factor max(1, η_max/r_0) makes the first step's η_max where the guess is
+already close (r_0 < η_max: a time-integrated guess, r_0 ~ 1e-4, was solved to 1e-4 at
+once), and tol/(2 r_k) stops solving past what the stopping test needs: η_k r_k ≲ tol/2).
+A backtracking line search on ‖F‖ (Armijo, halving the step) safeguards the steps far
+from the solution.
 
 The residual reported per iteration is ‖F(u)‖/‖u‖ (area-weighted RMS of both);
 :class:`NewtonError` carries the history when Newton does not converge.
@@ -199,6 +203,17 @@ def bordered_solve(
     return BorderedSolution(delta, solution[n:], count[0], info == 0)
 
 
+def forcing_tolerance(
+    residuals: Sequence[float], tol: float, forcing: tuple[float, float]
+) -> float:
+    """GMRES's relative tolerance of the next Newton step (module docstring): η_max at the
+    guess, then ∝ the residual, never below tol/(2 r_k) (no oversolving)."""
+    low, high = forcing
+    first, last = residuals[0], residuals[-1]
+    eta = last * max(1.0, high / first) if first > 0 else high
+    return float(np.clip(max(eta, 0.5 * tol / last if last > 0 else high), low, high))
+
+
 def _deflation_factor(system: SteadySystem, u: Array, known, deflation) -> float:
     """η(u) = Π_k (‖u − u_k‖^{-q} + σ) (1 without known states)."""
     power, shift = deflation
@@ -244,7 +259,8 @@ def solve(
         tol: stop when ‖F(u)‖/‖u‖ ≤ tol.
         max_iterations: most Newton steps.
         phase_conditions: impose ⟨δ, G_k u⟩ = 0 for the surface's symmetry generators.
-        forcing: (η_min, η_max) of the GMRES tolerance η_k = clip(r_k, η_min, η_max).
+        forcing: (η_min, η_max) of the GMRES tolerance
+            η_k = clip(max(r_k max(1, η_max/r_0), tol/(2 r_k)), η_min, η_max).
         deflate: steady states to deflate (none: plain Newton).
         deflation: (q, σ): the power and shift of the deflation operator.
         verbose: print a line per iteration.
@@ -276,7 +292,7 @@ def solve(
             if phase_conditions
             else (np.zeros((0, *system.shape)), [])
         )
-        eta = float(np.clip(residuals[-1], *forcing))
+        eta = forcing_tolerance(residuals, tol, forcing)
         delta, multipliers, iterations, _ = bordered_solve(
             system,
             system.jacobian(u),
