@@ -169,3 +169,53 @@ def test_cli_writes_the_steady_file_and_refuses_bad_input(tmp_path, capsys):
     bad = ["--set", "model.coefficients.a=-5.0", "-o", str(tmp_path / "z.nc")]
     assert main(["steady", str(scene), *bad, "--eigenvalues", "0"]) == 3
     assert "per iteration" in capsys.readouterr().err
+
+
+# --- the pattern-aware preconditioner (sandbox.steady.preconditioner) -------------------------
+def test_band_galerkin_matrix_is_the_discrete_multiplication():
+    """M[f] of the band's real spherical harmonics equals the band coefficients of the grid
+    product f·v (exact where f·v is band-limited), and M[1] = I."""
+    from sandbox.steady.preconditioner import SphericalBand
+
+    grid = geometries.Sphere(7.0).make_grid((64, 32))
+    operators = grid.operators
+    rng = np.random.default_rng(0)
+    coefficients = operators.analysis(rng.standard_normal(grid.shape))
+    coefficients[operators.degree > 6] = 0  # f of degree <= 6: f·v is exact on the grid
+    f = operators.synthesis(coefficients)
+    band = SphericalBand(operators, np.arange(3, 9))
+    x = rng.standard_normal(band.size)
+    v = operators.synthesis(band.scatter(x, np.zeros(len(operators.degree), dtype=complex)))
+    assert band.gather(operators.analysis(v)) == pytest.approx(x, abs=1e-12)
+    product = band.gather(operators.analysis(f * v))
+    assert np.max(np.abs(band.multiplication(f) @ x - product)) <= 1e-12 * np.max(np.abs(product))
+    assert np.max(np.abs(band.multiplication(np.ones(grid.shape)) - np.eye(band.size))) < 1e-12
+
+
+@pytest.mark.slow
+def test_pattern_preconditioner_keeps_newton_steps_under_30_krylov(monkeypatch):
+    """A Table I hexagon state on R = 20 h (128 × 64, Σe = 0.6, from a time integration):
+    with the linear part's inverse every Newton step takes 43–88 Krylov iterations; with
+    the two-level preconditioner at most 30 (measured 5–28), to the same steady state."""
+    from sandbox import theory
+    from sandbox.steady.system import SteadySystem
+
+    radius = 20.0
+    table = theory.table1(kappa=1 / radius, eta=0.329, nu=0.5, c1=0.0188, sigma_e=0.6)
+    model = SphereWrinklingPDE(
+        **{k: table[k] for k in ("gamma0", "gamma2", "a", "b", "c", "Gamma1", "Gamma2")}
+    )
+    grid = geometries.Sphere(radius).make_grid((128, 64))
+    k_c = math.sqrt(-table["gamma0"] / (2 * table["gamma2"]))
+    start = SurfaceScalarField(grid, known_pattern("hexagons", grid, k_c, 1.0))
+    guess = model.solve(start, t_range=2000, dt=4.0, solver="etdrk2", tracker=None)
+    new = steady.solve(model, guess)
+    assert new.residual <= 1e-10
+    assert max(new.krylov_iterations) <= 30
+    monkeypatch.setattr(
+        SteadySystem, "preconditioner", lambda self, u, shift=None: self.shifted_inverse(shift)
+    )
+    old = steady.solve(model, guess)
+    assert max(old.krylov_iterations) > 30  # the case the old preconditioner fails
+    scale = np.max(np.abs(new.u.data))
+    assert np.max(np.abs(new.u.data - old.u.data)) <= 1e-6 * scale

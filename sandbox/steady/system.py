@@ -9,7 +9,18 @@ N'(u)v the model's exact linearisation (:meth:`~sandbox.models.base.WrinklingPDE
 Unknowns live in the range of P (a band-limited u on the sphere): Newton's updates and
 the eigenvectors of J are kept there, where J is regular up to the symmetries.
 
-The preconditioner is the inverse of the linear part, shifted,
+The preconditioner M ≈ (J(u) − s)^{-1} (:meth:`SteadySystem.preconditioner`, used by
+Newton's and continuation's bordered steps with s = 0 and by the shift-invert of
+:mod:`.stability` with its σ) is, on spherical-harmonic spheres, the two-level one of
+:mod:`.preconditioner`: with N'(u)v = Cv + ∇·(D∇v) (C, D probed from the model),
+
+    J_B = Galerkin matrix of J − s on the band B of degrees where N'(u)'s fluctuation is
+          not small against the mean operator p(Δ) = L + ⟨C⟩ + ⟨D⟩Δ (dense LU),
+    M   = symmetric multiplicative combination of J_B^{-1} on B and (p(μ) − s)^{-1} off B,
+
+kept and reused over Newton steps while u moves by less than REUSE_RTOL and the solves
+stay fast. Elsewhere (plane, torus, finite volumes), or for a model whose N' is not of
+that form, it is the inverse of the linear part, shifted,
 
     M_s = (L − s)^{-1},     s = max(σ_max, 0) + scale,
     σ_max = max_μ (γ0μ − γ2μ² − a) = γ0²/(4γ2) − a (γ0 < 0; −a else),
@@ -17,15 +28,31 @@ The preconditioner is the inverse of the linear part, shifted,
 
 exact and diagonal in the grid's eigenbasis of Δ (:func:`sandbox.solvers.linear.laplacian_basis`:
 spherical harmonics, the plane's FFT, θ1 Fourier × θ2 eigenvectors on the torus, a sparse
-LU of the finite volumes elsewhere). L itself is singular or nearly so (its symbol
-crosses 0 at the onset band, and a = 0 makes the constant a null vector), so it is
-shifted to the right of its spectrum by the linear part's own size at the pattern scale:
-L − s ≤ −scale < 0 on every mode, and J M_s = I + (N'(u) + s) M_s. Measured: 4–26
-Krylov iterations per Newton step on the tests' SH boxes and small spheres (up to 61 for
-the last, tight step; 190 on the 128 × 40 torus), but at the quickstart's Table I sphere
-(R = 40 h, 192 × 96, a t = 4000 state from random data) GMRES reaches its 600-iteration
-cap: there N'(u) (the Γ1 uΔ terms, −3cu²) is as large as L on the pattern's band, and a
-preconditioner with N's mean coefficients is still to be built.
+LU of the finite volumes elsewhere): L − s ≤ −scale < 0 on every mode, and
+J M_s = I + (N'(u) + s) M_s. M_s alone takes 4–26 Krylov iterations per Newton step on
+the tests' SH boxes and small spheres (190 on the 128 × 40 torus), but on a Table I
+pattern, where N'(u) (the Γ1 uΔ terms, −3cu²) is as large as L on the pattern's band
+and J is indefinite there, it fails.
+
+Measured, Krylov iterations per Newton step (one thread; Table I, Σe = 0.6; details in
+``benchmarks/steady_newton.py`` and :mod:`.preconditioner`):
+
+- R = 20 h, 128 × 64, hexagons at t = 2000: M_s 43–88, two-level 5–28, the same state
+  (tests/test_steady.py);
+- quickstart, R = 40 h, 192 × 96, t = 4000 from random data: M_s 600 (the cap) on the
+  first two steps; two-level 9, 12, 35, 9, 21 on the damped steps (band l ≤ 72, 5329
+  unknowns, two builds of 5 s quiet, 11 s loaded). Newton's line search then stalls at
+  ‖F‖/‖u‖ ≈ 2e-4 with either: that state (and the t = 10000 one) is outside Newton's
+  basin, which needs a globalisation (pseudo-transient continuation), not a
+  preconditioner;
+- the same scene from hexagons (t = 4000): M_s 57, 56, 31, 4; two-level 5, 5, 2; both
+  stop at the rounding floor ‖F‖/‖u‖ ≈ 7e-10 of that grid (tol 1e-10 is not reached);
+- R = 80 h, 576 × 288, hexagons at t = 2000: two-level 3, 6, 4, 5, 24, 12, 6 steps to
+  5e-11 (band 24 ≤ l ≤ 80, 5985 unknowns); 121 s with the machine loaded (three builds
+  of 25 s), 37 s on a quiet core before the rebuild rule (two builds of 9 s). M_s with
+  the same forcing: 22, 23, 22, 21, 205, 100, 92 s loaded, the same state to 6e-6 (a
+  point of the same rotation orbit): this state is mild enough for M_s; the two-level
+  one saves Krylov iterations (54 against 393) but, loaded, not time.
 
 Norms are the area-weighted ones, ‖f‖² = ∫f² dω with the grid's cell volumes; Krylov
 methods work in the coordinates √w f, in which they are Euclidean.
@@ -40,6 +67,12 @@ import numpy as np
 from sandbox.solvers.linear import laplacian_basis
 
 Array = np.ndarray
+
+REUSE_RTOL = 0.1
+"""A kept preconditioner serves states within this relative RMS of the one it was built at"""
+REBUILD_USES = 20
+"""... and only while the solves since the last request used it at most this many times
+(a Krylov solve applies it once per iteration): one slow step rebuilds it."""
 
 
 class SteadySystem:
@@ -146,10 +179,50 @@ class SteadySystem:
 
     def preconditioner(self, u: Array, shift: float | None = None):
         """f ↦ M f ≈ (J(u) − shift)^{-1} f, the preconditioner of every Krylov solve at u
-        (Newton's steps with ``shift`` None, the shift-invert of :mod:`.stability` with its
-        σ, continuation's bordered steps). Here the shifted inverse of the linear part,
-        (L − s)^{-1} with s = :attr:`shift` where ``shift`` is None."""
-        return self.shifted_inverse(shift)
+        (Newton's steps and continuation's bordered steps with ``shift`` None, i.e. J
+        itself, the shift-invert of :mod:`.stability` with its σ).
+
+        On a spherical-harmonic sphere the two-level preconditioner of
+        :mod:`.preconditioner` (exact Galerkin solve of J − shift on the pattern's band of
+        degrees, the mean operator's inverse off it); elsewhere, or where the model's
+        N'(u) is not of the form C v + ∇·(D∇v), the shifted inverse of the linear part
+        (L − s)^{-1} (s = :attr:`shift` where ``shift`` is None).
+
+        Building costs (seconds at 576 × 288), so the last one per shift is kept and
+        reused while u stays within :data:`REUSE_RTOL` (relative RMS) of the state it was
+        built at and the solves since the last request applied it at most
+        :data:`REBUILD_USES` times: M only has to approximate J(u), and a stale one shows
+        as a slow Krylov solve, after which it is rebuilt."""
+        from . import preconditioner as band
+
+        key = None if shift is None else float(shift)
+        cache = self.__dict__.setdefault("_preconditioners", {})
+        u = np.asarray(u, dtype=float).reshape(self.shape)
+        kept = cache.get(key)
+        if kept is not None:
+            reference, _, uses, counted = kept
+            close = self.rms(u - reference) <= REUSE_RTOL * self.rms(reference)
+            if close and uses[0] <= REBUILD_USES:
+                uses[0] = 0
+                return counted
+        built = band.build(self, u, shift)
+        if built is None:
+            built = self.shifted_inverse(shift)
+        uses = [0]
+
+        def counted(f: Array, built=built, uses=uses) -> Array:
+            uses[0] += 1
+            return built(f)
+
+        cache[key] = (u.copy(), built, uses, counted)
+        band.remember(self, key)
+        return counted
+        built = band.build(self, u, shift)
+        if built is None:
+            built = self.shifted_inverse(shift)
+        cache[key] = (u.copy(), built)
+        band.remember(self, key)
+        return built
 
     def shifted_inverse(self, shift: float | None = None):
         """f ↦ (L − s)^{-1} f on grid values (s: :attr:`shift` if None); the result lies in
