@@ -357,3 +357,50 @@ def test_stripes_and_hexagons_exchange_stability_at_the_amplitude_equations_valu
     counts = {p.parameter: p.unstable_modes for p in branch.points}
     assert all(n == 2 for e, n in counts.items() if e > change.parameter + 1e-9)
     assert all(n == 0 for e, n in counts.items() if e < change.parameter - 1e-9)
+
+
+@pytest.mark.slow
+def test_table1_sphere_loses_stability_at_the_linear_onset_in_sigma_e(tmp_path, capsys):
+    """R = 20 h, Table I: the flat state's branch in Σe meets the degree of the linear
+    theory (the largest −γ0λ_l − γ2λ_l² against a(Σe), λ_l = l(l+1)/R²: l = 15 at
+    Σe = −0.11296) with its 2l + 1 = 31 eigenvalues together, counted at the located point
+    though past it further degrees turn unstable within the step (36 at the step's end);
+    the page puts the seed's edges beside the branch."""
+    import yaml
+
+    from sandbox import theory
+
+    radius, material = 20.0, {"kappa": 0.05, "eta": 0.329, "nu": 0.5, "c1": 0.0188}
+    t0, t1 = (theory.table1(**material, sigma_e=s) for s in (0.0, 1.0))
+    lam = np.arange(60) * (np.arange(60) + 1) / radius**2
+    rates = -t0["gamma0"] * lam - t0["gamma2"] * lam**2
+    degree = int(np.argmax(rates))
+    onset = (rates[degree] - t0["a"]) / (t1["a"] - t0["a"])
+    assert degree == 15 and abs(onset + 0.11296) < 1e-4
+    raw = {
+        "geometry": {"kind": "sphere", "radius": radius},
+        "grid": {"shape": [64, 32], "method": "spectral", "resolution_check": False},
+        "model": {"equation": "eq43", "material": {**material, "sigma_e": -0.2}},
+        "initial": {"kind": "expression", "expression": "0"},
+        "continuation": {
+            "key": "model.material.sigma_e",
+            "start": -0.2,
+            "stop": -0.05,
+            "step": 0.08,
+            "eigenvalues": 36,
+        },
+        "output": {"path": str(tmp_path / "flat.nc")},
+    }
+    scene = tmp_path / "flat.yaml"
+    scene.write_text(yaml.safe_dump(raw))
+    assert main(["continue", str(scene)]) == 0
+    with netCDF4.Dataset(tmp_path / "flat.nc") as ds:
+        (i,) = np.flatnonzero(ds["special_point"][:] == 2)
+        assert abs(float(ds["parameter"][i]) - onset) < 1e-8  # J = L is affine in Σe
+        assert int(ds["multiplicity_point"][i]) == 2 * degree + 1
+        assert int(ds["multiplicity_exact_point"][i]) == 1
+    assert main(["report", str(tmp_path / "flat.nc")]) == 0
+    page = capsys.readouterr().out
+    assert "31 real eigenvalue(s) cross zero" in page
+    rho_kappa2 = material["kappa"] ** 2 / material["c1"] ** 2
+    assert f"predicted Eq. (76) {-rho_kappa2 / 20:.4g} (-0.05 ρκ²)" in page

@@ -36,8 +36,9 @@ Each is located by regula falsi (the Illinois variant) on the arclength from a, 
 test function ṗ (fold) or Re λ_{m+1} (branch/Hopf: the (m+1)-th eigenvalue, m the smaller
 count, which is stable on one side and unstable on the other), to
 |Δs| ≤ ``locate_tol`` × ds; the located point is inserted into the branch before c, with
-its multiplicity (the change of the count: 2l + 1 where a degree l of the sphere's trivial
-branch crosses).
+its multiplicity: the eigenvalues that sit together at the critical one there (2l + 1
+where a degree l of the sphere's trivial branch crosses), bounded by the change of the
+count across the step (:func:`_multiplicity`).
 
 Branch switching: :func:`switch_tangent` gives the tangent (φ, 0) along a critical
 eigenvector at a located branch point, from which :func:`trace` follows the new branch;
@@ -63,7 +64,7 @@ import numpy as np
 from geometries.fields import SurfaceScalarField
 
 from .newton import TOLERANCE, Border, bordered_solve
-from .stability import Stability, stability
+from .stability import ZERO_TOL, Stability, stability
 from .symmetry import symmetry_directions
 from .system import SteadySystem
 
@@ -497,9 +498,38 @@ def _locate_between(family, a, c, ds, tol, locate_tol, eigenvalues, describe, ma
     crossing = _crossing(point, index) if point.stability is not None else 0j
     complex_pair = abs(crossing.imag) > 1e-6 * point.stability.scale if point.stability else False
     kind = "fold" if fold else ("hopf" if complex_pair else "branch")
-    multiplicity = abs(counts[1] - counts[0]) if eigenvalues else 1
-    exact = all(p.stability is None or p.stability.complete for p in (a, c))
-    mark(point, kind, max(multiplicity, 1), crossing, exact)
+    multiplicity, exact = _multiplicity(kind, point, crossing, counts, (a, c))
+    mark(point, kind, multiplicity, crossing, exact)
+
+
+def _multiplicity(
+    kind: str, point: BranchPoint, crossing: complex, counts, ends
+) -> tuple[int, bool]:
+    """The eigenvalues crossing at a located point, and whether the count is exact.
+
+    The change of the unstable count between the bracket's ends counts every crossing in
+    the step (a lower bound where an end's spectrum was incomplete). At the located point
+    the crossing eigenvalues sit together at the critical one: the cluster of non-symmetry
+    eigenvalues within ZERO_TOL × scale of it (10 × its distance from the axis where
+    location left it off zero). A cluster short of the computed spectrum counts this
+    point's crossing alone: it is the count where an end was incomplete (beyond the
+    sphere's onset at degree l, l ± 1 turn unstable within the same step), and bounds the
+    change from above where neither was (near-degenerate neighbours may fall inside the
+    cluster's width). Folds count as one (or the change, where modes change there)."""
+    change = abs(counts[1] - counts[0])
+    complete = all(p.stability is None or p.stability.complete for p in ends)
+    found = point.stability
+    if found is None or kind == "fold" or change == 0:
+        return max(change, 1), complete
+    values = found.eigenvalues[~found.symmetry]
+    width = max(ZERO_TOL * found.scale, 10 * abs(crossing.real))
+    if crossing.imag:  # a Hopf pair: the conjugate crosses with it, at the mirror image
+        cluster = int(np.sum(np.abs(values.real - crossing.real) <= width))
+    else:
+        cluster = int(np.sum(np.abs(values - crossing) <= width))
+    if not 0 < cluster < len(values):
+        return change, complete
+    return (min(change, cluster) if complete else cluster), True
 
 
 def _regula_falsi(at, low, high, tol) -> BranchPoint | None:

@@ -13,7 +13,15 @@ gives
 - ``tables["special"]``: folds, branch and Hopf points with the eigenvalues crossing
   (a lower bound where the computed spectrum did not reach past them);
 - ``tables["stability"]``: the intervals of consecutive points of one stability and one
-  unstable count, each with its parameter range.
+  unstable count, each with its parameter range;
+- ``tables["theory"]`` for a branch in Σe (``model.material.sigma_e``) of Table I on a
+  sphere: the seed's predictions of where hexagons end and begin, in Σe and in units of
+  ρκ² (ρ = 1/c1²): the hexagons' lower edge (a fold: −ρκ²/20 by Eqs. 76/82, −9ρκ²/80 by
+  the resonant triad), the labyrinths' lower stability limit b1 (ρκ²; triad 9ρκ²/4) and
+  the hexagons' upper one b2 (4ρκ²; triad 9ρκ²), each to leading order in κ (Eq. 76) and
+  from Eq. (75) with Table I's coefficients not expanded
+  (:func:`sandbox.theory.excess_stress_phase_boundaries`), beside the nearest special
+  point of the branch of the matching kind.
 """
 
 from __future__ import annotations
@@ -135,13 +143,75 @@ def compute(ds: xr.Dataset) -> Result:
             "critical_imag",
         ],
     )
-    return Result(
-        STUDY,
-        table,
-        notes=_notes(ds, key),
-        tables={"special": special, "stability": stability_intervals(table, name)},
-        data={"parameter": name, "key": key, "ended": str(ds.attrs.get("ended", ""))},
-    )
+    tables = {"special": special, "stability": stability_intervals(table, name)}
+    data = {"parameter": name, "key": key, "ended": str(ds.attrs.get("ended", ""))}
+    material = _table1_material(ds, key)
+    if material is not None:
+        tables["theory"] = theory_table(material, special, name)
+        data["rho_kappa2"] = material["rho_kappa2"]
+    return Result(STUDY, table, notes=_notes(ds, key), tables=tables, data=data)
+
+
+THEORIES = (
+    # (edge, kind of special point, Eq. (76) factor of ρκ² by reduction)
+    ("hexagon_lower", "fold", {"averaged": -1 / 20, "triad": -9 / 80}),
+    ("hexagon_bistable", "branch", {"averaged": 1.0, "triad": 9 / 4}),
+    ("bistable_labyrinth", "branch", {"averaged": 4.0, "triad": 9.0}),
+)
+"""The seed's edges of the hexagons and labyrinths (theory.phase_boundaries' names), the
+special point each is (a fold of the hexagon branch; stability changes: branch points)."""
+
+
+def _table1_material(ds: xr.Dataset, key: str) -> dict[str, float] | None:
+    """κ, η, ν, c1 and ρκ² of a Σe branch of Table I on a sphere; None otherwise."""
+    from ..received import read_config
+
+    if key != "model.material.sigma_e":
+        return None
+    scene = read_config(ds.attrs.get("config"), str(ds.encoding.get("source", "<dataset>")))
+    geometry, material = scene.get("geometry", {}), scene.get("model", {}).get("material")
+    if geometry.get("kind") != "sphere" or not isinstance(material, dict):
+        return None
+    values = {name: material.get(name) for name in ("kappa", "eta", "nu", "c1")}
+    if not all(isinstance(v, int | float) for v in values.values()):
+        return None
+    found = {name: float(v) for name, v in values.items()}
+    found["rho_kappa2"] = found["kappa"] ** 2 / found["c1"] ** 2
+    return found
+
+
+def theory_table(material: dict[str, float], special: pd.DataFrame, name: str) -> pd.DataFrame:
+    """The seed's edges (Eq. 76 and Eq. 75 unexpanded, averaged and triad reductions)
+    beside the nearest special point of the matching kind (NaN where there is none)."""
+    from ..theory import excess_stress_phase_boundaries
+
+    rho_kappa2 = material["rho_kappa2"]
+    rows = []
+    for reduction in ("averaged", "triad"):
+        unexpanded = excess_stress_phase_boundaries(
+            kappa=material["kappa"],
+            eta=material["eta"],
+            nu=material["nu"],
+            c1=material["c1"],
+            reduction=reduction,
+        )
+        for edge, kind, factors in THEORIES:
+            leading = factors[reduction] * rho_kappa2
+            found = special[special["kind"] == kind][name].to_numpy(dtype=float)
+            nearest = float(found[np.argmin(np.abs(found - leading))]) if found.size else np.nan
+            rows.append(
+                {
+                    "edge": edge,
+                    "kind": kind,
+                    "reduction": reduction,
+                    "eq76": leading,
+                    "eq76_rho_kappa2": factors[reduction],
+                    "eq75": float(unexpanded[edge]),
+                    "branch": nearest,
+                    "branch_rho_kappa2": nearest / rho_kappa2,
+                }
+            )
+    return pd.DataFrame(rows)
 
 
 def stability_intervals(table: pd.DataFrame, name: str) -> pd.DataFrame:

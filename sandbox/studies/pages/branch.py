@@ -6,6 +6,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
+import pandas as pd
+
 from ..branch import compute, open_branch
 from .files import replace_file, study_data
 
@@ -47,6 +50,8 @@ def findings(result) -> list[str]:
             )
     if special.empty:
         findings.append("No fold, branch or Hopf point along the branch.")
+    if "theory" in result.tables:
+        findings.extend(theory_findings(result.tables["theory"], name, result.data["rho_kappa2"]))
     for _, row in intervals.iterrows():
         span = f"{name} from {row['from']:.6g} to {row['to']:.6g}"
         points = f"points {row['first_point']}–{row['last_point']}"
@@ -58,6 +63,36 @@ def findings(result) -> list[str]:
             )
         else:
             findings.append(f"Stability not computed for {span} ({points}).")
+    return findings
+
+
+EDGE_WORDS = {
+    "hexagon_lower": "the hexagons' lower edge (a fold)",
+    "hexagon_bistable": "the labyrinths' lower stability limit b1 (a branch point)",
+    "bistable_labyrinth": "the hexagons' upper stability limit b2 (a branch point)",
+}
+
+
+def theory_findings(theory, name: str, rho_kappa2: float) -> list[str]:
+    """The seed's edges beside the branch's special points, one sentence per edge."""
+    findings = []
+    for edge, rows in theory.groupby("edge", sort=False):
+        by = {row["reduction"]: row for _, row in rows.iterrows()}
+        averaged, triad = by["averaged"], by["triad"]
+        predictions = (
+            f"Eq. (76) {averaged['eq76']:.4g} ({averaged['eq76_rho_kappa2']:.4g} ρκ²), "
+            f"Eq. (75) {averaged['eq75']:.4g}; triad {triad['eq76']:.4g} "
+            f"({triad['eq76_rho_kappa2']:.4g} ρκ²), triad Eq. (75) {triad['eq75']:.4g}"
+        )
+        if np.isnan(averaged["branch"]):
+            found = f"no {averaged['kind']} point on this branch"
+        else:
+            found = (
+                f"the nearest {averaged['kind']} point at {name} = {averaged['branch']:.4g} "
+                f"({averaged['branch_rho_kappa2']:.3g} ρκ²)"
+            )
+        findings.append(f"{EDGE_WORDS[edge].capitalize()}: {found}; predicted {predictions}.")
+    findings.append(f"(ρκ² = {rho_kappa2:.4g}, ρ = 1/c1².)")
     return findings
 
 
@@ -78,6 +113,9 @@ def figure(result):
                 continue
             at = table.loc[rows["point"].to_numpy()]
             axis.plot(at[name], at[column], marker, color=colour, ms=7, ls="", label=kind)
+        for _, row in result.tables.get("theory", pd.DataFrame()).iterrows():
+            if row["reduction"] == "averaged":  # the seed's edges, Eq. (76)
+                axis.axvline(row["eq76"], color="0.6", ls=":", lw=1)
         axis.set_xlabel(name)
         axis.set_ylabel(label)
     handles = [
