@@ -22,6 +22,7 @@ from pathlib import Path
 import netCDF4
 import numpy as np
 import pytest
+from test_steady import LX, LY, hexagons  # one rectangular cell of hexagons, k = 1
 
 import geometries
 from geometries.fields import SurfaceScalarField
@@ -33,18 +34,10 @@ from sandbox.steady.continuation import Family, trace
 from sandbox.steady.deflation import distinct_solutions, invariants
 
 G = 0.3
-LX, LY = 4 * math.pi, 4 * math.pi / math.sqrt(3)  # one rectangular cell of hexagons, k = 1
 
 
 def sh_model(epsilon: float, g: float = G) -> SphereWrinklingPDE:
     return SphereWrinklingPDE(gamma0=-2.0, gamma2=1.0, a=1 - epsilon, b=-g, c=1.0)
-
-
-def hexagons(grid, amplitude: float) -> np.ndarray:
-    x, y = grid.coordinate_arrays
-    x, y = x - LX / 2, y - LY / 2
-    root = math.sqrt(3) / 2
-    return amplitude * (np.cos(x) + np.cos(x / 2 + root * y) + np.cos(x / 2 - root * y))
 
 
 @pytest.fixture(scope="module")
