@@ -113,9 +113,21 @@ def figure(result):
                 continue
             at = table.loc[rows["point"].to_numpy()]
             axis.plot(at[name], at[column], marker, color=colour, ms=7, ls="", label=kind)
+        low, high = table[name].min(), table[name].max()
+        margin = 0.25 * (high - low)
         for _, row in result.tables.get("theory", pd.DataFrame()).iterrows():
-            if row["reduction"] == "averaged":  # the seed's edges, Eq. (76)
-                axis.axvline(row["eq76"], color="0.6", ls=":", lw=1)
+            # the seed's edges (Eq. 76) near the branch; the page gives them all
+            if low - margin <= row["eq76"] <= high + margin:
+                averaged = row["reduction"] == "averaged"
+                edge = "Eq. (76)" if averaged else "triad (76)"
+                shown = axis is axes[0] and edge not in axis.get_legend_handles_labels()[1]
+                axis.axvline(
+                    row["eq76"],
+                    color="0.6",
+                    ls=":" if averaged else "-.",
+                    lw=1,
+                    label=edge if shown else None,
+                )
         axis.set_xlabel(name)
         axis.set_ylabel(label)
     handles = [
