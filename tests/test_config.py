@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import copy
+import os
 
 import pytest
 
@@ -165,5 +166,17 @@ def test_the_shipped_experiments_validate():
     # sweep files (names with "sweep") are checked by tests/test_sweep.py
     files = sorted(f for f in glob.glob("experiments/*.yaml") if "sweep" not in f)
     assert len(files) >= 7
-    for path in files:  # a branch scene (a continuation section) is a steady one
-        load_scene(path, steady="continuation" in read_scene_file(path))
+    raws = {path: read_scene_file(path) for path in files}
+    written = {raw.get("output", {}).get("path") for raw in raws.values()}
+    for path, raw in raws.items():  # a branch scene (a continuation section) is a steady one
+        initial = raw.get("initial", {})
+        try:
+            load_scene(path, steady="continuation" in raw)
+        except SceneError as err:
+            # a scene started from another shipped scene's result (run that one first):
+            # valid but for the missing file, which the other scene writes
+            assert initial.get("kind") == "file" and initial["path"] in written, err
+            assert os.path.exists(initial["path"]) is False
+            assert err.problems == [
+                f"initial.path: {initial['path']!r} is not an existing result file"
+            ]
