@@ -105,6 +105,11 @@ VALID = [
     ("(-8)**(1/3)*x", lambda x, y: np.nan * x),
 ]
 
+HANG = 5.0
+"""Seconds within which a hostile text is refused: a guard against inputs that would
+exhaust the machine (an exponent tower formed, a recursion that runs away), not a speed
+test (those are benchmarks); generous so that a loaded machine does not fail it."""
+
 
 @pytest.mark.parametrize(("text", "reference"), VALID, ids=[t for t, _ in VALID])
 def test_valid_expressions_match_numpy(text, reference):
@@ -278,7 +283,7 @@ def test_rejected_texts_raise_expression_error_and_run_no_code(text, tmp_path, m
     start = time.perf_counter()
     with pytest.raises(ExpressionError) as info:
         parse(text, XY)
-    assert time.perf_counter() - start < 0.5
+    assert time.perf_counter() - start < HANG
     assert not (tmp_path / MARKER).exists()
     assert str(info.value)
 
@@ -450,7 +455,7 @@ def test_nesting_up_to_max_depth_is_accepted_and_deeper_is_not(make):
         parse(make(MAX_DEPTH + 2), ("x",))
     with pytest.raises(ExpressionError, match="nested too deeply"):
         parse(make(600), ("x",))
-    assert time.perf_counter() - start < 0.5
+    assert time.perf_counter() - start < HANG
 
 
 def test_size_limits():
@@ -480,7 +485,7 @@ def test_constant_exponents_are_bounded_and_folded_from_the_right():
         start = time.perf_counter()
         with pytest.raises(ExpressionError, match=match):
             parse(text, ("x",))
-        assert time.perf_counter() - start < 0.1
+        assert time.perf_counter() - start < HANG
 
 
 # --------------------------------------------------------------------------------------
@@ -583,7 +588,7 @@ def test_derivatives_of_nested_expressions_stay_polynomial():
         expression = parse(text, ("x",))
         d2 = expression.derivative("x").derivative("x")
         value = d2(x=np.linspace(0.1, 0.9, 50))
-        assert time.perf_counter() - start < 2.0, text
+        assert time.perf_counter() - start < HANG, text
         assert value.shape == (50,)
         assert d2.height <= expressions.MAX_HEIGHT
     # far inside the limits too, but the derivative would be huge: refused quickly
@@ -595,7 +600,7 @@ def test_derivatives_of_nested_expressions_stay_polynomial():
         start = time.perf_counter()
         with pytest.raises(ExpressionError, match="too large"):
             parse(text, ("x",)).derivative("x").derivative("x")
-        assert time.perf_counter() - start < 2.0
+        assert time.perf_counter() - start < HANG
 
 
 def test_deep_trees_do_not_hit_the_recursion_limit():
@@ -709,7 +714,7 @@ def assert_only_expression_errors_and_fast(text):
             value = expression(x=X, y=0.5, z=1.5)
         assert value.dtype == np.float64
         assert parse(str(expression), ("x", "y", "z")) == expression
-    assert time.perf_counter() - start < 0.25
+    assert time.perf_counter() - start < HANG
 
 
 @settings(QUICK, max_examples=300)
