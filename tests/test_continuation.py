@@ -335,21 +335,17 @@ def test_stripes_and_hexagons_exchange_stability_at_the_amplitude_equations_valu
         amplitude = (2 * g + math.sqrt(4 * g**2 + 90 * eps_b)) / 30  # at ε = 1.5 ε_B
         return hexagons(grid, 2 * amplitude)
 
-    branch = _stability_change(g, stripes, 2 * eps_r, 0.5 * eps_r, 0.15 * eps_r)
-    (change,) = [s for s in branch.special if s.kind == "branch"]
-    assert abs(change.parameter / eps_r - 1) < 0.05
-    assert change.multiplicity == 2 and change.exact
-    counts = {p.parameter: p.unstable_modes for p in branch.points}
-    assert all(n == 0 for e, n in counts.items() if e > change.parameter + 1e-9)
-    assert all(n == 2 for e, n in counts.items() if e < change.parameter - 1e-9)
-
-    branch = _stability_change(g, hexagon_start, 1.5 * eps_b, 0.5 * eps_b, 0.05 * eps_b)
-    (change,) = [s for s in branch.special if s.kind == "branch"]
-    assert abs(change.parameter / eps_b - 1) < 0.05
-    assert change.multiplicity == 2 and change.exact
-    counts = {p.parameter: p.unstable_modes for p in branch.points}
-    assert all(n == 2 for e, n in counts.items() if e > change.parameter + 1e-9)
-    assert all(n == 0 for e, n in counts.items() if e < change.parameter - 1e-9)
+    for start, threshold, unstable_above in ((stripes, eps_r, 0), (hexagon_start, eps_b, 2)):
+        first, last = (2, 0.5) if start is stripes else (1.5, 0.5)
+        step = 0.15 if start is stripes else 0.05
+        branch = _stability_change(g, start, first * threshold, last * threshold, step * threshold)
+        (change,) = [s for s in branch.special if s.kind == "branch"]
+        assert abs(change.parameter / threshold - 1) < 0.05
+        assert change.multiplicity == 2 and change.exact
+        for point in branch.points:  # 2 unstable modes on one side, none on the other
+            if abs(point.parameter - change.parameter) > 1e-9:
+                above = point.parameter > change.parameter
+                assert point.unstable_modes == (unstable_above if above else 2 - unstable_above)
 
 
 @pytest.mark.slow
