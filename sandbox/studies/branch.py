@@ -34,11 +34,10 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
+from ..steady.branch_file import SPECIAL_KINDS  # the codes of special_point, as written
 from . import ReportError, Result
 
 STUDY = "branch"
-KIND_NAMES = ("regular", "fold", "branch", "hopf")
-"""The meanings of ``special_point``'s codes (the file's flag_meanings)."""
 STABILITY = {1: "stable", 0: "unstable", -1: "not computed"}
 
 
@@ -94,8 +93,8 @@ def compute(ds: xr.Dataset) -> Result:
     stable = _column(ds, "stable_point", int)
     unstable = _column(ds, "unstable_modes_point", int)
     codes = _column(ds, "special_point", int)
-    if np.any((codes < 0) | (codes >= len(KIND_NAMES))):
-        raise ReportError(f"special_point holds codes outside 0..{len(KIND_NAMES) - 1}")
+    if np.any((codes < 0) | (codes >= len(SPECIAL_KINDS))):
+        raise ReportError(f"special_point holds codes outside 0..{len(SPECIAL_KINDS) - 1}")
     leading = np.full(parameter.shape, np.nan)
     if "eigenvalues_real_point" in ds.variables:
         real = np.asarray(ds["eigenvalues_real_point"].values, dtype=float)
@@ -114,7 +113,7 @@ def compute(ds: xr.Dataset) -> Result:
             "unstable_modes": unstable,
             "stability": [STABILITY.get(int(s), "not computed") for s in stable],
             "leading_eigenvalue": leading,
-            "special": [KIND_NAMES[c] if c else "" for c in codes],
+            "special": [SPECIAL_KINDS[c] if c else "" for c in codes],
         }
     )
     multiplicity = _column(ds, "multiplicity_point", int)
@@ -123,7 +122,7 @@ def compute(ds: xr.Dataset) -> Result:
     special = pd.DataFrame(
         [
             {
-                "kind": KIND_NAMES[codes[i]],
+                "kind": SPECIAL_KINDS[codes[i]],
                 name: parameter[i],
                 "point": i,
                 "multiplicity": int(multiplicity[i]),
