@@ -28,12 +28,7 @@ import numpy as np
 from .base import Array, Geometry
 from .expressions import Expression, ExpressionError
 from .expressions import parse as parse_expression
-from .validation import LENGTHS, real_number
-
-REGULAR = 1e-6
-"""The smallest |(r', z')| a profile may have inside its range, relative to its largest:
-below it the metric g22 = r'² + z'² is singular for the operators (a profile such as
-z = a cos³θ2 with r = a sin θ2 stops at θ2 = π/2 and runs to a nonsense energy)."""
+from .validation import LENGTHS, REGULAR, real_number
 
 
 class SurfaceOfRevolution(Geometry):
@@ -144,8 +139,10 @@ class SurfaceOfRevolution(Geometry):
 
     def _check_regular(self, t: Array) -> None:
         """The metric regular inside the range: (r', z') nowhere (numerically) zero, so
-        that g22 = r'² + z'² > 0; the smallest |(r', z')| is looked for between the
-        samples too (a bounded minimisation around the smallest sample)."""
+        that g22 = r'² + z'² > 0 (down to :data:`~geometries.validation.REGULAR` of its
+        largest: z = a cos³θ2 with r = a sin θ2 stops at θ2 = π/2); the smallest
+        |(r', z')| is looked for between the samples too (a bounded minimisation around
+        the smallest sample)."""
         speed = self._speed(t)
         top = float(np.max(speed))
         k = int(np.argmin(speed))

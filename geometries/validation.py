@@ -69,6 +69,62 @@ def positive_length(owner: str, name: str, value: Any) -> float:
     return number
 
 
+REGULAR = 1e-6
+"""The smallest |a1 × a2| a parametrisation may have away from its poles, relative to its
+largest (on pole surfaces both divided by sin θ2, which vanishes at the poles by design):
+below it the metric is singular for the operators."""
+
+
+def check_regular_metric(owner: str, key: str, value: Any, geometry: Any, valid: str) -> None:
+    """A ValueError naming ``key=value`` where ``geometry``'s parametrisation is singular
+    away from its poles, else nothing: the metric-singularity check of every plugin.
+
+    Singular means |a1 × a2| (= √det a_{αβ}, Eq. 4) nowhere above :data:`REGULAR` of its
+    largest value, or the normal a1 × a2 turning over between neighbouring samples (the
+    surface folds through a singular line between them). Samples: the centres of a 96 × 96
+    grid on the parameter rectangle (pole surfaces: √a / sin θ2, which stays finite at
+    regular poles). ``valid`` says, in words, which values are valid.
+    """
+    import numpy as np
+
+    (lo1, hi1), (lo2, hi2) = geometry.axes_bounds
+    n = 96
+    t1 = lo1 + (np.arange(n) + 0.5) * (hi1 - lo1) / n
+    t2 = lo2 + (np.arange(n) + 0.5) * (hi2 - lo2) / n
+    t1, t2 = np.meshgrid(t1, t2, indexing="ij")
+    a = geometry.tangents(t1, t2)
+    cross = np.cross(a[0], a[1], axis=0)
+    size = np.linalg.norm(cross, axis=0)
+    if geometry.theta2_ends == "poles":
+        size = size / np.sin(t2)
+    unit = cross / np.where(size > 0, np.linalg.norm(cross, axis=0), 1.0)
+    turned = np.zeros(t1.shape, dtype=bool)
+    for axis, wrap in ((0, geometry.periodic[0]), (1, geometry.periodic[1])):
+        dot = np.sum(unit * np.roll(unit, -1, axis=axis + 1), axis=0)
+        if not wrap:
+            dot = dot[:, :-1] if axis == 1 else dot[:-1]
+            pad = np.ones((1, n)) if axis == 0 else np.ones((n, 1))
+            dot = np.concatenate([dot, pad], axis=axis)
+        turned |= dot < 0
+    low = size <= REGULAR * np.max(size)
+    bad = ~np.isfinite(size) | low | turned
+    if not np.any(bad):
+        return
+    k = np.unravel_index(int(np.argmax(bad)), bad.shape)
+    where = f"(theta1, theta2) = ({t1[k]:.4g}, {t2[k]:.4g})"
+    problem = (
+        "the normal a1 x a2 turns over there (the surface folds through a singular line)"
+        if turned[k] and not low[k]
+        else f"|a1 x a2| = {float(size[k]):.3g} there (up to {float(np.max(size)):.3g} elsewhere)"
+    )
+    msg = (
+        f"{owner}: {key}={value!r} makes the parametrisation singular away from the poles, "
+        f"near {where}: {problem}; the metric a_{{alpha beta}} is not invertible there; "
+        f"expected {valid}"
+    )
+    raise ValueError(msg)
+
+
 def did_you_mean(name: Any, valid: Iterable[str]) -> str:
     """``"; did you mean 'x'?"`` for the closest valid name, or "" (every unknown-name
     message of the geometries and the sandbox ends this way)."""

@@ -18,10 +18,13 @@ compact stencil):
   covers ∇·(f∇u) and the curvature-contracted terms of Eq. (34);
 - the contractions T^{αβ} ∂_α u ∂_β u and the vectors T^{αβ} ∂_β u.
 
-Vectors handed to and returned from the py-pde layer use the orthonormal frame
-e_α = a_α/|a_α| (physical components, as py-pde's curvilinear grids do). This needs an
-orthogonal parametrisation (a_12 = 0), which every built-in surface has and which
-:class:`OperatorFamily` checks.
+Vectors handed to and returned from the py-pde layer use the frame of unit tangents
+e_α = a_α/|a_α| (physical components, as py-pde's curvilinear grids do): orthonormal on an
+orthogonal parametrisation (a_12 = 0). Families that handle general metrics
+(``general_metrics``: finite volumes, with cross fluxes) take any regular parametrisation;
+there e_α is a unit but oblique frame, V = V^α a_α has the components |a_α| V^α, and
+:meth:`OperatorFamily.gradient` is |a_α| a^{αβ} ∂_β u. The other families (spectral bases)
+need a_12 = 0, which :class:`OperatorFamily` checks.
 
 The heat semigroup exp(tΔ) (:meth:`OperatorFamily.heat_kernel`, behind ``field.smooth``)
 is applied in the family's own basis of Δ: the diagonal one where there is one (spherical
@@ -319,6 +322,8 @@ class OperatorFamily(ABC):
     pass of its own (finite volumes form theirs on the faces)."""
     node_kinds: ClassVar[tuple[str, ...]] = ("uniform",)
     """The θ2 points the family works on: "uniform" (cell centres) and any of its own."""
+    general_metrics: ClassVar[bool] = False
+    """Whether the family handles a_12 ≠ 0 (else a non-orthogonal geometry is refused)."""
 
     def __init__(
         self, geometry: SurfaceGeometry, axes_coords: tuple[Array, Array], nodes: str = "uniform"
@@ -338,10 +343,13 @@ class OperatorFamily(ABC):
         self.coordinates = (t1, t2)
         metric = np.broadcast_to(geometry.metric(t1, t2), (2, 2, *self.shape))
         scale = np.sqrt(np.abs(metric[0, 0] * metric[1, 1]))
-        if np.max(np.abs(metric[0, 1])) > 1e-12 * np.max(scale):
+        self.orthogonal = bool(np.max(np.abs(metric[0, 1])) <= 1e-12 * np.max(scale))
+        """Whether a_12 = 0 (to round-off) at every cell centre."""
+        if not (self.orthogonal or self.general_metrics):
             msg = (
                 f"{geometry!r}: the parametrisation is not orthogonal (a_12 != 0); "
-                "surface grids need orthogonal coordinates"
+                f"{type(self).__name__} needs orthogonal coordinates (use method='fd', "
+                "whose finite volumes take any regular parametrisation)"
             )
             raise ValueError(msg)
         self.scale_factors = along_theta2(np.sqrt(np.array([metric[0, 0], metric[1, 1]])))
@@ -517,7 +525,10 @@ class OperatorFamily(ABC):
 
     # --- derived operators ----------------------------------------------------------------
     def gradient(self, u: Array) -> Array:
-        """Surface gradient ∇u in the orthonormal frame: ∂_α u / |a_α|."""
+        """Surface gradient ∇u in the frame e_α: |a_α| a^{αβ} ∂_β u (∂_α u / |a_α| where
+        the parametrisation is orthogonal)."""
+        if not self.orthogonal:
+            return self.contracted_gradient(u, "metric")
         return self.covariant_gradient(u) / self.scale_factors
 
     def divergence(self, vector: Array) -> Array:

@@ -163,6 +163,7 @@ class FiniteVolumeOperators(OperatorFamily):
 
     method: ClassVar[str] = "fd"
     fluxes_at_centres: ClassVar[bool] = False
+    general_metrics: ClassVar[bool] = True
     point_values: ClassVar[bool]
     """Whether this is the point-value scheme of pole grids (module docstring)."""
     _volumes: Array
@@ -183,7 +184,12 @@ class FiniteVolumeOperators(OperatorFamily):
         6, where the pole blocks fit; the compact scheme on coarser pole grids and on doubly
         periodic surfaces."""
         n1, n2 = (len(c) for c in axes_coords)
-        if geometry.theta2_ends == "poles" and n1 >= _MIN_COLUMNS and n2 >= _MIN_RINGS:
+        if (
+            geometry.theta2_ends == "poles"
+            and n1 >= _MIN_COLUMNS
+            and n2 >= _MIN_RINGS
+            and not _has_cross_terms(geometry, axes_coords)
+        ):
             return PointValueFiniteVolumes
         return CompactFiniteVolumes
 
@@ -211,23 +217,35 @@ class FiniteVolumeOperators(OperatorFamily):
         self._midpoint_volumes = super().cell_volumes() * np.ones(self.shape)
         self._face_coefficients = _PerTensor(self._scheme_coefficients)
         """(θ1, θ2) face coefficients of the scheme per tensor (:meth:`_scheme_coefficients`)."""
+        self._cross = _PerTensor(self._cross_coefficients)
+        self._corner_differences: _CornerDifferences | None = None
+        """Corner coefficients of the cross fluxes per tensor, None where T^{12} = 0."""
 
     def _exact_cell_areas(self) -> Array:
         """∫∫_cell √a dθ1 dθ2 by 4 × 4 Gauss–Legendre points in every cell."""
+        return self.cell_integrals(None)
+
+    def cell_integrals(self, function: Callable[[Array, Array], Array] | None) -> Array:
+        """∫∫_cell f √a dθ1 dθ2 of ``function(θ1, θ2)`` (1 where None) by 4 × 4
+        Gauss–Legendre points in every cell: eighth order for a smooth f, so Σ over the
+        cells is ∫ f dω to round-off on moderate grids (Gauss–Bonnet: ∫ K dω = 4π)."""
         d1, d2 = self.spacing
-        area = np.zeros(self.shape)
+        total = np.zeros(self.shape)
         for x1, w1 in zip(_GAUSS_NODES, _GAUSS_WEIGHTS, strict=True):
             for x2, w2 in zip(_GAUSS_NODES, _GAUSS_WEIGHTS, strict=True):
                 t1 = self.coordinates[0] + 0.5 * x1 * d1
                 t2 = self.coordinates[1] + 0.5 * x2 * d2
-                area += w1 * w2 * self.geometry.sqrt_det_metric(t1, t2)
-        return area * d1 * d2 / 4
+                value = self.geometry.sqrt_det_metric(t1, t2)
+                if function is not None:
+                    value = value * function(t1, t2)
+                total += w1 * w2 * value
+        return total * d1 * d2 / 4
 
     def cell_volumes(self) -> Array:
         return self._volumes
 
     def built_tensors(self) -> set[str]:
-        return super().built_tensors() | set(self._face_coefficients)
+        return super().built_tensors() | set(self._face_coefficients) | set(self._cross)
 
     # --- face coefficients --------------------------------------------------------------------
     def _flux_coefficients(self, tensor: str) -> tuple[Array, Array]:
@@ -239,11 +257,8 @@ class FiniteVolumeOperators(OperatorFamily):
             upper2 = compute(*self._faces2) * np.ones(self._faces2[0].shape)
         if self.poles:  # singular on the axis, where the face has no length anyway
             upper2[..., 0] = upper2[..., -1] = 0.0
-        for upper in (upper1, upper2):
-            bound = 1e-10 * np.maximum(np.abs(upper[0, 0]), np.abs(upper[1, 1])) + 1e-300
-            if np.any(np.abs(upper[0, 1]) > bound):
-                msg = f"finite volumes need a diagonal {tensor} tensor on {self.geometry!r}"
-                raise ValueError(msg)
+        # the diagonal parts T^{αα}: the off-diagonal T^{12} flows through the cross fluxes
+        # at the cell corners (:meth:`_cross_coefficients`)
         return (
             np.ascontiguousarray(self._sqrt_det_faces[0] * upper1[0, 0] * d2 / d1),
             np.ascontiguousarray(self._sqrt_det_faces[1] * upper2[1, 1] * d1 / d2),
@@ -252,6 +267,72 @@ class FiniteVolumeOperators(OperatorFamily):
     def _scheme_coefficients(self, tensor: str) -> tuple[Array, Array]:
         """The face coefficients the scheme's kernels use: those of the flux balance."""
         return self._flux_coefficients(tensor)
+
+    def _cross_coefficients(self, tensor: str) -> Array | None:
+        """κ = √a T^{12}/4 at the cell corners (i + ½, f − ½), f = 0 … n2 (module
+        docstring, "General metrics"), or None where T^{12} vanishes to round-off (every
+        orthogonal surface: its operators stay as they were, bit for bit).
+
+        Corners on the axis (pole grids) carry nothing: √a = 0 there; on a periodic θ2
+        the corner ring f = n2 is the ring f = 0."""
+        n1, n2 = self.shape
+        d1, d2 = self.spacing
+        (lo1, _), (lo2, _) = self.geometry.axes_bounds
+        corners = np.meshgrid(
+            lo1 + (np.arange(n1) + 1.0) * d1, lo2 + np.arange(n2 + 1) * d2, indexing="ij"
+        )
+        with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+            upper = self.tensor_function(tensor)(*corners) * np.ones(corners[0].shape)
+            sqrt_det = self.geometry.sqrt_det_metric(*corners) * np.ones(corners[0].shape)
+        kappa = sqrt_det * upper[0, 1] / 4.0
+        if self.poles:
+            self._check_orthogonal_at_poles("metric")
+            kappa[:, 0] = kappa[:, -1] = 0.0  # on the axis (√a a^{12} → 0 there: checked)
+        else:
+            kappa[:, -1] = 0.0  # the ring f = n2 is the ring f = 0
+        if not np.all(np.isfinite(kappa)):
+            msg = f"{self.geometry!r}: the {tensor} tensor is not finite at a cell corner"
+            raise ValueError(msg)
+        inner = upper[:, :, :, 1:-1] if self.poles else upper
+        bound = 1e-10 * np.max(np.maximum(np.abs(inner[0, 0]), np.abs(inner[1, 1])))
+        if np.max(np.abs(inner[0, 1])) <= bound:
+            return None
+        return np.ascontiguousarray(kappa)
+
+    def _check_orthogonal_at_poles(self, tensor: str) -> None:
+        """A ValueError unless T^{12} / √(T^{11} T^{22}) → 0 at the poles (the cosine of
+        the angle between the coordinate lines for the metric): the corners on the axis
+        carry no cross flux, which is consistent only there."""
+        (_, _), (lo2, hi2) = self.geometry.axes_bounds
+        t1 = self.axes_coords[0]
+        near = 1e-6 * self.spacing[1]
+        for t2 in (lo2 + near, hi2 - near):
+            with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+                upper = self.tensor_function(tensor)(t1, t2) * np.ones(t1.shape)
+            cosine = np.abs(upper[0, 1]) / np.sqrt(np.abs(upper[0, 0] * upper[1, 1]))
+            if not np.all(cosine <= 1e-6):
+                msg = (
+                    f"{self.geometry!r}: the coordinates are not orthogonal at the pole "
+                    f"theta2={t2:.6g} (|{tensor}^12| / sqrt({tensor}^11 {tensor}^22) up to "
+                    f"{float(np.nanmax(cosine)):.3g}); finite volumes on pole grids need "
+                    "coordinate lines that meet at right angles on the axis"
+                )
+                raise ValueError(msg)
+
+    @property
+    def _corners(self) -> _CornerDifferences:
+        """The corner differences, built on first use (only general metrics need them)."""
+        if self._corner_differences is None:
+            self._corner_differences = _CornerDifferences(self.shape, self.poles)
+        return self._corner_differences
+
+    def _add_cross(self, u: Array, tensor: str, weight: Array | None, out: Array) -> None:
+        """out += (1/V) K_× u, the cross fluxes of ``tensor`` (nothing where T^{12} = 0)."""
+        kappa = self._cross[tensor]
+        if kappa is None:
+            return
+        w = None if weight is None else np.broadcast_to(np.asarray(weight, dtype=float), self.shape)
+        out += self._corners.apply(u, kappa, w).reshape(self.shape) * self._inverse_volume
 
     # --- operators ------------------------------------------------------------------------
     def covariant_gradient(self, u: Array) -> Array:
@@ -282,9 +363,12 @@ class FiniteVolumeOperators(OperatorFamily):
         weight: Array | None = None,
         du: Array | None = None,
     ) -> Array:
-        """Flux balance from u itself (``du`` is not needed and ignored)."""
+        """Flux balance from u itself (``du`` is not needed and ignored): the scheme's
+        fluxes of T^{11}, T^{22} and the cross fluxes of T^{12} at the corners."""
         out = np.empty(self.shape)
-        self._balance(np.ascontiguousarray(u, dtype=float), tensor, weight, out)
+        u = np.ascontiguousarray(u, dtype=float)
+        self._balance(u, tensor, weight, out)
+        self._add_cross(u, tensor, weight, out)
         return out
 
     @abstractmethod
@@ -314,6 +398,15 @@ class FiniteVolumeOperators(OperatorFamily):
     def _laplace_matrix(self) -> scipy.sparse.csr_matrix:
         n1, n2 = self.shape
         rows, columns, values = self._entries()
+        kappa = self._cross["metric"]
+        if kappa is not None:
+            cross = self._corners.energy_matrix(kappa).tocoo()
+            rows, columns, values = (
+                np.concatenate(pair)
+                for pair in zip(
+                    (rows, columns, values), (cross.row, cross.col, cross.data), strict=True
+                )
+            )
         matrix = scipy.sparse.coo_matrix(
             (values * self._inverse_volume.ravel()[rows], (rows, columns)), shape=(n1 * n2,) * 2
         )
@@ -366,6 +459,76 @@ class FiniteVolumeOperators(OperatorFamily):
         phases = np.exp(2j * np.pi * np.outer(np.arange(n1 // 2 + 1), np.arange(n1)) / n1)
         blocks = np.einsum("mk,kab->mab", phases, stencils)
         return BlockDiagonalBasis.along_theta1(n1, blocks)
+
+
+# --- cross fluxes of general metrics -----------------------------------------------------------
+def _has_cross_terms(geometry: SurfaceGeometry, axes_coords: tuple[Array, Array]) -> bool:
+    """Whether a^{12} or b^{12} (hence c^{12}) is not zero at the cell centres."""
+    t1, t2 = np.meshgrid(*axes_coords, indexing="ij")
+    for tensor in (geometry.metric(t1, t2), geometry.curvature_upper(t1, t2)):
+        tensor = np.broadcast_to(tensor, (2, 2, *t1.shape))
+        scale = np.max(np.maximum(np.abs(tensor[0, 0]), np.abs(tensor[1, 1])))
+        if np.max(np.abs(tensor[0, 1])) > 1e-10 * scale:
+            return True
+    return False
+
+
+class _CornerDifferences:
+    """The corner differences of the cross fluxes as sparse matrices (corners × cells).
+
+    Corner (i + ½, f − ½) has the cells (i, f − 1), (i + 1, f − 1), (i, f), (i + 1, f);
+    P = Σ ±u along θ1 (≈ 2 dθ1 ∂_1u), Q = Σ ±u along θ2 (≈ 2 dθ2 ∂_2u), and
+    ``average`` the mean of the four cells (the weight w̄ at the corner). On pole grids
+    the corners on the axis (f = 0, n2) have no rows: they carry no cross flux.
+    """
+
+    def __init__(self, shape: tuple[int, int], poles: bool):
+        n1, n2 = shape
+        index = np.arange(n1 * n2).reshape(n1, n2)
+        i = np.arange(n1)[:, None]
+        ip = (i + 1) % n1
+        rows_p, rows_q, cells_p, cells_q, values_p, values_q = [], [], [], [], [], []
+        corner = np.arange(n1 * (n2 + 1)).reshape(n1, n2 + 1)
+
+        def add(rows: list, cells: list, values: list, c: Array, cell: Array, v: float) -> None:
+            c, cell = np.broadcast_arrays(c, cell)
+            rows.append(c.ravel())
+            cells.append(cell.ravel())
+            values.append(np.full(c.size, v))
+
+        f = np.arange(1, n2)[None, :] if poles else np.arange(n2)[None, :]
+        lo, hi = (f - 1) % n2, f % n2
+        c = corner[i, f]
+        for cell, p, q in (
+            (index[i, lo], -1.0, -1.0),
+            (index[ip, lo], 1.0, -1.0),
+            (index[i, hi], -1.0, 1.0),
+            (index[ip, hi], 1.0, 1.0),
+        ):
+            add(rows_p, cells_p, values_p, c, cell, p)
+            add(rows_q, cells_q, values_q, c, cell, q)
+        size = (n1 * (n2 + 1), n1 * n2)
+        self.p = self._matrix(rows_p, cells_p, values_p, size)
+        self.q = self._matrix(rows_q, cells_q, values_q, size)
+        self.average = abs(self.q) * 0.25  # every corner's Q touches its four cells once
+
+    @staticmethod
+    def _matrix(rows: list, cells: list, values: list, size: tuple[int, int]):
+        matrix = scipy.sparse.coo_matrix(
+            (np.concatenate(values), (np.concatenate(rows), np.concatenate(cells))), shape=size
+        )
+        return matrix.tocsr()
+
+    def energy_matrix(self, kappa: Array) -> scipy.sparse.csr_matrix:
+        """K_× = −(Pᵀ diag κ Q + Qᵀ diag κ P): symmetric, with zero row sums."""
+        weights = scipy.sparse.diags(kappa.ravel())
+        return -(self.p.T @ weights @ self.q + self.q.T @ weights @ self.p).tocsr()
+
+    def apply(self, u: Array, kappa: Array, weight: Array | None) -> Array:
+        """K_× u for the corner coefficients κ (times the weight's corner mean w̄)."""
+        flat = u.ravel()
+        k = kappa.ravel() if weight is None else kappa.ravel() * (self.average @ weight.ravel())
+        return -(self.p.T @ (k * (self.q @ flat)) + self.q.T @ (k * (self.p @ flat)))
 
 
 # --- the compact scheme -------------------------------------------------------------------
