@@ -172,6 +172,8 @@ def _plot(args: argparse.Namespace) -> int:
     from .studies.pages.branch import plot_branch
 
     result = Path(args.result)
+    if args.movie is not None:
+        return _movie(args, result)
     image = Path(args.output) if args.output else result.with_suffix(".png")
     if args.time is not None and not math.isfinite(args.time):
         msg = f"plot --time: {args.time!r} is not a time; give a finite number (default: the last)"
@@ -194,6 +196,44 @@ def _plot(args: argparse.Namespace) -> int:
         print(f"wrote {plot_branch(result, image)}")
         return EXIT_OK
     print(f"wrote {plot_result(result, image, time=args.time)}")
+    return EXIT_OK
+
+
+def _movie(args: argparse.Namespace, result) -> int:
+    """``sandbox plot RESULT --movie OUT``: every saved frame as a .gif (pillow) or .mp4
+    (ffmpeg) (sandbox.movie); refused: another extension, an existing file without
+    --overwrite, a result of fewer than two frames, -o or --time beside it."""
+    from pathlib import Path
+
+    from .movie import write_movie
+    from .outputs import output_problem, shown
+    from .studies.branch import is_branch_path
+
+    movie = Path(args.movie)
+    if args.output:
+        msg = "plot --movie: -o names a picture; the movie is the file of --movie (leave -o out)"
+        return _fail(msg, EXIT_INPUT)
+    if args.time is not None:
+        return _fail("plot --movie: a movie shows every frame; leave --time out", EXIT_INPUT)
+    if os.path.exists(result) and (problem := output_problem(movie, creates_folders=False)):
+        return _fail(f"plot --movie: {shown(movie)}: {problem}", EXIT_INPUT)
+    if movie.exists() and result.exists() and movie.resolve() == result.resolve():
+        return _fail(f"plot --movie: {str(movie)!r} would replace the result file", EXIT_INPUT)
+    if is_branch_path(result):
+        msg = "plot --movie: a branch file has no time; draw it with plot (no --movie)"
+        return _fail(msg, EXIT_INPUT)
+    written = write_movie(result, movie, overwrite=args.overwrite)
+    print(f"wrote {written['path']}: {written['frames']} frames, {written['seconds']:.1f} s")
+    return EXIT_OK
+
+
+def _export(args: argparse.Namespace) -> int:
+    """``sandbox export --vtk RESULT``: every saved frame as a VTK file and a .pvd time
+    series for ParaView (sandbox.export)."""
+    from .export import export_vtk
+
+    written = export_vtk(args.vtk, args.out_dir, overwrite=args.overwrite)
+    print(f"wrote {written['pvd']} and {len(written['frames'])} frames in {written['folder']}")
     return EXIT_OK
 
 
@@ -395,8 +435,26 @@ def build_parser() -> argparse.ArgumentParser:
     plot.add_argument("result", help="result file (netCDF)")
     plot.add_argument("-o", "--output", help="image file (default: the result's name, .png)")
     plot.add_argument("--time", type=float, help="time of the frame (default: the last)")
-    plot.add_argument("--overwrite", action="store_true", help="replace an existing image")
+    plot.add_argument(
+        "--overwrite", action="store_true", help="replace an existing image (or movie)"
+    )
+    plot.add_argument(
+        "--movie",
+        metavar="OUT",
+        help="write every saved frame as a movie instead: OUT.gif (pillow) or OUT.mp4 "
+        "(where ffmpeg is installed)",
+    )
     plot.set_defaults(handler=_plot)
+
+    export = commands.add_parser(
+        "export", help="a run's frames as files for ParaView (VTK .vtu and a .pvd series)"
+    )
+    export.add_argument("--vtk", metavar="RESULT", required=True, help="result file (netCDF)")
+    export.add_argument(
+        "-o", "--out-dir", help="folder of the files (default: beside the result, <name>_vtk)"
+    )
+    export.add_argument("--overwrite", action="store_true", help="replace an earlier export")
+    export.set_defaults(handler=_export)
 
     report = commands.add_parser(
         "report", help="a study's table and figure from its result file (sandbox.studies)"
@@ -492,12 +550,13 @@ def build_parser() -> argparse.ArgumentParser:
 def _user_errors() -> tuple[type[Exception], ...]:
     """Exceptions that are the user's to fix: exit 2, the message, no traceback."""
     from .config import SceneError
+    from .export import ExportError
     from .locking import LockedError
     from .plotting import PlotError
     from .studies import ReportError
     from .trackers.netcdf import ResultFileError
 
-    return SceneError, LockedError, ResultFileError, ReportError, PlotError
+    return SceneError, LockedError, ResultFileError, ReportError, PlotError, ExportError
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -99,12 +99,14 @@ def theory_findings(theory, name: str, rho_kappa2: float) -> list[str]:
 def figure(result):
     import matplotlib.pyplot as plt
 
+    from ...plotting import DIMENSIONLESS, key_unit, labelled, readable_figure
+
     table, name = result.table, result.data["parameter"]
     special = result.tables["special"]
     figure, axes = plt.subplots(1, 2, figsize=(9.6, 3.8), sharex=True)
     for axis, column, label in (
-        (axes[0], "amplitude", "max |u| (h)"),
-        (axes[1], "energy", "energy E(u), Eq. (37)"),
+        (axes[0], "amplitude", labelled("max |u|", "h")),
+        (axes[1], "energy", labelled("energy E(u), Eq. (37)", DIMENSIONLESS)),
     ):
         draw_branch(axis, table, name, column)
         for kind, (marker, colour) in MARKERS.items():
@@ -128,7 +130,7 @@ def figure(result):
                     lw=1,
                     label=edge if shown else None,
                 )
-        axis.set_xlabel(name)
+        axis.set_xlabel(labelled(name, key_unit(result.data["key"])))
         axis.set_ylabel(label)
     handles = [
         plt.Line2D([], [], color="k", ls=style, label=stability)
@@ -138,6 +140,7 @@ def figure(result):
     marked, labels = axes[0].get_legend_handles_labels()
     axes[0].legend(handles=handles + marked, labels=[h.get_label() for h in handles] + labels)
     figure.suptitle(f"branch of steady states in {result.data['key']}")
+    readable_figure(figure)
     figure.tight_layout()
     return figure
 

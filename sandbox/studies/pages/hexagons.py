@@ -151,20 +151,25 @@ def check_findings(table) -> list[str]:
 def figure(result):
     import matplotlib.pyplot as plt
 
+    from ...plotting import DIMENSIONLESS, labelled, readable_figure, readable_ticks
+
     table = result.table
     figure, axes = plt.subplots(1, 2, figsize=(9.6, 3.8))
     axes[0].plot(table["radius"], table["U"], "o", label="sphere: U = max u − min u")
     axes[0].plot(table["radius"], table["U_H_averaged"], "k-", label="planar U_H (78, 79)")
     axes[0].plot(table["radius"], table["U_H_triad"], "k--", label="planar U_H, triad")
-    axes[0].set_ylabel("U (h)")
+    axes[0].set_ylabel(labelled("U = max u − min u", "h"))
+    axes[1].set_ylabel(labelled("six-fold fraction of the dimples", DIMENSIONLESS))
     axes[1].plot(table["radius"], table["six_fold_fraction"], "s-", label="six-fold fraction")
     right = axes[1].twinx()
     right.plot(table["radius"], table["defect_charge"], "r^", label="Σ(6 − z)")
     right.axhline(12, color="r", ls=":", lw=0.8)
-    right.set_ylabel("Σ(6 − z)", color="r")
+    right.set_ylabel(labelled("charge Σ(6 − z)", DIMENSIONLESS), color="r")
     for axis in axes:
-        axis.set_xlabel("R / h")
+        axis.set_xlabel(labelled("R", "h"))
         axis.set_xscale("log")
         axis.legend(fontsize=8, loc="lower right")
+    readable_figure(figure)
+    readable_ticks(right)
     figure.tight_layout()
     return figure

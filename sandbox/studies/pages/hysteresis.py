@@ -150,6 +150,8 @@ def figure(result):
     """U against Σe per radius, every stage by class and branch, with U_H and U_L."""
     import matplotlib.pyplot as plt
 
+    from ...plotting import DIMENSIONLESS, labelled, readable_figure
+
     stages = result.tables["stages"]
     radii = sorted(stages["radius"].unique())
     figure, axes = plt.subplots(1, len(radii), figsize=(5.2 * len(radii), 4.0), squeeze=False)
@@ -183,8 +185,9 @@ def figure(result):
         axis.plot(s, run["U_H_triad"].to_numpy()[order], "k--", lw=1, label="U_H triad")
         axis.plot(s, run["U_L"].to_numpy()[order], "k:", lw=1, label="U_L (80)")
         axis.set_title(f"R = {radius:g} h", fontsize=9)
-        axis.set_xlabel("Σe")
-        axis.set_ylabel("U = max u − min u  (h)")
+        axis.set_xlabel(labelled("Σe", DIMENSIONLESS))
+        axis.set_ylabel(labelled("U = max u − min u", "h"))
         axis.legend(fontsize=6, ncol=2)
+    readable_figure(figure)
     figure.tight_layout()
     return figure

@@ -327,6 +327,8 @@ def figure(result):
     a = 0 as curves (open circles: random starts not grown by t_end)."""
     import matplotlib.pyplot as plt
 
+    from ...plotting import DIMENSIONLESS, labelled, readable_figure
+
     runs, data = result.tables["runs"], result.data["curves"]
     radii, curves = data["radius"], data["edges"]
     figure, axes = plt.subplots(1, len(STARTS), figsize=(13, 4.2), sharey=True)
@@ -375,9 +377,9 @@ def figure(result):
         axis.minorticks_off()
         axis.set_yscale("symlog", linthresh=1.0)
         axis.set_ylim(-0.3, 1.5 * runs["ratio"].max())
-        axis.set_xlabel("R / h = 1/κ")
+        axis.set_xlabel(labelled("R = 1/κ", "h"))
         axis.set_title(f"start: {start}", fontsize=9)
-    axes[0].set_ylabel("Σe / (ρκ²)")
+    axes[0].set_ylabel(labelled("Σe / (ρκ²)", DIMENSIONLESS))
     handles, labels = axes[-1].get_legend_handles_labels()
     figure.legend(handles, labels, loc="lower center", ncol=5, fontsize=7, frameon=False)
     figure.suptitle(
@@ -385,5 +387,6 @@ def figure(result):
         "(open circles: not grown by t_end)",
         fontsize=9,
     )
+    readable_figure(figure)
     figure.tight_layout(rect=(0, 0.1, 1, 1))
     return figure

@@ -80,19 +80,22 @@ def check_findings(table) -> list[str]:
 def figure(result):
     import matplotlib.pyplot as plt
 
+    from ...plotting import DIMENSIONLESS, labelled, readable_figure
+
     table = result.table
     figure, axes = plt.subplots(1, 2, figsize=(9.6, 3.8), sharex=True)
     for region, marker in (("outer", "o"), ("inner", "s")):
         axes[0].plot(table["a"], table[f"six_fold_fraction_{region}"], marker, ls="-", label=region)
         axes[1].plot(table["a"], table[f"skewness_{region}"], marker, ls="-", label=region)
-    axes[0].set_ylabel("six-fold fraction of the dimples")
-    axes[1].set_ylabel("skewness of u")
+    axes[0].set_ylabel(labelled("six-fold fraction of the dimples", DIMENSIONLESS))
+    axes[1].set_ylabel(labelled("skewness of u", DIMENSIONLESS))
     for axis in axes:
-        axis.set_xlabel("a")
+        axis.set_xlabel(labelled("a", DIMENSIONLESS))
         axis.invert_xaxis()  # decreasing a: increasing excess stress
         for a in SEED:
             axis.axvline(a, color="grey", ls=":", lw=0.8)
         axis.legend(fontsize=8)
     figure.suptitle("torus regions against a (dotted: the seed's Fig. S2 panels)", fontsize=9)
+    readable_figure(figure)
     figure.tight_layout()
     return figure

@@ -102,6 +102,8 @@ def check_findings(table) -> list[str]:
 def figure(result):
     import matplotlib.pyplot as plt
 
+    from ...plotting import DIMENSIONLESS, labelled, readable_figure
+
     table = result.table
     figure, axis = plt.subplots(figsize=(6.4, 4.2))
     kappa = table["kappa"]
@@ -118,8 +120,9 @@ def figure(result):
         axis.plot(kappa, table["lambda_57"], "--", label="Eq. (57)")
         planar = float(table["lambda_planar"].iloc[0])
         axis.axhline(planar, color="grey", ls=":", label="planar λc (Eq. 49)")
-    axis.set_xlabel("κ = h/R")
-    axis.set_ylabel("wavelength / h")
+    axis.set_xlabel(labelled("κ = h/R", DIMENSIONLESS))
+    axis.set_ylabel(labelled("wavelength", "h"))
     axis.legend(fontsize=8)
+    readable_figure(figure)
     figure.tight_layout()
     return figure
