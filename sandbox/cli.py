@@ -268,6 +268,13 @@ def _steady(args: argparse.Namespace) -> int:
         f"{result.newton_iterations} Newton iterations (Krylov: {krylov}), "
         f"{result.seconds:.1f} s"
     )
+    if result.pseudo_steps:
+        print(
+            f"{result.pseudo_steps} of them pseudo-time steps (the guess was outside Newton's "
+            f"basin), the last of length {result.pseudo_times[-1]:.3g}"
+        )
+    if result.drift:
+        print(f"drift along the symmetry orbit ||F - F_perp|| / ||u||: {result.drift:.2e}")
     if stability is not None:
         bound = "" if stability.complete else " (at least: ask for more --eigenvalues)"
         leading = ", ".join(f"{lam.real:.4g}" for lam in stability.eigenvalues)

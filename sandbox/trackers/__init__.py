@@ -7,12 +7,12 @@ something else: :class:`ProgressLine` is a line of live statistics with an ETA, 
 tqdm bar; :class:`SteadyStateStop` ends a run on the area-RMS of ∂t u.
 
 Modules:
-    statistics  ``energy``, ``amplitude``, ``rate_l2``, ``spectral_tail``; ``FrameStatistics``
-    trackers    ``ProgressLine``, ``StatisticsTracker``, ``SteadyStateStop``,
+    statistics: ``energy``, ``amplitude``, ``rate_l2``, ``spectral_tail``; ``FrameStatistics``
+    trackers: ``ProgressLine``, ``StatisticsTracker``, ``SteadyStateStop``,
                 ``BlowupGuard``, ``PatternTracker`` (classes from :mod:`sandbox.patterns`)
-    resolution  ``ResolutionGuard``: the spectral-tail monitor of under-resolution
-    interrupts  ``ScheduledInterrupts``: frames at exact times
-    netcdf      ``NetCDFWriter`` (streaming, crash-safe result file), ``read_last_frame``
+    resolution: ``ResolutionGuard``: the spectral-tail monitor of under-resolution
+    interrupts: ``ScheduledInterrupts``: frames at exact times
+    netcdf: ``NetCDFWriter`` (streaming, crash-safe result file), ``read_last_frame``
 """
 
 from ..patterns import PATTERNS, PatternReport, classify
