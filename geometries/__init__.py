@@ -1,6 +1,6 @@
 """Surfaces for the wrinkling sandbox: geometry, py-pde grids and operators.
 
-Public names (README.md, "Geometries"): :class:`Plane`, :class:`Sphere`, :class:`Torus`,
+Public names (docs/guide/geometries.md): :class:`Plane`, :class:`Sphere`, :class:`Torus`,
 :class:`SurfaceOfRevolution`, :func:`get`, :func:`available`; the base class
 :class:`Geometry` for plugins and the py-pde grid :class:`SurfaceGrid`.
 """

@@ -71,7 +71,7 @@ def read_yaml(text: str | bytes) -> Any:
 def _check_directives(text: str) -> None:
     """Refuse a ``%YAML`` directive other than ``%YAML 1.2``: the parser would honour
     ``%YAML 1.1`` (``010`` read as 8, ``1:30`` as 90, ``off`` as false), so that the
-    same text would mean other values than the README's YAML 1.2 says."""
+    same text would mean other values than the YAML 1.2 of docs/guide/scenes.md says."""
     for number, line in enumerate(text.lstrip("\ufeff").splitlines(), start=1):
         if not line.startswith("%YAML") or not (len(line) == 5 or line[5].isspace()):
             continue

@@ -1,6 +1,6 @@
 """Under-resolution caught: the calibrated validation rule and the spectral-tail guard.
 
-The known case (README, 'Resolution'): a Table I sphere of R = 24 h (Σe = 0.4) on a
+The known case (docs/guide/resolution.md): a Table I sphere of R = 24 h (Σe = 0.4) on a
 96 × 48 spectral grid grows grid-aligned stripes of U ≈ 18 h with a spectral tail of
 0.4, where 128 × 64 and 192 × 96 agree on hexagons of U ≈ 6.1 h."""
 

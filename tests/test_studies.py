@@ -321,7 +321,7 @@ def test_the_reduced_hysteresis_study_reports_edges_and_shifts(tmp_path):
 
 def test_the_planar_hexagon_of_fig_s1_is_the_seeds_number():
     """NOTES.md: Fig. S1's coefficients give U_H ≈ 1.83 by Eqs. (78, 79), and 2.01 with the
-    triad's B (README: 1.834 for the planar normal form)."""
+    triad's B (docs/guide/models.md: 1.834 for the planar normal form)."""
     from sandbox.studies.hexagons import _planar_U
 
     fig_s1 = {"gamma0": -0.08, "gamma2": 1 / 12, "a": 0.0151, "b": 8.7890625e-06}

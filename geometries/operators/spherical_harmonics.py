@@ -6,7 +6,8 @@ Two grids, both with n_theta1 points per ring at θ1_i = (i + ½)2π/n_theta1:
   (Fejér's first rule, no point on a pole), exactly py-pde's cell-centred uniform grid;
 - ``nodes="gauss_legendre"``: ducc0's "GL" geometry, the rings at the Gauss–Legendre nodes
   cos θ2_j. Its analysis is a plain quadrature, where F1's first resamples the rings to
-  a finer grid: about a quarter of the cost (README.md, "Threads and the transform floor").
+  a finer grid: about a quarter of the cost (docs/guide/solvers.md, "Threads and the
+  transform floor").
 
 With lmax = mmax = min(n_theta2 − 1, (n_theta1 − 1)//2) analysis is exact for band-limited
 data on both (n_theta1 = 2 n_theta2 gives lmax = n_theta2 − 1). Then

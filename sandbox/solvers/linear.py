@@ -114,7 +114,7 @@ class SparseLaplacian(LaplacianBasis):
 
         p(Δ) has the stencil of Δ². For compact stencils (5 points: Δ² has 13) its real LU
         is the cheaper; for wide ones (the pole grids' 11 points: Δ² has about 50) it fills
-        in far more than a shifted Δ, which is as sparse as Δ (measured in README.md,
+        in far more than a shifted Δ, which is as sparse as Δ (measured in docs/guide/solvers.md,
         "Accuracy of the operator families"); the factors are used where Δ² has over
         COMPLEX_COST times Δ's entries. For complex roots r2 = r̄1 one complex
         factorisation serves both: for real c, p(Δ)⁻¹c = Im[(Δ − r)⁻¹c] / (p2 Im r)

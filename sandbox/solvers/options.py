@@ -5,7 +5,8 @@ is made from the fields), its ``check`` (field metadata) turns a scene value int
 option or names what is wrong, and its ``solver`` metadata says whether it is passed to
 the stiff solver (:meth:`SolverOptions.solver_kwargs`) or used by the runner (the
 scheme's name, the first dt, the threads, what a large time error does). A new solver
-option is one field here and its line in the README's scene table.
+option is one field here and its meaning in docs/_data/scene_keys.yaml (the
+scene-key table of docs/guide/scenes.md; the docs build fails without it).
 """
 
 from __future__ import annotations
@@ -136,7 +137,7 @@ def _checked(check: Any, *, solver: bool) -> dict[str, Any]:
 
 @dataclass(frozen=True)
 class SolverOptions:
-    """The checked ``solver`` section of a scene (README, "Scene files").
+    """The checked ``solver`` section of a scene (docs/guide/scenes.md).
 
     Fields passed to the solver (``solver=True``) are its keyword arguments
     (:class:`~sandbox.solvers.base.StiffSolver`); the others the runner uses."""

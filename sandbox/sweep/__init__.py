@@ -36,7 +36,7 @@ key                meaning; what is valid
                    (give varied keys a value there). Its ``output`` is replaced by the run's.
 ``set`` [none]     ``{dotted.key: value}`` overrides of the base, as ``--set``.
 ``vary`` [none]    ``{dotted.key: values}``: the runs are the Cartesian product of the
-                   values. A key is a scene key (README.md, "Scene files"): one of the
+                   values. A key is a scene key (docs/guide/scenes.md): one of the
                    validated base scene, a parameter of its geometry, or any key with
                    which the scene validates; not ``output.*``, ``trackers.progress``
                    or ``solver.threads`` (the sweep sets them). Values: a non-empty list

@@ -2,7 +2,7 @@
 
 Every run of a sweep contributes one value of each variable below to the combined dataset
 (:mod:`sandbox.sweep.combined`). The measures come from the run's own result file
-(README.md, "Result files") and from :mod:`sandbox.analysis`, so a measure in the combined
+(docs/guide/results.md) and from :mod:`sandbox.analysis`, so a measure in the combined
 file is the same number the analysis functions give for that run's file.
 """
 

@@ -88,7 +88,7 @@ File format: the netCDF "64-bit offset" format (``NETCDF3_64BIT_OFFSET``) by def
 written with the netCDF4 library. Its record count lives in the header and advances
 only when the file is synced, after a complete frame; the HDF5-based ``NETCDF4`` format
 (``format="NETCDF4"``, also supported) can be left unreadable by a kill during a write
-(the kill loops that decided it are in README.md, "Result files").
+(the kill loops that decided it are in docs/guide/results.md).
 """
 
 from __future__ import annotations

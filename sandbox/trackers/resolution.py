@@ -111,7 +111,7 @@ class ResolutionGuard(TrackerBase):
             msg = (
                 f"under-resolved: the spectral tail stayed above {self.tol:g} and grew over "
                 f"{self.patience} frames ({history}). Remedy: a finer grid.shape (about "
-                "1.5× the points along each axis; README, 'Resolution'); the result file "
+                "1.5× the points along each axis; docs/guide/resolution.md); the result file "
                 "keeps every frame."
             )
             raise UnderResolvedError(msg, t=float(t), tails=recent)
