@@ -147,32 +147,136 @@ def test_gauss_bonnet_to_1e8_on_the_finest_test_grid(geometry):
 
 
 # --- the operator ---------------------------------------------------------------------------------
-# Laplacian of the manufactured u (max and area-weighted L2 errors; orders between grids):
+# Manufactured solutions: u = F on the surface, f from the exact operator, the discrete
+# problem solved with the sparse matrices; max-norm errors of u (orders between grids):
 #
-#   surface                      (32,16)  (64,32)  (128,64) (256,128)   orders
-#   ellipsoid 1:1.25:1.5   max   3.2e+0   1.4e+0   5.9e-1   2.6e-1      1.17 1.26 1.19
-#                          L2    3.2e-1   8.5e-2   2.3e-2   6.0e-3      1.89 1.91 1.93
-#   bumpy sphere l=3 m=2   max   1.3e+0   5.3e-1   2.3e-1   1.0e-1      1.24 1.22 1.15
-#   (R = 1, eps = 0.2)     L2    1.3e-1   3.3e-2   8.5e-3   2.2e-3      1.94 1.96 1.97
+#   problem                                (32,16)  (64,32)  (128,64) (256,128)  orders
+#   ellipsoid 1:1.25:1.5  (1 − Δ) u = f    1.7e-1   4.3e-2   1.1e-2   2.6e-3     2.0 2.0 2.0
+#                         (1 + Δ²) u = f   1.2e+0   2.6e-1   6.3e-2   1.6e-2     2.2 2.0 2.0
+#   bumpy sphere l=3, m=2 (1 − Δ) u = f    (the test's grids, asserted likewise)
+#   ellipsoid, T = −b or c: (1 − ∇·(T∇)) u = f   (16,8)…(64,32): orders 2.0, 2.0
 #
-# Second order over the surface (L2); first order in the max norm, which the rings next to
-# the poles set: the compact scheme that non-orthogonal pole grids use is first order
-# there (as on the sphere: geometries/operators/finite_volume.py).
-@pytest.mark.parametrize("geometry", [TRIAXIAL, BUMPY], ids=["ellipsoid", "bumpy_sphere"])
-def test_laplace_converges_at_second_order(geometry):
+# Truncation errors (the operator on the exact u) are second order over the surface (L2)
+# but first order in the rings next to the poles for Δ (ellipsoid: max 3.2, 1.4, 0.59, 0.26
+# on the grids above; L2 0.32, 0.085, 0.023, 0.006), and do not converge there for Δ² and
+# for the cross fluxes of b, c, whose corner coefficients √a T^{12} stay finite on the axis:
+# the compact scheme of non-orthogonal pole grids (module docstring of
+# geometries/operators/finite_volume.py). The solutions are second order nonetheless: the
+# designed order, asserted here.
+
+
+def solution_errors(geometry, problem, sizes) -> list[float]:
+    """Max-norm errors of the discrete solutions of ``problem`` on (2n, n) grids."""
+    import scipy.sparse.linalg
+
     table = []
-    for n2 in (16, 32, 64, 128):
+    for n2 in sizes:
         ops = geometry.make_grid((2 * n2, n2), method="fd").operators
-        u, exact = laplacian_on(geometry, *ops.coordinates)
-        table.append(errors(ops, ops.laplace(u), exact))
-    max_orders = orders([row[0] for row in table])
-    l2_orders = orders([row[1] for row in table])
-    assert min(l2_orders) > 1.85, table
-    assert min(max_orders) > 1.1, table
+        matrix, u, f = problem(ops)
+        solution = scipy.sparse.linalg.spsolve(matrix.tocsc(), f.ravel()).reshape(ops.shape)
+        table.append(float(np.abs(solution - u).max()))
+    return table
+
+
+def helmholtz(geometry):
+    import scipy.sparse
+
+    def problem(ops):
+        u, laplace_u = laplacian_on(geometry, *ops.coordinates)
+        identity = scipy.sparse.identity(u.size)
+        return identity - ops.laplace_matrix(), u, u - laplace_u
+
+    return problem
+
+
+@pytest.mark.parametrize("geometry", [TRIAXIAL, BUMPY], ids=["ellipsoid", "bumpy_sphere"])
+def test_manufactured_solutions_of_the_laplacian_converge_at_second_order(geometry):
+    table = solution_errors(geometry, helmholtz(geometry), (16, 32, 64))
+    assert min(orders(table)) > 1.9, table
 
 
 @pytest.mark.slow
-def test_bilaplace_converges_at_second_order_on_the_ellipsoid():
+def test_manufactured_solutions_of_the_bilaplacian_converge_at_second_order():
+    import scipy.sparse
+
+    u_of, _, bilaplace_of = ellipsoid_exact(TRIAXIAL)
+
+    def problem(ops):
+        u, f = u_of(*ops.coordinates), bilaplace_of(*ops.coordinates)
+        laplace = ops.laplace_matrix()
+        return scipy.sparse.identity(u.size) + laplace @ laplace, u, u + f
+
+    table = solution_errors(TRIAXIAL, problem, (32, 64, 128))
+    assert min(orders(table)) > 1.9, table
+
+
+def exact_divergence_form(geometry, tensor: str, t1, t2, step: float = 1e-5):
+    """(1/√a) ∂_β(√a T^{αβ} ∂_α u) of the manufactured u, the flux Φ^β = √a T^{αβ} ∂_α u
+    exact (∂_α u = ∇F·a_α) and its divergence by central differences of step 1e-5 (an error
+    of ~1e-9, far below the discretisation's)."""
+    import sympy
+
+    xyz, F = ambient_polynomial()
+    grad = sympy.lambdify(xyz, [sympy.diff(F, v) for v in xyz], "numpy")
+    upper = {"metric": geometry.inverse_metric, "curvature": geometry.curvature_upper}
+    upper["third_form"] = geometry.third_form_upper
+
+    def flux(beta, s1, s2):
+        g = np.array([np.broadcast_to(v, s1.shape) for v in grad(*geometry.embedding(s1, s2))])
+        du = np.einsum("i...,ai...->a...", g, geometry.tangents(s1, s2))
+        t = upper[tensor](s1, s2)
+        return geometry.sqrt_det_metric(s1, s2) * (t[0, beta] * du[0] + t[1, beta] * du[1])
+
+    total = (flux(0, t1 + step, t2) - flux(0, t1 - step, t2)) / (2 * step)
+    total = total + (flux(1, t1, t2 + step) - flux(1, t1, t2 - step)) / (2 * step)
+    return total / geometry.sqrt_det_metric(t1, t2)
+
+
+@pytest.mark.parametrize(("tensor", "sign"), [("curvature", -1.0), ("third_form", 1.0)])
+def test_manufactured_solutions_of_the_curvature_forms_converge_at_second_order(tensor, sign):
+    """T = −b (b is negative definite with the outward normal) and T = c are positive
+    definite: (1 − ∇·(T∇)) u = f is elliptic like (1 − Δ) u = f."""
+    import scipy.sparse
+    import sympy
+
+    xyz, F = ambient_polynomial()
+    values = sympy.lambdify(xyz, F, "numpy")
+
+    def problem(ops):
+        t1, t2 = ops.coordinates
+        u = values(*TRIAXIAL.embedding(t1, t2))
+        exact = sign * exact_divergence_form(TRIAXIAL, tensor, t1, t2)
+        matrix = sign * ops.divergence_form_matrix(tensor)
+        rng = np.random.default_rng(0)
+        v = rng.normal(size=u.shape)
+        assert np.abs(matrix @ v.ravel() - sign * ops.divergence_form(v, tensor).ravel()).max() < (
+            1e-10 * abs(matrix).max()
+        )
+        return scipy.sparse.identity(u.size) - matrix, u, u - exact
+
+    table = solution_errors(TRIAXIAL, problem, (16, 32, 64))
+    assert min(orders(table)) > 1.85, table
+
+
+@pytest.mark.parametrize("geometry", [TRIAXIAL, BUMPY], ids=["ellipsoid", "bumpy_sphere"])
+def test_truncation_errors_are_second_order_over_the_surface(geometry):
+    """Δ on the exact u: second order in the area-weighted L2 norm, first in the max norm
+    (the rings next to the poles); Δ² second order away from the poles (|θ2 − π/2| < π/4)."""
+    table = []
+    for n2 in (16, 32, 64):
+        ops = geometry.make_grid((2 * n2, n2), method="fd").operators
+        u, exact = laplacian_on(geometry, *ops.coordinates)
+        table.append(errors(ops, ops.laplace(u), exact))
+    assert min(orders([row[1] for row in table])) > 1.85, table
+    assert min(orders([row[0] for row in table])) > 1.1, table
+    # the metric's cross fluxes against the exact divergence form of the metric alone
+    ops = geometry.make_grid((64, 32), method="fd").operators
+    reference = exact_divergence_form(geometry, "metric", *ops.coordinates)
+    assert np.abs(reference - laplacian_on(geometry, *ops.coordinates)[1]).max() < 1e-6
+
+
+@pytest.mark.slow
+def test_bilaplace_truncation_converges_at_second_order_away_from_the_poles():
     u_of, laplace_of, bilaplace_of = ellipsoid_exact(TRIAXIAL)
     table = []
     for n2 in (32, 64, 128):
@@ -182,8 +286,6 @@ def test_bilaplace_converges_at_second_order_on_the_ellipsoid():
         assert errors(ops, laplace_of(t1, t2), laplacian_on(TRIAXIAL, t1, t2)[1])[0] < 1e-9
         band = (t2 > np.pi / 4) & (t2 < 3 * np.pi / 4)
         table.append(float(np.abs((ops.bilaplace(u) - bilaplace_of(t1, t2))[band]).max()))
-    # second order away from the poles (|θ2 − π/2| < π/4); not at the pole rings, where the
-    # first-order Δ of the compact scheme is differentiated again
     assert min(orders(table)) > 1.8, table
 
 

@@ -1,8 +1,30 @@
-"""Finite-volume operators in numba, for every orthogonal surface.
+"""Finite-volume operators in numba, for every regular parametrised surface.
 
 The kernels run over the θ1 columns in parallel (numba's threads,
 :mod:`~geometries.operators.threads`); every cell value is computed by one thread in the
 same order, so the results do not depend on the thread count.
+
+**General metrics** (a_12 ≠ 0: the ellipsoid and bumpy-sphere plugins). The diagonal
+parts T^{11}, T^{22} of a tensor go through the schemes below as they are; the
+off-diagonal T^{12} adds cross fluxes at the cell corners, from the symmetric energy
+
+    E(u, v) = Σ_corners κ (P_u Q_v + Q_u P_v),   κ = √a T^{12}/4 at the corner,
+
+with P, Q the sums of the two differences along θ1 and along θ2 of the corner's four
+cells (≈ 2dθ1 ∂_1u, 2dθ2 ∂_2u), and w̄ the mean weight of the four cells:
+K_× = −(Pᵀ diag(κ w̄) Q + Qᵀ diag(κ w̄) P), symmetric with zero row sums, added to the
+flux balance (Σ V × result = 0 and the symmetry of diag(V) Δ hold as before). On pole
+grids the corners on the axis stand for the disc around each pole (see
+:class:`_CornerDifferences`: the gradient at the pole fitted to the ring next to it);
+the metric must be orthogonal on the axis (a radial parametrisation is), else the grid
+is refused. One code serves every tensor and both schemes; where T^{12} vanishes to
+round-off (every orthogonal surface) nothing is added and the operators are bit for bit
+those of before. Pole grids with cross terms use the compact scheme: the fitted pole
+blocks of the point-value scheme assume a_12 = 0. Accuracy (tests/test_general_metric.py,
+ellipsoid 1 : 1.25 : 1.5, manufactured u): Δ second order in the L2 norm and first in the
+max norm (the pole rings); the manufactured solutions of (1 − Δ)u = f, (1 + Δ²)u = f and
+(1 − ∇·(T∇))u = f (T = −b, c) second order in the max norm, although the truncation
+errors of Δ² and of the b, c cross fluxes do not converge in the ring next to a pole.
 
 Cells are the uniform, cell-centred (θ1, θ2) rectangles of the grid. θ1 is always
 periodic; θ2 is periodic on tori and ends on an axis at two poles on sphere-like surfaces
@@ -285,9 +307,15 @@ class FiniteVolumeOperators(OperatorFamily):
             upper = self.tensor_function(tensor)(*corners) * np.ones(corners[0].shape)
             sqrt_det = self.geometry.sqrt_det_metric(*corners) * np.ones(corners[0].shape)
         kappa = sqrt_det * upper[0, 1] / 4.0
-        if self.poles:
-            self._check_orthogonal_at_poles("metric")
-            kappa[:, 0] = kappa[:, -1] = 0.0  # on the axis (√a a^{12} → 0 there: checked)
+        if self.poles:  # the discs around the poles (see _CornerDifferences): d1 h² κ_axis/2
+            (_, hi2) = self.geometry.axes_bounds[1]
+            near = 1e-6 * d2
+            for f, t2 in ((0, lo2 + near), (n2, hi2 - near)):
+                t1 = corners[0][:, f]
+                with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+                    limit = self.tensor_function(tensor)(t1, t2) * np.ones(t1.shape)
+                    area = self.geometry.sqrt_det_metric(t1, t2) * np.ones(t1.shape)
+                kappa[:, f] = d1 * d2**2 * (area * limit[0, 1] / 4.0) / 2.0
         else:
             kappa[:, -1] = 0.0  # the ring f = n2 is the ring f = 0
         if not np.all(np.isfinite(kappa)):
@@ -299,21 +327,21 @@ class FiniteVolumeOperators(OperatorFamily):
             return None
         return np.ascontiguousarray(kappa)
 
-    def _check_orthogonal_at_poles(self, tensor: str) -> None:
-        """A ValueError unless T^{12} / √(T^{11} T^{22}) → 0 at the poles (the cosine of
-        the angle between the coordinate lines for the metric): the corners on the axis
-        carry no cross flux, which is consistent only there."""
+    def _check_orthogonal_at_poles(self) -> None:
+        """A ValueError unless a^{12} / √(a^{11} a^{22}) → 0 at the poles (the cosine of
+        the angle between the coordinate lines): with coordinate lines oblique on the axis
+        the compact scheme's own (diagonal) fluxes next to the pole lose consistency."""
         (_, _), (lo2, hi2) = self.geometry.axes_bounds
         t1 = self.axes_coords[0]
         near = 1e-6 * self.spacing[1]
         for t2 in (lo2 + near, hi2 - near):
             with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
-                upper = self.tensor_function(tensor)(t1, t2) * np.ones(t1.shape)
+                upper = self.geometry.inverse_metric(t1, t2) * np.ones(t1.shape)
             cosine = np.abs(upper[0, 1]) / np.sqrt(np.abs(upper[0, 0] * upper[1, 1]))
             if not np.all(cosine <= 1e-6):
                 msg = (
                     f"{self.geometry!r}: the coordinates are not orthogonal at the pole "
-                    f"theta2={t2:.6g} (|{tensor}^12| / sqrt({tensor}^11 {tensor}^22) up to "
+                    f"theta2={t2:.6g} (|a^12| / sqrt(a^11 a^22) up to "
                     f"{float(np.nanmax(cosine)):.3g}); finite volumes on pole grids need "
                     "coordinate lines that meet at right angles on the axis"
                 )
@@ -323,8 +351,38 @@ class FiniteVolumeOperators(OperatorFamily):
     def _corners(self) -> _CornerDifferences:
         """The corner differences, built on first use (only general metrics need them)."""
         if self._corner_differences is None:
-            self._corner_differences = _CornerDifferences(self.shape, self.poles)
+            if self.poles:
+                self._check_orthogonal_at_poles()
+            discs = [self._pole_disc(k) for k in range(2)] if self.poles else None
+            self._corner_differences = _CornerDifferences(self.shape, self.poles, discs)
         return self._corner_differences
+
+    def _pole_disc(self, pole: int) -> tuple[Array, Array]:
+        """(P rows, Q rows) of the disc around pole 0 (θ2 = start) or 1 (end): per corner
+        direction θ1 = (i + 1) dθ1, P_i = e1_i · g and Q_i = e2_i · g as rows over the ring
+        next to the pole, g the gradient at the pole fitted to that ring (least squares of
+        u ≈ c + g · x in the tangent plane), e2 = a_2 on the axis, e1 = lim a_1/ρ (ρ the
+        distance from the pole in θ2)."""
+        n1, n2 = self.shape
+        d1, d2 = self.spacing
+        (lo1, _), (lo2, hi2) = self.geometry.axes_bounds
+        end, ring, step = (lo2, 0, 1.0) if pole == 0 else (hi2, n2 - 1, -1.0)
+        near = 1e-6 * d2
+        directions = lo1 + (np.arange(n1) + 1.0) * d1
+        tangents = self.geometry.tangents(directions, end + step * near)
+        e1, e2 = tangents[0] / near, tangents[1]
+        centre = self.geometry.embedding(np.zeros(1), np.full(1, end))[:, 0]
+        normal = np.cross(e1[:, 0], e2[:, 0])
+        normal /= np.linalg.norm(normal)
+        basis1 = e2[:, 0] - normal * (normal @ e2[:, 0])
+        basis1 /= np.linalg.norm(basis1)
+        basis2 = np.cross(normal, basis1)
+        basis = np.array([basis1, basis2])  # (2, 3): the tangent plane at the pole
+        points = self.geometry.embedding(self.axes_coords[0], self.coordinates[1][:, ring])
+        x = basis @ (points - centre[:, None])  # (2, n1)
+        design = np.stack([np.ones(n1), x[0], x[1]], axis=1)
+        gradient = np.linalg.pinv(design)[1:]  # (2, n1): g (in the basis) from the ring
+        return (basis @ e1).T @ gradient, (basis @ e2).T @ gradient
 
     def _add_cross(self, u: Array, tensor: str, weight: Array | None, out: Array) -> None:
         """out += (1/V) K_× u, the cross fluxes of ``tensor`` (nothing where T^{12} = 0)."""
@@ -390,15 +448,25 @@ class FiniteVolumeOperators(OperatorFamily):
         semi-definite for the cell volumes V. Rows have 5 entries on doubly periodic
         surfaces and coarse pole grids; with the point-value scheme of pole grids 11 (7
         along θ2, 5 along θ1), 12 next to the poles. Built on first use and cached: the
-        same matrix is returned on every call, so do not modify it in place.
+        same matrix is returned on every call, so do not modify it in place. Non-orthogonal
+        metrics add the cross fluxes' 9-point couplings (module docstring, "General metrics").
         """
-        return self._laplace_matrix
+        return self.divergence_form_matrix("metric")
 
-    @cached_property
-    def _laplace_matrix(self) -> scipy.sparse.csr_matrix:
+    def divergence_form_matrix(self, tensor: str = "metric") -> scipy.sparse.csr_matrix:
+        """∇_β(T^{αβ} ∇_α ·) as a sparse matrix on ``u.ravel()``, T ∈ TENSORS (w = 1): the
+        stencil of :meth:`divergence_form` (``matrix @ u.ravel()`` equals
+        ``divergence_form(u, tensor).ravel()`` to round-off); ``diag(V) matrix`` is
+        symmetric. Built on first use per tensor and cached (do not modify it in place)."""
+        cache = self.__dict__.setdefault("_matrices", {})
+        if tensor not in cache:
+            cache[tensor] = self._assemble(tensor)
+        return cache[tensor]
+
+    def _assemble(self, tensor: str) -> scipy.sparse.csr_matrix:
         n1, n2 = self.shape
-        rows, columns, values = self._entries()
-        kappa = self._cross["metric"]
+        rows, columns, values = self._entries(tensor)
+        kappa = self._cross[tensor]
         if kappa is not None:
             cross = self._corners.energy_matrix(kappa).tocoo()
             rows, columns, values = (
@@ -416,8 +484,9 @@ class FiniteVolumeOperators(OperatorFamily):
         return matrix
 
     @abstractmethod
-    def _entries(self) -> tuple[Array, Array, Array]:
-        """(row, column, K value) of Δ = V⁻¹ K, duplicates summed, zeros dropped."""
+    def _entries(self, tensor: str) -> tuple[Array, Array, Array]:
+        """(row, column, K value) of the flux balance of ``tensor`` (Δ = V⁻¹ K for the
+        metric) without the cross fluxes; duplicates are summed, zeros dropped."""
 
     def laplace_blocks(self) -> BlockDiagonalBasis:
         """Δ block diagonal in θ1 Fourier modes, where the scheme is the same on every column.
@@ -478,11 +547,24 @@ class _CornerDifferences:
 
     Corner (i + ½, f − ½) has the cells (i, f − 1), (i + 1, f − 1), (i, f), (i + 1, f);
     P = Σ ±u along θ1 (≈ 2 dθ1 ∂_1u), Q = Σ ±u along θ2 (≈ 2 dθ2 ∂_2u), and
-    ``average`` the mean of the four cells (the weight w̄ at the corner). On pole grids
-    the corners on the axis (f = 0, n2) have no rows: they carry no cross flux.
+    ``average`` the mean of the four cells (the weight w̄ at the corner).
+
+    On pole grids the rows of the corners on the axis (f = 0, n2) stand for the disc of
+    radius h/2 around each pole, which no corner covers: there ∂_1u ≈ ρ e1·g, ∂_2u ≈ e2·g
+    with g the gradient at the pole (fitted to the ring next to it), so its cross energy
+    ∫ 4κ (∂_1u ∂_2v + ∂_2u ∂_1v) is Σ_i κ̃_i (P_i Q'_i + Q_i P'_i) with P_i = e1_i·g,
+    Q_i = e2_i·g and κ̃_i = dθ1 h² κ_i/2 (∫_0^{h/2} ρ dρ = h²/8), κ_i on the axis; w̄ is
+    the mean over that ring. Where √a T^{12} vanishes on the axis (the metric of a
+    radial parametrisation) these rows carry nothing; where it does not (the curvature
+    tensor at an anisotropic pole) they keep the cross fluxes consistent next to it.
     """
 
-    def __init__(self, shape: tuple[int, int], poles: bool):
+    def __init__(
+        self,
+        shape: tuple[int, int],
+        poles: bool,
+        discs: list[tuple[Array, Array]] | None = None,
+    ):
         n1, n2 = shape
         index = np.arange(n1 * n2).reshape(n1, n2)
         i = np.arange(n1)[:, None]
@@ -508,9 +590,25 @@ class _CornerDifferences:
             add(rows_p, cells_p, values_p, c, cell, p)
             add(rows_q, cells_q, values_q, c, cell, q)
         size = (n1 * (n2 + 1), n1 * n2)
+        average = abs(self._matrix(rows_q, cells_q, values_q, size)) * 0.25
+        if discs is not None:  # dense rows over the ring next to each pole
+            rows_a, cells_a, values_a = [], [], []
+            for (p_rows, q_rows), f, ring in zip(discs, (0, n2), (0, n2 - 1), strict=True):
+                c = corner[:, f][:, None]
+                cells = index[:, ring][None, :]
+                for rows, cols, values, block in (
+                    (rows_p, cells_p, values_p, p_rows),
+                    (rows_q, cells_q, values_q, q_rows),
+                    (rows_a, cells_a, values_a, np.full((n1, n1), 1.0 / n1)),
+                ):
+                    r, col = np.broadcast_arrays(c, cells)
+                    rows.append(r.ravel())
+                    cols.append(col.ravel())
+                    values.append(block.ravel())
+            average = average + self._matrix(rows_a, cells_a, values_a, size)
         self.p = self._matrix(rows_p, cells_p, values_p, size)
         self.q = self._matrix(rows_q, cells_q, values_q, size)
-        self.average = abs(self.q) * 0.25  # every corner's Q touches its four cells once
+        self.average = average.tocsr()
 
     @staticmethod
     def _matrix(rows: list, cells: list, values: list, size: tuple[int, int]):
@@ -620,10 +718,10 @@ class CompactFiniteVolumes(FiniteVolumeOperators):
     def _divergence(self, vector: Array, face_areas: tuple[Array, Array], out: Array) -> None:
         _face_divergence(vector, *face_areas, self._inverse_volume, self.poles, out)
 
-    def _entries(self) -> tuple[Array, Array, Array]:
-        """(row, column, K value) of the compact 5-point flux balance of Δ."""
+    def _entries(self, tensor: str) -> tuple[Array, Array, Array]:
+        """(row, column, K value) of the compact 5-point flux balance of ``tensor``."""
         n1, n2 = self.shape
-        coeff1, coeff2 = self._face_coefficients["metric"]
+        coeff1, coeff2 = self._face_coefficients[tensor]
         index = np.arange(n1 * n2).reshape(n1, n2)
         east, west = np.roll(index, -1, axis=0), np.roll(index, 1, axis=0)
         north, south = np.roll(index, -1, axis=1), np.roll(index, 1, axis=1)
@@ -1038,12 +1136,12 @@ class PointValueFiniteVolumes(FiniteVolumeOperators):
         areas = tuple(a * f for a, f in zip(face_areas, self._factors, strict=True))
         _pole_divergence(vector, *areas, self._ring_scale, self._inverse_volume, out)
 
-    def _entries(self) -> tuple[Array, Array, Array]:
-        """(row, column, K value) of the point-value scheme of Δ, term by term as in
-        :func:`_pole_balance`."""
+    def _entries(self, tensor: str) -> tuple[Array, Array, Array]:
+        """(row, column, K value) of the point-value scheme of ``tensor``, term by term as
+        in :func:`_pole_balance`."""
         n1, n2 = self.shape
         half = n1 // 2
-        near, far, theta = self._pole_terms("metric", None)
+        near, far, theta = self._pole_terms(tensor, None)
         index = np.arange(n1 * n2).reshape(n1, n2)
         rows, columns, values = [], [], []
 
@@ -1079,7 +1177,7 @@ class PointValueFiniteVolumes(FiniteVolumeOperators):
             face = 1 if pole == 0 else n2 - 1
             cell = index[column, ring]  # (pairs, 6)
             plus, minus = theta[pairs, face], theta[pairs + half, face]
-            symmetric, antisymmetric = self._blocks["metric"]
+            symmetric, antisymmetric = self._blocks[tensor]
             block = 0.5 * (plus + minus)[:, None, None] * symmetric[pole]
             block += 0.5 * (plus - minus)[:, None, None] * antisymmetric[pole]
             add(cell[:, :, None], cell[:, None, :], block)
