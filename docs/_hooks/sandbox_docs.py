@@ -127,6 +127,11 @@ def _plain(value: Any) -> str:
     return str(value)
 
 
+def _summary(obj: Any) -> str:
+    """The first paragraph of ``obj``'s docstring."""
+    return (inspect.getdoc(obj) or "").split("\n\n")[0]
+
+
 def _cell(text: str) -> str:
     return " ".join(str(text).split()).replace("|", "\\|")
 
@@ -162,8 +167,7 @@ def model_coefficients_tables() -> str:
     out = []
     for name in sorted(available()):
         cls = model_class(name)
-        summary = (inspect.getdoc(cls) or "").split("\n")[0]
-        out.append(f"**`{name}`** (`{cls.__module__}.{cls.__name__}`): {_cell(summary)}\n")
+        out.append(f"**`{name}`** (`{cls.__module__}.{cls.__name__}`): {_cell(_summary(cls))}\n")
         out.append(_coefficient_rows(cls.Coefficients, _valid_range))
     out.append("**`model.material`** (Table I, for `eq43` and `eq34`):\n")
     out.append(_coefficient_rows(TableI, _valid_range))
@@ -206,6 +210,6 @@ def geometry_parameters_table() -> str:
                 parameters.append(f"`{p.name}`")
             else:
                 parameters.append(f"`{p.name}` [{_plain(p.default)}]")
-        doc = (inspect.getdoc(cls) or "").split("\n")[0]
+        doc = _summary(cls)
         rows.append(f"| `{kind}` | `{target}` | {', '.join(parameters)} | {_cell(doc)} |")
     return "\n".join(rows) + "\n"
