@@ -65,7 +65,7 @@ def scene_from(
     """
     overrides = list(overrides)
     if isinstance(scene, Scene):
-        if not overrides and (progress is None or scene["trackers"]["progress"] == progress):
+        if not overrides and (progress is None or scene.trackers.progress == progress):
             return scene
         raw, source = copy.deepcopy(scene.config), scene.source
     elif isinstance(scene, Mapping):

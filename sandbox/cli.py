@@ -68,9 +68,9 @@ def _validate(args: argparse.Namespace) -> int:
     scene = load_scene(args.scene, args.set or [], steady=steady)  # a branch: no time
     plan = make_plan(scene)  # what only building finds (e.g. an initial file's grid)
     model = type(plan.model).__name__
-    branch = scene.checked.branch
+    branch = plan.branch
     what = (
-        f"solver {plan.solver.name}, t_end {scene['time']['t_end']:g}"
+        f"solver {plan.solver.name}, t_end {plan.time.t_end:g}"
         if branch is None
         else f"a branch (sandbox continue) in {branch.key} from {branch.start:g} to "
         f"{branch.stop:g}, step {branch.step:g}, at most {branch.max_points} points, "
@@ -78,7 +78,7 @@ def _validate(args: argparse.Namespace) -> int:
     )
     print(
         f"{args.scene}: ok — {plan.geometry.kind} {list(plan.grid.shape)} "
-        f"{scene['grid']['method']}, {model}, {what}"
+        f"{plan.method}, {model}, {what}"
     )
     print(f"grid.shape: {list(plan.grid.shape)}")
     protocol = describe_protocol(plan.protocol)

@@ -34,12 +34,12 @@ import pde
 from geometries.fields import SurfaceScalarField
 from geometries.operators import threads
 
-from .config import TRACKER_KEYS, Scene, SceneError, with_defaults
 from .locking import ResultLock
 from .outputs import output_problem, shown
 from .plan import Plan, make_plan, saved_frames
 from .protocol import Continuation, Ramp
 from .resources import file_estimate, free_disk, gib
+from .scene import ResolutionWatch, Scene, SceneError, with_defaults
 from .signals import RunSignals
 from .trackers.interrupts import ScheduledInterrupts
 from .trackers.netcdf import NetCDFWriter, ResultFileError, check_result_file, read_last_frame
@@ -58,7 +58,7 @@ class Stopped(Exception):  # noqa: N818 (a requested stop, not an error)
 def output_path(scene: Scene, output: str | Path | None = None) -> Path:
     """Where a run of ``scene`` writes: ``output``, else ``output.path``, else the scene's
     name with ``.nc`` in the current directory."""
-    return Path(output or scene["output"]["path"] or Path(scene.source).with_suffix(".nc").name)
+    return Path(output or scene.output.path or Path(scene.source).with_suffix(".nc").name)
 
 
 def check_output(
@@ -82,8 +82,8 @@ def check_output(
         problems.append("--resume and --overwrite exclude each other")
     exists = os.path.exists(path)  # False for a name too long (Path.exists raises)
     protected = [Path(scene.source)]
-    if scene["initial"]["kind"] == "file":
-        protected.append(Path(scene["initial"]["path"]))
+    if scene.initial.kind == "file":
+        protected.append(Path(scene.initial.path))
     for other in protected:
         if exists and os.path.exists(other) and path.resolve() == other.resolve():
             problems.append(f"output {str(path)!r} is this run's own input ({other}); choose -o")
@@ -105,10 +105,11 @@ def check_output(
         problems.append(f"--resume: no result file {str(path)!r} to continue")
     if not problems:
         count = saved_frames(scene)
-        needed, free = file_estimate(scene["grid"]["shape"], count), free_disk(path)
+        shape = list(scene.grid.shape)
+        needed, free = file_estimate(shape, count), free_disk(path)
         if needed > free:
             problems.append(
-                f"output {str(path)!r}: {count} frames of {scene['grid']['shape']} need "
+                f"output {str(path)!r}: {count} frames of {shape} need "
                 f"about {gib(needed)}; the disk has {gib(free)} free (raise time.save_every)"
             )
     if problems:
@@ -227,7 +228,7 @@ def _run_locked(run: _Run, resume: bool) -> dict[str, Any]:
     protocol = plan.protocol
     if isinstance(protocol, Continuation):
         return run.continuation(protocol, resume)
-    t_start, t_end = 0.0, float(plan.scene["time"]["t_end"])
+    t_start, t_end = 0.0, float(plan.time.t_end)
     state, mode = plan.state, "w"
     point = _resume_point(path, plan.scene) if resume else None
     if point is not None:
@@ -255,10 +256,9 @@ class _Run:
 
     def __init__(self, plan: Plan, path: Path, signals: RunSignals, stream: IO[str]):
         self.plan, self.scene, self.path = plan, plan.scene, path
-        scene = plan.scene
         self.signals, self.stream = signals, stream
-        self.save_every = scene["time"]["save_every"] or float(scene["time"]["t_end"]) / 20
-        self.resolution = scene["trackers"]["resolution"]
+        self.save_every = plan.time.interval
+        self.resolution = plan.trackers.resolution
         from .solvers.accuracy import TimeErrorEstimate
 
         self.accuracy = plan.solver.accuracy
@@ -283,10 +283,10 @@ class _Run:
             config_text=self.scene.to_yaml(),
             mode=mode,
             regions=regions,
-            pattern=self.scene["trackers"]["pattern"],
-            tail_tolerance=(self.resolution or TRACKER_KEYS["resolution"])["tol"],
+            pattern=plan.trackers.pattern,
+            tail_tolerance=(self.resolution or ResolutionWatch()).tol,
             time_error=self.time_error,
-            defects=self.scene["trackers"].get("defects", False),
+            defects=plan.trackers.defects,
             **layout,
         )
 
@@ -316,23 +316,23 @@ class _Run:
         t_end = t_range[1]
         writer.interrupt = ScheduledInterrupts(save_every, times=(t_end,), start=start)
         trackers: list[Any] = [writer]
-        if scene["trackers"]["progress"]:
+        if self.plan.trackers.progress:
             # at the frames' times: a time between two steps costs a transient step, and
             # py-pde's real-time interrupts shrink towards such times where a step is slow
             frames = ScheduledInterrupts(save_every, times=(t_end,), start=start)
             trackers.append(ProgressLine(model, interrupts=frames, stream=self.stream))
-        if self.resolution is not False:
+        if self.resolution is not None:
             trackers.append(
                 ResolutionGuard(
-                    self.resolution["tol"],
-                    self.resolution["patience"],
+                    self.resolution.tol,
+                    self.resolution.patience,
                     ScheduledInterrupts(save_every, start=start),
                     stream=self.stream,
                 )
             )
-        criterion = scene["trackers"]["steady_state"]
+        criterion = self.plan.trackers.steady_state
         if steady is None and criterion is not None:
-            steady = (criterion["tol"], criterion["rtol"])
+            steady = (criterion.tol, criterion.rtol)
         steady_stop = None
         if steady is not None:
             steady_stop = SteadyStateStop(

@@ -31,7 +31,7 @@ through :func:`sandbox.theory.table1`; or ``model.coefficients.*``) and what to 
   schemes stay exact on L and keep their orders.
 
 :func:`complete` fills in the section's defaults and :func:`check` validates it (called
-by :func:`sandbox.config.validate`, every problem naming the key, the value and what is
+by :func:`sandbox.plan.check_scene`, every problem naming the key, the value and what is
 valid); :func:`protocol_of` reads a validated scene's protocol as a :class:`Continuation`
 or a :class:`Ramp`.
 """

@@ -19,6 +19,7 @@ from __future__ import annotations
 import os
 import shutil
 from pathlib import Path
+from typing import Any
 
 WORK_ARRAYS = 48
 """Grid-sized float64 arrays a step and a frame need at most (states, stages, transforms,
@@ -94,15 +95,15 @@ def free_disk(path: str | os.PathLike) -> int:
     return shutil.disk_usage(folder).free
 
 
-def steps_estimate(scene_config: dict) -> float | None:
-    """Steps a run takes to time.t_end: t_end / dt for fixed steps, t_end / dt_max for
-    adaptive ones with a finite dt_max (at least), None where adaptive steps are not
-    bounded (not estimated)."""
-    solver, t_end = scene_config["solver"], float(scene_config["time"]["t_end"])
-    if solver.get("adaptive") is True:
-        dt_max = float(solver.get("dt_max", float("inf")))
+def steps_estimate(scene: Any) -> float | None:
+    """Steps a run of a scene (:class:`sandbox.scene.Scene`) takes to time.t_end:
+    t_end / dt for fixed steps, t_end / dt_max for adaptive ones with a finite dt_max
+    (at least), None where adaptive steps are not bounded (not estimated)."""
+    solver, t_end = scene.solver, float(scene.time.t_end)
+    if solver.adaptive is True:
+        dt_max = float(solver.dt_max)
         return t_end / dt_max if dt_max < float("inf") else None
-    return t_end / float(solver["dt"])
+    return t_end / float(solver.dt)
 
 
 def seconds_estimate(shape: tuple[int, int], steps: float) -> float:

@@ -650,9 +650,9 @@ def test_a_million_continuation_stages_are_refused(tmp_path, capsys, monkeypatch
 def test_the_stage_limit_is_where_it_says(tmp_path, capsys, monkeypatch):
     """A continuation of MAX_STAGES stages validates (the remedy is valid), one more does
     not (MAX_STAGES lowered to 3 here: 10 000 stages take a minute to validate)."""
-    import sandbox.config
+    import sandbox.plan
 
-    monkeypatch.setattr(sandbox.config, "MAX_STAGES", 3)
+    monkeypatch.setattr(sandbox.plan, "MAX_STAGES", 3)  # where the scene's checks read it
     status, err = run_main(
         capsys, monkeypatch, tmp_path, "validate", str(_continuation(tmp_path, 3))
     )

@@ -310,7 +310,7 @@ class BenchScene:
     @property
     def shape(self) -> tuple[int, int]:
         """The scene's grid."""
-        n1, n2 = self.scene["grid"]["shape"]
+        n1, n2 = self.scene.grid.shape
         return int(n1), int(n2)
 
     @property
@@ -329,8 +329,9 @@ class BenchScene:
         """One line: what is benched (summary, netCDF attributes)."""
         n1, n2 = self.shape
         fields: dict[str, Any] = {
-            **self.scene["geometry"],
-            **(self.scene["model"]["coefficients"] or {}),
+            "kind": self.scene.geometry.kind,
+            **self.scene.geometry.parameters,
+            **(self.scene.model.coefficients or {}),
             "shape": self.shape,
             "n": n1,
             "lmax": n2 - 1,
@@ -360,9 +361,9 @@ class BenchScene:
         """Initial data on a grid: band-limited (plane) or the scene's own, evolved to
         ``t_pre`` with the scene's own solver (not timed)."""
         if self.entry.band_limited:
-            side, initial = self.scene["geometry"]["Lx"], self.scene["initial"]
+            side, initial = self.scene.geometry.parameters["Lx"], self.scene.initial
             max_mode = math.floor(1.5 * self._wavelengths())
-            return band_limited_random(shape, side, max_mode, initial["amplitude"], initial["seed"])
+            return band_limited_random(shape, side, max_mode, initial.amplitude, initial.seed)
         built = self.build(shape, method)
         if self.entry.t_pre <= 0:
             return np.array(built.state.data)
@@ -392,7 +393,7 @@ class BenchScene:
 
     def _wavelengths(self) -> int:
         """Pattern wavelengths 2π/k_c (k_c = 1) across the periodic square."""
-        return max(1, round(self.scene["geometry"]["Lx"] / (2 * math.pi)))
+        return max(1, round(self.scene.geometry.parameters["Lx"] / (2 * math.pi)))
 
 
 def load(name: str, quick: bool = False) -> BenchScene:
@@ -408,7 +409,7 @@ def load(name: str, quick: bool = False) -> BenchScene:
 
 def scene_coefficients(name: str) -> dict[str, float]:
     """The model coefficients of a bench scene's file, as validated (full size)."""
-    return dict(load_scene(EXPERIMENTS / TABLE[name].file)["model"]["coefficients"])
+    return dict(load_scene(EXPERIMENTS / TABLE[name].file).model.coefficients)
 
 
 def fig_s1_coefficients() -> dict[str, float]:

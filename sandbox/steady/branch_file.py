@@ -82,7 +82,7 @@ def family_of(plan: Any, key: str) -> Family:
     from sandbox.plan import make_model
     from sandbox.protocol import model_section_at
 
-    section = plan.scene["model"]
+    section = plan.scene.model.as_dict()
 
     def model_at(value: float):
         return make_model(model_section_at(section, {key: value}), plan.geometry)
@@ -109,7 +109,7 @@ class BranchWriter:
                 ds.createDimension("eigenvalue", eigenvalues)  # 0-size one as unlimited)
             create_axes(ds, grid)  # as in run files (CF attributes, bounds, latitude)
             ds.createVariable("point", "i4", ("point",)).long_name = "index along the branch"
-            key = plan.scene["continuation"]["key"]
+            key = plan.branch.key
             parameter = ds.createVariable("parameter", "f8", ("point",))
             parameter.long_name = f"continuation parameter {key}"
             u = ds.createVariable("u_point", "f8", ("point", *grid.axes))
@@ -268,7 +268,7 @@ def continue_scene(
     spec = scene.checked.branch if scene.checked is not None else None
     if spec is None:
         raise SceneError(["continuation: the scene has no continuation section"], scene.source)
-    path = Path(output or scene["output"]["path"] or default_output(scene.source))
+    path = Path(output or scene.output.path or default_output(scene.source))
     check_output(path, scene, resume=resume, overwrite=overwrite)
     plan = make_plan(scene)
     family = family_of(plan, spec.key)

@@ -73,7 +73,7 @@ def _record(point: Point) -> dict[str, Any]:
         else:
             message = "not run yet"
         record = {"status": "pending", "message": message, **measure(point.path, classify=False)}
-        if (record.get("t_reached") or -math.inf) >= point.scene["time"]["t_end"]:
+        if (record.get("t_reached") or -math.inf) >= point.scene.time.t_end:
             record["message"] = "reached t_end, but its outcome was not recorded: --resume does"
     record["path"] = str(point.path)
     return record

@@ -173,7 +173,7 @@ def finished(point: Point, outcome: dict[str, Any] | None) -> bool:
         return False
     if outcome["status"] != "ok":
         return True
-    t_end = float(point.scene["time"]["t_end"])
+    t_end = float(point.scene.time.t_end)
     if not outcome.get("steady") and float(outcome.get("t_end", 0.0)) < t_end:
         return False  # time.t_end was raised since: the run continues
     return last_time(point.path) is not None

@@ -87,7 +87,7 @@ def summary(sweep: Sweep, built: int | None = None) -> list[str]:
     if sweep.study:
         lines.append(f"study: {sweep.study} (sandbox report draws it from the combined file)")
     lines.append(f"output: {sweep.output} (the combined file); the runs in {sweep.run_folder}/")
-    shapes = Counter(tuple(p.scene["grid"]["shape"]) for p in points)
+    shapes = Counter(p.scene.grid.shape for p in points)
     ordered = sorted(shapes, key=lambda shape: (shape[0] * shape[1], shape))
     if len(ordered) <= 4:
         lines.append(
@@ -101,10 +101,10 @@ def summary(sweep: Sweep, built: int | None = None) -> list[str]:
     frames, files, memory = [], [], []
     for point in points:
         scene = point.scene
-        shape = scene["grid"]["shape"]
+        shape = scene.grid.shape
         frames.append(saved_frames(scene))
         files.append(file_estimate(shape, frames[-1]))
-        memory.append(memory_estimate(shape, scene["grid"]["method"], scene["geometry"]["kind"]))
+        memory.append(memory_estimate(shape, scene.grid.method, scene.geometry.kind))
     lines.append(
         f"estimates per run: memory about {_span(memory, gib)} (of {gib(machine_memory())}), "
         f"{_span(frames)} frames, result file about {_span(files, gib)}"
@@ -137,8 +137,8 @@ def listing(sweep: Sweep) -> list[str]:
         values = " ".join(
             f"{name}={_value(value)}" for name, value in point.coords.items() if name != SEED_DIM
         )
-        initial = point.scene["initial"]
-        seed = f"seed={initial['seed']}" if initial["kind"] in SEEDED else "seed=-"
+        initial = point.scene.initial
+        seed = f"seed={initial.seed}" if initial.kind in SEEDED else "seed=-"
         state = ""
         if existing:
             outcome = folder.read_outcome(point)
@@ -188,13 +188,11 @@ def estimates(sweep: Sweep, points: Iterable[Point] | None = None) -> dict[str, 
     seconds, disk, memory, unestimated, runs = 0.0, 0, 0, 0, 0
     for point in sweep.points if points is None else points:
         scene = point.scene
-        shape = scene["grid"]["shape"]
+        shape = scene.grid.shape
         runs += 1
         disk += file_estimate(shape, saved_frames(scene))
-        memory = max(
-            memory, memory_estimate(shape, scene["grid"]["method"], scene["geometry"]["kind"])
-        )
-        steps = steps_estimate(scene.config)
+        memory = max(memory, memory_estimate(shape, scene.grid.method, scene.geometry.kind))
+        steps = steps_estimate(scene)
         if steps is None:
             unestimated += 1
         else:

@@ -95,14 +95,14 @@ def execute(task: RunTask) -> dict[str, Any]:
 
     prepare_worker()  # also where the executor was started by someone else
     scene = Scene(task.config, task.source)
-    path = Path(scene["output"]["path"])
+    path = Path(scene.output.path)
     begun = time.perf_counter()
     outcome: dict[str, Any] = {
         "name": task.name,
         "started": _now(),
         "host": socket.gethostname(),
         "pid": os.getpid(),
-        "t_end": float(scene["time"]["t_end"]),
+        "t_end": float(scene.time.t_end),
         "resumed_from": folder.last_time(path),
         "steady": False,
         "message": "",
@@ -235,8 +235,8 @@ def drive(
 
 def _cost(point: Point) -> float:
     """A guess at the relative cost of a run: grid points x time.t_end."""
-    n_theta1, n_theta2 = point.scene["grid"]["shape"]
-    return float(n_theta1 * n_theta2 * point.scene["time"]["t_end"])
+    n_theta1, n_theta2 = point.scene.grid.shape
+    return float(n_theta1 * n_theta2 * point.scene.time.t_end)
 
 
 def _stop(executor: Executor, running: dict[Future, Point], progress: Progress) -> bool:

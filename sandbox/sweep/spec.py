@@ -509,7 +509,7 @@ def _geometry_parameters(scene: Scene) -> list[str]:
     import geometries
 
     try:
-        cls = geometries.geometry_class(scene["geometry"]["kind"])
+        cls = geometries.geometry_class(scene.geometry.kind)
     except Exception:  # a plugin that cannot be loaded was reported by the base's validation
         return []
     return [name for name in inspect.signature(cls.__init__).parameters if name != "self"]
