@@ -265,7 +265,7 @@ def plot_surface(
     centre = [(float(v.max()) + float(v.min())) / 2 for v in points]
     for setter, c in zip((ax.set_xlim, ax.set_ylim, ax.set_zlim), centre, strict=True):
         setter(c - span, c + span)
-    ax.set_box_aspect((1, 1, 1))
+    ax.set_box_aspect((1, 1, 1), zoom=1.15)
     ax.set_xlabel(labelled("x", length))
     ax.set_ylabel(labelled("y", length))
     ax.set_zlabel(labelled("z", length))
@@ -427,7 +427,15 @@ def plot_statistics(ax, ds: xr.Dataset) -> None:
     twin.semilogy(time, np.abs(ds["rate_l2"].values) + 1e-300, "C1", label="‖∂t u‖ (RMS)")
     twin.set_ylabel(labelled("‖∂t u‖ (RMS)", unit_of(ds, "rate_l2")))
     lines = ax.get_lines() + twin.get_lines()
-    ax.legend(lines, [line.get_label() for line in lines], loc="best", fontsize="small")
+    ax.legend(  # above the axes: "best" cannot see the twin's line
+        lines,
+        [line.get_label() for line in lines],
+        loc="lower center",
+        bbox_to_anchor=(0.5, 1.0),
+        ncol=2,
+        frameon=False,
+        fontsize="small",
+    )
     readable_ticks(ax)
 
 
