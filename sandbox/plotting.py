@@ -442,22 +442,34 @@ def plot_statistics(ax, ds: xr.Dataset) -> None:
 # --- the figure --------------------------------------------------------------------------
 
 
+WIDE_MAP = 2.5
+"""A map wider than this (width / height: a slender torus' 2πR1 × 2πR2) is drawn in a
+row of its own below the other panels of :func:`result_figure`."""
+
+
 def result_figure(ds: xr.Dataset, time: Any = None, name: str = "") -> Any:
     """The figure of :func:`plot_result` for the open result ``ds`` (a matplotlib
     Figure: the 3-D surface where curved, the defects where tracked, the map, the time
     series)."""
     import matplotlib.pyplot as plt
 
+    from .analysis import grid_of
+
     curved = "K" in ds
     defects = curved and "lattice" in ds  # trackers.defects: the lattice's defects
-    columns = (3 if curved else 2) + defects
-    fig = plt.figure(figsize=(6 * columns, 5.4), layout="constrained")
+    drawn = map_axes(grid_of(ds))
+    aspect = float(np.ptp(drawn.x) / np.ptp(drawn.y))
+    wide = aspect > WIDE_MAP  # the map in a row of its own, below the others
+    columns = curved + defects + 1 + (not wide)
+    height = 5.4 + (6 * columns / aspect + 1.6 if wide else 0)
+    fig = plt.figure(figsize=(6 * columns, height), layout="constrained")
+    grid = fig.add_gridspec(1 + wide, columns, height_ratios=[5.4, height - 5.4] if wide else None)
     if curved:
-        plot_surface(fig.add_subplot(1, columns, 1, projection="3d"), ds, time)
+        plot_surface(fig.add_subplot(grid[0, 0], projection="3d"), ds, time)
     if defects:
-        plot_defects(fig.add_subplot(1, columns, 2, projection="3d"), ds, time)
-    plot_map(fig.add_subplot(1, columns, columns - 1), ds, time)
-    plot_statistics(fig.add_subplot(1, columns, columns), ds)
+        plot_defects(fig.add_subplot(grid[0, 1], projection="3d"), ds, time)
+    plot_map(fig.add_subplot(grid[1, :] if wide else grid[0, -2]), ds, time)
+    plot_statistics(fig.add_subplot(grid[0, -1]), ds)
     t = float(_frame(ds, time)["time"])
     pattern = str(ds["pattern"].sel(time=t).values) if "pattern" in ds else ""
     fig.suptitle(f"{name}: t = {t:g} {unit_of(ds, 'time')} {pattern}".strip(": "))
