@@ -88,7 +88,7 @@ def write_movie(
     from matplotlib import animation
 
     from .analysis import grid_of, open_result
-    from .plotting import plot_map, plot_surface, surface_faces, unit_of
+    from .plotting import WIDE_MAP, map_axes, plot_map, plot_surface, surface_faces, unit_of
     from .studies.pages.files import replace_file
 
     started = clock.perf_counter()
@@ -105,16 +105,25 @@ def write_movie(
             )
         limits = _limits(ds)
         curved = "K" in ds
-        fig = plt.figure(figsize=(11 if curved else 6.4, 4.8), layout="constrained")
-        surface_ax = fig.add_subplot(1, 2, 1, projection="3d") if curved else None
-        map_ax = fig.add_subplot(1, 2, 2) if curved else fig.add_subplot(1, 1, 1)
+        grid = grid_of(ds)
+        drawn = map_axes(grid)
+        aspect = float(np.ptp(drawn.x) / np.ptp(drawn.y))
+        wide = curved and aspect > WIDE_MAP  # the map below the surface, as in plot
+        if wide:
+            fig = plt.figure(figsize=(8, 4.8 + 8 / aspect + 1.6), layout="constrained")
+            rows = fig.add_gridspec(2, 1, height_ratios=[4.8, 8 / aspect + 1.6])
+            surface_ax = fig.add_subplot(rows[0], projection="3d")
+            map_ax = fig.add_subplot(rows[1])
+        else:
+            fig = plt.figure(figsize=(11 if curved else 6.4, 4.8), layout="constrained")
+            surface_ax = fig.add_subplot(1, 2, 1, projection="3d") if curved else None
+            map_ax = fig.add_subplot(1, 2, 2) if curved else fig.add_subplot(1, 1, 1)
         times = ds["time"].values
         mesh = plot_map(map_ax, ds, float(times[0]), limits=limits)["mesh"]
         surface = None
         if surface_ax is not None:
-            grid = grid_of(ds)
-            drawn = plot_surface(surface_ax, ds, float(times[0]), limits=limits)
-            surface, norm = drawn["surface"], drawn["norm"]
+            first = plot_surface(surface_ax, ds, float(times[0]), limits=limits)
+            surface, norm = first["surface"], first["norm"]
             margin = max(abs(limits[0]), abs(limits[1]))  # room for the growing u
             for get, set_ in (
                 (surface_ax.get_xlim, surface_ax.set_xlim),
