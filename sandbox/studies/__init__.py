@@ -59,6 +59,8 @@ STUDIES: dict[str, str] = {
     "hysteresis": "Hysteresis on spheres (Fig. 4): U(Σe) up and down against Eqs. (78)-(82)",
     "hexagons": "Hexagons on spheres against the planar solution over R/h (Fig. S1)",
     "phase": "Phase diagram on spheres (Fig. 3): Σe against κ from three starts, Eqs. (75), (76)",
+    "defects_compression": "Defects after slow compression: count against R/λc (PRL 116, 104301)",
+    "defects_quench": "Defects after a quench through onset against τQ (Kibble–Zurek)",
 }
 """Study name (a sweep file's ``study`` key) -> what it measures; each has a module here."""
 
@@ -125,7 +127,11 @@ def provenance(ds: xr.Dataset, runs: int) -> dict[str, Any]:
     for path in run_files(ds).values():
         with open_result(path, frames="last") as run:
             scene = scene_of(run)
-        geometry = ", ".join(f"{k} = {v:g}" for k, v in scene["geometry"].items() if k != "kind")
+        geometry = ", ".join(
+            f"{k} = {v:g}" if isinstance(v, int | float) else f"{k} = {v}"
+            for k, v in scene["geometry"].items()
+            if k != "kind"
+        )  # a surface of revolution's profile is text and a mapping of constants
         shape = "x".join(str(n) for n in scene["grid"]["shape"])
         grid = f"{scene['geometry']['kind']} {geometry}: {shape} {scene['grid']['method']}"
         grids += [grid] if grid not in grids else []

@@ -1,0 +1,442 @@
+"""Defects of a dimple lattice after slow compression (López Jiménez, Stoop, Lagrange,
+Dunkel & Reis, PRL 116, 104301 (2016)): how many defects a curved crystal of wrinkles
+keeps, against its size, on spheres, spheroids and tori.
+
+Each run of the sweep ramps the excess stress Σe slowly (``protocol.ramp`` of
+``model.material.sigma_e``) from the linear onset into the hexagon range and then holds
+it, with ``trackers: {defects: true}`` (:mod:`sandbox.trackers.defects`), so that its last
+frame is a dimple lattice analysed for defects (:mod:`sandbox.patterns.defects`). Per run:
+
+- the size x = R/λc: R = sqrt(A/4π) (the sphere's radius; for other surfaces the radius
+  of the sphere of the same area A = ∫ dω) over λc = 2π/k_c of Eq. (47b), k_c from Table I
+  at the ramp's final Σe;
+- the total number of defects N = the disclinations (sites with z ≠ 6), the bound 5–7
+  pairs, the scars and the excess Σ|6 − z| − |6χ| of the last frame.
+
+Fits (:func:`power_law_fit`: least squares of log N on log x, the slope's 95 % interval
+from Student's t with n − 2 degrees of freedom), over all surfaces and over the spheres
+alone: N ∝ x^α against α = 2 (the PRL's quadratic law: the defects fill the surface) and
+the excess against α = 1 (the linear law of spherical colloidal crystals, Bausch et al.,
+Science 299, 1716 (2003): excess dislocations per scar ∝ R/a). A fit needs counts at three
+sizes or more (:data:`MIN_SIZES`), else a :class:`~sandbox.studies.ReportError` naming
+the study.
+
+Curvature: the net disclination charge of the last frames in bins of the scaled
+curvature K·R² (1 on a sphere), against the continuum's ∫_bin K dA/(π/3) (the Gauss
+curvature screened by the charge density, whose integral is 6χ); each chain's angle to
+∇K (0°: along it) against the uniform distribution of random orientations (mean 45°;
+Kolmogorov–Smirnov p value).
+
+Rate (:func:`check`): a rerun of the sweep at half the ramp rate (twice the duration)
+should change each surface's mean final count by less than its spread over seeds
+(the sample standard deviation of the reference): the ramp is then slow enough that the
+count is the compression's, not the ramp's.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import xarray as xr
+
+from .. import theory
+from . import ReportError, Result, provenance, rerun_changes, run_files
+
+__all__ = [
+    "CHECK_KEYS",
+    "CHECK_VERDICT",
+    "LAWS",
+    "MIN_SIZES",
+    "STUDY",
+    "check",
+    "compute",
+    "power_law_fit",
+    "ramp_of",
+    "run_record",
+    "surface_of",
+    "wavelength_of",
+]
+
+STUDY = "defects_compression"
+MIN_SIZES = 3
+"""A power law is fitted to counts at three distinct sizes or more."""
+LAWS = {"n_disclinations": 2.0, "excess_defects": 1.0}
+"""The exponent each count is held against: the PRL's quadratic law for the total number
+of defects, the linear excess-dislocation law for the excess."""
+CHECK_KEYS = ["surface"]
+CHECK_VERDICT = "within spread"
+"""A rate check's row is one surface (its label), its verdict: the mean final count moved
+by less than its spread over seeds."""
+COUNTS = ("n_dimples", "n_disclinations", "n_dislocations", "n_scars", "excess_defects")
+K_BINS = 8
+"""Bins of K·R² per family of curved surfaces (spheres: one value, one bin)."""
+
+
+# --- one run --------------------------------------------------------------------------
+def surface_of(geometry: dict[str, Any]) -> dict[str, Any]:
+    """The family, aspect ratio and label of a run's surface (its ``geometry`` section):
+    ``sphere``; ``prolate``/``oblate`` for the spheroid profile r = a sin θ2, z = c cos θ2
+    (aspect max(a, c)/min(a, c)); ``torus`` (aspect R1/R2); else the kind itself."""
+    kind = str(geometry.get("kind"))
+    if kind == "sphere":
+        radius = float(geometry["radius"])
+        return {"family": "sphere", "aspect": 1.0, "surface": f"sphere R={radius:g}"}
+    if kind == "torus":
+        r1, r2 = float(geometry["R1"]), float(geometry["R2"])
+        return {"family": "torus", "aspect": r1 / r2, "surface": f"torus R1={r1:g} R2={r2:g}"}
+    constants = geometry.get("constants") or {}
+    r = str(geometry.get("r", "")).replace(" ", "")
+    z = str(geometry.get("z", "")).replace(" ", "")
+    if kind == "surface_of_revolution" and {"a", "c"} <= set(constants):
+        if r == "a*sin(theta2)" and z == "c*cos(theta2)":
+            a, c = float(constants["a"]), float(constants["c"])
+            family = "prolate" if c > a else "oblate" if c < a else "sphere"
+            label = f"{family} a={a:g} c={c:g}"
+            return {"family": family, "aspect": max(a, c) / min(a, c), "surface": label}
+    return {"family": kind, "aspect": math.nan, "surface": f"{kind} {sorted(constants.items())}"}
+
+
+def ramp_of(scene: dict[str, Any], where: str) -> dict[str, float]:
+    """The run's ramp of Σe (``from``, ``to``, ``duration``, ``rate`` = dΣe/dt)."""
+    ramp = (scene.get("protocol") or {}).get("ramp")
+    if not ramp or ramp.get("key") != "model.material.sigma_e":
+        raise ReportError(f"{where}: not a ramp of model.material.sigma_e (protocol.ramp)")
+    start, end, duration = float(ramp["from"]), float(ramp["to"]), float(ramp["duration"])
+    return {"from": start, "to": end, "duration": duration, "rate": (end - start) / duration}
+
+
+def wavelength_of(scene: dict[str, Any], sigma_e: float) -> tuple[float, float]:
+    """(λc of Eq. (47b), ρκ²) of the scene's Table I material at ``sigma_e`` (κ = h/R on a
+    sphere, else ``material.kappa``; ρ = 1/c1²)."""
+    material = scene["model"].get("material")
+    if material is None:
+        raise ReportError("the defect studies ramp Σe of Table I: the runs need model.material")
+    geometry = scene["geometry"]
+    kappa = material.get("kappa")
+    if kappa is None and geometry.get("kind") == "sphere":
+        kappa = 1.0 / float(geometry["radius"])
+    kappa, c1 = float(kappa), float(material.get("c1", theory.C1))
+    nu = float(material.get("nu", 0.5))
+    table = theory.table1(kappa, float(material["eta"]), nu, c1, sigma_e)
+    return float(theory.critical_wavelength(table["gamma0"], table["gamma2"])), kappa**2 / c1**2
+
+
+def run_record(path: str | Path, frames: str = "last") -> dict[str, Any]:
+    """What the defect studies read of one run file: its scene, surface, ramp, area, the
+    time series of amplitude, Σe and the defect counts, and (``frames="last"``: of the
+    last frame only) the defect sites and chains of its last frame."""
+    from ..analysis import grid_of, open_result, scene_of
+
+    where = str(path)
+    with open_result(path, frames=frames) as run:
+        if "lattice" not in run:
+            raise ReportError(f"{where}: no defect variables (run it with trackers.defects: true)")
+        scene = scene_of(run)
+        grid = grid_of(run)
+        volumes = np.broadcast_to(np.asarray(grid.cell_volumes, dtype=float), grid.shape)
+        K = np.asarray(run["K"].values, dtype=float) if "K" in run else np.zeros(grid.shape)
+        last = run.isel(time=-1)
+        record: dict[str, Any] = {
+            "scene": scene,
+            "file": where,
+            "area": float(np.sum(volumes)),
+            "cell_area": volumes,
+            "K_field": K,
+            "time": np.asarray(run["time"].values, dtype=float),
+            "amplitude": np.asarray(run["amplitude"].values, dtype=float),
+            "sigma_e": np.asarray(run["sigma_e"].values, dtype=float) if "sigma_e" in run else None,
+            "lattice": np.asarray(run["lattice"].values, dtype=int),
+            "pattern": [str(p) for p in np.asarray(run["pattern"].values)]
+            if "pattern" in run
+            else [],
+            "counts": {name: np.asarray(run[name].values, dtype=float) for name in COUNTS},
+            "sites_z": _integers(last["defect_z"]),
+            "sites_K": np.asarray(last["defect_K"].values, dtype=float),
+            "chain_size": _integers(last["chain_size"]),
+            "chain_charge": _integers(last["chain_charge"]),
+            "chain_angle": np.asarray(last["chain_angle"].values, dtype=float),
+            "expected_charge": int(run["defect_charge"].attrs.get("expected", 0)),
+        }
+    record |= surface_of(scene["geometry"])
+    record["ramp"] = ramp_of(scene, where)
+    record["seed"] = int(scene["initial"].get("seed") or 0)
+    record["lambda_c"], record["rho_kappa2"] = wavelength_of(scene, record["ramp"]["to"])
+    record["R"] = math.sqrt(record["area"] / (4 * math.pi))
+    return record
+
+
+def _integers(variable) -> np.ndarray:
+    """An integer table column as stored (its fill value −1 where xarray masked it)."""
+    values = np.asarray(variable.values, dtype=float)
+    return np.where(np.isfinite(values), values, -1).astype(int)
+
+
+# --- fits -----------------------------------------------------------------------------
+def power_law_fit(x, y, what: str, study: str = STUDY, level: float = 0.95) -> dict[str, Any]:
+    """y = C x^α by least squares of log y on log x: α, its ``level`` interval (Student's
+    t, n − 2 degrees of freedom), C, and the points used (finite and positive y). Raises
+    ReportError naming the ``study`` and ``what`` where fewer than :data:`MIN_SIZES`
+    distinct x remain."""
+    from scipy import stats
+
+    x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+    keep = np.isfinite(x) & np.isfinite(y) & (x > 0) & (y > 0)
+    sizes = len(np.unique(x[keep]))
+    if sizes < MIN_SIZES or keep.sum() < MIN_SIZES:
+        raise ReportError(
+            f"the {study} study cannot fit {what}: a power law needs positive counts at "
+            f"{MIN_SIZES} or more distinct values, got {sizes} ({int(keep.sum())} runs with "
+            f"a count of {len(x)}); add sizes (or runs) to the sweep"
+        )
+    lx, ly = np.log(x[keep]), np.log(y[keep])
+    n = len(lx)
+    slope, intercept = np.polyfit(lx, ly, 1)
+    residual = ly - (intercept + slope * lx)
+    spread = float(np.sum((lx - lx.mean()) ** 2))
+    dof = n - 2
+    stderr = math.sqrt(float(np.sum(residual**2)) / dof / spread) if dof > 0 else math.inf
+    half = float(stats.t.ppf(0.5 + level / 2, dof)) * stderr if dof > 0 else math.inf
+    return {
+        "what": what,
+        "points": n,
+        "sizes": sizes,
+        "exponent": float(slope),
+        "stderr": stderr,
+        "low": float(slope) - half,
+        "high": float(slope) + half,
+        "prefactor": float(math.exp(intercept)),
+    }
+
+
+def _law(fit: dict[str, Any], law: float, name: str) -> dict[str, Any]:
+    return fit | {
+        "law": name,
+        "law_exponent": law,
+        "law_inside": bool(fit["low"] <= law <= fit["high"]),
+    }
+
+
+# --- the study ------------------------------------------------------------------------
+def _runs(ds: xr.Dataset) -> list[dict[str, Any]]:
+    files = run_files(ds)
+    if not files:
+        raise ReportError(f"the {STUDY} study: no run file of the sweep found: nothing to report")
+    return [run_record(files[index]) for index in sorted(files)]
+
+
+def _row(run: dict[str, Any]) -> dict[str, Any]:
+    lattice = bool(run["lattice"][-1] == 1)
+    counts = {k: float(v[-1]) if lattice else math.nan for k, v in run["counts"].items()}
+    counts["n_dimples"] = float(run["counts"]["n_dimples"][-1])
+    ramp = run["ramp"]
+    return {
+        "surface": run["surface"],
+        "family": run["family"],
+        "aspect": run["aspect"],
+        "seed": run["seed"],
+        "area": run["area"],
+        "R": run["R"],
+        "lambda_c": run["lambda_c"],
+        "R_over_lambda_c": run["R"] / run["lambda_c"],
+        **counts,
+        "lattice": lattice,
+        "pattern": run["pattern"][-1] if run["pattern"] else "",
+        "sigma_e_end": ramp["to"],
+        "sigma_e_end_over_rho_kappa2": ramp["to"] / run["rho_kappa2"],
+        "ramp_duration": ramp["duration"],
+        "ramp_rate": ramp["rate"],
+        "t_end": float(run["time"][-1]),
+        "file": run["file"],
+    }
+
+
+def fits(table) -> list[dict[str, Any]]:
+    """The power laws of :data:`LAWS` over all surfaces and over the spheres alone (the
+    spheres only where there are runs of other surfaces too)."""
+    groups = [("all surfaces", table)]
+    if (table["family"] != "sphere").any() and (table["family"] == "sphere").any():
+        groups.append(("spheres", table[table["family"] == "sphere"]))
+    rows = []
+    for name, group in groups:
+        for count, law in LAWS.items():
+            words = "quadratic (PRL)" if law == 2 else "linear (excess dislocations)"
+            what = f"{count} against R/λc ({name})"
+            fit = power_law_fit(group["R_over_lambda_c"], group[count], what)
+            rows.append({"surfaces": name, "count": count} | _law(fit, law, words))
+    return rows
+
+
+def charge_against_K(runs: list[dict[str, Any]]):
+    """Per family and bin of K·R²: the defect sites of +1 and −1 charge, their net charge,
+    the bin's share of the area and the continuum's charge ∫_bin K dA/(π/3), summed over
+    the runs whose last frame is a lattice."""
+    import pandas as pd
+
+    rows = []
+    by_family: dict[str, list[dict[str, Any]]] = {}
+    for run in runs:
+        if run["lattice"][-1] == 1:
+            by_family.setdefault(run["family"], []).append(run)
+    for family, members in sorted(by_family.items()):
+        scaled = [run["K_field"] * run["R"] ** 2 for run in members]
+        low = min(float(np.min(k)) for k in scaled)
+        high = max(float(np.max(k)) for k in scaled)
+        if math.isclose(low, high, rel_tol=1e-9, abs_tol=1e-12):
+            edges = np.array([low - 1e-9 * abs(low) - 1e-12, high + 1e-9 * abs(high) + 1e-12])
+        else:
+            edges = np.linspace(low, high, K_BINS + 1)
+            edges[-1] += 1e-12 * (high - low)
+        for b in range(len(edges) - 1):
+            plus = minus = net = 0
+            area = expected = total = 0.0
+            for run, k in zip(members, scaled, strict=True):
+                z = run["sites_z"]
+                valid = z >= 0
+                sk = run["sites_K"][valid] * run["R"] ** 2
+                q = 6 - z[valid]
+                inside = (sk >= edges[b]) & (sk < edges[b + 1])
+                plus += int(np.sum(q[inside] > 0))
+                minus += int(np.sum(q[inside] < 0))
+                net += int(np.sum(q[inside]))
+                cells = (k >= edges[b]) & (k < edges[b + 1])
+                area += float(np.sum(run["cell_area"][cells]))
+                total += run["area"]
+                expected += float(np.sum((run["K_field"] * run["cell_area"])[cells])) / (
+                    math.pi / 3
+                )
+            rows.append(
+                {
+                    "family": family,
+                    "KR2_low": float(edges[b]),
+                    "KR2_high": float(edges[b + 1]),
+                    "runs": len(members),
+                    "plus_sites": plus,
+                    "minus_sites": minus,
+                    "net_charge": net,
+                    "continuum_charge": expected,
+                    "area_fraction": area / total if total else math.nan,
+                }
+            )
+    return pd.DataFrame(rows)
+
+
+def orientation(runs: list[dict[str, Any]]):
+    """(one row per chain of two or more sites with a defined angle to ∇K, one row per
+    family: chains, mean and median angle, share below 30° and above 60°, and the
+    Kolmogorov–Smirnov p value against uniform angles on [0°, 90°])."""
+    import pandas as pd
+    from scipy import stats
+
+    chains = []
+    for run in runs:
+        if run["lattice"][-1] != 1:
+            continue
+        for size, charge, angle in zip(
+            run["chain_size"], run["chain_charge"], run["chain_angle"], strict=True
+        ):
+            if size >= 2 and math.isfinite(angle):
+                chains.append(
+                    {
+                        "surface": run["surface"],
+                        "family": run["family"],
+                        "seed": run["seed"],
+                        "size": int(size),
+                        "charge": int(charge),
+                        "angle": float(angle),
+                    }
+                )
+    chain_table = pd.DataFrame(
+        chains, columns=["surface", "family", "seed", "size", "charge", "angle"]
+    )
+    rows = []
+    for family, group in chain_table.groupby("family", sort=True):
+        angles = group["angle"].to_numpy()
+        p = (
+            float(stats.kstest(angles, stats.uniform(0, 90).cdf).pvalue)
+            if len(angles)
+            else math.nan
+        )
+        rows.append(
+            {
+                "family": family,
+                "chains": len(angles),
+                "mean_angle": float(np.mean(angles)),
+                "median_angle": float(np.median(angles)),
+                "below_30": float(np.mean(angles < 30)),
+                "above_60": float(np.mean(angles > 60)),
+                "ks_p_uniform": p,
+            }
+        )
+    return chain_table, pd.DataFrame(rows)
+
+
+def pictures(table) -> dict[str, str]:
+    """A run file per family (sphere, a spheroid, torus) whose last frame is a lattice:
+    the largest surface of each, for the 3-D pictures of the page."""
+    chosen = {}
+    lattices = table[table["lattice"]]
+    for family, group in lattices.groupby("family", sort=True):
+        chosen[family] = str(group.sort_values(["R", "seed"]).iloc[-1]["file"])
+    return chosen
+
+
+def compute(ds: xr.Dataset) -> Result:
+    """The compression study's tables: one row per run; ``fits`` (:func:`fits`),
+    ``charge_K`` (:func:`charge_against_K`), ``chains`` and ``orientation``
+    (:func:`orientation`); its page: :mod:`.pages.defects_compression`."""
+    import pandas as pd
+
+    runs = _runs(ds)
+    table = pd.DataFrame([_row(run) for run in runs])
+    chain_table, summary = orientation(runs)
+    tables = {
+        "fits": pd.DataFrame(fits(table)),
+        "charge_K": charge_against_K(runs),
+        "chains": chain_table,
+        "orientation": summary,
+    }
+    notes = provenance(ds, len(runs))
+    notes["runs with a lattice at the end"] = f"{int(table['lattice'].sum())} of {len(table)}"
+    notes["size"] = "R/λc: R = sqrt(A/4π), λc of Eq. (47b) at the ramp's final Σe"
+    return Result(STUDY, table, notes, tables, {"pictures": pictures(table)})
+
+
+def _per_surface(table):
+    return {surface: group for surface, group in table.groupby("surface", sort=True)}
+
+
+def check(ds: xr.Dataset, reference: xr.Dataset):
+    """The rate check: the runs of ``ds`` (the sweep at another ramp rate, e.g. half of
+    it) against the ``reference`` sweep, per surface: the mean final number of
+    disclinations (and excess) over seeds, its change, the reference's spread over seeds
+    (sample standard deviation), and whether the change is smaller (``within spread``);
+    ``rate_ratio``: the rerun's ramp rate over the reference's."""
+    import pandas as pd
+
+    new = pd.DataFrame([_row(run) for run in _runs(ds)])
+    old = pd.DataFrame([_row(run) for run in _runs(reference)])
+    before = _per_surface(old)
+    rows = []
+    for surface, group in _per_surface(new).items():
+        if surface not in before:
+            continue
+        ref = before[surface]
+        row: dict[str, Any] = {"surface": surface, "seeds": len(ref), "seeds_rerun": len(group)}
+        row["rate_ratio"] = float(group["ramp_rate"].mean() / ref["ramp_rate"].mean())
+        for count in ("n_disclinations", "excess_defects"):
+            a, b = ref[count].dropna(), group[count].dropna()
+            row[f"{count}_mean"] = float(a.mean()) if len(a) else math.nan
+            row[f"{count}_spread"] = float(a.std(ddof=1)) if len(a) > 1 else math.nan
+            row[f"{count}_mean_rerun"] = float(b.mean()) if len(b) else math.nan
+            row[f"{count}_spread_rerun"] = float(b.std(ddof=1)) if len(b) > 1 else math.nan
+            row[f"{count}_change"] = row[f"{count}_mean_rerun"] - row[f"{count}_mean"]
+        change, spread = row["n_disclinations_change"], row["n_disclinations_spread"]
+        row[CHECK_VERDICT] = bool(math.isfinite(change) and abs(change) < spread)
+        row.update(rerun_changes(ref["file"].iloc[0], group["file"].iloc[0]))
+        rows.append(row)
+    if not rows:
+        raise ReportError(f"the {STUDY} check: no surface of the rerun is in the reference")
+    return pd.DataFrame(rows)
