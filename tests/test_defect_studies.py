@@ -260,7 +260,7 @@ def _sweep(folder: Path, name: str, body: dict) -> Path:
 
 TINY_BASE = {
     "geometry": {"kind": "sphere", "radius": 20},
-    "grid": {"shape": [80, 40], "method": "spectral", "resolution_check": False},
+    "grid": {"shape": "auto", "method": "spectral"},
     "model": {"equation": "eq43", "material": {"eta": 0.329, "nu": 0.5, "c1": 0.0188}},
     "initial": {"kind": "random", "amplitude": 0.01, "seed": 0},
     "solver": {"name": "etdrk2", "dt": 1.0, "adaptive": True, "rtol": 1e-3},
@@ -287,16 +287,10 @@ def test_compression_report_of_a_tiny_sweep_and_its_refusals(tmp_path, capsys):
                 {"kind": "sphere", "radius": 28},
                 {"kind": "torus", "R1": 36, "R2": 12},
             ],
-            "grid": [
-                {"shape": [80, 40], "method": "spectral", "resolution_check": False},
-                {"shape": [96, 48], "method": "spectral", "resolution_check": False},
-                {"shape": [112, 56], "method": "spectral", "resolution_check": False},
-                {"shape": [160, 48], "method": "spectral", "resolution_check": False},
-            ],
             "model.material.kappa": [0.05, 1 / 24, 1 / 28, 0.02714],
             "protocol.ramp.to": [3.5, 2.4, 1.8, 1.0],
         },
-        "zip": [["geometry", "grid", "model.material.kappa", "protocol.ramp.to"]],
+        "zip": [["geometry", "model.material.kappa", "protocol.ramp.to"]],
     }
     sweep = _sweep(tmp_path, "tiny", body)
     assert main(["sweep", str(sweep), "--workers", "1"]) == 0
@@ -365,7 +359,11 @@ def test_quench_report_of_a_tiny_sweep(tmp_path, capsys):
     np.testing.assert_allclose(formed["delay"], formed["t_formation"] - formed["t_cross"])
     fits = pd.read_csv(out / "tinyq.defects_quench.fits.csv")
     assert set(fits["quantity"]) == set(quench.MEAN_FIELD)
-    assert (fits["low"] <= fits["high"]).all()
+    fitted = fits[fits["reason"].isna()]
+    assert set(fitted["runs"]) >= {"all formed"}
+    assert (fitted["low"] <= fitted["exponent"]).all() and (
+        fitted["exponent"] <= fitted["high"]
+    ).all()
     page = (out / "tinyq.defects_quench.md").read_text()
     assert "mean-field value" in page and "τQ" in page
     capsys.readouterr()

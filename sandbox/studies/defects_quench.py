@@ -14,10 +14,12 @@ with seeded noise (``model.noise``) and ``trackers: {defects: true}``. Per run:
   the held Σe; the noise below onset holds U ≲ 0.1 h of a lattice's ≈ 4 h), interpolated
   in log U between the two frames around it (the amplitude grows exponentially there);
   the onset delay t_f − t_c;
-- the defect density at formation: the disclinations (z ≠ 6) per λc² of area,
-  n_disclinations · λc² / A, of the first frame at or after t_f that is a lattice (its
-  lag after t_f is in the table), and after a fixed relaxation: at the frame nearest
-  t_f + T, the same T for every run (the longest that every run of the sweep covers).
+- the defect density at formation: the defects beyond the topological minimum per λc²
+  of area, excess_defects · λc² / A (Σ|6 − z| − |6χ|: the 12 five-folds a sphere must
+  hold do not count; the disclinations per λc², all of them, beside it), of the first
+  frame at or after t_f that is a lattice (its lag after t_f is in the table), and after
+  a fixed relaxation: at the frame nearest t_f + T, the same T for every run (the longest
+  that every run of the sweep covers).
 
 Fits (:func:`~.defects_compression.power_law_fit`) per surface over the runs whose pattern
 formed, and over those whose pattern formed during the ramp (afterwards the quench has
@@ -118,12 +120,10 @@ def _row(run: dict[str, Any]) -> dict[str, Any]:
     j = next((m for m in range(max(k, 0), len(t)) if lattice[m] == 1), -1) if k >= 0 else -1
     row["lattice_lag"] = float(t[j] - t_f) if j >= 0 else math.nan
     counts = run["counts"]
-    for name, frame in (("formation", j),):
-        row[f"n_disclinations_{name}"] = (
-            float(counts["n_disclinations"][frame]) if frame >= 0 else math.nan
-        )
-        row[f"n_dimples_{name}"] = float(counts["n_dimples"][frame]) if frame >= 0 else math.nan
-        row[f"density_{name}"] = row[f"n_disclinations_{name}"] * per_area
+    for name in ("n_dimples", "n_disclinations", "excess_defects"):
+        row[f"{name}_formation"] = float(counts[name][j]) if j >= 0 else math.nan
+    row["density_formation"] = row["excess_defects_formation"] * per_area
+    row["disclination_density_formation"] = row["n_disclinations_formation"] * per_area
     return row
 
 
@@ -137,14 +137,14 @@ def _relaxed(rows, runs) -> float:
     for row, run in zip(rows, runs, strict=True):
         row["relaxation"] = span
         if not math.isfinite(row["t_formation"]):
-            row.update(n_disclinations_relaxed=math.nan, density_relaxed=math.nan)
+            row.update(excess_defects_relaxed=math.nan, density_relaxed=math.nan)
             row["t_relaxed"] = math.nan
             continue
         m = int(np.argmin(np.abs(run["time"] - (row["t_formation"] + span))))
         lattice = run["lattice"][m] == 1
-        n = float(run["counts"]["n_disclinations"][m]) if lattice else math.nan
+        n = float(run["counts"]["excess_defects"][m]) if lattice else math.nan
         row["t_relaxed"] = float(run["time"][m])
-        row["n_disclinations_relaxed"] = n
+        row["excess_defects_relaxed"] = n
         row["density_relaxed"] = n * run["lambda_c"] ** 2 / run["area"]
     return span
 
@@ -164,15 +164,16 @@ def _tables(ds: xr.Dataset):
 RUNS = ("all formed", "formed during the ramp")
 """The runs each power law is fitted over: every run whose pattern formed, and those whose
 pattern formed before the ramp ended (the Kibble–Zurek regime: a pattern that forms later
-grows at the held Σe, whatever the ramp's rate was)."""
+grows at the held Σe, whatever the ramp's rate was). A density needs a lattice: a run whose
+frames stay "mixed" after formation has none to count (NaN)."""
 
 
 def fits(table) -> list[dict[str, Any]]:
     """Per surface family and quantity of :data:`MEAN_FIELD`: the power law against τQ over
-    each set of :data:`RUNS`; the first is required (ReportError with fewer than three
-    τQ), the second is fitted where it has three τQ or more (else a row without numbers
-    and the reason)."""
-    rows = []
+    each set of :data:`RUNS` that has measured values at three τQ or more (else a row
+    without numbers and the reason: e.g. fast quenches whose patterns stay "mixed", no
+    lattice to count); ReportError where no family has a single fit."""
+    rows, reasons = [], []
     for family, group in table.groupby("family", sort=True):
         formed = group[np.isfinite(group["t_formation"].astype(float))]
         for runs, used in zip(RUNS, (formed, formed[formed["formed_in_ramp"]]), strict=True):
@@ -182,14 +183,15 @@ def fits(table) -> list[dict[str, Any]]:
                 try:
                     fit = power_law_fit(used["tau_Q"], used[quantity], what, study=STUDY)
                 except ReportError as err:
-                    if runs == RUNS[0]:
-                        raise
+                    reasons.append(str(err))
                     rows.append(
                         row | {"law_exponent": law, "law_inside": False, "reason": str(err)}
                     )
                     continue
                 fit |= {"law_exponent": law, "law_inside": bool(fit["low"] <= law <= fit["high"])}
                 rows.append(row | fit | {"reason": ""})
+    if not any(not row["reason"] for row in rows):
+        raise ReportError(reasons[0] if reasons else f"the {STUDY} study: no run to fit")
     return rows
 
 
@@ -225,7 +227,7 @@ def compute(ds: xr.Dataset) -> Result:
         f"({thresholds.min():.3g} … {thresholds.max():.3g} h), log-interpolated between frames"
     )
     notes["relaxation T after formation"] = f"{span:g} τ_h"
-    notes["density"] = "disclinations (z ≠ 6) per λc² of area"
+    notes["density"] = "defects beyond the topological minimum, Σ|6 − z| − |6χ|, per λc² of area"
     tables = {"summary": summary(table), "fits": pd.DataFrame(fits(table))}
     pictures = {}
     for family, group in table.groupby("family", sort=True):

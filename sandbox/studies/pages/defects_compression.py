@@ -140,7 +140,7 @@ def figure(result):
     table = result.table
     pictures = result.data.get("pictures", {})
     rows = 2 if pictures else 1
-    figure = plt.figure(figsize=(15, 4.6 * rows))
+    figure = plt.figure(figsize=(15, 5.0 * rows))
     markers = {"sphere": "o", "prolate": "^", "oblate": "v", "torus": "s"}
     axis = figure.add_subplot(rows, 3, 1)
     for family, group in table[table["lattice"]].groupby("family"):
@@ -197,5 +197,5 @@ def figure(result):
         axis.legend(fontsize=6)
     if pictures:
         draw_lattices(figure, pictures, rows, 1)
-    figure.tight_layout()
+    figure.subplots_adjust(hspace=0.3, wspace=0.3)
     return figure
