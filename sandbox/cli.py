@@ -129,7 +129,7 @@ def _info(args: argparse.Namespace) -> int:
         print(f"  {name:24s} {target:45s} {doc}")
     print(f"\noperator methods: {', '.join(METHODS)}")
     print("  spectral: plane/torus 2-D FFT, sphere spherical harmonics (ducc0)")
-    print("  fd:       finite volumes (numba), every orthogonal surface, poles included")
+    print("  fd:       finite volumes (numba), any regular surface (a12 != 0 too), poles")
     print(f"\npy-pde operators on surface grids: {', '.join(_OPERATORS)}")
     print("\nmodels (model.equation; entry-point group 'sandbox.models'):")
     for name, target in available_models().items():

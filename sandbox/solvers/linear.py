@@ -13,7 +13,9 @@ polynomials in the grid's best coordinates:
   block: with W the cell volumes of a ring, W L_k is symmetric, so W^{1/2} L_k W^{-1/2} =
   Q_k M_k Q_kᵀ with real eigenvalues and orthogonal Q_k (computed once per grid).
 - :class:`SparseLaplacian`: the finite-volume matrix, for fd grids whose Δ varies along
-  θ1; p(Δ)⁻¹ by a sparse LU factorisation, made once per polynomial and reused.
+  θ1 (non-orthogonal metrics); p(Δ)⁻¹ by conjugate gradients preconditioned with the
+  axisymmetric average where p(Δ) is positive definite (:mod:`.krylov`), else by a sparse
+  LU factorisation, made once per polynomial and reused.
 """
 
 from __future__ import annotations
@@ -92,10 +94,17 @@ class DiagonalLaplacian(LaplacianBasis):
 class SparseLaplacian(LaplacianBasis):
     """The finite-volume Laplacian as a sparse matrix acting on ``u.ravel()``."""
 
-    def __init__(self, matrix, shape: tuple[int, int]):
+    def __init__(self, matrix, shape: tuple[int, int], volumes: Array | None = None):
         super().__init__(lambda u: np.ravel(u).astype(float), lambda c: np.reshape(c, shape))
         self.matrix = matrix.tocsr()
         self._factorisations: dict[Polynomial, object] = {}
+        self.krylov = None
+        """The CG solver of :mod:`.krylov` where the cell volumes are given (they make
+        diag(V) Δ symmetric), else None: LU only."""
+        if volumes is not None:
+            from .krylov import KrylovSolve
+
+            self.krylov = KrylovSolve(self.matrix, shape, volumes, self.spectral_radius)
 
     @property
     def spectral_radius(self) -> float:
@@ -110,7 +119,8 @@ class SparseLaplacian(LaplacianBasis):
         return p0 * coefficients + p1 * laplace_c + p2 * (self.matrix @ laplace_c)
 
     def solve(self, polynomial: Polynomial, coefficients: Array) -> Array:
-        """p(Δ)⁻¹ c by a sparse LU of p(Δ), or of its linear factors p2(Δ − r1)(Δ − r2).
+        """p(Δ)⁻¹ c: by CG (:mod:`.krylov`) where it applies, else by a sparse LU of p(Δ),
+        or of its linear factors p2(Δ − r1)(Δ − r2).
 
         p(Δ) has the stencil of Δ². For compact stencils (5 points: Δ² has 13) its real LU
         is the cheaper; for wide ones (the pole grids' 11 points: Δ² has about 50) it fills
@@ -122,6 +132,10 @@ class SparseLaplacian(LaplacianBasis):
         conj((Δ − r)⁻¹ conj z) in turn). Factorisations are made once per polynomial and
         cached (8 at most).
         """
+        if self.krylov is not None and np.isrealobj(coefficients):
+            solved = self.krylov.solve(polynomial, coefficients)
+            if solved is not None:
+                return solved
         if polynomial not in self._factorisations:
             if len(self._factorisations) >= 8:  # adaptive dt: keep the recent ones
                 self._factorisations.pop(next(iter(self._factorisations)))
@@ -189,6 +203,6 @@ def laplacian_basis(grid) -> LaplacianBasis:
     if eigenbasis is not None:
         basis: LaplacianBasis = DiagonalLaplacian(eigenbasis)
     else:
-        basis = SparseLaplacian(operators.laplace_matrix(), grid.shape)
+        basis = SparseLaplacian(operators.laplace_matrix(), grid.shape, operators.cell_volumes())
     _BASES[operators] = basis
     return basis
