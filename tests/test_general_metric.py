@@ -131,6 +131,7 @@ def test_bumpy_sphere_harmonic_is_the_orthonormal_real_spherical_harmonic():
 @pytest.mark.parametrize("geometry", [TRIAXIAL, BUMPY], ids=["ellipsoid", "bumpy_sphere"])
 def test_gauss_bonnet_to_1e8_on_the_finest_test_grid(geometry):
     ops = geometry.make_grid((128, 64), method="fd").operators
+    # measured: ellipsoid −2.7e-13, bumpy sphere 7e-15 (4 × 4 Gauss points per cell)
     total = ops.cell_integrals(geometry.gaussian_curvature).sum()
     assert abs(total - 4 * np.pi) < 1e-8
     # the grid's own quadrature of the sampled K converges at second order
@@ -153,8 +154,8 @@ def test_gauss_bonnet_to_1e8_on_the_finest_test_grid(geometry):
 #   problem                                (32,16)  (64,32)  (128,64) (256,128)  orders
 #   ellipsoid 1:1.25:1.5  (1 − Δ) u = f    1.7e-1   4.3e-2   1.1e-2   2.6e-3     2.0 2.0 2.0
 #                         (1 + Δ²) u = f   1.2e+0   2.6e-1   6.3e-2   1.6e-2     2.2 2.0 2.0
-#   bumpy sphere l=3, m=2 (1 − Δ) u = f    (the test's grids, asserted likewise)
-#   ellipsoid, T = −b or c: (1 − ∇·(T∇)) u = f   (16,8)…(64,32): orders 2.0, 2.0
+#   bumpy sphere l=3, m=2 (1 − Δ) u = f    3.6e-2   8.9e-3   2.2e-3   5.5e-4     2.0 2.0 2.0
+#   ellipsoid (1 − ∇·(−b∇)) u = f         2.7e-1   6.4e-2   1.6e-2   4.4e-3     2.0 2.0 1.9
 #
 # Truncation errors (the operator on the exact u) are second order over the surface (L2)
 # but first order in the rings next to the poles for Δ (ellipsoid: max 3.2, 1.4, 0.59, 0.26

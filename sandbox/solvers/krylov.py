@@ -13,8 +13,10 @@ SBDF2's 3 − 2hL that is 2hσ_max < 3. Conjugate gradients solve A x = V c.
 The preconditioner is the axisymmetric average: K̄ = K averaged over the θ1 translations
 of the grid (its entries per offset along θ1 and pair of rings, averaged over the
 columns) and V̄ the mean volume of each ring, so that M = p0 V̄ + p1 K̄ + p2 K̄ V̄⁻¹ K̄
-is block diagonal in θ1 Fourier modes (one n2 × n2 block per mode, inverted once per
-polynomial): the exact operator of the surface of revolution nearest to the grid's. On a
+is block diagonal in θ1 Fourier modes (one n2 × n2 block per mode: Hermitian, positive
+definite and banded, with twice the rings K couples, so a banded Cholesky factor per mode,
+made once per polynomial): the exact operator of the surface of revolution nearest to the
+grid's. On a
 surface of revolution M = A and CG converges in one iteration; on the 1 : 1.25 : 1.5
 ellipsoid it takes a handful (tests/test_general_metric.py, benchmarks/general_metric_step.py).
 
@@ -31,6 +33,7 @@ from __future__ import annotations
 
 import numpy as np
 import scipy.fft
+import scipy.linalg
 import scipy.sparse
 import scipy.sparse.linalg
 
@@ -65,6 +68,7 @@ class AxisymmetricAverage:
         phases = np.exp(2j * np.pi * np.outer(np.arange(n1 // 2 + 1), np.arange(n1)) / n1)
         used = np.unique(offset)  # a few offsets along θ1 (the stencil's, and across a pole)
         self.blocks = np.einsum("mk,kab->mab", phases[:, used], stencils[used])  # K̄ per mode
+        self.bandwidth = int(np.max(np.abs(ring - other_ring)))  # rings K couples
         self.ring_volumes = np.asarray(volumes, dtype=float).reshape(shape).mean(axis=0)
         self.shape = shape
 
@@ -75,11 +79,20 @@ class AxisymmetricAverage:
         k = self.blocks
         volumes = self.ring_volumes
         m = p0 * np.diag(volumes)[None] + p1 * k + p2 * (k / volumes[None, None, :]) @ k
-        inverse = np.linalg.inv(m)
+        width = min(2 * self.bandwidth, m.shape[1] - 1)
+        bands = np.zeros((m.shape[0], width + 1, m.shape[1]), dtype=complex)
+        for offset in range(width + 1):  # the lower bands, as cholesky_banded takes them
+            bands[:, offset, : m.shape[1] - offset] = np.diagonal(m, -offset, axis1=1, axis2=2)
+        factors = [scipy.linalg.cholesky_banded(band, lower=True) for band in bands]
 
         def apply(r: Array) -> Array:
             modes = scipy.fft.rfft(np.reshape(r, self.shape), axis=0)
-            solved = np.matmul(inverse, modes[:, :, None])[:, :, 0]
+            solved = np.array(
+                [
+                    scipy.linalg.cho_solve_banded((f, True), v)
+                    for f, v in zip(factors, modes, strict=True)
+                ]
+            )
             return scipy.fft.irfft(solved, n1, axis=0).ravel()
 
         return apply
