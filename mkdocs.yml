@@ -91,6 +91,9 @@ nav:
       - studies/torus_regions_check_sweep.torus.md
       - studies/phase_diagram_sphere_sweep.phase.md
       - studies/phase_diagram_check_sweep.phase.md
+      - studies/defects_compression_small_sweep.defects_compression.md
+      - studies/defects_compression_small_halfrate_sweep.defects_compression.md
+      - studies/defects_quench_small_sweep.defects_quench.md
   - API reference:
       - sandbox (top level): api/sandbox.md
       - sandbox.api: api/api.md

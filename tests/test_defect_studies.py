@@ -23,7 +23,7 @@ from sandbox.patterns.defects import analyse_defects, analyse_points
 from sandbox.studies import ReportError
 from sandbox.studies import defects_compression as compression
 from sandbox.studies import defects_quench as quench
-from sandbox.yamlio import dump_yaml
+from sandbox.yamlio import dump_yaml, read_yaml
 
 
 # ------------------------------------------------------------------------------ the fits
@@ -272,26 +272,20 @@ TINY_BASE = {
 }
 
 
+SWEEPS = Path(__file__).resolve().parent.parent / "experiments"
+
+
 @pytest.mark.slow
 def test_compression_report_of_a_tiny_sweep_and_its_refusals(tmp_path, capsys):
-    """Three small spheres (R/λc ≈ 2.3 … 3.1) and a torus ramped into hexagons: the report
-    writes the page, the fits, the charge-against-K and orientation tables and the figure;
-    with one size's run file gone the fit is refused, exit 2, naming the study."""
-    body = {
-        "study": "defects_compression",
-        "base": TINY_BASE,
-        "vary": {
-            "geometry": [
-                {"kind": "sphere", "radius": 20},
-                {"kind": "sphere", "radius": 24},
-                {"kind": "sphere", "radius": 28},
-                {"kind": "torus", "R1": 36, "R2": 12},
-            ],
-            "model.material.kappa": [0.05, 1 / 24, 1 / 28, 0.02714],
-            "protocol.ramp.to": [3.5, 2.4, 1.8, 1.0],
-        },
-        "zip": [["geometry", "model.material.kappa", "protocol.ramp.to"]],
-    }
+    """Three spheres (R/λc ≈ 4, 5, 6) and the torus of the reduced sweep
+    (experiments/defects_compression_small_sweep.yaml), one seed: the report writes the
+    page, the fits, the charge-against-K and orientation tables and the figure; the rate
+    check of the sweep against itself changes nothing; with two sizes' run files gone the
+    fit is refused, exit 2, naming the study."""
+    shipped = read_yaml((SWEEPS / "defects_compression_small_sweep.yaml").read_text())
+    keep = [0, 1, 2, 5]  # spheres R = 36, 45, 54 h, torus R1 = 48 h, R2 = 16 h
+    body = {key: value for key, value in shipped.items() if key not in ("output", "repeat")}
+    body["vary"] = {key: [values[k] for k in keep] for key, values in shipped["vary"].items()}
     sweep = _sweep(tmp_path, "tiny", body)
     assert main(["sweep", str(sweep), "--workers", "1"]) == 0
     out = tmp_path / "report"
@@ -311,10 +305,29 @@ def test_compression_report_of_a_tiny_sweep_and_its_refusals(tmp_path, capsys):
         assert group["net_charge"].sum() == (12 * runs if family == "sphere" else 0)
         assert group["continuum_charge"].sum() == pytest.approx(group["net_charge"].sum(), abs=0.5)
     assert (out / "tiny.defects_compression.png").stat().st_size > 20_000
+    # the rate check's plumbing: the sweep against itself changes nothing at rate × 1
+    again = tmp_path / "self"
+    assert (
+        main(
+            [
+                "report",
+                str(tmp_path / "tiny.nc"),
+                "--reference",
+                str(tmp_path / "tiny.nc"),
+                "-o",
+                str(again),
+            ]
+        )
+        == 0
+    )
+    check = pd.read_csv(again / "tiny.defects_compression.check.csv")
+    assert len(check) == 4 and (check["rate_ratio"] == 1).all()
+    assert (check["n_disclinations_change"].dropna() == 0).all()
+    assert "Rate check" in (again / "tiny.defects_compression.md").read_text()
     capsys.readouterr()
     # one sphere's run file removed: two sphere sizes and a torus are 3 sizes still; two
     # removed leave 2 sizes: refused
-    files = sorted((tmp_path / "tiny").glob("*radius-2[48]*.nc"))
+    files = sorted((tmp_path / "tiny").glob("*radius-[45][45]*.nc"))
     assert len(files) == 2
     for file in files:
         file.unlink()

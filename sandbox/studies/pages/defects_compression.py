@@ -12,7 +12,7 @@ import numpy as np
 from ..defects_compression import CHECK_VERDICT
 from . import rerun_in_words
 
-__all__ = ["check_findings", "draw_lattices", "figure", "findings"]
+__all__ = ["check_findings", "confirmation_findings", "draw_lattices", "figure", "findings"]
 
 COUNT_WORDS = {
     "n_disclinations": "the total number of defects (disclinations, z ≠ 6)",
@@ -110,6 +110,16 @@ def check_findings(table) -> list[str]:
             f"{row['n_disclinations_spread_rerun']:.1f}"
         )
     return [text + "; ".join(parts) + "."]
+
+
+def confirmation_findings(table) -> list[str]:
+    """The compression study's check reruns at another ramp rate only: the rate check
+    above is its verdict; none of its points is rerun on a finer grid or at a tighter
+    time step, which the other studies' confirmation asks for."""
+    return [
+        f"The rate check reruns {len(table)} surfaces at another ramp rate only (not on a "
+        "finer grid, not at a tighter time step): it tests the rate, not the resolution."
+    ]
 
 
 def draw_lattices(figure, pictures: dict[str, str], rows: int, row: int) -> None:
