@@ -5,9 +5,10 @@
 # Fig. S1's gamma0, a, c; b from Table I at kappa ~ 1/25; nu = -0.5 lowers the curvature
 # coupling (normal-form B = 0.68 instead of 1.92 at nu = 0.5), so that the finite-volume
 # resolution rule (11.9 points per wavelength) allows 256 x 128 cells and the scene stays
-# small: about a minute of CPU (sbdf2, its solves by CG preconditioned with the axisymmetric
+# small: about 2 minutes of CPU (sbdf2, its solves by CG preconditioned with the axisymmetric
 # average: sandbox/solvers/krylov.py). A short demonstration, not a converged steady state:
-# the wrinkles grow from noise and are still growing at t = 1000. The time-error estimate
+# the wrinkles grow from noise and are still growing at t = 1000 (max u - min u = 1.69).
+# Measured: 4.5 min wall, 2.0 min CPU on the shared 2-core machine at load 8. The time-error estimate
 # is off: at dt = 2 it is dominated by the decay of the grid-scale start noise (5 here;
 # the same scene on the sphere R = 25 h, fd, gives 0.33 by t = 300), not by the pattern's
 # dynamics (growth rate 0.004, 0.008 per step).
