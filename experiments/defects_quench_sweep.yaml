@@ -9,7 +9,8 @@
 # +0.9 rho kappa^2 (below the labyrinths' edge rho kappa^2; rho = 1/c1^2: one width of the
 # hexagon range of Eq. 76 per tau_Q, so the ramp lasts 1.1 tau_Q and crosses onset at
 # 0.2 tau_Q), then holds Sigma_e for 1500 tau_h; 40 frames a run, each analysed for defects.
-# tau_Q = 100, 316, 1000, 3162, 10000 (two decades), 5 seeds: 50 runs.
+# tau_Q = 100, 316, 1000, 3162, 10^4, 3.16 10^4, 10^5 (three decades: the patterns of
+# tau_Q >= 1000 form during the ramp, those of 100 after it), 5 seeds: 70 runs.
 # The spectral-tail guard is off (trackers.resolution: false): white noise fills the
 # resolved spectrum by design, which the guard reads as under-resolution.
 study: defects_quench
@@ -36,9 +37,9 @@ vary:
   model.material.kappa: [0.027778, 0.027145]
   protocol.ramp.from: [-0.4366, -0.4169]
   protocol.ramp.to: [1.965, 1.876]
-  protocol.ramp.duration: [110, 347.9, 1100, 3479, 11000]
-  time.t_end: [1610, 1847.9, 2600, 4979, 12500]
-  time.save_every: [40.25, 46.2, 65, 124.5, 312.5]
+  protocol.ramp.duration: [110, 347.9, 1100, 3479, 11000, 34790, 110000]
+  time.t_end: [1610, 1847.9, 2600, 4979, 12500, 36290, 111500]
+  time.save_every: [40.25, 46.2, 65, 124.5, 312.5, 907.25, 2787.5]
   model.noise.seed: [0, 1, 2, 3, 4]
   initial.seed: [0, 1, 2, 3, 4]
 zip:
