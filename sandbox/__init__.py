@@ -19,8 +19,11 @@ analysis    open_result, wavelength, pattern, regional_statistics, grid_of, clas
 python API  run, open, to_xarray (sandbox.api: a scene to an xarray.Dataset; a file; a
             py-pde storage)
 
-Importing the package registers the stiff solvers with py-pde by name; everything else
-is imported on first use, so ``import sandbox`` stays light.
+Every name is imported on first use (PEP 562), so ``import sandbox`` imports neither
+py-pde nor numba and ``sandbox --help`` or a refused scene's message does not wait for
+them. The stiff solvers are registered with py-pde by name where every solve comes from:
+importing :mod:`sandbox.models` (any model, a model plugin too) imports
+:mod:`sandbox.solvers`, whose classes register themselves.
 """
 
 from __future__ import annotations
@@ -29,8 +32,6 @@ from importlib import import_module
 from typing import Any
 
 __version__ = "0.1.0"
-
-from . import solvers  # noqa: F401  (registers the solvers with py-pde)
 
 _LAZY = {
     "SphereWrinklingPDE": "sandbox.models",

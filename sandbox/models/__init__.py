@@ -13,8 +13,15 @@ Modules:
                     :class:`TableI`, the material route of Table I
     registry        :func:`model_class`, :func:`available`: models by name
     spectral_basis  :func:`spectral_basis`, the basis in which Δ of a grid is diagonal
+
+Importing the package registers the stiff solvers (:mod:`sandbox.solvers`) with py-pde, so
+that ``model.solve(state, t_range, dt, solver="etdrk4")`` works for every model here and
+every model plugin (they subclass :class:`WrinklingPDE`, which comes in through here).
 """
 
+# every model comes through this package, so its solves find the stiff solvers by name
+# (solver="etdrk4"): importing sandbox.solvers registers them with py-pde
+from .. import solvers  # noqa: F401
 from .base import WrinklingPDE
 from .coefficients import Coefficients, TableI, coefficient
 from .eq34 import Eq34Coefficients, SurfaceWrinklingPDE
