@@ -105,6 +105,9 @@ nav:
       - sandbox.solvers: api/solvers.md
       - sandbox.trackers: api/trackers.md
       - sandbox.analysis and sandbox.patterns: api/analysis.md
+      - sandbox.plotting: api/plotting.md
+      - sandbox.movie: api/movie.md
+      - sandbox.export: api/export.md
       - sandbox.protocol: api/protocol.md
       - sandbox.sweep: api/sweep.md
       - sandbox.steady: api/steady.md
