@@ -12,6 +12,13 @@ import sandbox
 
 HEAVY = ("pde", "numba", "scipy")
 
+PUBLIC = """BlowupGuard ETD1Solver ETDRK2Solver ETDRK4Solver NetCDFWriter NormalFormPDE
+NumericalBlowupError PatternTracker Plan ProgressLine ResolutionGuard SBDF2Solver SceneError
+SphereWrinklingPDE StabilizedSolver StatisticsTracker SteadyStateStop SurfaceWrinklingPDE
+classify grid_of load_scene make_plan model_class open_result pattern regional_statistics
+run run_scene theory to_xarray validate wavelength""".split()
+"""The package's names before its imports were made lazy (``open`` besides: not in *)."""
+
 
 def _fresh(code: str) -> dict:
     """Run ``code`` in a fresh interpreter; it prints one JSON line last, returned here."""
@@ -47,7 +54,7 @@ def test_import_sandbox_imports_neither_pde_nor_numba_nor_scipy():
 
 def test_every_public_name_is_importable_from_the_package():
     names = [name for name in sandbox.__all__ if name != "__version__"]
-    assert len(names) == 32 and "open" not in names  # open: sandbox.open, not in *
+    assert names == PUBLIC  # open: sandbox.open, left out of * (the builtin)
     for name in [*names, "open"]:
         exec(f"from sandbox import {name}", {})
         assert getattr(sandbox, name) is not None
