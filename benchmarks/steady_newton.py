@@ -14,6 +14,7 @@ separately. The baseline (M = (L − s)^{-1}) runs in the same process after the
 it stops after two Newton steps in a row at GMRES's 600-iteration cap.
 
     python benchmarks/steady_newton.py [--cases quickstart r80] [--baseline-iterations 25]
+        [--globalisation auto|line_search|pseudo_transient] [--no-baseline]
 """
 
 from __future__ import annotations
@@ -71,7 +72,7 @@ def guess(name: str, folder: Path):
     return plan.model, SurfaceScalarField(plan.grid, u), seconds
 
 
-def newton(model, state, *, baseline: bool, max_iterations: int) -> dict:
+def newton(model, state, *, baseline: bool, max_iterations: int, globalisation: str) -> dict:
     """One Newton solve; the preconditioner builds are counted and timed."""
     from sandbox import steady
     from sandbox.steady import newton as newton_module
@@ -105,8 +106,12 @@ def newton(model, state, *, baseline: bool, max_iterations: int) -> dict:
         SteadySystem.preconditioner = lambda self, u, shift=None: self.shifted_inverse(shift)
     started = time.perf_counter()
     try:
-        result = steady.solve(model, state, max_iterations=max_iterations)
+        result = steady.solve(
+            model, state, max_iterations=max_iterations, globalisation=globalisation
+        )
         outcome = {
+            "pseudo_steps": result.pseudo_steps,
+            "drift": result.drift,
             "converged": True,
             "krylov": krylov,
             "residual": result.residual,
@@ -129,6 +134,10 @@ def main() -> None:
     parser.add_argument("--cases", nargs="+", default=list(CASES), choices=list(CASES))
     parser.add_argument("--baseline-iterations", type=int, default=25)
     parser.add_argument("--max-iterations", type=int, default=25)
+    parser.add_argument(
+        "--globalisation", default="auto", choices=["auto", "line_search", "pseudo_transient"]
+    )
+    parser.add_argument("--no-baseline", action="store_true", help="skip the (L - s)^-1 solve")
     args = parser.parse_args()
     from geometries.operators import threads
 
@@ -136,9 +145,23 @@ def main() -> None:
         for name in args.cases:
             model, state, seconds = guess(name, Path(folder))
             print(f"{name}: grid {state.grid.shape}, time integration {seconds:.1f} s")
-            new = newton(model, state, baseline=False, max_iterations=args.max_iterations)
+            new = newton(
+                model,
+                state,
+                baseline=False,
+                max_iterations=args.max_iterations,
+                globalisation=args.globalisation,
+            )
             report("  new", new)
-            old = newton(model, state, baseline=True, max_iterations=args.baseline_iterations)
+            if args.no_baseline:
+                continue
+            old = newton(
+                model,
+                state,
+                baseline=True,
+                max_iterations=args.baseline_iterations,
+                globalisation=args.globalisation,
+            )
             report("  old", old)
             if new["u"] is not None and old["u"] is not None:
                 gap = np.max(np.abs(new["u"] - old["u"])) / np.max(np.abs(new["u"]))
@@ -152,6 +175,7 @@ def report(label: str, outcome: dict) -> None:
     print(
         f"{label}: {status}; Newton steps {len(krylov)}, Krylov per step "
         f"{krylov}, residual {outcome['residual']:.1e}, total {outcome['seconds']:.1f} s; "
+        f"pseudo-time steps {outcome.get('pseudo_steps', '-')}, drift {outcome.get('drift', '-')}; "
         f"preconditioner builds: {builds}"
     )
 

@@ -123,6 +123,39 @@ def test_sphere_hexagons_have_three_symmetry_modes():
 
 
 @pytest.mark.slow
+def test_pseudo_transient_continuation_reaches_a_steady_state_the_line_search_cannot():
+    """A random start coarsening at t = 60 on an R = 8 sphere: Newton's line search
+    stalls; "auto" goes on by pseudo-time steps to a stable state (3 rotation modes, no
+    unstable one), a relative equilibrium whose drift along the rotations is the Gauss
+    grid's symmetry breaking (small), and which the flow keeps."""
+    grid = geometries.Sphere(8.0).make_grid((64, 32))
+    model = SphereWrinklingPDE(**SH)
+    rng = np.random.default_rng(0)
+    start = SurfaceScalarField(grid, 0.01 * rng.standard_normal(grid.shape))
+    guess = model.solve(start, t_range=60, dt=0.5, solver="etdrk4", tracker=None)
+    with pytest.raises(steady.NewtonError, match="line search"):
+        steady.solve(model, guess, tol=1e-8, globalisation="line_search")
+    result = steady.solve(model, guess, tol=1e-8)
+    assert result.residual <= 1e-8 and result.pseudo_steps > 0
+    assert len(result.pseudo_times) == result.pseudo_steps
+    assert 0 < result.drift < 1e-6
+    # the steps end as Newton's: a full one, or a pseudo-time step 1000 times the first
+    assert result.step_lengths[-1] == 1.0 or result.pseudo_times[-1] > 1e3 * result.pseudo_times[0]
+    found = steady.stability(model, result.u, k=6, system=result.system)
+    assert found.symmetry_modes == 3 and found.unstable_modes == 0
+    later = model.solve(result.u, t_range=50, dt=0.5, solver="etdrk4", tracker=None)
+    moved = np.max(np.abs(later.data - result.u.data)) / np.max(np.abs(result.u.data))
+    assert moved < 1e-4
+
+
+def test_unknown_globalisation_is_refused():
+    grid = geometries.Plane(LX, LY).make_grid((32, 20))
+    model = SphereWrinklingPDE(**SH)
+    with pytest.raises(ValueError, match="globalisation: 'trust_region' is not one of"):
+        steady.solve(model, SurfaceScalarField(grid, hexagons(grid)), globalisation="trust_region")
+
+
+@pytest.mark.slow
 def test_torus_state_has_one_symmetry_mode():
     grid = geometries.Torus(10.0, 4.0).make_grid((128, 40))
     model = SphereWrinklingPDE(**SH)

@@ -19,8 +19,37 @@ once), and tol/(2 r_k) stops solving past what the stopping test needs: η_k r_k
 A backtracking line search on ‖F‖ (Armijo, halving the step) safeguards the steps far
 from the solution.
 
-The residual reported per iteration is ‖F(u)‖/‖u‖ (area-weighted RMS of both);
-:class:`NewtonError` carries the history when Newton does not converge.
+Far from a steady state (a time-integrated state that is still coarsening, a random start)
+the line search stalls or creeps: Newton's direction is no descent direction of ‖F‖
+there. Then (``globalisation="auto"``, the default: where the line search fails, or has
+shortened :data:`DAMPED_STEPS` steps in a row) :func:`solve` goes on by pseudo-transient
+continuation (Kelley & Keyes, SIAM J. Numer. Anal. 35, 508 (1998)): implicit Euler steps
+of the flow ∂t u = F(u) of growing length τ, each one Newton step of
+
+    (J(u) − 1/τ) δ = −F(u)                (the same border: the steps stay off the orbit),
+
+with τ_0 = 1/scale (scale: the linear part's size, :attr:`.system.SteadySystem.linear_extent`)
+and the switched evolution relaxation, kept from shrinking on an accepted step,
+τ_{k+1} = τ_k · g · max(1, ‖F(u_{k−1})‖/‖F(u_k)‖), g = :data:`PSEUDO_GAIN` (the residual
+of a coarsening flow grows for a while, and plain SER then shrinks τ until the steps
+follow the physical transient, hundreds of them): τ grows geometrically and the steps
+become Newton's (once 1/τ is below
+:data:`NEWTON_SHIFT` × scale the shift is dropped and the line search is back). A step
+whose residual is not finite or grows by more than :data:`PSEUDO_GROWTH` is refused and
+τ is divided by 4. Because it follows the gradient flow, it ends on a steady state the
+flow reaches from the guess (a stable one, or a saddle only if the guess lies on its
+stable manifold); with ``globalisation="pseudo_transient"`` it is used from the first step.
+
+The residual reported per iteration is ‖F_⊥(u)‖/‖u‖ (area-weighted RMS of both), F_⊥ = F
+− Σ_k ⟨F, g_k⟩ g_k the rate transverse to the group orbit: the bordered system solves
+F(u) + Σ_k μ_k g_k = 0, whose solutions are the relative equilibria. Where the grid
+keeps the symmetry exactly (the plane's translations, the axial rotation of a torus) a
+relative equilibrium of a gradient flow is steady (F = 0); where it breaks it (on the
+sphere's Gauss grid the products of the nonlinear terms alias, so rotations about x and
+y are symmetries of the continuous equation only) the state drifts along its orbit at
+the speed ‖F − F_⊥‖/‖u‖ (:attr:`SteadyState.drift`: 5e-8 for an R = 8 state on 64 × 32
+from random data), which Newton on ‖F‖ could never remove. :class:`NewtonError` carries
+the history when Newton does not converge.
 """
 
 from __future__ import annotations
@@ -51,6 +80,20 @@ MIN_STEP = 2.0**-12
 """Smallest step of the line search before Newton gives up."""
 RESTART = 60
 """GMRES restart length."""
+GLOBALISATIONS = ("auto", "line_search", "pseudo_transient")
+"""How :func:`solve` reaches the basin of Newton's convergence (module docstring)."""
+MAX_PSEUDO_STEPS = 300
+"""Most pseudo-transient steps of :func:`solve`."""
+NEWTON_SHIFT = 1e-8
+"""A pseudo-transient shift 1/τ below this × scale is dropped: the steps are Newton's."""
+DAMPED_STEPS = 3
+"""After this many shortened Newton steps in a row ``"auto"`` turns to pseudo-time steps."""
+PSEUDO_GAIN = 1.5
+"""τ grows by at least this factor on every accepted pseudo-transient step."""
+SHIFT_LEVELS = 8.0
+"""Pseudo-transient preconditioners are built at shifts scale · 8^k only (k ≤ 0)."""
+PSEUDO_GROWTH = 10.0
+"""A pseudo-transient step whose residual grows by more than this is refused."""
 
 
 class NewtonError(RuntimeError):
@@ -68,10 +111,16 @@ class SteadyState:
 
     Attributes:
         u: the steady state (a :class:`~geometries.fields.SurfaceScalarField`).
-        residuals: ‖F(u)‖/‖u‖ of the guess and of every Newton iterate.
+        residuals: ‖F_⊥(u)‖/‖u‖ (the rate transverse to the symmetry orbit; ‖F‖/‖u‖
+            without phase conditions) of the guess and of every Newton iterate.
+        drift: ‖F(u) − F_⊥(u)‖/‖u‖ of the returned state: its speed along the orbit of
+            the continuous symmetries where the grid breaks them (module docstring).
         newton_iterations: Newton steps taken.
         krylov_iterations: GMRES iterations of each Newton step.
-        step_lengths: the line search's step of each Newton step (1: a full step).
+        step_lengths: the line search's step of each Newton step (1: a full step; 0 for a
+            pseudo-transient step).
+        pseudo_steps: pseudo-transient steps among the iterations (0: plain Newton).
+        pseudo_times: the pseudo-time step τ of each of them.
         symmetries: names of the generators whose phase conditions were imposed.
         multipliers: the Lagrange multipliers μ of the last step (≈ 0 at convergence).
         seconds: wall time.
@@ -82,7 +131,10 @@ class SteadyState:
     residuals: list[float]
     newton_iterations: int
     krylov_iterations: list[int]
+    drift: float = 0.0
     step_lengths: list[float] = field(default_factory=list)
+    pseudo_steps: int = 0
+    pseudo_times: list[float] = field(default_factory=list)
     symmetries: list[str] = field(default_factory=list)
     multipliers: list[float] = field(default_factory=list)
     seconds: float = 0.0
@@ -243,6 +295,8 @@ def solve(
     forcing: tuple[float, float] = (1e-12, 1e-2),
     deflate: Sequence[Array] = (),
     deflation: tuple[float, float] = (2.0, 1.0),
+    globalisation: str = "auto",
+    max_pseudo_steps: int = MAX_PSEUDO_STEPS,
     verbose: bool = False,
 ) -> SteadyState:
     """The steady state of ``pde_model`` nearest ``state`` by Newton–Krylov.
@@ -257,89 +311,191 @@ def solve(
         pde_model: a :class:`~sandbox.models.base.WrinklingPDE` with ``nonlinear_jvp``.
         state: the guess (e.g. a time-integrated state).
         tol: stop when ‖F(u)‖/‖u‖ ≤ tol.
-        max_iterations: most Newton steps.
+        max_iterations: most Newton steps in a row (after the last pseudo-transient one).
         phase_conditions: impose ⟨δ, G_k u⟩ = 0 for the surface's symmetry generators.
         forcing: (η_min, η_max) of the GMRES tolerance
             η_k = clip(max(r_k max(1, η_max/r_0), tol/(2 r_k)), η_min, η_max).
         deflate: steady states to deflate (none: plain Newton).
         deflation: (q, σ): the power and shift of the deflation operator.
+        globalisation: one of :data:`GLOBALISATIONS`: ``"auto"`` (the line search, and
+            pseudo-transient continuation where it stalls), ``"line_search"`` (give up
+            where it stalls), ``"pseudo_transient"`` (from the first step). With
+            ``deflate`` the line search alone (pseudo-time steps would follow the flow
+            into the deflated states).
+        max_pseudo_steps: most pseudo-transient steps, refused ones included.
         verbose: print a line per iteration.
 
     Returns:
         the :class:`SteadyState`.
 
     Raises:
-        NewtonError: no convergence in ``max_iterations``, a failed line search or a
-            non-finite residual; the message and ``history`` hold the residuals.
+        ValueError: an unknown ``globalisation``.
+        NewtonError: no convergence in ``max_iterations`` (or ``max_pseudo_steps``), a
+            failed line search (``"line_search"``) or a non-finite residual; the message
+            and ``history`` hold the residuals.
     """
+    if globalisation not in GLOBALISATIONS:
+        msg = f"globalisation: {globalisation!r} is not one of {', '.join(GLOBALISATIONS)}"
+        raise ValueError(msg)
+    if deflate:  # pseudo-time steps follow the flow, into the very states deflated
+        if globalisation == "pseudo_transient":
+            raise ValueError("globalisation: 'pseudo_transient' cannot deflate; use 'auto'")
+        globalisation = "line_search"
     started = time.perf_counter()
     system = SteadySystem(pde_model, state.grid)
+    _, scale = system.linear_extent
     u = system.project(state.data)
     rate = system.rate(u)
-    residuals = [system.residual(u, rate)]
+    directions, names = _directions(system, u, phase_conditions)
+    transverse, drift = _transverse(system, u, rate, directions)
+    residuals = [system.residual(u, transverse)]
     krylov: list[int] = []
     steps: list[float] = []
-    names: list[str] = []
+    pseudo_times: list[float] = []
+    attempts = 0  # pseudo-transient steps tried, refused ones included
+    newton_steps = 0  # Newton steps since the last pseudo-transient one
+    damped = 0  # Newton steps in a row that the line search shortened
     multipliers = np.zeros(0)
     if not np.isfinite(residuals[0]):
         raise NewtonError("the guess has a non-finite rate", residuals)
+    shift = scale if globalisation == "pseudo_transient" else 0.0  # 1/τ; 0: Newton
     while residuals[-1] > tol:
-        if len(krylov) >= max_iterations:
+        if not shift and newton_steps >= max_iterations:
             msg = f"Newton did not reach ‖F‖/‖u‖ ≤ {tol:g} in {max_iterations} iterations"
             raise NewtonError(msg, residuals)
-        directions, names = (
-            symmetry_directions(system, u)
-            if phase_conditions
-            else (np.zeros((0, *system.shape)), [])
-        )
+        if shift and attempts >= max_pseudo_steps:
+            msg = (
+                f"pseudo-transient continuation did not reach ‖F‖/‖u‖ ≤ {tol:g} in "
+                f"{max_pseudo_steps} steps"
+            )
+            raise NewtonError(msg, residuals)
+        jacobian = system.jacobian(u)
+        if shift:  # (J − 1/τ) δ = −F: one implicit Euler step of length τ
+
+            def operator(v: Array, jacobian=jacobian, shift=shift) -> Array:
+                return jacobian(v) - shift * system.project(v)
+
+            preconditioner = system.preconditioner(u, _preconditioner_shift(shift, scale))
+        else:
+            operator, preconditioner = jacobian, system.preconditioner(u)
         eta = forcing_tolerance(residuals, tol, forcing)
         delta, multipliers, iterations, _ = bordered_solve(
-            system,
-            system.jacobian(u),
-            -rate,
-            Border.phase(directions),
-            eta,
-            system.preconditioner(u),
+            system, operator, -rate, Border.phase(directions), eta, preconditioner
         )
-        krylov.append(iterations)
         delta = delta / (1.0 - _deflation_slope(system, u, delta, deflate, deflation))
-        merit = system.norm(rate) * _deflation_factor(system, u, deflate, deflation)
-        step = 1.0
-        while True:
-            trial = u + step * delta
+        if shift:
+            attempts += 1
+            trial = u + delta
             trial_rate = system.rate(trial)
-            trial_merit = system.norm(trial_rate) * _deflation_factor(
-                system, trial, deflate, deflation
+            trial_residual = system.residual(
+                trial, _transverse(system, trial, trial_rate, directions)[0]
             )
-            if np.isfinite(trial_merit) and trial_merit <= (1 - ARMIJO * step) * merit:
-                break
-            step /= 2
-            if step < MIN_STEP:
-                residuals.append(system.residual(trial, trial_rate))
-                msg = (
-                    "the line search found no decrease of ‖F‖ along the Newton direction "
-                    f"(step down to {step * 2:.1e}): the guess is too far from a steady state"
-                )
-                raise NewtonError(msg, residuals)
+            if not (
+                np.isfinite(trial_residual) and trial_residual <= PSEUDO_GROWTH * residuals[-1]
+            ):
+                shift *= 4.0  # refused: a shorter pseudo-time step
+                continue
+            step, newton_steps = 0.0, 0
+            pseudo_times.append(1.0 / shift)
+            # switched evolution relaxation, never shrinking τ on an accepted step (the
+            # residual of a coarsening flow grows for a while, and τ must not follow it)
+            shift *= min(1.0, trial_residual / residuals[-1]) / PSEUDO_GAIN
+            if shift < NEWTON_SHIFT * scale:
+                shift = 0.0
+        else:
+            found = _line_search(system, u, rate, delta, directions, deflate, deflation)
+            if found is None:
+                if globalisation == "line_search":
+                    trial = u + MIN_STEP * delta
+                    trial_rate = system.rate(trial)
+                    trial_rate = _transverse(system, trial, trial_rate, directions)[0]
+                    residuals.append(system.residual(trial, trial_rate))
+                    msg = (
+                        "the line search found no decrease of ‖F‖ along the Newton direction "
+                        f"(step down to {MIN_STEP:.1e}): the guess is too far from a steady "
+                        "state"
+                    )
+                    raise NewtonError(msg, residuals)
+                shift = scale  # go on by pseudo-transient continuation from here
+                continue
+            step, trial, trial_rate = found
+            newton_steps += 1
+            damped = damped + 1 if step < 1 else 0
+            if globalisation == "auto" and damped >= DAMPED_STEPS:
+                shift, damped = scale, 0  # outside Newton's basin: pseudo-time steps next
+        krylov.append(iterations)
         u, rate = trial, trial_rate
         steps.append(step)
-        residuals.append(system.residual(u, rate))
+        directions, names = _directions(system, u, phase_conditions)
+        transverse, drift = _transverse(system, u, rate, directions)
+        residuals.append(system.residual(u, transverse))
         if verbose:
+            kind = f"pseudo-time step {pseudo_times[-1]:.3g}" if not step else f"step {step:g}"
             print(
                 f"newton {len(krylov):2d}: residual {residuals[-1]:.3e}, "
-                f"{iterations} Krylov iterations, step {step:g}, symmetries {names}"
+                f"{iterations} Krylov iterations, {kind}, symmetries {names}, "
+                f"multipliers {np.array2string(np.asarray(multipliers), precision=2)}"
             )
-    if phase_conditions and not krylov:  # converged as given: name its symmetries
-        _, names = symmetry_directions(system, u)
     u_field = SurfaceScalarField(state.grid, u, label="u")
     return SteadyState(
         u=u_field,
         residuals=residuals,
         newton_iterations=len(krylov),
         krylov_iterations=krylov,
+        drift=drift,
         step_lengths=steps,
+        pseudo_steps=len(pseudo_times),
+        pseudo_times=pseudo_times,
         symmetries=names,
         multipliers=[float(mu) for mu in multipliers],
         seconds=time.perf_counter() - started,
         system=system,
     )
+
+
+def _preconditioner_shift(shift: float, scale: float) -> float | None:
+    """The shift of the preconditioner serving J − ``shift``: ``shift`` rounded to a power
+    of :data:`SHIFT_LEVELS` times ``scale`` (a build costs seconds on large grids, and M
+    only has to approximate), None (J's own) once it is below scale/:data:`SHIFT_LEVELS`²."""
+    if shift < scale / SHIFT_LEVELS**2:
+        return None
+    return scale * SHIFT_LEVELS ** round(np.log(shift / scale) / np.log(SHIFT_LEVELS))
+
+
+def _directions(system: SteadySystem, u: Array, phase_conditions: bool) -> tuple[Array, list[str]]:
+    """The orthonormal symmetry directions g_k at u and their names (none without phase
+    conditions)."""
+    if not phase_conditions:
+        return np.zeros((0, *system.shape)), []
+    return symmetry_directions(system, u)
+
+
+def _transverse(
+    system: SteadySystem, u: Array, rate: Array, directions: Array
+) -> tuple[Array, float]:
+    """F_⊥ = F − Σ_k ⟨F, g_k⟩ g_k and the drift ‖F − F_⊥‖/‖u‖ (module docstring)."""
+    if not len(directions):
+        return rate, 0.0
+    along = np.tensordot([system.inner(rate, g) for g in directions], directions, axes=1)
+    size = system.norm(u)
+    return rate - along, (system.norm(along) / size if size > 0 else 0.0)
+
+
+def _line_search(
+    system: SteadySystem, u: Array, rate: Array, delta: Array, directions, deflate, deflation
+) -> tuple[float, Array, Array] | None:
+    """(t, u + tδ, F(u + tδ)) of the first t = 1, 1/2, ... ≥ :data:`MIN_STEP` that
+    decreases the merit η‖F_⊥‖ by Armijo's rule (F_⊥ transverse to the orbit at u);
+    None where none does."""
+    merit = system.norm(_transverse(system, u, rate, directions)[0])
+    merit *= _deflation_factor(system, u, deflate, deflation)
+    step = 1.0
+    while step >= MIN_STEP:
+        trial = u + step * delta
+        trial_rate = system.rate(trial)
+        trial_merit = system.norm(_transverse(system, trial, trial_rate, directions)[0])
+        trial_merit *= _deflation_factor(system, trial, deflate, deflation)
+        if np.isfinite(trial_merit) and trial_merit <= (1 - ARMIJO * step) * merit:
+            return step, trial, trial_rate
+        step /= 2
+    return None

@@ -72,7 +72,10 @@ def write_steady(
             u.coordinates = auxiliary_coordinates(grid)
         residual = ds.createVariable("residual", "f8", ("iteration",))
         residual[:] = result.residuals
-        residual.long_name = "||F(u)|| / ||u|| (area-weighted) of the guess and each iterate"
+        residual.long_name = (
+            "||F(u)|| / ||u|| (area-weighted; F transverse to the symmetry orbit) of the guess "
+            "and each iterate"
+        )
         newton = ds.createVariable("newton_iterations", "i4", ())
         newton.assignValue(result.newton_iterations)
         krylov = ds.createVariable("krylov_iterations", "i4", ("newton_step",))
@@ -93,6 +96,8 @@ def write_steady(
         )
         ds.symmetries = " ".join(result.symmetries)
         ds.newton_seconds = result.seconds
+        ds.pseudo_transient_steps = result.pseudo_steps
+        ds.orbit_drift = result.drift  # ||F - F_perp|| / ||u|| (sandbox.steady.newton)
     return path
 
 

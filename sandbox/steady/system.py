@@ -206,8 +206,8 @@ class SteadySystem:
                 uses[0] = 0
                 return counted
         built = band.build(self, u, shift)
-        if built is None:
-            built = self.shifted_inverse(shift)
+        if built is None:  # (L − s)^{-1} is regular only for s ≥ the system's own shift
+            built = self.shifted_inverse(None if shift is None else max(shift, self.shift))
         uses = [0]
 
         def counted(f: Array, built=built, uses=uses) -> Array:
@@ -217,12 +217,6 @@ class SteadySystem:
         cache[key] = (u.copy(), built, uses, counted)
         band.remember(self, key)
         return counted
-        built = band.build(self, u, shift)
-        if built is None:
-            built = self.shifted_inverse(shift)
-        cache[key] = (u.copy(), built)
-        band.remember(self, key)
-        return built
 
     def shifted_inverse(self, shift: float | None = None):
         """f ↦ (L − s)^{-1} f on grid values (s: :attr:`shift` if None); the result lies in
