@@ -395,6 +395,14 @@ def _add_run_limits(parser: argparse.ArgumentParser) -> None:
     )
 
 
+def _steady_arguments(parser: argparse.ArgumentParser, scene: str, default: str) -> None:
+    """The arguments ``steady`` and ``continue`` share: the scene, -o, --set, --overwrite."""
+    parser.add_argument("scene", help=f"scene file (YAML); {scene}")
+    parser.add_argument("-o", "--output", help=f"result file (default: {default})")
+    parser.add_argument("--set", action="append", metavar="KEY.SUB=VALUE")
+    parser.add_argument("--overwrite", action="store_true", help="replace an existing file")
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="sandbox", description=__doc__.splitlines()[0])
     parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
@@ -482,14 +490,11 @@ def build_parser() -> argparse.ArgumentParser:
         help="a steady state by Newton-Krylov from the scene's initial state, "
         "with its leading eigenvalues (sandbox.steady)",
     )
-    steady.add_argument("scene", help="scene file (YAML); its initial state is the guess")
-    steady.add_argument("-o", "--output", help="result file (default: <scene>_steady.nc)")
-    steady.add_argument("--set", action="append", metavar="KEY.SUB=VALUE")
+    _steady_arguments(steady, "its initial state is the guess", "<scene>_steady.nc")
     steady.add_argument(
         "--eigenvalues", type=int, default=6, metavar="K", help="leading eigenvalues (0: none)"
     )
     steady.add_argument("--tol", type=float, help="Newton's ||F||/||u|| (default 1e-10)")
-    steady.add_argument("--overwrite", action="store_true", help="replace an existing file")
     steady.set_defaults(handler=_steady)
 
     branch = commands.add_parser(
@@ -497,11 +502,8 @@ def build_parser() -> argparse.ArgumentParser:
         help="a branch of steady states by pseudo-arclength continuation in the scene's "
         "continuation.key, with folds and branch points (sandbox.steady)",
     )
-    branch.add_argument("scene", help="scene file (YAML) with a continuation section")
-    branch.add_argument("-o", "--output", help="result file (default: <scene>_branch.nc)")
-    branch.add_argument("--set", action="append", metavar="KEY.SUB=VALUE")
+    _steady_arguments(branch, "with a continuation section", "<scene>_branch.nc")
     branch.add_argument("--resume", action="store_true", help="go on from the file's last points")
-    branch.add_argument("--overwrite", action="store_true", help="replace an existing file")
     branch.set_defaults(handler=_continue)
 
     bench = commands.add_parser(
