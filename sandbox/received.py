@@ -103,6 +103,17 @@ def file_error(message: str) -> ResultFileError:
     return ResultFileError(message)
 
 
+def open_dataset(path: Any) -> Any:
+    """``xarray.open_dataset(path)``; a file that is not readable netCDF is a
+    :class:`ResultFileError` naming it (its header is for the caller to verify)."""
+    import xarray as xr
+
+    try:
+        return xr.open_dataset(path)
+    except (OSError, ValueError) as err:
+        raise ResultFileError(f"{path}: not a readable netCDF file ({err})") from None
+
+
 def shown(value: Any, most: int = 80) -> str:
     text = repr(value)
     return text if len(text) <= most else f"{text[: most - 20]}…{text[-15:]}"

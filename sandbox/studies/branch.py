@@ -62,12 +62,9 @@ def open_branch(path: str | os.PathLike) -> xr.Dataset:
     Raises:
         ResultFileError: not readable, not a branch file, or a header that was changed.
     """
-    from ..received import RUN_HEADER, ResultFileError, verify_header
+    from ..received import RUN_HEADER, ResultFileError, open_dataset, verify_header
 
-    try:
-        ds = xr.open_dataset(path)
-    except (OSError, ValueError) as err:
-        raise ResultFileError(f"{path}: not a readable netCDF file ({err})") from None
+    ds = open_dataset(path)
     if not is_branch(ds):
         ds.close()
         raise ResultFileError(f"{path}: not a branch file (no 'point' dimension)")

@@ -29,7 +29,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from ...received import RUN_HEADER, verify_header
+from ...received import RUN_HEADER, open_dataset, verify_header
 from ...sweep.combined import check_combined
 from .. import ASPECTS, STUDIES, ReportError, Result, confirm, run_files, study_of
 from ..branch import STUDY as BRANCH
@@ -231,19 +231,11 @@ def write_report(
             whose header or data are not what the sandbox writes.
     """
     import matplotlib.pyplot as plt
-    import xarray as xr
 
     from ...outputs import output_problem, shown
-    from ...trackers.netcdf import ResultFileError
-
-    def opened(path: Path) -> xr.Dataset:
-        try:
-            return xr.open_dataset(path)
-        except (OSError, ValueError) as err:
-            raise ResultFileError(f"{path}: not a readable netCDF file ({err})") from None
 
     path = Path(path)
-    with opened(path) as ds:
+    with open_dataset(path) as ds:
         if is_branch(ds):  # a branch of steady states (sandbox continue): no study
             name = BRANCH
             verify_header(ds.attrs, RUN_HEADER, str(path))
@@ -273,8 +265,8 @@ def write_report(
                 guard_outputs(targets.values(), inputs)
                 result = report(ds)
             else:
-                with opened(Path(reference)) as against, ExitStack() as stack:
-                    others = [stack.enter_context(opened(Path(other))) for other in also]
+                with open_dataset(Path(reference)) as against, ExitStack() as stack:
+                    others = [stack.enter_context(open_dataset(Path(other))) for other in also]
                     for other, source in ((against, reference), *zip(others, also, strict=True)):
                         check_combined(other)
                         inputs += [Path(source), *run_files(other).values()]
