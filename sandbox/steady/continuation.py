@@ -63,7 +63,7 @@ import numpy as np
 
 from geometries.fields import SurfaceScalarField
 
-from .newton import TOLERANCE, Border, bordered_solve
+from .newton import TOLERANCE, Border, bordered_solve, transverse_rate
 from .stability import ZERO_TOL, Stability, stability
 from .symmetry import symmetry_directions
 from .system import SteadySystem
@@ -225,10 +225,13 @@ def correct(
     for _ in range(MAX_CORRECTOR + 1):
         system = family.system(p)
         rate = system.rate(u)
+        directions, _ = symmetry_directions(system, u)
         condition = _mean(system, row_u, u - u0) + row_p * (p - p0) - target
         # relative to the larger of u and the anchor: where a branch passes through u = 0
-        # (a transcritical crossing of the trivial branch) ‖F‖/‖u‖ alone cannot be met
-        residual = system.rms(rate) / (max(system.rms(u), system.rms(u0)) or 1.0)
+        # (a transcritical crossing of the trivial branch) ‖F‖/‖u‖ alone cannot be met;
+        # F transverse to the symmetry orbit, as in Newton (relative equilibria, .newton)
+        transverse = transverse_rate(system, u, rate, directions)[0]
+        residual = system.rms(transverse) / (max(system.rms(u), system.rms(u0)) or 1.0)
         if not (np.isfinite(residual) and np.isfinite(condition)):
             return None
         done = residual <= tol and abs(condition) <= tol * max(abs(target), 1.0)
@@ -237,7 +240,6 @@ def correct(
         if len(krylov) == MAX_CORRECTOR or (len(krylov) > 1 and residual > 2 * previous):
             return None
         previous = residual
-        directions, _ = symmetry_directions(system, u)
         arclength = Border(
             family.parameter_derivative(u, p)[None],
             (row_u / system.area)[None],

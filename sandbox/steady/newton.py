@@ -347,7 +347,7 @@ def solve(
     u = system.project(state.data)
     rate = system.rate(u)
     directions, names = _directions(system, u, phase_conditions)
-    transverse, drift = _transverse(system, u, rate, directions)
+    transverse, drift = transverse_rate(system, u, rate, directions)
     residuals = [system.residual(u, transverse)]
     krylov: list[int] = []
     steps: list[float] = []
@@ -388,7 +388,7 @@ def solve(
             trial = u + delta
             trial_rate = system.rate(trial)
             trial_residual = system.residual(
-                trial, _transverse(system, trial, trial_rate, directions)[0]
+                trial, transverse_rate(system, trial, trial_rate, directions)[0]
             )
             if not (
                 np.isfinite(trial_residual) and trial_residual <= PSEUDO_GROWTH * residuals[-1]
@@ -408,7 +408,7 @@ def solve(
                 if globalisation == "line_search":
                     trial = u + MIN_STEP * delta
                     trial_rate = system.rate(trial)
-                    trial_rate = _transverse(system, trial, trial_rate, directions)[0]
+                    trial_rate = transverse_rate(system, trial, trial_rate, directions)[0]
                     residuals.append(system.residual(trial, trial_rate))
                     msg = (
                         "the line search found no decrease of ‖F‖ along the Newton direction "
@@ -427,7 +427,7 @@ def solve(
         u, rate = trial, trial_rate
         steps.append(step)
         directions, names = _directions(system, u, phase_conditions)
-        transverse, drift = _transverse(system, u, rate, directions)
+        transverse, drift = transverse_rate(system, u, rate, directions)
         residuals.append(system.residual(u, transverse))
         if verbose:
             kind = f"pseudo-time step {pseudo_times[-1]:.3g}" if not step else f"step {step:g}"
@@ -470,10 +470,11 @@ def _directions(system: SteadySystem, u: Array, phase_conditions: bool) -> tuple
     return symmetry_directions(system, u)
 
 
-def _transverse(
+def transverse_rate(
     system: SteadySystem, u: Array, rate: Array, directions: Array
 ) -> tuple[Array, float]:
-    """F_⊥ = F − Σ_k ⟨F, g_k⟩ g_k and the drift ‖F − F_⊥‖/‖u‖ (module docstring)."""
+    """F_⊥ = F − Σ_k ⟨F, g_k⟩ g_k (``directions``: orthonormal g_k) and the drift
+    ‖F − F_⊥‖/‖u‖ (module docstring)."""
     if not len(directions):
         return rate, 0.0
     along = np.tensordot([system.inner(rate, g) for g in directions], directions, axes=1)
@@ -487,13 +488,13 @@ def _line_search(
     """(t, u + tδ, F(u + tδ)) of the first t = 1, 1/2, ... ≥ :data:`MIN_STEP` that
     decreases the merit η‖F_⊥‖ by Armijo's rule (F_⊥ transverse to the orbit at u);
     None where none does."""
-    merit = system.norm(_transverse(system, u, rate, directions)[0])
+    merit = system.norm(transverse_rate(system, u, rate, directions)[0])
     merit *= _deflation_factor(system, u, deflate, deflation)
     step = 1.0
     while step >= MIN_STEP:
         trial = u + step * delta
         trial_rate = system.rate(trial)
-        trial_merit = system.norm(_transverse(system, trial, trial_rate, directions)[0])
+        trial_merit = system.norm(transverse_rate(system, trial, trial_rate, directions)[0])
         trial_merit *= _deflation_factor(system, trial, deflate, deflation)
         if np.isfinite(trial_merit) and trial_merit <= (1 - ARMIJO * step) * merit:
             return step, trial, trial_rate
