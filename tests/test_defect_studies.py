@@ -379,4 +379,10 @@ def test_quench_report_of_a_tiny_sweep(tmp_path, capsys):
     ).all()
     page = (out / "tinyq.defects_quench.md").read_text()
     assert "mean-field value" in page and "τQ" in page
+    again = tmp_path / "self"  # the check's plumbing: the sweep against itself
+    reference = ["--reference", str(tmp_path / "tinyq.nc"), "-o", str(again)]
+    assert main(["report", str(tmp_path / "tinyq.nc"), *reference]) == 0
+    check = pd.read_csv(again / "tinyq.defects_quench.check.csv")
+    assert len(check) == 3
+    np.testing.assert_array_equal(check["delay_mean"], check["delay_mean_rerun"])
     capsys.readouterr()

@@ -245,8 +245,8 @@ def check(ds: xr.Dataset, reference: xr.Dataset):
 
     from . import rerun_changes
 
-    new, old = summary(_tables(ds)[0]), summary(_tables(reference)[0])
     files_new, files_old = _tables(ds)[0], _tables(reference)[0]
+    new, old = summary(files_new), summary(files_old)
     before = old.set_index(CHECK_KEYS)
     rows = []
     for row in new.to_dict("records"):
