@@ -86,15 +86,18 @@ def step_cost(
     krylov = getattr(solver.basis, "krylov", None)
     if lu and krylov is not None:
         solver.basis.krylov = krylov = None
-    t = stepper(state, 0.0, dt)  # the first step builds what the solves need
+    t = stepper(state, 0.0, 2 * dt)  # the first steps build what the solves need
     setup = time.perf_counter() - start
-    times = []
+    times, counts = [], []
     for _ in range(repeats):
         begin = time.perf_counter()
+        before = (krylov.iterations, krylov.solves) if krylov is not None else (0, 0)
         t = stepper(state, t, t + steps * dt)
         times.append(time.perf_counter() - begin)
-    iterations = krylov.iterations[-steps:] if krylov is not None else []
-    mean = float(np.mean(iterations)) if iterations else float("nan")
+        if krylov is not None:
+            counts.append((krylov.iterations - before[0], krylov.solves - before[1]))
+    solves = sum(c[1] for c in counts)
+    mean = sum(c[0] for c in counts) / solves if solves else float("nan")
     return {
         "setup_s": setup,
         "ms_per_step": 1e3 * min(times) / steps,

@@ -38,7 +38,9 @@ def _run(args: argparse.Namespace) -> int:
     scene = load_scene(args.scene, overrides)  # read and check
     summary = run_scene(scene, args.output, resume=args.resume, overwrite=args.overwrite)
     stopped = f" ({summary['stopped']})" if "stopped" in summary else ""
-    print(f"wrote {summary['path']}: t = {summary['t']:g}{stopped}{_time_error(summary)}")
+    krylov = summary.get("krylov_iterations_per_step")
+    cg = "" if krylov is None else f", {krylov:.1f} CG iterations per step"
+    print(f"wrote {summary['path']}: t = {summary['t']:g}{stopped}{_time_error(summary)}{cg}")
     return EXIT_OK
 
 

@@ -265,6 +265,8 @@ class _Run:
         self.time_error = None if self.accuracy["action"] == "off" else TimeErrorEstimate()
         """The run's time-error estimate, shared by its stages and the writer."""
         self.dt_last = plan.solver.dt
+        self.krylov = [0, 0]
+        """CG iterations and steps of the run's stages (finite volumes of general metrics)."""
         self.extra_trackers: list[Any] = []
         """Further py-pde trackers of the caller (:func:`run`'s ``trackers``)."""
         self.callback: Callable[..., Any] | None = None
@@ -377,6 +379,9 @@ class _Run:
             )
             raise Stopped(msg, signals.exit_status) from None
         self.dt_last = float(info["solver"].get("dt_last", solver.dt))
+        if "krylov_iterations" in info["solver"]:  # p(Δ)⁻¹ by CG (sandbox.solvers.krylov)
+            self.krylov[0] += info["solver"]["krylov_iterations"]
+            self.krylov[1] += info["solver"]["steps"]
         return final, steady_stop
 
     def judge_accuracy(self, summary: dict[str, Any]) -> dict[str, Any]:
@@ -409,12 +414,17 @@ class _Run:
         return summary
 
     def summary(self, final: pde.ScalarField) -> dict[str, Any]:
-        return {
+        """Path, final t, amplitude, threads, and ``krylov_iterations_per_step`` where the
+        implicit solves ran by CG (shadow steps of the time-error estimate included)."""
+        summary = {
             "path": str(self.path),
             "t": read_last_frame(self.path)[0],
             "amplitude": float(np.ptp(final.data)),
             "threads": threads.in_force(),
         }
+        if self.krylov[1]:
+            summary["krylov_iterations_per_step"] = self.krylov[0] / self.krylov[1]
+        return summary
 
     def continuation(self, protocol: Continuation, resume: bool) -> dict[str, Any]:
         """The stages of ``protocol``: stage k runs the model of its values from the final

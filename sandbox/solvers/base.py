@@ -245,6 +245,7 @@ class StiffSolver(SolverBase):
         self._cache: dict[tuple[float, tuple[float, float]], dict[str, Array]] = {}
         self._transient_depth = 0
         self._keep_functions = False
+        self._krylov_start: int | None = None  # CG iterations before this stepper
         self.t_step = 0.0
         """Start time of the step being taken (the time of N(u, t) at its stages)."""
 
@@ -259,6 +260,13 @@ class StiffSolver(SolverBase):
             )
             raise ValueError(msg)
         self.grid, self.basis = grid, basis
+        krylov = getattr(basis, "krylov", None)  # CG on finite volumes of general metrics
+        self._krylov_start = None
+        if krylov is not None:
+            from .krylov import solve_tolerance
+
+            krylov.rtol = solve_tolerance(self.rtol)  # tied to the steps' error
+            self._krylov_start = krylov.iterations
         gamma0, gamma2, a = self.pde.linear_coefficients
         self.unshifted = (-a, gamma0, -gamma2)
         self.stabilization.restart()
@@ -541,6 +549,9 @@ class StiffSolver(SolverBase):
         starts from this N), so no state out of bounds is ever handed out, saved or
         stepped from. Then the time-error estimate sees the step."""
         self.info["steps"] += 1  # the count the stiffness measurements are scheduled by
+        krylov = getattr(self.basis, "krylov", None)
+        if krylov is not None and self._krylov_start is not None:  # shadow steps included
+            self.info["krylov_iterations"] = krylov.iterations - self._krylov_start
         if self.noise is not None:  # ΔW of the step [main.t, t], after the scheme's step
             new = self._with_noise(new, main.step + 1, main.t, dt)
         self.t_step = t

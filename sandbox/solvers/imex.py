@@ -45,11 +45,13 @@ class SBDF2Solver(StiffSolver):
         history = self._history
         self._bdf2 = not (history is None or history[2] != dt)
         if not self._bdf2:
-            new = self.basis.solve(_shifted(self.linear, 1.0, dt), coefficients + dt * n_u)
-        else:
+            rhs = coefficients + dt * n_u
+            new = self.basis.solve(_shifted(self.linear, 1.0, dt), rhs, coefficients)
+        else:  # an iterative solve starts from the extrapolation 2u_n − u_{n−1}
             previous, n_previous, _ = history
             rhs = 4 * coefficients - previous + 2 * dt * (2 * n_u - n_previous)
-            new = self.basis.solve(_shifted(self.linear, 3.0, 2 * dt), rhs)
+            guess = 2 * coefficients - previous
+            new = self.basis.solve(_shifted(self.linear, 3.0, 2 * dt), rhs, guess)
         self._history = (coefficients, n_u, dt)
         return new, None
 

@@ -14,26 +14,45 @@ The preconditioner is the axisymmetric average: K̄ = K averaged over the θ1 tr
 of the grid (its entries per offset along θ1 and pair of rings, averaged over the
 columns) and V̄ the mean volume of each ring, so that M = p0 V̄ + p1 K̄ + p2 K̄ V̄⁻¹ K̄
 is block diagonal in θ1 Fourier modes (one n2 × n2 block per mode: Hermitian, positive
-definite and banded, with twice the rings K couples, so a banded Cholesky factor per mode,
-made once per polynomial): the exact operator of the surface of revolution nearest to the
-grid's. On a
-surface of revolution M = A and CG converges in one iteration; on the 1 : 1.25 : 1.5
-ellipsoid it takes a handful (tests/test_general_metric.py, benchmarks/general_metric_step.py).
+definite and banded, with twice the rings K couples): the exact operator of the surface
+of revolution nearest to the grid's. All blocks together are one banded sparse matrix,
+factored once per polynomial (a sparse LU in the natural order: no fill beyond the
+band), so M⁻¹ r costs an FFT along θ1, one sparse triangular solve pair and the inverse
+FFT. On a surface of revolution M = A and CG converges in one iteration; on the
+1 : 1.25 : 1.5 ellipsoid it takes a handful (benchmarks/general_metric_step.py). A
+polynomial within :data:`NEARBY` (relative, per coefficient) of one already factored
+reuses that factorisation (the energy safeguard of ``stabilized`` moves p0 by 5 % a step).
+
+The tolerance (:func:`solve_tolerance`): CG stops at the relative residual
+|V c − A x| ≤ rtol |V c|. The preconditioned operator is well conditioned (κ(M⁻¹A) of
+order one: a handful of iterations), so the relative error of x is of the order of the
+relative residual. A step of the stiff solvers is accepted with a local time error up to
+the solver's ``rtol`` (RMS relative to the state); a solve error of
+:data:`ERROR_FRACTION` × that is then a thousandth of what the step admits, below what
+the time-error estimate resolves (its Richardson differences have a few digits), and even
+added up over a thousand steps without decay no larger than one step's admitted error.
+The floor :data:`TOLERANCE_FLOOR` keeps it above the round-off of A x (condition × ε).
+With the solver's default rtol = 1e-4 CG stops at 1e-7 (it stopped at 1e-10 before:
+10 iterations a step on the 256 × 128 ellipsoid, benchmarks/general_metric_step.py).
+
+Warm start: a caller may give an initial guess (the schemes give their explicit
+prediction of the new state: 2u_n − u_{n−1} for SBDF2, u_n for ``stabilized``); it is
+used where its residual is below |V c| (else CG starts from 0). The guess is a function
+of the step's own data, so a step's result does not depend on which solves came before
+(frames and shadow steps still never change what is computed).
 
 :class:`.linear.SparseLaplacian` (the finite-volume basis of grids without an eigenbasis)
 solves with this first; where p is not positive on [−ρ, 0] (ρ the spectral radius bound),
 or CG does not reach its tolerance in :data:`MAX_ITERATIONS`, its sparse LU solves instead.
-This module imports nothing of :mod:`.linear` (imports run one way). The tolerance
-``rtol`` is CG's relative residual |V c − A x| / |V c|; the default 1e-10 is far below any
-step's time error (the estimates of :mod:`.accuracy` work at 1e-3 … 1e-6). It is fixed,
-not yet tied to the step's error estimate.
+This module imports nothing of :mod:`.linear` (imports run one way). Counters
+(:attr:`KrylovSolve.iterations`, :attr:`KrylovSolve.solves`) let the solvers report CG
+iterations per step (``krylov_iterations`` in the solver's info).
 """
 
 from __future__ import annotations
 
 import numpy as np
 import scipy.fft
-import scipy.linalg
 import scipy.sparse
 import scipy.sparse.linalg
 
@@ -42,6 +61,18 @@ Polynomial = tuple[float, float, float]
 
 MAX_ITERATIONS = 200
 """CG iterations before a solve falls back to the sparse LU."""
+ERROR_FRACTION = 1e-3
+"""CG's relative residual as a fraction of the solver's rtol (module docstring)."""
+TOLERANCE_FLOOR = 1e-12
+"""The smallest relative residual CG is asked for (round-off of A x)."""
+NEARBY = 0.1
+"""Relative distance per coefficient within which a factored preconditioner is reused."""
+
+
+def solve_tolerance(step_rtol: float) -> float:
+    """CG's relative residual for a solver whose steps admit the relative time error
+    ``step_rtol``: ERROR_FRACTION × step_rtol, at least TOLERANCE_FLOOR."""
+    return max(ERROR_FRACTION * float(step_rtol), TOLERANCE_FLOOR)
 
 
 def positive_on(polynomial: Polynomial, radius: float) -> bool:
@@ -53,9 +84,14 @@ def positive_on(polynomial: Polynomial, radius: float) -> bool:
     return all(p0 + p1 * x + p2 * x * x > 0 for x in points)
 
 
+def _near(p: Polynomial, q: Polynomial) -> bool:
+    return all(abs(a - b) <= NEARBY * abs(a) for a, b in zip(p, q, strict=True))
+
+
 class AxisymmetricAverage:
-    """K̄ and V̄ of the module docstring: per θ1 offset k the (n2 × n2) block of K averaged
-    over the columns, and the ring volumes V̄; :meth:`inverse` builds M⁻¹ for p."""
+    """K̄ and V̄ of the module docstring: per θ1 Fourier mode the banded (n2 × n2) block of
+    K averaged over the columns, all modes as one block-diagonal sparse matrix, and the
+    ring volumes V̄; :meth:`inverse` factors M for p."""
 
     def __init__(self, symmetric: scipy.sparse.csr_matrix, volumes: Array, shape: tuple[int, int]):
         n1, n2 = shape
@@ -63,36 +99,44 @@ class AxisymmetricAverage:
         column, ring = np.divmod(entries.row, n2)
         other_column, other_ring = np.divmod(entries.col, n2)
         offset = (other_column - column) % n1
-        stencils = np.zeros((n1, n2, n2))
-        np.add.at(stencils, (offset, ring, other_ring), entries.data / n1)
-        phases = np.exp(2j * np.pi * np.outer(np.arange(n1 // 2 + 1), np.arange(n1)) / n1)
-        used = np.unique(offset)  # a few offsets along θ1 (the stencil's, and across a pole)
-        self.blocks = np.einsum("mk,kab->mab", phases[:, used], stencils[used])  # K̄ per mode
         self.bandwidth = int(np.max(np.abs(ring - other_ring)))  # rings K couples
-        self.ring_volumes = np.asarray(volumes, dtype=float).reshape(shape).mean(axis=0)
+        used, which = np.unique(offset, return_inverse=True)  # the stencil's θ1 offsets
+        width = 2 * self.bandwidth + 1
+        stencils = np.zeros((used.size, n2, width))  # per offset: K's rings, as bands
+        np.add.at(stencils, (which, ring, other_ring - ring + self.bandwidth), entries.data / n1)
+        modes = n1 // 2 + 1
+        phases = np.exp(2j * np.pi * np.outer(np.arange(modes), used) / n1)
+        bands = np.einsum("mk,kab->mab", phases, stencils)  # K̄ per mode: (mode, ring, band)
+        rows = np.arange(modes)[:, None, None] * n2 + np.arange(n2)[None, :, None]
+        cols = rows + np.arange(-self.bandwidth, self.bandwidth + 1)[None, None, :]
+        inside = (cols >= np.arange(modes)[:, None, None] * n2) & (
+            cols < (np.arange(modes)[:, None, None] + 1) * n2
+        )
+        size = modes * n2
+        self.blocks = scipy.sparse.csr_matrix(
+            (bands[inside], (np.broadcast_to(rows, bands.shape)[inside], cols[inside])),
+            shape=(size, size),
+        )
+        """K̄: the θ1-mode blocks as one block-diagonal (complex) sparse matrix."""
+        ring_volumes = np.asarray(volumes, dtype=float).reshape(shape).mean(axis=0)
+        self.volumes = np.tile(ring_volumes, modes)
         self.shape = shape
 
     def inverse(self, polynomial: Polynomial):
         """r ↦ M⁻¹ r on flat vectors, M = p0 V̄ + p1 K̄ + p2 K̄ V̄⁻¹ K̄."""
         p0, p1, p2 = polynomial
-        n1 = self.shape[0]
         k = self.blocks
-        volumes = self.ring_volumes
-        m = p0 * np.diag(volumes)[None] + p1 * k + p2 * (k / volumes[None, None, :]) @ k
-        width = min(2 * self.bandwidth, m.shape[1] - 1)
-        bands = np.zeros((m.shape[0], width + 1, m.shape[1]), dtype=complex)
-        for offset in range(width + 1):  # the lower bands, as cholesky_banded takes them
-            bands[:, offset, : m.shape[1] - offset] = np.diagonal(m, -offset, axis1=1, axis2=2)
-        factors = [scipy.linalg.cholesky_banded(band, lower=True) for band in bands]
+        m = scipy.sparse.diags(p0 * self.volumes) + p1 * k
+        if p2 != 0:
+            m = m + p2 * (k @ scipy.sparse.diags(1 / self.volumes) @ k)
+        factor = scipy.sparse.linalg.splu(
+            m.tocsc(), permc_spec="NATURAL", diag_pivot_thresh=0.0, options={"SymmetricMode": True}
+        )
+        n1 = self.shape[0]
 
         def apply(r: Array) -> Array:
             modes = scipy.fft.rfft(np.reshape(r, self.shape), axis=0)
-            solved = np.array(
-                [
-                    scipy.linalg.cho_solve_banded((f, True), v)
-                    for f, v in zip(factors, modes, strict=True)
-                ]
-            )
+            solved = factor.solve(modes.ravel()).reshape(modes.shape)
             return scipy.fft.irfft(solved, n1, axis=0).ravel()
 
         return apply
@@ -106,7 +150,7 @@ class KrylovSolve:
         shape: the grid's (n1, n2).
         volumes: the cell volumes V, for which diag(V) Δ is symmetric.
         spectral_radius: a bound on the largest |eigenvalue| of Δ.
-        rtol: CG's relative residual.
+        rtol: CG's relative residual (the solvers set :func:`solve_tolerance` of theirs).
     """
 
     def __init__(
@@ -124,44 +168,69 @@ class KrylovSolve:
         symmetric = (scipy.sparse.diags(self.volumes) @ self.matrix).tocsr()
         self._average = AxisymmetricAverage(symmetric, self.volumes, shape)
         self._preconditioners: dict[Polynomial, object] = {}
-        self.iterations: list[int] = []
-        """CG iterations of every solve so far (0 where it did not solve)."""
+        self.iterations = 0
+        """CG iterations of all solves so far."""
+        self.solves = 0
+        """Solves CG finished (the others went to the LU: :attr:`fallbacks`)."""
+        self.fallbacks = 0
+        """Solves CG did not take (p not positive) or did not finish."""
+        self.last_iterations = 0
+        """CG iterations of the last solve (0 where it did not solve)."""
 
-    def solve(self, polynomial: Polynomial, coefficients: Array) -> Array | None:
-        """p(Δ)⁻¹ c, or None where CG does not apply (p not positive) or does not converge."""
+    def preconditioner(self, polynomial: Polynomial):
+        """M⁻¹ for p: a cached one of a polynomial within :data:`NEARBY`, else a new one."""
+        for known, inverse in self._preconditioners.items():
+            if _near(polynomial, known):
+                return inverse
+        if len(self._preconditioners) >= 8:  # adaptive dt: keep the recent ones
+            self._preconditioners.pop(next(iter(self._preconditioners)))
+        inverse = self._preconditioners[polynomial] = self._average.inverse(polynomial)
+        return inverse
+
+    def solve(
+        self, polynomial: Polynomial, coefficients: Array, guess: Array | None = None
+    ) -> Array | None:
+        """p(Δ)⁻¹ c, or None where CG does not apply (p not positive) or does not converge;
+        ``guess``: an initial guess (used where its residual is below |V c|)."""
         polynomial = tuple(float(p) for p in polynomial)
+        self.last_iterations = 0
         if not positive_on(polynomial, self.spectral_radius):
-            self.iterations.append(0)
+            self.fallbacks += 1
             return None
-        if polynomial not in self._preconditioners:
-            if len(self._preconditioners) >= 8:  # adaptive dt: keep the recent ones
-                self._preconditioners.pop(next(iter(self._preconditioners)))
-            self._preconditioners[polynomial] = self._average.inverse(polynomial)
-        preconditioner = self._preconditioners[polynomial]
+        preconditioner = self.preconditioner(polynomial)
         p0, p1, p2 = polynomial
-        size = self.volumes.size
         volumes, matrix = self.volumes, self.matrix
 
         def operator(x: Array) -> Array:
             laplace_x = matrix @ x
             return volumes * (p0 * x + p1 * laplace_x + p2 * (matrix @ laplace_x))
 
-        count = [0]
-
-        def counted(r: Array) -> Array:
-            count[0] += 1
-            return preconditioner(r)
-
         rhs = volumes * np.asarray(coefficients, dtype=float)
-        guess = preconditioner(rhs)
-        solution, info = scipy.sparse.linalg.cg(
-            scipy.sparse.linalg.LinearOperator((size, size), operator, dtype=float),
-            rhs,
-            x0=guess,
-            rtol=self.rtol,
-            atol=0.0,
-            maxiter=MAX_ITERATIONS,
-            M=scipy.sparse.linalg.LinearOperator((size, size), counted, dtype=float),
-        )
-        self.iterations.append(count[0] if info == 0 else 0)
-        return solution if info == 0 else None
+        limit = self.rtol * np.linalg.norm(rhs)
+        solution = np.zeros_like(rhs)
+        residual = rhs
+        if guess is not None:
+            start = np.asarray(guess, dtype=float).ravel()
+            started = rhs - operator(start)
+            if np.linalg.norm(started) < np.linalg.norm(rhs):
+                solution, residual = start.copy(), started
+        iterations, converged = 0, np.linalg.norm(residual) <= limit
+        direction = rz = None
+        while not converged and iterations < MAX_ITERATIONS:
+            z = preconditioner(residual)
+            rz_new = float(residual @ z)
+            direction = z if direction is None else z + (rz_new / rz) * direction
+            rz = rz_new
+            image = operator(direction)
+            step = rz / float(direction @ image)
+            solution += step * direction
+            residual = residual - step * image
+            iterations += 1
+            converged = np.linalg.norm(residual) <= limit
+        if not converged or not np.all(np.isfinite(solution)):
+            self.fallbacks += 1
+            return None
+        self.iterations += iterations
+        self.solves += 1
+        self.last_iterations = iterations
+        return solution

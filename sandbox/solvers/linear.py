@@ -54,8 +54,11 @@ class LaplacianBasis(ABC):
         """p(Δ) c."""
 
     @abstractmethod
-    def solve(self, polynomial: Polynomial, coefficients: Array) -> Array:
-        """p(Δ)⁻¹ c."""
+    def solve(
+        self, polynomial: Polynomial, coefficients: Array, guess: Array | None = None
+    ) -> Array:
+        """p(Δ)⁻¹ c; ``guess``: a prediction of the result, for iterative solves (bases
+        that solve directly ignore it)."""
 
 
 class DiagonalLaplacian(LaplacianBasis):
@@ -87,7 +90,9 @@ class DiagonalLaplacian(LaplacianBasis):
     def apply(self, polynomial: Polynomial, coefficients: Array) -> Array:
         return self.values(polynomial) * coefficients
 
-    def solve(self, polynomial: Polynomial, coefficients: Array) -> Array:
+    def solve(
+        self, polynomial: Polynomial, coefficients: Array, guess: Array | None = None
+    ) -> Array:
         return coefficients / self.values(polynomial)
 
 
@@ -118,9 +123,11 @@ class SparseLaplacian(LaplacianBasis):
         laplace_c = self.matrix @ coefficients
         return p0 * coefficients + p1 * laplace_c + p2 * (self.matrix @ laplace_c)
 
-    def solve(self, polynomial: Polynomial, coefficients: Array) -> Array:
-        """p(Δ)⁻¹ c: by CG (:mod:`.krylov`) where it applies, else by a sparse LU of p(Δ),
-        or of its linear factors p2(Δ − r1)(Δ − r2).
+    def solve(
+        self, polynomial: Polynomial, coefficients: Array, guess: Array | None = None
+    ) -> Array:
+        """p(Δ)⁻¹ c: by CG (:mod:`.krylov`, warm-started from ``guess`` where given) where
+        it applies, else by a sparse LU of p(Δ), or of its linear factors p2(Δ − r1)(Δ − r2).
 
         p(Δ) has the stencil of Δ². For compact stencils (5 points: Δ² has 13) its real LU
         is the cheaper; for wide ones (the pole grids' 11 points: Δ² has about 50) it fills
@@ -133,7 +140,7 @@ class SparseLaplacian(LaplacianBasis):
         cached (8 at most).
         """
         if self.krylov is not None and np.isrealobj(coefficients):
-            solved = self.krylov.solve(polynomial, coefficients)
+            solved = self.krylov.solve(polynomial, coefficients, guess)
             if solved is not None:
                 return solved
         if polynomial not in self._factorisations:

@@ -71,7 +71,7 @@ class StabilizedSolver(StiffSolver):
         for _ in range(MAX_RETRIES):
             s = self.energy_shift
             rhs = (1 / dt + s) * coefficients + explicit + n_u
-            new = self.basis.solve((1 / dt + s + p0, p1, p2), rhs)
+            new = self.basis.solve((1 / dt + s + p0, p1, p2), rhs, coefficients)
             if not np.all(np.isfinite(new)):
                 return new, None  # the base class reports the blow-up
             energy = self._energy_of(new)
