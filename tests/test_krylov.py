@@ -184,3 +184,23 @@ def test_a_run_of_an_ellipsoid_scene_reports_its_cg_iterations_per_step(tmp_path
     assert "time error ≈" in line and "CG iterations per step" in line
     per_step = float(line.split(", ")[-1].split()[0])
     assert 1 <= per_step <= 2 * 20  # a step's solves, shadow steps of the estimate included
+
+
+def test_the_amg_preconditioner_solves_as_the_lu_does():
+    """pyamg's smoothed aggregation (the ``amg`` extra, in the test extra): the same solution,
+    in more iterations than the axisymmetric average; a bad name is refused by name."""
+    ops = ellipsoid_ops((32, 16))
+    lu = SparseLaplacian(ops.laplace_matrix(), ops.shape)
+    args = (ops.laplace_matrix(), ops.shape, ops.cell_volumes(), lu.spectral_radius)
+    amg = KrylovSolve(*args, preconditioner="amg")
+    average = KrylovSolve(*args)
+    c = np.random.default_rng(6).normal(size=lu.matrix.shape[0])
+    polynomial = sbdf2_polynomial(1.0)
+    expected = lu.solve(polynomial, c)
+    solved = amg.solve(polynomial, c)
+    assert amg.kind == "amg" and amg.fallbacks == 0
+    assert np.abs(solved - expected).max() < 1e-8 * np.abs(expected).max()
+    average.solve(polynomial, c)
+    assert average.last_iterations < amg.last_iterations
+    with pytest.raises(ValueError, match="'multigrid' is not valid; use one of"):
+        average.use("multigrid")

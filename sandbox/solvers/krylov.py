@@ -32,8 +32,13 @@ the solver's ``rtol`` (RMS relative to the state); a solve error of
 the time-error estimate resolves (its Richardson differences have a few digits), and even
 added up over a thousand steps without decay no larger than one step's admitted error.
 The floor :data:`TOLERANCE_FLOOR` keeps it above the round-off of A x (condition × ε).
-With the solver's default rtol = 1e-4 CG stops at 1e-7 (it stopped at 1e-10 before:
-10 iterations a step on the 256 × 128 ellipsoid, benchmarks/general_metric_step.py).
+With the solver's default rtol = 1e-4 CG stops at 1e-7 (it stopped at 1e-10 before).
+
+Measured (benchmarks/general_metric_step.py, 256 × 128 ellipsoid 20 : 25 : 30 h, dt = 1,
+load 3 on 2 cores): SBDF2 14.1 ms a step with 4.1 CG iterations a solve, 2.4× the sphere's
+fd step (5.9 ms) in the same run; started from 0: 8.0 iterations, 17.5 ms; to 1e-10 with
+the warm start: 7.1, 17.5 ms; the sparse LU: 31.3 ms. ``stabilized`` 19.3 ms, 6.0
+iterations, 1.1× the sphere's 17.4 ms.
 
 Warm start: a caller may give an initial guess (the schemes give their explicit
 prediction of the new state: 2u_n − u_{n−1} for SBDF2, u_n for ``stabilized``); it is
@@ -44,6 +49,15 @@ of the step's own data, so a step's result does not depend on which solves came 
 :class:`.linear.SparseLaplacian` (the finite-volume basis of grids without an eigenbasis)
 solves with this first; where p is not positive on [−ρ, 0] (ρ the spectral radius bound),
 or CG does not reach its tolerance in :data:`MAX_ITERATIONS`, its sparse LU solves instead.
+The alternative ``amg`` (:meth:`KrylovSolve.use`): pyamg's smoothed aggregation on the
+assembled A, one V-cycle per iteration (evolution strength, energy-minimising prolongation,
+two symmetric Gauss–Seidel sweeps, the settings that converged best of those tried). A is
+of fourth order (the Δ² of p2), for which aggregation's piecewise-constant coarse spaces
+are poor: on the 256 × 128 ellipsoid at dt = 1, from 0 to 1e-7, it takes about 105
+iterations and 7 s a solve against the average's 8 and 25 ms (plain smoothed aggregation:
+no convergence in 200); warm-started in SBDF2, 16 iterations and 624 ms a step against 4.1
+and 14.1 ms. The average stays the default (benchmarks/general_metric_step.py ``--amg``).
+
 This module imports nothing of :mod:`.linear` (imports run one way). Counters
 (:attr:`KrylovSolve.iterations`, :attr:`KrylovSolve.solves`) let the solvers report CG
 iterations per step (``krylov_iterations`` in the solver's info).
@@ -67,6 +81,9 @@ TOLERANCE_FLOOR = 1e-12
 """The smallest relative residual CG is asked for (round-off of A x)."""
 NEARBY = 0.1
 """Relative distance per coefficient within which a factored preconditioner is reused."""
+PRECONDITIONERS = ("axisymmetric", "amg")
+"""``axisymmetric``: the average of the module docstring (the default); ``amg``: pyamg's
+smoothed aggregation on A (the ``amg`` extra), measured far slower (module docstring)."""
 
 
 def solve_tolerance(step_rtol: float) -> float:
@@ -151,6 +168,7 @@ class KrylovSolve:
         volumes: the cell volumes V, for which diag(V) Δ is symmetric.
         spectral_radius: a bound on the largest |eigenvalue| of Δ.
         rtol: CG's relative residual (the solvers set :func:`solve_tolerance` of theirs).
+        preconditioner: one of :data:`PRECONDITIONERS`.
     """
 
     def __init__(
@@ -160,6 +178,7 @@ class KrylovSolve:
         volumes: Array,
         spectral_radius: float,
         rtol: float = 1e-10,
+        preconditioner: str = "axisymmetric",
     ):
         self.matrix = matrix.tocsr()
         self.volumes = np.asarray(volumes, dtype=float).ravel()
@@ -168,6 +187,8 @@ class KrylovSolve:
         symmetric = (scipy.sparse.diags(self.volumes) @ self.matrix).tocsr()
         self._average = AxisymmetricAverage(symmetric, self.volumes, shape)
         self._preconditioners: dict[Polynomial, object] = {}
+        self.kind = "axisymmetric"
+        self.use(preconditioner)
         self.iterations = 0
         """CG iterations of all solves so far."""
         self.solves = 0
@@ -177,6 +198,17 @@ class KrylovSolve:
         self.last_iterations = 0
         """CG iterations of the last solve (0 where it did not solve)."""
 
+    def use(self, preconditioner: str) -> None:
+        """Switch the preconditioner (one of :data:`PRECONDITIONERS`); a ValueError names
+        the value and the valid ones, an ImportError the extra that ``amg`` needs."""
+        if preconditioner not in PRECONDITIONERS:
+            msg = f"preconditioner={preconditioner!r} is not valid; use one of {PRECONDITIONERS}"
+            raise ValueError(msg)
+        if preconditioner == "amg":
+            _pyamg()
+        self.kind = preconditioner
+        self._preconditioners.clear()
+
     def preconditioner(self, polynomial: Polynomial):
         """M⁻¹ for p: a cached one of a polynomial within :data:`NEARBY`, else a new one."""
         for known, inverse in self._preconditioners.items():
@@ -184,8 +216,33 @@ class KrylovSolve:
                 return inverse
         if len(self._preconditioners) >= 8:  # adaptive dt: keep the recent ones
             self._preconditioners.pop(next(iter(self._preconditioners)))
-        inverse = self._preconditioners[polynomial] = self._average.inverse(polynomial)
+        if self.kind == "amg":
+            inverse = self._multigrid(polynomial)
+        else:
+            inverse = self._average.inverse(polynomial)
+        self._preconditioners[polynomial] = inverse
         return inverse
+
+    def assembled(self, polynomial: Polynomial) -> scipy.sparse.csr_matrix:
+        """A = p0 V + p1 K + p2 K V⁻¹ K as a sparse matrix."""
+        p0, p1, p2 = polynomial
+        volumes = scipy.sparse.diags(self.volumes)
+        symmetric = volumes @ self.matrix
+        return (p0 * volumes + p1 * symmetric + p2 * (symmetric @ self.matrix)).tocsr()
+
+    def _multigrid(self, polynomial: Polynomial):
+        """One V-cycle of smoothed aggregation on A (module docstring)."""
+        smoother = ("gauss_seidel_nr", {"sweep": "symmetric", "iterations": 2})
+        hierarchy = _pyamg().smoothed_aggregation_solver(
+            self.assembled(polynomial),
+            symmetry="symmetric",
+            strength="evolution",
+            smooth="energy",
+            presmoother=smoother,
+            postsmoother=smoother,
+            max_coarse=500,
+        )
+        return hierarchy.aspreconditioner(cycle="V").matvec
 
     def solve(
         self, polynomial: Polynomial, coefficients: Array, guess: Array | None = None
@@ -234,3 +291,16 @@ class KrylovSolve:
         self.solves += 1
         self.last_iterations = iterations
         return solution
+
+
+def _pyamg():
+    """pyamg, imported where the ``amg`` preconditioner is asked for."""
+    try:
+        import pyamg
+    except ImportError:
+        msg = (
+            "preconditioner='amg' needs pyamg: pip install 'wrinkling-sandbox[amg]' "
+            "(or use the default 'axisymmetric')"
+        )
+        raise ImportError(msg) from None
+    return pyamg
