@@ -148,6 +148,21 @@ def test_pseudo_transient_continuation_reaches_a_steady_state_the_line_search_ca
     assert moved < 1e-4
 
 
+def test_a_tolerance_below_the_rounding_floor_is_refused_with_a_remedy():
+    """tol = 1e-17 is below what F's rounding allows (~1e-14 here): Newton stops as soon as
+    its steps no longer halve the residual, names the floor and a tolerance above it, and
+    keeps the last iterate (not 25 iterations of nothing, nor pseudo-time steps)."""
+    grid = geometries.Plane(LX, LY).make_grid((32, 20))
+    model = SphereWrinklingPDE(**SH)
+    with pytest.raises(
+        steady.NewtonError, match=r"rounding floor .* \(--tol 1e-1[0-4]\)"
+    ) as caught:
+        steady.solve(model, SurfaceScalarField(grid, hexagons(grid)), tol=1e-17)
+    assert len(caught.value.history) < 20
+    assert min(caught.value.history) < 1e-12
+    assert caught.value.state is not None and caught.value.state.shape == grid.shape
+
+
 def test_unknown_globalisation_is_refused():
     grid = geometries.Plane(LX, LY).make_grid((32, 20))
     model = SphereWrinklingPDE(**SH)

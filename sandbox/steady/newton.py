@@ -54,6 +54,7 @@ the history when Newton does not converge.
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -88,6 +89,11 @@ NEWTON_SHIFT = 1e-8
 """A pseudo-transient shift 1/τ below this × scale is dropped: the steps are Newton's."""
 DAMPED_STEPS = 3
 """After this many shortened Newton steps in a row ``"auto"`` turns to pseudo-time steps."""
+FLOOR_RESIDUAL = 1e-7
+"""A residual this small that no step reduces is the rounding floor of the discrete F (about
+5e-10 on a 64 × 32 sphere, 7e-10 on 192 × 96), not a guess outside Newton's basin."""
+STALL_STEPS = 5
+"""... when this many steps in a row have not halved it."""
 PSEUDO_GAIN = 1.5
 """τ grows by at least this factor on every accepted pseudo-transient step."""
 SHIFT_LEVELS = 8.0
@@ -97,12 +103,14 @@ PSEUDO_GROWTH = 10.0
 
 
 class NewtonError(RuntimeError):
-    """Newton did not converge; ``history`` holds the residual of every iterate."""
+    """Newton did not converge; ``history`` holds the residual of every iterate and
+    ``state`` the last iterate's grid values (None where there was none)."""
 
-    def __init__(self, message: str, history: list[float]):
+    def __init__(self, message: str, history: list[float], state: Array | None = None):
         shown = ", ".join(f"{r:.3e}" for r in history)
         super().__init__(f"{message}; residual ‖F(u)‖/‖u‖ per iteration: [{shown}]")
         self.history = list(history)
+        self.state = state
 
 
 @dataclass
@@ -362,13 +370,13 @@ def solve(
     while residuals[-1] > tol:
         if not shift and newton_steps >= max_iterations:
             msg = f"Newton did not reach ‖F‖/‖u‖ ≤ {tol:g} in {max_iterations} iterations"
-            raise NewtonError(msg, residuals)
+            raise NewtonError(msg, residuals, u)
         if shift and attempts >= max_pseudo_steps:
             msg = (
                 f"pseudo-transient continuation did not reach ‖F‖/‖u‖ ≤ {tol:g} in "
                 f"{max_pseudo_steps} steps"
             )
-            raise NewtonError(msg, residuals)
+            raise NewtonError(msg, residuals, u)
         jacobian = system.jacobian(u)
         if shift:  # (J − 1/τ) δ = −F: one implicit Euler step of length τ
 
@@ -405,6 +413,8 @@ def solve(
         else:
             found = _line_search(system, u, rate, delta, directions, deflate, deflation)
             if found is None:
+                if residuals[-1] <= FLOOR_RESIDUAL:
+                    raise _floor_error(residuals, tol, u)
                 if globalisation == "line_search":
                     trial = u + MIN_STEP * delta
                     trial_rate = system.rate(trial)
@@ -415,13 +425,13 @@ def solve(
                         f"(step down to {MIN_STEP:.1e}): the guess is too far from a steady "
                         "state"
                     )
-                    raise NewtonError(msg, residuals)
+                    raise NewtonError(msg, residuals, u)
                 shift = scale  # go on by pseudo-transient continuation from here
                 continue
             step, trial, trial_rate = found
             newton_steps += 1
             damped = damped + 1 if step < 1 else 0
-            if globalisation == "auto" and damped >= DAMPED_STEPS:
+            if globalisation == "auto" and damped >= DAMPED_STEPS and not _stalled(residuals):
                 shift, damped = scale, 0  # outside Newton's basin: pseudo-time steps next
         krylov.append(iterations)
         u, rate = trial, trial_rate
@@ -429,6 +439,8 @@ def solve(
         directions, names = _directions(system, u, phase_conditions)
         transverse, drift = transverse_rate(system, u, rate, directions)
         residuals.append(system.residual(u, transverse))
+        if residuals[-1] > tol and _stalled(residuals):
+            raise _floor_error(residuals, tol, u)
         if verbose:
             kind = f"pseudo-time step {pseudo_times[-1]:.3g}" if not step else f"step {step:g}"
             print(
@@ -500,3 +512,21 @@ def _line_search(
             return step, trial, trial_rate
         step /= 2
     return None
+
+
+def _floor_error(residuals: Sequence[float], tol: float, state: Array) -> NewtonError:
+    """The refusal of a tolerance below the rounding floor (:data:`FLOOR_RESIDUAL`)."""
+    best = min(residuals)
+    msg = (
+        f"Newton stalled at ‖F‖/‖u‖ ≈ {best:.1e} above tol = {tol:g}: no step reduces it, "
+        f"the rounding floor of this grid and model; ask for a tolerance above it "
+        f"(--tol {10 ** math.ceil(math.log10(best)):g})"
+    )
+    return NewtonError(msg, list(residuals), state)
+
+
+def _stalled(residuals: Sequence[float]) -> bool:
+    """At the rounding floor: small, and not halved over the last :data:`STALL_STEPS`."""
+    if len(residuals) <= STALL_STEPS or residuals[-1] > FLOOR_RESIDUAL:
+        return False
+    return min(residuals[-STALL_STEPS:]) > 0.5 * min(residuals[:-STALL_STEPS])
