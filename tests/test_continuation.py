@@ -393,3 +393,21 @@ def test_table1_sphere_loses_stability_at_the_linear_onset_in_sigma_e(tmp_path, 
     assert "31 real eigenvalue(s) cross zero" in page
     rho_kappa2 = material["kappa"] ** 2 / material["c1"] ** 2
     assert f"predicted Eq. (76) {-rho_kappa2 / 20:.4g} (-0.05 ρκ²)" in page
+
+
+@pytest.mark.slow
+def test_a_branch_starts_from_a_guess_outside_the_correctors_basin():
+    """A random start coarsening at t = 60 on an R = 8 sphere (SH, ε = 0.1, g = 1): the
+    fixed-parameter corrector cannot start the branch from it, Newton with pseudo-time
+    steps (sandbox.steady.newton) can; the branch then goes on as usual."""
+    grid = geometries.Sphere(8.0).make_grid((64, 32))
+    model = sh_model(0.1, 1.0)
+    rng = np.random.default_rng(0)
+    start = SurfaceScalarField(grid, 0.01 * rng.standard_normal(grid.shape))
+    guess = model.solve(start, t_range=60, dt=0.5, solver="etdrk4", tracker=None)
+    family = Family(lambda epsilon: sh_model(epsilon, 1.0), grid, "epsilon")
+    branch = trace(family, guess.data, 0.1, 0.0, 0.01, max_points=3, eigenvalues=0, tol=1e-8)
+    assert len(branch.points) == 3
+    first = branch.points[0]
+    assert first.parameter == 0.1 and first.residual <= 1e-8
+    assert np.max(np.abs(first.u)) > 0.5  # the pattern, not the flat state

@@ -63,7 +63,7 @@ import numpy as np
 
 from geometries.fields import SurfaceScalarField
 
-from .newton import TOLERANCE, Border, bordered_solve, transverse_rate
+from .newton import TOLERANCE, Border, NewtonError, bordered_solve, solve, transverse_rate
 from .stability import ZERO_TOL, Stability, stability
 from .symmetry import symmetry_directions
 from .system import SteadySystem
@@ -261,6 +261,20 @@ def correct(
     return None
 
 
+def _first_point(
+    family: Family, system: SteadySystem, u0: Array, start: float, tol: float
+) -> _Correction | None:
+    """The branch's first point by :func:`~.newton.solve` (pseudo-transient continuation
+    where the line search stalls), for a start too far for :func:`correct`; None where
+    that fails too."""
+    try:
+        found = solve(family.model(start), SurfaceScalarField(system.grid, u0), tol=tol)
+    except NewtonError:
+        return None
+    u = np.asarray(found.u.data, dtype=float)
+    return _Correction(u, start, found.residual, found.newton_iterations, found.krylov_iterations)
+
+
 def tangent(
     family: Family, u: Array, p: float, previous: tuple[Array, float]
 ) -> tuple[Array, float]:
@@ -406,6 +420,8 @@ def trace(
             (system.project(u0), start),
             tol,
         )
+        if fixed is None:  # outside the corrector's basin: Newton, globalised
+            fixed = _first_point(family, system, u0, start, tol)
         if fixed is None:
             msg = (
                 f"Newton found no steady state at {family.name} = {start:g} from the initial "
