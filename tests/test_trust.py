@@ -185,8 +185,9 @@ def test_a_received_result_file_never_runs_code(tmp_path, result_file, reader):
         result = subprocess.run(
             [sys.executable, "-c", code, str(hostile)], capture_output=True, text=True, cwd=tmp_path
         )
-    # a plane's picture needs no geometry: plot may succeed; nothing else may read it
-    assert result.returncode == (0 if reader == "plot" else 2), result.stderr
+    # every reader rebuilds the surface from the header (plot draws the film in 3-D and its
+    # map in arc length), so each refuses the expression as data, none evaluates it
+    assert result.returncode == 2, result.stderr
     assert "Traceback" not in result.stderr
     assert not (tmp_path / "MARKER").exists()
 
