@@ -149,6 +149,14 @@ class Geometry(ABC):
         lower = np.einsum("gi...,abi...->gab...", a, d2)  # a_γ · a_{α,β}
         return np.einsum("sg...,gab...->sab...", self.inverse_metric(theta1, theta2), lower)
 
+    def parameter_samples(self, n: int) -> tuple[Array, Array]:
+        """(θ1, θ2) at the centres of an n × n grid on the parameter rectangle (``ij``
+        order): where the checks of the surface itself sample it."""
+        (lo1, hi1), (lo2, hi2) = self.axes_bounds
+        t1 = lo1 + (np.arange(n) + 0.5) * (hi1 - lo1) / n
+        t2 = lo2 + (np.arange(n) + 0.5) * (hi2 - lo2) / n
+        return tuple(np.meshgrid(t1, t2, indexing="ij"))
+
     # --- normal and second fundamental form ------------------------------------------
     @functools.cached_property
     def orientation(self) -> float:
@@ -157,11 +165,7 @@ class Geometry(ABC):
         Outward is the side for which the enclosed volume (1/3)∮ Θ · (a1 × a2) dθ1 dθ2
         is positive; open surfaces (the plane) override this.
         """
-        (lo1, hi1), (lo2, hi2) = self.axes_bounds
-        n = 64
-        t1 = lo1 + (np.arange(n) + 0.5) * (hi1 - lo1) / n
-        t2 = lo2 + (np.arange(n) + 0.5) * (hi2 - lo2) / n
-        t1, t2 = np.meshgrid(t1, t2, indexing="ij")
+        t1, t2 = self.parameter_samples(64)
         a = self.tangents(t1, t2)
         volume = np.sum(self.embedding(t1, t2) * np.cross(a[0], a[1], axis=0))
         return 1.0 if volume > 0 else -1.0

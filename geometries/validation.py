@@ -87,11 +87,8 @@ def check_regular_metric(owner: str, key: str, value: Any, geometry: Any, valid:
     """
     import numpy as np
 
-    (lo1, hi1), (lo2, hi2) = geometry.axes_bounds
     n = 96
-    t1 = lo1 + (np.arange(n) + 0.5) * (hi1 - lo1) / n
-    t2 = lo2 + (np.arange(n) + 0.5) * (hi2 - lo2) / n
-    t1, t2 = np.meshgrid(t1, t2, indexing="ij")
+    t1, t2 = geometry.parameter_samples(n)
     a = geometry.tangents(t1, t2)
     cross = np.cross(a[0], a[1], axis=0)
     size = np.linalg.norm(cross, axis=0)
