@@ -215,7 +215,9 @@ def test_continue_exits_3_when_newton_finds_no_state_at_the_start(tmp_path, caps
     scene = tmp_path / "branch.yaml"
     scene.write_text(yaml.safe_dump(raw))
     assert main(["continue", str(scene)]) == 3
-    assert "Newton found no steady state at a = 1.02" in capsys.readouterr().err
+    error = capsys.readouterr().err
+    assert "Newton found no steady state at a = 1.02" in error
+    assert "(Newton " in error or "(pseudo-transient" in error or "(the " in error  # why
 
 
 @pytest.mark.parametrize(

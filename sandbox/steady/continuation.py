@@ -263,16 +263,17 @@ def correct(
 
 def _first_point(
     family: Family, system: SteadySystem, u0: Array, start: float, tol: float
-) -> _Correction | None:
+) -> tuple[_Correction | None, str]:
     """The branch's first point by :func:`~.newton.solve` (pseudo-transient continuation
-    where the line search stalls), for a start too far for :func:`correct`; None where
-    that fails too."""
+    where the line search stalls), for a start too far for :func:`correct`; (None, why)
+    where that fails too."""
     try:
         found = solve(family.model(start), SurfaceScalarField(system.grid, u0), tol=tol)
-    except NewtonError:
-        return None
+    except NewtonError as err:
+        return None, str(err).split(";")[0]
     u = np.asarray(found.u.data, dtype=float)
-    return _Correction(u, start, found.residual, found.newton_iterations, found.krylov_iterations)
+    point = _Correction(u, start, found.residual, found.newton_iterations, found.krylov_iterations)
+    return point, ""
 
 
 def tangent(
@@ -420,12 +421,13 @@ def trace(
             (system.project(u0), start),
             tol,
         )
+        why = ""
         if fixed is None:  # outside the corrector's basin: Newton, globalised
-            fixed = _first_point(family, system, u0, start, tol)
+            fixed, why = _first_point(family, system, u0, start, tol)
         if fixed is None:
             msg = (
                 f"Newton found no steady state at {family.name} = {start:g} from the initial "
-                "state; start from a state closer to one (e.g. a time-integrated one)"
+                f"state ({why}); start from a state closer to one (e.g. a time-integrated one)"
             )
             raise ContinuationError(msg)
         previous = first_tangent or (np.zeros(system.shape), float(direction))
