@@ -439,8 +439,8 @@ def solve(
         directions, names = _directions(system, u, phase_conditions)
         transverse, drift = transverse_rate(system, u, rate, directions)
         residuals.append(system.residual(u, transverse))
-        if residuals[-1] > tol and _stalled(residuals):
-            raise _floor_error(residuals, tol, u)
+        if step and residuals[-1] > tol and _stalled(residuals):  # Newton steps only: a
+            raise _floor_error(residuals, tol, u)  # pseudo-time transient may creep slowly
         if verbose:
             kind = f"pseudo-time step {pseudo_times[-1]:.3g}" if not step else f"step {step:g}"
             print(
