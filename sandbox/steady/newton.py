@@ -92,7 +92,7 @@ DAMPED_STEPS = 3
 FLOOR_RESIDUAL = 1e-7
 """A residual this small that no step reduces is the rounding floor of the discrete F (about
 5e-10 on a 64 × 32 sphere, 7e-10 on 192 × 96), not a guess outside Newton's basin."""
-STALL_STEPS = 5
+STALL_STEPS = 3
 """... when this many steps in a row have not halved it."""
 PSEUDO_GAIN = 1.5
 """τ grows by at least this factor on every accepted pseudo-transient step."""
@@ -413,7 +413,7 @@ def solve(
         else:
             found = _line_search(system, u, rate, delta, directions, deflate, deflation)
             if found is None:
-                if residuals[-1] <= FLOOR_RESIDUAL:
+                if _stalled(residuals):
                     raise _floor_error(residuals, tol, u)
                 if globalisation == "line_search":
                     trial = u + MIN_STEP * delta
