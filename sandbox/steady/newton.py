@@ -89,9 +89,11 @@ NEWTON_SHIFT = 1e-8
 """A pseudo-transient shift 1/τ below this × scale is dropped: the steps are Newton's."""
 DAMPED_STEPS = 3
 """After this many shortened Newton steps in a row ``"auto"`` turns to pseudo-time steps."""
-FLOOR_RESIDUAL = 1e-7
-"""A residual this small that no step reduces is the rounding floor of the discrete F (about
-5e-10 on a 64 × 32 sphere, 7e-10 on 192 × 96), not a guess outside Newton's basin."""
+FLOOR_RESIDUAL = 1e-9
+"""A residual this small that no step reduces is the rounding floor of the discrete F (6e-13
+on the tests' 32 × 20 plane), not a guess outside Newton's basin. Above it a stall is a
+soft mode (Newton creeping from 5e-8 to 3.4e-8 on the R = 40 h hexagons of Table I): the
+pseudo-time steps go on there."""
 STALL_STEPS = 3
 """... when this many steps in a row have not halved it."""
 PSEUDO_GAIN = 1.5
