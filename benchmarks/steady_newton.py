@@ -145,25 +145,21 @@ def main() -> None:
         for name in args.cases:
             model, state, seconds = guess(name, Path(folder))
             print(f"{name}: grid {state.grid.shape}, time integration {seconds:.1f} s")
-            new = newton(
-                model,
-                state,
-                baseline=False,
-                max_iterations=args.max_iterations,
-                globalisation=args.globalisation,
-            )
-            report("  new", new)
-            if args.no_baseline:
-                continue
-            old = newton(
-                model,
-                state,
-                baseline=True,
-                max_iterations=args.baseline_iterations,
-                globalisation=args.globalisation,
-            )
-            report("  old", old)
-            if new["u"] is not None and old["u"] is not None:
+            runs = [("new", False, args.max_iterations)]
+            if not args.no_baseline:
+                runs.append(("old", True, args.baseline_iterations))
+            outcomes = {}
+            for label, baseline, iterations in runs:
+                outcomes[label] = newton(
+                    model,
+                    state,
+                    baseline=baseline,
+                    max_iterations=iterations,
+                    globalisation=args.globalisation,
+                )
+                report(f"  {label}", outcomes[label])
+            new, old = outcomes["new"], outcomes.get("old")
+            if old is not None and new["u"] is not None and old["u"] is not None:
                 gap = np.max(np.abs(new["u"] - old["u"])) / np.max(np.abs(new["u"]))
                 print(f"  max |u_new - u_old| / max |u| = {gap:.1e}")
 
