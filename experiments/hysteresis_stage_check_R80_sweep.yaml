@@ -2,7 +2,9 @@
 # continuation of experiments/hysteresis_sphere_sweep.yaml (576 x 288) with stages of
 # t_max = 40000, twice the study's (experiments/hysteresis_stage_check_sweep.yaml does the
 # same at R = 60 h, where every edge held). A pattern just beyond its stability limit
-# decays slowly, so an edge found in a fixed time can lie beyond the limit.
+# decays slowly, so an edge found in a fixed time can lie beyond the limit. Result (2870 s):
+# the hexagon and labyrinth edges hold; the pattern's lower edge moves from -0.053...-0.062
+# to -0.044...-0.053, towards the fold at -0.0322 of experiments/bifurcation_R80_branch.yaml.
 #   sandbox sweep experiments/hysteresis_stage_check_R80_sweep.yaml --workers 1
 #   sandbox report out/hysteresis_stage_check_R80_sweep.nc --reference out/hysteresis_sphere_sweep.nc
 study: hysteresis
