@@ -4,7 +4,8 @@
 # after the guess (experiments/bifurcation_R80_guess.yaml), then `sandbox report` /
 # `sandbox plot` of out/bifurcation_R80_branch.nc. Predicted lower edge: -rho kappa^2/20 =
 # -0.0221 (Eqs. 76/82), -9 rho kappa^2/80 = -0.0497 (triad); the hysteresis study's time
-# stepping lost the pattern between -0.053 and -0.062 (stages of 20000). No eigenvalues
+# stepping lost the pattern between -0.053 and -0.062 with stages of 20000, between -0.044
+# and -0.053 with stages of 40000 (hysteresis_stage_check_R80_sweep.yaml). No eigenvalues
 # (folds need none; 4 eigenvalues per point cost about 10 min each on 576 x 288): about
 # 1 min per point on 2 cores.
 geometry: {kind: sphere, radius: 80}
