@@ -70,8 +70,11 @@ def _largest_magnitude(u):  # pragma: no cover - compiled
 
 
 def largest_magnitude(u: Array) -> float:
-    """max |u| of grid values (NaN where u has one), read in the order of their layout."""
+    """max |u| of grid values (NaN where u has one), read in the order of their layout
+    (a mesh's vertex values (n,) as one row)."""
     u = np.asarray(u, dtype=float)
+    if u.ndim != 2:
+        u = u.reshape(1, -1)
     return float(_largest_magnitude(u.T if u.flags.f_contiguous else u))
 
 

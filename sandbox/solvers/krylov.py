@@ -58,6 +58,13 @@ iterations and 7 s a solve against the average's 8 and 25 ms (plain smoothed agg
 no convergence in 200); warm-started in SBDF2, 16 iterations and 624 ms a step against 4.1
 and 14.1 ms. The average stays the default (benchmarks/general_metric_step.py ``--amg``).
 
+The alternative ``factorised``: a sparse LU of A itself (scipy's ``splu``, its fill-reducing
+column order), made once per polynomial and reused for the polynomials within
+:data:`NEARBY` (where CG then takes a few iterations). It is the default on grids without
+θ1 rings (the vertices of a mesh, :mod:`geometries.mesh_grid`, shape (n,)), where no
+axisymmetric average exists: there A = p0 M + p1 L + p2 L M⁻¹ L with L the cotangent
+stiffness and M the lumped mass, and the factor is that of the mass-lumped operator.
+
 This module imports nothing of :mod:`.linear` (imports run one way). Counters
 (:attr:`KrylovSolve.iterations`, :attr:`KrylovSolve.solves`) let the solvers report CG
 iterations per step (``krylov_iterations`` in the solver's info).
@@ -81,9 +88,15 @@ TOLERANCE_FLOOR = 1e-12
 """The smallest relative residual CG is asked for (round-off of A x)."""
 NEARBY = 0.1
 """Relative distance per coefficient within which a factored preconditioner is reused."""
-PRECONDITIONERS = ("axisymmetric", "amg")
-"""``axisymmetric``: the average of the module docstring (the default); ``amg``: pyamg's
-smoothed aggregation on A (the ``amg`` extra), measured far slower (module docstring)."""
+PRECONDITIONERS = ("axisymmetric", "factorised", "amg")
+"""``axisymmetric``: the average of the module docstring (the default on (n1, n2) grids);
+``factorised``: a sparse LU of A (the default on meshes); ``amg``: pyamg's smoothed
+aggregation on A (the ``amg`` extra), measured far slower (module docstring)."""
+
+
+def default_preconditioner(shape: tuple[int, ...]) -> str:
+    """``axisymmetric`` on grids of θ1 rings (n1, n2), ``factorised`` elsewhere (meshes)."""
+    return "axisymmetric" if len(shape) == 2 else "factorised"
 
 
 def solve_tolerance(step_rtol: float) -> float:
@@ -168,7 +181,7 @@ class KrylovSolve:
         volumes: the cell volumes V, for which diag(V) Δ is symmetric.
         spectral_radius: a bound on the largest |eigenvalue| of Δ.
         rtol: CG's relative residual (the solvers set :func:`solve_tolerance` of theirs).
-        preconditioner: one of :data:`PRECONDITIONERS`.
+        preconditioner: one of :data:`PRECONDITIONERS` (None: :func:`default_preconditioner`).
     """
 
     def __init__(
@@ -178,17 +191,17 @@ class KrylovSolve:
         volumes: Array,
         spectral_radius: float,
         rtol: float = 1e-10,
-        preconditioner: str = "axisymmetric",
+        preconditioner: str | None = None,
     ):
         self.matrix = matrix.tocsr()
         self.volumes = np.asarray(volumes, dtype=float).ravel()
         self.spectral_radius = float(spectral_radius)
         self.rtol = float(rtol)
-        symmetric = (scipy.sparse.diags(self.volumes) @ self.matrix).tocsr()
-        self._average = AxisymmetricAverage(symmetric, self.volumes, shape)
+        self.shape = tuple(int(n) for n in shape)
+        self._average: AxisymmetricAverage | None = None  # built where it is first used
         self._preconditioners: dict[Polynomial, object] = {}
-        self.kind = "axisymmetric"
-        self.use(preconditioner)
+        self.kind = default_preconditioner(self.shape)
+        self.use(self.kind if preconditioner is None else preconditioner)
         self.iterations = 0
         """CG iterations of all solves so far."""
         self.solves = 0
@@ -206,6 +219,12 @@ class KrylovSolve:
             raise ValueError(msg)
         if preconditioner == "amg":
             _pyamg()
+        if preconditioner == "axisymmetric" and len(self.shape) != 2:
+            msg = (
+                f"preconditioner='axisymmetric' needs a grid of θ1 rings (n_theta1, n_theta2), "
+                f"not shape {self.shape}; use 'factorised' or 'amg'"
+            )
+            raise ValueError(msg)
         self.kind = preconditioner
         self._preconditioners.clear()
 
@@ -218,7 +237,12 @@ class KrylovSolve:
             self._preconditioners.pop(next(iter(self._preconditioners)))
         if self.kind == "amg":
             inverse = self._multigrid(polynomial)
+        elif self.kind == "factorised":
+            inverse = scipy.sparse.linalg.splu(self.assembled(polynomial).tocsc()).solve
         else:
+            if self._average is None:
+                symmetric = (scipy.sparse.diags(self.volumes) @ self.matrix).tocsr()
+                self._average = AxisymmetricAverage(symmetric, self.volumes, self.shape)
             inverse = self._average.inverse(polynomial)
         self._preconditioners[polynomial] = inverse
         return inverse
