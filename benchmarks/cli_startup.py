@@ -5,8 +5,11 @@
 Times, best of ``--repeats`` (default 5), the wall time of fresh processes:
 
 - ``sandbox --help``;
-- ``sandbox validate bad.yaml``: a refused scene (experiments/quickstart.yaml with an
-  unknown key added), exit 2 and its message;
+- ``sandbox run bad_key.yaml``, ``sandbox run bad_value.yaml`` and ``sandbox validate
+  bad_key.yaml``: refused scenes (experiments/quickstart.yaml with an unknown key added,
+  or with ``time.t_end: -10000``), exit 2 and the message naming that key;
+- ``sandbox validate experiments/quickstart.yaml``: a valid scene, checked and its plan
+  built;
 - ``python -c "import sandbox"`` and ``python -c "import pde"`` (the yardstick:
   ``import sandbox`` should be no slower);
 - ``python -c "pass"``: the interpreter's own start, the floor of every line above.
@@ -45,21 +48,34 @@ REPORT = (
 CLI = REPORT + "from sandbox.cli import main\nsys.exit(main())\n"
 
 
-def refused_scene(folder: Path) -> Path:
-    """The quickstart scene with a key no section has (``sandbox validate``: exit 2)."""
-    text = (ROOT / "experiments" / "quickstart.yaml").read_text(encoding="utf-8")
-    path = folder / "bad.yaml"
-    path.write_text(text.rstrip("\n") + "\nsimulation_box: 3\n", encoding="utf-8")
-    return path
+QUICKSTART = ROOT / "experiments" / "quickstart.yaml"
 
 
-def timed(argv: list[str], env: dict[str, str], expect: int) -> tuple[float, str, str]:
-    """Wall seconds of one process, the sandbox package it imported and the heavy modules."""
+def refused_scenes(folder: Path) -> dict[str, tuple[Path, str]]:
+    """The quickstart scene with a key no section has, and with a value out of range
+    (exit 2): kind → (path, the key its message names)."""
+    text = QUICKSTART.read_text(encoding="utf-8")
+    bad_key, bad_value = folder / "bad_key.yaml", folder / "bad_value.yaml"
+    bad_key.write_text(text.rstrip("\n") + "\nsimulation_box: 3\n", encoding="utf-8")
+    assert "time: {t_end: 10000," in text
+    bad_value.write_text(
+        text.replace("time: {t_end: 10000,", "time: {t_end: -10000,"), encoding="utf-8"
+    )
+    return {"bad key": (bad_key, "simulation_box"), "bad value": (bad_value, "time.t_end")}
+
+
+def timed(
+    argv: list[str], env: dict[str, str], expect: int, named: str = ""
+) -> tuple[float, str, str]:
+    """Wall seconds of one process, the sandbox package it imported and the heavy modules;
+    the process must exit ``expect`` and, where ``named`` is given, name it on stderr."""
     start = time.perf_counter()
     done = subprocess.run(argv, env=env, capture_output=True, text=True, cwd=tempfile.gettempdir())
     wall = time.perf_counter() - start
-    if done.returncode != expect:
-        raise SystemExit(f"{argv}: exit {done.returncode}, expected {expect}:\n{done.stderr}")
+    if done.returncode != expect or named not in done.stderr:
+        raise SystemExit(
+            f"{argv}: exit {done.returncode}, expected {expect} naming {named!r}:\n{done.stderr}"
+        )
     marks = [line.split()[1:] for line in done.stderr.splitlines() if line.startswith("@@")]
     package, heavy = marks[-1] if marks else ("-", "-")
     return wall, package, heavy
@@ -87,18 +103,34 @@ def _time_all(label: str, env: dict[str, str], repeats: int) -> list[dict]:
     """The rows of every command, timed with the package ``env`` finds."""
     python = sys.executable
     with tempfile.TemporaryDirectory() as folder:
-        bad = refused_scene(Path(folder))
+        bad = refused_scenes(Path(folder))
+        (key, key_named), (value, value_named) = bad["bad key"], bad["bad value"]
         cases = {
-            "sandbox --help": ([python, "-c", CLI, "--help"], 0),
-            "sandbox validate (refused scene)": ([python, "-c", CLI, "validate", str(bad)], 2),
-            "import sandbox": ([python, "-c", REPORT + "import sandbox"], 0),
-            "import pde": ([python, "-c", REPORT + "import pde"], 0),
-            "python (nothing)": ([python, "-c", REPORT], 0),
+            "sandbox --help": ([python, "-c", CLI, "--help"], 0, ""),
+            "sandbox run (refused: bad key)": ([python, "-c", CLI, "run", str(key)], 2, key_named),
+            "sandbox run (refused: bad value)": (
+                [python, "-c", CLI, "run", str(value)],
+                2,
+                value_named,
+            ),
+            "sandbox validate (refused: bad key)": (
+                [python, "-c", CLI, "validate", str(key)],
+                2,
+                key_named,
+            ),
+            "sandbox validate (valid scene)": (
+                [python, "-c", CLI, "validate", str(QUICKSTART)],
+                0,
+                "",
+            ),
+            "import sandbox": ([python, "-c", REPORT + "import sandbox"], 0, ""),
+            "import pde": ([python, "-c", REPORT + "import pde"], 0, ""),
+            "python (nothing)": ([python, "-c", REPORT], 0, ""),
         }
         rows = []
-        for name, (argv, expect) in cases.items():
+        for name, (argv, expect, named) in cases.items():
             load = os.getloadavg()[0]
-            runs = [timed(argv, env, expect) for _ in range(repeats)]
+            runs = [timed(argv, env, expect, named) for _ in range(repeats)]
             best = min(run[0] for run in runs)
             rows.append(
                 {
@@ -113,7 +145,7 @@ def _time_all(label: str, env: dict[str, str], repeats: int) -> list[dict]:
                 }
             )
             print(
-                f"{label}: {name:34s} best {best:6.3f} s  imports {runs[-1][2]:16s} load {load:.1f}"
+                f"{label}: {name:36s} best {best:6.3f} s  imports {runs[-1][2]:16s} load {load:.1f}"
             )
     return rows
 

@@ -94,8 +94,8 @@ def set_geometry_factory(factory: Callable[..., SurfaceGeometry]) -> None:
     """Install ``factory(kind, **parameters)``, through which grids rebuild their geometry.
 
     :mod:`geometries.registry` installs :func:`geometries.get` when it is imported (which
-    ``import geometries`` always does), so :meth:`SurfaceGrid.from_state` can find plugin
-    geometries without this module importing the registry above it."""
+    the first use of a name of ``geometries`` does), so :meth:`SurfaceGrid.from_state`
+    can find plugin geometries without this module importing the registry above it."""
     _geometry_factory[:] = [factory]
 
 
@@ -247,7 +247,8 @@ class SurfaceGrid(GridBase):
         if not _geometry_factory:
             msg = (
                 "no geometry factory is installed to rebuild the grid's geometry; "
-                "import geometries (its registry installs geometries.get)"
+                "use a name of geometries first, e.g. geometries.get (its registry "
+                "installs it)"
             )
             raise RuntimeError(msg)
         geometry = _geometry_factory[0](**state["geometry"])

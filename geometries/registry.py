@@ -17,20 +17,11 @@ from typing import Any
 
 from .base import Geometry
 from .grid import set_geometry_factory
-from .plugins import PluginRegistry
+from .kinds import GROUP, KINDS  # noqa: F401  (GROUP: the group, named here as before)
 
-GROUP = "sandbox.geometries"
-GEOMETRIES = PluginRegistry(
-    GROUP,
-    {
-        "plane": "geometries.plane:Plane",
-        "sphere": "geometries.sphere:Sphere",
-        "torus": "geometries.torus:Torus",
-        "surface_of_revolution": "geometries.revolution:SurfaceOfRevolution",
-    },
-    Geometry,
-    "geometry kind",
-)
+GEOMETRIES = KINDS
+"""The registry of the group (:mod:`geometries.kinds`: the names, known without importing
+any surface)."""
 
 
 def available() -> dict[str, str]:

@@ -54,7 +54,7 @@ def grid_of(ds: xr.Dataset):
     the geometry and grid sections of its config), refused where it contradicts the
     data (:func:`sandbox.received.check_grid_matches`: axes, shape, coordinates,
     curvature) or the config's geometry."""
-    from geometries.grid import SurfaceGrid
+    from geometries import SurfaceGrid  # the package's name: its registry rebuilds geometries
 
     where = _source(ds)
     config = scene_of(ds) if "config" in ds.attrs else None

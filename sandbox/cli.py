@@ -30,12 +30,13 @@ def _fail(message: str, status: int) -> int:
 
 def _run(args: argparse.Namespace) -> int:
     from .config import load_scene
-    from .experiment import run_scene
 
     overrides = list(args.set or [])
     if args.threads is not None:
         overrides.append(f"solver.threads={args.threads}")
     scene = load_scene(args.scene, overrides)  # read and check
+    from .experiment import run_scene  # after the check: a refused scene waits for no py-pde
+
     summary = run_scene(scene, args.output, resume=args.resume, overwrite=args.overwrite)
     stopped = f" ({summary['stopped']})" if "stopped" in summary else ""
     krylov = summary.get("krylov_iterations_per_step")
@@ -56,7 +57,6 @@ def _time_error(summary: dict) -> str:
 
 def _validate(args: argparse.Namespace) -> int:
     from .config import SceneError, load_scene, read_scene_file
-    from .plan import make_plan
     from .protocol import describe_protocol
     from .sweep.spec import is_sweep
 
@@ -68,6 +68,8 @@ def _validate(args: argparse.Namespace) -> int:
         return _validate_sweep(args)
     steady = isinstance(raw, dict) and raw.get("continuation") is not None
     scene = load_scene(args.scene, args.set or [], steady=steady)  # a branch: no time
+    from .plan import make_plan  # after the check: a refused scene waits for no py-pde
+
     plan = make_plan(scene)  # what only building finds (e.g. an initial file's grid)
     model = type(plan.model).__name__
     branch = plan.branch
@@ -603,6 +605,10 @@ def _main(argv: list[str] | None) -> int:
         os.dup2(devnull, sys.stdout.fileno())
         return EXIT_BROKEN_PIPE
     except Exception as error:
+        from .scene import SceneError
+
+        if isinstance(error, SceneError):  # at once: the imports below wait for py-pde
+            return _fail(str(error), EXIT_INPUT)
         from .experiment import Stopped
         from .solvers import NumericalBlowupError
         from .solvers.accuracy import TimeErrorTooLarge

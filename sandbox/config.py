@@ -14,11 +14,14 @@ A scene is a YAML mapping with these sections (README.md, "Scene files")::
               # optional; or {ramp: {key, from, to, duration}} (sandbox.protocol)
 
 :func:`load_scene` reads a file, applies ``--set key.sub=value`` overrides, and hands
-the mapping to :func:`validate`: the sections' records, defaults and own checks are
-:mod:`sandbox.scene`'s, the checks across sections the plan's
-(:func:`sandbox.plan.check_scene`: building the plan is the validation). All problems
-are reported together in one :class:`SceneError`, each naming the key, the value, what
-would be valid, and the file. Lengths are in units of the film thickness h.
+the mapping to :func:`validate`, which checks it in two rounds: round 1, each section
+alone (its records, defaults and own checks: :func:`sandbox.scene.check_sections`,
+with neither py-pde nor numba imported, so that a refused scene's message comes at
+once), then, only where round 1 found nothing, round 2, the checks across sections
+(:func:`sandbox.plan.check_scene`: building the plan is the validation). Each round
+reports all its problems together in one :class:`SceneError`, each naming the key,
+the value, what would be valid, and the file. Lengths are in units of the film
+thickness h.
 """
 
 from __future__ import annotations
@@ -26,7 +29,6 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from .plan import check_scene
 from .scene import (
     INITIAL_KINDS,
     METHODS,
@@ -34,6 +36,7 @@ from .scene import (
     TRACKER_KEYS,
     Scene,
     SceneError,
+    check_sections,
     with_defaults,
 )
 from .yamlio import MAX_BYTES, YAMLError, read_yaml
@@ -113,5 +116,10 @@ def validate(
 ) -> Scene:
     """Complete ``raw`` with defaults and check it, the first part of its plan
     (:func:`sandbox.plan.check_scene`, which says what ``resolved`` and ``steady``
-    mean); raises :class:`SceneError` with every problem."""
+    mean); raises :class:`SceneError` with every problem of round 1 (each section
+    alone), or, where it has none, of round 2 (the sections together). Round 1 runs
+    before the plan's module (and py-pde) is imported."""
+    check_sections(raw, source, resolved=resolved, steady=steady)
+    from .plan import check_scene
+
     return check_scene(raw, source, resolved=resolved, steady=steady)

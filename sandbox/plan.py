@@ -2,7 +2,9 @@
 
 read → plan → run: :func:`sandbox.config.load_scene` reads a scene (schema, defaults,
 YAML, ``--set``: :mod:`sandbox.scene`); :func:`check_scene` is the first part of its
-plan: it checks every section against the others while building the pieces that cost
+plan, in two rounds: round 1 checks each section alone (:func:`sandbox.scene.check_sections`,
+no py-pde: a refused scene's message comes at once), and only where it finds nothing
+round 2 checks every section against the others while building the pieces that cost
 little (the geometry, the grid shape, the model's class and coefficients, the protocol,
 :class:`~sandbox.solvers.options.SolverOptions`, a branch, the noise), compares the
 grid with the pattern wavelength (:mod:`sandbox.resolution`) and the machine
@@ -52,7 +54,7 @@ from .scene import (
     SceneError,
     TimeSection,
     TrackerSection,
-    completed,
+    check_sections,
     required,
 )
 from .solvers.options import SolverOptions
@@ -79,20 +81,23 @@ def check_scene(
     raw: dict[str, Any], source: str = "<scene>", *, resolved: bool = False, steady: bool = False
 ) -> Scene:
     """Complete ``raw`` with defaults and check it: the first part of its plan; raises
-    :class:`~sandbox.scene.SceneError` with every problem.
+    :class:`~sandbox.scene.SceneError` with every problem of the first round that finds any.
 
-    Every problem is reported, unknown keys and the problems of the known ones alike.
+    A scene is checked in two rounds, each reporting all its problems at once. Round 1
+    (:func:`~sandbox.scene.check_sections`) checks each section alone without py-pde;
+    only where it finds nothing does round 2 check the sections against each other and
+    build the pieces (the geometry with its parameters, the model's coefficients, the
+    solver by name, the protocol, the resolution).
+
     ``resolved``: ``raw`` is the configuration of a validated scene (a sweep's point sent
     to a worker), whose ``grid.shape: auto`` was replaced by the shape it chose; its
     ``grid.points_per_wavelength`` then stands beside a shape. ``steady``: the scene is
     for steady states (``sandbox steady`` / ``continue``), which have no time:
     ``time.t_end`` is not required there, and a ``continuation`` section is only
     accepted there."""
+    config = check_sections(raw, source, resolved=resolved, steady=steady)  # round 1
     problems: list[str] = []
-    if not isinstance(raw, dict):
-        raise SceneError(["the scene must be a mapping of sections"], source)
-    config, broken = completed(copy.deepcopy(raw), problems)
-    checked = _check(config, broken, problems, resolved, steady)
+    checked = _check(config, set(), problems, resolved, steady)  # round 2: every section a mapping
     if problems:
         raise SceneError(problems, source)
     return Scene(config, source, checked)
@@ -233,27 +238,15 @@ def _parameter_named(err: Exception, names: list[str]) -> str:
 
 
 def _check_grid(section: dict[str, Any], geometry, problems: list[str], resolved: bool = False):
-    """The grid section's own keys (:class:`~sandbox.scene.GridSection`) and what the
-    geometry allows: its nodes, the spectral method, an even n_theta1 across poles."""
-    shape = section["shape"]
-    method = GridSection.check_key("method", section, problems)
-    if geometry is not None and method is not None:
-        _check_nodes(section["nodes"], geometry, method, problems)
-    if not required("grid.shape", shape, problems):
-        return None
-    points = section["points_per_wavelength"]
-    if points is not None:
-        if shape != "auto" and not resolved:
-            problems.append(
-                f"grid.points_per_wavelength: {points!r} is only used with grid.shape: auto"
-            )
-        GridSection.check_key("points_per_wavelength", section, problems)
-    shape = GridSection.check_key("shape", section, problems)
-    if shape == "auto":
-        return "auto" if method is not None else None
-    if shape is None:
-        return None
-    if geometry is not None and method is not None:
+    """The grid section's own keys (:meth:`~sandbox.scene.GridSection.check`, round 1's)
+    and what the geometry allows: its nodes, the spectral method, an even n_theta1
+    across poles."""
+    shape = GridSection.check(section, problems, resolved)
+    if shape is None or geometry is None:
+        return shape
+    method = section["method"]
+    _check_nodes(section["nodes"], geometry, method, problems)
+    if shape != "auto":
         if method == "spectral" and geometry.spectral_family() is None:
             problems.append(
                 f"grid.method: 'spectral' is not available for {geometry.kind!r}; use 'fd'"
@@ -263,7 +256,7 @@ def _check_grid(section: dict[str, Any], geometry, problems: list[str], resolved
                 f"grid.shape: n_theta1={shape[0]} must be even on {geometry.kind!r} "
                 "(finite volumes reach across the poles)"
             )
-    return shape if method is not None else None
+    return shape
 
 
 def _check_nodes(nodes: Any, geometry, method: str, problems: list[str]) -> None:

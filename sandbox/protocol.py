@@ -43,13 +43,14 @@ import math
 from collections import Counter
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from typing import Any
-
-import numpy as np
+from typing import TYPE_CHECKING, Any
 
 from geometries.validation import merged_with_defaults, unknown_key
 
 from .values import is_number, is_range, value_list
+
+if TYPE_CHECKING:
+    import numpy as np
 
 KINDS = ("continuation", "ramp")
 UNTIL = ("steady", "time")
@@ -111,12 +112,16 @@ class Kick:
 
     def noise(self, stage: int, shape: tuple[int, ...]) -> np.ndarray:
         """The kick of ``stage`` on a grid of ``shape``."""
+        import numpy as np  # here: a scene's section checks (this module) wait for no numpy
+
         rng = np.random.default_rng([self.seed, stage])
         return self.amplitude * rng.standard_normal(shape)
 
     def applied(self, stage: int, data: np.ndarray) -> np.ndarray:
         """``data`` (the final state of stage − 1) with the kick of ``stage`` added (a new
         array)."""
+        import numpy as np
+
         return np.asarray(data, dtype=float) + self.noise(stage, np.shape(data))
 
 

@@ -22,6 +22,9 @@ A new option of a section is one field here (and its line in the README's scene 
 The checks that need more than one key of one section (the grid against the geometry,
 the initial state against the model, the time against the solver, memory and
 resolution) are the plan's (:mod:`sandbox.plan`): building it is the validation.
+A scene is checked in two rounds, each reporting all its problems at once: round 1
+(:func:`check_sections`) checks each section alone here, without py-pde, so that a
+refused scene's message comes at once; round 2, the plan's, runs only where it passes.
 :class:`Scene` is the resolved configuration (the text stored in every result file) and
 its sections as records: ``scene.time.t_end``, ``scene.grid.shape``.
 """
@@ -35,6 +38,7 @@ from functools import cached_property
 from pathlib import Path
 from typing import Any, ClassVar
 
+from geometries.kinds import KINDS
 from geometries.validation import checked_number, merged_with_defaults, unknown_key
 
 from .branch_spec import DEFAULTS as BRANCH_DEFAULTS
@@ -238,6 +242,26 @@ class GridSection(Section):
     """Refuse a grid with fewer points per λc than :mod:`sandbox.resolution` asks for."""
     points_per_wavelength: float | None = field(default=None, metadata=key(_optional_positive))
     """Points per λc of ``shape: auto`` (None: the calibrated rule with its margin)."""
+
+    @classmethod
+    def check(cls, section: Mapping[str, Any], problems: list[str], resolved: bool = False) -> Any:
+        """The section's own keys (``nodes`` aside: the geometry's to allow); the shape
+        (a tuple, or ``auto``), or None where it or the method is wrong. ``resolved``:
+        a resolved configuration's ``points_per_wavelength`` stands beside a shape."""
+        method = cls.check_key("method", section, problems)
+        cls.check_key("resolution_check", section, problems)
+        shape = section["shape"]
+        if not required("grid.shape", shape, problems):
+            return None
+        points = section["points_per_wavelength"]
+        if points is not None:
+            if shape != "auto" and not resolved:
+                problems.append(
+                    f"grid.points_per_wavelength: {points!r} is only used with grid.shape: auto"
+                )
+            cls.check_key("points_per_wavelength", section, problems)
+        shape = cls.check_key("shape", section, problems)
+        return shape if method is not None else None
 
 
 def _read_dict(value: Any) -> Any:
@@ -497,6 +521,52 @@ def completed(raw: dict[str, Any], problems: list[str]) -> tuple[dict[str, Any],
 
         complete(config["protocol"], problems)
     return config, broken
+
+
+# --- round 1: each section alone ----------------------------------------------------------------
+def check_sections(
+    raw: Any, source: str = "<scene>", *, resolved: bool = False, steady: bool = False
+) -> dict[str, Any]:
+    """Round 1 of a scene's checks: ``raw`` completed with its defaults (a copy) and each
+    section checked alone, with nothing built and neither py-pde nor numba imported:
+    unknown keys, types, ranges, choices, the rules of one section (the grid's points
+    per wavelength, the initial kind's keys, save_every <= t_end), the geometry's
+    ``kind`` among the registered names (:data:`geometries.kinds.KINDS`), model.noise
+    and the solver's options but its name. Raises :class:`SceneError` with every
+    problem of this round; round 2 (:func:`sandbox.plan.check_scene`: the checks
+    across sections, the plugins' own parameters, what they build) runs only where
+    this round finds none. ``resolved`` and ``steady`` as there."""
+    from .protocol import given
+
+    if not isinstance(raw, dict):
+        raise SceneError(["the scene must be a mapping of sections"], source)
+    problems: list[str] = []
+    config, broken = completed(copy.deepcopy(raw), problems)
+    if "geometry" not in broken:
+        kind = config["geometry"].get("kind")
+        unknown = KINDS.unknown(kind) if required("geometry.kind", kind, problems) else None
+        if unknown:
+            problems.append(f"geometry.kind: {unknown}")
+    if "grid" not in broken:
+        GridSection.check(config["grid"], problems, resolved)
+    if "model" not in broken and config["model"].get("noise") is not None:
+        from .solvers.noise import check_noise
+
+        check_noise(config["model"]["noise"], problems, steady=steady)
+    if "initial" not in broken:
+        InitialSection.check(config["initial"], problems)
+    if "solver" not in broken:
+        SolverOptions.check_keys(config["solver"], problems)
+    # a protocol decides t_end (round 2); a steady state has no time
+    timeless = steady and config["time"]["t_end"] is None
+    if not {"time", "protocol"} & broken and not given(config["protocol"]) and not timeless:
+        TimeSection.check(config["time"], problems)
+    if "trackers" not in broken:
+        TrackerSection.check(config["trackers"], problems)
+    OutputSection.check(config["output"], problems)
+    if problems:
+        raise SceneError(problems, source)
+    return config
 
 
 # --- the scene ----------------------------------------------------------------------------------

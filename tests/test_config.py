@@ -137,12 +137,12 @@ def test_material_and_coefficients_are_exclusive_and_kappa_matches_the_sphere():
 
 
 def test_all_problems_are_reported_together():
+    """In two rounds (sandbox.plan.check_scene): each section alone (no py-pde), then,
+    where that finds nothing, the plugins' parameters and the sections together."""
     raw = scene_with(solver__dt=-1, geometry__radius=0, solver__name="nope", time__t_end=DELETE)
-    problems = problems_of(raw)
-    assert len(problems) >= 3
-    text = "\n".join(problems)
-    for needle in ("geometry.radius", "solver.dt", "solver.name", "time.t_end"):
-        assert needle in text
+    assert [p.split(":")[0] for p in problems_of(raw)] == ["solver.dt", "time.t_end"]
+    fixed = scene_with(geometry__radius=0, solver__name="nope")
+    assert [p.split(":")[0] for p in problems_of(fixed)] == ["geometry.radius", "solver.name"]
 
 
 def test_file_errors_and_overrides(tmp_path):

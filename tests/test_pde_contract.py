@@ -4,7 +4,8 @@
    source with :mod:`ast` (every ``import`` / ``from ... import`` anywhere in a module,
    inside functions too, relative imports resolved; ``if TYPE_CHECKING:`` blocks left out)
    and must have no cycle among ``geometries.*`` modules; the layers of ``geometries`` are
-   operators ← grid ← base ← surfaces ← registry ← ``geometries/__init__``.
+   operators ← grid (beside it kinds: the names) ← base ← surfaces ← registry
+   ← ``geometries/__init__``.
 2. py-pde's common field and grid calls, call by call (:data:`CALLS`), on sphere, torus and
    plane grids with spectral and finite-volume operators, each checked against its right
    result on the surface, not merely run. Calls that cannot be right on a curved surface
@@ -174,7 +175,7 @@ LAYERS = [
         "geometries.operators.spherical_harmonics",
         "geometries.operators.finite_volume",
     },
-    {"geometries.grid"},
+    {"geometries.grid", "geometries.kinds"},
     {"geometries.base"},
     {"geometries.plane", "geometries.sphere", "geometries.torus", "geometries.revolution"},
     {"geometries.registry"},

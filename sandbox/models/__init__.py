@@ -20,8 +20,8 @@ every model plugin (they subclass :class:`WrinklingPDE`, which comes in through 
 """
 
 # every model comes through this package, so its solves find the stiff solvers by name
-# (solver="etdrk4"): importing sandbox.solvers registers them with py-pde
-from .. import solvers  # noqa: F401
+# (solver="etdrk4"): the first name of sandbox.solvers imports (registers) them all
+from ..solvers import registered  # noqa: F401
 from .base import WrinklingPDE
 from .coefficients import Coefficients, TableI, coefficient
 from .eq34 import Eq34Coefficients, SurfaceWrinklingPDE

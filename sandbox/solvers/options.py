@@ -164,6 +164,15 @@ class SolverOptions:
         return {option.name: option.default for option in fields(cls)}
 
     @classmethod
+    def check_keys(cls, section: dict[str, Any], problems: list[str]) -> None:
+        """Round 1 of the section's checks (:func:`sandbox.scene.check_sections`): every
+        option's own check but the name's, which loads the registered solvers (py-pde);
+        :meth:`from_section` (round 2) checks the name and the adaptive steps too."""
+        for option in fields(cls):
+            if option.name != "name":
+                option.metadata["check"](f"solver.{option.name}", section[option.name], problems)
+
+    @classmethod
     def from_section(cls, section: dict[str, Any], problems: list[str]) -> SolverOptions | None:
         """The options of a ``solver`` section completed with its defaults, or None with
         every problem appended to ``problems`` (each naming its ``solver.`` key)."""

@@ -100,18 +100,17 @@ import signal
 import sys
 from collections.abc import Mapping
 from concurrent.futures import Executor
-from typing import IO, Any
+from typing import IO, TYPE_CHECKING, Any
 
-import xarray as xr
-
-from ..experiment import Stopped
 from ..locking import ResultLock
-from . import folder
-from .combined import check_owner, rebuild
 from .executors import ProcessPool, capacity
 from .measures import STATUSES
-from .runner import drive
 from .spec import Coordinate, Point, Sweep, load
+
+if TYPE_CHECKING:
+    import xarray as xr
+# folder, combined, runner and experiment are imported where used: ``sandbox validate``
+# tells a sweep file from a scene (spec.is_sweep) without waiting for xarray or py-pde
 
 __all__ = ["Coordinate", "Point", "Sweep", "combine", "load", "run"]
 
@@ -145,6 +144,9 @@ def run(
         Stopped: SIGINT/SIGTERM; the combined file holds what finished (the others
             pending), ``exit_status`` is 130 or 143.
     """
+    from . import folder
+    from .combined import check_owner
+
     spec = load(sweep)
     stream = sys.stderr if stream is None else stream
     folder.check_writable(spec)  # an output that cannot be written: the cause, before a run
@@ -158,6 +160,10 @@ def _run_locked(
     spec: Sweep, executor: Executor | None, workers: int | None, resume: bool, stream: IO[str]
 ) -> xr.Dataset:
     """:func:`run` under the lock of the combined file."""
+    from ..experiment import Stopped
+    from .combined import rebuild
+    from .runner import drive
+
     if executor is None:
         with ProcessPool(workers) as pool:
             result = drive(
@@ -199,6 +205,9 @@ def _run_locked(
 def combine(sweep: str | os.PathLike | Mapping[str, Any] | Sweep) -> xr.Dataset:
     """Rebuild the combined dataset of a sweep from its run folder (a partial sweep's
     unfinished runs are "pending"), write it to ``output.path`` and return it."""
+    from . import folder
+    from .combined import rebuild
+
     spec = load(sweep)
     folder.check_writable(spec, run_folder=False)
     with ResultLock(spec.output, what="sweep", in_place=False):
