@@ -227,6 +227,56 @@ def test_the_reduced_torus_study_reports_each_region(tmp_path):
     assert transition(a, ["hexagons"] * 4, "hexagons", ascending=False) is None
 
 
+def test_a_torus_check_names_the_classifier_votes_a_changed_class_crossed():
+    """The a = 0.0165 rerun at rtol 1e-4 of the torus study: the inner region goes from
+    hexagons to mixed while only its relative hex area crosses 0.65 (0.6599 → 0.6496)."""
+    from sandbox.studies.pages.torus import check_findings, crossed_votes
+
+    row = {
+        "a": 0.0165,
+        "shape": "512x128",
+        "t_reached": 20000.0,
+        "shape_rerun": "512x128",
+        "t_reached_rerun": 20000.0,
+        "same classes": False,
+        "seed_outer": "",
+        "seed_inner": "",
+    }
+    classes = (("outer", "hexagons", "hexagons"), ("inner", "hexagons", "mixed"))
+    for region, before, after in classes:
+        row[f"pattern_{region}"], row[f"pattern_{region}_rerun"] = before, after
+        row[f"six_fold_fraction_{region}"] = row[f"six_fold_fraction_{region}_rerun"] = 0.85
+    row.update(skewness_outer=-0.84, skewness_outer_rerun=-0.84)
+    row.update(euler_density_outer=0.99, euler_density_outer_rerun=0.98)
+    row.update(hex_area_relative_outer=0.92, hex_area_relative_outer_rerun=0.93)
+    row.update(skewness_inner=-0.7157, skewness_inner_rerun=-0.7131)
+    row.update(euler_density_inner=0.8071, euler_density_inner_rerun=0.8039)
+    row.update(hex_area_relative_inner=0.6599, hex_area_relative_inner_rerun=0.6496)
+    assert crossed_votes(row, "inner") == ["relative hex area 0.6599 → 0.6496"]
+    assert crossed_votes(row, "outer") == []
+    # a skewness of -0.41 → 0.39 crosses |skewness| ≥ 0.4; a NaN Euler density votes as 0
+    lost = dict(row, skewness_inner=-0.41, skewness_inner_rerun=0.39)
+    lost.update(euler_density_inner_rerun=float("nan"))
+    assert crossed_votes(lost, "inner") == [
+        "|skewness| 0.410 → 0.390",
+        "Euler density 0.807 → nan",
+        "relative hex area 0.6599 → 0.6496",
+    ]
+    rows = pd.DataFrame([row])
+    rows["finer grid"], rows["longer"], rows["tighter time step"] = False, False, True
+    rows["time step"], rows["time step rerun"] = "rtol 0.001", "rtol 0.0001"
+    first, crossing = check_findings(rows)
+    assert first.startswith(
+        "Rerun at a tighter time step (rtol 0.001 → rtol 0.0001): 0 of 1 values of a keep "
+        "both regional classes: a = 0.0165: outer hexagons → hexagons, inner hexagons → mixed"
+    )
+    assert "relative hex area 0.6599 → 0.6496)" in first
+    assert crossing.endswith(
+        "relative hex area ≥ 0.65): a = 0.0165, inner: relative hex area 0.6599 → 0.6496."
+    )
+    assert len(check_findings(rows.assign(pattern_inner_rerun="hexagons"))) == 1  # kept
+
+
 def test_hysteresis_pieces_against_exact_cases():
     from sandbox.studies.hysteresis import _bu_star, _edge, _segments, branches
 

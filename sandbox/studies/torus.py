@@ -32,7 +32,16 @@ from . import (
     transition,
 )
 
-__all__ = ["CHECK_KEYS", "CHECK_VERDICT", "REGIONS", "SEED", "check", "compute", "hexagon_edges"]
+__all__ = [
+    "CHECK_KEYS",
+    "CHECK_VERDICT",
+    "CLASS_MEASURES",
+    "REGIONS",
+    "SEED",
+    "check",
+    "compute",
+    "hexagon_edges",
+]
 
 CHECK_KEYS = ["a"]
 CHECK_VERDICT = "same classes"
@@ -47,7 +56,12 @@ SEED = {
 """The seed's Fig. S2: a -> (outer, inner) class of its panels (a), (b), (c)."""
 
 REGIONS = ("outer", "inner")
-MEASURES = ("six_fold_fraction", "skewness", "euler_density", "amplitude")
+MEASURES = ("six_fold_fraction", "skewness", "euler_density", "hex_area_relative", "amplitude")
+"""The measures of each region in the table (:class:`sandbox.patterns.report.PatternReport`;
+the classifier's three votes are the skewness, the Euler density and the relative hex
+area)."""
+CLASS_MEASURES = ("six_fold_fraction", "skewness", "euler_density", "hex_area_relative")
+"""The measures :func:`check` gives before and after a rerun, per region."""
 
 
 def _regional(path) -> dict[str, dict[str, float]]:
@@ -61,6 +75,7 @@ def _regional(path) -> dict[str, dict[str, float]]:
             "six_fold_fraction": float(values["report"].six_fold_fraction),
             "skewness": float(values["report"].skewness),
             "euler_density": float(values["report"].euler_density),
+            "hex_area_relative": float(values["report"].hex_area_relative),
             "amplitude": float(values["amplitude"]),
         }
         for region, values in statistics.items()
@@ -122,8 +137,9 @@ def hexagon_edges(table) -> dict[str, tuple[float, float] | None]:
 def check(ds: xr.Dataset, reference: xr.Dataset):
     """The values of a of ``ds`` (a rerun: finer grid, longer time, or a tighter time
     step) against the same a of the ``reference`` torus sweep: does each region keep its
-    class, and what did the rerun change (:func:`sandbox.studies.rerun_changes`)? (One
-    row per value.)"""
+    class, its :data:`CLASS_MEASURES` before and after (``<measure>_<region>`` and
+    ``<measure>_<region>_rerun``), and what did the rerun change
+    (:func:`sandbox.studies.rerun_changes`)? (One row per value.)"""
     import pandas as pd
 
     rows = []
@@ -133,7 +149,8 @@ def check(ds: xr.Dataset, reference: xr.Dataset):
         for region in REGIONS:
             entry[f"pattern_{region}"] = old[f"pattern_{region}"]
             entry[f"pattern_{region}_rerun"] = row[f"pattern_{region}"]
-            for name in ("six_fold_fraction", "skewness", "euler_density"):
+            for name in CLASS_MEASURES:
+                entry[f"{name}_{region}"] = old[f"{name}_{region}"]
                 entry[f"{name}_{region}_rerun"] = row[f"{name}_{region}"]
         entry["same classes"] = all(
             entry[f"pattern_{r}"] == entry[f"pattern_{r}_rerun"] for r in REGIONS

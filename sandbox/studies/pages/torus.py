@@ -3,10 +3,11 @@ hexagons against the seed's Fig. S2, and the regional measures against a."""
 
 from __future__ import annotations
 
-from ..torus import SEED
+from ...patterns.thresholds import EULER_HEXAGONS, HEX_AREA_HEXAGONS, SKEW_HEXAGONS
+from ..torus import REGIONS, SEED
 from . import rerun_in_words
 
-__all__ = ["check_findings", "figure", "findings"]
+__all__ = ["check_findings", "crossed_votes", "figure", "findings"]
 
 
 def findings(result) -> list[str]:
@@ -57,15 +58,20 @@ def findings(result) -> list[str]:
 
 
 def check_findings(table) -> list[str]:
-    return [
+    """The rerun's classes per value of a, the inner region's measures before and after,
+    and for a region that changed class the hexagon votes of the classifier that it
+    crossed (:func:`crossed_votes`)."""
+    findings = [
         f"Rerun {rerun_in_words(table)}: {int(table['same classes'].sum())} of {len(table)} "
         "values of a keep both regional classes: "
         + "; ".join(
             f"a = {r['a']:g}: outer {r['pattern_outer']} → {r['pattern_outer_rerun']}, inner "
             f"{r['pattern_inner']} → {r['pattern_inner_rerun']} ({r['shape']} to t = "
             f"{r['t_reached']:g} → {r['shape_rerun']} to t = {r['t_reached_rerun']:g}; "
-            f"inner skewness {r['skewness_inner_rerun']:.2f}, Euler density "
-            f"{r['euler_density_inner_rerun']:.2f})"
+            f"inner skewness {r['skewness_inner']:.3f} → {r['skewness_inner_rerun']:.3f}, "
+            f"Euler density {r['euler_density_inner']:.3f} → "
+            f"{r['euler_density_inner_rerun']:.3f}, relative hex area "
+            f"{r['hex_area_relative_inner']:.4f} → {r['hex_area_relative_inner_rerun']:.4f})"
             + (
                 f", the seed: outer {r['seed_outer']}, inner {r['seed_inner']}"
                 if r["seed_inner"]
@@ -75,6 +81,39 @@ def check_findings(table) -> list[str]:
         )
         + "."
     ]
+    crossings = [
+        f"a = {r['a']:g}, {region}: {', '.join(votes)}"
+        for r in table.to_dict("records")
+        for region in REGIONS
+        if r[f"pattern_{region}"] != r[f"pattern_{region}_rerun"]
+        and (votes := crossed_votes(r, region))
+    ]
+    if crossings:
+        findings.append(
+            f"Where a class changed, the measures crossed the classifier's hexagon votes "
+            f"(|skewness| ≥ {SKEW_HEXAGONS:g}, Euler density ≥ {EULER_HEXAGONS:g}, relative "
+            f"hex area ≥ {HEX_AREA_HEXAGONS:g}): " + "; ".join(crossings) + "."
+        )
+    return findings
+
+
+def crossed_votes(row, region: str) -> list[str]:
+    """The hexagon votes of :mod:`sandbox.patterns.classify` (|skewness|, Euler density,
+    relative hex area against :mod:`sandbox.patterns.thresholds`) that the measures of
+    ``region`` in a :func:`sandbox.studies.torus.check` row cast differently before and
+    after the rerun, each as "<measure> <before> → <after>"."""
+    votes = (
+        ("|skewness|", "skewness", SKEW_HEXAGONS, abs, ".3f"),
+        ("Euler density", "euler_density", EULER_HEXAGONS, float, ".3f"),
+        ("relative hex area", "hex_area_relative", HEX_AREA_HEXAGONS, float, ".4f"),
+    )
+    crossed = []
+    for words, name, threshold, value, shown in votes:
+        before = value(row[f"{name}_{region}"])
+        after = value(row[f"{name}_{region}_rerun"])
+        if (before >= threshold) != (after >= threshold):
+            crossed.append(f"{words} {before:{shown}} → {after:{shown}}")
+    return crossed
 
 
 def figure(result):
