@@ -416,6 +416,46 @@ def test_the_reduced_hexagons_study_reports_the_lattice(tmp_path):
     assert "t × 2" in checked["md"].read_text(encoding="utf-8")
 
 
+def test_a_hexagons_rerun_at_a_tighter_step_names_no_longer_horizon():
+    """A tolerance rerun of the hexagons study keeps t_end: its finding names the time step
+    and no "t × 1"; a rerun for longer names its factor."""
+    from sandbox.studies.pages.hexagons import check_findings
+
+    rows = pd.DataFrame(
+        {
+            "radius": [20.0, 80.0],
+            "seed": [1, 0],
+            "shape": ["192x96", "384x192"],
+            "shape_rerun": ["192x96", "384x192"],
+            "t_reached": [20000.0, 20000.0],
+            "t_reached_rerun": [20000.0, 20000.0],
+            "pattern": ["mixed", "hexagons"],
+            "pattern_rerun": ["hexagons", "hexagons"],
+            "n_defects": [40, 116],
+            "n_defects_rerun": [33, 110],
+            "same class": [False, True],
+            "U change": [0.02, -0.004],
+            "wavelength change": [0.0, 0.054],
+            "finer grid": [False, False],
+            "longer": [False, False],
+            "tighter time step": [True, True],
+            "time step": ["rtol 0.001"] * 2,
+            "time step rerun": ["rtol 0.0001"] * 2,
+        }
+    )
+    first, changed = check_findings(rows)
+    assert first == (
+        "Rerun at a tighter time step (rtol 0.001 → rtol 0.0001): 1 of 2 runs keep their "
+        "class; U moves by 2.0% at most, the wavelength of the degree of most power by 5.4%."
+    )
+    assert changed == (
+        "Not hexagons before or after: R = 20 h, seed 1: mixed on 192x96 to t = 20000 (40 "
+        "not six-fold) → hexagons on 192x96 to t = 20000 (33 not six-fold)."
+    )
+    longer = rows.assign(t_reached_rerun=40000.0, longer=True, **{"tighter time step": False})
+    assert check_findings(longer)[0].startswith("Rerun for longer (t × 2): 1 of 2 runs")
+
+
 @pytest.mark.slow
 def test_every_study_has_a_shipped_sweep_that_validates():
     from pathlib import Path

@@ -127,8 +127,9 @@ def _not_hexagons(runs) -> list[str]:
 def check_findings(table) -> list[str]:
     same = int(table["same class"].sum())
     factor_t = float(np.median(table["t_reached_rerun"] / table["t_reached"]))
+    horizon = f" (t × {factor_t:g})" if factor_t != 1 else ""  # a tolerance rerun: t × 1
     findings = [
-        f"Rerun {rerun_in_words(table)} (t × {factor_t:g}): {same} of {len(table)} runs "
+        f"Rerun {rerun_in_words(table)}{horizon}: {same} of {len(table)} runs "
         f"keep their class; U moves by {table['U change'].abs().max():.1%} at most, the "
         f"wavelength of the degree of most power by {table['wavelength change'].abs().max():.1%}."
     ]
