@@ -58,12 +58,14 @@ iterations and 7 s a solve against the average's 8 and 25 ms (plain smoothed agg
 no convergence in 200); warm-started in SBDF2, 16 iterations and 624 ms a step against 4.1
 and 14.1 ms. The average stays the default (benchmarks/general_metric_step.py ``--amg``).
 
-The alternative ``factorised``: a sparse LU of A itself (scipy's ``splu``, its fill-reducing
-column order), made once per polynomial and reused for the polynomials within
-:data:`NEARBY` (where CG then takes a few iterations). It is the default on grids without
-θ1 rings (the vertices of a mesh, :mod:`geometries.mesh_grid`, shape (n,)), where no
-axisymmetric average exists: there A = p0 M + p1 L + p2 L M⁻¹ L with L the cotangent
-stiffness and M the lumped mass, and the factor is that of the mass-lumped operator.
+The alternative ``factorised``: A⁻¹ r = p(Δ)⁻¹ V⁻¹ r by a direct solve of p(Δ), made once
+per polynomial and reused for the polynomials within :data:`NEARBY` (where CG then takes a
+few iterations); the caller's ``direct`` (the LU of :class:`.linear.SparseLaplacian`, by
+the linear factors of p on meshes), else a sparse LU of A itself. It is the default on
+grids without θ1 rings (the vertices of a mesh, :mod:`geometries.mesh_grid`, shape (n,)),
+where no axisymmetric average exists: there A = p0 M + p1 L + p2 L M⁻¹ L with L the
+cotangent stiffness and M the lumped mass, and the factor is that of the mass-lumped
+operator.
 
 This module imports nothing of :mod:`.linear` (imports run one way). Counters
 (:attr:`KrylovSolve.iterations`, :attr:`KrylovSolve.solves`) let the solvers report CG
@@ -182,6 +184,8 @@ class KrylovSolve:
         spectral_radius: a bound on the largest |eigenvalue| of Δ.
         rtol: CG's relative residual (the solvers set :func:`solve_tolerance` of theirs).
         preconditioner: one of :data:`PRECONDITIONERS` (None: :func:`default_preconditioner`).
+        direct: ``polynomial ↦ (c ↦ p(Δ)⁻¹ c)``, a direct solver for ``factorised``
+            (None: a sparse LU of A).
     """
 
     def __init__(
@@ -192,6 +196,7 @@ class KrylovSolve:
         spectral_radius: float,
         rtol: float = 1e-10,
         preconditioner: str | None = None,
+        direct=None,
     ):
         self.matrix = matrix.tocsr()
         self.volumes = np.asarray(volumes, dtype=float).ravel()
@@ -199,6 +204,7 @@ class KrylovSolve:
         self.rtol = float(rtol)
         self.shape = tuple(int(n) for n in shape)
         self._average: AxisymmetricAverage | None = None  # built where it is first used
+        self._direct = direct
         self._preconditioners: dict[Polynomial, object] = {}
         self.kind = default_preconditioner(self.shape)
         self.use(self.kind if preconditioner is None else preconditioner)
@@ -237,6 +243,11 @@ class KrylovSolve:
             self._preconditioners.pop(next(iter(self._preconditioners)))
         if self.kind == "amg":
             inverse = self._multigrid(polynomial)
+        elif self.kind == "factorised" and self._direct is not None:
+            solve, volumes = self._direct(polynomial), self.volumes
+
+            def inverse(r: Array) -> Array:
+                return solve(r / volumes)
         elif self.kind == "factorised":
             inverse = scipy.sparse.linalg.splu(self.assembled(polynomial).tocsc()).solve
         else:

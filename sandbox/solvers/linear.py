@@ -106,10 +106,15 @@ class SparseLaplacian(LaplacianBasis):
         self.krylov = None
         """The CG solver of :mod:`.krylov` where the cell volumes are given (they make
         diag(V) Δ symmetric), else None: LU only."""
+        self.unstructured = len(shape) != 2
+        """A mesh's vertices (shape (n,)): no band order, p(Δ) is solved by its linear
+        factors (:meth:`solve`)."""
         if volumes is not None:
             from .krylov import KrylovSolve
 
-            self.krylov = KrylovSolve(self.matrix, shape, volumes, self.spectral_radius)
+            self.krylov = KrylovSolve(
+                self.matrix, shape, volumes, self.spectral_radius, direct=self.direct_inverse
+            )
 
     @property
     def spectral_radius(self) -> float:
@@ -136,22 +141,34 @@ class SparseLaplacian(LaplacianBasis):
         COMPLEX_COST times Δ's entries. For complex roots r2 = r̄1 one complex
         factorisation serves both: for real c, p(Δ)⁻¹c = Im[(Δ − r)⁻¹c] / (p2 Im r)
         (partial fractions; near a double root, where that cancels, (Δ − r̄)⁻¹z =
-        conj((Δ − r)⁻¹ conj z) in turn). Factorisations are made once per polynomial and
-        cached (8 at most).
+        conj((Δ − r)⁻¹ conj z) in turn). On a mesh (:attr:`unstructured`) the factors are
+        always used: its vertices have no band order, and the LU of p(Δ) (the stencil of
+        two rings) took 1.5 s on an icosphere of 10242 vertices. Factorisations are made
+        once per polynomial and cached (8 at most).
         """
         if self.krylov is not None and np.isrealobj(coefficients):
             solved = self.krylov.solve(polynomial, coefficients, guess)
             if solved is not None:
                 return solved
+        return self.direct_inverse(polynomial)(coefficients)
+
+    def direct_inverse(self, polynomial: Polynomial) -> Callable[[Array], Array]:
+        """c ↦ p(Δ)⁻¹ c by the sparse LU of :meth:`solve` (made once, cached): also the
+        ``factorised`` preconditioner of :mod:`.krylov` on meshes."""
+        polynomial = tuple(float(p) for p in polynomial)
         if polynomial not in self._factorisations:
             if len(self._factorisations) >= 8:  # adaptive dt: keep the recent ones
                 self._factorisations.pop(next(iter(self._factorisations)))
             self._factorisations[polynomial] = self._factorise(polynomial)
         scale, factors = self._factorisations[polynomial]
-        result = coefficients
-        for solve in factors:
-            result = solve(result)
-        return np.real(result) / scale
+
+        def inverse(coefficients: Array) -> Array:
+            result = coefficients
+            for solve in factors:
+                result = solve(result)
+            return np.real(result) / scale
+
+        return inverse
 
     @property
     def _square(self):
@@ -177,7 +194,8 @@ class SparseLaplacian(LaplacianBasis):
             if p1 == 0:
                 return p0, []
             return 1.0, [shifted(-p0, p1)]
-        if self._square.nnz < COMPLEX_COST * self.matrix.nnz:  # compact stencils: p(Δ) itself
+        compact = self._square.nnz < COMPLEX_COST * self.matrix.nnz
+        if compact and not self.unstructured:  # compact stencils: p(Δ) itself
             operator = p0 * identity + p1 * self.matrix + p2 * self._square
             return 1.0, [scipy.sparse.linalg.splu(operator.tocsc()).solve]
         roots = np.roots([p2, p1, p0])
