@@ -132,13 +132,8 @@ def _check(
                 f"continuation into runs of at most {MAX_STAGES} stages"
             )
             protocol = None
-    wants_branch = "continuation" in config and "continuation" not in broken
-    if wants_branch and not steady:
-        problems.append(
-            "continuation: a branch of steady states is computed by `sandbox continue` "
-            "(sandbox run integrates in time); remove the section to run the scene"
-        )
-    elif wants_branch and "model" not in broken:  # before the model: it sets the start
+    wants_branch = "continuation" in config and "continuation" not in broken  # steady: round 1
+    if wants_branch and "model" not in broken:  # before the model: it sets the start
         branch = branch_spec.check(config, problems)
     noise = None
     if "model" not in broken:

@@ -564,6 +564,11 @@ def check_sections(
     if "trackers" not in broken:
         TrackerSection.check(config["trackers"], problems)
     OutputSection.check(config["output"], problems)
+    if "continuation" in config and "continuation" not in broken and not steady:
+        problems.append(
+            "continuation: a branch of steady states is computed by `sandbox continue` "
+            "(sandbox run integrates in time); remove the section to run the scene"
+        )
     if problems:
         raise SceneError(problems, source)
     return config
