@@ -256,12 +256,13 @@ def _steady(args: argparse.Namespace) -> int:
     """``sandbox steady``: Newton from the scene's initial state, the leading eigenvalues,
     a netCDF file (sandbox.steady.output); exit 3 when Newton does not converge."""
     from .config import load_scene
-    from .steady.output import steady_scene
 
     if args.tol is not None and not (math.isfinite(args.tol) and args.tol > 0):
         msg = f"steady --tol: {args.tol!r} must be a finite number > 0, e.g. 1e-10 (the default)"
         return _fail(msg, EXIT_INPUT)
     scene = load_scene(args.scene, args.set or [], steady=True)
+    from .steady.output import steady_scene  # after the check, as in run
+
     found = steady_scene(
         scene, args.output, eigenvalues=args.eigenvalues, overwrite=args.overwrite, tol=args.tol
     )
@@ -294,10 +295,11 @@ def _continue(args: argparse.Namespace) -> int:
     point by point; exit 3 when Newton fails at the start or before the branch's end
     (every point found is in the file; --resume goes on)."""
     from .config import load_scene
-    from .steady.branch_file import continue_scene
-    from .steady.continuation import ContinuationError
 
     scene = load_scene(args.scene, args.set or [], steady=True)
+    from .steady.branch_file import continue_scene  # after the check, as in run
+    from .steady.continuation import ContinuationError
+
     try:
         found = continue_scene(scene, args.output, resume=args.resume, overwrite=args.overwrite)
     except ContinuationError as err:

@@ -83,6 +83,7 @@ def _fresh(code: str) -> dict:
         ("run", {"simulation_box": 3}, "simulation_box: unknown key"),
         ("run", {"time": {"t_end": -10}}, "time.t_end: -10 must be > 0"),
         ("validate", {"grid": {"shape": [128, 64], "method": "spectra"}}, "grid.method"),
+        ("steady", {"simulation_box": 3}, "simulation_box: unknown key"),
     ],
 )
 def test_a_refused_scene_imports_neither_pde_nor_numba(tmp_path, command, change, named):
