@@ -23,20 +23,20 @@ negative is turned outward (every triangle's order reversed), so normals point o
 as the seed's convention asks (docs/seed_conventions.md: a sphere has H = −1/R).
 
 Operators (:mod:`geometries.mesh_grid`): the cotangent Laplace–Beltrami stiffness matrix
-L and the lumped (Voronoi) mass matrix M of robust-laplacian, Δ = −M⁻¹L.
+L of robust-laplacian and the lumped (mixed Voronoi) mass matrix M of libigl, Δ = −M⁻¹L.
 
 Curvature (:meth:`Mesh.curvature_fields`): libigl's principal curvatures
-(``igl.principal_curvature``: a quadric fitted to each vertex's neighbourhood,
-``radius`` = 5 mean edge lengths, its default), with the seed's sign: libigl's κ are
-positive where the surface bends away from its outward normal (a sphere: +1/R), the
-seed's b_{αβ} = n · a_{α,β} negative there, so κ_i here = −κ_i(libigl) and
-H = (κ1 + κ2)/2, K = κ1κ2 (R, S, T of Eq. 26 from them); the tensors b and c of Eq. (34)
-as 3 × 3 tangent tensors per vertex, b = Σ κ_i d_i d_iᵀ, c = Σ κ_i² d_i d_iᵀ (d_i the
-principal directions). Measured error (tests/test_mesh.py): on icospheres of radius 20 h
-(2562, 10242, 40962 vertices) max |H + 1/R| R = 3.1e-2, 9.2e-3, 2.4e-3 and max |K R² − 1|
-= 6.1e-2, 1.8e-2, 4.8e-3 (second order in the edge length); on the torus R1 = 20, R2 = 8 h
-(96 × 48 and 192 × 96 vertices) max |H − H_exact| / max |H_exact| = 2.1e-2 and 5.3e-3,
-max |K − K_exact| / max |K_exact| = 4.4e-2 and 1.1e-2.
+(``igl.principal_curvature``: a quadric fitted to each vertex's neighbourhood of
+:data:`CURVATURE_RADIUS` = 2 mean edge lengths; its default 5 is 4–5 times less accurate on
+these meshes), with the seed's sign: libigl's κ are positive where the surface bends away
+from its outward normal (a sphere: +1/R), the seed's b_{αβ} = n · a_{α,β} negative there,
+so κ_i here = −κ_i(libigl) and H = (κ1 + κ2)/2, K = κ1κ2 (R, S, T of Eq. 26 from them);
+the tensors b and c of Eq. (34) as 3 × 3 tangent tensors per vertex, b = Σ κ_i d_i d_iᵀ,
+c = Σ κ_i² d_i d_iᵀ (d_i the principal directions). Measured error (tests/test_mesh.py):
+on icospheres of radius 20 h with 2562 and 10242 vertices max |H R + 1| = 5.9e-3, 1.5e-3
+and max |K R² − 1| = 1.2e-2, 3.0e-3; on the torus R1 = 20, R2 = 8 h (96 × 48 and 192 × 96
+vertices) max |H − H_exact| / max |H_exact| = 1.3e-2, 3.3e-3 and max |K − K_exact| /
+max |K_exact| = 2.5e-2, 6.2e-3: second order in the edge length.
 
 Resolution: the rule of :mod:`sandbox.resolution` (its finite-volume line) with the mean
 edge length as the grid spacing (:meth:`Mesh.grid_spacing`).
@@ -176,6 +176,8 @@ class Mesh(Geometry):
 
     kind: ClassVar[str] = "mesh"
     axes: ClassVar[tuple[str, ...]] = ("node",)
+    own_grid: ClassVar[bool] = True
+    """The mesh is the grid: a scene has no ``grid`` section (:func:`sandbox.plan.check_scene`)."""
 
     def __init__(self, path: str | os.PathLike):
         if not isinstance(path, str | os.PathLike) or not os.fspath(path):
@@ -210,6 +212,11 @@ class Mesh(Geometry):
         """The mean edge length: the spacing of the resolution rule (module docstring)."""
         p = self.points
         return float(np.mean(np.linalg.norm(p[self.edges[:, 0]] - p[self.edges[:, 1]], axis=1)))
+
+    @property
+    def grid_size(self) -> int:
+        """The number of vertices: the unknowns of a field on the mesh."""
+        return len(self.points)
 
     @property
     def euler_characteristic(self) -> int:
@@ -255,9 +262,14 @@ class Mesh(Geometry):
         )  # fmt: skip
         return -np.asarray(k1), -np.asarray(k2), np.asarray(d1), np.asarray(d2)
 
-    def curvature_invariants_at_vertices(self) -> dict[str, Array]:
-        """H, K and R = 4H² − 2K, S = 2H(4H² − 3K), T = 16H²(H² − K) + 2K² (Eq. 26) per vertex."""
+    def curvature_invariants(self, *nodes: Array) -> dict[str, Array]:
+        """H, K and R = 4H² − 2K, S = 2H(4H² − 3K), T = 16H²(H² − K) + 2K² (Eq. 26) per
+        vertex: at every vertex, or at the vertex indices ``nodes[0]`` (a mesh grid's
+        ``coordinate_arrays``, in place of the (θ1, θ2) of parametrised surfaces)."""
         k1, k2, _, _ = self.principal_curvatures
+        if nodes:
+            index = np.asarray(nodes[0]).astype(int)
+            k1, k2 = k1[index], k2[index]
         H, K = 0.5 * (k1 + k2), k1 * k2
         return {
             "H": H,
@@ -286,7 +298,7 @@ class Mesh(Geometry):
 
         fields: dict[str, Any] = {
             name: SurfaceScalarField(grid, value, label=name)
-            for name, value in self.curvature_invariants_at_vertices().items()
+            for name, value in self.curvature_invariants().items()
         }
         fields.update(self.curvature_tensors())
         return fields

@@ -198,11 +198,6 @@ class MeshGrid(GridBase):
         """The triangles (m, 3) as vertex indices, oriented outward."""
         return self.geometry.triangles
 
-    @property
-    def coordinate_arrays(self) -> tuple[Array, ...]:
-        """x, y, z of the vertices (what initial expressions of a mesh scene use)."""
-        return tuple(np.asarray(self.points[:, k]) for k in range(3))
-
     # --- identity ---------------------------------------------------------------------------
     @property
     def state(self) -> dict[str, Any]:

@@ -105,7 +105,8 @@ def check_output(
         problems.append(f"--resume: no result file {str(path)!r} to continue")
     if not problems:
         count = saved_frames(scene)
-        shape = list(scene.grid.shape)
+        checked = scene.checked  # a mesh scene's shape is its vertices, not grid.shape
+        shape = list(checked.shape if checked is not None else scene.grid.shape)
         needed, free = file_estimate(shape, count), free_disk(path)
         if needed > free:
             problems.append(
@@ -276,7 +277,8 @@ class _Run:
         """The result file's writer (``layout``: stages or controls of a protocol)."""
         plan = self.plan
         regions = {}
-        if not plan.geometry.constant_curvature:  # e.g. the torus: inner and outer surface
+        curved = not plan.geometry.constant_curvature  # e.g. the torus: inner and outer
+        if curved and not getattr(plan.geometry, "own_grid", False):  # a mesh: no regions
             K = plan.geometry.gaussian_curvature(*plan.grid.coordinate_arrays)
             regions = {"outer": K > 0, "inner": K < 0}
         return NetCDFWriter(

@@ -8,8 +8,11 @@ then draws the film Θ + u n) and, on curved surfaces, ``H`` and ``K``; the cell
 the quadrilaterals between neighbouring points, closed across θ1 (and θ2) where the
 surface closes (not on the plane, whose box is a period, not a closed surface), and
 a fan of triangles over each pole of a sphere-like surface (made of the first or last
-ring's points: no point is added). ``<stem>.pvd`` lists the frames with their times
-(τ_h): opened in ParaView, it is the run as a time series.
+ring's points: no point is added). A run on a mesh (``geometry: {kind: mesh}``) is
+exported on its own vertices and triangles, read from the result file's CF-UGRID topology
+(:func:`mesh_of`; the mesh file itself is not needed), with area-weighted vertex
+normals. ``<stem>.pvd`` lists the frames with their times (τ_h): opened in ParaView, it
+is the run as a time series.
 """
 
 from __future__ import annotations
@@ -22,7 +25,7 @@ from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
-__all__ = ["ExportError", "export_vtk", "surface_mesh"]
+__all__ = ["ExportError", "export_vtk", "mesh_of", "surface_mesh"]
 
 
 class ExportError(ValueError):
@@ -52,6 +55,25 @@ def surface_mesh(grid) -> tuple[np.ndarray, dict[str, np.ndarray]]:
             fans.append(np.stack([np.full_like(k, ring[0]), ring[k], ring[k + 1]], axis=-1))
         cells["triangle"] = np.concatenate(fans)
     return points, cells
+
+
+def mesh_of(ds) -> tuple[np.ndarray, dict[str, np.ndarray], np.ndarray]:
+    """(points (n, 3), {"triangle": (m, 3)}, outward unit normals (n, 3)) of a mesh run's
+    result (an xarray Dataset with the topology of
+    :func:`~sandbox.trackers.netcdf.create_mesh_topology`); the normal at a vertex is the
+    area-weighted mean of its triangles' normals."""
+    from .trackers.netcdf import MESH_FACE_NODES, MESH_NODE_COORDINATES
+
+    names = MESH_NODE_COORDINATES
+    points = np.stack([np.asarray(ds[name].values, dtype=float) for name in names], axis=1)
+    faces = np.asarray(ds[MESH_FACE_NODES].values, dtype=np.int64)
+    faces = faces - int(ds[MESH_FACE_NODES].attrs.get("start_index", 0))
+    a, b, c = (points[faces[:, k]] for k in range(3))
+    normals = np.zeros_like(points)
+    for k in range(3):  # |a × b| is twice the area: the sum weights by area
+        np.add.at(normals, faces[:, k], np.cross(b - a, c - a))
+    normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+    return points, {"triangle": faces}, normals
 
 
 def _frame_names(stem: str, frames: int) -> list[str]:
@@ -102,17 +124,19 @@ def export_vtk(
         raise ExportError(f"export --vtk: {err}; give the result file of sandbox run") from None
     with opened as ds:
         u = ds.get("u")
-        if u is None or u.dims[:1] != ("time",) or u.ndim != 3:
+        on_mesh = u is not None and u.dims == ("time", "node") and "mesh" in ds
+        if u is None or u.dims[:1] != ("time",) or (u.ndim != 3 and not on_mesh):
             dims = "none" if u is None else f"u{u.dims}"
             msg = (
                 f"export --vtk: {str(path)!r} is not a run result (u over time, theta1, "
                 f"theta2; it has {dims}); give the result file of sandbox run"
             )
             raise ExportError(msg)
-        try:
-            grid = grid_of(ds)
-        except ResultFileError as err:
-            raise ExportError(f"export --vtk: {err}") from None
+        if not on_mesh:
+            try:
+                grid = grid_of(ds)
+            except ResultFileError as err:
+                raise ExportError(f"export --vtk: {err}") from None
         times = np.asarray(ds["time"].values, dtype=float)
         names = _frame_names(path.stem, len(times))
         targets = [folder / name for name in names] + [folder / f"{path.stem}.pvd"]
@@ -132,9 +156,12 @@ def export_vtk(
                 "another folder"
             )
             raise ExportError(msg)
-        points, cells = surface_mesh(grid)
-        t1, t2 = np.meshgrid(*(np.asarray(c, dtype=float) for c in grid.axes_coords), indexing="ij")
-        normals = np.asarray(grid.geometry.normal(t1, t2), dtype=float).reshape(3, -1).T
+        if on_mesh:
+            points, cells, normals = mesh_of(ds)
+        else:
+            points, cells = surface_mesh(grid)
+            t1, t2 = np.meshgrid(*(np.asarray(c, float) for c in grid.axes_coords), indexing="ij")
+            normals = np.asarray(grid.geometry.normal(t1, t2), dtype=float).reshape(3, -1).T
         static = {"Normals": normals}
         for name in ("H", "K"):
             if name in ds:

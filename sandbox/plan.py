@@ -21,6 +21,7 @@ import copy
 import inspect
 import json
 import math
+import os
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
@@ -96,6 +97,7 @@ def check_scene(
     ``time.t_end`` is not required there, and a ``continuation`` section is only
     accepted there."""
     config = check_sections(raw, source, resolved=resolved, steady=steady)  # round 1
+    _scene_relative_path(config["geometry"], source)
     problems: list[str] = []
     checked = _check(config, set(), problems, resolved, steady)  # round 2: every section a mapping
     if problems:
@@ -119,7 +121,11 @@ def _check(
     geometry = shape = model = protocol = solver = branch = None
     if "geometry" not in broken:
         geometry = _check_geometry(config["geometry"], problems)
-    if "grid" not in broken:
+    own_grid = bool(getattr(geometry, "own_grid", False))  # a mesh: its vertices
+    method = "fem" if own_grid else config["grid"].get("method")
+    if own_grid:
+        shape = _own_grid(config["grid"], geometry, problems)
+    elif "grid" not in broken:
         shape = _check_grid(config["grid"], geometry, problems, resolved)
     if not {"protocol", "model", "time", "trackers", "solver"} & broken:
         # before the model and time: the protocol sets the controlled keys and t_end
@@ -149,14 +155,14 @@ def _check(
     check = GridSection.check_key("resolution_check", config["grid"], problems)
     resolution = bool(check) and geometry is not None
     if resolution and shape is not None and model is not None:
-        _check_resolution(geometry, shape, config["grid"]["method"], model, problems)
+        _check_resolution(geometry, shape, method, model, problems)
 
     def model_at(section: dict[str, Any], where: str, found: list[str]):
         """The model of a stage or branch end: checked as the scene's (and its resolution)."""
         own: list[str] = []
         stage = _check_model(copy.deepcopy(section), geometry, own)
         if stage is not None and resolution and shape is not None:
-            _check_resolution(geometry, shape, config["grid"]["method"], stage, own)
+            _check_resolution(geometry, shape, method, stage, own)
         found.extend(f"{where}: {p}" for p in own if p not in problems)  # not twice
         return stage
 
@@ -177,11 +183,32 @@ def _check(
     if "trackers" not in broken:
         TrackerSection.check(config["trackers"], problems)
     OutputSection.check(config["output"], problems)
-    if shape is not None and "solver" not in broken and not problems:
-        _check_memory(geometry, shape, config["grid"]["method"], problems)
+    if shape is not None and "solver" not in broken and not problems and not own_grid:
+        _check_memory(geometry, shape, method, problems)
     if problems:
         return None
     return Checked(geometry, tuple(shape), *model, protocol, solver, branch, noise)
+
+
+def _scene_relative_path(section: dict[str, Any], source: str) -> None:
+    """``geometry.path`` (a mesh file) is relative to the scene file's folder: made
+    absolute here, so that the resolved scene (stored in result files, sent to sweep
+    workers) names the file wherever it is read."""
+    path = section.get("path")
+    if isinstance(path, str) and path and not os.path.isabs(path) and os.path.isfile(source):
+        section["path"] = os.path.abspath(os.path.join(os.path.dirname(source), path))
+
+
+def _own_grid(section: dict[str, Any], geometry, problems: list[str]):
+    """The shape (n,) of a geometry that is its own grid (a mesh: its n vertices); a
+    ``grid`` section beside it is refused (it would be ignored)."""
+    if any(section.get(k) != v for k, v in GridSection.defaults().items()):
+        problems.append(
+            f"grid: geometry {geometry.kind!r} is its own grid (the {geometry.grid_size} "
+            f"vertices of {geometry.path}); remove the grid section"
+        )
+        return None
+    return (geometry.grid_size,)
 
 
 def _check_geometry(section: dict[str, Any], problems: list[str]):
@@ -346,7 +373,15 @@ def _check_resolution(geometry, shape, method: str, model, problems: list[str]) 
         return
     points = wavelength / spacing
     needed = points_needed(method, nonlinearity)
-    if points < needed:
+    if points < needed and getattr(geometry, "own_grid", False):
+        problems.append(
+            f"geometry.path: {geometry.path}: the mesh is too coarse for the pattern: its mean "
+            f"edge length {spacing:.3g} h gives {points:.1f} points per pattern wavelength "
+            f"λc = {wavelength:.3g} h; the pattern (normal-form B = {nonlinearity:.2f}) needs "
+            f"at least {needed:.1f} (README, 'Resolution'): refine it to a mean edge length "
+            f"<= {wavelength / needed:.3g} h"
+        )
+    elif points < needed:
         problems.append(
             f"grid.shape: {list(shape)} gives {points:.1f} points per pattern wavelength "
             f"λc = {wavelength:.3g} h (grid spacing up to {spacing:.3g} h); the pattern "
@@ -382,7 +417,12 @@ def _check_initial(section: dict[str, Any], geometry, model, problems: list[str]
     """The initial section's own keys (:class:`~sandbox.scene.InitialSection`), an
     expression against the geometry's axes, a known pattern against the model."""
     kind = InitialSection.check(section, problems)
-    if kind in ("hexagons", "stripes"):
+    if getattr(geometry, "own_grid", False) and kind in ("hexagons", "stripes", "expression"):
+        problems.append(
+            f"initial.kind: {kind!r} needs the coordinates θ1, θ2, which a mesh ({geometry.path}) "
+            "does not have; start from random or a file"
+        )
+    elif kind in ("hexagons", "stripes"):
         _check_known_pattern(kind, geometry, model, problems)
     elif kind == "expression":
         axes = geometry.axes if geometry is not None else ("theta1", "theta2", "x", "y")
@@ -469,8 +509,8 @@ class Plan:
 
     @property
     def method(self) -> str:
-        """The grid's method (``grid.method``: spectral | fd)."""
-        return self.scene.grid.method
+        """The grid's method (``grid.method``: spectral | fd; a mesh's: fem)."""
+        return getattr(self.grid, "method", self.scene.grid.method)
 
     @property
     def frames(self) -> int:
@@ -510,7 +550,10 @@ def make_plan(scene: Scene) -> Plan:
         scene = check_scene(scene.config, scene.source, resolved=True)
     checked = scene.checked
     geometry, section = checked.geometry, scene.grid
-    grid = geometry.make_grid(checked.shape, method=section.method, nodes=section.nodes)
+    if getattr(geometry, "own_grid", False):  # a mesh: its vertices
+        grid = geometry.make_grid()
+    else:
+        grid = geometry.make_grid(checked.shape, method=section.method, nodes=section.nodes)
     # the model of t = 0: the scene's own, a continuation's first stage or a ramp's start
     protocol = checked.protocol
     if isinstance(protocol, Ramp):  # it builds its start (and end) itself

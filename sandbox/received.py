@@ -380,6 +380,12 @@ def _check_geometry(geometry: Any, key: str, problems: list[str]) -> None:
 def _check_shape(shape: Any, key: str, problems: list[str]) -> None:
     from .resources import MAX_POINTS_PER_AXIS
 
+    if isinstance(shape, list | tuple) and len(shape) == 1:  # a mesh's vertices
+        largest = MAX_POINTS_PER_AXIS**2
+        number = shape[0]
+        if not isinstance(number, int) or isinstance(number, bool) or not 1 <= number <= largest:
+            problems.append(f"{key}: {shown(shape)} is not one integer from 1 to {largest}")
+        return
     if (
         not isinstance(shape, list | tuple)
         or len(shape) != 2
@@ -417,7 +423,7 @@ def check_scene(scene: Mapping[str, Any], where: str) -> None:
     if "geometry" in sections:
         _check_geometry(sections["geometry"], "config geometry", problems)
     grid = sections.get("grid", {})
-    if "shape" in grid and grid["shape"] != "auto":
+    if "shape" in grid and grid["shape"] not in ("auto", None):  # None: a mesh scene
         _check_shape(grid["shape"], "config grid.shape", problems)
     for name in ("method", "nodes"):
         _check_text(grid, name, f"config grid.{name}", problems)

@@ -70,7 +70,11 @@ def _lengths(geometry) -> tuple[float, float]:
 
 
 def coarsest_spacing(geometry, shape: tuple[int, int]) -> float:
-    """Largest distance between neighbouring grid points (the coarsest spacing) in h."""
+    """Largest distance between neighbouring grid points (the coarsest spacing) in h; on a
+    geometry with a spacing of its own (a mesh: its mean edge length), that one."""
+    own = getattr(geometry, "grid_spacing", None)
+    if callable(own):
+        return float(own())
     length1, length2 = _lengths(geometry)
     return max(length1 / shape[0], length2 / shape[1])
 

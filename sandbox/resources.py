@@ -16,6 +16,7 @@ below the estimate.
 
 from __future__ import annotations
 
+import math
 import os
 import shutil
 from pathlib import Path
@@ -53,11 +54,20 @@ SECONDS_PER_POINT_STEP = 1.5e-6
 grids, set-up included) on a 2-core machine; it is a rough guide."""
 
 
+MESH_FACTOR_WORDS = 400
+"""Words per vertex of the complex sparse LU of a shifted mesh Laplacian (measured: 131
+complex entries, 262 words, a vertex on an icosphere of 10242 vertices), with room."""
+
+
 def memory_estimate(shape: tuple[int, int], method: str, kind: str | None) -> int:
     """Bytes a run on a grid of ``shape`` needs at most (see the module docstring).
 
     Spectral spheres and planes have a diagonal Laplacian; every other grid (the
-    spectral torus, finite volumes) is counted with θ1-mode blocks."""
+    spectral torus, finite volumes) is counted with θ1-mode blocks; a mesh's vertices
+    (shape (n,)) with the sparse LU of the implicit solve, about MESH_FACTOR_WORDS a vertex."""
+    if len(shape) == 1:
+        per_vertex = WORK_ARRAYS + CACHED_FUNCTIONS + MESH_FACTOR_WORDS
+        return BASELINE_BYTES + 8 * int(shape[0]) * per_vertex
     n1, n2 = (int(n) for n in shape)
     words = n1 * n2 * (WORK_ARRAYS + CACHED_FUNCTIONS)
     if method == "fd" or kind not in ("sphere", "plane"):
@@ -80,8 +90,7 @@ def machine_memory() -> int:
 
 def file_estimate(shape: tuple[int, int], frames: int) -> int:
     """Bytes of a result file of ``frames`` float64 frames on a grid of ``shape``."""
-    n1, n2 = (int(n) for n in shape)
-    return 8 * n1 * n2 * (frames + 2) + 64 * 1024
+    return 8 * math.prod(int(n) for n in shape) * (frames + 2) + 64 * 1024
 
 
 def free_disk(path: str | os.PathLike) -> int:

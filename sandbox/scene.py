@@ -535,7 +535,9 @@ def check_sections(
     and the solver's options but its name. Raises :class:`SceneError` with every
     problem of this round; round 2 (:func:`sandbox.plan.check_scene`: the checks
     across sections, the plugins' own parameters, what they build) runs only where
-    this round finds none. ``resolved`` and ``steady`` as there."""
+    this round finds none. ``resolved`` and ``steady`` as there. A scene without a
+    ``grid`` section is left to round 2: a geometry that is its own grid (``own_grid``:
+    a mesh, whose vertices are the points) needs none, every other one asks for it."""
     from .protocol import given
 
     if not isinstance(raw, dict):
@@ -547,7 +549,7 @@ def check_sections(
         unknown = KINDS.unknown(kind) if required("geometry.kind", kind, problems) else None
         if unknown:
             problems.append(f"geometry.kind: {unknown}")
-    if "grid" not in broken:
+    if "grid" not in broken and raw.get("grid"):  # none: round 2 asks the geometry
         GridSection.check(config["grid"], problems, resolved)
     if "model" not in broken and config["model"].get("noise") is not None:
         from .solvers.noise import check_noise

@@ -6,6 +6,10 @@ triangulation: geometries.mesh_samples) in tmp_path."""
 
 from __future__ import annotations
 
+import subprocess
+import sys
+from pathlib import Path
+
 import numpy as np
 import pytest
 import scipy.sparse
@@ -73,7 +77,7 @@ def test_an_inward_surface_is_turned_outward(tmp_path):
     write_surface(path, points, triangles[:, ::-1])
     mesh = Mesh(path)
     np.testing.assert_array_equal(mesh.triangles, triangles)
-    H = mesh.curvature_invariants_at_vertices()["H"]
+    H = mesh.curvature_invariants()["H"]
     assert np.all(H < 0)  # outward normal: a sphere has H = −1/R
 
 
@@ -200,7 +204,7 @@ def test_torus_eigenvalues_match_the_torus_plugin(tmp_path):
 def test_curvature_on_icospheres_second_order(tmp_path):
     radius, errors = 20.0, []
     for level in (4, 5):
-        invariants = sphere_mesh(tmp_path, radius, level).curvature_invariants_at_vertices()
+        invariants = sphere_mesh(tmp_path, radius, level).curvature_invariants()
         errors.append(
             (
                 np.abs(invariants["H"] * radius + 1).max(),
@@ -221,7 +225,7 @@ def test_curvature_on_a_torus_against_the_plugin(tmp_path):
         x, y, z = mesh.points.T
         theta2 = np.arctan2(z, np.hypot(x, y) - 20.0)
         exact = torus.curvature_invariants(np.zeros_like(theta2), theta2)
-        found = mesh.curvature_invariants_at_vertices()
+        found = mesh.curvature_invariants()
         errors.append([np.abs(found[k] - exact[k]).max() / np.abs(exact[k]).max() for k in "HK"])
         b = mesh.curvature_tensors()["b_upper"]
         trace = np.trace(b, axis1=1, axis2=2)
@@ -301,3 +305,96 @@ def test_an_eq43_run_on_a_mesh_lowers_the_energy_with_few_cg_iterations(tmp_path
         iterations = info["solver"]["krylov_iterations"] / info["solver"]["steps"]
         assert 1 <= iterations <= 6
     assert np.all(np.diff(energies) <= 0)
+
+
+# --- scenes: sandbox validate | run | export --------------------------------------------------
+SCENE = """\
+geometry: {{kind: mesh, path: {path}}}
+model:
+  equation: eq43
+  coefficients: {{gamma0: -0.08, gamma2: 0.0833333, a: 0.0151, b: 8.8e-6, c: 0.0095,
+                 Gamma1: 0.009375, Gamma2: 0.000117}}
+initial: {{kind: random, amplitude: 0.01, seed: 1}}
+solver: {{name: sbdf2, dt: 0.5}}
+time: {{t_end: 4, save_every: 2}}
+trackers: {{progress: false}}
+output: {{path: out.nc}}
+{extra}"""
+
+
+def run_cli(*args: str, cwd) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [sys.executable, "-m", "sandbox.cli", *args],
+        capture_output=True,
+        text=True,
+        check=False,
+        cwd=cwd,
+    )
+
+
+def write_scene(folder, mesh_name: str, extra: str = "") -> Path:
+    scene = folder / "scene.yaml"
+    scene.write_text(SCENE.format(path=mesh_name, extra=extra))
+    return scene
+
+
+@pytest.mark.slow
+def test_a_mesh_scene_runs_to_a_ugrid_file_that_xarray_opens_and_paraview_reads(tmp_path):
+    import meshio
+    import xarray as xr
+
+    folder = tmp_path / "scenes"
+    folder.mkdir()
+    points, triangles = icosphere(7.0, 3)  # 642 vertices, mean edge 1.06 h: 8.6 points per λc
+    write_surface(folder / "sphere.obj", points, triangles)
+    write_scene(folder, "sphere.obj")  # the path is relative to the scene's folder
+    run = run_cli("run", str(folder / "scene.yaml"), "-o", str(tmp_path / "out.nc"), cwd=tmp_path)
+    assert run.returncode == 0, run.stderr
+    assert "CG iterations per step" in run.stdout + run.stderr
+    with xr.open_dataset(tmp_path / "out.nc") as ds:
+        assert ds["u"].dims == ("time", "node") and ds.sizes["node"] == len(points)
+        assert ds["mesh"].attrs["cf_role"] == "mesh_topology"
+        assert ds["mesh"].attrs["face_node_connectivity"] == "mesh_face_nodes"
+        np.testing.assert_allclose(ds["mesh_node_x"].values, points[:, 0], rtol=1e-6)
+        np.testing.assert_array_equal(ds["mesh_face_nodes"].values, triangles)
+        assert float(ds["node_area"].sum()) == pytest.approx(4 * np.pi * 49, rel=1e-2)
+        assert np.all(ds["H"].values < 0) and ds["u"].sizes["time"] == 3
+    export = run_cli("export", "--vtk", str(tmp_path / "out.nc"), "-o", "vtk", cwd=tmp_path)
+    assert export.returncode == 0, export.stderr
+    frame = meshio.read(tmp_path / "vtk" / "out_0002.vtu")
+    assert frame.cells[0].type == "triangle" and len(frame.cells[0].data) == len(triangles)
+    normals = frame.point_data["Normals"]
+    assert np.all(np.einsum("ij,ij->i", normals, frame.points) > 0)  # outward
+
+
+def _holed(folder):
+    points, triangles = icosphere(7.0, 3)
+    write_surface(folder / "holed.obj", points, triangles[1:])
+    return "holed.obj", "", "the surface has holes: 3 boundary edge(s)"
+
+
+def _coarse(folder):
+    write_surface(folder / "coarse.obj", *icosphere(20.0, 3))  # mean edge 3 h
+    return "coarse.obj", "", "the mesh is too coarse for the pattern: its mean edge length"
+
+
+def _with_grid(folder):
+    write_surface(folder / "sphere.obj", *icosphere(7.0, 3))
+    return "sphere.obj", "grid: {shape: [64, 32]}\n", "is its own grid (the 642 vertices of"
+
+
+def _missing(folder):
+    return "absent.obj", "", "mesh file not found"
+
+
+@pytest.mark.parametrize("case", [_holed, _coarse, _with_grid, _missing], ids=lambda c: c.__name__)
+def test_a_bad_mesh_scene_exits_2_naming_file_and_problem_and_keeps_the_output(tmp_path, case):
+    name, extra, problem = case(tmp_path)
+    scene = write_scene(tmp_path, name, extra)
+    kept = tmp_path / "out.nc"
+    kept.write_bytes(b"an earlier result")
+    result = run_cli("run", str(scene), "--overwrite", cwd=tmp_path)
+    assert result.returncode == 2, result.stderr
+    assert problem in result.stderr and "Traceback" not in result.stderr
+    assert str(tmp_path / name) in result.stderr or "grid:" in result.stderr
+    assert kept.read_bytes() == b"an earlier result"

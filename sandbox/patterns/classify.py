@@ -73,9 +73,12 @@ def classify(
         A :class:`PatternReport`; ``report.pattern`` is one of :data:`PATTERNS`.
 
     Raises:
-        ValueError: u is not finite, or its shape or the mask do not fit the grid.
+        ValueError: u is not finite, or its shape or the mask do not fit the grid, or the
+            grid has no (θ1, θ2) rings (a mesh's vertices: the spots are found on grids).
     """
     grid, data, region = _validated(u, grid, mask)
+    if data.ndim != 2:
+        raise ValueError(f"classify: a grid of shape {data.shape} has no (θ1, θ2) rings")
     weights = cell_weights(grid)
     values = data[region]
     area = float(np.sum(weights[region]))

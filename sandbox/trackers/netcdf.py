@@ -294,17 +294,73 @@ def has_latitude(geometry) -> bool:
 
 def auxiliary_coordinates(grid) -> str:
     """The ``coordinates`` attribute of the fields on ``grid`` ("" where none)."""
+    if is_mesh(grid):
+        return " ".join(MESH_NODE_COORDINATES)
     return "latitude longitude" if has_latitude(getattr(grid, "geometry", None)) else ""
+
+
+MESH_NODE_COORDINATES = ("mesh_node_x", "mesh_node_y", "mesh_node_z")
+"""The vertices' coordinates in R³ of a mesh's result file (CF-UGRID node coordinates)."""
+MESH_FACE_NODES = "mesh_face_nodes"
+"""The triangles' vertices (face, corner) of a mesh's result file."""
+
+
+def is_mesh(grid) -> bool:
+    """Whether ``grid`` is a mesh's vertices (:class:`geometries.mesh_grid.MeshGrid`)."""
+    return hasattr(grid, "triangles") and len(getattr(grid, "shape", ())) == 1
+
+
+def create_mesh_topology(ds, grid) -> None:
+    """A mesh's vertices and triangles, CF-UGRID-like (UGRID 1.0): the dimensions
+    ``node`` (vertices), ``face`` (triangles) and ``corner`` (3); the topology variable
+    ``mesh`` (cf_role mesh_topology, topology_dimension 2); the node coordinates
+    ``mesh_node_x``, ``mesh_node_y``, ``mesh_node_z`` (h); ``mesh_face_nodes`` (face,
+    corner), the triangles' vertices counter-clockwise seen from outside (start_index 0);
+    and ``node_area`` (h²), the lumped mass of each vertex (∫ f dω = Σ node_area f).
+    Fields on the nodes carry ``mesh: mesh``, ``location: node``."""
+    points, triangles = np.asarray(grid.points, float), np.asarray(grid.triangles)
+    ds.createDimension("node", len(points))
+    ds.createDimension("face", len(triangles))
+    ds.createDimension("corner", 3)
+    topology = ds.createVariable("mesh", "i4", ())
+    set_attributes(
+        topology,
+        {
+            "cf_role": "mesh_topology",
+            "long_name": "triangulated surface (the mesh geometry's file)",
+            "topology_dimension": 2,
+            "node_coordinates": " ".join(MESH_NODE_COORDINATES),
+            "face_node_connectivity": MESH_FACE_NODES,
+            "face_dimension": "face",
+        },
+    )
+    for axis, name in enumerate(MESH_NODE_COORDINATES):
+        var = ds.createVariable(name, "f8", ("node",))
+        var[:] = points[:, axis]
+        set_attributes(var, unit_attributes("h", f"{'xyz'[axis]} of the mesh's vertices"))
+    faces = ds.createVariable(MESH_FACE_NODES, "i4", ("face", "corner"))
+    faces[:] = triangles.astype(np.int32)
+    faces.cf_role = "face_node_connectivity"
+    faces.start_index = 0
+    faces.long_name = "vertices of each triangle, counter-clockwise seen from outside"
+    area = ds.createVariable("node_area", "f8", ("node",))
+    area[:] = np.asarray(grid.cell_volumes, float)
+    set_attributes(area, unit_attributes("h^2", "lumped (Voronoi) area of each vertex"))
+    area.mesh, area.location = "mesh", "node"
 
 
 def create_time_and_axes(ds, grid, frames: int | None) -> None:
     """The ``time`` dimension (``frames`` long; None: unlimited) and variable, and the grid's
-    axes (:func:`create_axes`): the layout that run files and steady-state files share."""
+    axes (:func:`create_axes`; a mesh's topology: :func:`create_mesh_topology`): the layout
+    that run files and steady-state files share."""
     ds.createDimension("time", frames)
     time = ds.createVariable("time", "f8", ("time",))
     set_attributes(time, unit_attributes("tau_h", "time t"))
     time.axis = "T"
-    create_axes(ds, grid)
+    if is_mesh(grid):
+        create_mesh_topology(ds, grid)
+    else:
+        create_axes(ds, grid)
 
 
 def create_axes(ds, grid) -> None:
@@ -534,7 +590,7 @@ class NetCDFWriter(TrackerBase):
 
     def _check_layout(self, ds, grid) -> None:
         axes = list(grid.axes)
-        found = [ds["u"].dimensions[1], ds["u"].dimensions[2]] if "u" in ds.variables else []
+        found = list(ds["u"].dimensions[1:]) if "u" in ds.variables else []
         shape = tuple(len(ds.dimensions[a]) for a in found)
         problem = None
         if found != axes or shape != tuple(grid.shape):
@@ -564,10 +620,10 @@ class NetCDFWriter(TrackerBase):
     def _create(self, ds, grid) -> None:
         geometry = grid.geometry
         ds.set_fill_off()
-        ax1, ax2 = grid.axes
+        axes = tuple(grid.axes)  # (theta1, theta2), (x, y), or a mesh's (node,)
         create_time_and_axes(ds, grid, frames=None)
         coordinates = auxiliary_coordinates(grid)
-        u = ds.createVariable("u", self.dtype, ("time", ax1, ax2))
+        u = ds.createVariable("u", self.dtype, ("time", *axes))
         set_attributes(u, unit_attributes("h", "normal displacement u of the film"))
         if coordinates:
             u.coordinates = coordinates
@@ -604,7 +660,7 @@ class NetCDFWriter(TrackerBase):
                 ("H", "1/h", "mean curvature H (outward normal)"),
                 ("K", "1/h^2", "Gaussian curvature K"),
             ):
-                var = ds.createVariable(name, "f8", (ax1, ax2))
+                var = ds.createVariable(name, "f8", axes)
                 var[:] = np.asarray(fields[name].data, dtype=float)
                 set_attributes(var, unit_attributes(units, long_name))
                 if coordinates:
@@ -625,7 +681,6 @@ class NetCDFWriter(TrackerBase):
     def _create_stages(self, ds, grid) -> None:
         """The stage dimension, its coordinates and the per-stage variables, filled with
         NaN / "none" / −1 (unfinished), and ``frame_stage(time)``."""
-        ax1, ax2 = grid.axes
         n = self.stages.size
         ds.createDimension("stage", n)
         stage = ds.createVariable("stage", "i4", ("stage",))
@@ -638,7 +693,7 @@ class NetCDFWriter(TrackerBase):
             var.key = key
             var.long_name = f"{key} of each stage (protocol.continuation)"
         coordinates = " ".join(names)
-        u = ds.createVariable("u_stage", self.dtype, ("stage", ax1, ax2))
+        u = ds.createVariable("u_stage", self.dtype, ("stage", *grid.axes))
         u[:] = np.full((n, *grid.shape), np.nan)
         set_attributes(u, unit_attributes("h", "final state u of each stage"))
         for name, units, long_name in STAGE_VARIABLES:
@@ -675,7 +730,7 @@ class NetCDFWriter(TrackerBase):
         u = np.asarray(field.data, dtype=self.dtype)
         summary = (stats.energy, stats.amplitude, stats.rate_l2)
         try:
-            ds["u_stage"][stage, :, :] = u
+            ds["u_stage"][stage, ...] = u
             ds["t_stage"][stage] = float(t)
             ds["energy_stage"][stage], ds["amplitude_stage"][stage] = summary[:2]
             ds["rate_l2_stage"][stage] = summary[2]
@@ -743,7 +798,7 @@ class NetCDFWriter(TrackerBase):
         u = np.asarray(field.data, dtype=self.dtype)
         summary = (stats.energy, stats.amplitude, stats.rate_l2)
         try:
-            ds["u"][n, :, :] = u
+            ds["u"][n, ...] = u
             ds["energy"][n], ds["amplitude"][n], ds["rate_l2"][n] = summary
             if "spectral_tail" in ds.variables:
                 ds["spectral_tail"][n] = spectral_tail(field)
@@ -861,8 +916,10 @@ def check_result_file(
         if "u" not in ds.variables or "time" not in ds.variables:
             raise ResultFileError(f"{path}: not a sandbox result file (no variables u, time)")
         u = ds["u"]
-        if u.ndim != 3 or u.dimensions[0] != "time":
-            raise ResultFileError(f"{path}: u{u.dimensions} is not u(time, theta1, theta2)")
+        on_mesh = u.dimensions[1:] == ("node",) and "mesh" in ds.variables
+        if (u.ndim != 3 and not on_mesh) or u.dimensions[0] != "time":
+            msg = f"{path}: u{u.dimensions} is not u(time, theta1, theta2) nor u(time, node)"
+            raise ResultFileError(msg)
         attributes = ds.ncattrs()
         if "config" not in attributes:
             raise ResultFileError(f"{path}: not a sandbox result file (no config attribute)")
@@ -885,7 +942,7 @@ def check_result_file(
             stored = np.asarray(ds["checksum"][:], dtype=float)
             for k in range(n) if frames == "all" else range(max(n - 1, 0), n):
                 summary = tuple(float(ds[v][k]) for v in ("energy", "amplitude", "rate_l2"))
-                frame = np.asarray(u[k, :, :])
+                frame = np.asarray(u[k, ...])
                 if _checksum(float(times[k]), frame, summary) != stored[k]:
                     msg = (
                         f"{path}: frame {k} (of {n}) does not match its checksum: the "
@@ -934,7 +991,7 @@ def read_last_frame(path: str | os.PathLike) -> tuple[float, np.ndarray, str]:
     with netCDF4.Dataset(path, "r") as ds:
         ds.set_auto_mask(False)
         last = info["frames"] - 1
-        u = np.array(ds["u"][last, :, :], dtype=float)
+        u = np.array(ds["u"][last, ...], dtype=float)
     if not np.all(np.isfinite(u)):
         raise ResultFileError(f"{path}: the last frame holds values that are not finite")
     return float(info["times"][last]), u, info["config"]
