@@ -97,7 +97,8 @@ def main(argv: list[str] | None = None) -> int:
                 row.update(step_cost(grid, solver_name, args.steps, args.repeats))
                 base = [r["ms_per_step"] for r in rows if r["grid"] == "sphere fd"
                         and r["solver"] == solver_name]  # fmt: skip
-                row.update(x_sphere_fd=row["ms_per_step"] / base[0], load_1min=os.getloadavg()[0])
+                ratio = row["ms_per_step"] / base[0] if base else 1.0
+                row.update(x_sphere_fd=ratio, load_1min=os.getloadavg()[0])
                 rows.append(row)
                 print(
                     f"{label:16s} {row['unknowns']:>8d} {solver_name:10s} {row['setup_s']:>8.2f} "

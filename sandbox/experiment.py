@@ -251,6 +251,15 @@ def _run_locked(run: _Run, resume: bool) -> dict[str, Any]:
     return run.judge_accuracy(summary)
 
 
+def solved_by_cg(grid) -> bool:
+    """Whether the stiff solvers' implicit solves on ``grid`` run by CG (no basis
+    diagonalises Δ: finite volumes of general metrics, meshes); the basis is the one the
+    solvers then use (cached per grid)."""
+    from sandbox.solvers.linear import laplacian_basis
+
+    return getattr(laplacian_basis(grid), "krylov", None) is not None
+
+
 class _Run:
     """The pieces of one run of a scene: its result file's writer, the trackers and the
     solver of each (stage of a) run, the summary."""
@@ -291,6 +300,7 @@ class _Run:
             tail_tolerance=(self.resolution or ResolutionWatch()).tol,
             time_error=self.time_error,
             defects=plan.trackers.defects,
+            krylov=solved_by_cg(plan.grid),
             **layout,
         )
 

@@ -195,9 +195,14 @@ def test_torus_eigenvalues_match_the_torus_plugin(tmp_path):
     exact = np.sort(-plugin)[::-1]
     mu = _mesh_eigenvalues(torus_mesh(tmp_path).make_grid(), 20)
     assert abs(mu[0]) < 1e-12 and abs(exact[0]) < 1e-12
-    # measured: largest relative difference 2.0e-3 (the plugin's grid against its own
+    # measured: largest relative difference 1.7e-3 (the plugin's grid against its own
     # 192 x 96 refinement: 1.1e-3)
     assert np.abs(mu[1:] / exact[1:] - 1).max() < 4e-3
+    # the linear growth rates of these modes, σ = γ0μ − γ2μ² − a: measured within 3.3e-6
+    # (2.2e-4 of the largest |σ|)
+    g0, g2, a = LINEAR["gamma0"], LINEAR["gamma2"], LINEAR["a"]
+    sigma_mesh, sigma_plugin = (g0 * m - g2 * m**2 - a for m in (mu, exact))
+    assert np.abs(sigma_mesh - sigma_plugin).max() < 1e-3 * np.abs(sigma_plugin).max()
 
 
 # --- curvature ----------------------------------------------------------------------------
@@ -307,6 +312,49 @@ def test_an_eq43_run_on_a_mesh_lowers_the_energy_with_few_cg_iterations(tmp_path
     assert np.all(np.diff(energies) <= 0)
 
 
+@pytest.mark.slow
+def test_a_steady_hexagon_state_on_an_icosphere_matches_the_spectral_sphere(tmp_path):
+    """Eq. (43) with the DESIGN coefficients (B = 0.33) on R = 20 h from the same smooth
+    start (harmonics of l = l_c ± 2, seeded) to t = 6000: the icosphere of 10242 vertices
+    (12 points per λc) against the spectral sphere 128 x 64. SBDF2's steady states do not
+    depend on dt (u = u_n = u_{n-1} solves Lu + N(u) = 0), so dt = 5. Measured: amplitude
+    2.2120 against 2.1794 (+1.5 %), ‖∂t u‖ 5.0e-5 and 4.7e-5; about 15 s and 6 s."""
+    from sandbox.patterns import classify
+
+    radius = 20.0
+    model = SphereWrinklingPDE(
+        gamma0=-0.08, gamma2=1 / 12, a=0.0151, b=8.8e-6, c=0.0095, Gamma1=0.009375, Gamma2=1.17e-4
+    )
+    critical = round(radius * np.sqrt(0.08 / (2 / 12)))  # l_c = k_c R = 14
+    rng = np.random.default_rng(3)
+    modes = [
+        (l, m, rng.normal() + 1j * rng.normal())
+        for l in range(critical - 2, critical + 3)
+        for m in range(-l, l + 1)
+    ]
+
+    def start(theta1, theta2):
+        return sum(np.real(c * sph_harm_y(l, m, theta2, theta1)) for l, m, c in modes)
+
+    mesh_grid = sphere_mesh(tmp_path, radius, 5).make_grid()
+    spectral = geometries.Sphere(radius).make_grid((128, 64))
+    results = []
+    for grid, angles in (
+        (mesh_grid, spherical_angles(mesh_grid.points, radius)),
+        (spectral, spectral.coordinate_arrays),
+    ):
+        values = np.broadcast_to(start(*angles), grid.shape)
+        state = SurfaceScalarField(grid, 0.01 * values / np.abs(values).max())
+        final = model.solve(state, t_range=6000, dt=5.0, solver="sbdf2", tracker=None)
+        rate = model.evolution_rate(final).data
+        rms = np.sqrt(np.sum(grid.cell_volumes * rate**2) / grid.volume)
+        results.append((np.ptp(final.data), rms, final))
+    (mesh_amplitude, mesh_rate, _), (amplitude, rate, final) = results
+    assert classify(final.data, spectral).pattern == "hexagons"
+    assert max(mesh_rate, rate) < 1e-4  # both near their steady state
+    assert mesh_amplitude == pytest.approx(amplitude, rel=0.02)
+
+
 # --- scenes: sandbox validate | run | export --------------------------------------------------
 SCENE = """\
 geometry: {{kind: mesh, path: {path}}}
@@ -398,3 +446,20 @@ def test_a_bad_mesh_scene_exits_2_naming_file_and_problem_and_keeps_the_output(t
     assert problem in result.stderr and "Traceback" not in result.stderr
     assert str(tmp_path / name) in result.stderr or "grid:" in result.stderr
     assert kept.read_bytes() == b"an earlier result"
+
+
+def test_a_mesh_run_stores_its_cg_iterations_per_frame(tmp_path):
+    import xarray as xr
+
+    from sandbox.experiment import run_scene
+    from sandbox.plan import check_scene
+    from sandbox.yamlio import read_yaml
+
+    write_surface(tmp_path / "sphere.obj", *icosphere(7.0, 3))
+    scene_path = write_scene(tmp_path, "sphere.obj")
+    scene = check_scene(read_yaml(scene_path.read_text()), str(scene_path))
+    summary = run_scene(scene, str(tmp_path / "out.nc"))
+    with xr.open_dataset(tmp_path / "out.nc") as ds:
+        stored = ds["krylov_iterations_per_step"].values
+    assert np.isnan(stored[0]) and np.all(stored[1:] >= 1)  # the start: no step before
+    assert summary["krylov_iterations_per_step"] == pytest.approx(np.mean(stored[1:]), rel=0.2)

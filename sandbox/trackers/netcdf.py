@@ -490,6 +490,11 @@ class NetCDFWriter(TrackerBase):
             counts, flag and defect tables of :mod:`.defects` (``n_dimples``,
             ``n_disclinations``, ``n_dislocations``, ``n_scars``, ``defect_charge``,
             ``excess_defects``, ``lattice``, ``defect_*``, ``chain_*``).
+        krylov: the implicit solves run by CG (:mod:`sandbox.solvers.krylov`: finite
+            volumes of general metrics, meshes): each frame stores in
+            ``krylov_iterations_per_step`` the mean CG iterations per step since the
+            frame before (shadow steps of the time-error estimate included; read from the
+            solver's info, NaN where no step was taken).
 
     Attributes:
         frames_written: frames written by this writer.
@@ -519,6 +524,7 @@ class NetCDFWriter(TrackerBase):
         controls: Mapping[str, tuple[str, Callable[[float], float]]] | None = None,
         time_error=None,
         defects: bool = False,
+        krylov: bool = False,
     ):
         if mode not in ("w", "append"):
             msg = f"NetCDFWriter: mode={mode!r} must be 'w' or 'append'"
@@ -542,6 +548,9 @@ class NetCDFWriter(TrackerBase):
         self.controls = dict(controls or {})
         self.time_error = time_error
         self.defects = bool(defects)
+        self.krylov = bool(krylov)
+        self._solver_info: dict | None = None  # the running solver's (live) info
+        self._krylov_last = (0, 0)  # (CG iterations, steps) at the frame before
         self._whole = None  # the last frame's classification over the whole surface
         self.stage = 0
         self.frames_written = 0
@@ -554,7 +563,16 @@ class NetCDFWriter(TrackerBase):
         if self._ds is None:
             self._open(field.grid)
             self._close_at_finalize = True
+        self._solver_info = (info or {}).get("solver")  # each stage: a new solver
+        self._krylov_last = (0, 0)
         return super().initialize(field, info)
+
+    def _krylov_per_step(self) -> float:
+        """Mean CG iterations per step since the frame before (NaN: no step)."""
+        info = self._solver_info or {}
+        now = (int(info.get("krylov_iterations", 0)), int(info.get("steps", 0)))
+        (its, steps), self._krylov_last = self._krylov_last, now
+        return (now[0] - its) / (now[1] - steps) if now[1] > steps else math.nan
 
     def open(self, grid) -> None:
         """Open the file now (create it, or append in mode "append"); it then stays open
@@ -643,6 +661,10 @@ class NetCDFWriter(TrackerBase):
             self._pattern_variable(ds, f"pattern_{name}", f"pattern in region {name}")
         if self.time_error is not None:
             self._time_error_variable(ds)
+        if self.krylov:
+            var = ds.createVariable("krylov_iterations_per_step", "f8", ("time",))
+            var.units = "1"
+            var.long_name = "mean CG iterations per step since the frame before"
         if self.defects:
             create_defect_variables(ds, grid, capacity_for(grid))
         for name, (key, _) in self.controls.items():
@@ -812,6 +834,8 @@ class NetCDFWriter(TrackerBase):
                 ds[name][n] = value_at(t)
             if self.time_error is not None:
                 ds["time_error"][n] = self.time_error.current
+            if "krylov_iterations_per_step" in ds.variables:
+                ds["krylov_iterations_per_step"][n] = self._krylov_per_step()
             if self.stages is not None:
                 ds["frame_stage"][n] = self.stage
             if "checksum" in ds.variables:
