@@ -175,6 +175,8 @@ def _check(
         _check_initial(config["initial"], geometry, model, problems)
     if "solver" not in broken:
         solver = SolverOptions.from_section(config["solver"], problems)
+    if solver is not None:
+        _check_preconditioner(solver.preconditioner, geometry, own_grid, problems)
     # a protocol with problems (reported above) decides t_end: the time section waits
     protocol_failed = protocol is None and protocols.given(config["protocol"])
     timeless = steady and config["time"]["t_end"] is None  # a steady state has no time
@@ -188,6 +190,22 @@ def _check(
     if problems:
         return None
     return Checked(geometry, tuple(shape), *model, protocol, solver, branch, noise)
+
+
+def _check_preconditioner(name: str, geometry, own_grid: bool, problems: list[str]) -> None:
+    """``solver.preconditioner``: 'axisymmetric' needs θ1 rings (not a mesh), 'amg' pyamg."""
+    import importlib.util
+
+    if name == "axisymmetric" and own_grid:
+        problems.append(
+            f"solver.preconditioner: 'axisymmetric' needs a grid of θ1 rings; the mesh "
+            f"{geometry.path} has none: use auto, factorised or amg"
+        )
+    elif name == "amg" and importlib.util.find_spec("pyamg") is None:
+        problems.append(
+            "solver.preconditioner: 'amg' needs pyamg: pip install 'wrinkling-sandbox[amg]' "
+            "(or use auto)"
+        )
 
 
 def _scene_relative_path(section: dict[str, Any], source: str) -> None:

@@ -463,3 +463,49 @@ def test_a_mesh_run_stores_its_cg_iterations_per_frame(tmp_path):
         stored = ds["krylov_iterations_per_step"].values
     assert np.isnan(stored[0]) and np.all(stored[1:] >= 1)  # the start: no step before
     assert summary["krylov_iterations_per_step"] == pytest.approx(np.mean(stored[1:]), rel=0.2)
+
+
+# --- solver.preconditioner ---------------------------------------------------------------------
+def test_the_preconditioner_choices_are_krylovs():
+    from sandbox.solvers.krylov import PRECONDITIONERS
+    from sandbox.solvers.options import PRECONDITIONER_CHOICES
+
+    assert PRECONDITIONER_CHOICES == ("auto", *PRECONDITIONERS)
+
+
+def test_the_preconditioner_is_chosen_by_the_solver_option(tmp_path):
+    pytest.importorskip("pyamg")
+    from sandbox.solvers import registered
+
+    grid = sphere_mesh(tmp_path, 7.0, 3).make_grid()
+    state = SurfaceScalarField(grid, 0.01 * np.random.default_rng(0).normal(size=grid.shape))
+    model = SphereWrinklingPDE(**LINEAR)
+    kinds = []
+    for name in ("amg", "auto", "factorised"):
+        solver = registered()["sbdf2"](model, preconditioner=name)
+        stepper = solver.make_stepper(state, 0.5)
+        stepper(state, 0.0, 1.0)
+        kinds.append((laplacian_basis(grid).krylov.kind, solver.info["krylov_iterations"] > 0))
+    assert kinds == [("amg", True), ("factorised", True), ("factorised", True)]
+    with pytest.raises(ValueError, match="preconditioner='multigrid' is not valid"):
+        registered()["sbdf2"](model, preconditioner="multigrid")
+
+
+@pytest.mark.parametrize(
+    ("value", "problem"),
+    [
+        ("axisymmetric", "solver.preconditioner: 'axisymmetric' needs a grid of θ1 rings"),
+        ("multigrid", "solver.preconditioner: 'multigrid' is not valid; choose one of"),
+    ],
+)
+def test_a_preconditioner_a_mesh_cannot_take_is_refused(tmp_path, value, problem):
+    from sandbox.plan import check_scene
+    from sandbox.scene import SceneError
+    from sandbox.yamlio import read_yaml
+
+    write_surface(tmp_path / "sphere.obj", *icosphere(7.0, 3))
+    scene = write_scene(tmp_path, "sphere.obj")
+    raw = read_yaml(scene.read_text())
+    raw["solver"]["preconditioner"] = value
+    with pytest.raises(SceneError, match=problem):
+        check_scene(raw, str(scene))

@@ -7,7 +7,7 @@ geometry.kind:
   meaning: "the surface: `plane`, `sphere`, `torus`, `surface_of_revolution`, or a plugin; its parameters are the other keys of `geometry` (table below)"
   valid: "`sandbox info` lists them"
 grid.shape:
-  default: required
+  default: "required (none with `geometry: {kind: mesh}`: the mesh is the grid)"
   meaning: "`[n_theta1, n_theta2]` cells, or `auto`: the smallest transform-friendly shape (even, factors 2, 3, 5; n_theta1 = 2 n_theta2 on surfaces with poles) with `grid.points_per_wavelength` on its coarsest spacing (`sandbox validate` prints it as `grid.shape: [n1, n2]`)"
   valid: "integers ≥ 4; the points per pattern wavelength λc of the calibrated rule ([Resolution](resolution.md)); even n_theta1 on spheres with fd"
 grid.method:
@@ -88,6 +88,9 @@ solver.stabilization:
 solver.threads:
   meaning: "threads of the run: ducc0's transforms, scipy's FFTs, numba's kernels and the BLAS, one setting (`--threads N` overrides it; a sweep runs 1 per worker); results do not depend on it, bit for bit"
   valid: "a positive integer, or `auto` (every core this process may use)"
+solver.preconditioner:
+  meaning: "CG's preconditioner where the implicit solves of `sbdf2` / `stabilized` run by conjugate gradients (finite volumes of non-orthogonal metrics, meshes; [Solvers](solvers.md)): `axisymmetric` (the θ1 average of the operator, factored per θ1 mode), `factorised` (the sparse LU of p(Δ), reused for nearby polynomials), `amg` (pyamg's smoothed aggregation: the `amg` extra; far slower on these fourth-order operators)"
+  valid: "`auto` (axisymmetric on (θ1, θ2) grids, factorised on meshes), `axisymmetric` (not on meshes), `factorised`, `amg`"
 solver.accuracy:
   default: "`{tol: 0.001, action: warn}`"
   meaning: "the run's estimated time-discretisation error (relative RMS, [Solvers](solvers.md)) against `tol`"

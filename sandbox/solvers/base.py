@@ -144,6 +144,9 @@ class StiffSolver(SolverBase):
             pattern's scale (:meth:`nonlinear_step_limit`); inf: no such bound.
         noise: additive white noise ξ, ⟨ξξ⟩ = σ² δ_S δ(t − t′), added once per accepted
             step after the deterministic one (:mod:`.noise`); None: none.
+        preconditioner: CG's preconditioner where p(Δ)⁻¹ runs by CG (:mod:`.krylov`:
+            finite volumes of general metrics, meshes): 'auto' (the grid's default) or
+            one of :data:`.krylov.PRECONDITIONERS`; elsewhere without effect.
     """
 
     name: ClassVar[str] = ""
@@ -176,6 +179,7 @@ class StiffSolver(SolverBase):
         nonlinear_step: float = NONLINEAR_STEP,
         tolerance: float | None = None,
         noise: Noise | None = None,
+        preconditioner: str = "auto",
     ):
         super().__init__(pde, backend=backend)
         if noise is not None and not isinstance(noise, Noise):
@@ -227,6 +231,17 @@ class StiffSolver(SolverBase):
         self.time_error: TimeErrorEstimate | None = time_error or None
         """The run's time-error estimate (None: not estimated)."""
         self.nonlinear_step = float(nonlinear_step)
+        from .krylov import PRECONDITIONERS
+
+        if preconditioner not in ("auto", *PRECONDITIONERS):
+            msg = (
+                f"solver {self.name!r}: preconditioner={preconditioner!r} is not valid; "
+                f"use one of {['auto', *PRECONDITIONERS]}"
+            )
+            raise ValueError(msg)
+        self.preconditioner = preconditioner
+        """CG's preconditioner where the implicit solves run by CG (:mod:`.krylov`):
+        'auto' (the grid's default: :func:`~.krylov.default_preconditioner`) or a name."""
         if not self.nonlinear_step > 0:
             raise ValueError(f"nonlinear_step={nonlinear_step!r} must be > 0 (inf: no bound)")
         # the stiffness of N is measured where the shift follows it, and where the
@@ -266,9 +281,14 @@ class StiffSolver(SolverBase):
         krylov = getattr(basis, "krylov", None)  # CG on finite volumes of general metrics
         self._krylov_start = None
         if krylov is not None:
-            from .krylov import solve_tolerance
+            from .krylov import default_preconditioner, solve_tolerance
 
             krylov.rtol = solve_tolerance(self.rtol)  # tied to the steps' error
+            chosen = self.preconditioner
+            if chosen == "auto":
+                chosen = default_preconditioner(krylov.shape)
+            if chosen != krylov.kind:  # the basis is shared: switch only where it differs
+                krylov.use(chosen)
             self._krylov_start = krylov.iterations
         gamma0, gamma2, a = self.pde.linear_coefficients
         self.unshifted = (-a, gamma0, -gamma2)

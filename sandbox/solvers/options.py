@@ -110,6 +110,21 @@ _stabilization = _accepted_by(parse_stabilization)
 _threads = _accepted_by(resolve)
 
 
+PRECONDITIONER_CHOICES = ("auto", "axisymmetric", "factorised", "amg")
+"""``solver.preconditioner``: 'auto' and :data:`sandbox.solvers.krylov.PRECONDITIONERS`
+(named here so that round 1 of the checks imports no scipy; a test keeps them equal)."""
+
+
+def _preconditioner(key: str, value: Any, problems: list[str]) -> str | None:
+    if not isinstance(value, str) or value not in PRECONDITIONER_CHOICES:
+        problems.append(
+            f"{key}: {value!r} is not valid; choose one of {list(PRECONDITIONER_CHOICES)}"
+            f"{did_you_mean(value, PRECONDITIONER_CHOICES)}"
+        )
+        return None
+    return value
+
+
 def _accuracy(key: str, value: Any, problems: list[str]) -> dict[str, Any] | None:
     """{tol: > 0, action: warn | error | off} (defaults filled in before)."""
     if not isinstance(value, dict):
@@ -157,6 +172,10 @@ class SolverOptions:
     threads: Any = field(default="auto", metadata=_checked(_threads, solver=False))
     accuracy: Any = field(default=None, metadata=_checked(_accuracy, solver=False))
     """{tol, action}: what a time error above tol does (None: ACCURACY_KEYS)."""
+    preconditioner: str = field(default="auto", metadata=_checked(_preconditioner, solver=True))
+    """CG's preconditioner where the implicit solves run by CG (sandbox.solvers.krylov):
+    auto (axisymmetric on (θ1, θ2) grids, factorised on meshes), axisymmetric,
+    factorised or amg (the amg extra)."""
 
     @classmethod
     def defaults(cls) -> dict[str, Any]:
