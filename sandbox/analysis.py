@@ -67,7 +67,12 @@ def grid_of(ds: xr.Dataset):
         if "u" in ds and list(state["shape"]) != list(ds["u"].shape[1:]):
             msg = f"{where}: the grid {state['shape']} is not the shape of u"
             raise ResultFileError(msg)
-        grid = SurfaceGrid.from_state(state)
+        if state.get("method") == "fem":  # a mesh: its vertices are the grid
+            from geometries import get
+
+            grid = get(**state["geometry"]).make_grid()
+        else:
+            grid = SurfaceGrid.from_state(state)
     except ResultFileError:
         raise
     except Exception as err:  # a geometry (a plugin: code) refuses what it was given

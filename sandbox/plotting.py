@@ -455,6 +455,8 @@ def result_figure(ds: xr.Dataset, time: Any = None, name: str = "") -> Any:
 
     from .analysis import grid_of
 
+    if "mesh" in ds and ds["u"].dims == ("time", "node"):
+        return mesh_figure(ds, time, name)
     curved = "K" in ds
     defects = curved and "lattice" in ds  # trackers.defects: the lattice's defects
     drawn = map_axes(grid_of(ds))
@@ -473,6 +475,38 @@ def result_figure(ds: xr.Dataset, time: Any = None, name: str = "") -> Any:
     t = float(_frame(ds, time)["time"])
     pattern = str(ds["pattern"].sel(time=t).values) if "pattern" in ds else ""
     fig.suptitle(f"{name}: t = {t:g} {unit_of(ds, 'time')} {pattern}".strip(": "))
+    return fig
+
+
+def mesh_figure(ds: xr.Dataset, time: Any, name: str):
+    """The figure of a run on a mesh (``geometry: {kind: mesh}``): its triangles in 3-D,
+    each coloured by the mean u of its corners, and the time series (a mesh has no map;
+    ``sandbox export --vtk`` gives ParaView the vertex values)."""
+    import matplotlib.pyplot as plt
+    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+
+    from .export import mesh_of
+
+    points, cells, _ = mesh_of(ds)
+    triangles = cells["triangle"]
+    frame = _frame(ds, time)
+    u = np.asarray(frame.values, dtype=float)
+    fig = plt.figure(figsize=(12, 5.4), layout="constrained")
+    ax = fig.add_subplot(1, 2, 1, projection="3d")
+    values = u[triangles].mean(axis=1)
+    norm = plt.Normalize(float(u.min()), float(u.max()))
+    faces = Poly3DCollection(points[triangles], facecolors=plt.cm.viridis(norm(values)))
+    faces.set_edgecolor("none")
+    ax.add_collection3d(faces)
+    low, high = points.min(axis=0), points.max(axis=0)
+    ax.set(xlim=(low[0], high[0]), ylim=(low[1], high[1]), zlim=(low[2], high[2]))
+    ax.set_box_aspect(tuple(high - low))
+    ax.set_axis_off()
+    colours = plt.cm.ScalarMappable(norm=norm, cmap="viridis")
+    fig.colorbar(colours, ax=ax, shrink=0.7, label=labelled("u", unit_of(ds, "u")))
+    plot_statistics(fig.add_subplot(1, 2, 2), ds)
+    t = float(frame["time"])
+    fig.suptitle(f"{name}: t = {t:g} {unit_of(ds, 'time')} (mesh, {len(points)} vertices)")
     return fig
 
 

@@ -465,6 +465,28 @@ def test_a_mesh_run_stores_its_cg_iterations_per_frame(tmp_path):
     assert summary["krylov_iterations_per_step"] == pytest.approx(np.mean(stored[1:]), rel=0.2)
 
 
+def test_a_mesh_result_is_read_back_plotted_and_resumed(tmp_path):
+    from sandbox.analysis import grid_of, open_result
+    from sandbox.experiment import run_scene
+    from sandbox.plan import check_scene
+    from sandbox.plotting import plot_result
+    from sandbox.yamlio import read_yaml
+
+    write_surface(tmp_path / "sphere.obj", *icosphere(7.0, 3))
+    scene_path = write_scene(tmp_path, "sphere.obj")
+    raw = read_yaml(scene_path.read_text())
+    out = str(tmp_path / "out.nc")
+    run_scene(check_scene(raw, str(scene_path)), out)
+    with open_result(out) as ds:
+        grid = grid_of(ds)  # the mesh rebuilt from the file's header, checked against H, K
+        assert grid == check_scene(raw, str(scene_path)).checked.geometry.make_grid()
+    assert plot_result(out, tmp_path / "out.png").stat().st_size > 10_000
+    raw["time"]["t_end"] = 6
+    summary = run_scene(check_scene(raw, str(scene_path)), out, resume=True)
+    with open_result(out) as ds:
+        assert summary["t"] == 6 and list(ds["time"].values) == [0, 2, 4, 6]
+
+
 # --- solver.preconditioner ---------------------------------------------------------------------
 def test_the_preconditioner_choices_are_krylovs():
     from sandbox.solvers.krylov import PRECONDITIONERS
