@@ -144,6 +144,16 @@ def _check(
     noise = None
     if "model" not in broken:
         model = _check_model(config["model"], geometry, problems)
+        if own_grid and model is not None and not model[0].runs_on_meshes:
+            from sandbox.models.registry import MODELS
+
+            able = sorted(n for n in MODELS.targets() if MODELS.load(n).runs_on_meshes)
+            problems.append(
+                f"model.equation: {config['model']['equation']!r} needs its curvature tensors "
+                f"in (θ1, θ2) coordinates, which the mesh {geometry.path} does not have; "
+                f"models that run on meshes: {able}"
+            )
+            model = None
         if config["model"].get("noise") is not None:  # sandbox.solvers.noise
             from .solvers.noise import check_noise
 

@@ -531,3 +531,23 @@ def test_a_preconditioner_a_mesh_cannot_take_is_refused(tmp_path, value, problem
     raw["solver"]["preconditioner"] = value
     with pytest.raises(SceneError, match=problem):
         check_scene(raw, str(scene))
+
+
+def test_eq34_is_refused_on_a_mesh_naming_the_models_that_run_there(tmp_path):
+    from sandbox.plan import check_scene
+    from sandbox.scene import SceneError
+    from sandbox.yamlio import read_yaml
+
+    write_surface(tmp_path / "sphere.obj", *icosphere(7.0, 3))
+    raw = read_yaml(write_scene(tmp_path, "sphere.obj").read_text())
+    raw["model"] = {
+        "equation": "eq34",
+        "coefficients": {"gamma0": -0.08, "gamma2": 1 / 12, "a": 0.0151, "c": 0.0095, "nu": 0.5},
+    }
+    with pytest.raises(SceneError) as error:
+        check_scene(raw, str(tmp_path / "scene.yaml"))
+    assert error.value.problems == [
+        f"model.equation: 'eq34' needs its curvature tensors in (θ1, θ2) coordinates, which the "
+        f"mesh {tmp_path / 'sphere.obj'} does not have; models that run on meshes: "
+        "['eq43', 'normal-form']"
+    ]

@@ -55,6 +55,9 @@ class WrinklingPDE(PDEBase):
     """The declaration of the coefficients a scene gives in ``model.coefficients``."""
     takes_table1: ClassVar[bool] = False
     """Whether ``model.material`` (Table I: κ, η, ν, c1, Σe) may replace the coefficients."""
+    runs_on_meshes: ClassVar[bool] = False
+    """Whether the model needs only what a mesh's operators give (Δ, Δ², (∇u)², pointwise
+    terms: :mod:`geometries.mesh_grid`), not coordinate components of tensors."""
 
     @classmethod
     @abstractmethod

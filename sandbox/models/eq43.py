@@ -141,6 +141,7 @@ class SphereWrinklingPDE(WrinklingPDE):
     equation: ClassVar[str] = "eq43"
     Coefficients: ClassVar[type[Coefficients]] = Eq43Coefficients
     takes_table1: ClassVar[bool] = True
+    runs_on_meshes: ClassVar[bool] = True
 
     def __init__(
         self,
