@@ -833,9 +833,15 @@ def test_yaml_values_are_checked_not_coerced(tmp_path, capsys, monkeypatch, name
 
 
 def test_an_unknown_key_does_not_hide_the_other_problems(tmp_path, capsys, monkeypatch):
+    """Nor those of its round: each section alone first (an unknown key, a bad t_end),
+    then, once they pass, the plugin's parameters (geometry.Lx) and the cross checks."""
     scene = scene_file(tmp_path, solver__nme="etd1", time__t_end=-5, geometry__Lx="wide")
     status, err = run_main(capsys, monkeypatch, tmp_path, "validate", str(scene))
-    assert_user_error(status, err, "solver.nme", "time.t_end: -5", "geometry.Lx", "3 problem(s)")
+    assert_user_error(status, err, "solver.nme", "time.t_end: -5", "2 problem(s)")
+    assert "geometry.Lx" not in err
+    scene = scene_file(tmp_path, "round2.yaml", geometry__Lx="wide")
+    status, err = run_main(capsys, monkeypatch, tmp_path, "validate", str(scene))
+    assert_user_error(status, err, "geometry.Lx", "1 problem(s)")
 
 
 # --- 7. resources -------------------------------------------------------------------------------
