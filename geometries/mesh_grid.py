@@ -10,7 +10,7 @@ calculus the models and the stiff solvers ask of a grid:
   elsewhere those of its intrinsic Delaunay triangulation, which keep every weight ≥ 0),
   M the lumped mass: Meyer's mixed Voronoi areas (``igl.massmatrix``, VORONOI). With
   robust-laplacian's own barycentric mass (``mass="barycentric"``) the eigenvalues
-  converge as well (l ≤ 5 on icospheres: the same errors to 10 %), but Δ is not
+  converge as well (l ≤ 5 on icospheres: the same errors within 15 %), but Δ is not
   consistent pointwise: Δz on an icosphere of 2562 vertices is 12 % off −2z/R², and stays
   so on finer ones (the barycentric areas differ from the Voronoi ones by 11 % on the
   irregular rings), which the pointwise nonlinear terms of Eq. (43) (uΔu) would see; with

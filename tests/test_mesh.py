@@ -176,8 +176,8 @@ def test_low_spherical_harmonics_are_eigenmodes_to_second_order(tmp_path):
         errors.append([np.abs(mu[degrees == l] / exact[l] - 1).max() for l in range(1, 6)])
     errors = np.array(errors)
     # measured for l = 1..5: 4e-7, 5.7e-3, 1.6e-2, 2.6e-2, 4.4e-2 (level 3, 642 vertices);
-    # 3e-7, 1.4e-3, 3.6e-3, 6.7e-3, 1.19e-2 (level 4, 2562); level 5 (10242): 2e-8, 3.6e-4,
-    # 9.1e-4, 1.7e-3, 3.0e-3
+    # 3e-8, 1.4e-3, 4.1e-3, 6.6e-3, 1.1e-2 (level 4, 2562); level 5 (10242): 2e-9, 3.6e-4,
+    # 1.0e-3, 1.7e-3, 2.8e-3
     assert np.all(errors[0] < [1e-5, 8e-3, 2.2e-2, 3.5e-2, 6e-2])
     assert np.all(errors[0, 1:] / errors[1, 1:] > 3.5)
 
@@ -291,7 +291,7 @@ def test_growth_rates_of_spherical_harmonics_match_the_spectral_sphere(tmp_path,
     exact = LINEAR["gamma0"] * mu - LINEAR["gamma2"] * mu**2 - LINEAR["a"]
     assert rates[1] == pytest.approx(exact, rel=5e-4)  # spectral: SBDF2's time error only
     # measured on 10242 vertices: relative differences 3e-5 (l = 2), 5.0e-4 (4), 3.0e-3 (6),
-    # what the eigenvalue errors (3.6e-4, 1.7e-3, 4e-3) give through dσ/dμ = γ0 − 2γ2μ
+    # what the eigenvalue errors (3.6e-4, 1.7e-3, about 4e-3) give through dσ/dμ = γ0 − 2γ2μ
     assert rates[0] == pytest.approx(rates[1], rel=5e-3)
 
 
