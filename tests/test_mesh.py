@@ -318,7 +318,8 @@ def test_a_steady_hexagon_state_on_an_icosphere_matches_the_spectral_sphere(tmp_
     start (harmonics of l = l_c ± 2, seeded) to t = 6000: the icosphere of 10242 vertices
     (12 points per λc) against the spectral sphere 128 x 64. SBDF2's steady states do not
     depend on dt (u = u_n = u_{n-1} solves Lu + N(u) = 0), so dt = 5. Measured: amplitude
-    2.2120 against 2.1794 (+1.5 %), ‖∂t u‖ 5.0e-5 and 4.7e-5; about 15 s and 6 s."""
+    2.2120 against 2.1794 (+1.5 %), ‖∂t u‖ 5.0e-5 and 4.7e-5; about 15 s and 6 s. (On the
+    next icosphere, 40962 vertices: 2.1788, −0.02 %, in 48 s.)"""
     from sandbox.patterns import classify
 
     radius = 20.0
