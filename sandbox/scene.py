@@ -531,13 +531,14 @@ def check_sections(
     section checked alone, with nothing built and neither py-pde nor numba imported:
     unknown keys, types, ranges, choices, the rules of one section (the grid's points
     per wavelength, the initial kind's keys, save_every <= t_end), the geometry's
-    ``kind`` among the registered names (:data:`geometries.kinds.KINDS`), model.noise
-    and the solver's options but its name. Raises :class:`SceneError` with every
-    problem of this round; round 2 (:func:`sandbox.plan.check_scene`: the checks
-    across sections, the plugins' own parameters, what they build) runs only where
-    this round finds none. ``resolved`` and ``steady`` as there. A scene without a
-    ``grid`` section is left to round 2: a geometry that is its own grid (``own_grid``:
-    a mesh, whose vertices are the points) needs none, every other one asks for it."""
+    ``kind`` among the registered names (:data:`geometries.kinds.KINDS`), model.noise,
+    the solver's options but its name, a ``continuation`` section only for steady
+    states. Raises :class:`SceneError` with every problem of this round; round 2
+    (:func:`sandbox.plan.check_scene`: the checks across sections, the plugins' own
+    parameters, what they build) runs only where this round finds none. ``resolved``
+    and ``steady`` as there. A scene without a ``grid`` section is left to round 2: a
+    geometry that is its own grid (``own_grid``: a mesh, whose vertices are the
+    points) needs none, every other one asks for it."""
     from .protocol import given
 
     if not isinstance(raw, dict):
