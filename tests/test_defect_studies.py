@@ -93,6 +93,94 @@ def test_compression_fits_recover_the_quadratic_and_the_linear_law():
     assert not other[other["count"] == "n_disclinations"]["law_inside"].any()
 
 
+def _rate_table(counts: dict[str, list[float]], rate: float, drift: float = 0.0):
+    rows = []
+    for surface, values in counts.items():
+        for seed, n in enumerate(values):
+            rows.append(
+                {
+                    "surface": surface,
+                    "seed": seed,
+                    "ramp_rate": rate,
+                    "n_disclinations": n,
+                    "excess_defects": n - 12 if math.isfinite(n) else n,
+                    "n_disclinations_drift": drift,
+                }
+            )
+    return pd.DataFrame(rows)
+
+
+def test_rate_check_compares_the_change_of_the_mean_with_the_reference_spread():
+    """Means, sample deviations (ddof 1) and changes by hand; the verdict: |change| <
+    spread with 4 seeds or more; 3 seeds: refused however small the change; a surface
+    only in the rerun is left out."""
+    old = _rate_table(
+        {"a": [40, 44, 48, 52], "b": [60, 61, 60, 61], "c": [30, 30, 31], "d": [20, 22, 24, 26]},
+        rate=2e-4,
+        drift=-2.0,
+    )
+    new = _rate_table(
+        {"a": [38, 42, 46, 50], "b": [58, 59, 58, 59], "c": [30, 30, 31], "e": [1, 2, 3, 4]},
+        rate=1e-4,
+        drift=0.5,
+    )
+    rows = compression.compare_rates(old, new).set_index("surface")
+    assert list(rows.index) == ["a", "b", "c"]
+    spread_a = math.sqrt(sum((v - 46) ** 2 for v in (40, 44, 48, 52)) / 3)  # 5.164
+    assert rows.loc["a", "n_disclinations_mean"] == 46.0
+    assert rows.loc["a", "n_disclinations_spread"] == pytest.approx(spread_a, rel=1e-12)
+    assert rows.loc["a", "n_disclinations_change"] == -2.0
+    assert rows.loc["a", "excess_defects_change"] == -2.0
+    assert rows.loc["a", "rate_ratio"] == 0.5
+    assert rows.loc["a", "seeds"] == 4 and rows.loc["a", "seeds_rerun"] == 4
+    assert rows.loc["a", "n_disclinations_drift"] == -2.0
+    assert rows.loc["a", "n_disclinations_drift_rerun"] == 0.5
+    verdict = rows[compression.CHECK_VERDICT]
+    assert verdict["a"]  # |−2| < 5.16
+    assert rows.loc["b", "n_disclinations_change"] == -2.0 and not verdict["b"]  # spread 0.58
+    assert rows.loc["c", "n_disclinations_change"] == 0.0
+    assert not rows.loc["c", "enough seeds"] and not verdict["c"]  # 3 < MIN_SEEDS seeds
+    assert rows.loc["a", "enough seeds"] and compression.MIN_SEEDS == 4
+    # a run that ends without a lattice (NaN count) is no seed of the spread
+    old.loc[0, "n_disclinations"] = math.nan
+    rows = compression.compare_rates(old, new).set_index("surface")
+    assert not rows.loc["a", "enough seeds"] and not rows.loc["a", compression.CHECK_VERDICT]
+    assert rows.loc["a", "n_disclinations_mean"] == 48.0
+
+
+def test_hold_drift_is_the_change_over_the_second_half_of_the_hold():
+    time = np.arange(0.0, 1300.0, 100.0)  # ramp to 400, hold 400 ... 1200 (middle 800)
+    count = np.array([0, 0, 0, 0, 90, 80, 70, 65, 60, 58, 56, 55, 54], dtype=float)
+    lattice = np.array([0, 0, 0, 0] + [1] * 9)
+    assert compression.hold_drift(time, count, lattice, 400.0) == 54 - 60
+    assert math.isnan(compression.hold_drift(time, count, lattice, 1200.0))  # no hold
+    flat_middle = lattice.copy()
+    flat_middle[8] = 0
+    assert math.isnan(compression.hold_drift(time, count, flat_middle, 400.0))
+
+
+def test_charge_against_K_counts_a_site_beyond_the_extreme_cell():
+    """A torus-like run: cells with K from −2 to 1; one +1 site at K = 1.0004 (between the
+    cell centres and the outer equator), one −1 site at K = −2.0001: both are binned, the
+    net charge over the bins is the sites' 0 (not −1 or +1)."""
+    K = np.linspace(-2.0, 1.0, 30).reshape(6, 5)
+    run = {
+        "family": "torus",
+        "lattice": np.array([1]),
+        "K_field": K,
+        "R": 1.0,
+        "cell_area": np.ones_like(K),
+        "area": float(K.size),
+        "sites_z": np.array([5, 7, 6, -1]),
+        "sites_K": np.array([1.0004, -2.0001, 0.0, np.nan]),
+    }
+    table = compression.charge_against_K([run])
+    assert len(table) == compression.K_BINS
+    assert table["plus_sites"].sum() == 1 and table["minus_sites"].sum() == 1
+    assert table["net_charge"].sum() == 0
+    assert table["plus_sites"].iloc[-1] == 1 and table["minus_sites"].iloc[0] == 1
+
+
 def _quench_table(rng):
     rows = []
     for family in ("sphere", "torus"):

@@ -27,10 +27,13 @@ curvature screened by the charge density, whose integral is 6χ); each chain's a
 ∇K (0°: along it) against the uniform distribution of random orientations (mean 45°;
 Kolmogorov–Smirnov p value).
 
-Rate (:func:`check`): a rerun of the sweep at half the ramp rate (twice the duration)
-should change each surface's mean final count by less than its spread over seeds
-(the sample standard deviation of the reference): the ramp is then slow enough that the
-count is the compression's, not the ramp's.
+Rate (:func:`check`, :func:`compare_rates`): a rerun of the sweep at half the ramp rate
+(twice the ramp's duration, the same hold after it) should change each surface's mean
+final count by less than its spread over seeds (the sample standard deviation of the
+reference over :data:`MIN_SEEDS` seeds or more): the ramp is then slow enough that the
+count is the compression's, not the ramp's. Each run's ``n_disclinations_drift`` (the
+count's change over the second half of the hold) says whether the lattice still anneals
+when it is counted.
 """
 
 from __future__ import annotations
@@ -49,10 +52,13 @@ __all__ = [
     "CHECK_KEYS",
     "CHECK_VERDICT",
     "LAWS",
+    "MIN_SEEDS",
     "MIN_SIZES",
     "STUDY",
     "check",
+    "compare_rates",
     "compute",
+    "hold_drift",
     "power_law_fit",
     "ramp_of",
     "run_record",
@@ -66,6 +72,8 @@ MIN_SIZES = 3
 LAWS = {"n_disclinations": 2.0, "excess_defects": 1.0}
 """The exponent each count is held against: the PRL's quadratic law for the total number
 of defects, the linear excess-dislocation law for the excess."""
+MIN_SEEDS = 4
+"""The rate check's verdict needs the reference's spread over this many seeds or more."""
 CHECK_KEYS = ["surface"]
 CHECK_VERDICT = "within spread"
 """A rate check's row is one surface (its label), its verdict: the mean final count moved
@@ -232,6 +240,9 @@ def _row(run: dict[str, Any]) -> dict[str, Any]:
     counts = {k: float(v[-1]) if lattice else math.nan for k, v in run["counts"].items()}
     counts["n_dimples"] = float(run["counts"]["n_dimples"][-1])
     ramp = run["ramp"]
+    counts["n_disclinations_drift"] = hold_drift(
+        run["time"], run["counts"]["n_disclinations"], run["lattice"], ramp["duration"]
+    )
     return {
         "surface": run["surface"],
         "family": run["family"],
@@ -251,6 +262,21 @@ def _row(run: dict[str, Any]) -> dict[str, Any]:
         "t_end": float(run["time"][-1]),
         "file": run["file"],
     }
+
+
+def hold_drift(time, count, lattice, ramp_end: float) -> float:
+    """The change of ``count`` over the second half of the hold after the ramp (the last
+    frame's minus that of the frame nearest the hold's middle, both lattices); NaN where
+    there is no hold or either frame is no lattice. Near 0: the lattice has relaxed when
+    it is counted; negative: its defects still anneal away."""
+    time, count = np.asarray(time, dtype=float), np.asarray(count, dtype=float)
+    lattice = np.asarray(lattice)
+    if not len(time) or time[-1] <= ramp_end:
+        return math.nan
+    middle = int(np.argmin(np.abs(time - (ramp_end + time[-1]) / 2)))
+    if middle == len(time) - 1 or lattice[middle] != 1 or lattice[-1] != 1:
+        return math.nan
+    return float(count[-1] - count[middle])
 
 
 def fits(table) -> list[dict[str, Any]]:
@@ -282,8 +308,12 @@ def charge_against_K(runs: list[dict[str, Any]]):
             by_family.setdefault(run["family"], []).append(run)
     for family, members in sorted(by_family.items()):
         scaled = [run["K_field"] * run["R"] ** 2 for run in members]
-        low = min(float(np.min(k)) for k in scaled)
-        high = max(float(np.max(k)) for k in scaled)
+        # the bins span the cells' K and the sites' K: a site between cell centres may
+        # lie just beyond the extreme cell (the torus's outer equator), and its charge
+        # must count
+        sites = [run["sites_K"][run["sites_z"] >= 0] * run["R"] ** 2 for run in members]
+        low = min(float(np.min(k)) for k in [*scaled, *[s for s in sites if len(s)]])
+        high = max(float(np.max(k)) for k in [*scaled, *[s for s in sites if len(s)]])
         if math.isclose(low, high, rel_tol=1e-9, abs_tol=1e-12):
             edges = np.array([low - 1e-9 * abs(low) - 1e-12, high + 1e-9 * abs(high) + 1e-12])
         else:
@@ -408,16 +438,16 @@ def _per_surface(table):
     return {surface: group for surface, group in table.groupby("surface", sort=True)}
 
 
-def check(ds: xr.Dataset, reference: xr.Dataset):
-    """The rate check: the runs of ``ds`` (the sweep at another ramp rate, e.g. half of
-    it) against the ``reference`` sweep, per surface: the mean final number of
-    disclinations (and excess) over seeds, its change, the reference's spread over seeds
-    (sample standard deviation), and whether the change is smaller (``within spread``);
-    ``rate_ratio``: the rerun's ramp rate over the reference's."""
+def compare_rates(old, new):
+    """The rate check's rows from two run tables (:func:`compute`'s, one row per run):
+    per surface in both, the mean final number of disclinations (and excess) over seeds
+    of each, their sample standard deviations (the spread), the change of the mean, the
+    seeds of each, ``rate_ratio`` (the new ramp rate over the old), and the verdict
+    (``within spread``): the change is smaller than the reference's spread, with
+    :data:`MIN_SEEDS` or more reference seeds whose last frame is a lattice (fewer:
+    False, ``enough seeds`` False)."""
     import pandas as pd
 
-    new = pd.DataFrame([_row(run) for run in _runs(ds)])
-    old = pd.DataFrame([_row(run) for run in _runs(reference)])
     before = _per_surface(old)
     rows = []
     for surface, group in _per_surface(new).items():
@@ -433,10 +463,31 @@ def check(ds: xr.Dataset, reference: xr.Dataset):
             row[f"{count}_mean_rerun"] = float(b.mean()) if len(b) else math.nan
             row[f"{count}_spread_rerun"] = float(b.std(ddof=1)) if len(b) > 1 else math.nan
             row[f"{count}_change"] = row[f"{count}_mean_rerun"] - row[f"{count}_mean"]
+        for name, part in (("", ref), ("_rerun", group)):
+            drift = part["n_disclinations_drift"] if "n_disclinations_drift" in part else []
+            drift = pd.Series(drift, dtype=float).dropna()
+            row[f"n_disclinations_drift{name}"] = float(drift.mean()) if len(drift) else math.nan
         change, spread = row["n_disclinations_change"], row["n_disclinations_spread"]
-        row[CHECK_VERDICT] = bool(math.isfinite(change) and abs(change) < spread)
-        row.update(rerun_changes(ref["file"].iloc[0], group["file"].iloc[0]))
+        row["enough seeds"] = bool(ref["n_disclinations"].notna().sum() >= MIN_SEEDS)
+        row[CHECK_VERDICT] = bool(
+            row["enough seeds"] and math.isfinite(change) and abs(change) < spread
+        )
         rows.append(row)
-    if not rows:
-        raise ReportError(f"the {STUDY} check: no surface of the rerun is in the reference")
     return pd.DataFrame(rows)
+
+
+def check(ds: xr.Dataset, reference: xr.Dataset):
+    """The rate check: the runs of ``ds`` (the sweep at another ramp rate, e.g. half of
+    it) against the ``reference`` sweep, per surface (:func:`compare_rates`), with what
+    the rerun changed besides (:func:`~sandbox.studies.rerun_changes`)."""
+    import pandas as pd
+
+    new = pd.DataFrame([_row(run) for run in _runs(ds)])
+    old = pd.DataFrame([_row(run) for run in _runs(reference)])
+    rows = compare_rates(old, new)
+    if not len(rows):
+        raise ReportError(f"the {STUDY} check: no surface of the rerun is in the reference")
+    first = {surface: group["file"].iloc[0] for surface, group in _per_surface(old).items()}
+    rerun = {surface: group["file"].iloc[0] for surface, group in _per_surface(new).items()}
+    changes = [rerun_changes(first[s], rerun[s]) for s in rows["surface"]]
+    return pd.concat([rows, pd.DataFrame(changes)], axis=1)

@@ -9,7 +9,7 @@ import math
 
 import numpy as np
 
-from ..defects_compression import CHECK_VERDICT
+from ..defects_compression import CHECK_VERDICT, MIN_SEEDS
 from . import rerun_in_words
 
 __all__ = ["check_findings", "confirmation_findings", "draw_lattices", "figure", "findings"]
@@ -100,16 +100,30 @@ def check_findings(table) -> list[str]:
     text = (
         f"Rate check ({rerun_in_words(table)}; ramp rate × "
         f"{table['rate_ratio'].median():.3g}): {kept} of {len(table)} surfaces change their "
-        "mean final number of disclinations by less than its spread over seeds: "
+        "mean final number of disclinations by less than its spread over seeds (the "
+        f"reference's sample deviation, {MIN_SEEDS} seeds or more): "
     )
     parts = []
     for row in table.to_dict("records"):
+        seeds = "" if row.get("enough seeds", True) else f", only {row['seeds']} seeds"
         parts.append(
             f"{row['surface']} {row['n_disclinations_mean']:.1f} ± "
             f"{row['n_disclinations_spread']:.1f} → {row['n_disclinations_mean_rerun']:.1f} ± "
-            f"{row['n_disclinations_spread_rerun']:.1f}"
+            f"{row['n_disclinations_spread_rerun']:.1f} (change "
+            f"{row['n_disclinations_change']:+.1f}{seeds})"
         )
-    return [text + "; ".join(parts) + "."]
+    found = [text + "; ".join(parts) + "."]
+    if "n_disclinations_drift" in table:
+        drifts = [
+            f"{row['surface']} {row['n_disclinations_drift']:+.1f} / "
+            f"{row['n_disclinations_drift_rerun']:+.1f}"
+            for row in table.to_dict("records")
+        ]
+        found.append(
+            "Still annealing when counted? The mean change of the number of disclinations "
+            "over the second half of the hold (reference / rerun): " + "; ".join(drifts) + "."
+        )
+    return found
 
 
 def confirmation_findings(table) -> list[str]:
