@@ -2,22 +2,24 @@
 # item 3, after Lopez Jimenez, Stoop, Lagrange, Dunkel & Reis, PRL 116, 104301 (2016).
 #   sandbox sweep experiments/defects_compression_sweep.yaml --workers 2
 #   sandbox report out/defects/defects_compression_sweep.nc
-#   (rate check: the same file with every protocol.ramp.duration, time.t_end and
-#   time.save_every doubled, reported with --reference out/defects/defects_compression_sweep.nc,
-#   as defects_compression_small_halfrate_sweep.yaml does for the reduced sweep)
+#   (rate check: defects_compression_halfrate_sweep.yaml, twice every ramp with the same
+#   hold, reported with --reference out/defects/defects_compression_sweep.nc)
 # Eq. (43) with Table I (eta = 0.329, nu = 0.5, c1 = 0.0188) on every surface; kappa = h/R
 # on the spheres and h/R_eff (R_eff = sqrt(A/4 pi), the sphere of the same area) on the
 # spheroids and tori. Each run ramps Sigma_e linearly from the onset 0 to half the hexagon
-# range, 0.5 rho kappa^2 (Eq. 76, rho = 1/c1^2), over 24 e-folds of the final linear growth
-# rate sigma(k_c) = gamma0^2/(4 gamma2) - a, then holds Sigma_e for half that time
-# (out/defects/design.py computes the numbers); 12 frames a run, each analysed for defects.
+# range, 0.5 rho kappa^2 (Eq. 76, rho = 1/c1^2), over 96 e-folds of the final linear growth
+# rate sigma(k_c) = gamma0^2/(4 gamma2) - a, then holds Sigma_e for 72 e-folds
+# (D24 = 24/sigma: ramp 4 D24, hold 3 D24, a frame every D24/2, 14 frames a run, each
+# analysed for defects; out/defects_rate/design.py computes the numbers): the protocol whose
+# rate check passed on the reduced sweep (defects_compression_small_sweep.yaml; the defects
+# anneal slowly, and faster ramps or shorter holds leave more of them).
 # Surfaces: spheres R = 36, 54, 72, 99, 135, 180 h (R/lambda_c = 4, 6, 8, 11, 15, 20);
 # prolate spheroids a = 36 h with c = 54 h, 72 h (aspect 1.5, 2) and oblate ones c = 30 h
 # with a = 45 h, c = 25 h with a = 50 h (1.5, 2), on finite-volume grids of 0.63 h along
 # the equator (resolution_check off: the calibrated fd rule asks for about 1.6x more points
 # each way); tori R1/R2 = 3 (48, 16) and 5 (80, 16); 4 seeds each: 48 runs.
-# Measured cost (docs/studies/defects_compression_small_sweep.defects_compression.md and
-# the closing report of issue 22): the largest spheres dominate.
+# Estimated cost (docs/guide/defects_noise.md, from timed runs): the four finite-volume
+# spheroids and the largest spheres dominate.
 study: defects_compression
 base:
   geometry: {kind: sphere, radius: 36}
@@ -27,10 +29,10 @@ base:
     material: {eta: 0.329, nu: 0.5, c1: 0.0188}
   initial: {kind: random, amplitude: 0.01, seed: 0}
   solver: {name: etdrk2, dt: 1.0, adaptive: true, rtol: 1.0e-3}
-  time: {t_end: 5355, save_every: 446.25}
+  time: {t_end: 24990, save_every: 1785}
   trackers: {defects: true}
   protocol:
-    ramp: {key: model.material.sigma_e, from: 0.0, to: 1.092, duration: 3570}
+    ramp: {key: model.material.sigma_e, from: 0.0, to: 1.092, duration: 14280}
 vary:
   geometry:
     - {kind: sphere, radius: 36}
@@ -60,9 +62,9 @@ vary:
     - {shape: auto, method: spectral}
   model.material.kappa: [0.027778, 0.018519, 0.013889, 0.010101, 0.007407, 0.005556, 0.02394, 0.021247, 0.025051, 0.024076, 0.020358, 0.01577]
   protocol.ramp.to: [1.092, 0.4851, 0.2729, 0.1443, 0.07762, 0.04366, 0.8108, 0.6386, 0.8877, 0.82, 0.5863, 0.3518]
-  protocol.ramp.duration: [3570, 7660, 13400, 25000, 46300, 82100, 4700, 5890, 4320, 4650, 6390, 10500]
-  time.t_end: [5355, 11490, 20100, 37500, 69450, 123150, 7050, 8835, 6480, 6975, 9585, 15750]
-  time.save_every: [446.25, 957.5, 1675, 3125, 5787.5, 10262.5, 587.5, 736.25, 540, 581.25, 798.75, 1312.5]
+  protocol.ramp.duration: [14280, 30640, 53600, 100000, 185200, 328400, 18800, 23560, 17280, 18600, 25560, 42000]
+  time.t_end: [24990, 53620, 93800, 175000, 324100, 574700, 32900, 41230, 30240, 32550, 44730, 73500]
+  time.save_every: [1785, 3830, 6700, 12500, 23150, 41050, 2350, 2945, 2160, 2325, 3195, 5250]
 zip: [[geometry, grid, model.material.kappa, protocol.ramp.to, protocol.ramp.duration, time.t_end, time.save_every]]
 repeat: 4
 output: {path: out/defects/defects_compression_sweep.nc}
