@@ -66,7 +66,7 @@ from geometries.fields import SurfaceScalarField
 from .newton import TOLERANCE, Border, NewtonError, bordered_solve, solve, transverse_rate
 from .stability import ZERO_TOL, Stability, stability
 from .symmetry import symmetry_directions
-from .system import SteadySystem
+from .system import SteadySystem, one_blas_thread
 
 Array = np.ndarray
 
@@ -309,6 +309,7 @@ def _cosine(system: SteadySystem, first: tuple[Array, float], second: tuple[Arra
 
 
 # --- tracing ---------------------------------------------------------------------------------
+@one_blas_thread
 def trace(
     family: Family,
     state: Array,
@@ -358,6 +359,7 @@ def trace(
     min_step = step / 1024 if min_step is None else min_step
     branch = Branch(family.name)
     ds = step
+    warm: list[Stability] = [p.stability for p in (resume or [])[-1:] if p.stability is not None]
 
     def keep(point: BranchPoint) -> None:
         branch.points.append(point)
@@ -386,7 +388,16 @@ def trace(
         u_field = SurfaceScalarField(family.grid, corrected.u, label="u")
         stable = None
         if eigenvalues and with_stability:
-            stable = stability(model, u_field, eigenvalues, system=family.system(corrected.p))
+            # the last point's eigenvectors start the eigensolver: along a branch they are
+            # close to this point's
+            stable = stability(
+                model,
+                u_field,
+                eigenvalues,
+                system=family.system(corrected.p),
+                start=warm[0].eigenvectors if warm else None,
+            )
+            warm[:] = [stable]
         return BranchPoint(
             parameter=corrected.p,
             u=corrected.u,

@@ -67,7 +67,7 @@ import scipy.sparse.linalg
 from geometries.fields import SurfaceScalarField
 
 from .symmetry import symmetry_directions
-from .system import SteadySystem
+from .system import SteadySystem, one_blas_thread
 
 Array = np.ndarray
 
@@ -295,6 +295,7 @@ def _deflation_slope(system: SteadySystem, u: Array, delta: Array, known, deflat
     return slope
 
 
+@one_blas_thread
 def solve(
     pde_model,
     state: pde.ScalarField,

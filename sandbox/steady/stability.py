@@ -3,21 +3,44 @@ r"""Stability of a steady state: the leading eigenvalues of J(u), matrix-free.
 The models are gradient flows, so J(u) = −Hess E is self-adjoint for the area inner
 product (up to the grid's aliasing): its eigenvalues are real, bounded above, and
 unbounded below (−γ2μ² on short scales). The leading (rightmost) ones decide stability.
-ARPACK (scipy.sparse.linalg.eigs) runs on the shift-invert transform
+Two eigensolvers, both on vectors kept in the range of the grid's projection P (where J
+acts; on the sphere the grid holds more values than coefficients, and rounding outside
+that range would grow into a spurious null space):
 
-    T = (J − σ)^{-1} P,   ν = 1/(λ − σ),
+- **Davidson** (the default on patterns, :func:`_davidson`): a block of k + guard vectors,
+  Rayleigh–Ritz on VᵀJV, expanded each round by M r, r = Jx − θx the residuals of the
+  unconverged Ritz pairs and M ≈ (J − σ)^{-1} the two-level preconditioner of
+  :mod:`.preconditioner` at a shift σ right of the spectrum. M r is the shift-invert
+  direction without its inner solve: each round costs one M and one J per vector, where
+  shift-invert Arnoldi needs a GMRES solve to 1e-11 (20–40 of each). Started from the
+  eigenvectors of a nearby state (the previous point of a branch), it converges in a few
+  rounds. Rayleigh–Ritz needs J self-adjoint in the grid's weights, which holds on Gauss
+  rings, Fourier grids and finite volumes, not on the sphere's uniform rings
+  (:func:`self_adjoint`).
+- **Arnoldi** (ARPACK through scipy.sparse.linalg.eigs) on the shift-invert transform
 
-with σ to the right of the spectrum: the eigenvalues closest to σ are then the
-rightmost, they are the largest |ν|, and the stiff short-scale modes map to ν ≈ 0
-(a Cayley transform would map them to |C| ≈ 1, among the marginal modes; exp(τJ)
-would be exact only to the time steps' error). P keeps the Arnoldi vectors in the
-range of the grid's projection, where J acts (on the sphere the grid holds more values
-than coefficients; without P rounding outside that range grows through the Arnoldi
-orthogonalisation until the inner solves fail). Each application of T is a GMRES solve
-of (J − σ)x = b preconditioned by the exact (L − σ)^{-1} (:mod:`.system`), to
-``inner_tol``. σ starts at the preconditioner's shift s = max(σ_max, 0) + scale (above
-the spectrum of L by the linear part's size); if an eigenvalue is found within
-scale/2 of σ, σ moves to it + scale and the search repeats (at most 3 times).
+      T = (J − σ)^{-1} P,   ν = 1/(λ − σ),
+
+  with σ to the right of the spectrum: the eigenvalues closest to σ are then the
+  rightmost, they are the largest |ν|, and the stiff short-scale modes map to ν ≈ 0
+  (a Cayley transform would map them to |C| ≈ 1, among the marginal modes; exp(τJ)
+  would be exact only to the time steps' error). Each application of T is a GMRES solve
+  of (J − σ)x = b preconditioned by M, to ``inner_tol``. It is exact at once on the flat
+  state (M = (L − σ)^{-1} there), and serves where Davidson does not apply or stalls.
+
+Arnoldi's σ starts at the preconditioner's shift s = max(σ_max, 0) + scale (above the
+spectrum of L by the linear part's size); if an eigenvalue is found within scale/2 of σ,
+σ moves to it + scale. Davidson's σ lies :data:`MARGIN` × scale right of the largest
+Ritz value (0 at first), close enough to separate the leading eigenvalues.
+
+Measured (one BLAS thread, load 8–10 on 2 cores, k = 8, the same eigenvalues to 1e-8
+× scale from both):
+
+| state | Arnoldi | Davidson |
+| --- | --- | --- |
+| SH hexagons, R = 8 sphere, 64 × 32 Gauss rings | 4.5 s, 9783 products with J | 0.2 s, 682 |
+| Table I hexagons, R = 40 h, Σe = 0.3, 192 × 96 Gauss rings | 316 s, 12530 | 16.7 s, 404 |
+| flat R = 7.5 sphere, k = 20 (multiplicities 15 and 13) | 1.0 s | 0.56 s |
 
 Accuracy: every eigenvalue comes with the residual ‖Jv − λv‖/‖v‖ of its eigenvector
 (area norms, exact J), against which |λ| can be read.
@@ -37,7 +60,7 @@ import scipy.sparse.linalg
 
 from .newton import bordered_solve
 from .symmetry import symmetry_directions
-from .system import SteadySystem
+from .system import SteadySystem, one_blas_thread
 
 Array = np.ndarray
 
@@ -45,6 +68,10 @@ ZERO_TOL = 1e-5
 """|λ| below this × the linear scale counts as zero (marginal)."""
 SYMMETRY_TOL = 1e-3
 """An eigenvector within this (relative distance) of span{G u} is a symmetry mode."""
+
+
+class DavidsonError(RuntimeError):
+    """Davidson did not converge (``method="auto"`` then runs Arnoldi)."""
 
 
 @dataclass
@@ -63,6 +90,8 @@ class Stability:
             lower bound: ask for more).
         sigma: the shift σ of the transform.
         scale: the linear part's size (what zero is measured against).
+        method: the eigensolver that ran (``davidson`` or ``arnoldi``).
+        products: its products with J (those inside the preconditioner not counted).
     """
 
     eigenvalues: Array
@@ -75,6 +104,8 @@ class Stability:
     complete: bool = True
     sigma: float = 0.0
     scale: float = 1.0
+    method: str = ""
+    products: int = 0
 
 
 def clusters(values: Array, tol: float) -> list[tuple[complex, int]]:
@@ -88,14 +119,28 @@ def clusters(values: Array, tol: float) -> list[tuple[complex, int]]:
     return [(complex(np.mean(g)), len(g)) for g in groups]
 
 
+METHODS = ("auto", "davidson", "arnoldi")
+"""Eigensolvers of :func:`stability` (module docstring); "auto" is Davidson where the
+linear part is self-adjoint in the grid's weights (:func:`self_adjoint`), and Arnoldi
+elsewhere or where Davidson stalls."""
+STALL_ROUNDS = 40
+"""Davidson stops (:class:`DavidsonError`) where this many rounds did not halve its
+largest wanted residual."""
+SELF_ADJOINT_TOL = 1e-10
+"""|⟨x, Ly⟩ − ⟨Lx, y⟩| / (‖x‖ ‖Ly‖) below this: the grid's weights make L self-adjoint."""
+
+
+@one_blas_thread
 def stability(
     pde_model,
     state: pde.ScalarField,
     k: int = 6,
     *,
     system: SteadySystem | None = None,
+    method: str = "auto",
+    start: Array | None = None,
     inner_tol: float = 1e-11,
-    tol: float = 1e-10,
+    tol: float | None = None,
     zero_tol: float = ZERO_TOL,
     symmetry_tol: float = SYMMETRY_TOL,
     seed: int = 0,
@@ -107,43 +152,55 @@ def stability(
         state: the steady state.
         k: how many eigenvalues.
         system: a :class:`SteadySystem` of the model and grid to reuse.
-        inner_tol: GMRES tolerance of each shift-invert solve.
-        tol: ARPACK's tolerance on the Ritz values of T.
+        method: ``"davidson"`` (block Davidson preconditioned by M ≈ (J − σ)^{-1}),
+            ``"arnoldi"`` (ARPACK on the shift-invert transform) or ``"auto"`` (Davidson
+            where :func:`self_adjoint`, else Arnoldi).
+        start: eigenvectors of a nearby state (grid values, ``(m, n1, n2)``, complex
+            allowed) to start from: along a branch the previous point's (Davidson only).
+        inner_tol: GMRES tolerance of each shift-invert solve (Arnoldi).
+        tol: Davidson: the eigenpairs' residual ‖Jv − λv‖/‖v‖ relative to the linear
+            scale (default 1e-9); Arnoldi: ARPACK's tolerance on the Ritz values of T
+            (default 1e-10).
         zero_tol, symmetry_tol: see :data:`ZERO_TOL`, :data:`SYMMETRY_TOL`.
-        seed: of ARPACK's start vector.
+        seed: of the random start vectors.
     """
+    if method not in METHODS:
+        msg = f"method: {method!r} is not one of {', '.join(METHODS)}"
+        raise ValueError(msg)
     system = system or SteadySystem(pde_model, state.grid)
     u = system.project(state.data)
-    jacobian = system.jacobian(u)
+    exact = system.jacobian(u)
+    products = [0]
+
+    def jacobian(v: Array) -> Array:
+        products[0] += 1
+        return exact(v)
+
     _, scale = system.linear_extent
-    sigma = system.shift
     n = system.size
     k = int(min(k, n - 2))
-    start = system.to_krylov(system.project(np.random.default_rng(seed).standard_normal(n)))
-    for _ in range(4):
-        preconditioner = system.preconditioner(u, sigma)
-
-        def shifted(v: Array, sigma: float = sigma) -> Array:
-            return jacobian(v) - sigma * v
-
-        def inverse(b: Array, shifted=shifted, preconditioner=preconditioner) -> Array:
-            rhs = system.project(system.from_krylov(b))  # T = (J − σ)^{-1} P
-            x = bordered_solve(system, shifted, rhs, None, inner_tol, preconditioner).delta
-            return system.to_krylov(x)
-
-        nu, vectors = _deflated_eigs(inverse, n, k, start, tol)
-        eigenvalues = sigma + 1.0 / nu
-        top = float(np.max(eigenvalues.real))
-        if top < sigma - 0.5 * scale:
-            break
-        sigma = top + scale
+    rng = np.random.default_rng(seed)
+    fallback = method == "auto"
+    if method == "auto":
+        method = "davidson" if self_adjoint(system) else "arnoldi"
+    try:
+        if method == "davidson":
+            wanted = (1e-9 if tol is None else tol) * scale
+            eigenvalues, vectors, sigma = _davidson(system, u, jacobian, k, start, wanted, rng)
+    except DavidsonError:
+        if not fallback:
+            raise
+        method = "arnoldi"
+    if method == "arnoldi":
+        wanted = 1e-10 if tol is None else tol
+        eigenvalues, vectors, sigma = _arnoldi(
+            system, u, jacobian, k, start, inner_tol, wanted, rng
+        )
     order = np.argsort(-eigenvalues.real, kind="stable")
-    eigenvalues = eigenvalues[order]
-    vectors = np.array([system.from_krylov(vectors[:, i].real) for i in order]) + 1j * np.array(
-        [system.from_krylov(vectors[:, i].imag) for i in order]
-    )
+    eigenvalues, vectors = eigenvalues[order], vectors[order]
+    count = products[0]
     residuals = np.array(
-        [_residual(system, jacobian, lam, v) for lam, v in zip(eigenvalues, vectors, strict=True)]
+        [_residual(system, exact, lam, v) for lam, v in zip(eigenvalues, vectors, strict=True)]
     )
     directions, _ = symmetry_directions(system, u)
     symmetric = np.array(
@@ -165,7 +222,189 @@ def stability(
         complete=unstable < len(eigenvalues),
         sigma=float(sigma),
         scale=float(scale),
+        method=method,
+        products=count,
     )
+
+
+def self_adjoint(system: SteadySystem, seed: int = 0) -> bool:
+    """Whether the linear part P L P is self-adjoint in the grid's weights (to
+    :data:`SELF_ADJOINT_TOL`), probed with two random vectors of the range of P: true
+    where the weights integrate products of represented fields exactly (Gauss–Legendre
+    rings, Fourier grids, the finite volumes), false on the sphere's uniform (Fejér)
+    rings, where products of degree above n_θ2 are not integrated exactly and J is
+    self-adjoint only to about 1e-4 (Davidson's Rayleigh–Ritz then stagnates near that
+    level; Arnoldi does not need the symmetry)."""
+    rng = np.random.default_rng(seed)
+    linear = system.jacobian(np.zeros(system.shape))
+    x, y = (system.project(rng.standard_normal(system.shape)) for _ in range(2))
+    image = linear(y)
+    defect = abs(system.inner(x, image) - system.inner(linear(x), y))
+    return defect <= SELF_ADJOINT_TOL * system.norm(x) * system.norm(image)
+
+
+def _arnoldi(system, u, jacobian, k, start, inner_tol, tol, rng) -> tuple[Array, Array, float]:
+    """ARPACK on T = (J − σ)^{-1}P (module docstring): eigenvalues and grid eigenvectors.
+    ARPACK starts from one vector: the sum of the ``start`` eigenvectors (normalised) and
+    a random one a thousandth of its size, or a random one."""
+    _, scale = system.linear_extent
+    sigma = system.shift
+    n = system.size
+    noise = system.to_krylov(system.project(rng.standard_normal(system.shape)))
+    start_vector = noise
+    if start is not None and len(start):
+        parts = [system.to_krylov(system.project(v.real)) for v in start]
+        combined = sum(p / (np.linalg.norm(p) or 1.0) for p in parts)
+        start_vector = combined + 1e-3 * noise * np.linalg.norm(combined) / np.linalg.norm(noise)
+    for _ in range(4):
+        preconditioner = system.preconditioner(u, sigma)
+
+        def shifted(v: Array, sigma: float = sigma) -> Array:
+            return jacobian(v) - sigma * v
+
+        def inverse(b: Array, shifted=shifted, preconditioner=preconditioner) -> Array:
+            rhs = system.project(system.from_krylov(b))  # T = (J − σ)^{-1} P
+            x = bordered_solve(system, shifted, rhs, None, inner_tol, preconditioner).delta
+            return system.to_krylov(x)
+
+        nu, vectors = _deflated_eigs(inverse, n, k, start_vector, tol)
+        eigenvalues = sigma + 1.0 / nu
+        top = float(np.max(eigenvalues.real))
+        if top < sigma - 0.5 * scale:
+            break
+        sigma = top + scale
+    grid_vectors = np.array([_grid_vector(system, vectors[:, i]) for i in range(len(nu))])
+    return eigenvalues, grid_vectors, sigma
+
+
+def _grid_vector(system: SteadySystem, x: Array) -> Array:
+    """A complex Krylov-coordinate vector as complex grid values."""
+    return system.from_krylov(x.real) + 1j * system.from_krylov(x.imag)
+
+
+def _davidson(system, u, jacobian, k, start, tol, rng) -> tuple[Array, Array, float]:
+    """Block Davidson for the k rightmost eigenvalues of J (module docstring).
+
+    The basis V (Krylov coordinates, orthonormal, in the range of P) starts from ``start``
+    and random vectors, k + :data:`GUARD` columns in all (a block holds as many copies of
+    a multiple eigenvalue as it has columns); W = JV. Each round takes the Ritz pairs of
+    VᵀW (not symmetric: J is self-adjoint only up to the grid's aliasing), and expands V by
+    M r of the unconverged wanted ones (r = Jx − θx, M ≈ (J − σ)^{-1} the preconditioner
+    at a shift σ right of the spectrum: the shift-invert direction without an inner
+    solve). Above :data:`MAX_BASIS` blocks V restarts from the Ritz vectors (W follows
+    without new products). Converged: every wanted residual ≤ ``tol``."""
+    _, scale = system.linear_extent
+    block = k + max(GUARD, k // 2)
+    sigma = MARGIN * scale  # right of a stable state's spectrum (J ≤ 0), and close to it
+    precondition = system.preconditioner(u, sigma)
+
+    def krylov(f: Array) -> Array:
+        return system.to_krylov(system.project(f))
+
+    def krylov_project(x: Array) -> Array:
+        return krylov(system.from_krylov(x))
+
+    def apply(columns: Array) -> Array:
+        return np.stack([system.to_krylov(jacobian(system.from_krylov(c))) for c in columns.T], 1)
+
+    seeds = [] if start is None else [krylov(p) for v in start for p in (v.real, v.imag)]
+    seeds = [s for s in seeds if np.any(s)]
+    count = max(block, len(seeds) + GUARD)  # a warm start still gets fresh directions
+    seeds += [krylov(rng.standard_normal(system.shape)) for _ in range(count - len(seeds))]
+    basis = _orthonormal(np.stack(seeds, 1), None, krylov_project)
+    image = apply(basis)
+    projected = basis.T @ image
+    history: list[float] = []
+    for _ in range(MAX_ROUNDS):
+        theta, coefficients = _ritz(projected, block)
+        ritz, images = basis @ coefficients, image @ coefficients
+        wanted = theta[:k]
+        residuals = images[:, :k] - ritz[:, :k] * wanted
+        norms = np.linalg.norm(residuals, axis=0) / np.linalg.norm(ritz[:, :k], axis=0)
+        if np.all(norms <= tol):
+            break
+        history.append(float(np.max(norms)))
+        if len(history) > STALL_ROUNDS and history[-1] > 0.5 * history[-1 - STALL_ROUNDS]:
+            break
+        top = float(np.max(wanted.real))
+        if top > sigma - 0.5 * MARGIN * scale:  # σ stays right of the spectrum, and close
+            sigma = top + MARGIN * scale
+            precondition = system.preconditioner(u, sigma)
+        corrections = []
+        for i in np.flatnonzero(norms > tol):
+            for part in (residuals[:, i].real, residuals[:, i].imag):
+                if np.any(part):
+                    corrections.append(krylov(precondition(system.from_krylov(part))))
+        if basis.shape[1] + len(corrections) > MAX_BASIS * block:
+            # thick restart: V ← V Q, Q an orthonormal basis of the Ritz coefficients (real
+            # and imaginary parts), so that W = JV and VᵀW follow without products with J
+            kept = _orthonormal(_real_columns(coefficients), None)
+            basis, image, projected = basis @ kept, image @ kept, kept.T @ projected @ kept
+        added = _orthonormal(np.stack(corrections, 1), basis, krylov_project)
+        more = apply(added)
+        projected = np.block([[projected, basis.T @ more], [added.T @ image, added.T @ more]])
+        basis = np.concatenate([basis, added], 1)
+        image = np.concatenate([image, more], 1)
+    if not np.all(norms <= tol):
+        msg = (
+            f"Davidson did not converge in {len(history)} rounds (eigenpair residuals "
+            f"{np.max(norms) / scale:.2g} × scale, wanted {tol / scale:.2g}); "
+            "use method='arnoldi'"
+        )
+        raise DavidsonError(msg)
+    vectors = np.array([_grid_vector(system, ritz[:, i]) for i in range(k)])
+    return theta[:k], vectors, sigma
+
+
+MARGIN = 0.2
+"""Davidson's shift σ lies this × the linear scale right of the largest Ritz value (0 at
+first): close, so that M r separates the leading eigenvalues (at the Arnoldi shift,
+max(σ_max, 0) + scale, Davidson stalled at residuals of 3e-3 × scale on the R = 40 h
+hexagons below; at 0.05 and 0.2 it took 36 s either way)."""
+GUARD = 4
+"""Davidson's block holds this many Ritz pairs beyond the k wanted (at least k/2)."""
+MAX_BASIS = 6
+"""Davidson's basis restarts above this many blocks."""
+MAX_ROUNDS = 300
+"""Davidson's most expansion rounds."""
+DROP = 1e-8
+"""A new direction keeping less than this of its norm after orthogonalisation is dropped."""
+
+
+def _ritz(projected: Array, count: int) -> tuple[Array, Array]:
+    """The ``count`` rightmost Ritz values of ``projected`` = VᵀW (real part descending)
+    and their coefficients y (unit: the Ritz vectors V y are unit too)."""
+    theta, y = np.linalg.eig(projected)
+    order = np.argsort(-theta.real, kind="stable")[:count]
+    theta, y = theta[order], y[:, order]
+    return theta, y / np.linalg.norm(y, axis=0)
+
+
+def _real_columns(columns: Array) -> Array:
+    """Real and imaginary parts of complex columns, side by side (real ones once)."""
+    imaginary = [i for i in range(columns.shape[1]) if np.any(columns.imag[:, i])]
+    return np.concatenate([columns.real, columns.imag[:, imaginary]], 1)
+
+
+def _orthonormal(columns: Array, against: Array | None, project=None) -> Array:
+    """An orthonormal basis of ``columns`` (first mapped by ``project``: onto the range of
+    P, where rounding off it would be a spurious null space of J), orthogonal to the
+    orthonormal ``against``: Gram–Schmidt against it twice, then QR of what is left, each
+    new direction kept only where more than :data:`DROP` of its norm remains (the rest is
+    rounding, which normalising would blow up into a direction not orthogonal to
+    ``against``), and the kept ones orthogonalised once more."""
+    if project is not None:
+        columns = np.stack([project(c) for c in columns.T], 1)
+    against = np.zeros((columns.shape[0], 0)) if against is None else against
+    sizes = np.linalg.norm(columns, axis=0)
+    for _ in range(2):
+        columns = columns - against @ (against.T @ columns)
+    keep = np.linalg.norm(columns, axis=0) > DROP * sizes
+    columns, sizes = columns[:, keep], sizes[keep]
+    q, r = np.linalg.qr(columns)
+    q = q[:, np.abs(np.diag(r)) > DROP * sizes]
+    q = q - against @ (against.T @ q)
+    return np.linalg.qr(q)[0]
 
 
 def _deflated_eigs(inverse, n: int, k: int, start: Array, tol: float) -> tuple[Array, Array]:

@@ -60,9 +60,11 @@ methods work in the coordinates √w f, in which they are Euclidean.
 
 from __future__ import annotations
 
+import functools
 from functools import cached_property
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 from sandbox.solvers.linear import laplacian_basis
 
@@ -73,6 +75,21 @@ REUSE_RTOL = 0.1
 REBUILD_USES = 20
 """... and only while the solves since the last request used it at most this many times
 (a Krylov solve applies it once per iteration): one slow step rebuilds it."""
+
+
+def one_blas_thread(function):
+    """``function`` run with one BLAS thread. The steady-state solvers' dense work is
+    vector norms and dot products (GMRES, Gram–Schmidt), tall-skinny products and LU
+    solves of at most a few thousand unknowns, where OpenBLAS's threads mostly wait for
+    each other: on this 2-core machine under load a 10⁵-vector norm took 30 ms with two
+    threads, and a Davidson eigensolve ran 8× slower than with one."""
+
+    @functools.wraps(function)
+    def wrapped(*args, **kwargs):
+        with threadpool_limits(1, user_api="blas"):
+            return function(*args, **kwargs)
+
+    return wrapped
 
 
 class SteadySystem:
