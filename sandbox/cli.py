@@ -264,7 +264,12 @@ def _steady(args: argparse.Namespace) -> int:
     from .steady.output import steady_scene  # after the check, as in run
 
     found = steady_scene(
-        scene, args.output, eigenvalues=args.eigenvalues, overwrite=args.overwrite, tol=args.tol
+        scene,
+        args.output,
+        eigenvalues=args.eigenvalues,
+        overwrite=args.overwrite,
+        tol=args.tol,
+        globalisation=args.globalisation,
     )
     result, stability = found["result"], found["stability"]
     krylov = ", ".join(str(k) for k in result.krylov_iterations)
@@ -285,7 +290,8 @@ def _steady(args: argparse.Namespace) -> int:
         leading = ", ".join(f"{lam.real:.4g}" for lam in stability.eigenvalues)
         print(
             f"eigenvalues: {leading}; unstable modes {stability.unstable_modes}{bound}, "
-            f"symmetry modes {stability.symmetry_modes}"
+            f"symmetry modes {stability.symmetry_modes} ({stability.method}, "
+            f"{stability.products} products with J)"
         )
     return EXIT_OK
 
@@ -501,6 +507,14 @@ def build_parser() -> argparse.ArgumentParser:
         "--eigenvalues", type=int, default=6, metavar="K", help="leading eigenvalues (0: none)"
     )
     steady.add_argument("--tol", type=float, help="Newton's ||F||/||u|| (default 1e-10)")
+    steady.add_argument(
+        "--globalisation",
+        choices=("auto", "line_search", "pseudo_transient"),
+        default="auto",
+        help="auto: Newton's line search, pseudo-time steps where it stalls (default); "
+        "line_search: give up where it stalls; pseudo_transient: pseudo-time steps from "
+        "the first step",
+    )
     steady.set_defaults(handler=_steady)
 
     branch = commands.add_parser(

@@ -26,6 +26,8 @@ from sandbox import steady
 from sandbox.cli import main
 from sandbox.models import SphereWrinklingPDE
 from sandbox.patterns.synthetic import known_pattern
+from sandbox.steady.stability import self_adjoint
+from sandbox.steady.system import SteadySystem
 
 EPSILON, G = 0.1, 1.0
 SH = {"gamma0": -2.0, "gamma2": 1.0, "a": 1 - EPSILON, "b": -G, "c": 1.0}
@@ -123,6 +125,56 @@ def test_sphere_hexagons_have_three_symmetry_modes():
 
 
 @pytest.mark.slow
+def test_davidson_equals_arnoldi_on_a_sphere_pattern_and_a_warm_start_saves_products():
+    """The two eigensolvers give the same leading eigenvalues of a hexagon state on Gauss
+    rings (where J is self-adjoint in the weights, so "auto" takes Davidson), to their
+    residuals; started from the eigenvectors of the same state Davidson needs a fraction
+    of the products with J (along a branch the previous point's start it)."""
+    grid = geometries.Sphere(8.0).make_grid((64, 32), nodes="gauss_legendre")
+    model = SphereWrinklingPDE(**SH)
+    start = SurfaceScalarField(grid, known_pattern("hexagons", grid, 1.0, 0.3))
+    guess = model.solve(start, t_range=200, dt=0.5, solver="etdrk4", tracker=None)
+    result = steady.solve(model, guess)
+    davidson = steady.stability(model, result.u, k=8, system=result.system)
+    arnoldi = steady.stability(model, result.u, k=8, system=result.system, method="arnoldi")
+    assert (davidson.method, arnoldi.method) == ("davidson", "arnoldi")
+    scale = davidson.scale
+    assert np.max(davidson.residuals) <= 1e-8 * scale
+    np.testing.assert_allclose(
+        davidson.eigenvalues.real, arnoldi.eigenvalues.real, atol=1e-8 * scale
+    )
+    assert davidson.symmetry_modes == arnoldi.symmetry_modes == 3
+    assert davidson.unstable_modes == arnoldi.unstable_modes == 0
+    assert davidson.products < arnoldi.products / 2
+    warm = steady.stability(model, result.u, k=8, system=result.system, start=davidson.eigenvectors)
+    np.testing.assert_allclose(warm.eigenvalues.real, davidson.eigenvalues.real, atol=1e-8 * scale)
+    assert warm.products < davidson.products / 3
+
+
+def test_self_adjoint_probe_tells_the_sphere_uniform_rings_apart():
+    """The weights make P L P self-adjoint on Gauss rings, Fourier grids and finite
+    volumes, not on the sphere's uniform (Fejér) rings: there "auto" takes Arnoldi."""
+    model = SphereWrinklingPDE(**SH)
+    cases = {
+        "plane": (geometries.Plane(LX, LY).make_grid((32, 20)), True),
+        "torus": (geometries.Torus(10.0, 4.0).make_grid((64, 24)), True),
+        "gauss": (geometries.Sphere(7.5).make_grid((48, 24), nodes="gauss_legendre"), True),
+        "fd": (geometries.Sphere(7.5).make_grid((48, 24), method="fd"), True),
+        "uniform": (geometries.Sphere(7.5).make_grid((48, 24)), False),
+    }
+    for name, (grid, expected) in cases.items():
+        assert self_adjoint(SteadySystem(model, grid)) is expected, name
+
+
+def test_an_unknown_eigensolver_is_refused():
+    grid = geometries.Plane(LX, LY).make_grid((32, 20))
+    model = SphereWrinklingPDE(**SH)
+    state = SurfaceScalarField(grid, hexagons(grid))
+    with pytest.raises(ValueError, match="method: 'lanczos' is not one of auto, davidson"):
+        steady.stability(model, state, k=4, method="lanczos")
+
+
+@pytest.mark.slow
 def test_pseudo_transient_continuation_reaches_a_steady_state_the_line_search_cannot():
     """A random start coarsening at t = 60 on an R = 8 sphere: Newton's line search
     stalls; "auto" goes on by pseudo-time steps to a stable state (3 rotation modes, no
@@ -161,6 +213,14 @@ def test_a_tolerance_below_the_rounding_floor_is_refused_with_a_remedy():
     assert len(caught.value.history) < 20
     assert min(caught.value.history) < 1e-12
     assert caught.value.state is not None and caught.value.state.shape == grid.shape
+
+
+def test_the_cli_offers_every_globalisation():
+    from sandbox.cli import build_parser
+
+    steady_parser = build_parser()._subparsers._group_actions[0].choices["steady"]
+    option = next(a for a in steady_parser._actions if a.dest == "globalisation")
+    assert tuple(option.choices) == steady.newton.GLOBALISATIONS
 
 
 def test_unknown_globalisation_is_refused():
@@ -208,7 +268,16 @@ def test_cli_writes_the_steady_file_and_refuses_bad_input(tmp_path, capsys):
         assert int(ds["unstable_modes"][...]) == 0
         assert len(ds["eigenvalues_real"][:]) == 4 and len(ds["eigenvalues_imag"][:]) == 4
         assert "eq43" in ds.config and ds.py_pde_version
+        assert ds.eigensolver == "davidson" and ds.eigensolver_products > 0  # plane: Fourier
     capsys.readouterr()
+    again = ["-o", str(out), "--overwrite", "--eigenvalues", "0"]
+    assert main(["steady", str(scene), *again, "--globalisation", "pseudo_transient"]) == 0
+    with netCDF4.Dataset(out) as ds:
+        assert ds.pseudo_transient_steps > 0 and float(ds["residual"][-1]) <= 1e-10
+    capsys.readouterr()
+    with pytest.raises(SystemExit):  # argparse names the choices
+        main(["steady", str(scene), *again, "--globalisation", "trust_region"])
+    assert "line_search" in capsys.readouterr().err
     assert main(["steady", str(scene), "-o", str(out)]) == 2  # exists
     refusal = capsys.readouterr().err
     assert "exists; use --overwrite" in refusal and "--resume" not in refusal

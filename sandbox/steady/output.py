@@ -98,6 +98,9 @@ def write_steady(
         ds.newton_seconds = result.seconds
         ds.pseudo_transient_steps = result.pseudo_steps
         ds.orbit_drift = result.drift  # ||F - F_perp|| / ||u|| (sandbox.steady.newton)
+        if stability is not None:  # which eigensolver, and its cost (sandbox.steady.stability)
+            ds.eigensolver = stability.method
+            ds.eigensolver_products = stability.products
     return path
 
 
@@ -127,8 +130,10 @@ def steady_scene(
     eigenvalues: int = 6,
     overwrite: bool = False,
     tol: float | None = None,
+    globalisation: str = "auto",
 ) -> dict[str, Any]:
-    """Newton from the scene's initial state, the stability of the result, the file.
+    """Newton from the scene's initial state (``globalisation``: one of
+    :data:`~.newton.GLOBALISATIONS`), the stability of the result, the file.
 
     Raises:
         SceneError: bad input (a protocol, a model without linearisation, an output
@@ -157,7 +162,9 @@ def steady_scene(
     except NotImplementedError as err:
         raise SceneError([f"model.equation: {err}"], scene.source) from None
     with ResultLock(path):  # one writer per file, as for runs (sandbox.locking)
-        result = solve(model, plan.state, tol=TOLERANCE if tol is None else tol)
+        result = solve(
+            model, plan.state, tol=TOLERANCE if tol is None else tol, globalisation=globalisation
+        )
         stable = None
         if eigenvalues:
             stable = leading(model, result.u, eigenvalues, system=result.system)
