@@ -8,11 +8,12 @@
 # hexagon range, 0.5 rho kappa^2 (Eq. 76, rho = 1/c1^2), over a duration of 96 e-folds of
 # the final linear growth rate sigma(k_c) = gamma0^2/(4 gamma2) - a, then holds Sigma_e for
 # 72 e-folds (D24 = 24/sigma: ramp 4 D24, hold 3 D24, a frame every D24/4;
-# out/defects_rate/design.py computes the numbers). The ramp and hold are what the rate
-# check asked for (docs/guide/defects_noise.md, "Rate check"): the defects anneal slowly and keep falling
-# with slower ramps; with ramps of 24, 48, 96 e-folds and the same 72-e-fold hold, the R = 63 h
-# sphere kept 69, 62, 52 disclinations, and halving the rate changed the mean by more than
-# its spread over 4 seeds until the ramp of 96 e-folds (52.0 +- 4.9 -> 49.0 +- 5.0 at 192).
+# out/defects_rate/design.py computes the numbers). The defects anneal slowly and keep
+# falling with slower ramps (docs/guide/defects_noise.md, "Rate check"): with ramps of 24,
+# 48, 96, 192, 384 e-folds and the same 72-e-fold hold the R = 63 h sphere keeps 69, 62, 52,
+# 49, 43 disclinations (4 seeds); halving the ramp of 96 e-folds keeps 4 of the 6 surfaces
+# within their spread (the other halvings 3, 3 and 2 of 6): the cheapest of the rates tried
+# that does best; none keeps all 6.
 # Reduced against the full sweep: spheres R = 36 ... 63 h (R/lambda_c = 4 ... 7,
 # not 4 ... 20), one prolate spheroid (aspect 1.5) on a finite-volume grid
 # below the calibrated resolution rule (240 x 120, resolution_check off: the rule asks for

@@ -10,9 +10,9 @@
 # range, 0.5 rho kappa^2 (Eq. 76, rho = 1/c1^2), over 96 e-folds of the final linear growth
 # rate sigma(k_c) = gamma0^2/(4 gamma2) - a, then holds Sigma_e for 72 e-folds
 # (D24 = 24/sigma: ramp 4 D24, hold 3 D24, a frame every D24/2, 14 frames a run, each
-# analysed for defects; out/defects_rate/design.py computes the numbers): the protocol whose
-# rate check passed on the reduced sweep (defects_compression_small_sweep.yaml; the defects
-# anneal slowly, and faster ramps or shorter holds leave more of them).
+# analysed for defects; out/defects_rate/design.py computes the numbers): the protocol of
+# defects_compression_small_sweep.yaml, whose rate check keeps 4 of 6 surfaces within their
+# spread (the defects anneal slowly; slower ramps leave fewer of them at every rate tried).
 # Surfaces: spheres R = 36, 54, 72, 99, 135, 180 h (R/lambda_c = 4, 6, 8, 11, 15, 20);
 # prolate spheroids a = 36 h with c = 54 h, 72 h (aspect 1.5, 2) and oblate ones c = 30 h
 # with a = 45 h, c = 25 h with a = 50 h (1.5, 2), on finite-volume grids of 0.63 h along
