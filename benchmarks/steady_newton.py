@@ -13,8 +13,14 @@ The time integrations (``sandbox run``: etdrk2, adaptive, rtol 1e-3) are timed
 separately. The baseline (M = (L − s)^{-1}) runs in the same process after the new one;
 it stops after two Newton steps in a row at GMRES's 600-iteration cap.
 
+With ``--eigenvalues K`` the K leading eigenvalues of the new solve's state are computed
+by both eigensolvers of :mod:`sandbox.steady.stability` in the same run (Davidson needs
+Gauss–Legendre rings: ``--nodes gauss_legendre``): seconds, products with J and the
+largest difference of the eigenvalues.
+
     python benchmarks/steady_newton.py [--cases quickstart r80] [--baseline-iterations 25]
         [--globalisation auto|line_search|pseudo_transient] [--no-baseline]
+        [--nodes uniform|gauss_legendre] [--eigenvalues K]
 """
 
 from __future__ import annotations
@@ -49,7 +55,7 @@ CASES = {
 }
 
 
-def guess(name: str, folder: Path):
+def guess(name: str, folder: Path, nodes: str = "uniform"):
     """(model, time-integrated state, seconds of the integration) of a case: ``sandbox run``
     of the quickstart scene with the case's overrides (one thread), its last frame."""
     import xarray as xr
@@ -60,6 +66,7 @@ def guess(name: str, folder: Path):
 
     overrides, t_end = CASES[name]
     overrides = [*overrides, f"time.t_end={t_end}", "trackers.steady_state.tol=1e-12"]
+    overrides.append(f"grid.nodes={nodes}")
     path = folder / f"{name}.nc"
     command = [sys.executable, "-m", "sandbox.cli", "run", str(QUICKSTART), "-o", str(path)]
     command += [arg for o in overrides for arg in ("--set", o)]
@@ -138,12 +145,14 @@ def main() -> None:
         "--globalisation", default="auto", choices=["auto", "line_search", "pseudo_transient"]
     )
     parser.add_argument("--no-baseline", action="store_true", help="skip the (L - s)^-1 solve")
+    parser.add_argument("--nodes", default="uniform", choices=["uniform", "gauss_legendre"])
+    parser.add_argument("--eigenvalues", type=int, default=0, metavar="K")
     args = parser.parse_args()
     from geometries.operators import threads
 
     with threads.using(1), tempfile.TemporaryDirectory() as folder:
         for name in args.cases:
-            model, state, seconds = guess(name, Path(folder))
+            model, state, seconds = guess(name, Path(folder), args.nodes)
             print(f"{name}: grid {state.grid.shape}, time integration {seconds:.1f} s")
             runs = [("new", False, args.max_iterations)]
             if not args.no_baseline:
@@ -162,6 +171,36 @@ def main() -> None:
             if old is not None and new["u"] is not None and old["u"] is not None:
                 gap = np.max(np.abs(new["u"] - old["u"])) / np.max(np.abs(new["u"]))
                 print(f"  max |u_new - u_old| / max |u| = {gap:.1e}")
+            if args.eigenvalues and new["u"] is not None:
+                eigensolvers(model, state.grid, new["u"], args.eigenvalues)
+
+
+def eigensolvers(model, grid, u, k: int) -> None:
+    """The k leading eigenvalues at u by Davidson and by Arnoldi, in the same run."""
+    from geometries.fields import SurfaceScalarField
+    from sandbox import steady
+
+    found = {}
+    for method in ("davidson", "arnoldi"):
+        system = steady.SteadySystem(model, grid)
+        started = time.perf_counter()
+        try:
+            found[method] = steady.stability(
+                model, SurfaceScalarField(grid, u), k, system=system, method=method
+            )
+        except RuntimeError as err:  # Davidson off Gauss rings
+            print(f"  {method}: {str(err)[:100]}")
+            continue
+        result = found[method]
+        print(
+            f"  {method}: {time.perf_counter() - started:.1f} s, {result.products} products "
+            f"with J, unstable {result.unstable_modes}, symmetry {result.symmetry_modes}, "
+            f"largest residual {np.max(result.residuals) / result.scale:.1e} x scale"
+        )
+    if len(found) == 2:
+        a, b = found["davidson"], found["arnoldi"]
+        gap = np.max(np.abs(a.eigenvalues.real - b.eigenvalues.real)) / a.scale
+        print(f"  max |lambda_davidson - lambda_arnoldi| = {gap:.1e} x scale")
 
 
 def report(label: str, outcome: dict) -> None:
