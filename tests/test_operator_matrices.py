@@ -139,7 +139,9 @@ EVEN_BLOCK_GRIDS = sorted(name for name, (_, shape) in BLOCK_GRIDS.items() if sh
 
 @pytest.mark.parametrize("name", EVEN_BLOCK_GRIDS)
 def test_blocks_of_the_nyquist_modes(name):
-    """The family drops Nyquist wavenumbers from first derivatives; the blocks agree.
+    """Δ keeps the θ1 Nyquist wavenumber (first derivatives drop it, Δ does not: else
+    (−1)^i would be a spurious null mode): Δ(−1)^i = −(π/h1)² a^{11} (−1)^i exactly
+    (h1 the θ1 spacing), on the plane and the torus, and the blocks agree.
 
     Only grids with even n_theta1 have a θ1 Nyquist mode."""
     make_geometry, shape = BLOCK_GRIDS[name]
@@ -149,8 +151,8 @@ def test_blocks_of_the_nyquist_modes(name):
     expected = ops.laplace(alternating)
     basis = ops.laplace_blocks()
     np.testing.assert_allclose(basis.apply(alternating), expected, atol=1e-12)
-    if not ops.constant_metric:  # Nyquist in θ1 and constant in θ2: Δ = 0 here
-        assert np.max(np.abs(expected)) < 1e-12
+    exact = -((np.pi / ops.spacing[0]) ** 2) * ops.tensor("metric")[0, 0] * alternating
+    assert relative_error(expected, exact) < ROUND_OFF
 
 
 def test_blocks_are_hermitian_with_the_area_element(spectral_operators):
