@@ -104,6 +104,7 @@ def test_the_setting_reaches_ducc0_the_ffts_numba_and_blas(monkeypatch):
         sphere.operators.gradient_squared(u_sphere)
         sphere.operators.laplace(u_sphere)
         torus.operators.laplace(u_torus)
+        torus.operators.covariant_gradient(u_torus)
         torus.operators.laplacian_eigenbasis().forward(u_torus)
         assert numba.get_num_threads() == min(TWO, numba.config.NUMBA_NUM_THREADS)
         blas = [i for i in threadpoolctl.threadpool_info() if i["user_api"] == "blas"]
@@ -122,6 +123,7 @@ def test_the_setting_reaches_ducc0_the_ffts_numba_and_blas(monkeypatch):
         "synthesis_2d_deriv1",
         "analysis_2d",
         "rfft",
+        "irfft",
         "rfft2",
         "irfft2",
     }
