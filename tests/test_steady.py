@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import itertools
 import math
+from pathlib import Path
 
 import netCDF4
 import numpy as np
@@ -149,6 +150,47 @@ def test_davidson_equals_arnoldi_on_a_sphere_pattern_and_a_warm_start_saves_prod
     warm = steady.stability(model, result.u, k=8, system=result.system, start=davidson.eigenvectors)
     np.testing.assert_allclose(warm.eigenvalues.real, davidson.eigenvalues.real, atol=1e-8 * scale)
     assert warm.products < davidson.products / 3
+
+
+@pytest.mark.slow
+def test_aliased_rotation_modes_are_symmetry_modes_not_unstable_ones(tmp_path):
+    """Table I hexagons at R = 40 h on 192 × 96 Gauss rings (the quickstart from hexagons
+    to t = 4000, Σe = 0.6, as benchmarks/steady_newton.py): the rotations about x and y
+    are symmetries of the continuous equation only, so their eigenvalues leave zero by the
+    aliasing (1.9e-5, −5.8e-6, −2.5e-5 × scale, above ZERO_TOL) and their eigenvectors
+    span{G u} by 0.6–1.5 %. They are the 3 symmetry modes, within twice the spread of
+    GᵀJG, and the state is stable."""
+    import xarray as xr
+
+    from sandbox.config import load_scene
+    from sandbox.plan import make_plan
+
+    quickstart = Path(__file__).resolve().parent.parent / "experiments" / "quickstart.yaml"
+    overrides = [
+        "initial.kind=hexagons",
+        "initial.amplitude=1.0",
+        "grid.nodes=gauss_legendre",
+        "time.t_end=4000",
+        "trackers.steady_state=null",
+        "trackers.progress=false",
+    ]
+    out = tmp_path / "guess.nc"
+    assert (
+        main(
+            ["run", str(quickstart), "-o", str(out), *[a for o in overrides for a in ("--set", o)]]
+        )
+        == 0
+    )
+    plan = make_plan(load_scene(quickstart, overrides, steady=True))
+    with xr.open_dataset(out) as ds:
+        guess = SurfaceScalarField(plan.grid, np.asarray(ds["u"].isel(time=-1).values, dtype=float))
+    result = steady.solve(plan.model, guess)
+    found = steady.stability(plan.model, result.u, k=8, system=result.system)
+    assert found.method == "davidson"
+    near_zero = found.eigenvalues[:3].real / found.scale
+    assert np.max(np.abs(near_zero)) > 1e-5  # beyond ZERO_TOL: the old test counted one
+    assert found.symmetry_modes == 3 and list(found.symmetry[:3]) == [True, True, True]
+    assert found.unstable_modes == 0
 
 
 def test_self_adjoint_probe_tells_the_sphere_uniform_rings_apart():

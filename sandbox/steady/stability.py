@@ -45,8 +45,9 @@ Measured (one BLAS thread, load 8–10 on 2 cores, k = 8, the same eigenvalues t
 Accuracy: every eigenvalue comes with the residual ‖Jv − λv‖/‖v‖ of its eigenvector
 (area norms, exact J), against which |λ| can be read.
 
-Symmetry modes are eigenvalues with |λ| ≤ ``zero_tol`` × scale whose eigenvector lies in
-span{G_k u} (:mod:`.symmetry`) to ``symmetry_tol``; they are reported apart, and the
+Symmetry modes are eigenvalues with |λ| ≤ max(``zero_tol`` × scale, twice the spread
+the grid gives the symmetry directions, :func:`symmetry_spread`) whose eigenvector lies
+in span{G_k u} (:mod:`.symmetry`) to ``symmetry_tol``; they are reported apart, and the
 unstable count (Re λ > zero_tol × scale) excludes them.
 """
 
@@ -66,8 +67,10 @@ Array = np.ndarray
 
 ZERO_TOL = 1e-5
 """|λ| below this × the linear scale counts as zero (marginal)."""
-SYMMETRY_TOL = 1e-3
-"""An eigenvector within this (relative distance) of span{G u} is a symmetry mode."""
+SYMMETRY_TOL = 0.05
+"""An eigenvector within this (relative distance) of span{G u}, with |λ| ≤ max(ZERO_TOL ×
+scale, 2 × :func:`symmetry_spread`), is a symmetry mode (aliasing moves the rotation
+modes' eigenvectors up to 1.5 % off span{G u} at R = 40 h on 192 × 96)."""
 
 
 class DavidsonError(RuntimeError):
@@ -125,7 +128,9 @@ linear part is self-adjoint in the grid's weights (:func:`self_adjoint`), and Ar
 elsewhere or where Davidson stalls."""
 STALL_ROUNDS = 40
 """Davidson stops (:class:`DavidsonError`) where this many rounds did not halve its
-largest wanted residual."""
+largest wanted residual. That happens where k cuts a tight cluster: the quickstart
+hexagons with k = 6 (five eigenvalues within 1.3e-4 × scale from the 4th on), where
+"auto" then runs Arnoldi (with k = 8 Davidson converges: 24.5 s against Arnoldi's 439 s)."""
 SELF_ADJOINT_TOL = 1e-10
 """|⟨x, Ly⟩ − ⟨Lx, y⟩| / (‖x‖ ‖Ly‖) below this: the grid's weights make L self-adjoint."""
 
@@ -203,9 +208,10 @@ def stability(
         [_residual(system, exact, lam, v) for lam, v in zip(eigenvalues, vectors, strict=True)]
     )
     directions, _ = symmetry_directions(system, u)
+    zero = max(zero_tol * scale, 2 * symmetry_spread(system, exact, directions))
     symmetric = np.array(
         [
-            abs(lam) <= zero_tol * scale and _distance(system, v, directions) <= symmetry_tol
+            abs(lam) <= zero and _distance(system, v, directions) <= symmetry_tol
             for lam, v in zip(eigenvalues, vectors, strict=True)
         ],
         dtype=bool,
@@ -453,6 +459,20 @@ def _residual(system: SteadySystem, jacobian, eigenvalue: complex, vector: Array
     error = image - eigenvalue * vector
     size = np.hypot(system.norm(re), system.norm(im))
     return float(np.hypot(system.norm(error.real), system.norm(error.imag)) / size)
+
+
+def symmetry_spread(system: SteadySystem, jacobian, directions: Array) -> float:
+    """The largest |eigenvalue| of GᵀJG (G the orthonormal symmetry directions): how far
+    from zero the grid puts the symmetry modes. Zero for exact symmetries; on Gauss rings
+    the rotations about x and y are symmetries of the continuous equation only (products
+    alias): Table I hexagons at R = 40 h on 192 × 96 give 1.5e-4 × scale, their rotation
+    eigenvalues 1.9e-5, −5.8e-6, −2.5e-5 × scale (beyond ZERO_TOL: the positive one was
+    counted as unstable) with eigenvectors 0.6–1.5 % off span{G u}."""
+    if len(directions) == 0:
+        return 0.0
+    images = [jacobian(g) for g in directions]
+    projected = np.array([[system.inner(g, image) for image in images] for g in directions])
+    return float(np.max(np.abs(np.linalg.eigvalsh(0.5 * (projected + projected.T)))))
 
 
 def _distance(system: SteadySystem, vector: Array, directions: Array) -> float:
