@@ -54,6 +54,18 @@ def _rebuild(cls: type[Geometry], parameters: dict[str, Any]) -> Geometry:
     return cls(**parameters)
 
 
+def invariants_of(H: Array, K: Array) -> dict[str, Array]:
+    """H, K and the combinations of Eq. (26): R = 4H² − 2K, S = 2H(4H² − 3K),
+    T = 16H²(H² − K) + 2K² (one formula for every surface, parametrised or meshed)."""
+    return {
+        "H": H,
+        "K": K,
+        "R": 4 * H**2 - 2 * K,
+        "S": 2 * H * (4 * H**2 - 3 * K),
+        "T": 16 * H**2 * (H**2 - K) + 2 * K**2,
+    }
+
+
 class Geometry(ABC):
     """A parametrised surface Θ(θ1, θ2) with its fundamental forms and curvature.
 
@@ -215,13 +227,7 @@ class Geometry(ABC):
         shape = np.broadcast(theta1, theta2).shape
         H = np.broadcast_to(self.mean_curvature(theta1, theta2), shape)
         K = np.broadcast_to(self.gaussian_curvature(theta1, theta2), H.shape)
-        return {
-            "H": H,
-            "K": K,
-            "R": 4 * H**2 - 2 * K,
-            "S": 2 * H * (4 * H**2 - 3 * K),
-            "T": 16 * H**2 * (H**2 - K) + 2 * K**2,
-        }
+        return invariants_of(H, K)
 
     # --- grids and fields ---------------------------------------------------------------
     def spectral_family(self) -> type | None:

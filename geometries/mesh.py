@@ -51,7 +51,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from .base import Geometry
+from .base import Geometry, invariants_of
 
 Array = np.ndarray
 
@@ -270,14 +270,7 @@ class Mesh(Geometry):
         if nodes:
             index = np.asarray(nodes[0]).astype(int)
             k1, k2 = k1[index], k2[index]
-        H, K = 0.5 * (k1 + k2), k1 * k2
-        return {
-            "H": H,
-            "K": K,
-            "R": 4 * H**2 - 2 * K,
-            "S": 2 * H * (4 * H**2 - 3 * K),
-            "T": 16 * H**2 * (H**2 - K) + 2 * K**2,
-        }
+        return invariants_of(0.5 * (k1 + k2), k1 * k2)
 
     def curvature_tensors(self) -> dict[str, Array]:
         """b = Σ κ_i d_i d_iᵀ and c = Σ κ_i² d_i d_iᵀ per vertex, shape (n, 3, 3): the
