@@ -157,12 +157,16 @@ def test_laplacian_and_gradient_of_a_height_function(tmp_path):
 
 
 def _mesh_eigenvalues(grid, count):
+    """The ``count`` eigenvalues of Δ nearest 0. ARPACK is asked for 16 more, from a fixed
+    start vector: asked for exactly l ≤ 5's 36 it may miss a copy of the split l = 5 cluster
+    and return an l = 6 value in its place (seen in a fresh environment: l = 5 off by 32 %)."""
     ops = grid.operators
     mass = scipy.sparse.diags(ops.cell_volumes()).tocsc()
+    start = np.random.default_rng(0).standard_normal(mass.shape[0])
     values = scipy.sparse.linalg.eigsh(
-        ops.stiffness.tocsc(), k=count, M=mass, sigma=-1e-6, which="LM"
+        ops.stiffness.tocsc(), k=count + 16, M=mass, sigma=-1e-6, which="LM", v0=start
     )[0]
-    return np.sort(-values)[::-1]  # eigenvalues of Δ, from 0 down
+    return np.sort(-values)[::-1][:count]  # eigenvalues of Δ, from 0 down
 
 
 def test_low_spherical_harmonics_are_eigenmodes_to_second_order(tmp_path):
