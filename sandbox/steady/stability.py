@@ -7,7 +7,7 @@ Two eigensolvers, both on vectors kept in the range of the grid's projection P (
 acts; on the sphere the grid holds more values than coefficients, and rounding outside
 that range would grow into a spurious null space):
 
-- **Davidson** (the default on patterns, :func:`_davidson`): a block of k + guard vectors,
+- **Davidson** (:func:`_davidson`; the default where it applies): a block of k + guard vectors,
   Rayleigh–Ritz on VᵀJV, expanded each round by M r, r = Jx − θx the residuals of the
   unconverged Ritz pairs and M ≈ (J − σ)^{-1} the two-level preconditioner of
   :mod:`.preconditioner` at a shift σ right of the spectrum. M r is the shift-invert
@@ -40,6 +40,7 @@ Measured (one BLAS thread, load 8–10 on 2 cores, k = 8, the same eigenvalues t
 | --- | --- | --- |
 | SH hexagons, R = 8 sphere, 64 × 32 Gauss rings | 4.5 s, 9783 products with J | 0.2 s, 682 |
 | Table I hexagons, R = 40 h, Σe = 0.3, 192 × 96 Gauss rings | 316 s, 12530 | 16.7 s, 404 |
+| quickstart hexagons, Σe = 0.6, same grid (benchmark, load 3–5) | 439 s, 11277 | 24.5 s, 839 |
 | flat R = 7.5 sphere, k = 20 (multiplicities 15 and 13) | 1.0 s | 0.56 s |
 
 Accuracy: every eigenvalue comes with the residual ‖Jv − λv‖/‖v‖ of its eigenvector
