@@ -77,17 +77,22 @@ def _flag(key: str, value: Any, problems: list[str]) -> bool | None:
     return value
 
 
-def _name(key: str, value: Any, problems: list[str]) -> str | None:
-    from . import registered
-
-    solvers = registered()
-    if not isinstance(value, str) or value not in solvers:
+def _one_of(key: str, value: Any, choices, what: str, problems: list[str]) -> str | None:
+    """``value`` if it is one of ``choices``, else None and the problem (with the choices
+    and the nearest name)."""
+    if not isinstance(value, str) or value not in choices:
         problems.append(
-            f"{key}: {value!r} is not a solver; choose one of {sorted(solvers)}"
-            f"{did_you_mean(value, solvers)}"
+            f"{key}: {value!r} is not {what}; choose one of {list(choices)}"
+            f"{did_you_mean(value, choices)}"
         )
         return None
     return value
+
+
+def _name(key: str, value: Any, problems: list[str]) -> str | None:
+    from . import registered
+
+    return _one_of(key, value, sorted(registered()), "a solver", problems)
 
 
 def _accepted_by(parse: Any) -> Any:
@@ -116,13 +121,7 @@ PRECONDITIONER_CHOICES = ("auto", "axisymmetric", "factorised", "amg")
 
 
 def _preconditioner(key: str, value: Any, problems: list[str]) -> str | None:
-    if not isinstance(value, str) or value not in PRECONDITIONER_CHOICES:
-        problems.append(
-            f"{key}: {value!r} is not valid; choose one of {list(PRECONDITIONER_CHOICES)}"
-            f"{did_you_mean(value, PRECONDITIONER_CHOICES)}"
-        )
-        return None
-    return value
+    return _one_of(key, value, PRECONDITIONER_CHOICES, "valid", problems)
 
 
 def _accuracy(key: str, value: Any, problems: list[str]) -> dict[str, Any] | None:
