@@ -84,6 +84,7 @@ nav:
       - studies/hysteresis_sphere_sweep.hysteresis.md
       - studies/hysteresis_check_sweep.hysteresis.md
       - studies/hysteresis_stage_check_sweep.hysteresis.md
+      - studies/hysteresis_realisations_sweep.hysteresis.md
       - studies/bifurcation_R80_branch.branch.md
       - studies/hexagons_sphere_sweep.hexagons.md
       - studies/hexagons_check_sweep.hexagons.md
