@@ -49,6 +49,20 @@ def install_plugin(
     importlib.invalidate_caches()
 
 
+def run_cli(*args: str, cwd: Path | None = None, **options) -> subprocess.CompletedProcess:
+    """``sandbox ARGS`` in a fresh interpreter (``python -m sandbox.cli``), as a user runs it:
+    its exit status, stdout and stderr as text, never raising on a non-zero status.
+    ``options`` go to ``subprocess.run`` (``env``, ``timeout``, ``preexec_fn`` ...)."""
+    return subprocess.run(
+        [sys.executable, "-m", "sandbox.cli", *args],
+        capture_output=True,
+        text=True,
+        check=False,
+        cwd=cwd,
+        **options,
+    )
+
+
 def sandbox_info(plugin_folder: Path) -> subprocess.CompletedProcess:
     """``sandbox info`` in a fresh interpreter that sees the plugins in ``plugin_folder``."""
     path = f"{plugin_folder}{os.pathsep}{os.environ.get('PYTHONPATH', '')}"

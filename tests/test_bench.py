@@ -6,21 +6,15 @@ from __future__ import annotations
 import csv
 import itertools
 import math
-import subprocess
 import sys
 
 import numpy as np
 import pytest
+from conftest import run_cli
 
 from sandbox.bench import BenchInputError, band_limited_random, fourier_resample, run_bench
 
 OURS = ("etd1", "etdrk4")
-
-
-def run_cli(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run(
-        [sys.executable, "-m", "sandbox.cli", *args], capture_output=True, text=True, check=False
-    )
 
 
 @pytest.fixture(scope="module")

@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import xarray as xr
+from conftest import run_cli
 
 from sandbox import theory
 from sandbox.yamlio import dump_yaml, read_yaml
@@ -37,16 +38,6 @@ PLANE = {
     "trackers": {"progress": False},
     "output": {"path": "out/plane.nc"},
 }
-
-
-def run_cli(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess:
-    return subprocess.run(
-        [sys.executable, "-m", "sandbox.cli", *args],
-        capture_output=True,
-        text=True,
-        check=False,
-        cwd=cwd,
-    )
 
 
 def write_scene(tmp_path: Path, name: str = "scene.yaml", **changes) -> Path:

@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import xarray as xr
+from conftest import run_cli
 
 from sandbox import sweep
 from sandbox.config import SceneError
@@ -52,8 +53,8 @@ def problems_of(data: dict, folder: Path) -> list[str]:
 
 
 def cli(*args: str, cwd: Path, **kwargs) -> subprocess.CompletedProcess:
-    command = [sys.executable, "-m", "sandbox.cli", "sweep", *args]
-    return subprocess.run(command, cwd=cwd, capture_output=True, text=True, timeout=120, **kwargs)
+    """``sandbox sweep ARGS`` in a fresh interpreter, cut off after 120 s."""
+    return run_cli("sweep", *args, cwd=cwd, timeout=120, **kwargs)
 
 
 def outcomes(folder: Path) -> dict[str, dict]:

@@ -25,6 +25,7 @@ import numpy as np
 import pde
 import pytest
 import xarray as xr
+from conftest import run_cli
 
 import geometries
 import sandbox.solvers  # noqa: F401  (registers the solvers)
@@ -62,16 +63,6 @@ def scene_file(folder: Path, name: str = "scene.yaml", scene: dict | None = None
     file = folder / name
     file.write_text(dump_yaml(data))
     return file
-
-
-def cli(*args: str, cwd: Path) -> subprocess.CompletedProcess:
-    return subprocess.run(
-        [sys.executable, "-m", "sandbox.cli", *args],
-        capture_output=True,
-        text=True,
-        check=False,
-        cwd=cwd,
-    )
 
 
 def run_main(capsys, monkeypatch, folder: Path, *args: str) -> tuple[int, str]:
@@ -139,7 +130,7 @@ def test_scene_expressions_never_run_code(tmp_path, name, change):
     file = scene_file(tmp_path, scene=scene)
     start = time.monotonic()
     for command in ("validate", "run"):
-        result = cli(command, str(file), cwd=tmp_path)
+        result = run_cli(command, str(file), cwd=tmp_path)
         assert result.returncode == 2, result.stderr
         assert "Traceback" not in result.stderr
     assert time.monotonic() - start < 30
@@ -151,7 +142,7 @@ def test_scene_expressions_never_run_code(tmp_path, name, change):
 def test_yaml_tags_that_construct_objects_are_refused(tmp_path):
     text = dump_yaml(PLANE) + "extra: !!python/object/apply:os.system ['touch MARKER']\n"
     (tmp_path / "scene.yaml").write_text(text)
-    result = cli("validate", "scene.yaml", cwd=tmp_path)
+    result = run_cli("validate", "scene.yaml", cwd=tmp_path)
     assert result.returncode == 2 and "Traceback" not in result.stderr
     assert not (tmp_path / "MARKER").exists()
 
@@ -169,12 +160,14 @@ def test_a_received_result_file_never_runs_code(tmp_path, result_file, reader):
     hostile = copy_of(result_file, tmp_path, "received.nc")
     set_attributes(hostile, config=HOSTILE_CONFIG, grid=HOSTILE_GRID)
     if reader == "plot":
-        result = cli("plot", str(hostile), cwd=tmp_path)
+        result = run_cli("plot", str(hostile), cwd=tmp_path)
     elif reader == "resume":
-        result = cli("run", str(scene_file(tmp_path)), "-o", str(hostile), "--resume", cwd=tmp_path)
+        result = run_cli(
+            "run", str(scene_file(tmp_path)), "-o", str(hostile), "--resume", cwd=tmp_path
+        )
     elif reader == "initial_file":
         scene = scene_file(tmp_path, initial={"kind": "file", "path": str(hostile)})
-        result = cli("run", str(scene), cwd=tmp_path)
+        result = run_cli("run", str(scene), cwd=tmp_path)
     else:
         code = (
             "import sys, xarray; from sandbox.analysis import grid_of\n"
@@ -387,7 +380,7 @@ def test_two_runs_never_write_one_file(tmp_path):
         while not (lock.exists() and lock.stat().st_size) and time.monotonic() < deadline:
             time.sleep(0.05)
         for flags in (["--overwrite"], ["--resume"]):
-            second = cli("run", str(scene), *flags, cwd=tmp_path)
+            second = run_cli("run", str(scene), *flags, cwd=tmp_path)
             assert second.returncode == 2, second.stderr
             assert f"process {first.pid}" in second.stderr, second.stderr
             assert "Traceback" not in second.stderr
@@ -462,7 +455,7 @@ def test_damaged_files_are_errors_never_zeros(tmp_path, capsys, monkeypatch, res
 def test_a_truncated_initial_file_fails_in_a_fresh_process(tmp_path, result_file):
     bad = _damaged(result_file, tmp_path, "truncated")
     scene = scene_file(tmp_path, initial={"kind": "file", "path": str(bad)})
-    result = cli("run", str(scene), cwd=tmp_path)
+    result = run_cli("run", str(scene), cwd=tmp_path)
     assert result.returncode == 2 and "cut off" in result.stderr, result.stderr
     assert "Traceback" not in result.stderr
 
@@ -525,7 +518,7 @@ def test_identical_adaptive_runs_with_progress_are_bitwise_equal(tmp_path):
         trackers={"progress": True},
     )
     for name in ("a.nc", "b.nc"):
-        result = cli("run", str(scene), "-o", name, cwd=tmp_path)
+        result = run_cli("run", str(scene), "-o", name, cwd=tmp_path)
         assert result.returncode == 0, result.stderr
         assert "ETA" in result.stderr
     with xr.open_dataset(tmp_path / "a.nc") as a, xr.open_dataset(tmp_path / "b.nc") as b:
@@ -674,7 +667,9 @@ def test_sigint_and_sigterm_save_close_and_say_how_to_resume(tmp_path, signum, s
     assert f"at t={t_stop:.6g}" in err
     assert round(t_stop / 0.1) == pytest.approx(t_stop / 0.1, abs=1e-6)  # a step's own state
     assert not (tmp_path / "out/plane.nc.lock").exists()
-    resumed = cli("run", str(scene), "--resume", "--set", f"time.t_end={t_stop + 20}", cwd=tmp_path)
+    resumed = run_cli(
+        "run", str(scene), "--resume", "--set", f"time.t_end={t_stop + 20}", cwd=tmp_path
+    )
     assert resumed.returncode == 0, resumed.stderr
     with xr.open_dataset(path) as ds:
         assert ds.sizes["time"] > frames and float(ds["time"][-1]) == t_stop + 20
@@ -700,7 +695,7 @@ def test_a_full_disk_ends_with_a_message_and_a_resumable_file(tmp_path):
     with xr.open_dataset(tmp_path / "out/plane.nc") as ds:
         frames = ds.sizes["time"]
         assert frames >= 2 and np.all(np.isfinite(ds["u"].values))
-    resumed = cli("run", str(scene), "--resume", cwd=tmp_path)
+    resumed = run_cli("run", str(scene), "--resume", cwd=tmp_path)
     assert resumed.returncode == 0, resumed.stderr
     with xr.open_dataset(tmp_path / "out/plane.nc") as ds:
         assert float(ds["time"][-1]) == 200 and ds.sizes["time"] == 101
