@@ -27,6 +27,7 @@ import sys
 import time
 
 from _results import write_rows
+from _stepping import timed_steps
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # reproducible timings on a shared machine
 
@@ -103,22 +104,8 @@ def step_cost(
         krylov.use("amg")
     t = stepper(state, 0.0, 2 * dt)  # the first steps build what the solves need
     setup = time.perf_counter() - start
-    times, counts = [], []
-    for _ in range(repeats):
-        begin = time.perf_counter()
-        before = (krylov.iterations, krylov.solves) if krylov is not None else (0, 0)
-        t = stepper(state, t, t + steps * dt)
-        times.append(time.perf_counter() - begin)
-        if krylov is not None:
-            counts.append((krylov.iterations - before[0], krylov.solves - before[1]))
-    solves = sum(c[1] for c in counts)
-    mean = sum(c[0] for c in counts) / solves if solves else float("nan")
-    return {
-        "setup_s": setup,
-        "ms_per_step": 1e3 * min(times) / steps,
-        "dt": dt,
-        "cg_iterations": mean,
-    }
+    ms_per_step, mean, _ = timed_steps(stepper, state, t, dt, steps, repeats, krylov)
+    return {"setup_s": setup, "ms_per_step": ms_per_step, "dt": dt, "cg_iterations": mean}
 
 
 def main(argv: list[str] | None = None) -> int:
