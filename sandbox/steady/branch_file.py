@@ -11,7 +11,9 @@ continuation loses nothing and ``--resume`` goes on from the last two points. La
     variables    parameter(point)                 the continuation key's value
                  u_point(point, theta1, theta2)   the steady states, units "h"
                  amplitude_point, energy_point, residual_point, arclength_point,
-                 step_point, newton_iterations_point, unstable_modes_point,
+                 step_point, newton_iterations_point, krylov_max_point,
+                 krylov_total_point (GMRES iterations of the correction: the most
+                 of one Newton step, all), unstable_modes_point,
                  stable_point (1 stable, 0 unstable, -1 not computed)   (point)
                  eigenvalues_real_point, eigenvalues_imag_point (point, eigenvalue)
                  special_point(point)             0 regular, 1 fold, 2 branch, 3 hopf
@@ -54,6 +56,11 @@ POINT_VARIABLES = {
     "unstable_modes_point": ("i4", "unstable modes (symmetry modes apart); -1: not computed", ""),
     "stable_point": ("i1", "1: stable, 0: unstable, -1: stability not computed", ""),
 }
+KRYLOV_VARIABLES = {
+    "krylov_max_point": ("i4", "most GMRES iterations of one Newton step of the correction"),
+    "krylov_total_point": ("i4", "GMRES iterations of all Newton steps of the correction"),
+}
+"""Krylov counts per point (not in files written before them; a resume reads none)."""
 SPECIAL_KINDS = ("regular", *KINDS)
 """The codes of ``special_point`` (its flag_values are their indices): one unlimited
 dimension only in the crash-safe netCDF-3 format, so special points are flags on points."""
@@ -121,6 +128,8 @@ class BranchWriter:
                 var.long_name = long_name
                 if units:
                     set_attributes(var, unit_attributes(units, long_name))
+            for name, (kind, long_name) in KRYLOV_VARIABLES.items():
+                ds.createVariable(name, kind, ("point",)).long_name = long_name
             for part in ("real", "imag") if eigenvalues else ():
                 var = ds.createVariable(f"eigenvalues_{part}_point", "f8", ("point", "eigenvalue"))
                 var.long_name = f"{part} parts of the leading eigenvalues of J (NaN: none)"
@@ -156,6 +165,10 @@ class BranchWriter:
             }
             for name, value in values.items():
                 ds[name][i] = value
+            if "krylov_max_point" in ds.variables:  # files written before them have none
+                krylov = [int(k) for k in point.krylov_iterations] or [0]
+                ds["krylov_max_point"][i] = max(krylov)
+                ds["krylov_total_point"][i] = sum(krylov)
             if "eigenvalue" in ds.dimensions:
                 found = np.full(ds.dimensions["eigenvalue"].size, np.nan, dtype=complex)
                 if point.stability is not None:

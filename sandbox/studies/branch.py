@@ -8,7 +8,8 @@ through the same page machinery (:mod:`sandbox.studies.pages.branch`). :func:`co
 gives
 
 - ``table``: one row per point: the parameter, max|u|, the energy (Eq. 37), the residual
-  ‖F‖/‖u‖, Newton's steps, the unstable modes (symmetry modes apart), the stability, the
+  ‖F‖/‖u‖, Newton's steps (and GMRES's: the most of one step, all of them, where the
+  file has them), the unstable modes (symmetry modes apart), the stability, the
   largest real part of the leading eigenvalues, and the special point's kind there;
 - ``tables["special"]``: folds, branch and Hopf points with the eigenvalues crossing
   (a lower bound where the computed spectrum did not reach past them);
@@ -113,6 +114,9 @@ def compute(ds: xr.Dataset) -> Result:
             "special": [SPECIAL_KINDS[c] if c else "" for c in codes],
         }
     )
+    if "krylov_max_point" in ds.variables:  # branch files written before them have none
+        table.insert(6, "krylov_max", _column(ds, "krylov_max_point", int))
+        table.insert(7, "krylov_total", _column(ds, "krylov_total_point", int))
     multiplicity = _column(ds, "multiplicity_point", int)
     exact = _column(ds, "multiplicity_exact_point", int)
     critical = _column(ds, "critical_real_point") + 1j * _column(ds, "critical_imag_point")

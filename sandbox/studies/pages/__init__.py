@@ -217,6 +217,8 @@ def write_report(
 ):
     """Write the report of the result file ``path``: ``.md``, ``.csv`` and ``.png`` named
     ``<stem>.<study>.*`` in ``out_dir`` (default: beside the result); returns the paths.
+    A study file (``.yaml``, :data:`STUDY_FILE_SUFFIXES`: the bifurcation study,
+    :mod:`sandbox.studies.bifurcation`) is reported from the files it names.
     ``reference``: a result file of the same study that ``path`` reruns points of;
     ``also``: further reruns of points of ``reference`` (:func:`report`).
 
@@ -230,11 +232,13 @@ def write_report(
         sandbox.trackers.netcdf.ResultFileError: not a readable result file, or one
             whose header or data are not what the sandbox writes.
     """
-    import matplotlib.pyplot as plt
-
     from ...outputs import output_problem, shown
 
     path = Path(path)
+    if path.suffix in STUDY_FILE_SUFFIXES:  # a study file (bifurcation): no result file
+        if reference is not None or also:
+            raise ReportError(f"{path}: a study file is reported alone (no --reference)")
+        return _write_study_file(path, out_dir, overwrite)
     with open_dataset(path) as ds:
         if is_branch(ds):  # a branch of steady states (sandbox continue): no study
             name = BRANCH
@@ -272,8 +276,49 @@ def write_report(
                         inputs += [Path(source), *run_files(other).values()]
                     guard_outputs(targets.values(), inputs)
                     result = report(ds, against, others)
+    title = STUDIES.get(name, "branch of steady states")
+    return _write_files(result, f"{title} ({path.name})", targets, inputs, overwrite)
+
+
+STUDY_FILE_SUFFIXES = (".yaml", ".yml")
+"""A report of a file with these suffixes reads it as a study file
+(:func:`sandbox.studies.bifurcation.read_study`)."""
+
+
+def _write_study_file(path: Path, out_dir: str | Path | None, overwrite: bool):
+    """The report of the study file ``path`` (a bifurcation study: its branch files and
+    the time-stepping studies' tables are its inputs)."""
+    from ...outputs import output_problem, shown
+    from .. import bifurcation
+
+    spec = bifurcation.read_study(path)
+    folder = Path(out_dir) if out_dir is not None else path.parent
+    name = bifurcation.STUDY
+    targets = {kind: folder / f"{path.stem}.{name}.{kind}" for kind in ("md", "csv", "png")}
+    for target in targets.values():
+        if problem := output_problem(target, creates_folders=True):
+            raise ReportError(f"the report file {shown(target)}: {problem}")
+    existing = [str(p) for p in targets.values() if p.exists()]
+    if existing and not overwrite:
+        raise ReportError(f"{', '.join(existing)} exists; pass --overwrite to replace it")
+    inputs = [path, *(Path(b["path"]) for b in spec["branches"])]
+    inputs += [Path(p) for p in spec["time_stepping"].values()]
+    guard_outputs(targets.values(), inputs)
+    result = page(study_data(name, lambda: bifurcation.compute(spec)))
+    return _write_files(result, f"{bifurcation.TITLE} ({path.name})", targets, inputs, overwrite)
+
+
+def _write_files(result: Report, title: str, targets: dict, inputs: list, overwrite: bool):
+    """Write a report's tables, page and figure to ``targets`` (md, csv, png; the further
+    tables beside them as ``<stem>.<study>.<table>.csv``), never onto an ``input``."""
+    import matplotlib.pyplot as plt
+
+    from ...outputs import output_problem, shown
+
+    folder = targets["md"].parent
+    stem = targets["md"].name[: -len(".md")]
     for table in result.tables:
-        targets[table] = folder / f"{path.stem}.{name}.{table}.csv"
+        targets[table] = folder / f"{stem}.{table}.csv"
         if problem := output_problem(targets[table], creates_folders=True):
             raise ReportError(f"the report file {shown(targets[table])}: {problem}")
         if targets[table].exists() and not overwrite:
@@ -282,8 +327,7 @@ def write_report(
     folder.mkdir(parents=True, exist_ok=True)
     for table, frame in result.tables.items():  # each replaces its file: never through a link
         replace_file(targets[table], lambda to, frame=frame: frame.to_csv(to, index=False))
-    title = STUDIES.get(name, "branch of steady states")
-    text = result.markdown(f"{title} ({path.name})")
+    text = result.markdown(title)
     replace_file(targets["md"], lambda to: to.write_text(text, encoding="utf-8"))
     replace_file(targets["csv"], lambda to: result.table.to_csv(to, index=False))
     figure = result.figure
