@@ -226,6 +226,8 @@ def test_report_of_a_study_file_puts_each_edge_beside_theory_and_time_stepping(
     branches = pd.read_csv(tmp_path / "bifurcation_study.bifurcation.branches.csv")
     assert branches["points"].tolist() == [4, 4, 3]
     assert branches["start_unstable_modes"].tolist() == [0, 0, 1]
+    assert branches["start_pattern"].tolist() == ["flat"] * 3  # u = 0: no dimples
+    assert branches["start_dimples"].tolist() == [0] * 3
     # GMRES counts of each correction as the writer stored them ([3, 7] per point)
     assert branches["krylov_per_newton"].tolist() == [5.0, 5.0, 5.0]
     assert branches["krylov_max"].tolist() == [7, 7, 7]

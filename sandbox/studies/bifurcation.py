@@ -311,6 +311,26 @@ def _a_zero(material: dict[str, float]) -> float:
     return float(brentq(a, 0.0, top, xtol=1e-12))
 
 
+def _start_lattice(ds, material: dict[str, float], sigma_e: float) -> dict[str, Any]:
+    """The first steady state's pattern (:func:`sandbox.patterns.classify`), its dimples
+    and their strain against Eq. (71)'s hexagons at λc of Eq. (47b)
+    (:func:`sandbox.studies.hexagons.strain`: √(N_d/N) − 1)."""
+    from ..analysis import grid_of
+    from ..patterns import classify
+    from ..theory import critical_wavelength, table1
+    from .hexagons import strain
+
+    report = classify(np.asarray(ds["u_point"].values[0], dtype=float), grid_of(ds))
+    t = table1(material["kappa"], material["eta"], material["nu"], material["c1"], sigma_e)
+    wavelength = float(critical_wavelength(t["gamma0"], t["gamma2"]))
+    dimples = int(report.n_dimples)
+    return {
+        "start_pattern": report.pattern,
+        "start_dimples": dimples,
+        "start_strain": strain(material["radius"], wavelength, dimples),
+    }
+
+
 def compute(spec: dict[str, Any]) -> Result:
     """The study's tables from a checked study file (:func:`read_study`): ``table`` one
     row per radius and edge; ``tables["branches"]`` one row per branch (its start, range,
@@ -328,6 +348,7 @@ def compute(spec: dict[str, Any]) -> Result:
             material = _material(ds, path)
             result = compute_branch(ds)
             seconds = float(ds.attrs.get("seconds", math.nan))
+            lattice = _start_lattice(ds, material, float(result.table["sigma_e"].iloc[0]))
         table, special = result.table, result.tables["special"]
         radius, rho_kappa2 = material["radius"], material["rho_kappa2"]
         branches.append(
@@ -340,6 +361,7 @@ def compute(spec: dict[str, Any]) -> Result:
                 "low": float(table["sigma_e"].min()),
                 "high": float(table["sigma_e"].max()),
                 "start_unstable_modes": int(table["unstable_modes"].iloc[0]),
+                **lattice,
                 "newton_per_point": float(table["newton_iterations"].mean()),
                 "krylov_per_newton": (
                     float(table["krylov_total"].sum() / table["newton_iterations"].sum())

@@ -101,10 +101,17 @@ def findings(result) -> list[str]:
             if np.isfinite(row["krylov_per_newton"])
             else ""
         )
+        lattice = (
+            f", {row['start_dimples']} dimples, strain {100 * row['start_strain']:+.2g} % "
+            "against Eq. (71)'s spacing at λc"
+            if row["start_dimples"]
+            else ""
+        )
         findings.append(
             f"Branch R = {row['radius']:g} h, {row['pattern']} from Σe = {row['start']:.4g}: "
             f"{row['points']} points over Σe {_interval(row['low'], row['high'])}, "
-            f"{row['start_unstable_modes']} unstable modes at the start, "
+            f"{row['start_unstable_modes']} unstable modes at the start "
+            f"({row['start_pattern']}{lattice}), "
             f"{row['newton_per_point']:.2g} Newton steps per point{krylov}, residual ≤ "
             f"{row['largest_residual']:.1e}, {row['seconds']:.0f} s; ended: {row['ended']}."
         )

@@ -1,0 +1,28 @@
+# Issue 21 item 5, the study `bifurcation` at R = 40 h (Table I, kappa = 1/40,
+# rho kappa^2 = 1.7683; Table I's a = 0 at Sigma_e = 3.333 = 1.885 rho kappa^2,
+# beyond it the uniform mode grows and the normal form does not hold).
+# The hexagon branch from its stable start (the Newton-converged guess of
+# experiments/bifurcation_R40_hex_guess.yaml, 0 unstable modes at Sigma_e = 0.5 rho kappa^2)
+# DOWN through its fold (the hexagons' lower edge; Eq. (76) -rho kappa^2/20 = -0.08842,
+# Eq. (78) -4(Bu*)^2/45, triad -9 rho kappa^2/80 = -0.1989) and back along the
+# unstable lower branch, 8 eigenvalues per point:
+#   sandbox run experiments/bifurcation_R40_hex_guess.yaml
+#   sandbox steady experiments/bifurcation_R40_hex_guess.yaml --eigenvalues 8 \
+#     --set initial.kind=file --set initial.path=out/bif28/bifurcation_R40_hex_guess.nc \
+#     -o out/bif28/bifurcation_R40_hex_steady.nc
+#   sandbox continue experiments/bifurcation_R40_hex_down.yaml
+geometry: {kind: sphere, radius: 40}
+grid: {shape: auto, method: spectral, nodes: gauss_legendre}
+model:
+  equation: eq43
+  material: {eta: 0.329, nu: 0.5, c1: 0.0188, sigma_e: 0.884167}
+initial: {kind: file, path: out/bif28/bifurcation_R40_hex_guess.nc}
+continuation:
+  key: model.material.sigma_e
+  start: 0.884167
+  stop: -0.4421
+  step: 0.1768
+  max_step: 0.3536
+  max_points: 14
+  eigenvalues: 8
+output: {path: out/bif28/bifurcation_R40_hex_down.nc}

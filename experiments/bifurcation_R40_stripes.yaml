@@ -1,0 +1,24 @@
+# Issue 21 item 5, the study `bifurcation` at R = 40 h (Table I, kappa = 1/40,
+# rho kappa^2 = 1.7683; Table I's a = 0 at Sigma_e = 3.333 = 1.885 rho kappa^2,
+# beyond it the uniform mode grows and the normal form does not hold).
+# The stripe-like branch: the axisymmetric ring state (rings around the theta2 axis at
+# k_c, no noise) is a steady state by symmetry; Newton finds it from the rings at
+# Sigma_e = 0.5 rho kappa^2 and the branch goes UP through its stability limit (b1 of
+# Eq. (76): rho kappa^2 = 1.768; triad 9 rho kappa^2/4 = 3.979) to 15 % past a = 0,
+# 8 eigenvalues per point:
+#   sandbox continue experiments/bifurcation_R40_stripes.yaml
+geometry: {kind: sphere, radius: 40}
+grid: {shape: auto, method: spectral, nodes: gauss_legendre}
+model:
+  equation: eq43
+  material: {eta: 0.329, nu: 0.5, c1: 0.0188, sigma_e: 0.884167}
+initial: {kind: stripes, amplitude: 1.0}
+continuation:
+  key: model.material.sigma_e
+  start: 0.884167
+  stop: 3.833
+  step: 0.1768
+  max_step: 0.7072
+  max_points: 30
+  eigenvalues: 8
+output: {path: out/bif28/bifurcation_R40_stripes.nc}
