@@ -538,21 +538,26 @@ def test_a_preconditioner_a_mesh_cannot_take_is_refused(tmp_path, value, problem
         check_scene(raw, str(scene))
 
 
-def test_eq34_is_refused_on_a_mesh_naming_the_models_that_run_there(tmp_path):
+def test_an_eq34_mesh_scene_runs(tmp_path):
+    """Eq. (34) on a mesh (tests/test_mesh_eq34.py checks its operators): the scene is
+    accepted and runs to a result file with energy and the CG iterations per frame."""
+    import xarray as xr
+
+    from sandbox.experiment import run_scene
     from sandbox.plan import check_scene
-    from sandbox.scene import SceneError
     from sandbox.yamlio import read_yaml
 
     write_surface(tmp_path / "sphere.obj", *icosphere(7.0, 3))
-    raw = read_yaml(write_scene(tmp_path, "sphere.obj").read_text())
-    raw["model"] = {
+    scene_path = write_scene(tmp_path, "sphere.obj")
+    raw = read_yaml(scene_path.read_text())
+    raw["model"] = {  # γ0 > 0: no pattern wavelength, so this coarse mesh may take it
         "equation": "eq34",
-        "coefficients": {"gamma0": -0.08, "gamma2": 1 / 12, "a": 0.0151, "c": 0.0095, "nu": 0.5},
+        "coefficients": {"gamma0": 0.05, "gamma2": 1 / 12, "a": 0.01, "c": 0.0095, "nu": 0.5},
     }
-    with pytest.raises(SceneError) as error:
-        check_scene(raw, str(tmp_path / "scene.yaml"))
-    assert error.value.problems == [
-        f"model.equation: 'eq34' needs its curvature tensors in (θ1, θ2) coordinates, which the "
-        f"mesh {tmp_path / 'sphere.obj'} does not have; models that run on meshes: "
-        "['eq43', 'normal-form']"
-    ]
+    raw["initial"]["amplitude"] = 0.5  # the curvature couplings (≥ quadratic in u) count
+    scene = check_scene(raw, str(scene_path))
+    run_scene(scene, str(tmp_path / "out.nc"))
+    with xr.open_dataset(tmp_path / "out.nc") as ds:
+        assert ds["u"].dims == ("time", "node") and ds.sizes["node"] == 642
+        assert np.all(np.diff(ds["energy"].values) < 0)
+        assert np.all(ds["krylov_iterations_per_step"].values[1:] >= 1)

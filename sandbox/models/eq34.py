@@ -151,6 +151,9 @@ class SurfaceWrinklingPDE(WrinklingPDE):
     equation: ClassVar[str] = "eq34"
     Coefficients: ClassVar[type[Coefficients]] = Eq34Coefficients
     takes_table1: ClassVar[bool] = True
+    runs_on_meshes: ClassVar[bool] = True
+    """A mesh's operators give the tensors in an orthonormal frame per vertex
+    (:mod:`geometries.mesh_grid`); local coefficients (Eq. 33c) need a parametrisation."""
 
     def __init__(
         self,
@@ -191,6 +194,12 @@ class SurfaceWrinklingPDE(WrinklingPDE):
             msg = (
                 f"{cls.__name__}.with_local_coefficients: missing {missing}, unknown "
                 f"{unknown}; expected {list(MATERIAL_PARAMETERS)}"
+            )
+            raise ValueError(msg)
+        if getattr(geometry, "own_grid", False):  # a mesh: no (θ1, θ2) to average over
+            msg = (
+                f"{cls.__name__}.with_local_coefficients: {geometry!r} has no parametrisation "
+                "(θ1, θ2) for the local coefficients of Eq. (33c); use constant coefficients"
             )
             raise ValueError(msg)
         values = {k: real_number(cls.__name__, k, v) for k, v in material.items()}
@@ -244,9 +253,12 @@ class SurfaceWrinklingPDE(WrinklingPDE):
         """|B| of Eq. (66) with the couplings of the surface's largest principal curvature
         κ in the roles of Eq. (43)'s: Γ1 = (1+ν)κ/2, Γ2 = (1+ν)κ²/2 (what Eq. 34 reduces
         to on a sphere of that curvature)."""
-        (lo1, hi1), (lo2, hi2) = geometry.axes_bounds
-        t1, t2 = np.meshgrid(np.linspace(lo1, hi1, 33), np.linspace(lo2, hi2, 129)[1:-1])
-        invariants = geometry.curvature_invariants(t1, t2)
+        if getattr(geometry, "own_grid", False):  # a mesh: at its vertices
+            invariants = geometry.curvature_invariants()
+        else:
+            (lo1, hi1), (lo2, hi2) = geometry.axes_bounds
+            t1, t2 = np.meshgrid(np.linspace(lo1, hi1, 33), np.linspace(lo2, hi2, 129)[1:-1])
+            invariants = geometry.curvature_invariants(t1, t2)
         H, K = np.asarray(invariants["H"]), np.asarray(invariants["K"])
         kappa = float(np.max(np.abs(H) + np.sqrt(np.maximum(H * H - K, 0.0))))
         values = coefficients.as_dict()
@@ -344,17 +356,18 @@ class SurfaceWrinklingPDE(WrinklingPDE):
             raise ValueError(msg)
         key = grid._cache_hash()
         if key not in self._grid_data:
-            t1, t2 = grid.coordinate_arrays
+            coordinates = grid.coordinate_arrays  # (θ1, θ2); a mesh: its vertex indices
             data: dict[str, Array] = {}
             if "mean_curvature" in self.curvature_terms or self.material is not None:
-                invariants = self.geometry.curvature_invariants(t1, t2)
+                invariants = self.geometry.curvature_invariants(*coordinates)
                 for name in ("H", "R"):
                     field = np.broadcast_to(invariants[name], grid.shape)
-                    data[name] = along_theta2(field)  # one θ1 column where that is all
+                    # one θ1 column where that is all (a mesh's (n,) values as they are)
+                    data[name] = along_theta2(field) if field.ndim == 2 else field
             if self.material is not None:
                 laplace_R = grid.operators.laplace(np.array(data["R"]))
                 local = self._local_coefficients(
-                    self.geometry, t1, t2, self.nu, self.material, laplace_R=laplace_R
+                    self.geometry, *coordinates, self.nu, self.material, laplace_R=laplace_R
                 )
                 for name in ("gamma0", "a", "b", "c"):
                     data[name] = np.broadcast_to(local[name], grid.shape)
@@ -568,7 +581,11 @@ class SurfaceWrinklingPDE(WrinklingPDE):
         fields = self._fields(grid)
         key = f"mixed_{name}"
         if key not in fields:
-            lower = self.geometry.metric(*grid.coordinate_arrays) * np.ones((2, 2, *grid.shape))
+            if getattr(grid.operators, "orthonormal_frame", False):  # a mesh: a_{αβ} = δ
+                lower = np.eye(2).reshape(2, 2, *(1,) * len(grid.shape))
+            else:
+                lower = self.geometry.metric(*grid.coordinate_arrays)
+            lower = lower * np.ones((2, 2, *grid.shape))
             fields[key] = np.einsum("ag...,gb...->ab...", grid.operators.tensor(name), lower)
         return fields[key]
 

@@ -73,10 +73,11 @@ def in_memory_order(*arrays: Array) -> list[Array]:
     """The arrays (..., n1, n2), their last two axes swapped together where the first is
     stored column-major (as the transforms of spherical-harmonic grids give them): a
     pointwise kernel looping over the last index then runs through memory in order.
-    Pointwise results are unchanged. Vertex values (n,) of a mesh come as (1, n) views."""
+    Pointwise results are unchanged. Vertex values (n,) of a mesh come as (1, n) views
+    (arrays (..., n) as (..., 1, n))."""
     arrays = [np.asarray(a, dtype=float) for a in arrays]
     if arrays[0].ndim == 1:
-        return [a.reshape(1, -1) for a in arrays]
+        return [a.reshape(*a.shape[:-1], 1, a.shape[-1]) for a in arrays]
     if arrays[0].flags.f_contiguous and not arrays[0].flags.c_contiguous:
         return [a.swapaxes(-1, -2) for a in arrays]
     return arrays
