@@ -7,9 +7,9 @@
 # Eq. (78) -4(Bu*)^2/45, triad -9 rho kappa^2/80 = -0.1989) and back along the
 # unstable lower branch, 8 eigenvalues per point:
 #   sandbox run experiments/bifurcation_R40_hex_guess.yaml
-#   sandbox steady experiments/bifurcation_R40_hex_guess.yaml --eigenvalues 8 \
-#     --set initial.kind=file --set initial.path=out/bif28/bifurcation_R40_hex_guess.nc \
-#     -o out/bif28/bifurcation_R40_hex_steady.nc
+#   (the stable start alone, with its eigenvalues: sandbox steady
+#   experiments/bifurcation_R40_hex_guess.yaml --eigenvalues 8 --set initial.kind=file
+#   --set initial.path=out/bif28/bifurcation_R40_hex_guess.nc)
 #   sandbox continue experiments/bifurcation_R40_hex_down.yaml
 geometry: {kind: sphere, radius: 40}
 grid: {shape: auto, method: spectral, nodes: gauss_legendre}

@@ -7,16 +7,16 @@
 # Eq. (78) -4(Bu*)^2/45, triad -9 rho kappa^2/80 = -0.08842) and back along the
 # unstable lower branch, 8 eigenvalues per point:
 #   sandbox run experiments/bifurcation_R60_hex_guess.yaml
-#   sandbox steady experiments/bifurcation_R60_hex_guess.yaml --eigenvalues 8 \
-#     --set initial.kind=file --set initial.path=out/bif28/bifurcation_R60_hex_guess.nc \
-#     -o out/bif28/bifurcation_R60_hex_steady.nc
+#   (the stable start alone, with its eigenvalues: sandbox steady
+#   experiments/bifurcation_R60_hex_guess.yaml --eigenvalues 8 --set initial.kind=file
+#   --set initial.path=out/bif28/bifurcation_R60_hex_guess.nc)
 #   sandbox continue experiments/bifurcation_R60_hex_down.yaml
 geometry: {kind: sphere, radius: 60}
 grid: {shape: auto, method: spectral, nodes: gauss_legendre}
 model:
   equation: eq43
   material: {eta: 0.329, nu: 0.5, c1: 0.0188, sigma_e: 0.392963}
-initial: {kind: file, path: out/bif28/bifurcation_R60_hex_steady.nc}
+initial: {kind: file, path: out/bif28/bifurcation_R60_hex_guess.nc}
 continuation:
   key: model.material.sigma_e
   start: 0.392963

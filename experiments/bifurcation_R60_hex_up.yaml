@@ -10,7 +10,7 @@ grid: {shape: auto, method: spectral, nodes: gauss_legendre}
 model:
   equation: eq43
   material: {eta: 0.329, nu: 0.5, c1: 0.0188, sigma_e: 0.392963}
-initial: {kind: file, path: out/bif28/bifurcation_R60_hex_steady.nc}
+initial: {kind: file, path: out/bif28/bifurcation_R60_hex_guess.nc}
 continuation:
   key: model.material.sigma_e
   start: 0.392963

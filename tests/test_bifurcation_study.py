@@ -270,3 +270,21 @@ def test_a_branch_in_another_key_is_refused(study, tmp_path, capsys):
     path.write_text(yaml.safe_dump(missing))
     assert main(["report", str(path), "-o", str(tmp_path / "other")]) == 2
     assert "none.nc" in capsys.readouterr().err
+
+
+def test_the_shipped_study_file_names_branches_that_shipped_scenes_write():
+    import glob
+
+    spec = read_study("experiments/bifurcation_spheres.yaml")
+    scenes = [yaml.safe_load(Path(f).read_text()) for f in glob.glob("experiments/*.yaml")]
+    branches = {s["output"]["path"]: s for s in scenes if "continuation" in s and "output" in s}
+    for entry in spec["branches"]:
+        scene = branches[entry["path"]]  # a shipped branch scene writes it
+        assert scene["continuation"]["key"] == "model.material.sigma_e"
+        start = scene["initial"]
+        if entry["pattern"] == "stripes":
+            assert start == {"kind": "stripes", "amplitude": 1.0}
+        else:  # from a shipped guess that starts from the geodesic lattice
+            guess = next(s for s in scenes if s.get("output", {}).get("path") == start["path"])
+            assert guess["initial"]["kind"] == "hexagons"
+            assert guess["grid"]["nodes"] == "gauss_legendre"

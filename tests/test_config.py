@@ -167,6 +167,9 @@ def test_the_shipped_experiments_validate():
     files = sorted(f for f in glob.glob("experiments/*.yaml") if "sweep" not in f)
     assert len(files) >= 7
     raws = {path: read_scene_file(path) for path in files}
+    # a study file (study: bifurcation) names branch files for sandbox report, no scene:
+    # tests/test_bifurcation_study.py checks it
+    raws = {path: raw for path, raw in raws.items() if "study" not in raw}
     written = {raw.get("output", {}).get("path") for raw in raws.values()}
     for path, raw in raws.items():  # a branch scene (a continuation section) is a steady one
         initial = raw.get("initial", {})
