@@ -83,6 +83,8 @@ def test_the_ring_state_gains_stability_going_up_or_is_never_stable():
         (1.7, 1.9, -1, "transient"),  # an upper edge: stable below the point
         (1.0, 1.2, -1, "left early"),
         (math.nan, 1.2, -1, ""),
+        (-math.inf, -0.08, +1, "transient"),  # still hexagons at the sweep's last -0.08
+        (-math.inf, -0.05, +1, "agrees"),  # the change lies somewhere below -0.05
     ],
 )
 def test_verdict_of_a_time_stepping_interval(low, high, side, expected):

@@ -200,8 +200,9 @@ def verdict(point: float, low: float, high: float, stable_side: int) -> str:
     changed, in either order) stands to the bifurcation point ``point`` whose pattern is
     stable on ``stable_side`` (+1: above it): ``agrees`` (the interval holds it),
     ``transient`` (the pattern outlived the point), ``left early`` (it changed where the
-    branch is still stable), or "" where either is unknown."""
-    if not all(np.isfinite([point, low, high])):
+    branch is still stable), or "" where either is unknown (NaN). An infinite end is an
+    interval open on that side (a phase diagram's change beyond its last value)."""
+    if np.isnan([point, low, high]).any() or not np.isfinite(point):
         return ""
     low, high = min(low, high), max(low, high)
     if low <= point <= high:

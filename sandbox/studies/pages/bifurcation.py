@@ -86,7 +86,7 @@ def findings(result) -> list[str]:
                 f" ({row['phase_note']})" if row["phase_note"] else "",
             ),
         ):
-            if not (np.isfinite(low) and np.isfinite(high)):
+            if np.isnan(low) or np.isnan(high):
                 continue
             sentence = f"  Time stepping ({study}): Σe in {_interval(low, high)}{extra}"
             if verdict:
@@ -144,13 +144,15 @@ def figure(result):
                     at = table.loc[rows["point"].to_numpy()]
                     axis.plot(at["r"], at["amplitude"], marker, color=colour, ms=6, ls="")
         rows = result.table[result.table["radius"] == radius]
+        left, right = axis.get_xlim()  # the drawn branches': an open interval ends there
         for _, row in rows.iterrows():
             scale = row["rho_kappa2"]
             for low, high, colour in (
                 (row["hysteresis_low"], row["hysteresis_high"], "tab:orange"),
                 (row["phase_low"], row["phase_high"], "tab:green"),
             ):
-                if np.isfinite(low) and np.isfinite(high):
+                if not (np.isnan(low) or np.isnan(high)):
+                    low, high = max(low, left * scale), min(high, right * scale)
                     axis.axvspan(low / scale, high / scale, color=colour, alpha=0.2, lw=0)
             axis.axvline(row["eq76"] / scale, color="0.5", ls=":", lw=1)
             axis.axvline(row["triad76"] / scale, color="0.5", ls="-.", lw=1)
