@@ -48,6 +48,7 @@ __all__ = [
     "SurfaceScalarField",
     "SurfaceTensor2Field",
     "SurfaceVectorField",
+    "expression_variables",
     "is_surface_grid",
     "surface_field",
     "surface_field_class",
@@ -68,6 +69,16 @@ class SurfaceGridLike(Protocol):
 def is_surface_grid(grid: object) -> bool:
     """Whether ``grid`` is a surface grid (has ``smooth_field`` and ``uniform_equivalent``)."""
     return isinstance(grid, SurfaceGridLike)
+
+
+def expression_variables(grid: Any) -> dict[str, np.ndarray]:
+    """The names an expression on ``grid`` may use and their values at the grid's points:
+    the axes and their coordinates, or what the grid declares instead
+    (``grid.expression_variables()``: a mesh's vertex coordinates x, y, z)."""
+    declared = getattr(grid, "expression_variables", None)
+    if callable(declared):
+        return dict(declared())
+    return dict(zip(grid.axes, grid.coordinate_arrays, strict=True))
 
 
 def _as_surface(field: Any) -> Any:
@@ -157,9 +168,9 @@ class _SurfaceField:
                 f"has a fixed set of functions); got {sorted(user_funcs)}"
             )
             raise ValueError(msg)
-        parsed = parse_expression(expression, grid.axes, consts)
-        values = parsed(**dict(zip(grid.axes, grid.coordinate_arrays, strict=True)))
-        return np.broadcast_to(values, grid.shape)
+        variables = expression_variables(grid)
+        parsed = parse_expression(expression, tuple(variables), consts)
+        return np.broadcast_to(parsed(**variables), grid.shape)
 
 
 class SurfaceScalarField(_SurfaceField, ScalarField):

@@ -178,6 +178,9 @@ class Mesh(Geometry):
     axes: ClassVar[tuple[str, ...]] = ("node",)
     own_grid: ClassVar[bool] = True
     """The mesh is the grid: a scene has no ``grid`` section (:func:`sandbox.plan.check_scene`)."""
+    expression_names: ClassVar[tuple[str, ...]] = ("x", "y", "z")
+    """The variables of expressions on the mesh (``initial: {kind: expression}``): the
+    vertices' coordinates in R³, in units of h (:meth:`MeshGrid.expression_variables`)."""
 
     def __init__(self, path: str | os.PathLike):
         if not isinstance(path, str | os.PathLike) or not os.fspath(path):

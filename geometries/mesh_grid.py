@@ -352,6 +352,11 @@ class MeshGrid(GridBase):
         """The triangles (m, 3) as vertex indices, oriented outward."""
         return self.geometry.triangles
 
+    def expression_variables(self) -> dict[str, Array]:
+        """x, y, z: the vertices' coordinates, the variables of expressions on the mesh
+        (:func:`geometries.fields.expression_variables`; ``initial: {kind: expression}``)."""
+        return dict(zip(("x", "y", "z"), self.points.T, strict=True))
+
     # --- identity ---------------------------------------------------------------------------
     @property
     def state(self) -> dict[str, Any]:

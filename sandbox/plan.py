@@ -31,7 +31,7 @@ import pde
 
 from geometries.expressions import ExpressionError
 from geometries.expressions import parse as parse_expression
-from geometries.fields import SurfaceScalarField
+from geometries.fields import SurfaceScalarField, expression_variables
 from geometries.validation import unknown_key
 
 from . import protocol as protocols
@@ -445,15 +445,17 @@ def _check_initial(section: dict[str, Any], geometry, model, problems: list[str]
     """The initial section's own keys (:class:`~sandbox.scene.InitialSection`), an
     expression against the geometry's axes, a known pattern against the model."""
     kind = InitialSection.check(section, problems)
-    if getattr(geometry, "own_grid", False) and kind in ("hexagons", "stripes", "expression"):
+    if getattr(geometry, "own_grid", False) and kind in ("hexagons", "stripes"):
         problems.append(
             f"initial.kind: {kind!r} needs the coordinates θ1, θ2, which a mesh ({geometry.path}) "
-            "does not have; start from random or a file"
+            "does not have; start from random, a file or an expression in x, y, z"
         )
     elif kind in ("hexagons", "stripes"):
         _check_known_pattern(kind, geometry, model, problems)
     elif kind == "expression":
-        axes = geometry.axes if geometry is not None else ("theta1", "theta2", "x", "y")
+        axes = ("theta1", "theta2", "x", "y")
+        if geometry is not None:  # a mesh: its vertices' x, y, z
+            axes = getattr(geometry, "expression_names", geometry.axes)
         try:
             parse_expression(section["expression"], axes)
         except ExpressionError as err:
@@ -665,10 +667,11 @@ def initial_state(
         data = data + initial.noise * rng.standard_normal(grid.shape)
     elif kind == "expression":
         try:
-            expression = parse_expression(initial.expression, grid.axes)
+            variables = expression_variables(grid)
+            expression = parse_expression(initial.expression, tuple(variables))
         except ExpressionError as err:
             raise SceneError([f"initial.expression: {err}"], source) from None
-        values = expression(**dict(zip(grid.axes, grid.coordinate_arrays, strict=True)))
+        values = expression(**variables)
         data = np.broadcast_to(values, grid.shape).astype(float)
     else:
         data = _initial_from_file(initial.path, grid, source)

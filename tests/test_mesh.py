@@ -561,3 +561,38 @@ def test_an_eq34_mesh_scene_runs(tmp_path):
         assert ds["u"].dims == ("time", "node") and ds.sizes["node"] == 642
         assert np.all(np.diff(ds["energy"].values) < 0)
         assert np.all(ds["krylov_iterations_per_step"].values[1:] >= 1)
+
+
+# --- expressions in x, y, z ------------------------------------------------------------------
+def test_expressions_on_a_mesh_take_the_vertex_coordinates(tmp_path):
+    grid = sphere_mesh(tmp_path, 7.0, 2).make_grid()
+    x, y, z = grid.points.T
+    field = SurfaceScalarField.from_expression(grid, "0.1*z/r + x*y/r**2", consts={"r": 7.0})
+    np.testing.assert_allclose(field.data, 0.1 * z / 7 + x * y / 49, rtol=1e-12, atol=1e-15)
+    with pytest.raises(ValueError, match="theta1"):
+        SurfaceScalarField.from_expression(grid, "cos(theta1)")
+
+
+def test_an_expression_start_on_a_mesh_scene(tmp_path):
+    from sandbox.plan import check_scene, initial_state
+    from sandbox.scene import SceneError
+    from sandbox.yamlio import read_yaml
+
+    write_surface(tmp_path / "sphere.obj", *icosphere(7.0, 3))
+    scene_path = write_scene(tmp_path, "sphere.obj")
+    raw = read_yaml(scene_path.read_text())
+    raw["initial"] = {"kind": "expression", "expression": "0.01*(x*z - y)/7"}
+    scene = check_scene(raw, str(scene_path))
+    grid = Mesh(tmp_path / "sphere.obj").make_grid()
+    state = initial_state(scene.config["initial"], grid)
+    x, y, z = grid.points.T
+    np.testing.assert_allclose(state.data, 0.01 * (x * z - y) / 7, rtol=1e-12, atol=1e-15)
+    raw["initial"]["expression"] = "cos(theta1)"  # a mesh has no θ1
+    with pytest.raises(SceneError) as error:
+        check_scene(raw, str(scene_path))
+    (problem,) = error.value.problems
+    assert problem.startswith("initial.expression: unknown name 'theta1' at position 4; ")
+    assert "allowed are the variables x, y, z," in problem
+    raw["initial"] = {"kind": "hexagons", "amplitude": 0.1}
+    with pytest.raises(SceneError, match="an expression in x, y, z"):
+        check_scene(raw, str(scene_path))
