@@ -21,8 +21,8 @@ continuation:
   key: model.material.sigma_e
   start: 0.392963
   stop: -0.1965
-  step: 0.0786
-  max_step: 0.1572
+  step: 0.1572
+  max_step: 0.3144
   max_points: 14
   eigenvalues: 8
 output: {path: out/bif28/bifurcation_R60_hex_down.nc}

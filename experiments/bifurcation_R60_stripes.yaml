@@ -17,8 +17,8 @@ continuation:
   key: model.material.sigma_e
   start: 0.392963
   stop: 3.497
-  step: 0.0786
-  max_step: 0.3144
+  step: 0.1572
+  max_step: 0.6288
   max_points: 30
   eigenvalues: 8
 output: {path: out/bif28/bifurcation_R60_stripes.nc}

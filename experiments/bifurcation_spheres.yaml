@@ -2,9 +2,10 @@
 # sandbox/studies/bifurcation.py). Table I material (eta 0.329, nu 0.5, c1 0.0188) on
 # spheres of R = 40 and 60 h, Gauss-Legendre rings (the Davidson eigensolver), 8 leading
 # eigenvalues per point. Per radius: the guess (the geodesic dimple lattice at
-# Sigma_e = 0.5 rho kappa^2, integrated to t = 1000), whose Newton-converged state has
-# 0 unstable modes, starts the hexagon branch down through its fold (_hex_down) and up
-# (_hex_up); the axisymmetric ring state (_stripes) from Sigma_e = 0.5 rho kappa^2 up:
+# Sigma_e = 0.5 rho kappa^2, integrated to t = 1000 at R = 40 h, 4000 at 60 h), whose
+# Newton-converged state has 0 unstable modes, starts the hexagon branch down through its
+# fold (_hex_down) and up (_hex_up); the axisymmetric ring state (_stripes) from
+# Sigma_e = 0.5 rho kappa^2 up:
 #   sandbox run experiments/bifurcation_R40_hex_guess.yaml
 #   sandbox continue experiments/bifurcation_R40_hex_down.yaml   # and _hex_up, _stripes
 #   (the same for R60)

@@ -87,6 +87,10 @@ def findings(result) -> list[str]:
             ),
         ):
             if np.isnan(low) or np.isnan(high):
+                if study == "phase diagram" and row["phase_note"]:
+                    findings.append(
+                        f"  Time stepping (phase diagram): {row['phase_note']} over its range."
+                    )
                 continue
             sentence = f"  Time stepping ({study}): Σe in {_interval(low, high)}{extra}"
             if verdict:
@@ -113,7 +117,12 @@ def findings(result) -> list[str]:
             f"{row['start_unstable_modes']} unstable modes at the start "
             f"({row['start_pattern']}{lattice}), "
             f"{row['newton_per_point']:.2g} Newton steps per point{krylov}, residual ≤ "
-            f"{row['largest_residual']:.1e}, {row['seconds']:.0f} s; ended: {row['ended']}."
+            f"{row['largest_residual']:.1e}, "
+            + (
+                f"{row['seconds']:.0f} s; ended: {row['ended']}."
+                if row["ended"]
+                else "not finished (the file holds the points found so far)."
+            )
         )
     return findings
 
@@ -158,6 +167,12 @@ def figure(result):
             axis.axvline(row["triad76"] / scale, color="0.5", ls="-.", lw=1)
             if np.isfinite(row["a_zero"]):
                 axis.axvline(row["a_zero"] / scale, color="tab:red", ls="-", lw=0.8)
+        shown = [left, right, *(rows["a_zero"] / rows["rho_kappa2"]).dropna()]
+        for column in ("hysteresis_low", "hysteresis_high", "phase_low", "phase_high"):
+            ends = (rows[column] / rows["rho_kappa2"]).to_numpy(dtype=float)
+            shown += list(ends[np.isfinite(ends)])
+        margin = 0.05 * (max(shown) - min(shown)) or 0.1
+        axis.set_xlim(min(shown) - margin, max(shown) + margin)  # theory lines beyond: words
         axis.set_title(f"R = {radius:g} h")
         axis.set_xlabel("Σe / ρκ²")
         axis.set_ylabel(labelled("max |u|", "h"))
