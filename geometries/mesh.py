@@ -226,6 +226,19 @@ class Mesh(Geometry):
         """V − E + F: 2 for a sphere, 0 for a torus (2 − 2 genus per component)."""
         return len(self.points) - len(self.edges) + len(self.triangles)
 
+    def angle_defects(self) -> Array:
+        """2π minus the angles of the triangles at each vertex: the discrete ∫K dω of the
+        vertex's share of the surface, whose sum is 2πχ exactly (Gauss–Bonnet)."""
+        p, t = self.points, self.triangles
+        defects = np.full(len(p), 2 * np.pi)
+        for corner in range(3):
+            here = p[t[:, corner]]
+            a = p[t[:, (corner + 1) % 3]] - here
+            b = p[t[:, (corner + 2) % 3]] - here
+            angle = np.arctan2(np.linalg.norm(np.cross(a, b), axis=1), np.sum(a * b, axis=1))
+            np.subtract.at(defects, t[:, corner], angle)
+        return defects
+
     def area(self) -> float:
         """The triangles' total area."""
         p, t = self.points, self.triangles

@@ -20,11 +20,12 @@ dimples and their lattice (:mod:`.dimples`, :mod:`.lattice`), then :func:`_decid
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from . import on_mesh
 from .dimples import find_dimples, spot_field
 from .lattice import LatticeMeasures, coordination_numbers, lattice_measures
 from .report import PatternReport
@@ -74,10 +75,11 @@ def classify(
 
     Raises:
         ValueError: u is not finite, or its shape or the mask do not fit the grid, or the
-            grid has no (θ1, θ2) rings (a mesh's vertices: the spots are found on grids).
+            grid has neither (θ1, θ2) rings nor triangles (a mesh's vertices: the
+            measures look at its edges and triangles, :mod:`.on_mesh`).
     """
     grid, data, region = _validated(u, grid, mask)
-    if data.ndim != 2:
+    if data.ndim != 2 and not on_mesh.is_mesh_grid(grid):
         raise ValueError(f"classify: a grid of shape {data.shape} has no (θ1, θ2) rings")
     weights = cell_weights(grid)
     values = data[region]
@@ -92,8 +94,12 @@ def classify(
     w = spot_field(data, spot_sign)
     wavelength = pattern_wavelength(data, grid, region)
     level, depth = _levels(w, region, weights)
-    spots = spot_topology(w, level, grid, region, area, wavelength)
-    dimples = _dimples(w, grid, depth, region, wavelength, spots, area)
+    if on_mesh.is_mesh_grid(grid):
+        spots = on_mesh.spot_topology(w, level, grid, region, area, wavelength)
+        dimples = _mesh_dimples(w, grid, depth, region, wavelength, spots, area)
+    else:
+        spots = spot_topology(w, level, grid, region, area, wavelength)
+        dimples = _dimples(w, grid, depth, region, wavelength, spots, area)
     euler_density = _euler_density(spots, dimples.lattice, area)
     decision = _decide(
         amplitude, flat_amplitude, skewness, euler_density, dimples.lattice.hex_area_relative
@@ -157,12 +163,14 @@ def _levels(
 
 @dataclass
 class _Dimples:
-    """The dimples in the region: coordinates, positions in R³, isolated ones, lattice."""
+    """The dimples in the region: coordinates, positions in R³, isolated ones, lattice
+    (on a mesh θ is NaN and ``vertices`` the dimples' vertices)."""
 
     theta: np.ndarray
     positions: np.ndarray
     n_isolated: int
     lattice: LatticeMeasures
+    vertices: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
 
 
 def _dimples(
@@ -188,6 +196,32 @@ def _dimples(
         positions=positions.reshape(3, -1).T,
         n_isolated=int(np.sum(isolated[in_region])),
         lattice=lattice_measures(triangulation, in_region, isolated, area, charge),
+    )
+
+
+def _mesh_dimples(
+    w: np.ndarray,
+    grid: Any,
+    depth: np.ndarray,
+    region: np.ndarray,
+    wavelength: float,
+    spots: SpotTopology,
+    area: float,
+) -> _Dimples:
+    """Dimples on a mesh's vertices (:mod:`.on_mesh`), triangulated over the whole surface."""
+    merge = MERGE_DISTANCE * wavelength if math.isfinite(wavelength) else None
+    vertices, positions = on_mesh.find_dimples(w, grid, depth, merge)
+    triangulation = on_mesh.triangulate(vertices, positions, grid)
+    in_region = region[vertices]
+    isolated = isolated_dimples(spots, vertices)
+    charge = on_mesh.required_charge(grid, region)
+    z_edges_lengths = (triangulation.z, triangulation.edges, triangulation.lengths)
+    return _Dimples(
+        theta=np.full((int(in_region.sum()), 2), np.nan),
+        positions=positions[in_region],
+        n_isolated=int(np.sum(isolated[in_region])),
+        lattice=lattice_measures(z_edges_lengths, in_region, isolated, area, charge),
+        vertices=vertices[in_region],
     )
 
 
@@ -276,5 +310,6 @@ def _report(
         coordination_counts=lattice.coordination_counts,
         dimple_positions=dimples.positions,
         dimple_theta=dimples.theta,
+        dimple_vertices=dimples.vertices,
         coordination=lattice.coordination,
     )

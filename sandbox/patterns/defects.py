@@ -56,6 +56,7 @@ __all__ = [
     "DefectAnalysis",
     "Triangulation",
     "analyse_defects",
+    "analyse_mesh_points",
     "analyse_points",
     "defect_clusters",
     "euler_characteristic",
@@ -200,18 +201,75 @@ def analyse_points(theta: np.ndarray, grid: SurfaceGrid) -> DefectAnalysis:
     chi = euler_characteristic(grid)
     if len(theta) < 4:
         return _no_lattice(f"{len(theta)} dimple(s): too few to triangulate", theta, chi)
-    tri = triangulate(theta, grid)
+    geometry = grid.geometry
+    positions = np.asarray(geometry.embedding(theta[:, 0], theta[:, 1]), dtype=float).T
+    return _analysed(
+        triangulate(theta, grid), theta, positions, _ParametrisedPoints(geometry, theta)
+    )
+
+
+def analyse_mesh_points(vertices: np.ndarray, positions: np.ndarray, grid: Any) -> DefectAnalysis:
+    """:func:`analyse_points` for dimples at the ``vertices`` of a mesh grid (positions
+    (n, 3) in R³), triangulated by :func:`.on_mesh.triangulate`; K, the normals and ∇K
+    are the mesh's at the vertices (θ is NaN: a mesh has no coordinates)."""
+    from .on_mesh import triangulate as triangulate_on_mesh
+
+    vertices = np.asarray(vertices, dtype=int)
+    positions = np.asarray(positions, dtype=float).reshape(-1, 3)
+    theta = np.full((len(vertices), 2), np.nan)
+    chi = euler_characteristic(grid)
+    if len(vertices) < 4:
+        return _no_lattice(f"{len(vertices)} dimple(s): too few to triangulate", theta, chi)
+    tri = triangulate_on_mesh(vertices, positions, grid)
+    return _analysed(tri, theta, positions, _MeshPoints(grid, vertices))
+
+
+class _ParametrisedPoints:
+    """K, the normal and ∇K at points (θ1, θ2) of a parametrised surface."""
+
+    def __init__(self, geometry: Any, theta: np.ndarray):
+        self.geometry, self.theta = geometry, theta
+        self.K = _curvature(geometry, theta)
+
+    def normal_and_gradient(self, k: int) -> tuple[np.ndarray, np.ndarray]:
+        t1, t2 = (float(c) for c in self.theta[k])
+        a = np.asarray(self.geometry.tangents(np.array(t1), np.array(t2)), dtype=float)
+        a = a.reshape(2, 3)
+        normal = np.cross(a[0], a[1])
+        return normal / (np.linalg.norm(normal) or 1.0), _gradient_K(self.geometry, t1, t2)
+
+
+class _MeshPoints:
+    """K (libigl's), the vertex normal and ∇K (the mesh's gradient of K) at mesh vertices."""
+
+    def __init__(self, grid: Any, vertices: np.ndarray):
+        self.grid, self.vertices = grid, vertices
+        self._K = np.asarray(grid.geometry.curvature_invariants()["K"], dtype=float)
+        self.K = self._K[vertices]
+
+    def normal_and_gradient(self, k: int) -> tuple[np.ndarray, np.ndarray]:
+        operators = self.grid.operators
+        v = self.vertices[k]
+        e1, e2 = operators.frames[v]
+        g1, g2 = operators.covariant_gradient(self._K)[:, v]
+        return np.cross(e1, e2), g1 * e1 + g2 * e2
+
+
+def _analysed(
+    tri: Triangulation, theta: np.ndarray, positions: np.ndarray, points: Any
+) -> DefectAnalysis:
+    """The :class:`DefectAnalysis` of the dimples' triangulation ``tri`` (checked against
+    Σ(6 − z) = 6χ); ``points`` gives K, the normal and ∇K at the dimples."""
+    chi = tri.euler_characteristic
     if not tri.valid:
         return _no_lattice(
             f"the triangulation fails Σ(6 − z) = 6χ = {6 * chi} (got {tri.charge})", theta, chi
         )
-    geometry = grid.geometry
-    positions = np.asarray(geometry.embedding(theta[:, 0], theta[:, 1]), dtype=float).T
     labels, members, dislocations = defect_clusters(tri.z, tri.edges)
     q = 6 - tri.z
     sites = np.flatnonzero(q != 0)
-    K = _curvature(geometry, theta[sites]) if len(sites) else np.zeros(0)
-    clusters = [_cluster(m, q, tri.z, tri.edges, theta, positions, geometry) for m in members]
+    K = points.K[sites] if len(sites) else np.zeros(0)
+    clusters = [_cluster(m, q, tri.z, tri.edges, theta, positions, points) for m in members]
     return DefectAnalysis(
         True,
         f"{len(theta)} dimples triangulated; Σ(6 − z) = {tri.charge} = 6χ",
@@ -254,6 +312,8 @@ def analyse_defects(
     if report.pattern != "hexagons":
         chi = euler_characteristic(grid)
         return _no_lattice(f"no lattice: the pattern is {report.pattern!r}", theta, chi)
+    if len(grid.shape) == 1 and hasattr(grid, "triangles"):  # a mesh: its vertices
+        return analyse_mesh_points(report.dimple_vertices, report.dimple_positions, grid)
     return analyse_points(theta, grid)
 
 
@@ -286,9 +346,10 @@ def _cluster(
     edges: np.ndarray,
     theta: np.ndarray,
     positions: np.ndarray,
-    geometry: Any,
+    points: Any,
 ) -> Cluster:
-    """One :class:`Cluster`: its kind, charge, extent, centre and angle to ∇K."""
+    """One :class:`Cluster`: its kind, charge, extent, centre and angle to ∇K (``points``:
+    K, the normal and ∇K at the dimples)."""
     charge = int(np.sum(q[members]))
     size = len(members)
     inside = np.isin(edges, members).all(axis=1)
@@ -308,17 +369,13 @@ def _cluster(
     if size == 1:
         return Cluster(members, charge, kind, min(bound, 1), 0.0, centre)
     extent = float(max(np.linalg.norm(p[:, None, :] - p[None, :, :], axis=-1).ravel()))
-    a = np.asarray(geometry.tangents(np.array(centre[0]), np.array(centre[1])), dtype=float)
-    a = a.reshape(2, 3)
-    normal = np.cross(a[0], a[1])
-    normal /= np.linalg.norm(normal) or 1.0
+    normal, gradient = points.normal_and_gradient(middle)
     d = p - centre_point
     d -= np.outer(d @ normal, normal)  # into the tangent plane at the centre
     axis = np.linalg.svd(d, full_matrices=False)[2][0]
-    gradient = _gradient_K(geometry, *centre)
-    gradient -= (gradient @ normal) * normal
+    gradient = gradient - (gradient @ normal) * normal
     magnitude = float(np.linalg.norm(gradient))
-    scale = float(np.max(np.abs(_curvature(geometry, theta[members])))) or 1.0
+    scale = float(np.max(np.abs(points.K[members]))) or 1.0
     angle = math.nan
     if magnitude > 1e-9 * scale / max(extent, 1e-300):
         cosine = min(1.0, abs(float(axis @ gradient)) / magnitude)

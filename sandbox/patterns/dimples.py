@@ -15,7 +15,7 @@ than :data:`~.thresholds.MERGE_DISTANCE` wavelengths. Their triangulation is in
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -24,7 +24,7 @@ from .surface import grid_info, pad
 if TYPE_CHECKING:
     from geometries.grid import SurfaceGrid
 
-__all__ = ["find_dimples", "spot_field"]
+__all__ = ["find_dimples", "merge_deepest", "spot_field"]
 
 
 def spot_field(u: np.ndarray, spot_sign: int) -> np.ndarray:
@@ -173,7 +173,19 @@ def _merge(theta: np.ndarray, values: np.ndarray, grid: SurfaceGrid, distance: f
     else:  # the embedding in R³ is periodic where the surface is
         points = np.asarray(geometry.embedding(theta[:, 0], theta[:, 1]), dtype=float).T
         tree = cKDTree(points)
-    taken = np.zeros(len(theta), dtype=bool)
+    return merge_deepest(points, values, distance, tree)
+
+
+def merge_deepest(
+    points: np.ndarray, values: np.ndarray, distance: float, tree: Any = None
+) -> np.ndarray:
+    """Indices (ascending) of the points kept when points closer than ``distance`` merge
+    into the deepest (lowest ``values``); ``tree``: a ``cKDTree`` of ``points`` (built
+    from them in R³ if None)."""
+    from scipy.spatial import cKDTree
+
+    tree = cKDTree(points) if tree is None else tree
+    taken = np.zeros(len(points), dtype=bool)
     kept = []
     for k in np.argsort(values, kind="stable"):
         if taken[k]:

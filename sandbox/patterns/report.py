@@ -50,11 +50,14 @@ class PatternReport:
     coordination_counts: dict[int, int] = field(default_factory=dict)
     dimple_positions: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)), repr=False)
     dimple_theta: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)), repr=False)
+    """(θ1, θ2) of the dimples (NaN on a mesh, which has no coordinates)."""
+    dimple_vertices: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int), repr=False)
+    """The vertex of each dimple on a mesh (empty on grids)."""
     coordination: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int), repr=False)
 
     def as_dict(self) -> dict[str, Any]:
         """Scalar measures (and the coordination histogram) as a plain dict."""
         data = asdict(self)
-        for key in ("dimple_positions", "dimple_theta", "coordination"):
+        for key in ("dimple_positions", "dimple_theta", "dimple_vertices", "coordination"):
             data.pop(key)
         return data

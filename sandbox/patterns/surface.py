@@ -14,7 +14,7 @@ import numpy as np
 if TYPE_CHECKING:
     from geometries.grid import SurfaceGrid
 
-__all__ = ["Isothermal", "cell_weights", "grid_info", "pad", "required_charge"]
+__all__ = ["Isothermal", "cell_weights", "grid_info", "pad", "required_charge", "surface_points"]
 
 
 def grid_info(grid: SurfaceGrid) -> tuple[bool, bool, bool]:
@@ -38,6 +38,15 @@ def pad(a: np.ndarray, grid: SurfaceGrid, fill: float) -> np.ndarray:
     if per1:
         p[0, :], p[-1, :] = p[-2, :], p[1, :]
     return p
+
+
+def surface_points(grid: SurfaceGrid) -> np.ndarray:
+    """The grid's points in R³, shape (number of cells, 3): the embedding of the cell
+    centres (a mesh: its vertices)."""
+    if len(grid.shape) == 1 and hasattr(grid, "points"):  # a mesh's vertices
+        return np.asarray(grid.points, dtype=float)
+    t1, t2 = np.broadcast_arrays(*grid.coordinate_arrays)
+    return np.asarray(grid.geometry.embedding(t1, t2), dtype=float).reshape(3, -1).T
 
 
 def cell_weights(grid: SurfaceGrid) -> np.ndarray:

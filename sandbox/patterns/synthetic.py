@@ -104,8 +104,9 @@ def dimple_lattice(
     """
     from scipy.spatial import cKDTree
 
-    t1, t2 = np.broadcast_arrays(*grid.coordinate_arrays)
-    cells = np.asarray(grid.geometry.embedding(t1, t2), dtype=float).reshape(3, -1).T
+    from .surface import surface_points
+
+    cells = surface_points(grid)  # a mesh: its vertices
     s = spacing / 4
     u = np.zeros(len(cells))
     tree = cKDTree(cells)

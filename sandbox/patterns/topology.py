@@ -38,9 +38,12 @@ __all__ = [
     "CellComplex",
     "SpotTopology",
     "cell_complex",
+    "components",
     "euler_characteristic",
     "isolated_dimples",
+    "principal_moments",
     "spot_topology",
+    "summarised",
 ]
 
 
@@ -101,7 +104,7 @@ def cell_complex(
     np.add.at(local, src_all, -0.5)
     np.add.at(local, dst_all, -0.5)
     member = np.concatenate([inside.ravel(), np.asarray(pole_inside, dtype=bool) & poles])
-    n_components, cell_labels = _components(src_all, dst_all, member)
+    n_components, cell_labels = components(src_all, dst_all, member)
     return CellComplex(
         chi=int(vertices - len(src_all) + faces),
         n_components=n_components,
@@ -184,7 +187,7 @@ def _polar_caps(
     return vertices, faces
 
 
-def _components(src: np.ndarray, dst: np.ndarray, member: np.ndarray) -> tuple[int, np.ndarray]:
+def components(src: np.ndarray, dst: np.ndarray, member: np.ndarray) -> tuple[int, np.ndarray]:
     """Number of connected components of the set, and the component of every vertex (−1
     outside the set)."""
     from scipy.sparse import coo_matrix
@@ -228,7 +231,7 @@ def _elongations(labels: np.ndarray, grid: SurfaceGrid, n_components: int) -> np
         wrapped = np.zeros(n_components, dtype=bool)
     else:
         x, wrapped = _unwrapped(lab, w, t1, t2, grid, n_components)
-    eig = _principal_moments(x, lab, w, n_components)
+    eig = principal_moments(x, lab, w, n_components)
     with np.errstate(divide="ignore", invalid="ignore"):
         ratio = np.sqrt(np.where(eig[:, 1] > 0, eig[:, 0] / eig[:, 1], np.inf))
     ratio[wrapped] = np.inf
@@ -264,7 +267,7 @@ def _unwrapped(
     return np.array(deltas), wrapped
 
 
-def _principal_moments(
+def principal_moments(
     x: np.ndarray, lab: np.ndarray, w: np.ndarray, n_components: int
 ) -> np.ndarray:
     """Eigenvalues (descending) of each component's area-weighted covariance of x (dim, m)."""
@@ -323,6 +326,21 @@ def spot_topology(
         pole_inside = tuple(bool(np.mean(w[:, c]) < np.mean(level[:, c])) for c in (0, -1))
         pole_in_region = np.array([np.mean(region[:, c]) > 0.5 for c in (0, -1)])
     cx = cell_complex(spots, grid, pole_inside)
+    elongations = _elongations(cx.labels, grid, cx.n_components)
+    return summarised(cx, elongations, spots, region, pole_in_region, area, wavelength)
+
+
+def summarised(
+    cx: CellComplex,
+    elongations: np.ndarray,
+    spots: np.ndarray,
+    region: np.ndarray,
+    pole_in_region: np.ndarray,
+    area: float,
+    wavelength: float,
+) -> SpotTopology:
+    """The :class:`SpotTopology` in ``region`` of the spot set's complex ``cx`` (a grid's,
+    or a mesh's: :mod:`.on_mesh`) with the elongation of each of its components."""
     chi = float(np.sum(cx.local[region]) + np.sum(cx.pole_local[pole_in_region]))
     # area of one cell of a hexagonal lattice of wavenumber k: (√3/2) d², d = 4π/(√3 k),
     # that is (2/√3) λ²
@@ -331,7 +349,6 @@ def spot_topology(
         np.concatenate([cx.labels[region & spots], cx.pole_labels[pole_in_region]])
     )
     in_region_labels = in_region_labels[in_region_labels >= 0]
-    elongations = _elongations(cx.labels, grid, cx.n_components)
     sizes = np.bincount(cx.labels[cx.labels >= 0], minlength=cx.n_components)
     chosen = in_region_labels[sizes[in_region_labels] >= ELONGATION_MIN_CELLS]
     return SpotTopology(
@@ -344,10 +361,11 @@ def spot_topology(
     )
 
 
-def isolated_dimples(topology: SpotTopology, i: np.ndarray, j: np.ndarray) -> np.ndarray:
-    """Which dimples (cells (i, j)) are alone in a round spot component."""
+def isolated_dimples(topology: SpotTopology, *cells: np.ndarray) -> np.ndarray:
+    """Which dimples (cells (i, j); on a mesh their vertices) are alone in a round spot
+    component."""
     cx = topology.complex
-    dimple_label = cx.labels[i, j]
+    dimple_label = cx.labels[cells]
     valid = dimple_label >= 0
     per_component = np.bincount(dimple_label[valid], minlength=cx.n_components)
     isolated = np.zeros(len(dimple_label), dtype=bool)

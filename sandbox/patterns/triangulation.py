@@ -53,7 +53,10 @@ class Triangulation:
 
 
 def euler_characteristic(grid: SurfaceGrid) -> int:
-    """χ of the grid's surface: 2 for a closed surface with poles, 0 doubly periodic."""
+    """χ of the grid's surface: 2 for a closed surface with poles, 0 doubly periodic; a
+    mesh's own V − E + F (:mod:`.on_mesh` triangulates dimples there)."""
+    if len(grid.shape) == 1 and hasattr(grid, "triangles"):  # a mesh's vertices
+        return int(grid.geometry.euler_characteristic)
     _, _, poles = grid_info(grid)
     return 2 if poles else 0
 
