@@ -36,7 +36,16 @@ c = Σ κ_i² d_i d_iᵀ (d_i the principal directions). Measured error (tests/t
 on icospheres of radius 20 h with 2562 and 10242 vertices max |H R + 1| = 5.9e-3, 1.5e-3
 and max |K R² − 1| = 1.2e-2, 3.0e-3; on the torus R1 = 20, R2 = 8 h (96 × 48 and 192 × 96
 vertices) max |H − H_exact| / max |H_exact| = 1.3e-2, 3.3e-3 and max |K − K_exact| /
-max |K_exact| = 2.5e-2, 6.2e-3: second order in the edge length.
+max |K_exact| = 2.5e-2, 6.2e-3: second order in the edge length. The tensors in each
+vertex's orthonormal frame (what Eq. 34 uses, :mod:`geometries.mesh_grid`): on those
+icospheres max |b R + δ| = 5.9e-3, 1.5e-3 and max |c R² − δ| = 1.2e-2, 3.0e-3
+(tests/test_mesh_eq34.py); as 3 × 3 tensors on the torus max |b − b_exact| / max |κ| =
+1.7e-2, 4.2e-3 and |c − c_exact| / max κ² = 3.4e-2, 8.5e-3. Eq. (34) runs on meshes
+(:mod:`sandbox.models.eq34`); :meth:`Mesh.angle_defects` is the discrete ∫K (Σ = 2πχ)
+that the pattern measures take (:mod:`sandbox.patterns.on_mesh`).
+
+Expressions (``initial: {kind: expression}``) take the vertices' coordinates x, y, z
+(:attr:`Mesh.expression_names`, :meth:`MeshGrid.expression_variables`).
 
 Resolution: the rule of :mod:`sandbox.resolution` (its finite-volume line) with the mean
 edge length as the grid spacing (:meth:`Mesh.grid_spacing`).
