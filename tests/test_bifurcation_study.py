@@ -284,9 +284,9 @@ def test_the_shipped_study_file_names_branches_that_shipped_scenes_write():
         scene = branches[entry["path"]]  # a shipped branch scene writes it
         assert scene["continuation"]["key"] == "model.material.sigma_e"
         start = scene["initial"]
-        if entry["pattern"] == "stripes":
-            assert start == {"kind": "stripes", "amplitude": 1.0}
-        else:  # from a shipped guess that starts from the geodesic lattice
-            guess = next(s for s in scenes if s.get("output", {}).get("path") == start["path"])
-            assert guess["initial"]["kind"] == "hexagons"
-            assert guess["grid"]["nodes"] == "gauss_legendre"
+        # from a shipped guess: the geodesic lattice, or the rings without noise (the
+        # axisymmetric state, steady by symmetry)
+        guess = next(s for s in scenes if s.get("output", {}).get("path") == start["path"])
+        assert guess["initial"]["kind"] == entry["pattern"]
+        assert guess["initial"].get("noise", 0) == 0
+        assert guess["grid"]["nodes"] == "gauss_legendre"
