@@ -11,7 +11,7 @@ grid: {shape: auto, method: spectral, nodes: gauss_legendre}
 model:
   equation: eq43
   material: {eta: 0.329, nu: 0.5, c1: 0.0188, sigma_e: 0.392963}
-initial: {kind: stripes, amplitude: 1.0}
+initial: {kind: stripes, amplitude: 1.0, noise: 0.0}
 solver: {name: etdrk2, dt: 1.0, adaptive: true, rtol: 1.0e-4}
 time: {t_end: 1000, save_every: 250}
 trackers: {progress: false}

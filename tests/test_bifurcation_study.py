@@ -288,5 +288,6 @@ def test_the_shipped_study_file_names_branches_that_shipped_scenes_write():
         # axisymmetric state, steady by symmetry)
         guess = next(s for s in scenes if s.get("output", {}).get("path") == start["path"])
         assert guess["initial"]["kind"] == entry["pattern"]
-        assert guess["initial"].get("noise", 0) == 0
+        if entry["pattern"] == "stripes":  # initial.noise is 0.01 unless set
+            assert guess["initial"]["noise"] == 0
         assert guess["grid"]["nodes"] == "gauss_legendre"
