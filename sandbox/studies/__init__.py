@@ -61,6 +61,7 @@ STUDIES: dict[str, str] = {
     "phase": "Phase diagram on spheres (Fig. 3): Σe against κ from three starts, Eqs. (75), (76)",
     "defects_compression": "Defects after slow compression: count against R/λc (PRL 116, 104301)",
     "defects_quench": "Defects after a quench through onset against τQ (Kibble–Zurek)",
+    "ellipsoid": "Hexagons on a triaxial ellipsoid: defects against K, where hexagons give way",
 }
 """Study name (a sweep file's ``study`` key) -> what it measures; each has a module here."""
 

@@ -1,0 +1,194 @@
+"""The ellipsoid study's page (:mod:`sandbox.studies.ellipsoid`): where the defects sit
+against K beside the null model, and where the hexagons give way as Σe goes up."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..ellipsoid import CARRIERS, NULL_DRAWS, REGIONS, SIGNIFICANCE
+from . import rerun_in_words
+
+__all__ = ["check_findings", "figure", "findings"]
+
+
+def _test_words(test) -> str:
+    verdict = (
+        "higher K than by chance"
+        if test["p_high_K"] < SIGNIFICANCE
+        else "no higher K than by chance"
+    )
+    return (
+        f"{test['runs']}: {int(test['n'])} charges, mean K {test['mean_K']:.4g} against the "
+        f"area mean {test['mean_K_null']:.4g}, mean area quantile {test['mean_quantile']:.3f} "
+        f"(null 0.5 ± {test['null_quantile_sd']:.3f}), p = {test['p_high_K']:.2g} one-sided, "
+        f"{test['p_two_sided']:.2g} two-sided, Kolmogorov–Smirnov D = "
+        f"{test['ks_statistic']:.3f}, p = {test['ks_p']:.2g}: {verdict}"
+    )
+
+
+def findings(result) -> list[str]:
+    table, tables = result.table, result.tables
+    findings = []
+    lattices = table[table["lattice"]]
+    missing = table[~table["lattice"]]
+    counts = "; ".join(
+        f"seed {r['seed']}: {r['n_dimples']} dimples, {r['n_fivefold']} five-fold and "
+        f"{r['n_sevenfold']} seven-fold, {r['n_scars']} scar(s), Σ(6 − z) = "
+        f"{r['defect_charge']}, {r['carriers']} positive charges"
+        + (" (first stage steady)" if r["steady_first_stage"] else " (first stage at t_max)")
+        for r in lattices.to_dict("records")
+    )
+    if len(lattices):
+        findings.append(f"Lattices of the first stage: {counts}.")
+    if len(missing):
+        findings.append(
+            "No lattice (the first stage not classified hexagons), no defects placed: "
+            + ", ".join(f"seed {s}" for s in missing["seed"])
+            + "."
+        )
+    tests = tables.get("null")
+    if tests is not None and len(tests):
+        findings.append(
+            f"The {CARRIERS} against as many points placed uniformly by area "
+            f"({NULL_DRAWS} draws): "
+            + "; ".join(_test_words(t) for t in tests.to_dict("records"))
+            + "."
+        )
+    clusters = tables.get("clusters")
+    if clusters is not None and len(clusters):
+        positive = clusters[clusters["charge"] > 0]
+        weights = positive["charge"].to_numpy()
+        thirds = np.minimum((positive["K_quantile"].to_numpy() * 3).astype(int), 2)
+        shares = [float(np.sum(weights[thirds == k]) / max(np.sum(weights), 1)) for k in range(3)]
+        findings.append(
+            "Share of the positive charge in each third of the area by K (1/3 each by "
+            "chance): "
+            + ", ".join(f"{r} {s:.2f}" for r, s in zip(REGIONS, shares, strict=True))
+            + "."
+        )
+    regions = tables.get("regions")
+    edges = []
+    for r in table.to_dict("records"):
+        parts = ", ".join(f"{region} {r[f'give_way {region}'] or 'not left'}" for region in REGIONS)
+        edges.append(f"seed {r['seed']}: {parts}; first: {r['first to give way']}")
+    findings.append(
+        "Where the hexagons give way going up in Σe (last hexagonal → first other stage): "
+        + "; ".join(edges)
+        + "."
+    )
+    first = table["sigma_e first non-hexagonal"].to_numpy(dtype=float)
+    first = first[np.isfinite(first)]
+    if len(first):
+        findings.append(
+            f"Σe where hexagons first give way anywhere: {first.min():g} to {first.max():g} "
+            f"over {len(first)} run(s) (median {float(np.median(first)):g})."
+        )
+    if regions is not None and "bistable_labyrinth_averaged" in regions:
+        findings.append(
+            "Eq. (75) at each region's κ = sqrt(mean K) (hexagons → bistable, bistable → "
+            "labyrinths; averaged / triad): "
+            + "; ".join(
+                f"{r['region']} κ = 1/{1 / r['kappa_region']:.1f} h: "
+                f"{r['hexagon_bistable_averaged']:.3g} / {r['hexagon_bistable_triad']:.3g}, "
+                f"{r['bistable_labyrinth_averaged']:.3g} / {r['bistable_labyrinth_triad']:.3g}"
+                for r in regions.to_dict("records")
+            )
+            + "."
+        )
+    return findings
+
+
+def check_findings(table) -> list[str]:
+    """The rerun's conclusions per seed beside the reference's."""
+    return [
+        f"Rerun {rerun_in_words(table)}: {int(table['same conclusions'].sum())} of "
+        f"{len(table)} seeds keep the conclusions: "
+        + "; ".join(
+            f"seed {r['seed']} ({r['shape']} → {r['shape_rerun']}): disclinations "
+            f"{r['n_disclinations']} → {r['n_disclinations_rerun']}, mean K quantile "
+            f"{r['mean_K_quantile']:.3f} → {r['mean_K_quantile_rerun']:.3f}, p "
+            f"{r['p_high_K']:.2g} → {r['p_high_K_rerun']:.2g}, first to give way "
+            f"{r['first to give way']} → {r['first to give way_rerun']} at Σe "
+            f"{_value(r['sigma_e first non-hexagonal'])} → "
+            f"{_value(r['sigma_e first non-hexagonal_rerun'])}"
+            + (
+                ""
+                if r["give-way compared"]
+                else f" (the rerun's stages reach Σe = {r['sigma_e reached_rerun']:g} only: "
+                "its give-way not compared)"
+            )
+            for r in table.to_dict("records")
+        )
+        + "."
+    ]
+
+
+def _value(x) -> str:
+    return "never" if not math.isfinite(float(x)) else f"{float(x):g}"
+
+
+def figure(result):
+    import matplotlib.pyplot as plt
+
+    from ...plotting import DIMENSIONLESS, labelled, readable_figure
+
+    tables, data = result.tables, result.data
+    figure, axes = plt.subplots(1, 3, figsize=(13.5, 4.0))
+    curvature = data["map"]
+    mesh = axes[0].pcolormesh(
+        curvature["theta1"], curvature["theta2"], curvature["K"].T, shading="auto", cmap="viridis"
+    )
+    figure.colorbar(mesh, ax=axes[0], label=labelled("K", "1/h²"))
+    sites = tables.get("defects")
+    if sites is not None and len(sites):
+        for z, colour, label in ((5, "red", "z = 5"), (7, "white", "z = 7")):
+            chosen = sites[sites["z"] == z]
+            axes[0].scatter(
+                chosen["theta1"],
+                chosen["theta2"],
+                s=14,
+                c=colour,
+                edgecolors="k",
+                lw=0.4,
+                label=label,
+            )
+        axes[0].legend(fontsize=7, loc="upper right")
+    axes[0].set_xlabel(labelled("θ1", "rad"))
+    axes[0].set_ylabel(labelled("θ2", "rad"))
+    axes[0].invert_yaxis()
+    axes[0].set_title("defects of the first stage (all seeds)", fontsize=9)
+    null = np.asarray(data["null_K"])
+    bins = np.linspace(null.min(), null.max(), 25)
+    axes[1].hist(null, bins=bins, density=True, alpha=0.5, label="uniform by area")
+    clusters = tables.get("clusters")
+    if clusters is not None and len(clusters):
+        positive = clusters[clusters["charge"] > 0]
+        K = np.repeat(positive["K"].to_numpy(), positive["charge"].to_numpy().astype(int))
+        axes[1].hist(K, bins=bins, density=True, histtype="step", lw=2, label="positive charges")
+    axes[1].set_xlabel(labelled("K", "1/h²"))
+    axes[1].set_ylabel("density")
+    axes[1].legend(fontsize=8)
+    stages = tables["stages"]
+    styles = ("-", "--", ":", "-.")
+    for colour, marker, region in zip(("C0", "C1", "C2"), "os^", REGIONS, strict=True):
+        for k, (_, rows) in enumerate(stages[stages["region"] == region].groupby("seed")):
+            rows = rows.sort_values("sigma_e")
+            hexagonal = rows["pattern"] == "hexagons"
+            style = {"color": colour, "marker": marker}
+            axes[2].plot(
+                rows["sigma_e"], rows["six_fold_fraction"], mfc="none",
+                ls=styles[k % len(styles)], label=region if k == 0 else None, **style,
+            )  # fmt: skip
+            axes[2].plot(
+                rows["sigma_e"][hexagonal], rows["six_fold_fraction"][hexagonal], ls="none",
+                **style,
+            )  # fmt: skip
+    axes[2].set_xlabel(labelled("Σe", DIMENSIONLESS))
+    axes[2].set_ylabel(labelled("six-fold fraction of the dimples", DIMENSIONLESS))
+    axes[2].set_title("filled: classified hexagons; a line style per seed", fontsize=9)
+    axes[2].legend(fontsize=8)
+    readable_figure(figure)
+    figure.tight_layout()
+    return figure
