@@ -40,6 +40,14 @@ def surface():
     return geometry, grid, K, area
 
 
+def _geodesic_points() -> np.ndarray:
+    """The geodesic lattice of frequency 4 (162 unit vectors), turned by 0.1 rad about x
+    so that no point sits on a pole (where the coordinates are singular)."""
+    c, s = math.cos(0.1), math.sin(0.1)
+    turn = np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
+    return synthetic.geodesic_points(4) @ turn.T
+
+
 def test_the_area_quantile_is_the_area_fraction_below():
     K = np.array([3.0, 1.0, 2.0, 4.0])
     area = np.array([1.0, 2.0, 1.0, 4.0])  # total 8: K = 1 holds 2/8, K <= 2 3/8, ...
@@ -113,7 +121,7 @@ def test_the_twelve_fivefold_sites_of_a_lattice_on_the_ellipsoid(surface):
     analysis finds exactly its 12 five-fold sites (Σ(6 − z) = 12) at the icosahedron's
     vertices, each its own cluster of charge +1 with the closed-form K of its position."""
     geometry, grid, K_cells, area = surface
-    points = synthetic.geodesic_points(4)
+    points = _geodesic_points()
     theta = np.stack(
         [np.mod(np.arctan2(points[:, 1], points[:, 0]), 2 * np.pi), np.arccos(points[:, 2])], -1
     )
@@ -245,7 +253,7 @@ def test_the_report_of_two_synthetic_continuations(surface):
     from sandbox.studies.pages import page
 
     geometry, grid, K_cells, area = surface
-    points = synthetic.geodesic_points(4)
+    points = _geodesic_points()
     theta = np.stack(
         [np.mod(np.arctan2(points[:, 1], points[:, 0]), 2 * np.pi), np.arccos(points[:, 2])], -1
     )
@@ -281,7 +289,11 @@ def test_the_report_of_two_synthetic_continuations(surface):
     null = tables["null"].set_index("runs")
     assert null.loc["pooled", "n"] == 24 and null.loc["seed 0", "n"] == 12
     assert ((null["p_high_K"] > 0) & (null["p_high_K"] <= 1)).all()
-    assert set(tables["regions"]["region"]) == set(study.REGIONS)
+    regions = tables["regions"].set_index("region")
+    assert regions["curvature_share"].sum() == pytest.approx(1.0)  # of ∫K dω = 4π
+    assert (
+        regions.loc["low K", "curvature_share"] < 1 / 3 < regions.loc["high K", "curvature_share"]
+    )
     report = page(Result("ellipsoid", table, {}, tables, data))
     text = " ".join(report.findings)
     assert "first: low K" in text and "pooled: 24 charges" in text and "Eq. (75)" in text

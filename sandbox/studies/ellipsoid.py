@@ -350,7 +350,10 @@ def measure_run(
 
 
 def _region_table(run: dict[str, Any]) -> pd.DataFrame:
-    """Per region: its K range and area, κ = sqrt(mean K), and Eq. (75) there in Σe."""
+    """Per region: its K range and area, its share of ∫K dω (the share of the charge 12
+    that a continuum screening of the curvature puts there, Q = (3/π)∫K dω:
+    :func:`sandbox.patterns.surface.required_charge`), κ = sqrt(mean K), and Eq. (75)
+    there in Σe."""
     import pandas as pd
 
     from ..theory import excess_stress_phase_boundaries
@@ -366,6 +369,7 @@ def _region_table(run: dict[str, Any]) -> pd.DataFrame:
             "K_min": float(K.min()),
             "K_max": float(K.max()),
             "area_fraction": float(np.sum(w) / np.sum(run["area"])),
+            "curvature_share": float(np.sum(K * w) / np.sum(run["K_cells"] * run["area"])),
             "kappa_region": kappa,
         }
         if material:

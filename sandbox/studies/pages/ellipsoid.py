@@ -62,9 +62,18 @@ def findings(result) -> list[str]:
         weights = positive["charge"].to_numpy()
         thirds = np.minimum((positive["K_quantile"].to_numpy() * 3).astype(int), 2)
         shares = [float(np.sum(weights[thirds == k]) / max(np.sum(weights), 1)) for k in range(3)]
+        regions = tables.get("regions")
+        screening = (
+            "; a continuum screening of the curvature, ∝ ∫K dω: "
+            + ", ".join(
+                f"{r['region']} {r['curvature_share']:.2f}" for r in regions.to_dict("records")
+            )
+            if regions is not None and "curvature_share" in regions
+            else ""
+        )
         findings.append(
-            "Share of the positive charge in each third of the area by K (1/3 each by "
-            "chance): "
+            "Share of the positive charge in each third of the area by K, all runs (1/3 "
+            f"each by chance{screening}): "
             + ", ".join(f"{r} {s:.2f}" for r, s in zip(REGIONS, shares, strict=True))
             + "."
         )
