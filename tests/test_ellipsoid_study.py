@@ -266,7 +266,7 @@ def test_the_report_of_two_synthetic_continuations(surface):
     low = study.curvature_terciles(K_cells, area).reshape(grid.shape) == 0
     states = {0: lattice, 1: np.where(low, stripes, lattice), 2: stripes}
     stages = {0: (0.3, 100.0, True), 1: (0.6, 200.0, True), 2: (0.9, 300.0, False)}
-    material = {"eta": 0.329, "nu": -0.5, "c1": 0.0188}
+    material = {"kappa": 0.0188, "eta": 0.329, "nu": -0.5, "c1": 0.0188}
     runs = [
         study.measure_run(
             {"initial": {"seed": s}, "model": {"material": material}}, grid, states, stages
@@ -294,6 +294,12 @@ def test_the_report_of_two_synthetic_continuations(surface):
     assert (
         regions.loc["low K", "curvature_share"] < 1 / 3 < regions.loc["high K", "curvature_share"]
     )
+    # R = sqrt(A/4π) of the 16 : 20 : 24 ellipsoid: 1.24675 a; λc from Table I's γ0
+    assert data["size"]["R"] == pytest.approx(1.246747 * 16.0, rel=5e-4)
+    from sandbox.theory import table1
+
+    gamma0 = table1(0.0188, 0.329, -0.5, 0.0188, 0.3)["gamma0"]
+    assert data["size"]["lambda_c"] == pytest.approx(2 * math.pi / math.sqrt(-6 * gamma0))
     report = page(Result("ellipsoid", table, {}, tables, data))
     text = " ".join(report.findings)
     assert "first: low K" in text and "pooled: 24 charges" in text and "Eq. (75)" in text

@@ -68,6 +68,7 @@ __all__ = [
     "give_way",
     "measure_run",
     "null_test",
+    "size",
     "tables_of",
 ]
 
@@ -473,8 +474,25 @@ def tables_of(
         "stages": pd.DataFrame(stage_rows),
         "regions": _region_table(runs[0]),
     }
-    data = {"map": _map(runs[0]), "null_K": _null_sample(runs[0])}
+    data = {"map": _map(runs[0]), "null_K": _null_sample(runs[0]), "size": size(runs[0])}
     return table, tables, data
+
+
+def size(run: dict[str, Any]) -> dict[str, float]:
+    """The surface's size against the pattern's: R = sqrt(A/4π) (the sphere of the same
+    area), λc = 2π/k_c of Eq. (47b) with the first stage's γ0 (Table I at the run's κ, η,
+    ν, c1 and Σe), and R/λc (empty without a Table I material)."""
+    from ..theory import table1
+
+    material = run["scene"]["model"].get("material") or {}
+    if not material or "kappa" not in material:
+        return {}
+    radius = math.sqrt(float(np.sum(run["area"])) / (4 * math.pi))
+    sigma = float(run["stages"][0]["sigma_e"])
+    nu, c1 = float(material.get("nu", 0.5)), float(material.get("c1", 0.0188))
+    table = table1(float(material["kappa"]), float(material.get("eta", 0.329)), nu, c1, sigma)
+    wavelength = 2 * math.pi / math.sqrt(-float(table["gamma0"]) / (2 * float(table["gamma2"])))
+    return {"R": radius, "lambda_c": wavelength, "R_over_lambda_c": radius / wavelength}
 
 
 def _map(run: dict[str, Any], stride: int = 4) -> dict[str, np.ndarray]:
@@ -503,6 +521,11 @@ def compute(ds: xr.Dataset) -> Result:
         "(higher mean area quantile of K)"
     )
     notes["regions"] = "thirds of the area by K: " + ", ".join(REGIONS)
+    if data["size"]:
+        notes["size"] = (
+            f"R = sqrt(A/4π) = {data['size']['R']:.4g} h, λc = {data['size']['lambda_c']:.4g} h "
+            f"(Eq. 47b), R/λc = {data['size']['R_over_lambda_c']:.3g}"
+        )
     return Result("ellipsoid", table, notes, tables, data)
 
 
