@@ -277,6 +277,7 @@ def _growth_rate(model, state, t_end):
     return np.polyfit(times, np.log(norms), 1)[0]
 
 
+@pytest.mark.slow  # 22-89 s each in the quick tier beside a niced sweep (load 14, 2 cores)
 @pytest.mark.parametrize("degree", [2, 4, 6])
 def test_growth_rates_of_spherical_harmonics_match_the_spectral_sphere(tmp_path, degree):
     radius = 20.0
