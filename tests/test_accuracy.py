@@ -12,8 +12,8 @@ import numpy as np
 import pde
 import pytest
 import xarray as xr
+from conftest import run_cli
 from test_solvers import SH  # the SH coefficients with every nonlinear term
-from test_trust import cli
 
 import geometries
 import sandbox.solvers  # also registers the solvers with py-pde
@@ -52,7 +52,7 @@ def test_a_blown_up_step_is_never_saved_classified_or_called_within_bounds(tmp_p
             "trackers.progress": "false",
         }
     )
-    result = cli("run", QUICKSTART, "-o", str(out), *overrides, cwd=tmp_path)
+    result = run_cli("run", QUICKSTART, "-o", str(out), *overrides, cwd=tmp_path)
     assert result.returncode == 3, result.stderr
     message = result.stderr
     assert "numerical blow-up in step 4 from t=1500" in message
@@ -125,7 +125,7 @@ def test_a_step_too_large_for_the_dynamics_is_flagged(tmp_path):
             **{"trackers.progress": "false", "trackers.steady_state": "null"},
             **{"solver.accuracy.tol": 1e-3},  # the default (the quickstart's own is 5 %)
         )
-        result = cli("run", QUICKSTART, "-o", str(out), *overrides, cwd=tmp_path)
+        result = run_cli("run", QUICKSTART, "-o", str(out), *overrides, cwd=tmp_path)
         assert result.returncode == 0, result.stderr
         warning = [line for line in result.stderr.splitlines() if "time error" in line]
         assert len(warning) == 1, result.stderr
@@ -136,7 +136,7 @@ def test_a_step_too_large_for_the_dynamics_is_flagged(tmp_path):
             assert ds.attrs["time_error_estimate"] > 1e-2
             assert ds["time_error"].dims == ("time",)
             frames = len(ds["time"])
-        strict = cli(
+        strict = run_cli(
             "run",
             QUICKSTART,
             "-o",
@@ -159,7 +159,7 @@ def test_a_converged_run_reports_a_small_time_error_and_no_warning(tmp_path):
         **{"solver.name": "etdrk4", "solver.dt": 1.0, "solver.adaptive": "false"},
         **{"time.t_end": 1000, "trackers.progress": "false"},
     )
-    result = cli("run", QUICKSTART, "-o", str(out), *overrides, cwd=tmp_path)
+    result = run_cli("run", QUICKSTART, "-o", str(out), *overrides, cwd=tmp_path)
     assert result.returncode == 0, result.stderr
     assert "time error" not in result.stderr
     with xr.open_dataset(out) as ds:

@@ -6,14 +6,13 @@ triangulation: geometries.mesh_samples) in tmp_path."""
 
 from __future__ import annotations
 
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 import scipy.sparse
 import scipy.sparse.linalg
+from conftest import run_cli
 from scipy.special import sph_harm_y
 
 import geometries
@@ -374,16 +373,6 @@ time: {{t_end: 4, save_every: 2}}
 trackers: {{progress: false}}
 output: {{path: out.nc}}
 {extra}"""
-
-
-def run_cli(*args: str, cwd) -> subprocess.CompletedProcess:
-    return subprocess.run(
-        [sys.executable, "-m", "sandbox.cli", *args],
-        capture_output=True,
-        text=True,
-        check=False,
-        cwd=cwd,
-    )
 
 
 def write_scene(folder, mesh_name: str, extra: str = "") -> Path:
