@@ -15,7 +15,7 @@ import yaml
 
 from sandbox.cli import main
 from sandbox.studies import ReportError
-from sandbox.studies.bifurcation import branch_edges, read_study, verdict
+from sandbox.studies.bifurcation import approach, branch_edges, read_study, verdict
 
 RADIUS = 20.0
 C1 = 0.0188
@@ -291,3 +291,14 @@ def test_the_shipped_study_file_names_branches_that_shipped_scenes_write():
         if entry["pattern"] == "stripes":  # initial.noise is 0.01 unless set
             assert guess["initial"]["noise"] == 0
         assert guess["grid"]["nodes"] == "gauss_legendre"
+
+
+def test_approach_extrapolates_the_least_stable_eigenvalue_beyond_the_symmetry_modes():
+    # three symmetry modes (~1e-7), a triplet rising from -6e-5 to -3e-5 over -0.01 in Σe
+    rows = [[3e-7, 1e-7, -2e-7, lam, lam, lam, -9e-5, -9e-5] for lam in (-6e-5, -3e-5)]
+    found = approach(np.array([-0.20, -0.21]), np.array(rows))
+    assert found["multiplicity"] == 3 and found["eigenvalue"] == -3e-5
+    assert found["sigma_e"] == pytest.approx(-0.22)  # -0.21 - 3e-5 * (-0.01) / 3e-5
+    away = approach(np.array([-0.20, -0.21]), np.array(rows[::-1]))  # moving away
+    assert math.isnan(away["sigma_e"]) and away["eigenvalue"] == -6e-5
+    assert math.isnan(approach(np.array([0.1]), np.array(rows[:1]))["sigma_e"])

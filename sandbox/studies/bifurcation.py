@@ -115,6 +115,37 @@ def read_study(path: str | os.PathLike) -> dict[str, Any]:
     return {"branches": branches, "time_stepping": stepping}
 
 
+SYMMETRY_FRACTION = 0.01
+"""An eigenvalue below this fraction of the largest |λ| at its point counts as a symmetry
+mode in :func:`approach` (the sphere's three rotations sit at ~1e-7 against ~1e-4)."""
+
+
+def approach(sigma: np.ndarray, eigenvalues: np.ndarray) -> dict[str, float]:
+    """Where the least stable eigenvalue beyond the symmetry modes (real parts, one row
+    per point, descending; :data:`SYMMETRY_FRACTION`) heads for zero at the branch's end:
+    its value at the last point, how many eigenvalues sit within 10 % of it there
+    (``multiplicity``), and Σe where the line through the last two points reaches zero
+    (``sigma_e``; NaN where it moves away from zero or the points do not give it)."""
+    none = {"eigenvalue": math.nan, "multiplicity": 0, "sigma_e": math.nan}
+    if eigenvalues is None or len(sigma) < 2:
+        return none
+    critical = []
+    for row in np.asarray(eigenvalues, dtype=float)[-2:]:
+        row = row[np.isfinite(row)]
+        if not row.size:
+            return none
+        rest = row[np.abs(row) >= SYMMETRY_FRACTION * np.abs(row).max()]
+        critical.append(rest.max() if rest.size else math.nan)
+    (p0, p1), (l0, l1) = sigma[-2:], critical
+    last = np.asarray(eigenvalues, dtype=float)[-1]
+    last = last[np.isfinite(last)]
+    multiplicity = int(np.sum(np.abs(last - l1) <= 0.1 * abs(l1))) if np.isfinite(l1) else 0
+    found = {"eigenvalue": float(l1), "multiplicity": multiplicity, "sigma_e": math.nan}
+    if np.isfinite([l0, l1]).all() and l1 < 0 and l1 > l0 and p1 != p0:
+        found["sigma_e"] = float(p1 - l1 * (p1 - p0) / (l1 - l0))
+    return found
+
+
 def _stable(row: pd.Series) -> bool | None:
     return {"stable": True, "unstable": False}.get(row["stability"])
 
@@ -350,6 +381,12 @@ def compute(spec: dict[str, Any]) -> Result:
             result = compute_branch(ds)
             seconds = float(ds.attrs.get("seconds", math.nan))
             lattice = _start_lattice(ds, material, float(result.table["sigma_e"].iloc[0]))
+            eigenvalues = (
+                np.asarray(ds["eigenvalues_real_point"].values, dtype=float)
+                if "eigenvalues_real_point" in ds.variables
+                else None
+            )
+        heading = approach(result.table["sigma_e"].to_numpy(dtype=float), eigenvalues)
         table, special = result.table, result.tables["special"]
         radius, rho_kappa2 = material["radius"], material["rho_kappa2"]
         branches.append(
@@ -410,6 +447,11 @@ def compute(spec: dict[str, Any]) -> Result:
                 "sigma_e_rho_kappa2": value / rho_kappa2,
                 "kind": found["kind"],
                 "bound": found["bound"],
+                # where the branch ends short of the edge: the least stable eigenvalue's
+                # approach to zero (approach), its zero by the last two points' line
+                "end_eigenvalue": heading["eigenvalue"] if found["bound"] else math.nan,
+                "end_multiplicity": heading["multiplicity"] if found["bound"] else 0,
+                "end_extrapolated": heading["sigma_e"] if found["bound"] else math.nan,
                 "eq76": factors[seed]["averaged"] * rho_kappa2,
                 "eq75": float(theory["averaged"][seed]),
                 "triad76": factors[seed]["triad"] * rho_kappa2,

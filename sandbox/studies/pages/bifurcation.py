@@ -41,7 +41,15 @@ def _interval(low: float, high: float) -> str:
 
 def _found(row) -> str:
     if math.isnan(row["sigma_e"]):
-        return f"not reached ({row['bound']})"
+        text = f"not reached ({row['bound']})"
+        if np.isfinite(row["end_extrapolated"]):
+            text += (
+                f"; at its last point the least stable eigenvalue {row['end_eigenvalue']:.3g} "
+                f"(×{row['end_multiplicity']}) heads for zero, reached at Σe ≈ "
+                f"{row['end_extrapolated']:.4g} ({row['end_extrapolated'] / row['rho_kappa2']:.3g}"
+                " ρκ²) on the line through the last two points"
+            )
+        return text
     kind = {"fold": "a fold", "branch": "a branch point", "hopf": "a Hopf point"}
     return (
         f"{kind.get(row['kind'], 'a special point')} at Σe = {row['sigma_e']:.4g} "
