@@ -213,6 +213,7 @@ def test_report_of_a_study_file_puts_each_edge_beside_theory_and_time_stepping(
     a_zero = table.loc["hexagon_upper", "a_zero"]
     a = theory.table1(1 / RADIUS, 0.329, 0.5, C1, a_zero)["a"]
     assert abs(a) < 1e-10 and a_zero > 0
+    assert set(table["compared_with"]) == {"branch"}  # every edge reached: none extrapolated
     verdicts = table["hysteresis_verdict"].to_dict()
     assert verdicts == {
         "hexagon_lower": "transient",

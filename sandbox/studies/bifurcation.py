@@ -438,6 +438,8 @@ def compute(spec: dict[str, Any]) -> Result:
             stepped = _hysteresis_edge(hysteresis, radius, hysteresis_edge)
             diagram = _phase_edge(phase, radius, seed, start, rho_kappa2)
             value = found["sigma_e"]
+            heading_to = heading["sigma_e"] if found["bound"] else math.nan
+            compared = value if np.isfinite(value) else heading_to  # else: the extrapolation
             row = {
                 "radius": radius,
                 "edge": edge,
@@ -451,7 +453,14 @@ def compute(spec: dict[str, Any]) -> Result:
                 # approach to zero (approach), its zero by the last two points' line
                 "end_eigenvalue": heading["eigenvalue"] if found["bound"] else math.nan,
                 "end_multiplicity": heading["multiplicity"] if found["bound"] else 0,
-                "end_extrapolated": heading["sigma_e"] if found["bound"] else math.nan,
+                "end_extrapolated": heading_to,
+                "compared_with": (
+                    "branch"
+                    if np.isfinite(value)
+                    else "extrapolation"
+                    if np.isfinite(compared)
+                    else ""
+                ),
                 "eq76": factors[seed]["averaged"] * rho_kappa2,
                 "eq75": float(theory["averaged"][seed]),
                 "triad76": factors[seed]["triad"] * rho_kappa2,
@@ -465,12 +474,14 @@ def compute(spec: dict[str, Any]) -> Result:
                 "hysteresis_high": stepped["high"],
                 "hysteresis_found": stepped["found"],
                 "hysteresis_verdict": verdict(
-                    value, stepped["low"], stepped["high"], STABLE_SIDE[edge]
+                    compared, stepped["low"], stepped["high"], STABLE_SIDE[edge]
                 ),
                 "phase_low": diagram["low"],
                 "phase_high": diagram["high"],
                 "phase_note": diagram["note"],
-                "phase_verdict": verdict(value, diagram["low"], diagram["high"], STABLE_SIDE[edge]),
+                "phase_verdict": verdict(
+                    compared, diagram["low"], diagram["high"], STABLE_SIDE[edge]
+                ),
             }
             rows.append(row)
     table = pd.DataFrame(rows).sort_values(["radius", "edge"], kind="stable").reset_index(drop=True)

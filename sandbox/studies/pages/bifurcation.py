@@ -102,7 +102,12 @@ def findings(result) -> list[str]:
                 continue
             sentence = f"  Time stepping ({study}): Σe in {_interval(low, high)}{extra}"
             if verdict:
-                sentence += f"; it {VERDICT_WORDS[verdict]}."
+                against = (
+                    " (against the extrapolated zero)"
+                    if row["compared_with"] == "extrapolation"
+                    else ""
+                )
+                sentence += f"; it {VERDICT_WORDS[verdict]}{against}."
             else:
                 sentence += "; the branch gives no point to compare."
             findings.append(sentence)
