@@ -96,6 +96,7 @@ nav:
       - studies/defects_compression_small_halfrate_sweep.defects_compression.md
       - studies/defects_quench_small_sweep.defects_quench.md
   - API reference:
+      - studies/ellipsoid_defects_sweep.ellipsoid.md
       - sandbox (top level): api/sandbox.md
       - sandbox.api: api/api.md
       - sandbox.config and sandbox.plan: api/config.md

@@ -165,6 +165,13 @@ def test_where_hexagons_give_way_on_a_scan():
     assert study.first_to_give_way(edges) == "low K"
     assert study.first_to_give_way({**edges, "middle K": (0.3, 0.6)}) == "low K and middle K"
     assert study.first_to_give_way(dict.fromkeys(study.REGIONS)) == "none"
+    late = pd.DataFrame(rows)  # the low-K third mixed from the start: it gave way first
+    late.loc[late["region"] == "low K", "pattern"] = "mixed"
+    edges = study.give_way(late)
+    assert math.isnan(edges["low K"][0]) and edges["low K"][1] == 0.3
+    assert study.first_to_give_way(edges) == "low K"
+    assert study.edge_words(late, "low K") == "≤ 0.3: not hexagons at 0.3 (mixed)"
+    assert study.edge_words(late, "high K") == "kept to 1.3"
 
 
 # ------------------------------------------------------------------ a tiny real sweep
@@ -309,4 +316,4 @@ def test_the_report_of_two_synthetic_continuations(surface):
     kept.loc[kept["region"] == "high K", "pattern"] = "hexagons"
     assert study.edge_words(kept, "high K") == "kept to 0.9"
     kept.loc[kept["region"] == "low K", "pattern"] = "mixed"
-    assert study.edge_words(kept, "low K") == "not hexagons at 0.3 (mixed)"
+    assert study.edge_words(kept, "low K") == "≤ 0.3: not hexagons at 0.3 (mixed)"

@@ -246,20 +246,27 @@ def region_measures(u: np.ndarray, grid, regions: np.ndarray) -> dict[str, dict[
 
 def give_way(stages: pd.DataFrame) -> dict[str, tuple[float, float] | None]:
     """Region -> (last Σe in hexagons, first Σe after it in another class) of one run's
-    stages (columns ``sigma_e``, ``region``, ``pattern``), scanning Σe up; None where the
-    region does not start in hexagons or never leaves them."""
-    edges = {}
+    stages (columns ``sigma_e``, ``region``, ``pattern``), scanning Σe up; (NaN, first Σe)
+    where the region is not hexagonal at the first stage already (its hexagons gave way
+    at or below it); None where it never leaves them."""
+    edges: dict[str, tuple[float, float] | None] = {}
     for region in REGIONS:
-        rows = stages[stages["region"] == region]
-        edges[region] = transition(
-            rows["sigma_e"].to_numpy(), rows["pattern"].tolist(), "hexagons", ascending=True
-        )
+        rows = stages[stages["region"] == region].sort_values("sigma_e")
+        if not len(rows):
+            edges[region] = None
+        elif rows["pattern"].iloc[0] != "hexagons":
+            edges[region] = (math.nan, float(rows["sigma_e"].iloc[0]))
+        else:
+            edges[region] = transition(
+                rows["sigma_e"].to_numpy(), rows["pattern"].tolist(), "hexagons", ascending=True
+            )
     return edges
 
 
 def first_to_give_way(edges: dict[str, tuple[float, float] | None]) -> str:
     """The region (or regions, joined by " and ") whose hexagons give way at the lowest
-    Σe; "none" where no region leaves them."""
+    Σe (a region not hexagonal at the first stage: at that stage's Σe); "none" where no
+    region leaves them."""
     left = {r: e[1] for r, e in edges.items() if e is not None}
     if not left:
         return "none"
@@ -269,16 +276,15 @@ def first_to_give_way(edges: dict[str, tuple[float, float] | None]) -> str:
 
 def edge_words(stages: pd.DataFrame, region: str) -> str:
     """A region's give-way in words: "a → b" (the last hexagonal Σe, the first after it
-    in another class), "kept to b" (hexagons at every stage), or "not hexagons at a
+    in another class), "kept to b" (hexagons at every stage), or "≤ a: not hexagons at a
     (class)" (the scan does not start in hexagons)."""
     rows = stages[stages["region"] == region].sort_values("sigma_e")
     edge = give_way(stages)[region]
-    if edge is not None:
-        return f"{edge[0]:g} → {edge[1]:g}"
-    first = rows.iloc[0]
-    if first["pattern"] != "hexagons":
-        return f"not hexagons at {first['sigma_e']:g} ({first['pattern']})"
-    return f"kept to {rows['sigma_e'].max():g}"
+    if edge is None:
+        return f"kept to {rows['sigma_e'].max():g}"
+    if math.isnan(edge[0]):
+        return f"≤ {edge[1]:g}: not hexagons at {edge[1]:g} ({rows['pattern'].iloc[0]})"
+    return f"{edge[0]:g} → {edge[1]:g}"
 
 
 # --- the runs ------------------------------------------------------------------------------------

@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 
-from ..ellipsoid import CARRIERS, NULL_DRAWS, REGIONS, SIGNIFICANCE
+from ..ellipsoid import CARRIERS, NULL_DRAWS, REGIONS, SIGNIFICANCE, give_way
 from . import rerun_in_words
 
 __all__ = ["check_findings", "figure", "findings"]
@@ -80,13 +80,21 @@ def findings(result) -> list[str]:
     regions = tables.get("regions")
     edges = []
     for r in table.to_dict("records"):
-        parts = ", ".join(f"{region} {r[f'give_way {region}'] or 'not left'}" for region in REGIONS)
+        parts = ", ".join(f"{region} {r[f'give_way {region}']}" for region in REGIONS)
         edges.append(f"seed {r['seed']}: {parts}; first: {r['first to give way']}")
     findings.append(
         "Where the hexagons give way going up in Σe (last hexagonal → first other stage): "
         + "; ".join(edges)
         + "."
     )
+    order = _order(tables["stages"])
+    if order:
+        findings.append(
+            "Order in which the thirds leave hexagons (the lowest Σe first; a third not "
+            "hexagonal at the first stage counts as leaving there; equal Σe joined by '='): "
+            + "; ".join(f"seed {seed}: {words}" for seed, words in order.items())
+            + "."
+        )
     first = table["sigma_e first non-hexagonal"].to_numpy(dtype=float)
     first = first[np.isfinite(first)]
     if len(first):
@@ -107,6 +115,25 @@ def findings(result) -> list[str]:
             + "."
         )
     return findings
+
+
+def _order(stages) -> dict[int, str]:
+    """Per seed, the thirds in the order they leave hexagons, e.g. "low K < middle K <
+    high K (kept: none)"."""
+    order = {}
+    for seed, rows in stages.groupby("seed"):
+        edges = give_way(rows)
+        left = sorted((e[1], r) for r, e in edges.items() if e is not None)
+        groups: list[list[str]] = []
+        for k, (value, region) in enumerate(left):
+            if k and value == left[k - 1][0]:
+                groups[-1].append(region)
+            else:
+                groups.append([region])
+        kept = [r for r, e in edges.items() if e is None]
+        words = " < ".join(" = ".join(g) for g in groups) or "none leaves"
+        order[int(seed)] = words + (f" (kept to the end: {', '.join(kept)})" if kept else "")
+    return order
 
 
 def check_findings(table) -> list[str]:
