@@ -86,6 +86,7 @@ nav:
       - studies/hysteresis_stage_check_sweep.hysteresis.md
       - studies/hysteresis_realisations_sweep.hysteresis.md
       - studies/bifurcation_R80_branch.branch.md
+      - studies/bifurcation_spheres.bifurcation.md
       - studies/hexagons_sphere_sweep.hexagons.md
       - studies/hexagons_check_sweep.hexagons.md
       - studies/torus_regions_sweep.torus.md
@@ -95,8 +96,8 @@ nav:
       - studies/defects_compression_small_sweep.defects_compression.md
       - studies/defects_compression_small_halfrate_sweep.defects_compression.md
       - studies/defects_quench_small_sweep.defects_quench.md
-  - API reference:
       - studies/ellipsoid_defects_sweep.ellipsoid.md
+  - API reference:
       - sandbox (top level): api/sandbox.md
       - sandbox.api: api/api.md
       - sandbox.config and sandbox.plan: api/config.md

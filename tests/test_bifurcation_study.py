@@ -303,3 +303,7 @@ def test_approach_extrapolates_the_least_stable_eigenvalue_beyond_the_symmetry_m
     away = approach(np.array([-0.20, -0.21]), np.array(rows[::-1]))  # moving away
     assert math.isnan(away["sigma_e"]) and away["eigenvalue"] == -6e-5
     assert math.isnan(approach(np.array([0.1]), np.array(rows[:1]))["sigma_e"])
+    slow = [[3e-7, 1e-7, -2e-7, lam, -9e-5] for lam in (-6e-5, -5.9e-5)]  # zero 59 steps on
+    assert math.isnan(approach(np.array([0.5, 0.6]), np.array(slow))["sigma_e"])
+    aliased = [[6e-6, 1e-6, -2e-6, lam, -9e-5] for lam in (-6e-5, -3e-5)]  # rotations ~6e-6
+    assert approach(np.array([-0.20, -0.21]), np.array(aliased))["eigenvalue"] == -3e-5

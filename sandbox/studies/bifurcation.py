@@ -115,9 +115,12 @@ def read_study(path: str | os.PathLike) -> dict[str, Any]:
     return {"branches": branches, "time_stepping": stepping}
 
 
-SYMMETRY_FRACTION = 0.01
+SYMMETRY_FRACTION = 0.1
 """An eigenvalue below this fraction of the largest |λ| at its point counts as a symmetry
-mode in :func:`approach` (the sphere's three rotations sit at ~1e-7 against ~1e-4)."""
+mode in :func:`approach` (on Gauss rings the sphere's rotations sit at 1e-7 … 6e-6, the
+pattern's modes at ~1e-4)."""
+REACH = 3
+""":func:`approach` extrapolates at most this many of the last step beyond the last point."""
 
 
 def approach(sigma: np.ndarray, eigenvalues: np.ndarray) -> dict[str, float]:
@@ -125,7 +128,8 @@ def approach(sigma: np.ndarray, eigenvalues: np.ndarray) -> dict[str, float]:
     per point, descending; :data:`SYMMETRY_FRACTION`) heads for zero at the branch's end:
     its value at the last point, how many eigenvalues sit within 10 % of it there
     (``multiplicity``), and Σe where the line through the last two points reaches zero
-    (``sigma_e``; NaN where it moves away from zero or the points do not give it)."""
+    (``sigma_e``; NaN where it moves away from zero, lies more than :data:`REACH` last
+    steps beyond the last point, or the points do not give it)."""
     none = {"eigenvalue": math.nan, "multiplicity": 0, "sigma_e": math.nan}
     if eigenvalues is None or len(sigma) < 2:
         return none
@@ -142,7 +146,9 @@ def approach(sigma: np.ndarray, eigenvalues: np.ndarray) -> dict[str, float]:
     multiplicity = int(np.sum(np.abs(last - l1) <= 0.1 * abs(l1))) if np.isfinite(l1) else 0
     found = {"eigenvalue": float(l1), "multiplicity": multiplicity, "sigma_e": math.nan}
     if np.isfinite([l0, l1]).all() and l1 < 0 and l1 > l0 and p1 != p0:
-        found["sigma_e"] = float(p1 - l1 * (p1 - p0) / (l1 - l0))
+        zero = float(p1 - l1 * (p1 - p0) / (l1 - l0))
+        if abs(zero - p1) <= REACH * abs(p1 - p0):  # farther: the line says nothing
+            found["sigma_e"] = zero
     return found
 
 
@@ -377,6 +383,8 @@ def compute(spec: dict[str, Any]) -> Result:
     for entry in spec["branches"]:
         path, pattern = entry["path"], entry["pattern"]
         with open_branch(path) as ds:
+            if not ds.sizes["point"]:
+                raise ReportError(f"{path}: the branch has no point yet (drop it from branches)")
             material = _material(ds, path)
             result = compute_branch(ds)
             seconds = float(ds.attrs.get("seconds", math.nan))
