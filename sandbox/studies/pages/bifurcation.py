@@ -174,7 +174,8 @@ def figure(result):
                 (row["phase_low"], row["phase_high"], "tab:green"),
             ):
                 if not (np.isnan(low) or np.isnan(high)):
-                    low, high = max(low, left * scale), min(high, right * scale)
+                    low = low if np.isfinite(low) else left * scale  # an open end
+                    high = high if np.isfinite(high) else right * scale
                     axis.axvspan(low / scale, high / scale, color=colour, alpha=0.2, lw=0)
             axis.axvline(row["eq76"] / scale, color="0.5", ls=":", lw=1)
             axis.axvline(row["triad76"] / scale, color="0.5", ls="-.", lw=1)
