@@ -261,7 +261,9 @@ def test_a_bad_study_file_is_refused_naming_the_key(tmp_path, change, message, c
     assert not list(tmp_path.glob("*.bifurcation.*"))
 
 
-def test_a_branch_in_another_key_is_refused(study, tmp_path, capsys):
+def test_one_branch_without_time_stepping_reports_and_a_missing_file_is_refused(
+    study, tmp_path, capsys
+):
     spec = yaml.safe_load(study.read_text())
     spec["branches"] = spec["branches"][:1]
     spec["time_stepping"] = {}
