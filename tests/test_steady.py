@@ -13,6 +13,7 @@
 
 from __future__ import annotations
 
+import importlib
 import itertools
 import math
 from pathlib import Path
@@ -378,3 +379,47 @@ def test_pattern_preconditioner_keeps_newton_steps_under_30_krylov(monkeypatch):
     assert max(old.krylov_iterations) > 30  # the case the old preconditioner fails
     scale = np.max(np.abs(new.u.data))
     assert np.max(np.abs(new.u.data - old.u.data)) <= 1e-6 * scale
+
+
+def test_a_stalled_davidson_widens_its_block_before_arnoldi(monkeypatch):
+    """Where Davidson stalls for k with its leading pairs converged (a k that cuts a
+    near-degenerate cluster), "auto" asks it for k + max(4, k/2) and keeps the k rightmost;
+    Arnoldi runs where that stalls too, or where nothing had converged. Davidson is
+    replaced by a stand-in that stalls as told and then answers with the exact pairs of
+    the flat sphere (ARPACK's, shuffled): l = 7 (15 copies), l = 6 (13)."""
+    module = importlib.import_module("sandbox.steady.stability")
+    radius, a = 7.5, 0.9
+    grid = geometries.Sphere(radius).make_grid((48, 24), nodes="gauss_legendre")
+    model = SphereWrinklingPDE(-2.0, 1.0, a, b=-1.0, c=1.0)
+    state = SurfaceScalarField(grid, np.zeros(grid.shape))
+    exact = steady.stability(model, state, k=27, method="arnoldi")
+    shuffle = np.random.default_rng(3).permutation(27)
+    asked: list[int] = []
+
+    def davidson_that_stalls(times: int, leading: int):
+        def davidson(system, u, jacobian, k, start, tol, rng):
+            asked.append(k)
+            if len(asked) <= times:
+                raise module.DavidsonError("stalled (made to by the test)", leading)
+            chosen = shuffle[shuffle < k]
+            return exact.eigenvalues[chosen], exact.eigenvectors[chosen], exact.sigma
+
+        return davidson
+
+    monkeypatch.setattr(module, "_davidson", davidson_that_stalls(1, leading=12))
+    found = steady.stability(model, state, k=18)
+    assert asked == [18, 27] and found.method == "davidson"
+    degree = np.arange(24)
+    mu = -degree * (degree + 1) / radius**2
+    rates = -2.0 * mu - mu**2 - a
+    first, second = np.argsort(-rates)[:2]
+    assert (first, second) == (7, 6)
+    expected = np.repeat([rates[first], rates[second]], [15, 3])
+    np.testing.assert_allclose(found.eigenvalues.real, expected, atol=1e-9)
+    assert np.max(found.residuals) < 1e-8
+    for times, leading, calls in ((2, 3, [6, 10]), (1, 0, [6])):
+        asked.clear()
+        monkeypatch.setattr(module, "_davidson", davidson_that_stalls(times, leading))
+        fallen = steady.stability(model, state, k=6)
+        assert asked == calls and fallen.method == "arnoldi"
+        np.testing.assert_allclose(fallen.eigenvalues.real, rates[first], atol=1e-8)

@@ -75,7 +75,12 @@ modes' eigenvectors up to 1.5 % off span{G u} at R = 40 h on 192 × 96)."""
 
 
 class DavidsonError(RuntimeError):
-    """Davidson did not converge (``method="auto"`` then runs Arnoldi)."""
+    """Davidson did not converge (``method="auto"`` then runs Arnoldi). ``leading``: how
+    many of the rightmost wanted Ritz pairs had converged, in order, when it stopped."""
+
+    def __init__(self, message: str, leading: int = 0):
+        super().__init__(message)
+        self.leading = leading
 
 
 @dataclass
@@ -126,7 +131,7 @@ def clusters(values: Array, tol: float) -> list[tuple[complex, int]]:
 METHODS = ("auto", "davidson", "arnoldi")
 """Eigensolvers of :func:`stability` (module docstring); "auto" is Davidson where the
 linear part is self-adjoint in the grid's weights (:func:`self_adjoint`), and Arnoldi
-elsewhere or where Davidson stalls."""
+elsewhere or where Davidson stalls for k and for a wider block (:func:`_davidson_widening`)."""
 STALL_ROUNDS = 40
 """Davidson stops (:class:`DavidsonError`) where this many rounds did not halve its
 largest wanted residual. That happens where k cuts a tight cluster: the quickstart
@@ -189,14 +194,16 @@ def stability(
     fallback = method == "auto"
     if method == "auto":
         method = "davidson" if self_adjoint(system) else "arnoldi"
-    try:
-        if method == "davidson":
-            wanted = (1e-9 if tol is None else tol) * scale
-            eigenvalues, vectors, sigma = _davidson(system, u, jacobian, k, start, wanted, rng)
-    except DavidsonError:
-        if not fallback:
-            raise
-        method = "arnoldi"
+    if method == "davidson":
+        wanted = (1e-9 if tol is None else tol) * scale
+        try:
+            eigenvalues, vectors, sigma = _davidson_widening(
+                system, u, jacobian, k, start, wanted, rng
+            )
+        except DavidsonError:
+            if not fallback:
+                raise
+            method = "arnoldi"
     if method == "arnoldi":
         wanted = 1e-10 if tol is None else tol
         eigenvalues, vectors, sigma = _arnoldi(
@@ -358,11 +365,34 @@ def _davidson(system, u, jacobian, k, start, tol, rng) -> tuple[Array, Array, fl
             f"{np.max(norms) / scale:.2g} × scale, wanted {tol / scale:.2g}); "
             "use method='arnoldi'"
         )
-        raise DavidsonError(msg)
+        order = np.argsort(-wanted.real, kind="stable")
+        leading = int(np.argmin(np.append(norms[order] <= tol, False)))
+        raise DavidsonError(msg, leading)
     vectors = np.array([_grid_vector(system, ritz[:, i]) for i in range(k)])
     return theta[:k], vectors, sigma
 
 
+def _davidson_widening(system, u, jacobian, k, start, tol, rng) -> tuple[Array, Array, float]:
+    """:func:`_davidson` for k, and where it stalls with its leading pairs converged, for
+    k + max(:data:`WIDEN`, k/2) (the k rightmost of those): a k that cuts a cluster of
+    nearly equal eigenvalues (the icosahedral lattices' multiplets of 3, 4 and 5, split by
+    1e-4 of their value on Gauss rings) leaves the cut cluster's Ritz vectors unconverged,
+    while a wider block holds the whole cluster. Raises DavidsonError where both stall,
+    or where no pair converged (the flat state, where M is the exact (L − σ)^{-1} and the
+    corrections add nothing new: Arnoldi's case)."""
+    try:
+        return _davidson(system, u, jacobian, k, start, tol, rng)
+    except DavidsonError as error:
+        wider = min(k + max(WIDEN, k // 2), system.size - 2)
+        if wider <= k or error.leading == 0:  # nothing converged: not a cut cluster
+            raise
+    eigenvalues, vectors, sigma = _davidson(system, u, jacobian, wider, start, tol, rng)
+    order = np.argsort(-eigenvalues.real, kind="stable")[:k]
+    return eigenvalues[order], vectors[order], sigma
+
+
+WIDEN = 4
+"""Where Davidson stalls for k eigenvalues it tries k + max(WIDEN, k/2) before Arnoldi."""
 MARGIN = 0.2
 """Davidson's shift σ lies this × the linear scale right of the largest Ritz value (0 at
 first): close, so that M r separates the leading eigenvalues (at the Arnoldi shift,
