@@ -48,6 +48,19 @@ def _geodesic_points() -> np.ndarray:
     return synthetic.geodesic_points(4) @ turn.T
 
 
+def _lattice_on(geometry) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The geodesic lattice's points projected radially onto ``geometry``: their
+    coordinates (θ1, θ2), positions in R³ and distances (the diagonal infinite)."""
+    points = _geodesic_points()
+    theta = np.stack(
+        [np.mod(np.arctan2(points[:, 1], points[:, 0]), 2 * np.pi), np.arccos(points[:, 2])], -1
+    )
+    positions = np.asarray(geometry.embedding(theta[:, 0], theta[:, 1])).T
+    distance = np.linalg.norm(positions[:, None] - positions[None], axis=-1)
+    np.fill_diagonal(distance, np.inf)
+    return theta, positions, distance
+
+
 def test_the_area_quantile_is_the_area_fraction_below():
     K = np.array([3.0, 1.0, 2.0, 4.0])
     area = np.array([1.0, 2.0, 1.0, 4.0])  # total 8: K = 1 holds 2/8, K <= 2 3/8, ...
@@ -121,13 +134,7 @@ def test_the_twelve_fivefold_sites_of_a_lattice_on_the_ellipsoid(surface):
     analysis finds exactly its 12 five-fold sites (Σ(6 − z) = 12) at the icosahedron's
     vertices, each its own cluster of charge +1 with the closed-form K of its position."""
     geometry, grid, K_cells, area = surface
-    points = _geodesic_points()
-    theta = np.stack(
-        [np.mod(np.arctan2(points[:, 1], points[:, 0]), 2 * np.pi), np.arccos(points[:, 2])], -1
-    )
-    positions = np.asarray(geometry.embedding(theta[:, 0], theta[:, 1])).T
-    distance = np.linalg.norm(positions[:, None] - positions[None], axis=-1)
-    np.fill_diagonal(distance, np.inf)
+    theta, positions, distance = _lattice_on(geometry)
     u = synthetic.dimple_lattice(grid, positions, float(distance.min()))  # narrow: no merging
     analysis = analyse_defects(u, grid)
     assert analysis.lattice, analysis.reason
@@ -260,13 +267,7 @@ def test_the_report_of_two_synthetic_continuations(surface):
     from sandbox.studies.pages import page
 
     geometry, grid, K_cells, area = surface
-    points = _geodesic_points()
-    theta = np.stack(
-        [np.mod(np.arctan2(points[:, 1], points[:, 0]), 2 * np.pi), np.arccos(points[:, 2])], -1
-    )
-    positions = np.asarray(geometry.embedding(theta[:, 0], theta[:, 1])).T
-    distance = np.linalg.norm(positions[:, None] - positions[None], axis=-1)
-    np.fill_diagonal(distance, np.inf)
+    _, positions, distance = _lattice_on(geometry)
     lattice = synthetic.dimple_lattice(grid, positions, float(distance.min()))
     k_c = 2 * np.pi / float(np.median(distance.min(axis=1)))
     stripes = synthetic.zonal_stripes(grid, k_c, 0.5)
