@@ -105,6 +105,7 @@ def test_validation_errors_exit_2_name_key_value_and_file(tmp_path, changes, nee
     assert not (tmp_path / "out").exists()  # nothing ran
 
 
+@pytest.mark.slow  # > 4.5 s in the quick tier
 def test_bad_expression_and_set_override_errors(tmp_path):
     scene = write_scene(tmp_path, initial={"kind": "expression", "expression": "cos(("})
     result = run_cli("validate", str(scene), cwd=tmp_path)
@@ -138,6 +139,7 @@ def test_validate_a_sweep_file_and_refuse_an_output_with_its_true_cause(tmp_path
     assert list(tmp_path.iterdir()) == []
 
 
+@pytest.mark.slow  # > 4.5 s in the quick tier
 def test_run_writes_the_documented_file_and_plot(tmp_path):
     scene = write_scene(tmp_path)
     result = run_cli("run", str(scene), cwd=tmp_path)

@@ -865,6 +865,7 @@ POINTS = np.array([-2.71, -1.37, -0.43, 0.29, 0.83, 1.61, 2.47])
 Y0 = 0.77
 
 
+@pytest.mark.slow  # > 4.5 s in the quick tier
 @settings(QUICK, max_examples=300)
 @given(trees)
 def test_random_trees_print_parse_evaluate_and_differentiate(tree):

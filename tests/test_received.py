@@ -205,7 +205,12 @@ DEEP = 10**5
         ("grid", np.arange(3, dtype="i4"), "not text"),
         ("grid", '{"shape": "16x16"}', "grid shape: '16x16' is not two integers"),
         ("grid", '{"shape": [16, 17]}', "the data u [16, 16]"),
-        ("config", "[" * DEEP + "]" * DEEP, "config attribute is not readable YAML"),
+        pytest.param(  # 7.8 s: the YAML parser's recursion on 10^4 levels
+            "config",
+            "[" * DEEP + "]" * DEEP,
+            "config attribute is not readable YAML",
+            marks=pytest.mark.slow,
+        ),
         ("config", "a:\n" + "".join(f"{' ' * k} b:\n" for k in range(1, 60)), "nested more than"),
         ("config", np.arange(3, dtype="i4"), "not text"),
         ("config", "geometry: {kind: plane, Lx: 'forty'}\n", "config geometry.Lx: 'forty'"),

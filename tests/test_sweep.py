@@ -124,6 +124,7 @@ def test_zip_and_repeat(here):
     assert last.scene["initial"]["seed"] == 2 and last.scene["geometry"]["Ly"] == 42
 
 
+@pytest.mark.slow  # > 4.5 s in the quick tier
 def test_linspace_logspace_and_point_names(here):
     spec = sweep.load(
         write_sweep(
@@ -524,6 +525,7 @@ def test_pool_sweep_records_ok_and_blowup(pool_sweep):
     assert "4/4 done, 0 running, 2 failed" in progress and "wrote" in progress
 
 
+@pytest.mark.slow  # > 4.5 s in the quick tier
 def test_combined_file_opens_as_it_is(pool_sweep):
     path, ds, _ = pool_sweep
     spec = sweep.load(path)
