@@ -22,22 +22,25 @@ from sandbox.studies import ellipsoid as study
 from sandbox.yamlio import dump_yaml
 
 
-@pytest.fixture(scope="module")
-def coarse():
-    """The ellipsoid 16 : 20 : 24 h on 96 x 48 cells, with (K, area) of its cells."""
+def _ellipsoid_cells(shape: tuple[int, int]):
+    """The ellipsoid 16 : 20 : 24 h on ``shape`` fd cells: geometry, grid and (K, area)
+    of its cells."""
     geometry = geometries.get("ellipsoid", a=16.0, b=20.0, c=24.0)
-    grid = geometry.make_grid((96, 48), "fd")
+    grid = geometry.make_grid(shape, "fd")
     K, area = study._cells(grid)
     return geometry, grid, K, area
+
+
+@pytest.fixture(scope="module")
+def coarse():
+    """The ellipsoid on 96 x 48 cells (:func:`_ellipsoid_cells`)."""
+    return _ellipsoid_cells((96, 48))
 
 
 @pytest.fixture(scope="module")
 def surface():
-    """An ellipsoid 16 : 20 : 24 h on 192 x 96 cells, with (K, area) of its cells."""
-    geometry = geometries.get("ellipsoid", a=16.0, b=20.0, c=24.0)
-    grid = geometry.make_grid((192, 96), "fd")
-    K, area = study._cells(grid)
-    return geometry, grid, K, area
+    """The ellipsoid on 192 x 96 cells (:func:`_ellipsoid_cells`)."""
+    return _ellipsoid_cells((192, 96))
 
 
 def _geodesic_points() -> np.ndarray:
