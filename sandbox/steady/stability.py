@@ -136,7 +136,8 @@ STALL_ROUNDS = 40
 """Davidson stops (:class:`DavidsonError`) where this many rounds did not halve its
 largest wanted residual. That happens where k cuts a tight cluster: the quickstart
 hexagons with k = 6 (five eigenvalues within 1.3e-4 × scale from the 4th on), where
-"auto" then runs Arnoldi (with k = 8 Davidson converges: 24.5 s against Arnoldi's 439 s)."""
+Davidson then asks for as many as its block held (:func:`_davidson_widening`; with k = 8
+it converges at once: 24.5 s against Arnoldi's 439 s)."""
 SELF_ADJOINT_TOL = 1e-10
 """|⟨x, Ly⟩ − ⟨Lx, y⟩| / (‖x‖ ‖Ly‖) below this: the grid's weights make L self-adjoint."""
 
@@ -308,7 +309,7 @@ def _davidson(system, u, jacobian, k, start, tol, rng) -> tuple[Array, Array, fl
     solve). Above :data:`MAX_BASIS` blocks V restarts from the Ritz vectors (W follows
     without new products). Converged: every wanted residual ≤ ``tol``."""
     _, scale = system.linear_extent
-    block = k + max(GUARD, k // 2)
+    block = _block(k)
     sigma = MARGIN * scale  # right of a stable state's spectrum (J ≤ 0), and close to it
     precondition = system.preconditioner(u, sigma)
 
@@ -374,16 +375,16 @@ def _davidson(system, u, jacobian, k, start, tol, rng) -> tuple[Array, Array, fl
 
 def _davidson_widening(system, u, jacobian, k, start, tol, rng) -> tuple[Array, Array, float]:
     """:func:`_davidson` for k, and where it stalls with its leading pairs converged, for
-    k + max(:data:`WIDEN`, k/2) (the k rightmost of those): a k that cuts a cluster of
-    nearly equal eigenvalues (the icosahedral lattices' multiplets of 3, 4 and 5, split by
-    1e-4 of their value on Gauss rings) leaves the cut cluster's Ritz vectors unconverged,
-    while a wider block holds the whole cluster. Raises DavidsonError where both stall,
-    or where no pair converged (the flat state, where M is the exact (L − σ)^{-1} and the
-    corrections add nothing new: Arnoldi's case)."""
+    as many as its block held, :func:`_block` (the k rightmost of those): a k that cuts a
+    cluster of nearly equal eigenvalues (the icosahedral lattices' multiplets of 3, 4 and
+    5, split by 1e-4 of their value on Gauss rings) leaves the cut cluster's Ritz vectors
+    unconverged, while a wider block holds the whole cluster. Raises DavidsonError where
+    both stall, or where no pair converged (the flat state, where M is the exact
+    (L − σ)^{-1} and the corrections add nothing new: Arnoldi's case)."""
     try:
         return _davidson(system, u, jacobian, k, start, tol, rng)
     except DavidsonError as error:
-        wider = min(k + max(WIDEN, k // 2), system.size - 2)
+        wider = min(_block(k), system.size - 2)  # as many as the stalled block held
         if wider <= k or error.leading == 0:  # nothing converged: not a cut cluster
             raise
     eigenvalues, vectors, sigma = _davidson(system, u, jacobian, wider, start, tol, rng)
@@ -391,8 +392,11 @@ def _davidson_widening(system, u, jacobian, k, start, tol, rng) -> tuple[Array, 
     return eigenvalues[order], vectors[order], sigma
 
 
-WIDEN = 4
-"""Where Davidson stalls for k eigenvalues it tries k + max(WIDEN, k/2) before Arnoldi."""
+def _block(k: int) -> int:
+    """Davidson's block for k wanted pairs: k + max(:data:`GUARD`, k/2)."""
+    return k + max(GUARD, k // 2)
+
+
 MARGIN = 0.2
 """Davidson's shift σ lies this × the linear scale right of the largest Ritz value (0 at
 first): close, so that M r separates the leading eigenvalues (at the Arnoldi shift,
