@@ -159,6 +159,74 @@ def test_hold_drift_is_the_change_over_the_second_half_of_the_hold():
     assert math.isnan(compression.hold_drift(time, count, flat_middle, 400.0))
 
 
+def test_count_at_age_takes_the_frame_nearest_the_lattice_age():
+    """Frames every 100 from 0, t_f = 250: age 340 is t = 590, nearest frame 600 (count
+    54); an age beyond the last frame by more than half a spacing, a frame that is no
+    lattice, or no t_f give NaN."""
+    time = np.arange(0.0, 1300.0, 100.0)
+    count = np.array([0, 0, 0, 90, 80, 70, 54, 52, 50, 48, 46, 45, 44], dtype=float)
+    lattice = np.array([0, 0, 0] + [1] * 10)
+    assert compression.count_at_age(time, count, lattice, 250.0, 340.0) == 54.0
+    assert compression.count_at_age(time, count, lattice, 250.0, 990.0) == 44.0  # t = 1240
+    assert math.isnan(compression.count_at_age(time, count, lattice, 250.0, 1010.0))
+    assert math.isnan(compression.count_at_age(time, count, lattice, 250.0, -150.0))  # t = 100
+    assert math.isnan(compression.count_at_age(time, count, lattice, math.nan, 340.0))
+    assert compression.formation is quench.formation  # one definition of t_f
+
+
+def test_rate_check_at_the_same_age_compares_the_aged_count_with_the_final_one():
+    """The rerun's count at the reference's lattice age against the reference's final
+    count and spread: surface a moves by −1 there (inside its spread 5.16) though its final
+    count moved by −8 (outside); b has only 3 seeds with an aged count: refused."""
+    old = _rate_table({"a": [40, 44, 48, 52], "b": [60, 62, 64, 66]}, rate=2e-4)
+    new = _rate_table({"a": [30, 36, 40, 46], "b": [60, 62, 64, 66]}, rate=1e-4)
+    old["lattice_age_efolds"] = 140.0
+    new["lattice_age_efolds"] = [224.0, 226.0, 222.0, 224.0] * 2
+    new["n_disclinations_same_age"] = [42, 46, 46, 46, 61, 63, 65, math.nan]
+    rows = compression.compare_rates(old, new).set_index("surface")
+    assert rows.loc["a", "n_disclinations_change"] == -8.0
+    assert not rows.loc["a", compression.CHECK_VERDICT]
+    assert rows.loc["a", "n_disclinations_same_age_rerun"] == 45.0
+    assert rows.loc["a", "n_disclinations_same_age_change"] == -1.0
+    assert rows.loc["a", compression.AGE_VERDICT]
+    assert rows.loc["a", "lattice_age_efolds"] == 140.0
+    assert rows.loc["a", "lattice_age_efolds_rerun"] == 224.0
+    assert rows.loc["b", "n_disclinations_same_age_seeds"] == 3
+    assert rows.loc["b", compression.CHECK_VERDICT] and not rows.loc["b", compression.AGE_VERDICT]
+    # without the aged counts (compute's tables) the check is the final counts' alone
+    assert compression.AGE_VERDICT not in compression.compare_rates(old, old)
+
+
+def test_rate_trend_recovers_a_known_exponent_and_a_flat_count():
+    """Counts 300 F^−0.25 (5 % noise) over F = 24 ... 384 on one surface, 40 ± 2 (no trend)
+    on another: β ≈ −0.25 with 0 outside, and 0 inside for the flat one."""
+    rng = np.random.default_rng(5)
+    rows = []
+    for F in (24, 48, 96, 192, 384):
+        for _ in range(4):
+            decaying = 300 * F**-0.25 * math.exp(rng.normal(0, 0.05))
+            rows.append({"surface": "s", "ramp_efolds": F, "n_disclinations": decaying})
+            rows.append({"surface": "t", "ramp_efolds": F, "n_disclinations": rng.normal(40, 2)})
+    trend = pd.DataFrame(compression.rate_trend(pd.DataFrame(rows))).set_index("surface")
+    assert trend.loc["s", "exponent"] == pytest.approx(-0.25, abs=0.03)
+    assert not trend.loc["s", "law_inside"] and trend.loc["t", "law_inside"]
+    assert trend.loc["s", "efolds_low"] == 24 and trend.loc["s", "efolds_high"] == 384
+    with pytest.raises(ReportError, match=r"defects_compression.*e-folds"):
+        compression.rate_trend(pd.DataFrame(rows[:16]))  # two ramp lengths
+
+
+def test_the_shipped_ramps_are_96_e_folds_of_the_final_growth_rate():
+    """σ(k_c) = γ0²/(4γ2) − a of Table I at the ramp's final Σe times each ramp's
+    duration in the full compression sweep: 96 e-folds (durations kept to 3 digits)."""
+    shipped = read_yaml((SWEEPS / "defects_compression_sweep.yaml").read_text())
+    vary = shipped["vary"]
+    for k, geometry in enumerate(vary["geometry"]):
+        material = shipped["base"]["model"]["material"] | {"kappa": vary["model.material.kappa"][k]}
+        scene = {"geometry": geometry, "model": {"material": material}}
+        sigma = compression.growth_rate_of(scene, vary["protocol.ramp.to"][k])
+        assert sigma * vary["protocol.ramp.duration"][k] == pytest.approx(96, rel=5e-3)
+
+
 def test_charge_against_K_counts_a_site_beyond_the_extreme_cell():
     """A torus-like run: cells with K from −2 to 1; one +1 site at K = 1.0004 (between the
     cell centres and the outer equator), one −1 site at K = −2.0001: both are binned, the
@@ -411,6 +479,9 @@ def test_compression_report_of_a_tiny_sweep_and_its_refusals(tmp_path, capsys):
     check = pd.read_csv(again / "tiny.defects_compression.check.csv")
     assert len(check) == 4 and (check["rate_ratio"] == 1).all()
     assert (check["n_disclinations_change"].dropna() == 0).all()
+    # at its own lattice age a run's count is its final count
+    assert (check["n_disclinations_same_age_change"].dropna() == 0).all()
+    assert (check["lattice_age_efolds"] == check["lattice_age_efolds_rerun"]).all()
     assert "Rate check" in (again / "tiny.defects_compression.md").read_text()
     capsys.readouterr()
     # one sphere's run file removed: two sphere sizes and a torus are 3 sizes still; two

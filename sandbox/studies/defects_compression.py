@@ -34,6 +34,17 @@ reference over :data:`MIN_SEEDS` seeds or more): the ramp is then slow enough th
 count is the compression's, not the ramp's. Each run's ``n_disclinations_drift`` (the
 count's change over the second half of the hold) says whether the lattice still anneals
 when it is counted.
+
+Lattice age (:func:`formation`, :func:`count_at_age`): a slower ramp with the same hold
+after it counts an older lattice, since the pattern forms early in the ramp (t_f, where
+U = max u − min u first reaches :data:`FORMATION_FRACTION` of the run's final U) and its
+defects anneal from then on. The check therefore also compares the rerun's count at the
+reference's lattice age t − t_f (its frame nearest the reference's median age at its
+end) with the reference's final count (:data:`AGE_VERDICT`): the ramp is adiabatic in
+this sense where the count of a lattice of a given age no longer depends on the rate at
+which Σe was raised to form it (the count still falls with the age: the size law holds
+at the stated age, ``lattice_age_efolds``, in e-folds of the final linear growth rate
+σ(k_c) = γ0²/(4γ2) − a).
 """
 
 from __future__ import annotations
@@ -49,8 +60,10 @@ from .. import theory
 from . import ReportError, Result, provenance, rerun_changes, run_files
 
 __all__ = [
+    "AGE_VERDICT",
     "CHECK_KEYS",
     "CHECK_VERDICT",
+    "FORMATION_FRACTION",
     "LAWS",
     "MIN_SEEDS",
     "MIN_SIZES",
@@ -58,10 +71,17 @@ __all__ = [
     "check",
     "compare_rates",
     "compute",
+    "count_at_age",
+    "formation",
+    "formation_of",
+    "growth_rate_of",
     "hold_drift",
     "power_law_fit",
     "ramp_of",
+    "rate_trend",
     "run_record",
+    "run_table",
+    "same_age_counts",
     "surface_of",
     "wavelength_of",
 ]
@@ -78,6 +98,12 @@ CHECK_KEYS = ["surface"]
 CHECK_VERDICT = "within spread"
 """A rate check's row is one surface (its label), its verdict: the mean final count moved
 by less than its spread over seeds."""
+AGE_VERDICT = "within spread at the same age"
+"""The rate check's second verdict: the rerun's mean count at the reference's lattice age
+(:func:`count_at_age`) moved by less than the reference's spread over seeds."""
+FORMATION_FRACTION = 0.25
+"""The pattern counts as formed where U = max u − min u reaches this share of the run's
+final U."""
 COUNTS = ("n_dimples", "n_disclinations", "n_dislocations", "n_scars", "excess_defects")
 K_BINS = 8
 """Bins of K·R² per family of curved surfaces (spheres: one value, one bin)."""
@@ -119,6 +145,20 @@ def ramp_of(scene: dict[str, Any], where: str) -> dict[str, float]:
 def wavelength_of(scene: dict[str, Any], sigma_e: float) -> tuple[float, float]:
     """(λc of Eq. (47b), ρκ²) of the scene's Table I material at ``sigma_e`` (κ = h/R on a
     sphere, else ``material.kappa``; ρ = 1/c1²)."""
+    table, kappa, c1 = _table1_of(scene, sigma_e)
+    return float(theory.critical_wavelength(table["gamma0"], table["gamma2"])), kappa**2 / c1**2
+
+
+def growth_rate_of(scene: dict[str, Any], sigma_e: float) -> float:
+    """σ(k_c) = γ0²/(4γ2) − a, the fastest linear growth rate of Eq. (43) about u = 0
+    (:func:`sandbox.theory.linear_growth_rate` at k_c of Eq. (47a)) for the scene's Table I
+    material at ``sigma_e``: the unit (one e-fold) of the ramps and the lattice's age."""
+    table, _, _ = _table1_of(scene, sigma_e)
+    k_c = theory.critical_wavenumber(table["gamma0"], table["gamma2"])
+    return float(theory.linear_growth_rate(k_c, table["gamma0"], table["a"], table["gamma2"]))
+
+
+def _table1_of(scene: dict[str, Any], sigma_e: float):
     material = scene["model"].get("material")
     if material is None:
         raise ReportError("the defect studies ramp Σe of Table I: the runs need model.material")
@@ -128,8 +168,7 @@ def wavelength_of(scene: dict[str, Any], sigma_e: float) -> tuple[float, float]:
         kappa = 1.0 / float(geometry["radius"])
     kappa, c1 = float(kappa), float(material.get("c1", theory.C1))
     nu = float(material.get("nu", 0.5))
-    table = theory.table1(kappa, float(material["eta"]), nu, c1, sigma_e)
-    return float(theory.critical_wavelength(table["gamma0"], table["gamma2"])), kappa**2 / c1**2
+    return theory.table1(kappa, float(material["eta"]), nu, c1, sigma_e), kappa, c1
 
 
 def run_record(path: str | Path, frames: str = "last") -> dict[str, Any]:
@@ -172,6 +211,7 @@ def run_record(path: str | Path, frames: str = "last") -> dict[str, Any]:
     record["ramp"] = ramp_of(scene, where)
     record["seed"] = int(scene["initial"].get("seed") or 0)
     record["lambda_c"], record["rho_kappa2"] = wavelength_of(scene, record["ramp"]["to"])
+    record["growth_rate"] = growth_rate_of(scene, record["ramp"]["to"])
     record["R"] = math.sqrt(record["area"] / (4 * math.pi))
     return record
 
@@ -243,6 +283,8 @@ def _row(run: dict[str, Any]) -> dict[str, Any]:
     counts["n_disclinations_drift"] = hold_drift(
         run["time"], run["counts"]["n_disclinations"], run["lattice"], ramp["duration"]
     )
+    t_f = formation_of(run)
+    age = float(run["time"][-1]) - t_f
     return {
         "surface": run["surface"],
         "family": run["family"],
@@ -259,7 +301,12 @@ def _row(run: dict[str, Any]) -> dict[str, Any]:
         "sigma_e_end_over_rho_kappa2": ramp["to"] / run["rho_kappa2"],
         "ramp_duration": ramp["duration"],
         "ramp_rate": ramp["rate"],
+        "ramp_efolds": ramp["duration"] * run["growth_rate"],
         "t_end": float(run["time"][-1]),
+        "t_formation": t_f,
+        "lattice_age": age,
+        "lattice_age_efolds": age * run["growth_rate"],
+        "growth_rate": run["growth_rate"],
         "file": run["file"],
     }
 
@@ -277,6 +324,48 @@ def hold_drift(time, count, lattice, ramp_end: float) -> float:
     if middle == len(time) - 1 or lattice[middle] != 1 or lattice[-1] != 1:
         return math.nan
     return float(count[-1] - count[middle])
+
+
+def formation(time, amplitude, threshold: float) -> tuple[float, int]:
+    """(t_f, the first frame with U ≥ ``threshold``): t_f interpolated in log U between
+    that frame and the one before; (NaN, −1) where U never reaches it."""
+    time, amplitude = np.asarray(time, dtype=float), np.asarray(amplitude, dtype=float)
+    above = np.flatnonzero(amplitude >= threshold)
+    if not len(above):
+        return math.nan, -1
+    k = int(above[0])
+    if k == 0:
+        return float(time[0]), 0
+    u0, u1 = amplitude[k - 1], amplitude[k]
+    if not (u0 > 0 and u1 > u0):
+        return float(time[k]), k
+    s = (math.log(threshold) - math.log(u0)) / (math.log(u1) - math.log(u0))
+    return float(time[k - 1] + s * (time[k] - time[k - 1])), k
+
+
+def formation_of(run: dict[str, Any]) -> float:
+    """A run's t_f (:func:`formation` at :data:`FORMATION_FRACTION` of its final U)."""
+    threshold = FORMATION_FRACTION * float(run["amplitude"][-1])
+    return formation(run["time"], run["amplitude"], threshold)[0]
+
+
+def count_at_age(time, count, lattice, t_formation: float, age: float) -> float:
+    """``count`` at the frame whose lattice age t − t_f is nearest ``age``; NaN where t_f or
+    ``age`` is NaN, that frame is no lattice, or it lies more than half a frame spacing
+    (of the frames around it) from ``age`` (the run is too young or too old for it)."""
+    time, count = np.asarray(time, dtype=float), np.asarray(count, dtype=float)
+    if not (math.isfinite(t_formation) and math.isfinite(age)) or not len(time):
+        return math.nan
+    target = t_formation + age
+    k = int(np.argmin(np.abs(time - target)))
+    gaps = np.diff(time)
+    if len(gaps):
+        near = gaps[max(k - 1, 0) : k + 1]
+        if abs(time[k] - target) > 0.5 * float(near.max()) + 1e-9 * abs(target):
+            return math.nan
+    elif time[k] != target:
+        return math.nan
+    return float(count[k]) if np.asarray(lattice)[k] == 1 else math.nan
 
 
 def fits(table) -> list[dict[str, Any]]:
@@ -445,7 +534,11 @@ def compare_rates(old, new):
     seeds of each, ``rate_ratio`` (the new ramp rate over the old), and the verdict
     (``within spread``): the change is smaller than the reference's spread, with
     :data:`MIN_SEEDS` or more reference seeds whose last frame is a lattice (fewer:
-    False, ``enough seeds`` False)."""
+    False, ``enough seeds`` False). Where the rerun's table has
+    ``n_disclinations_same_age`` (its count at the reference's lattice age,
+    :func:`same_age_counts`), the same for that count against the reference's final one:
+    its mean, spread and change, the median ages (t − t_f, in e-folds of σ(k_c)) of
+    both, and :data:`AGE_VERDICT`."""
     import pandas as pd
 
     before = _per_surface(old)
@@ -472,8 +565,66 @@ def compare_rates(old, new):
         row[CHECK_VERDICT] = bool(
             row["enough seeds"] and math.isfinite(change) and abs(change) < spread
         )
+        if "n_disclinations_same_age" in group:
+            row["lattice_age_efolds"] = float(ref["lattice_age_efolds"].median())
+            row["lattice_age_efolds_rerun"] = float(group["lattice_age_efolds"].median())
+            aged = group["n_disclinations_same_age"].dropna()
+            row["n_disclinations_same_age_seeds"] = len(aged)
+            row["n_disclinations_same_age_rerun"] = float(aged.mean()) if len(aged) else math.nan
+            row["n_disclinations_same_age_spread_rerun"] = (
+                float(aged.std(ddof=1)) if len(aged) > 1 else math.nan
+            )
+            aged_change = row["n_disclinations_same_age_rerun"] - row["n_disclinations_mean"]
+            row["n_disclinations_same_age_change"] = aged_change
+            row[AGE_VERDICT] = bool(
+                row["enough seeds"]
+                and len(aged) >= MIN_SEEDS
+                and math.isfinite(aged_change)
+                and abs(aged_change) < spread
+            )
         rows.append(row)
     return pd.DataFrame(rows)
+
+
+def run_table(ds: xr.Dataset):
+    """(the run records of a sweep's combined file, their table: :func:`compute`'s rows),
+    what the rate check and :func:`rate_trend` read."""
+    import pandas as pd
+
+    runs = _runs(ds)
+    return runs, pd.DataFrame([_row(run) for run in runs])
+
+
+def same_age_counts(runs: list[dict[str, Any]], table, reference) -> list[float]:
+    """Per run of ``runs`` (rows of ``table``, :func:`compute`'s): its number of
+    disclinations at the lattice age (t − t_f) that the ``reference`` table's runs of the
+    same surface have at their end (their median; :func:`count_at_age`); NaN for a surface
+    the reference lacks."""
+    ages = reference.groupby("surface")["lattice_age"].median()
+    counts = []
+    for run, row in zip(runs, table.to_dict("records"), strict=True):
+        age = float(ages.get(row["surface"], math.nan))
+        n = run["counts"]["n_disclinations"]
+        counts.append(count_at_age(run["time"], n, run["lattice"], row["t_formation"], age))
+    return counts
+
+
+def rate_trend(table) -> list[dict[str, Any]]:
+    """Per surface of a table of runs at several ramp rates (:func:`compute`'s rows of
+    sweeps that differ in the ramp only, concatenated): the final number of disclinations
+    ∝ F^β against the ramp's length F in e-folds of σ(k_c) (``ramp_efolds``), β with its
+    95 % interval (:func:`power_law_fit`, three ramp lengths or more); β's interval
+    holding 0 is what a count independent of the rate (an adiabatic ramp) would give."""
+    rows = []
+    for surface, group in table.groupby("surface", sort=True):
+        what = f"n_disclinations against the ramp's e-folds ({surface})"
+        fit = power_law_fit(group["ramp_efolds"], group["n_disclinations"], what)
+        efolds = group["ramp_efolds"]
+        rows.append(
+            {"surface": surface, "efolds_low": efolds.min(), "efolds_high": efolds.max()}
+            | _law(fit, 0.0, "rate-independent")
+        )
+    return rows
 
 
 def check(ds: xr.Dataset, reference: xr.Dataset):
@@ -482,8 +633,9 @@ def check(ds: xr.Dataset, reference: xr.Dataset):
     the rerun changed besides (:func:`~sandbox.studies.rerun_changes`)."""
     import pandas as pd
 
-    new = pd.DataFrame([_row(run) for run in _runs(ds)])
-    old = pd.DataFrame([_row(run) for run in _runs(reference)])
+    runs, new = run_table(ds)
+    old = run_table(reference)[1]
+    new["n_disclinations_same_age"] = same_age_counts(runs, new, old)
     rows = compare_rates(old, new)
     if not len(rows):
         raise ReportError(f"the {STUDY} check: no surface of the rerun is in the reference")

@@ -39,7 +39,7 @@ import numpy as np
 import xarray as xr
 
 from . import ReportError, Result, provenance, run_files
-from .defects_compression import power_law_fit, run_record
+from .defects_compression import FORMATION_FRACTION, formation, power_law_fit, run_record
 
 __all__ = [
     "CHECK_KEYS",
@@ -55,9 +55,6 @@ __all__ = [
 ]
 
 STUDY = "defects_quench"
-FORMATION_FRACTION = 0.25
-"""The pattern counts as formed where U = max u − min u reaches this share of the run's
-final U."""
 MEAN_FIELD = {"density_formation": -0.5, "density_relaxed": -0.5, "delay": 0.5}
 """Mean-field Swift–Hohenberg exponents (ν = 1/2, z = 2) of what is fitted against τQ."""
 CHECK_KEYS = ["surface", "tau_Q"]
@@ -76,23 +73,6 @@ def quench_of(run: dict[str, Any]) -> dict[str, float]:
         )
     tau = run["rho_kappa2"] / ramp["rate"]
     return {"tau_Q": tau, "t_cross": -ramp["from"] / ramp["rate"], "t_ramp_end": ramp["duration"]}
-
-
-def formation(time, amplitude, threshold: float) -> tuple[float, int]:
-    """(t_f, the first frame with U ≥ ``threshold``): t_f interpolated in log U between
-    that frame and the one before; (NaN, −1) where U never reaches it."""
-    time, amplitude = np.asarray(time, dtype=float), np.asarray(amplitude, dtype=float)
-    above = np.flatnonzero(amplitude >= threshold)
-    if not len(above):
-        return math.nan, -1
-    k = int(above[0])
-    if k == 0:
-        return float(time[0]), 0
-    u0, u1 = amplitude[k - 1], amplitude[k]
-    if not (u0 > 0 and u1 > u0):
-        return float(time[k]), k
-    s = (math.log(threshold) - math.log(u0)) / (math.log(u1) - math.log(u0))
-    return float(time[k - 1] + s * (time[k] - time[k - 1])), k
 
 
 def _row(run: dict[str, Any]) -> dict[str, Any]:

@@ -9,7 +9,7 @@ import math
 
 import numpy as np
 
-from ..defects_compression import CHECK_VERDICT, MIN_SEEDS
+from ..defects_compression import AGE_VERDICT, CHECK_VERDICT, MIN_SEEDS
 from . import rerun_in_words
 
 __all__ = ["check_findings", "confirmation_findings", "draw_lattices", "figure", "findings"]
@@ -18,6 +18,11 @@ COUNT_WORDS = {
     "n_disclinations": "the total number of defects (disclinations, z ≠ 6)",
     "excess_defects": "the excess charge Σ|6 − z| − |6χ|",
 }
+
+
+def _span(values) -> str:
+    low, high = f"{values.min():.0f}", f"{values.max():.0f}"
+    return low if low == high else f"{low} … {high}"
 
 
 def _interval(row) -> str:
@@ -32,6 +37,13 @@ def findings(result) -> list[str]:
         f"{sizes.min():.3g} … {sizes.max():.3g}; {int(table['lattice'].sum())} end as a "
         "dimple lattice (the others carry no defect counts and are left out of the fits)."
     ]
+    if "lattice_age_efolds" in table and table["lattice_age_efolds"].notna().any():
+        age, ramp = table["lattice_age_efolds"], table["ramp_efolds"]
+        found.append(
+            f"Ramps of {_span(ramp)} e-folds of the final growth rate σ(k_c); the counts are "
+            f"those of lattices aged {_span(age)} e-folds at the end (t − t_f, t_f: U first "
+            "reaches a quarter of its final value)."
+        )
     for row in result.tables["fits"].to_dict("records"):
         verdict = "inside" if row["law_inside"] else "outside"
         found.append(
@@ -113,6 +125,22 @@ def check_findings(table) -> list[str]:
             f"{row['n_disclinations_change']:+.1f}{seeds})"
         )
     found = [text + "; ".join(parts) + "."]
+    if AGE_VERDICT in table:
+        aged = [
+            f"{row['surface']} {row['n_disclinations_same_age_rerun']:.1f} ± "
+            f"{row['n_disclinations_same_age_spread_rerun']:.1f} (change "
+            f"{row['n_disclinations_same_age_change']:+.1f})"
+            for row in table.to_dict("records")
+        ]
+        found.append(
+            "At the same lattice age (the rerun's count at the frame nearest the reference's "
+            f"median age t − t_f at its end, {table['lattice_age_efolds'].median():.0f} "
+            "e-folds of σ(k_c), against the reference's final count; the rerun ends at "
+            f"{table['lattice_age_efolds_rerun'].median():.0f}): "
+            f"{int(table[AGE_VERDICT].sum())} of {len(table)} surfaces within the spread: "
+            + "; ".join(aged)
+            + "."
+        )
     if "n_disclinations_drift" in table:
         drifts = [
             f"{row['surface']} {row['n_disclinations_drift']:+.1f} / "
