@@ -215,6 +215,49 @@ def test_rate_trend_recovers_a_known_exponent_and_a_flat_count():
         compression.rate_trend(pd.DataFrame(rows[:16]))  # two ramp lengths
 
 
+def test_the_rate_scan_reports_each_halving_and_the_trend():
+    """benchmarks/defects_rate_scan.py on a fabricated ladder F = 24, 48, 96 (one surface,
+    4 seeds, counts 40 + seed at every frame and rate): every change 0, both verdicts True
+    at each halving, β's interval holding 0."""
+    import importlib.util
+
+    path = Path(__file__).resolve().parent.parent / "benchmarks" / "defects_rate_scan.py"
+    spec = importlib.util.spec_from_file_location("defects_rate_scan", path)
+    scan = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(scan)
+    rungs = {}
+    for F in (24.0, 48.0, 96.0):
+        time = np.linspace(0.0, 2 * F, 9)
+        runs, rows = [], []
+        for seed in range(4):
+            n = np.full(9, 40.0 + seed)
+            runs.append({"time": time, "counts": {"n_disclinations": n}, "lattice": np.ones(9)})
+            rows.append(
+                {
+                    "surface": "s",
+                    "ramp_rate": 1 / F,
+                    "ramp_efolds": F,
+                    "n_disclinations": n[-1],
+                    "excess_defects": n[-1] - 12,
+                    "n_disclinations_drift": 0.0,
+                    "t_formation": F / 4,
+                    "lattice_age": 2 * F - F / 4,
+                    "lattice_age_efolds": 2 * F - F / 4,
+                }
+            )
+        rungs[F] = (runs, pd.DataFrame(rows))
+    check = scan.pairs(rungs)
+    assert list(check["ramps"]) == ["24 → 48", "48 → 96"]
+    assert (check["n_disclinations_change"] == 0).all()
+    assert (check["n_disclinations_same_age_change"] == 0).all()
+    assert check[compression.CHECK_VERDICT].all() and check[compression.AGE_VERDICT].all()
+    page = scan.markdown(rungs)
+    assert (
+        "| 24 → 48 | s | 41.5 ± 1.3 → 41.5 (+0.0) | True | 42 / 84 | 41.5 (+0.0) | True |" in page
+    )
+    assert "| s | 24 … 96 | 12 | " in page and "| True |" in page.splitlines()[-1]
+
+
 def test_the_shipped_ramps_are_96_e_folds_of_the_final_growth_rate():
     """σ(k_c) = γ0²/(4γ2) − a of Table I at the ramp's final Σe times each ramp's
     duration in the full compression sweep: 96 e-folds (durations kept to 3 digits)."""
