@@ -54,6 +54,7 @@ unstable count (Re λ > zero_tol × scale) excludes them.
 
 from __future__ import annotations
 
+import logging
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -65,6 +66,7 @@ from .symmetry import symmetry_directions
 from .system import SteadySystem, one_blas_thread
 
 Array = np.ndarray
+logger = logging.getLogger(__name__)
 
 ZERO_TOL = 1e-5
 """|λ| below this × the linear scale counts as zero (marginal)."""
@@ -339,6 +341,13 @@ def _davidson(system, u, jacobian, k, start, tol, rng) -> tuple[Array, Array, fl
         if np.all(norms <= tol):
             break
         history.append(float(np.max(norms)))
+        logger.debug(
+            "Davidson round %d: basis %d, leading %s, residuals/scale %s",
+            len(history),
+            basis.shape[1],
+            np.array2string(wanted.real / scale, formatter={"float_kind": "{:.4e}".format}),
+            np.array2string(norms / scale, formatter={"float_kind": "{:.1e}".format}),
+        )
         if len(history) > STALL_ROUNDS and history[-1] > 0.5 * history[-1 - STALL_ROUNDS]:
             break
         top = float(np.max(wanted.real))
@@ -397,11 +406,17 @@ def _block(k: int) -> int:
     return k + max(GUARD, k // 2)
 
 
-MARGIN = 0.2
+MARGIN = 0.003
 """Davidson's shift σ lies this × the linear scale right of the largest Ritz value (0 at
-first): close, so that M r separates the leading eigenvalues (at the Arnoldi shift,
-max(σ_max, 0) + scale, Davidson stalled at residuals of 3e-3 × scale on the R = 40 h
-hexagons below; at 0.05 and 0.2 it took 36 s either way)."""
+first): close, so that M r separates the leading eigenvalues. A hexagon lattice's
+spectrum is dense just below its symmetry modes (its soft lattice modes: at R = 60 h,
+Σe = 0.393, multiplets of 5 at −9.76e-4 × scale with more within 1e-4 of them); a σ far
+from them leaves each round a nearly uniform filter. Measured there (k = 8, one thread,
+load 4; cold start / started from the eigenvectors of the branch's previous point):
+MARGIN 0.2: 66 s, 1429 products / stalled (Arnoldi then took > 5 min); 0.03: 25 s, 456;
+0.01: 21 s, 283 / 17 s, 157; 0.003: 15 s, 210 / 11 s, 124 (the same eigenvalues to 1e-9
+× scale). At the Arnoldi shift, max(σ_max, 0) + scale, Davidson stalled at residuals of
+3e-3 × scale on the R = 40 h hexagons."""
 GUARD = 4
 """Davidson's block holds this many Ritz pairs beyond the k wanted (at least k/2)."""
 MAX_BASIS = 6
