@@ -23,6 +23,6 @@ continuation:
   stop: -0.4421
   step: 0.1768
   max_step: 0.3536
-  max_points: 14
+  max_points: 24
   eigenvalues: 8
 output: {path: out/bif28/bifurcation_R40_hex_down.nc}

@@ -197,14 +197,57 @@ def test_continue_resume_appends_to_the_branch_and_refuses_another_scene(tmp_pat
         first = np.asarray(ds["parameter"][:])
     assert len(first) == 3
     assert main(["continue", str(scene)]) == 2  # exists: --resume or --overwrite
-    more = sphere_scene(tmp_path, eigenvalues=0, max_points=5)
-    scene.write_text(yaml.safe_dump(more))
-    # another configuration (max_points changed) is another branch: refused, file kept
-    assert main(["continue", str(scene), "--resume"]) == 2
-    scene.write_text(yaml.safe_dump(sphere_scene(tmp_path, eigenvalues=0, max_points=3)))
     assert main(["continue", str(scene), "--resume"]) == 0  # nothing left to do
     with netCDF4.Dataset(tmp_path / "branch.nc") as ds:
         np.testing.assert_array_equal(np.asarray(ds["parameter"][:]), first)
+        assert not hasattr(ds, "resumed")
+    # another model is another branch: refused, the file kept
+    other = sphere_scene(tmp_path, eigenvalues=0, max_points=5)
+    other["model"]["coefficients"]["b"] = -0.5
+    scene.write_text(yaml.safe_dump(other))
+    assert main(["continue", str(scene), "--resume"]) == 2
+    # a longer branch (further, more points, a smaller step) is the same branch: it goes on
+    longer = sphere_scene(tmp_path, eigenvalues=0, max_points=5, step=0.01, stop=0.9)
+    scene.write_text(yaml.safe_dump(longer))
+    assert main(["continue", str(scene), "--resume"]) == 0
+    with netCDF4.Dataset(tmp_path / "branch.nc") as ds:
+        parameter = np.asarray(ds["parameter"][:])
+        resumed = ds.resumed
+    assert len(parameter) == 5
+    np.testing.assert_array_equal(parameter[:3], first)
+    assert "max_points=5" in resumed and "step=0.01" in resumed
+
+
+def test_branch_files_store_eigenvectors_that_start_a_resume_warm(sphere_branch, tmp_path):
+    """Each point's eigenvectors are stored (a real basis, float32); they are eigenvectors
+    of J at that point to float32 precision, and the eigensolver started from them (as a
+    resume is) finds the cold start's eigenvalues."""
+    from sandbox.config import load_scene
+    from sandbox.plan import make_plan
+    from sandbox.steady.branch_file import family_of, read_eigenvectors, read_points
+    from sandbox.steady.stability import stability
+
+    points, _ = read_points(sphere_branch)
+    with netCDF4.Dataset(sphere_branch) as ds:
+        values = np.asarray(ds["eigenvalues_real_point"][-1])
+        assert ds["eigenvectors_point"].dtype == np.float32
+        assert ds["eigenvectors_point"].shape[:2] == (len(points), 10)
+    basis = read_eigenvectors(sphere_branch)
+    assert basis.shape == (10, *points[-1].u.shape)
+    scene = load_scene(sphere_branch.parent / "branch.yaml", steady=True)
+    plan = make_plan(scene)
+    family = family_of(plan, "model.coefficients.a")
+    last = points[-1]
+    system = family.system(last.parameter)
+    jacobian = system.jacobian(system.project(last.u))
+    _, scale = system.linear_extent
+    for value, vector in zip(values, basis, strict=True):
+        residual = system.rms(jacobian(vector) - value * vector) / system.rms(vector)
+        assert residual <= 1e-5 * scale
+    field = SurfaceScalarField(plan.grid, last.u)
+    cold = stability(family.model(last.parameter), field, 10, system=system)
+    warm = stability(family.model(last.parameter), field, 10, system=system, start=basis)
+    np.testing.assert_allclose(warm.eigenvalues.real, cold.eigenvalues.real, atol=1e-8 * scale)
 
 
 def test_continue_exits_3_when_newton_finds_no_state_at_the_start(tmp_path, capsys):

@@ -3,7 +3,8 @@
 The scene is built as for a run (:func:`sandbox.plan.make_plan`); its initial state is
 Newton's guess at ``continuation.start``; :func:`~.continuation.trace` follows the branch
 and every point is written (and the file synced) as soon as it is found, so a killed
-continuation loses nothing and ``--resume`` goes on from the last two points. Layout::
+continuation loses nothing and ``--resume`` goes on from the last two points (with a
+longer ``max_points``, another ``stop`` or step where asked: :data:`EXTENDABLE`). Layout::
 
     dimensions   point (unlimited), theta1, theta2 (plane: x, y), eigenvalue (k; none
                  where continuation.eigenvalues is 0, nor the eigenvalue variables)
@@ -16,6 +17,9 @@ continuation loses nothing and ``--resume`` goes on from the last two points. La
                  of one Newton step, all), unstable_modes_point,
                  stable_point (1 stable, 0 unstable, -1 not computed)   (point)
                  eigenvalues_real_point, eigenvalues_imag_point (point, eigenvalue)
+                 eigenvectors_point(point, eigenvalue, theta1, theta2): a real basis
+                                                  of the eigenvectors (float32): a
+                                                  resume's warm start, branch switching
                  special_point(point)             0 regular, 1 fold, 2 branch, 3 hopf
                                                   (CF flag_values / flag_meanings)
                  multiplicity_point, critical_real_point, critical_imag_point (point):
@@ -23,7 +27,8 @@ continuation loses nothing and ``--resume`` goes on from the last two points. La
                                                   crossing and the critical one
     attributes   config (the scene as YAML), geometry, grid, model (at start; JSON),
                  header_checksum, versions as in run files, continuation_key, created,
-                 ended (why the branch ended), seconds
+                 ended (why the branch ended), seconds, resumed (each resume's
+                 EXTENDABLE values where they changed)
 """
 
 from __future__ import annotations
@@ -44,7 +49,7 @@ from sandbox.trackers.netcdf import (
 )
 
 from .continuation import KINDS, Branch, BranchPoint, Family, SpecialPoint, trace
-from .stability import stability
+from .stability import Stability, stability
 
 POINT_VARIABLES = {
     "amplitude_point": ("f8", "max |u| of each steady state", "h"),
@@ -61,6 +66,10 @@ KRYLOV_VARIABLES = {
     "krylov_total_point": ("i4", "GMRES iterations of all Newton steps of the correction"),
 }
 """Krylov counts per point (not in files written before them; a resume reads none)."""
+EIGENVECTORS_LONG_NAME = (
+    "leading eigenvectors of J, a real basis (Re v; Im v in a Hopf pair's second slot), "
+    "unit RMS, float32 (NaN: none)"
+)
 SPECIAL_KINDS = ("regular", *KINDS)
 """The codes of ``special_point`` (its flag_values are their indices): one unlimited
 dimension only in the crash-safe netCDF-3 format, so special points are flags on points."""
@@ -133,6 +142,11 @@ class BranchWriter:
             for part in ("real", "imag") if eigenvalues else ():
                 var = ds.createVariable(f"eigenvalues_{part}_point", "f8", ("point", "eigenvalue"))
                 var.long_name = f"{part} parts of the leading eigenvalues of J (NaN: none)"
+            if eigenvalues:
+                var = ds.createVariable(
+                    "eigenvectors_point", "f4", ("point", "eigenvalue", *grid.axes)
+                )
+                var.long_name = EIGENVECTORS_LONG_NAME
             special = ds.createVariable("special_point", "i1", ("point",))
             special.long_name = "kind of point along the branch"
             special.flag_values = np.arange(len(SPECIAL_KINDS), dtype="i1")
@@ -176,6 +190,12 @@ class BranchWriter:
                     found[: len(eigenvalues)] = eigenvalues
                 ds["eigenvalues_real_point"][i] = found.real
                 ds["eigenvalues_imag_point"][i] = found.imag
+                if "eigenvectors_point" in ds.variables:  # files written before: none
+                    basis = np.full(ds["eigenvectors_point"].shape[1:], np.nan, dtype="f4")
+                    if point.stability is not None:
+                        vectors = real_basis(point.stability)[: len(basis)]
+                        basis[: len(vectors)] = vectors
+                    ds["eigenvectors_point"][i] = basis
             ds["special_point"][i] = 0
             ds["multiplicity_point"][i] = 0
             ds["multiplicity_exact_point"][i] = 1
@@ -200,6 +220,35 @@ class BranchWriter:
         with netCDF4.Dataset(self.path, "a") as ds:
             ds.ended = branch.ended
             ds.seconds = float(getattr(ds, "seconds", 0.0)) + branch.seconds
+
+
+def real_basis(found: Stability) -> np.ndarray:
+    """A real basis of the leading eigenvectors, one per eigenvalue: Re v_j, and Im v_i in
+    the slot of v_i's conjugate pair (a Hopf pair spans {Re v, Im v}); unit RMS. For the
+    gradient flows J is self-adjoint and these are the eigenvectors themselves."""
+    vectors = np.asarray(found.eigenvectors)
+    basis = vectors.real.copy()
+    for j in range(1, len(vectors)):
+        pair = np.isclose(found.eigenvalues[j], np.conj(found.eigenvalues[j - 1]))
+        if pair and found.eigenvalues[j].imag != 0:
+            basis[j] = vectors[j - 1].imag
+    size = np.sqrt(np.mean(basis**2, axis=tuple(range(1, basis.ndim)), keepdims=True))
+    return basis / np.where(size > 0, size, 1.0)
+
+
+def read_eigenvectors(path: Path, index: int = -1) -> np.ndarray | None:
+    """The stored eigenvector basis of a branch file's point ``index`` (:func:`real_basis`;
+    float32: a warm start for the eigensolver, a direction for branch switching), or None
+    where the file has none (no eigenvalues asked for, or written before they were
+    stored) or the point's stability was not computed."""
+    import netCDF4
+
+    with netCDF4.Dataset(path) as ds:
+        if "eigenvectors_point" not in ds.variables or not ds.dimensions["point"].size:
+            return None
+        basis = np.asarray(ds["eigenvectors_point"][index], dtype=float)
+    basis = basis[np.all(np.isfinite(basis), axis=tuple(range(1, basis.ndim)))]
+    return basis if len(basis) else None
 
 
 def read_points(path: Path) -> tuple[list[BranchPoint], list[SpecialPoint]]:
@@ -292,11 +341,12 @@ def continue_scene(
             earlier, specials = _resumable(path, scene)
             if earlier and spec.eigenvalues:  # the next special point is found against it
                 last = earlier[-1]
-                last.stability = stability(
+                last.stability = stability(  # warm: from the eigenvectors stored with it
                     family.model(last.parameter),
                     _field(plan.grid, last.u),
                     spec.eigenvalues,
                     system=family.system(last.parameter),
+                    start=read_eigenvectors(path),
                 )
             writer = BranchWriter(path)
         else:
@@ -328,18 +378,49 @@ def _field(grid, data):
     return SurfaceScalarField(grid, data, label="u")
 
 
+EXTENDABLE = ("stop", "step", "max_step", "max_points", "direction")
+"""Keys of the continuation section that a resume may change: how far and in what steps the
+branch goes on, not which branch it is (the file's ``resumed`` attribute lists each
+resume's values)."""
+
+
+def _branch_identity(config: str) -> Any:
+    """A scene's config without the continuation keys a resume may change."""
+    from sandbox.yamlio import read_yaml
+
+    raw = read_yaml(config)
+    section = raw.get("continuation") if isinstance(raw, dict) else None
+    if isinstance(section, dict):
+        raw["continuation"] = {k: v for k, v in section.items() if k not in EXTENDABLE}
+    return raw
+
+
 def _resumable(path: Path, scene: Any) -> tuple[list[BranchPoint], list[SpecialPoint]]:
-    """The points of a branch file written for the same scene (its config compared)."""
+    """The points of a branch file written for the same scene: its config compared, except
+    the :data:`EXTENDABLE` keys (a longer branch, a smaller step); a changed one is
+    recorded in the file's ``resumed`` attribute (one line per resume)."""
     import netCDF4
 
     from sandbox.config import SceneError
 
-    with netCDF4.Dataset(path) as ds:
+    config = scene.to_yaml()
+    with netCDF4.Dataset(path, "a") as ds:
         stored = getattr(ds, "config", None)
-        if not is_branch_file(ds) or stored != scene.to_yaml():
+        if not is_branch_file(ds) or not isinstance(stored, str):
+            same = False
+        else:
+            same = _branch_identity(stored) == _branch_identity(config)
+        if not same:
             msg = (
                 f"--resume: {str(path)!r} is not a branch of this scene (another configuration "
-                "or not a branch file); use --overwrite to replace it, or -o another file"
+                "or not a branch file; only continuation."
+                f"{{{', '.join(EXTENDABLE)}}} may change on a resume); use --overwrite to "
+                "replace it, or -o another file"
             )
             raise SceneError([msg], scene.source)
+        if stored != config:
+            section = scene.checked.branch
+            values = ", ".join(f"{k}={getattr(section, k)!r}" for k in EXTENDABLE)
+            earlier = getattr(ds, "resumed", "")
+            ds.resumed = (earlier + "\n" if earlier else "") + values
     return read_points(path)

@@ -23,8 +23,9 @@ matrix with right-hand side (0, 1, 0) and keeps the sense of the previous tangen
 
 Step control: a correction that needs more than :data:`MAX_CORRECTOR` Newton steps, whose
 residual grows, or whose tangent turns by more than arccos(:data:`MIN_COSINE`) is
-rejected and ds halved, down to ``min_step``; an easy one (≤ 3 steps) grows ds by
-:data:`GROWTH`, up to ``max_step``.
+rejected and ds halved, down to ``min_step``; an easy one (≤ 3 steps, the tangent turned
+by less than arccos(:data:`SMOOTH_COSINE`)) grows ds by :data:`GROWTH`, up to
+``max_step``.
 
 Special points between consecutive points a and c:
 
@@ -74,8 +75,14 @@ MAX_CORRECTOR = 8
 """Most Newton steps of one correction before the step is halved."""
 GROWTH = 1.5
 """Factor of ds after an easy correction (≤ 3 Newton steps)."""
-MIN_COSINE = 0.9
-"""Consecutive tangents must agree to this cosine (else the step jumped: halve it)."""
+MIN_COSINE = 0.7
+"""Consecutive tangents must agree to this cosine (else the step jumped: halve it). A
+fold turns the tangent by 90° within a short arclength: at R = 40 h the hexagon
+branch's tangent turns by 37° over ds = 0.006 into its fold at Σe ≈ −0.2177, each step's
+correction converging in 3 Newton steps; at 0.9 (25°) every step there was halved, down
+to ds ~ 1e-3."""
+SMOOTH_COSINE = 0.95
+"""ds grows only after a step whose tangent turned by less than arccos of this (18°)."""
 DERIVATIVE_STEP = 1e-6
 """Relative step of the central difference ∂F/∂p."""
 KINDS = ("fold", "branch", "hopf")
@@ -461,14 +468,15 @@ def trace(
                 )
                 break
             continue
-        corrected, new_tangent = candidate
+        corrected, new_tangent, cosine = candidate
         point = describe(corrected, new_tangent, current.arclength + ds, ds)
         _locate_between(family, current, point, ds, tol, locate_tol, eigenvalues, describe, mark)
         if len(branch.points) >= max_points:
             break
         keep(point)
         current = point
-        ds = min(max_step, ds * GROWTH) if corrected.iterations <= 3 else ds
+        easy = corrected.iterations <= 3 and cosine >= SMOOTH_COSINE
+        ds = min(max_step, ds * GROWTH) if easy else ds
     else:
         branch.ended = f"max_points = {max_points} reached"
     branch.seconds = time.perf_counter() - started
@@ -476,16 +484,18 @@ def trace(
 
 
 def _step(family: Family, point: BranchPoint, ds: float, tol: float):
-    """The corrected point at arclength ds from ``point`` and its tangent, or None."""
+    """The corrected point at arclength ds from ``point``, its tangent and the cosine
+    between the two tangents, or None."""
     u_dot, p_dot = point.tangent
     guess = (point.u + ds * u_dot, point.parameter + ds * p_dot)
     corrected = correct(family, (point.u, point.parameter), point.tangent, ds, guess, tol)
     if corrected is None:
         return None
     new_tangent = tangent(family, corrected.u, corrected.p, point.tangent)
-    if _cosine(family.system(corrected.p), point.tangent, new_tangent) < MIN_COSINE:
+    cosine = _cosine(family.system(corrected.p), point.tangent, new_tangent)
+    if cosine < MIN_COSINE:
         return None
-    return corrected, new_tangent
+    return corrected, new_tangent, cosine
 
 
 def _crossing(point: BranchPoint, index: int) -> complex:
@@ -511,7 +521,7 @@ def _locate_between(family, a, c, ds, tol, locate_tol, eigenvalues, describe, ma
         if candidate is None:
             return None
         # a fold's test is the tangent: its stability is computed once, where located
-        point = describe(*candidate, a.arclength + s, s, with_stability=not fold)
+        point = describe(*candidate[:2], a.arclength + s, s, with_stability=not fold)
         return point, test(point)
 
     point = _regula_falsi(at, (0.0, test(a)), (ds, test(c)), locate_tol * abs(ds))
