@@ -23,6 +23,6 @@ continuation:
   stop: -0.1965
   step: 0.1572
   max_step: 0.3144
-  max_points: 24
+  max_points: 12
   eigenvalues: 8
 output: {path: out/bif28/bifurcation_R60_hex_down.nc}

@@ -1,14 +1,14 @@
 # Study: the seed's phase boundaries on spheres as bifurcation points (issue 21 item 5;
 # sandbox/studies/bifurcation.py). Table I material (eta 0.329, nu 0.5, c1 0.0188) on
-# spheres of R = 40 and 60 h, Gauss-Legendre rings (the Davidson eigensolver), 8 leading
+# spheres of R = 40, 60 and 80 h, Gauss-Legendre rings (the Davidson eigensolver), 8 leading
 # eigenvalues per point. Per radius: the guess (the geodesic dimple lattice at
-# Sigma_e = 0.5 rho kappa^2, integrated to t = 1000 at R = 40 h, 4000 at 60 h), whose
+# Sigma_e = 0.5 rho kappa^2, integrated to t = 1000 at R = 40 h, 4000 at 60 and 80 h), whose
 # Newton-converged state has 0 unstable modes, starts the hexagon branch down through its
 # fold (_hex_down) and up (_hex_up); the axisymmetric ring state (_stripes) from
 # Sigma_e = 0.5 rho kappa^2 up:
 #   sandbox run experiments/bifurcation_R40_hex_guess.yaml
 #   sandbox continue experiments/bifurcation_R40_hex_down.yaml   # and _hex_up, _stripes
-#   (the same for R60)
+#   (the same for R60 and R80; the R80 files are under out/bif33/)
 #   sandbox report experiments/bifurcation_spheres.yaml -o docs/studies
 # The report puts every edge beside Eqs. (76)/(75), the triad, Eq. (78) with the hysteresis
 # study's Bu*, Table I's a = 0, and the time-stepping studies' edges (their reports' tables).
@@ -22,6 +22,8 @@ branches:
   - {path: out/bif28/bifurcation_R40_hex_up.nc, pattern: hexagons}
   - {path: out/bif28/bifurcation_R60_hex_down.nc, pattern: hexagons}
   - {path: out/bif28/bifurcation_R60_hex_up.nc, pattern: hexagons}
+  - {path: out/bif33/bifurcation_R80_hex_down.nc, pattern: hexagons}
+  - {path: out/bif33/bifurcation_R80_hex_up.nc, pattern: hexagons}
 time_stepping:
   hysteresis: docs/studies/hysteresis_realisations_sweep.hysteresis.spread.csv
   phase: docs/studies/phase_diagram_sphere_sweep.phase.edges.csv

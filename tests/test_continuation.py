@@ -250,6 +250,55 @@ def test_branch_files_store_eigenvectors_that_start_a_resume_warm(sphere_branch,
     np.testing.assert_allclose(warm.eigenvalues.real, cold.eigenvalues.real, atol=1e-8 * scale)
 
 
+def test_a_fold_and_branch_points_in_one_step_are_located_apart(monkeypatch):
+    """A synthetic branch p(s) = 1 − (s − 1)² with eigenvalues s − 1/2 (twice), s − 1 (the
+    fold's own mode) and −5: one step from s = 0 (stable) to s = 2 (3 unstable) holds a
+    branch point of two modes at s = 1/2 (p = 3/4, where the stable stretch ends) and the
+    fold at s = 1 (p = 1). Both are located and marked in arclength order; the fold's own
+    mode, which turns unstable at the fold, is not taken for a third branch point."""
+    from sandbox.steady import continuation as cont
+    from sandbox.steady.stability import Stability
+
+    def point(s: float, with_stability: bool = True) -> cont.BranchPoint:
+        values = np.array([s - 0.5, s - 0.5, s - 1.0, -5.0], dtype=complex)
+        found = Stability(
+            eigenvalues=values,
+            residuals=np.zeros(4),
+            eigenvectors=np.zeros((4, 1)),
+            symmetry=np.zeros(4, dtype=bool),
+            unstable_modes=int(np.sum(values.real > cont.ZERO_TOL)),
+            scale=1.0,
+        )
+        return cont.BranchPoint(
+            parameter=1 - (s - 1) ** 2,
+            u=np.array([s]),
+            tangent=(np.array([1.0]), -2 * (s - 1)),
+            arclength=s,
+            step=s,
+            residual=0.0,
+            newton_iterations=1,
+            krylov_iterations=[],
+            amplitude=s,
+            energy=0.0,
+            stability=found if with_stability else None,
+        )
+
+    def describe(corrected, tangent, arclength, step, with_stability=True):
+        return point(arclength, with_stability)
+
+    marked = []
+
+    def mark(found, kind, multiplicity, eigenvalue, exact):
+        marked.append((kind, found.arclength, found.parameter, multiplicity))
+
+    monkeypatch.setattr(cont, "_step", lambda family, a, s, tol: (s, None, 1.0))
+    cont._locate_between(None, point(0.0), point(2.0), 2.0, 1e-10, 1e-6, 4, describe, mark)
+    assert [m[0] for m in marked] == ["branch", "fold"]
+    (_, s_branch, p_branch, multiplicity), (_, s_fold, p_fold, _) = marked
+    assert (s_branch, p_branch, multiplicity) == (pytest.approx(0.5), pytest.approx(0.75), 2)
+    assert (s_fold, p_fold) == (pytest.approx(1.0), pytest.approx(1.0))
+
+
 def test_continue_exits_3_when_newton_finds_no_state_at_the_start(tmp_path, capsys):
     import yaml
 

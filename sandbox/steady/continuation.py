@@ -31,7 +31,8 @@ Special points between consecutive points a and c:
 
 - a fold: ṗ changes sign;
 - a branch point (a real eigenvalue through 0) or a Hopf point (a complex pair): the count
-  of unstable modes (symmetry modes excluded, :mod:`.stability`) changes without a fold.
+  of unstable modes (symmetry modes excluded, :mod:`.stability`) changes; in a step that
+  also holds a fold, on the side of the located fold where it changes.
 
 Each is located by regula falsi (the Illinois variant) on the arclength from a, on the
 test function ṗ (fold) or Re λ_{m+1} (branch/Hopf: the (m+1)-th eigenvalue, m the smaller
@@ -498,6 +499,12 @@ def _step(family: Family, point: BranchPoint, ds: float, tol: float):
     return corrected, new_tangent, cosine
 
 
+def _nearest_zero(point: BranchPoint) -> complex:
+    """The eigenvalue nearest zero of a point that is not a symmetry mode (a fold's)."""
+    values = point.stability.eigenvalues[~point.stability.symmetry]
+    return complex(values[np.argmin(np.abs(values))])
+
+
 def _crossing(point: BranchPoint, index: int) -> complex:
     """The index-th leading eigenvalue of a point that is not a symmetry mode."""
     found = point.stability
@@ -506,41 +513,82 @@ def _crossing(point: BranchPoint, index: int) -> complex:
 
 
 def _locate_between(family, a, c, ds, tol, locate_tol, eigenvalues, describe, mark) -> None:
-    """Locate a fold or branch/Hopf point between a and c (module docstring) and mark it."""
+    """Locate the folds and branch/Hopf points between a and c (module docstring) and mark
+    them in arclength order. Where ṗ changes sign the fold is located first. Its own mode
+    crosses zero there and is unstable on one side of it; the other changes of the count
+    are branch points, located on the side of the fold where they happen
+    (:func:`_fold_sides`): near a lattice's fold many modes may lose stability in the same
+    step (the R = 60 h hexagons: 8 within 0.003 of Σe above their fold), and the edge of
+    the stable stretch is then the branch point, not the fold."""
     fold = a.tangent[1] * c.tangent[1] < 0
-    counts = (a.unstable_modes, c.unstable_modes)
-    if not (fold or (eigenvalues and counts[0] != counts[1])):
+    if not (fold or (eigenvalues and a.unstable_modes != c.unstable_modes)):
         return
-    index = min(counts)
 
-    def test(point: BranchPoint) -> float:
-        return point.tangent[1] if fold else _crossing(point, index).real
-
-    def at(s: float) -> tuple[BranchPoint, float] | None:
+    def at(s: float, with_stability: bool, test) -> tuple[BranchPoint, float] | None:
         candidate = _step(family, a, s, tol)
         if candidate is None:
             return None
-        # a fold's test is the tangent: its stability is computed once, where located
-        point = describe(*candidate[:2], a.arclength + s, s, with_stability=not fold)
+        point = describe(*candidate[:2], a.arclength + s, s, with_stability=with_stability)
         return point, test(point)
 
-    point = _regula_falsi(at, (0.0, test(a)), (ds, test(c)), locate_tol * abs(ds))
-    if point is None:
+    def branch_point(low: BranchPoint, high: BranchPoint) -> tuple[BranchPoint, str] | None:
+        """The count's change between ``low`` and ``high`` (points of this step) located."""
+        index = min(low.unstable_modes, high.unstable_modes)
+
+        def test(point: BranchPoint) -> float:
+            return _crossing(point, index).real
+
+        ends = [(p.arclength - a.arclength, test(p)) for p in (low, high)]
+        located = _regula_falsi(lambda s: at(s, True, test), ends[0], ends[1], locate_tol * abs(ds))
+        if located is None:
+            return None
+        crossing = _crossing(located, index)
+        complex_pair = abs(crossing.imag) > 1e-6 * located.stability.scale
+        kind = "hopf" if complex_pair else "branch"
+        counts = (low.unstable_modes, high.unstable_modes)
+        multiplicity, exact = _multiplicity(kind, located, crossing, counts, (low, high))
+        mark(located, kind, multiplicity, crossing, exact)
+        return located, kind
+
+    if not fold:
+        branch_point(a, c)
         return
-    if fold and eigenvalues:
+
+    def slope(point: BranchPoint) -> float:
+        return point.tangent[1]
+
+    turn = _regula_falsi(
+        lambda s: at(s, False, slope), (0.0, slope(a)), (ds, slope(c)), locate_tol * abs(ds)
+    )
+    if turn is None:
+        return
+    if eigenvalues:  # a fold's test is the tangent: its stability is computed once, here
         corrected = _Correction(
-            point.u,
-            point.parameter,
-            point.residual,
-            point.newton_iterations,
-            point.krylov_iterations,
+            turn.u, turn.parameter, turn.residual, turn.newton_iterations, turn.krylov_iterations
         )
-        point = describe(corrected, point.tangent, point.arclength, point.step)
-    crossing = _crossing(point, index) if point.stability is not None else 0j
-    complex_pair = abs(crossing.imag) > 1e-6 * point.stability.scale if point.stability else False
-    kind = "fold" if fold else ("hopf" if complex_pair else "branch")
-    multiplicity, exact = _multiplicity(kind, point, crossing, counts, (a, c))
-    mark(point, kind, multiplicity, crossing, exact)
+        turn = describe(corrected, turn.tangent, turn.arclength, turn.step)
+    before, after = _fold_sides(a, turn, c) if eigenvalues else (False, False)
+    if before:
+        branch_point(a, turn)
+    crossing = _nearest_zero(turn) if turn.stability is not None else 0j
+    complete = all(p.stability is None or p.stability.complete for p in (a, turn))
+    mark(turn, "fold", 1, crossing, complete)
+    if after:
+        branch_point(turn, c)
+
+
+def _fold_sides(a: BranchPoint, turn: BranchPoint, c: BranchPoint) -> tuple[bool, bool]:
+    """Whether the unstable count changes other than by the fold's own mode between a and
+    the located fold ``turn``, and between it and c. At the fold its mode (the eigenvalue
+    nearest zero) is not counted; it is unstable on a's side or on c's, whichever leaves
+    fewer other changes (c's where both do as well)."""
+    at_turn = turn.unstable_modes - int(_nearest_zero(turn).real > ZERO_TOL * turn.stability.scale)
+    options = []
+    for on_a in (False, True):  # the fold's mode unstable on c's side, or on a's
+        own_a, own_c = a.unstable_modes - on_a, c.unstable_modes - (not on_a)
+        if min(own_a, own_c) >= 0:
+            options.append((own_a != at_turn, own_c != at_turn))
+    return min(options, key=sum) if options else (True, True)
 
 
 def _multiplicity(
@@ -556,11 +604,12 @@ def _multiplicity(
     point's crossing alone: it is the count where an end was incomplete (beyond the
     sphere's onset at degree l, l ± 1 turn unstable within the same step), and bounds the
     change from above where neither was (near-degenerate neighbours may fall inside the
-    cluster's width). Folds count as one (or the change, where modes change there)."""
+    cluster's width). (A fold counts as one: :func:`_locate_between` locates the count's
+    changes beside it as branch points.)"""
     change = abs(counts[1] - counts[0])
     complete = all(p.stability is None or p.stability.complete for p in ends)
     found = point.stability
-    if found is None or kind == "fold" or change == 0:
+    if found is None or change == 0:
         return max(change, 1), complete
     values = found.eigenvalues[~found.symmetry]
     width = max(ZERO_TOL * found.scale, 10 * abs(crossing.real))
