@@ -7,6 +7,8 @@
 # Eq. (76): rho kappa^2 = 1.768; triad 9 rho kappa^2/4 = 3.979) to 15 % past a = 0,
 # 8 eigenvalues per point:
 #   sandbox run experiments/bifurcation_R40_stripes_guess.yaml
+# The branch is followed among the axisymmetric states (continuation.subspace); each
+# point's eigenvalues are the full space's, where the ring state's m != 0 modes live.
 #   sandbox continue experiments/bifurcation_R40_stripes.yaml
 geometry: {kind: sphere, radius: 40}
 grid: {shape: auto, method: spectral, nodes: gauss_legendre}
@@ -22,4 +24,5 @@ continuation:
   max_step: 0.7072
   max_points: 30
   eigenvalues: 8
+  subspace: axisymmetric   # the ring state is unstable to m != 0: Newton in the m = 0 part
 output: {path: out/bif28/bifurcation_R40_stripes.nc}

@@ -7,6 +7,8 @@
 # Eq. (76): rho kappa^2 = 0.7859; triad 9 rho kappa^2/4 = 1.768) to 15 % past a = 0,
 # 8 eigenvalues per point:
 #   sandbox run experiments/bifurcation_R60_stripes_guess.yaml
+# The branch is followed among the axisymmetric states (continuation.subspace); each
+# point's eigenvalues are the full space's, where the ring state's m != 0 modes live.
 #   sandbox continue experiments/bifurcation_R60_stripes.yaml
 geometry: {kind: sphere, radius: 60}
 grid: {shape: auto, method: spectral, nodes: gauss_legendre}
@@ -22,4 +24,5 @@ continuation:
   max_step: 0.6288
   max_points: 30
   eigenvalues: 8
+  subspace: axisymmetric   # the ring state is unstable to m != 0: Newton in the m = 0 part
 output: {path: out/bif28/bifurcation_R60_stripes.nc}

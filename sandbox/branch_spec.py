@@ -13,6 +13,10 @@
       max_step: null                # largest ds (default 4 × step)
       eigenvalues: 8                # leading eigenvalues per point (0: no stability)
       tol: 1.0e-10                  # Newton's ||F||/||u||
+      subspace: null                # axisymmetric: the branch among the theta1-independent
+                                    #   states of a sphere / torus / surface of revolution
+                                    #   (sandbox.steady.subspace); its stability is still
+                                    #   the full space's (null: no subspace)
 
 The model section takes ``start`` as the key's value (a different value given there is a
 conflict). The solver and time sections are not used (a branch has no time).
@@ -38,6 +42,7 @@ DEFAULTS: dict[str, Any] = {
     "max_step": None,
     "eigenvalues": 8,
     "tol": 1e-10,
+    "subspace": None,
 }
 """The keys of the section and their defaults (None: required for key/start/stop/step)."""
 MAX_POINTS = 10_000
@@ -60,6 +65,7 @@ class BranchSpec:
     max_step: float
     eigenvalues: int
     tol: float
+    subspace: str | None = None
 
     @property
     def name(self) -> str:
@@ -67,11 +73,14 @@ class BranchSpec:
         return self.key.rsplit(".", 1)[-1]
 
 
-def check(config: dict[str, Any], problems: list[str]) -> BranchSpec | None:
+def check(config: dict[str, Any], problems: list[str], geometry: Any = None) -> BranchSpec | None:
     """Check the ``continuation`` section of ``config`` (completed with DEFAULTS) and set
-    the key's value in the model section to ``start``; None where there are problems."""
+    the key's value in the model section to ``start``; None where there are problems.
+    ``geometry`` (the checked geometry; None where it is broken) must have the
+    ``subspace``'s symmetry."""
     from .protocol import check_model_keys
     from .protocol import given as protocol_given
+    from .steady.subspace import problem as subspace_problem
 
     body = config["continuation"]
     before = len(problems)
@@ -127,6 +136,10 @@ def check(config: dict[str, Any], problems: list[str]) -> BranchSpec | None:
                 f"{stop:g} is {'above' if towards > 0 else 'below'} start {start:g}); leave "
                 "it out or swap start and stop"
             )
+    subspace = body["subspace"]
+    why = subspace_problem(subspace, geometry)
+    if why is not None:
+        problems.append(f"continuation.subspace: {why}")
     key = body["key"]
     if key is not None:
         controls = {key: [start]} if start is not None else {key: []}
@@ -144,6 +157,7 @@ def check(config: dict[str, Any], problems: list[str]) -> BranchSpec | None:
         max_step=max_step if max_step is not None else 4 * step,
         eigenvalues=counts["eigenvalues"],
         tol=numbers.get("tol", DEFAULTS["tol"]),
+        subspace=subspace,
     )
 
 

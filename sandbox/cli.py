@@ -79,6 +79,7 @@ def _validate(args: argparse.Namespace) -> int:
         else f"a branch (sandbox continue) in {branch.key} from {branch.start:g} to "
         f"{branch.stop:g}, step {branch.step:g}, at most {branch.max_points} points, "
         f"{branch.eigenvalues} eigenvalues per point"
+        + (f", in the {branch.subspace} subspace" if branch.subspace else "")
     )
     print(
         f"{args.scene}: ok — {plan.geometry.kind} {list(plan.grid.shape)} "
@@ -270,6 +271,7 @@ def _steady(args: argparse.Namespace) -> int:
         overwrite=args.overwrite,
         tol=args.tol,
         globalisation=args.globalisation,
+        subspace=args.subspace,
     )
     result, stability = found["result"], found["stability"]
     krylov = ", ".join(str(k) for k in result.krylov_iterations)
@@ -514,6 +516,13 @@ def build_parser() -> argparse.ArgumentParser:
         help="auto: Newton's line search, pseudo-time steps where it stalls (default); "
         "line_search: give up where it stalls; pseudo_transient: pseudo-time steps from "
         "the first step",
+    )
+    steady.add_argument(
+        "--subspace",
+        choices=("axisymmetric",),
+        default=None,
+        help="axisymmetric: Newton among the theta1-independent states of a sphere, torus "
+        "or surface of revolution (the stability is still the full space's)",
     )
     steady.set_defaults(handler=_steady)
 

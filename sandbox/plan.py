@@ -140,7 +140,7 @@ def _check(
             protocol = None
     wants_branch = "continuation" in config and "continuation" not in broken  # steady: round 1
     if wants_branch and "model" not in broken:  # before the model: it sets the start
-        branch = branch_spec.check(config, problems)
+        branch = branch_spec.check(config, problems, geometry)
     noise = None
     if "model" not in broken:
         model = _check_model(config["model"], geometry, problems)

@@ -7,6 +7,7 @@ Modules:
                plane translations) and the phase-condition directions
     newton: :func:`solve`: Newton–Krylov with phase conditions and a line search
     stability: :func:`stability`: the leading eigenvalues of J, symmetry modes apart
+    subspace: the axisymmetric (θ1-independent) subspace of Newton and continuation
     output: the ``sandbox steady`` result file
 
 Continuation builds on :func:`~.newton.bordered_solve` (one more border row: the

@@ -93,17 +93,27 @@ def is_branch_file(ds: Any) -> bool:
     return "point" in ds.dimensions and "parameter" in ds.variables
 
 
-def family_of(plan: Any, key: str) -> Family:
-    """The models of ``key``'s values, built through the scene's model path."""
+def family_of(plan: Any, key: str, subspace: str | None = None) -> Family:
+    """The models of ``key``'s values, built through the scene's model path, in the
+    ``subspace`` (``continuation.subspace``; None: the full space).
+
+    Raises:
+        SceneError: a subspace the grid does not have."""
+    from sandbox.config import SceneError
     from sandbox.plan import make_model
     from sandbox.protocol import model_section_at
+
+    from .subspace import SubspaceError
 
     section = plan.scene.model.as_dict()
 
     def model_at(value: float):
         return make_model(model_section_at(section, {key: value}), plan.geometry)
 
-    return Family(model_at, plan.grid, name=key.rsplit(".", 1)[-1])
+    try:
+        return Family(model_at, plan.grid, name=key.rsplit(".", 1)[-1], subspace=subspace)
+    except SubspaceError as err:
+        raise SceneError([f"continuation.{err}"], plan.scene.source) from None
 
 
 class BranchWriter:
@@ -333,7 +343,7 @@ def continue_scene(
     path = Path(output or scene.output.path or default_output(scene.source))
     check_output(path, scene, resume=resume, overwrite=overwrite)
     plan = make_plan(scene)
-    family = family_of(plan, spec.key)
+    family = family_of(plan, spec.key, spec.subspace)
     earlier: list[BranchPoint] = []
     specials: list[SpecialPoint] = []
     with ResultLock(path):

@@ -47,6 +47,13 @@ eigenvector at a located branch point, from which :func:`trace` follows the new 
 :func:`deflated_solutions` (with :func:`~.newton.solve`'s ``deflate``) finds distinct
 steady states at one parameter (Farrell, Birkisson & Funke 2015).
 
+Invariant subspace: with ``Family(..., subspace="axisymmetric")`` (``continuation.subspace``)
+the branch is followed among the θ1-independent states of a surface of revolution
+(:mod:`.subspace`): the predicted and corrected states, every Newton update, the tangent and
+the Krylov vectors are restricted to the θ1 mean, and the phase conditions with no part in
+that subspace are dropped. The stability of each point, and so the branch and Hopf points,
+are the full space's: the ring state's unstable modes m ≠ 0 are counted.
+
 Library choice: pacopy was evaluated first. Its PyPI release (0.2.29) is proprietary (a
 license manager, compiled code) and its GPL-3 sources (0.1) continue without phase
 conditions, without eigenvalue-based detection and without branch switching; the
@@ -67,6 +74,7 @@ from geometries.fields import SurfaceScalarField
 
 from .newton import TOLERANCE, Border, NewtonError, bordered_solve, solve, transverse_rate
 from .stability import ZERO_TOL, Stability, stability
+from .subspace import DIRECTION_RTOL, subspace_of
 from .symmetry import symmetry_directions
 from .system import SteadySystem, one_blas_thread
 
@@ -103,12 +111,27 @@ class Family:
             ``nonlinear_jvp``).
         grid: the surface grid.
         name: the parameter's name (for messages and files).
+        subspace: None, or one of :data:`.subspace.SUBSPACES`: the branch is followed in
+            that invariant subspace (``"axisymmetric"``: the θ1-independent states of a
+            surface of revolution; the predicted and corrected states, every Newton
+            update, the tangent and the Krylov vectors restricted to it, :mod:`.subspace`).
+            The stability of each point is the full space's.
+
+    Raises:
+        SubspaceError: a ``subspace`` that is unknown or that the grid does not have.
     """
 
-    def __init__(self, model_at: Callable[[float], Any], grid, name: str = "p"):
+    def __init__(
+        self,
+        model_at: Callable[[float], Any],
+        grid,
+        name: str = "p",
+        subspace: str | None = None,
+    ):
         self.model_at = model_at
         self.grid = grid
         self.name = name
+        self.subspace = subspace_of(grid, subspace)
         self._systems: dict[float, SteadySystem] = {}
 
     def system(self, p: float) -> SteadySystem:
@@ -127,6 +150,19 @@ class Family:
         """∂F/∂p at (u, p), the central difference with step DERIVATIVE_STEP × max(|p|, 1)."""
         h = DERIVATIVE_STEP * max(abs(p), 1.0)
         return (self.system(p + h).rate(u) - self.system(p - h).rate(u)) / (2 * h)
+
+    def restrict(self, u: Array) -> Array:
+        """Π u: grid values restricted to the subspace (u itself without one)."""
+        return u if self.subspace is None else self.subspace.restrict(u)
+
+    def restricted(self, linear: Callable[[Array], Array]) -> Callable[[Array], Array]:
+        """v ↦ Π linear(Π v) (``linear`` itself without a subspace)."""
+        return linear if self.subspace is None else self.subspace.operator(linear)
+
+    def directions(self, system: SteadySystem, u: Array) -> Array:
+        """The phase-condition directions at u (in the subspace: their parts in it)."""
+        directions, _ = symmetry_directions(system, u)
+        return directions if self.subspace is None else self.subspace.directions(system, directions)
 
 
 # --- points of a branch ----------------------------------------------------------------------
@@ -227,13 +263,13 @@ def correct(
     condition (target ds), or (0, 1) to fix p = p₀ + target. Returns None where Newton
     does not converge in :data:`MAX_CORRECTOR` steps or its residual grows."""
     (u0, p0), (row_u, row_p) = anchor, direction
-    u, p = np.array(guess[0], dtype=float), float(guess[1])
+    u, p = family.restrict(np.array(guess[0], dtype=float)), float(guess[1])
     krylov: list[int] = []
     previous = math.inf
     for _ in range(MAX_CORRECTOR + 1):
         system = family.system(p)
         rate = system.rate(u)
-        directions, _ = symmetry_directions(system, u)
+        directions = family.directions(system, u)
         condition = _mean(system, row_u, u - u0) + row_p * (p - p0) - target
         # relative to the larger of u and the anchor: where a branch passes through u = 0
         # (a transcritical crossing of the trivial branch) ‖F‖/‖u‖ alone cannot be met;
@@ -249,22 +285,22 @@ def correct(
             return None
         previous = residual
         arclength = Border(
-            family.parameter_derivative(u, p)[None],
-            (row_u / system.area)[None],
+            family.restrict(family.parameter_derivative(u, p))[None],
+            (family.restrict(row_u) / system.area)[None],
             np.array([[row_p]]),
             np.array([-condition]),
         )
         eta = float(np.clip(residual, 1e-12, 1e-2))
         solved = bordered_solve(
             system,
-            system.jacobian(u),
-            -rate,
+            family.restricted(system.jacobian(u)),
+            family.restrict(-rate),
             arclength + Border.phase(directions),
             eta,
-            system.preconditioner(u),
+            family.restricted(system.preconditioner(u)),
         )
         krylov.append(solved.iterations)
-        u = system.project(u + solved.delta)
+        u = family.restrict(system.project(u + solved.delta))
         p = p + float(solved.extra[0])
     return None
 
@@ -275,8 +311,11 @@ def _first_point(
     """The branch's first point by :func:`~.newton.solve` (pseudo-transient continuation
     where the line search stalls), for a start too far for :func:`correct`; (None, why)
     where that fails too."""
+    subspace = None if family.subspace is None else family.subspace.name
     try:
-        found = solve(family.model(start), SurfaceScalarField(system.grid, u0), tol=tol)
+        found = solve(
+            family.model(start), SurfaceScalarField(system.grid, u0), tol=tol, subspace=subspace
+        )
     except NewtonError as err:
         return None, str(err).split(";")[0]
     u = np.asarray(found.u.data, dtype=float)
@@ -292,22 +331,22 @@ def tangent(
     [J F_p G; u̇ₚᵀ ṗₚ 0; Gᵀ 0 0] (z, a, μ) = (0, 1, 0), then (z, a)/‖(z, a)‖."""
     system = family.system(p)
     row_u, row_p = previous
-    directions, _ = symmetry_directions(system, u)
+    directions = family.directions(system, u)
     border = Border(
-        family.parameter_derivative(u, p)[None],
-        (row_u / system.area)[None],
+        family.restrict(family.parameter_derivative(u, p))[None],
+        (family.restrict(row_u) / system.area)[None],
         np.array([[row_p]]),
         np.array([1.0]),
     ) + Border.phase(directions)
     solved = bordered_solve(
         system,
-        system.jacobian(u),
+        family.restricted(system.jacobian(u)),
         np.zeros(system.shape),
         border,
         1e-10,
-        system.preconditioner(u),
+        family.restricted(system.preconditioner(u)),
     )
-    z, a = system.project(solved.delta), float(solved.extra[0])
+    z, a = family.restrict(system.project(solved.delta)), float(solved.extra[0])
     size = math.sqrt(_mean(system, z, z) + a * a)
     return z / size, a / size
 
@@ -431,6 +470,8 @@ def trace(
         current.tangent = tangent(family, current.u, current.parameter, previous)
     else:
         u0 = np.asarray(getattr(state, "data", state), dtype=float)
+        if family.subspace is not None:
+            u0 = family.subspace.guess(u0)
         system = family.system(start)
         fixed = correct(
             family,
@@ -674,5 +715,14 @@ def switch_tangent(
     candidates = np.flatnonzero(~found.symmetry)
     order = candidates[np.argsort(np.abs(found.eigenvalues[candidates]))]
     system = family.system(point.parameter)
-    vector = system.project(np.real(found.eigenvectors[order[which]]))
-    return sense * vector / math.sqrt(_mean(system, vector, vector)), 0.0
+    full = system.project(np.real(found.eigenvectors[order[which]]))
+    vector = family.restrict(full)
+    size = _mean(system, vector, vector)
+    if family.subspace is not None and size <= DIRECTION_RTOL**2 * _mean(system, full, full):
+        msg = (
+            f"the critical eigenvector {which} has no part in the subspace "
+            f"{family.subspace.name!r}: the branch it starts leaves it; switch in a Family "
+            "without the subspace"
+        )
+        raise ValueError(msg)
+    return sense * vector / math.sqrt(size), 0.0

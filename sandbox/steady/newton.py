@@ -66,6 +66,7 @@ import scipy.sparse.linalg
 
 from geometries.fields import SurfaceScalarField
 
+from .subspace import Subspace, subspace_of
 from .symmetry import symmetry_directions
 from .system import SteadySystem, one_blas_thread
 
@@ -132,6 +133,7 @@ class SteadyState:
         pseudo_steps: pseudo-transient steps among the iterations (0: plain Newton).
         pseudo_times: the pseudo-time step τ of each of them.
         symmetries: names of the generators whose phase conditions were imposed.
+        subspace: the invariant subspace Newton ran in (None: the full space).
         multipliers: the Lagrange multipliers μ of the last step (≈ 0 at convergence).
         seconds: wall time.
         system: the :class:`~sandbox.steady.system.SteadySystem` (for stability).
@@ -149,6 +151,7 @@ class SteadyState:
     multipliers: list[float] = field(default_factory=list)
     seconds: float = 0.0
     system: Any = None
+    subspace: str | None = None
 
     @property
     def residual(self) -> float:
@@ -308,6 +311,7 @@ def solve(
     deflation: tuple[float, float] = (2.0, 1.0),
     globalisation: str = "auto",
     max_pseudo_steps: int = MAX_PSEUDO_STEPS,
+    subspace: str | None = None,
     verbose: bool = False,
 ) -> SteadyState:
     """The steady state of ``pde_model`` nearest ``state`` by Newton–Krylov.
@@ -334,13 +338,20 @@ def solve(
             ``deflate`` the line search alone (pseudo-time steps would follow the flow
             into the deflated states).
         max_pseudo_steps: most pseudo-transient steps, refused ones included.
+        subspace: None, or one of :data:`.subspace.SUBSPACES`: ``"axisymmetric"`` solves
+            among the θ1-independent u of a surface of revolution (:mod:`.subspace`: the
+            guess, every update and the Krylov vectors restricted to the θ1 mean; a guess
+            that is not axisymmetric is restricted with a warning). The residual is the
+            full F's.
         verbose: print a line per iteration.
 
     Returns:
         the :class:`SteadyState`.
 
     Raises:
-        ValueError: an unknown ``globalisation``.
+        ValueError: an unknown ``globalisation``;
+            :class:`~.subspace.SubspaceError`: a ``subspace`` that is unknown or that
+            the surface does not have.
         NewtonError: no convergence in ``max_iterations`` (or ``max_pseudo_steps``), a
             failed line search (``"line_search"``) or a non-finite residual; the message
             and ``history`` hold the residuals.
@@ -353,11 +364,14 @@ def solve(
             raise ValueError("globalisation: 'pseudo_transient' cannot deflate; use 'auto'")
         globalisation = "line_search"
     started = time.perf_counter()
+    restricted = subspace_of(state.grid, subspace)
     system = SteadySystem(pde_model, state.grid)
     _, scale = system.linear_extent
     u = system.project(state.data)
+    if restricted is not None:
+        u = restricted.guess(u)
     rate = system.rate(u)
-    directions, names = _directions(system, u, phase_conditions)
+    directions, names = _directions(system, u, phase_conditions, restricted)
     transverse, drift = transverse_rate(system, u, rate, directions)
     residuals = [system.residual(u, transverse)]
     krylov: list[int] = []
@@ -389,10 +403,17 @@ def solve(
             preconditioner = system.preconditioner(u, _preconditioner_shift(shift, scale))
         else:
             operator, preconditioner = jacobian, system.preconditioner(u)
+        rhs = -rate
+        if restricted is not None:  # Krylov vectors and updates in the subspace
+            operator = restricted.operator(operator)
+            preconditioner = restricted.operator(preconditioner)
+            rhs = restricted.restrict(rhs)
         eta = forcing_tolerance(residuals, tol, forcing)
         delta, multipliers, iterations, _ = bordered_solve(
-            system, operator, -rate, Border.phase(directions), eta, preconditioner
+            system, operator, rhs, Border.phase(directions), eta, preconditioner
         )
+        if restricted is not None:
+            delta = restricted.restrict(delta)
         delta = delta / (1.0 - _deflation_slope(system, u, delta, deflate, deflation))
         if shift:
             attempts += 1
@@ -439,7 +460,7 @@ def solve(
         krylov.append(iterations)
         u, rate = trial, trial_rate
         steps.append(step)
-        directions, names = _directions(system, u, phase_conditions)
+        directions, names = _directions(system, u, phase_conditions, restricted)
         transverse, drift = transverse_rate(system, u, rate, directions)
         residuals.append(system.residual(u, transverse))
         if step and residuals[-1] > tol and _stalled(residuals):  # Newton steps only: a
@@ -465,6 +486,7 @@ def solve(
         multipliers=[float(mu) for mu in multipliers],
         seconds=time.perf_counter() - started,
         system=system,
+        subspace=subspace,
     )
 
 
@@ -477,12 +499,19 @@ def _preconditioner_shift(shift: float, scale: float) -> float | None:
     return scale * SHIFT_LEVELS ** round(np.log(shift / scale) / np.log(SHIFT_LEVELS))
 
 
-def _directions(system: SteadySystem, u: Array, phase_conditions: bool) -> tuple[Array, list[str]]:
+def _directions(
+    system: SteadySystem, u: Array, phase_conditions: bool, subspace: Subspace | None = None
+) -> tuple[Array, list[str]]:
     """The orthonormal symmetry directions g_k at u and their names (none without phase
-    conditions)."""
+    conditions; in a ``subspace``, their parts in it: :meth:`.subspace.Subspace.directions`,
+    named as the generators where any is left)."""
     if not phase_conditions:
         return np.zeros((0, *system.shape)), []
-    return symmetry_directions(system, u)
+    directions, names = symmetry_directions(system, u)
+    if subspace is None:
+        return directions, names
+    kept = subspace.directions(system, directions)
+    return kept, names if len(kept) else []
 
 
 def transverse_rate(

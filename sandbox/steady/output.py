@@ -17,7 +17,8 @@ Newton's guess (``initial.kind: file`` continues a time-integrated state). Layou
     attributes   config (the scene as YAML), geometry, grid, model (JSON),
                  header_checksum (of those four, as in run files), the
                  versions of run files (:func:`sandbox.trackers.netcdf.versions`),
-                 symmetries (the phase conditions imposed), created
+                 symmetries (the phase conditions imposed), subspace (where Newton
+                 ran in one: ``--subspace``), created
 """
 
 from __future__ import annotations
@@ -95,6 +96,8 @@ def write_steady(
             ds, "wrinkling sandbox steady state", plan.scene.to_yaml(), geometry, grid, plan.model
         )
         ds.symmetries = " ".join(result.symmetries)
+        if result.subspace:
+            ds.subspace = result.subspace
         ds.newton_seconds = result.seconds
         ds.pseudo_transient_steps = result.pseudo_steps
         ds.orbit_drift = result.drift  # ||F - F_perp|| / ||u|| (sandbox.steady.newton)
@@ -131,13 +134,17 @@ def steady_scene(
     overwrite: bool = False,
     tol: float | None = None,
     globalisation: str = "auto",
+    subspace: str | None = None,
 ) -> dict[str, Any]:
     """Newton from the scene's initial state (``globalisation``: one of
-    :data:`~.newton.GLOBALISATIONS`), the stability of the result, the file.
+    :data:`~.newton.GLOBALISATIONS`; ``subspace``: None or one of
+    :data:`~.subspace.SUBSPACES`, Newton in that invariant subspace), the stability of the
+    result (in the full space), the file.
 
     Raises:
         SceneError: bad input (a protocol, a model without linearisation, an output
-            that exists without ``overwrite`` or cannot be written).
+            that exists without ``overwrite`` or cannot be written, a ``subspace`` the
+            geometry does not have).
         NewtonError: no convergence (the residual history in the message).
     """
     from sandbox.config import SceneError
@@ -147,6 +154,7 @@ def steady_scene(
 
     from .newton import TOLERANCE, solve
     from .stability import stability as leading
+    from .subspace import SubspaceError, subspace_of
 
     if not isinstance(eigenvalues, int) or eigenvalues < 0:
         raise SceneError([f"--eigenvalues: {eigenvalues!r} must be an integer >= 0"], scene.source)
@@ -156,6 +164,10 @@ def steady_scene(
     if plan.protocol is not None:
         msg = "protocol: a steady state is of one model; remove the protocol section"
         raise SceneError([msg], scene.source)
+    try:
+        subspace_of(plan.grid, subspace)
+    except SubspaceError as err:
+        raise SceneError([f"--{err}"], scene.source) from None
     model = plan.model
     try:
         model.nonlinear_jvp(plan.state.data, plan.state.data, plan.grid)
@@ -163,7 +175,11 @@ def steady_scene(
         raise SceneError([f"model.equation: {err}"], scene.source) from None
     with ResultLock(path):  # one writer per file, as for runs (sandbox.locking)
         result = solve(
-            model, plan.state, tol=TOLERANCE if tol is None else tol, globalisation=globalisation
+            model,
+            plan.state,
+            tol=TOLERANCE if tol is None else tol,
+            globalisation=globalisation,
+            subspace=subspace,
         )
         stable = None
         if eigenvalues:
