@@ -258,6 +258,23 @@ def test_the_rate_scan_reports_each_halving_and_the_trend():
     assert "| s | 24 … 96 | 12 | " in page and "| True |" in page.splitlines()[-1]
 
 
+def test_only_runs_finished_ok_are_read(tmp_path):
+    """A combined file of three runs whose files exist: the one a stopped sweep left
+    pending (cut off before its end) and the failed one are no result; without a status
+    variable every file counts."""
+    paths = []
+    for name in ("a", "b", "c"):
+        (tmp_path / f"{name}.nc").write_bytes(b"")
+        paths.append(str(tmp_path / f"{name}.nc"))
+    ds = xr.Dataset({"path": ("run", paths), "status": ("run", ["ok", "pending", "error"])})
+    ds.to_netcdf(tmp_path / "sweep.nc")
+    ds.drop_vars("status").to_netcdf(tmp_path / "unmarked.nc")
+    with xr.open_dataset(tmp_path / "sweep.nc") as combined:
+        assert list(compression._finished(combined).values()) == [tmp_path / "a.nc"]
+    with xr.open_dataset(tmp_path / "unmarked.nc") as combined:
+        assert len(compression._finished(combined)) == 3
+
+
 def test_the_shipped_ramps_are_96_e_folds_of_the_final_growth_rate():
     """σ(k_c) = γ0²/(4γ2) − a of Table I at the ramp's final Σe times each ramp's
     duration in the full compression sweep: 96 e-folds (durations kept to 3 digits)."""

@@ -269,10 +269,20 @@ def _law(fit: dict[str, Any], law: float, name: str) -> dict[str, Any]:
 
 # --- the study ------------------------------------------------------------------------
 def _runs(ds: xr.Dataset) -> list[dict[str, Any]]:
-    files = run_files(ds)
+    """The records of the sweep's runs that finished ``ok`` (a run cut off and left
+    ``pending`` by a stopped sweep holds a frame before its end: no result yet)."""
+    files = _finished(ds)
     if not files:
         raise ReportError(f"the {STUDY} study: no run file of the sweep found: nothing to report")
     return [run_record(files[index]) for index in sorted(files)]
+
+
+def _finished(ds: xr.Dataset) -> dict[tuple[int, ...], Path]:
+    files = run_files(ds)
+    if "status" not in ds:
+        return files
+    status = np.asarray(ds["status"].values)
+    return {index: path for index, path in files.items() if str(status[index]) == "ok"}
 
 
 def _row(run: dict[str, Any]) -> dict[str, Any]:
@@ -518,6 +528,11 @@ def compute(ds: xr.Dataset) -> Result:
         "orientation": summary,
     }
     notes = provenance(ds, len(runs))
+    left = int(np.asarray(ds["status"].values).size) - len(runs) if "status" in ds else 0
+    if left:
+        notes["runs left out"] = (
+            f"{left} not finished ok (pending: not run or cut off, resumable; or failed)"
+        )
     notes["runs with a lattice at the end"] = f"{int(table['lattice'].sum())} of {len(table)}"
     notes["size"] = "R/λc: R = sqrt(A/4π), λc of Eq. (47b) at the ramp's final Σe"
     return Result(STUDY, table, notes, tables, {"pictures": pictures(table)})
