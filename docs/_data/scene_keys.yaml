@@ -218,3 +218,6 @@ continuation.eigenvalues:
 continuation.tol:
   meaning: "Newton's ‖F‖/‖u‖"
   valid: "> 0, < 0.01"
+continuation.subspace:
+  meaning: "`axisymmetric`: the branch among the θ1-independent states (Newton updates, tangent and predicted/corrected states restricted to the θ1 mean); eigenvalues and unstable counts stay the full space's"
+  valid: "null, or `axisymmetric` on a sphere, torus or surface of revolution"
