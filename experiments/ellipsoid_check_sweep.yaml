@@ -7,6 +7,9 @@
 #   nice -n 10 sandbox sweep experiments/ellipsoid_check_sweep.yaml
 #   sandbox report out/ellipsoid30/ellipsoid_check_sweep.nc \
 #       --reference out/ellipsoid30/ellipsoid_defects_sweep.nc -o docs/studies
+# The page of all three reruns (this one, experiments/ellipsoid_tolerance_check_sweep.yaml
+# and experiments/ellipsoid_longer_check_sweep.yaml; each conclusion confirmed on its own):
+#   python -c "from sandbox.studies.pages import write_report as w; w('out/ellipsoid30/ellipsoid_check_sweep.nc', 'docs/studies', reference='out/ellipsoid30/ellipsoid_defects_sweep.nc', also=['out/ellipsoid31/ellipsoid_tolerance_check_sweep.nc', 'out/ellipsoid31/ellipsoid_longer_check_sweep.nc'], overwrite=True)"
 study: ellipsoid
 base:
   geometry: {kind: ellipsoid, a: 73, b: 91.25, c: 109.5}

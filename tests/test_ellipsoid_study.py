@@ -254,6 +254,7 @@ def test_the_report_of_a_tiny_sweep_and_its_check(tmp_path: Path, capsys):
     assert status == 0
     check = pd.read_csv(again / "tiny.ellipsoid.check.csv")
     assert len(check) == 2 and check["same conclusions"].all()
+    assert check[list(study.CHECK_PARTS)].astype(bool).all().all()  # each kept on its own
     assert not check[["finer grid", "longer", "tighter time step"]].any().any()
     capsys.readouterr()
 

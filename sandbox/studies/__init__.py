@@ -36,6 +36,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 if TYPE_CHECKING:
+    from collections.abc import Sequence
+
     import pandas as pd
     import xarray as xr
 
@@ -265,7 +267,9 @@ def _step(settings: dict[str, Any]) -> str:
     return f"dt {settings['dt']:g}"
 
 
-def confirm(checks: list[pd.DataFrame], keys: list[str], verdict: str) -> pd.DataFrame:
+def confirm(
+    checks: list[pd.DataFrame], keys: list[str], verdict: str, parts: Sequence[str] = ()
+) -> pd.DataFrame:
     """The check tables of several reruns of the same points (each with the columns
     ``keys``, the boolean ``verdict`` — the point kept its class, edges or degrees — and
     :data:`ASPECTS`, which its rerun changed) put together: the first table's rows and
@@ -273,7 +277,9 @@ def confirm(checks: list[pd.DataFrame], keys: list[str], verdict: str) -> pd.Dat
     ``time step (rerun k)`` (None where it lacks the point), and per aspect
     ``kept: <aspect>``: True where every rerun that changed it kept the point, False where
     one did not, None where no rerun changed it. ``confirmed``: kept on all three aspects
-    (a point not rerun at a tighter time step, say, is not confirmed)."""
+    (a point not rerun at a tighter time step, say, is not confirmed). ``parts``: further
+    verdict columns (conclusions checked one by one, None where a rerun does not reach
+    one), each confirmed on its own in the same way as ``confirmed: <part>``."""
     if not checks:
         raise ReportError("no check table to confirm")
     table = checks[0].reset_index(drop=True).copy()
@@ -302,4 +308,6 @@ def confirm(checks: list[pd.DataFrame], keys: list[str], verdict: str) -> pd.Dat
         table[f"kept: {aspect}"] = column
         confirmed = [c and value is True for c, value in zip(confirmed, column, strict=True)]
     table["confirmed"] = confirmed
+    for part in parts:
+        table[f"confirmed: {part}"] = confirm(checks, keys, part)["confirmed"].to_numpy()
     return table

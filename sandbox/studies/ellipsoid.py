@@ -55,6 +55,7 @@ if TYPE_CHECKING:
 __all__ = [
     "CARRIERS",
     "CHECK_KEYS",
+    "CHECK_PARTS",
     "CHECK_VERDICT",
     "NULL_DRAWS",
     "REGIONS",
@@ -68,6 +69,7 @@ __all__ = [
     "edge_words",
     "first_to_give_way",
     "give_way",
+    "last_to_give_way",
     "measure_run",
     "null_test",
     "size",
@@ -78,6 +80,13 @@ CHECK_KEYS = ["seed"]
 CHECK_VERDICT = "same conclusions"
 """What identifies a run of :func:`check`'s table, and its column saying that the rerun
 keeps the run's conclusions (:func:`sandbox.studies.confirm`)."""
+
+CHECK_PARTS = ("defects against K kept", "last to give way kept", "first give-way kept")
+"""The conclusions :func:`check` compares one by one (a column each, confirmed one by one
+by :func:`sandbox.studies.pages.page`): the verdict of the carriers' test (p against
+:data:`SIGNIFICANCE`), the region whose hexagons give way last, and the first region to
+give way with its Σe; None where the rerun's stages do not reach the reference's Σe.
+:data:`CHECK_VERDICT` is all of them (a part not reached counts as kept there)."""
 
 REGIONS = ("low K", "middle K", "high K")
 """The thirds of the surface's area by Gaussian curvature (:func:`curvature_terciles`)."""
@@ -276,6 +285,16 @@ def first_to_give_way(edges: dict[str, tuple[float, float] | None]) -> str:
     return " and ".join(r for r in REGIONS if left.get(r) == lowest)
 
 
+def last_to_give_way(edges: dict[str, tuple[float, float] | None]) -> str:
+    """The region (or regions, joined by " and ") whose hexagons give way at the highest
+    Σe, a region that never leaves them counting as the highest; "none" without edges."""
+    if not edges:
+        return "none"
+    left = {r: (math.inf if e is None else e[1]) for r, e in edges.items()}
+    highest = max(left.values())
+    return " and ".join(r for r in REGIONS if left.get(r) == highest)
+
+
 def edge_words(stages: pd.DataFrame, region: str) -> str:
     """A region's give-way in words: "a → b" (the last hexagonal Σe, the first after it
     in another class), "kept to b" (hexagons at every stage), or "≤ a: not hexagons at a
@@ -458,6 +477,9 @@ def tables_of(
         row["first to give way"] = first_to_give_way(edges)
         first = [e[1] for e in edges.values() if e is not None]
         row["sigma_e first non-hexagonal"] = min(first) if first else math.nan
+        row["last to give way"] = last_to_give_way(edges)
+        every = len(first) == len(edges)  # the last one leaves within the scan
+        row["sigma_e last non-hexagonal"] = max(first) if first and every else math.nan
         row["file"] = run["file"]
         rows.append(row)
         site_rows += [{"seed": seed} | s for s in run["sites"]]
@@ -543,7 +565,9 @@ def check(ds: xr.Dataset, reference: xr.Dataset) -> pd.DataFrame:
     the first region to give way and its Σe before and after; ``same conclusions`` where
     the significance verdict (p < :data:`SIGNIFICANCE`) is kept and, where the rerun's
     finished stages reach the reference's first non-hexagonal Σe (``give-way compared``;
-    an interrupted rerun may not), the first region and that Σe (one row per seed)."""
+    an interrupted rerun may not), the first region and that Σe, and where they reach
+    the reference's last (``last compared``), the region that gives way last; each of
+    them also as its own column (:data:`CHECK_PARTS`; one row per seed)."""
     import pandas as pd
 
     new, _, _ = _tables(ds)
@@ -551,10 +575,10 @@ def check(ds: xr.Dataset, reference: xr.Dataset) -> pd.DataFrame:
     rows = []
     for row, before in paired(new, old, CHECK_KEYS, "seed"):
         entry = {"seed": row["seed"], "shape": before["shape"], "shape_rerun": row["shape"]}
-        for name in ("n_disclinations", "mean_K_quantile", "p_high_K", "first to give way"):
+        names = ("n_disclinations", "mean_K_quantile", "p_high_K", "first to give way")
+        names += ("last to give way", "sigma_e first non-hexagonal", "sigma_e last non-hexagonal")
+        for name in names:
             entry[name], entry[f"{name}_rerun"] = before[name], row[name]
-        entry["sigma_e first non-hexagonal"] = before["sigma_e first non-hexagonal"]
-        entry["sigma_e first non-hexagonal_rerun"] = row["sigma_e first non-hexagonal"]
         entry["sigma_e reached_rerun"] = row["sigma_e reached"]
         significant = (before["p_high_K"] < SIGNIFICANCE, row["p_high_K"] < SIGNIFICANCE)
         first, first_rerun = (
@@ -567,10 +591,24 @@ def check(ds: xr.Dataset, reference: xr.Dataset) -> pd.DataFrame:
             math.isclose(first, first_rerun) if np.isfinite(first) else not np.isfinite(first_rerun)
         )
         same_region = entry["first to give way"] == entry["first to give way_rerun"]
-        entry["give-way compared"] = compared
-        entry[CHECK_VERDICT] = bool(
-            significant[0] == significant[1] and (not compared or (same_region and same_sigma))
+        last = before["sigma_e last non-hexagonal"]
+        last = last if np.isfinite(last) else before["sigma_e reached"]
+        last_compared = bool(row["sigma_e reached"] >= last * (1 - 1e-9))
+        same_last = entry["last to give way"] == entry["last to give way_rerun"]
+        entry["give-way compared"], entry["last compared"] = compared, last_compared
+        parts = dict(
+            zip(
+                CHECK_PARTS,
+                (
+                    significant[0] == significant[1],
+                    same_last if last_compared else None,
+                    (same_region and same_sigma) if compared else None,
+                ),
+                strict=True,
+            )
         )
+        entry.update(parts)
+        entry[CHECK_VERDICT] = all(kept is not False for kept in parts.values())
         entry.update(rerun_changes(before["file"], row["file"]))
         rows.append(entry)
     return pd.DataFrame(rows)

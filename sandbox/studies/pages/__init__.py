@@ -82,7 +82,9 @@ def page(
     ``also`` (the check tables of further reruns of the same points, e.g. at a tighter
     time step), theirs as ``tables["check_2"]``, ... and all of them put together
     (:func:`sandbox.studies.confirm`: a point is confirmed only where it survives a finer
-    grid, a longer time and a tighter time step) as ``tables["confirmed"]``."""
+    grid, a longer time and a tighter time step) as ``tables["confirmed"]``; a study whose
+    check compares several conclusions (its ``CHECK_PARTS``: a verdict column each) has
+    each confirmed on its own there too (``confirmed: <part>``)."""
     module = importlib.import_module(f"{__name__}.{result.study}")
     findings = module.findings(result)
     figure = module.figure(result)
@@ -94,7 +96,8 @@ def page(
         for k, other in enumerate(also, start=2):
             findings.extend(f"Rerun {k}: {text}" for text in module.check_findings(other))
             tables[f"check_{k}"] = other
-        confirmed = confirm([check, *also], numbers.CHECK_KEYS, numbers.CHECK_VERDICT)
+        parts = getattr(numbers, "CHECK_PARTS", ())  # conclusions confirmed one by one
+        confirmed = confirm([check, *also], numbers.CHECK_KEYS, numbers.CHECK_VERDICT, parts=parts)
         words = getattr(module, "confirmation_findings", None)
         if words is None:
             findings.extend(confirmation_findings(confirmed, numbers.CHECK_KEYS))

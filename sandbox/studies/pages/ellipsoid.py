@@ -7,10 +7,29 @@ import math
 
 import numpy as np
 
-from ..ellipsoid import CARRIERS, NULL_DRAWS, REGIONS, SIGNIFICANCE, give_way
+from ..ellipsoid import (
+    CARRIERS,
+    CHECK_KEYS,
+    CHECK_PARTS,
+    NULL_DRAWS,
+    REGIONS,
+    SIGNIFICANCE,
+    give_way,
+)
+from . import confirmation_findings as point_findings
 from . import rerun_in_words
 
-__all__ = ["check_findings", "figure", "findings"]
+__all__ = ["check_findings", "confirmation_findings", "figure", "findings"]
+
+PART_WORDS = dict(
+    zip(
+        CHECK_PARTS,
+        ("the defects against K (the test's verdict)", "the third that gives way last",
+         "the first third to give way and its Σe"),
+        strict=True,
+    )
+)  # fmt: skip
+"""Each of :data:`~sandbox.studies.ellipsoid.CHECK_PARTS` as the findings write it."""
 
 
 def _test_words(test) -> str:
@@ -155,10 +174,56 @@ def check_findings(table) -> list[str]:
                 else f" (the rerun's stages reach Σe = {r['sigma_e reached_rerun']:g} only: "
                 "its give-way not compared)"
             )
+            + _last_words(r)
+            + _part_words(r)
             for r in table.to_dict("records")
         )
         + "."
     ]
+
+
+def _last_words(row) -> str:
+    """The last third to give way before and after, where the check has it."""
+    if "last to give way" not in row:
+        return ""
+    return (
+        f", last to give way {row['last to give way']} → {row['last to give way_rerun']} at "
+        f"Σe {_value(row['sigma_e last non-hexagonal'])} → "
+        f"{_value(row['sigma_e last non-hexagonal_rerun'])}"
+    )
+
+
+def _part_words(row) -> str:
+    """Which of the conclusions the rerun keeps (:data:`CHECK_PARTS`), where the check
+    has them: "; kept: ..., changed: ..., not reached: ..."."""
+    if not all(part in row for part in CHECK_PARTS):
+        return ""
+    groups = {"kept": [], "changed": [], "not reached": []}
+    for part in CHECK_PARTS:
+        value = row[part]
+        missing = value is None or (isinstance(value, float) and math.isnan(value))
+        key = "not reached" if missing else "kept" if bool(value) else "changed"
+        groups[key].append(PART_WORDS[part])
+    return "".join(f"; {key}: {', '.join(parts)}" for key, parts in groups.items() if parts)
+
+
+def confirmation_findings(table) -> list[str]:
+    """The standard lines (:func:`sandbox.studies.pages.confirmation_findings`: the seeds
+    that keep every conclusion on all three reruns), then each conclusion on its own:
+    the seeds where a finer grid, a longer time and a tighter time step all keep it, and
+    per aspect where one changed it."""
+    findings = point_findings(table, CHECK_KEYS)
+    for part in CHECK_PARTS:
+        column = f"confirmed: {part}"
+        if column not in table:
+            continue
+        kept = table[table[column].astype(bool)]
+        findings.append(
+            f"Confirmed, {PART_WORDS[part]}: {len(kept)} of {len(table)} seeds"
+            + (f" (seed {', '.join(str(s) for s in kept['seed'])})" if len(kept) else "")
+            + "."
+        )
+    return findings
 
 
 def _value(x) -> str:
