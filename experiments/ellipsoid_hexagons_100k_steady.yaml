@@ -1,0 +1,16 @@
+# The second step of the issue 23 performance run (experiments/ellipsoid_hexagons_100k.yaml):
+# Newton-Krylov (sandbox.steady.newton.solve) from the time-integrated state to the steady
+# state of Eq. (34), ||F(u)|| / ||u|| <= --tol (area norms; F = du/dt, so the criterion is
+# the relative rate of the time-stepping stop, 1e-4 there); the same surface, grid and
+# model, the first step's last frame as the guess. Measured: too slow here, GMRES with
+# the linear part's inverse as preconditioner (the only one off the spectral sphere)
+# takes 600 iterations per Newton step at 100k unknowns (benchmarks/results/
+# ellipsoid_hexagons_100k.csv).
+#   nice -n 10 sandbox steady experiments/ellipsoid_hexagons_100k_steady.yaml \
+#       -o out/ellipsoid31/ellipsoid_hexagons_100k_steady.nc --tol 1e-8 --eigenvalues 0
+geometry: {kind: ellipsoid, a: 40, b: 50, c: 60}
+grid: {shape: [448, 224], method: fd}
+model:
+  equation: eq34
+  material: {kappa: 0.020052, eta: 0.329, nu: -0.5, c1: 0.0188, sigma_e: 0.3}
+initial: {kind: file, path: out/ellipsoid31/ellipsoid_hexagons_100k.nc}
