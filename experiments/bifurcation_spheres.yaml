@@ -12,10 +12,11 @@
 #   sandbox report experiments/bifurcation_spheres.yaml -o docs/studies
 # The report puts every edge beside Eqs. (76)/(75), the triad, Eq. (78) with the hysteresis
 # study's Bu*, Table I's a = 0, and the time-stepping studies' edges (their reports' tables).
-# At this stop (2 shared cores at load 10-17) the branches were stopped before their ends:
-# the ring branches (experiments/bifurcation_R40_stripes.yaml, _R60_stripes.yaml: add
-# `- {path: out/bif28/bifurcation_R40_stripes.nc, pattern: stripes}` once they have points)
-# found no first point.
+# The ring branch is computed in the axisymmetric subspace (continuation.subspace), its
+# stability in the full space:
+#   sandbox continue experiments/bifurcation_R40_stripes.yaml -o out/bif33/bifurcation_R40_stripes_axisym.nc
+# Branches stopped before their ends are resumable (sandbox continue ... --resume, with a
+# larger max_points where needed).
 study: bifurcation
 branches:
   - {path: out/bif28/bifurcation_R40_hex_down.nc, pattern: hexagons}
@@ -24,6 +25,7 @@ branches:
   - {path: out/bif28/bifurcation_R60_hex_up.nc, pattern: hexagons}
   - {path: out/bif33/bifurcation_R80_hex_down.nc, pattern: hexagons}
   - {path: out/bif33/bifurcation_R80_hex_up.nc, pattern: hexagons}
+  - {path: out/bif33/bifurcation_R40_stripes_axisym.nc, pattern: stripes}
 time_stepping:
   hysteresis: docs/studies/hysteresis_realisations_sweep.hysteresis.spread.csv
   phase: docs/studies/phase_diagram_sphere_sweep.phase.edges.csv
