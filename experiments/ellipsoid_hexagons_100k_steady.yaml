@@ -14,3 +14,6 @@ model:
   equation: eq34
   material: {kappa: 0.020052, eta: 0.329, nu: -0.5, c1: 0.0188, sigma_e: 0.3}
 initial: {kind: file, path: out/ellipsoid31/ellipsoid_hexagons_100k.nc}
+# a steady scene needs no time section; this one (what sandbox steady does not use) lets
+# the file validate as a scene too (tests/test_config.py)
+time: {t_end: 1.0, save_every: 1.0}
