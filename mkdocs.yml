@@ -93,6 +93,7 @@ nav:
       - studies/torus_regions_check_sweep.torus.md
       - studies/phase_diagram_sphere_sweep.phase.md
       - studies/phase_diagram_check_sweep.phase.md
+      - studies/defects_compression_sweep.defects_compression.md
       - studies/defects_compression_small_sweep.defects_compression.md
       - studies/defects_compression_small_halfrate_sweep.defects_compression.md
       - studies/defects_compression_rate_scan.md
