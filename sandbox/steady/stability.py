@@ -70,10 +70,14 @@ logger = logging.getLogger(__name__)
 
 ZERO_TOL = 1e-5
 """|λ| below this × the linear scale counts as zero (marginal)."""
-SYMMETRY_TOL = 0.05
+SYMMETRY_TOL = 0.3
 """An eigenvector within this (relative distance) of span{G u}, with |λ| ≤ max(ZERO_TOL ×
-scale, 2 × :func:`symmetry_spread`), is a symmetry mode (aliasing moves the rotation
-modes' eigenvectors up to 1.5 % off span{G u} at R = 40 h on 192 × 96)."""
+scale, 2 × :func:`symmetry_spread`), may be a symmetry mode; of those, the ones nearest
+span{G u}, one per direction of it, are (:func:`_symmetry_modes`). Aliasing moves the
+rotation modes' eigenvectors off span{G u} as the pattern grows: 1.5 % at R = 40 h on
+192 × 96 at Σe = 0.3, 5.7–11.7 % at Σe = 2.9 (amplitude 3.3 h), while the lattice's soft
+modes beside them lie at distance 1.000; at 0.05 two rotation modes counted as unstable
+there and made a spurious branch point at Σe = 2.55."""
 
 
 class DavidsonError(RuntimeError):
@@ -220,13 +224,7 @@ def stability(
     )
     directions, _ = symmetry_directions(system, u)
     zero = max(zero_tol * scale, 2 * symmetry_spread(system, exact, directions))
-    symmetric = np.array(
-        [
-            abs(lam) <= zero and _distance(system, v, directions) <= symmetry_tol
-            for lam, v in zip(eigenvalues, vectors, strict=True)
-        ],
-        dtype=bool,
-    )
+    symmetric = _symmetry_modes(system, eigenvalues, vectors, directions, zero, symmetry_tol)
     unstable = int(np.sum((eigenvalues.real > zero_tol * scale) & ~symmetric))
     return Stability(
         eigenvalues=eigenvalues,
@@ -242,6 +240,21 @@ def stability(
         method=method,
         products=count,
     )
+
+
+def _symmetry_modes(system, eigenvalues, vectors, directions, zero, tol) -> Array:
+    """Which eigenpairs are symmetry modes: |λ| ≤ ``zero``, the eigenvector within ``tol`` of
+    span{G u}, and at most as many as span{G u} has directions, the nearest ones (a
+    rotation mode mixed with a soft mode of the pattern shows as two vectors near the span;
+    the span holds only its own number of modes)."""
+    distances = np.array([_distance(system, v, directions) for v in vectors])
+    candidates = [
+        i for i, lam in enumerate(eigenvalues) if abs(lam) <= zero and distances[i] <= tol
+    ]
+    chosen = sorted(candidates, key=lambda i: distances[i])[: len(directions)]
+    symmetric = np.zeros(len(eigenvalues), dtype=bool)
+    symmetric[chosen] = True
+    return symmetric
 
 
 def self_adjoint(system: SteadySystem, seed: int = 0) -> bool:
