@@ -25,4 +25,4 @@ continuation:
   max_points: 30
   eigenvalues: 8
   subspace: axisymmetric   # the ring state is unstable to m != 0: Newton in the m = 0 part
-output: {path: out/bif28/bifurcation_R40_stripes.nc}
+output: {path: out/bif33/bifurcation_R40_stripes_axisym.nc}

@@ -14,7 +14,7 @@
 # study's Bu*, Table I's a = 0, and the time-stepping studies' edges (their reports' tables).
 # The ring branch is computed in the axisymmetric subspace (continuation.subspace), its
 # stability in the full space:
-#   sandbox continue experiments/bifurcation_R40_stripes.yaml -o out/bif33/bifurcation_R40_stripes_axisym.nc
+#   sandbox continue experiments/bifurcation_R40_stripes.yaml
 # Branches stopped before their ends are resumable (sandbox continue ... --resume, with a
 # larger max_points where needed).
 study: bifurcation

@@ -216,6 +216,12 @@ def test_continue_resume_appends_to_the_branch_and_refuses_another_scene(tmp_pat
     assert len(parameter) == 5
     np.testing.assert_array_equal(parameter[:3], first)
     assert "max_points=5" in resumed and "step=0.01" in resumed
+    # where it is written is not which branch it is: -o names the same file
+    longer["output"] = {"path": str(tmp_path / "elsewhere.nc")}
+    scene.write_text(yaml.safe_dump(longer))
+    target = str(tmp_path / "branch.nc")
+    assert main(["continue", str(scene), "-o", target, "--resume"]) == 0
+    assert not (tmp_path / "elsewhere.nc").exists()
 
 
 def test_branch_files_store_eigenvectors_that_start_a_resume_warm(sphere_branch, tmp_path):

@@ -395,11 +395,16 @@ resume's values)."""
 
 
 def _branch_identity(config: str) -> Any:
-    """A scene's config without the continuation keys a resume may change."""
+    """A scene's config without the continuation keys a resume may change and without its
+    output section (where the branch is written is not which branch it is: ``-o`` and
+    ``output.path`` name the same file)."""
     from sandbox.yamlio import read_yaml
 
     raw = read_yaml(config)
-    section = raw.get("continuation") if isinstance(raw, dict) else None
+    if not isinstance(raw, dict):
+        return raw
+    raw.pop("output", None)
+    section = raw.get("continuation")
     if isinstance(section, dict):
         raw["continuation"] = {k: v for k, v in section.items() if k not in EXTENDABLE}
     return raw
