@@ -423,3 +423,29 @@ def test_a_stalled_davidson_widens_its_block_before_arnoldi(monkeypatch):
         fallen = steady.stability(model, state, k=6)
         assert asked == calls and fallen.method == "arnoldi"
         np.testing.assert_allclose(fallen.eigenvalues.real, rates[first], atol=1e-8)
+
+
+def test_symmetry_modes_are_the_eigenpairs_nearest_the_span_one_per_direction():
+    """Two directions of span{G u}: of three near-zero eigenvectors within the distance
+    tolerance, the two nearest are the symmetry modes (a rotation mode mixed with a soft
+    mode shows as a third vector near the span), and a far or large one is none."""
+    from sandbox.steady.stability import _symmetry_modes
+
+    class Euclidean:
+        @staticmethod
+        def inner(f, g):
+            return float(np.sum(f * g))
+
+    e = np.eye(5)
+    vectors = np.array(
+        [
+            0.99 * e[0] + 0.14 * e[3],  # distance 0.14
+            0.97 * e[1] + 0.24 * e[4],  # 0.24
+            0.96 * e[0] + 0.28 * e[4],  # 0.28: within 0.3, but the third nearest
+            e[3],  # 1.0
+            e[0],  # 0.0, but |λ| above zero
+        ]
+    )
+    eigenvalues = np.array([1e-6, -1e-6, 5e-7, -1e-3, -2e-3])
+    chosen = _symmetry_modes(Euclidean(), eigenvalues, vectors, e[:2], 1e-5, 0.3)
+    assert chosen.tolist() == [True, True, False, False, False]
