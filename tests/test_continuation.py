@@ -224,6 +224,25 @@ def test_continue_resume_appends_to_the_branch_and_refuses_another_scene(tmp_pat
     assert not (tmp_path / "elsewhere.nc").exists()
 
 
+def test_a_branch_is_identified_without_its_extent_its_output_and_null_keys():
+    """What --resume compares: not how far or in what steps the branch goes, not where it
+    is written, and a key the schema gained later with a null default (absent in older
+    files) is the same setting; a model value is not."""
+    from sandbox.steady.branch_file import _branch_identity
+
+    old = (
+        "model: {a: 1.0}\ncontinuation: {key: model.a, start: 1.0, stop: 2.0}\n"
+        "output: {path: x.nc}\n"
+    )
+    new = (
+        "model: {a: 1.0}\ncontinuation: {key: model.a, start: 1.0, stop: 3.0, max_points: 9,"
+        " subspace: null}\noutput: {path: y.nc}\n"
+    )
+    assert _branch_identity(old) == _branch_identity(new)
+    assert _branch_identity(old) != _branch_identity(new.replace("a: 1.0}", "a: 1.5}"))
+    assert _branch_identity(old) != _branch_identity(new.replace("subspace: null", "subspace: x"))
+
+
 def test_branch_files_store_eigenvectors_that_start_a_resume_warm(sphere_branch, tmp_path):
     """Each point's eigenvectors are stored (a real basis, float32); they are eigenvectors
     of J at that point to float32 precision, and the eigensolver started from them (as a

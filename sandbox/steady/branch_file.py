@@ -407,7 +407,16 @@ def _branch_identity(config: str) -> Any:
     section = raw.get("continuation")
     if isinstance(section, dict):
         raw["continuation"] = {k: v for k, v in section.items() if k not in EXTENDABLE}
-    return raw
+    return _without_nulls(raw)
+
+
+def _without_nulls(value: Any) -> Any:
+    """Mappings without their null entries, recursively: a key added to the scene schema
+    later (default null, e.g. ``continuation.subspace``) is the same setting as its absence
+    in a file written before it."""
+    if isinstance(value, dict):
+        return {k: _without_nulls(v) for k, v in value.items() if v is not None}
+    return value
 
 
 def _resumable(path: Path, scene: Any) -> tuple[list[BranchPoint], list[SpecialPoint]]:
