@@ -178,6 +178,7 @@ def test_blas_threads_are_limited_or_the_summary_says_why(monkeypatch):
     assert "threadpoolctl" in NO_THREADPOOLCTL
 
 
+@pytest.mark.slow  # over 4 s in the quick tier
 def test_large_scenes_are_named_only_and_report_the_memory_of_each_run():
     """sphere_r400 and torus_1024: scene files of experiments/, not in the default set, and
     each run in a fresh process whose peak resident set size its outcome carries."""

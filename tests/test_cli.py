@@ -187,6 +187,7 @@ def test_resume_matches_an_uninterrupted_run(tmp_path):
     assert mismatch.returncode == 2 and "different scene" in mismatch.stderr
 
 
+@pytest.mark.slow  # over 4 s in the quick tier
 def test_blowup_exits_3_and_keeps_the_frames(tmp_path):
     scene = write_scene(
         tmp_path,
@@ -276,6 +277,7 @@ def test_fig_s1_scene_reaches_hexagons(tmp_path):
     assert report.defect_charge == 12
 
 
+@pytest.mark.slow  # over 4 s in the quick tier
 def test_a_reader_that_goes_away_ends_the_command_without_a_traceback():
     """`sandbox info | head -1`: stdout closed before the command writes."""
     process = subprocess.Popen(

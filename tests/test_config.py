@@ -160,6 +160,7 @@ def test_file_errors_and_overrides(tmp_path):
         load_scene(tmp_path / "bad.yaml")
 
 
+@pytest.mark.slow  # over 4 s in the quick tier
 def test_the_shipped_experiments_validate():
     import glob
 

@@ -568,6 +568,7 @@ def test_derivatives_are_simplified():
         e.derivative("x")
 
 
+@pytest.mark.slow  # over 4 s in the quick tier
 def test_derivatives_of_nested_expressions_stay_polynomial():
     """Second derivatives within the parsing limits finish fast: no exponential growth.
 

@@ -146,6 +146,7 @@ def test_other_grids_keep_pypde_behaviour():
     assert field.interpolate(np.array([3.5])) == pytest.approx(field.data[3])
 
 
+@pytest.mark.slow  # over 4 s in the quick tier
 def test_interpolate_and_insert_on_gauss_legendre_rings():
     """py-pde's cells are uniform; the surface fields map a point to the uniform point of
     the same cell coordinates, so a ring's centre gives the ring's value."""

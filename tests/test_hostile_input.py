@@ -103,6 +103,7 @@ def test_a_stdout_that_fails_ends_the_command_with_141(tmp_path, capsys, monkeyp
                 stream.close()
 
 
+@pytest.mark.slow  # two of its cases over 4 s in the quick tier
 @pytest.mark.parametrize(
     ("stdout", "stderr", "status", "needle"),
     [
