@@ -32,15 +32,28 @@ def is_range(spec: Any) -> bool:
     return isinstance(spec, dict) and len(spec) == 1 and next(iter(spec)) in RANGES
 
 
+def _finite(value: Any) -> float | None:
+    """``value`` as a finite float, or None (not a number, infinite, NaN, or an integer
+    beyond the floats: numpy would take 2**64 as an object, not a number)."""
+    if not is_number(value):
+        return None
+    try:
+        number = float(value)
+    except OverflowError:
+        return None
+    return number if math.isfinite(number) else None
+
+
 def value_list(where: str, spec: Any, problems: list[str]) -> list[Any] | None:
     """The values of ``spec``: a non-empty list as given, or a generated range; None with
     a problem naming ``where``, the value and the valid forms."""
     if is_range(spec):
         form, args = next(iter(spec.items()))
+        ends = [_finite(a) for a in args[:2]] if isinstance(args, list) else []
         if (
             not isinstance(args, list)
             or len(args) != 3
-            or not all(is_number(a) and math.isfinite(a) for a in args[:2])
+            or None in ends
             or isinstance(args[2], bool)
             or not isinstance(args[2], int)
             or not 1 <= args[2] <= MAX_GENERATED
@@ -54,7 +67,7 @@ def value_list(where: str, spec: Any, problems: list[str]) -> list[Any] | None:
 
         generate = np.linspace if form == "linspace" else np.logspace
         with np.errstate(over="ignore"):
-            values = [float(f"{v:.{DIGITS}g}") for v in generate(args[0], args[1], args[2])]
+            values = [float(f"{v:.{DIGITS}g}") for v in generate(*ends, args[2])]
         if not all(math.isfinite(v) for v in values):
             problems.append(
                 f"{where}: {{{form}: {args!r}}} gives values beyond the largest float "

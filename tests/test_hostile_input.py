@@ -38,7 +38,7 @@ import pytest
 import test_received
 import test_trust
 import xarray as xr
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 from test_received import combined
 from test_sweep import write_sweep
@@ -552,6 +552,8 @@ def test_any_value_list_is_refused_exactly_where_two_values_read_alike(values):
         max_size=4,
     ),
 )
+@example("linspace", [0.0, 2**64, 1])  # found by CI: numpy took 2**64 as an object
+@example("linspace", [0.0, 10**400, 3])  # an integer beyond the floats
 def test_any_generated_range_is_values_or_a_problem_naming_its_key(form, args):
     problems: list[str] = []
     values = value_list("vary.x", {form: args}, problems)
