@@ -428,23 +428,21 @@ def _resumable(path: Path, scene: Any) -> tuple[list[BranchPoint], list[SpecialP
     from sandbox.config import SceneError
 
     config = scene.to_yaml()
-    with netCDF4.Dataset(path, "a") as ds:
+    with netCDF4.Dataset(path) as ds:  # read only: a refused file is left untouched
         stored = getattr(ds, "config", None)
-        if not is_branch_file(ds) or not isinstance(stored, str):
-            same = False
-        else:
-            same = _branch_identity(stored) == _branch_identity(config)
-        if not same:
-            msg = (
-                f"--resume: {str(path)!r} is not a branch of this scene (another configuration "
-                "or not a branch file; only continuation."
-                f"{{{', '.join(EXTENDABLE)}}} may change on a resume); use --overwrite to "
-                "replace it, or -o another file"
-            )
-            raise SceneError([msg], scene.source)
-        if stored != config:
-            section = scene.checked.branch
-            values = ", ".join(f"{k}={getattr(section, k)!r}" for k in EXTENDABLE)
+        branch = is_branch_file(ds) and isinstance(stored, str)
+    if not branch or _branch_identity(stored) != _branch_identity(config):
+        msg = (
+            f"--resume: {str(path)!r} is not a branch of this scene (another configuration "
+            "or not a branch file; only continuation."
+            f"{{{', '.join(EXTENDABLE)}}} may change on a resume); use --overwrite to "
+            "replace it, or -o another file"
+        )
+        raise SceneError([msg], scene.source)
+    if stored != config:
+        section = scene.checked.branch
+        values = ", ".join(f"{k}={getattr(section, k)!r}" for k in EXTENDABLE)
+        with netCDF4.Dataset(path, "a") as ds:
             earlier = getattr(ds, "resumed", "")
             ds.resumed = (earlier + "\n" if earlier else "") + values
     return read_points(path)

@@ -48,7 +48,8 @@ Accuracy: every eigenvalue comes with the residual ‖Jv − λv‖/‖v‖ of i
 
 Symmetry modes are eigenvalues with |λ| ≤ max(``zero_tol`` × scale, twice the spread
 the grid gives the symmetry directions, :func:`symmetry_spread`) whose eigenvector lies
-in span{G_k u} (:mod:`.symmetry`) to ``symmetry_tol``; they are reported apart, and the
+in span{G_k u} (:mod:`.symmetry`) to ``symmetry_tol``, the nearest ones, one per
+direction of the span (:func:`_symmetry_modes`); they are reported apart, and the
 unstable count (Re λ > zero_tol × scale) excludes them.
 """
 
