@@ -260,8 +260,10 @@ def test_the_rate_scan_reports_each_halving_and_the_trend():
 
 def test_only_runs_finished_ok_are_read(tmp_path):
     """A combined file of three runs whose files exist: the one a stopped sweep left
-    pending (cut off before its end) and the failed one are no result; without a status
-    variable every file counts."""
+    pending (cut off before its end) and the failed one are no result, and the note says
+    2 of 3 were not read; without a status variable every file counts and nothing is left
+    out; with none finished the study named refuses. Both defect studies read their runs
+    through this one function."""
     paths = []
     for name in ("a", "b", "c"):
         (tmp_path / f"{name}.nc").write_bytes(b"")
@@ -269,10 +271,19 @@ def test_only_runs_finished_ok_are_read(tmp_path):
     ds = xr.Dataset({"path": ("run", paths), "status": ("run", ["ok", "pending", "error"])})
     ds.to_netcdf(tmp_path / "sweep.nc")
     ds.drop_vars("status").to_netcdf(tmp_path / "unmarked.nc")
+    ds.assign(status=("run", ["pending", "pending", "error"])).to_netcdf(tmp_path / "none.nc")
     with xr.open_dataset(tmp_path / "sweep.nc") as combined:
-        assert list(compression._finished(combined).values()) == [tmp_path / "a.nc"]
+        files = compression.finished_files(combined)
+        assert list(files.values()) == [tmp_path / "a.nc"]
+        note = compression.left_out(combined, len(files))["runs left out"]
+        assert note.startswith("2 of 3 not read") and "resumable" in note
     with xr.open_dataset(tmp_path / "unmarked.nc") as combined:
-        assert len(compression._finished(combined)) == 3
+        assert len(compression.finished_files(combined)) == 3
+        assert compression.left_out(combined, 3) == {}
+    with xr.open_dataset(tmp_path / "none.nc") as combined:
+        with pytest.raises(ReportError, match="defects_quench study: no run of the sweep finish"):
+            compression.finished_files(combined, quench.STUDY)
+    assert quench.finished_files is compression.finished_files
 
 
 def test_the_shipped_ramps_are_96_e_folds_of_the_final_growth_rate():
@@ -558,8 +569,9 @@ def test_compression_report_of_a_tiny_sweep_and_its_refusals(tmp_path, capsys):
 
 @pytest.mark.slow
 def test_quench_report_of_a_tiny_sweep(tmp_path, capsys):
-    """A sphere of R = 20 h quenched at three τQ with noise: τQ, the formation time after
-    the crossing, the delay and the densities are in the table; the fits have intervals."""
+    """A sphere of R = 20 h quenched at four τQ with noise: τQ, the formation time after
+    the crossing, the delay and the densities are in the table; the fits have intervals.
+    With one run left pending (a stopped sweep) the report reads the three others."""
     ramp = {"key": "model.material.sigma_e", "from": -1.0, "to": 4.5, "duration": 110}
     base = copy.deepcopy(TINY_BASE)
     base["model"]["noise"] = {"strength": 1e-3, "seed": 0}
@@ -570,9 +582,9 @@ def test_quench_report_of_a_tiny_sweep(tmp_path, capsys):
         "study": "defects_quench",
         "base": base,
         "vary": {
-            "protocol.ramp.duration": [110, 330, 1100],
-            "time.t_end": [700, 900, 1700],
-            "time.save_every": [20, 30, 50],
+            "protocol.ramp.duration": [110, 200, 330, 1100],
+            "time.t_end": [700, 790, 900, 1700],
+            "time.save_every": [20, 25, 30, 50],
         },
         "zip": [["protocol.ramp.duration", "time.t_end", "time.save_every"]],
     }
@@ -582,11 +594,11 @@ def test_quench_report_of_a_tiny_sweep(tmp_path, capsys):
     assert main(["report", str(tmp_path / "tinyq.nc"), "-o", str(out)]) == 0
     table = pd.read_csv(out / "tinyq.defects_quench.csv")
     rho_kappa2 = (1 / 20) ** 2 / 0.0188**2
-    expected = sorted(rho_kappa2 / (5.5 / d) for d in (110, 330, 1100))
+    expected = sorted(rho_kappa2 / (5.5 / d) for d in (110, 200, 330, 1100))
     np.testing.assert_allclose(sorted(table["tau_Q"]), expected, rtol=1e-9)
     np.testing.assert_allclose(table["t_cross"], table["tau_Q"] * 1.0 / rho_kappa2, rtol=1e-9)
     formed = table[np.isfinite(table["t_formation"])]
-    assert len(formed) == 3
+    assert len(formed) == 4
     assert (formed["t_formation"] > formed["t_cross"]).all()
     np.testing.assert_allclose(formed["delay"], formed["t_formation"] - formed["t_cross"])
     fits = pd.read_csv(out / "tinyq.defects_quench.fits.csv")
@@ -602,6 +614,24 @@ def test_quench_report_of_a_tiny_sweep(tmp_path, capsys):
     reference = ["--reference", str(tmp_path / "tinyq.nc"), "-o", str(again)]
     assert main(["report", str(tmp_path / "tinyq.nc"), *reference]) == 0
     check = pd.read_csv(again / "tinyq.defects_quench.check.csv")
-    assert len(check) == 3
+    assert len(check) == 4
     np.testing.assert_array_equal(check["delay_mean"], check["delay_mean_rerun"])
+    # the fastest quench left pending (a sweep stopped while it ran: its file ends before
+    # t_end): it is not read, the page says so, and the fixed relaxation T is the longest
+    # that the three finished runs cover
+    with xr.open_dataset(tmp_path / "tinyq.nc") as combined:
+        cut = combined.load()
+    durations = cut["duration"].broadcast_like(cut["status"]).values
+    status = cut["status"].values.astype(object)
+    status[np.unravel_index(np.argmin(durations), durations.shape)] = "pending"
+    cut["status"] = (cut["status"].dims, status.astype(str))
+    cut.to_netcdf(tmp_path / "cut.nc")
+    assert main(["report", str(tmp_path / "cut.nc"), "-o", str(tmp_path / "cut_report")]) == 0
+    kept = pd.read_csv(tmp_path / "cut_report" / "cut.defects_quench.csv")
+    assert len(kept) == 3 and table["tau_Q"].min() not in set(kept["tau_Q"])
+    np.testing.assert_allclose(
+        kept["relaxation"], (kept["t_end"] - kept["t_formation"]).min(), rtol=1e-12
+    )
+    page = (tmp_path / "cut_report" / "cut.defects_quench.md").read_text()
+    assert page.count("1 of 4 not read: not finished ok") == 2  # the findings and the notes
     capsys.readouterr()

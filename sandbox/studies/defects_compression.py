@@ -72,10 +72,12 @@ __all__ = [
     "compare_rates",
     "compute",
     "count_at_age",
+    "finished_files",
     "formation",
     "formation_of",
     "growth_rate_of",
     "hold_drift",
+    "left_out",
     "power_law_fit",
     "ramp_of",
     "rate_trend",
@@ -269,20 +271,39 @@ def _law(fit: dict[str, Any], law: float, name: str) -> dict[str, Any]:
 
 # --- the study ------------------------------------------------------------------------
 def _runs(ds: xr.Dataset) -> list[dict[str, Any]]:
-    """The records of the sweep's runs that finished ``ok`` (a run cut off and left
-    ``pending`` by a stopped sweep holds a frame before its end: no result yet)."""
-    files = _finished(ds)
-    if not files:
-        raise ReportError(f"the {STUDY} study: no run file of the sweep found: nothing to report")
+    """The records of the sweep's runs that finished ``ok`` (:func:`finished_files`)."""
+    files = finished_files(ds, STUDY)
     return [run_record(files[index]) for index in sorted(files)]
 
 
-def _finished(ds: xr.Dataset) -> dict[tuple[int, ...], Path]:
+def finished_files(ds: xr.Dataset, study: str = STUDY) -> dict[tuple[int, ...], Path]:
+    """The run files of a defect study's sweep whose runs finished ``ok``, by index into
+    its ``path`` (a run cut off and left ``pending`` by a stopped sweep holds a frame
+    before its end: no result yet; a failed run none); every existing file where the
+    combined file has no ``status``. ReportError naming the ``study`` where none is left."""
     files = run_files(ds)
-    if "status" not in ds:
-        return files
-    status = np.asarray(ds["status"].values)
-    return {index: path for index, path in files.items() if str(status[index]) == "ok"}
+    if "status" in ds:
+        status = np.asarray(ds["status"].values)
+        files = {index: path for index, path in files.items() if str(status[index]) == "ok"}
+    if not files:
+        raise ReportError(
+            f"the {study} study: no run of the sweep finished ok (none found, or all pending "
+            "or failed): nothing to report"
+        )
+    return files
+
+
+def left_out(ds: xr.Dataset, kept: int) -> dict[str, str]:
+    """The note on the runs of the sweep ``ds`` that are not among the ``kept`` ones read
+    (:func:`finished_files`): ``{"runs left out": ...}``, or ``{}`` where none is."""
+    total = int(np.asarray(ds["path"].values).size)
+    left = total - kept
+    if not left:
+        return {}
+    return {
+        "runs left out": f"{left} of {total} not read: not finished ok (pending: not run or "
+        "cut off, resumable; or failed) or their run file missing"
+    }
 
 
 def _row(run: dict[str, Any]) -> dict[str, Any]:
@@ -527,12 +548,7 @@ def compute(ds: xr.Dataset) -> Result:
         "chains": chain_table,
         "orientation": summary,
     }
-    notes = provenance(ds, len(runs))
-    left = int(np.asarray(ds["status"].values).size) - len(runs) if "status" in ds else 0
-    if left:
-        notes["runs left out"] = (
-            f"{left} not finished ok (pending: not run or cut off, resumable; or failed)"
-        )
+    notes = provenance(ds, len(runs)) | left_out(ds, len(runs))
     notes["runs with a lattice at the end"] = f"{int(table['lattice'].sum())} of {len(table)}"
     notes["size"] = "R/λc: R = sqrt(A/4π), λc of Eq. (47b) at the ramp's final Σe"
     return Result(STUDY, table, notes, tables, {"pictures": pictures(table)})

@@ -38,8 +38,15 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
-from . import ReportError, Result, provenance, run_files
-from .defects_compression import FORMATION_FRACTION, formation, power_law_fit, run_record
+from . import ReportError, Result, provenance
+from .defects_compression import (
+    FORMATION_FRACTION,
+    finished_files,
+    formation,
+    left_out,
+    power_law_fit,
+    run_record,
+)
 
 __all__ = [
     "CHECK_KEYS",
@@ -132,9 +139,7 @@ def _relaxed(rows, runs) -> float:
 def _tables(ds: xr.Dataset):
     import pandas as pd
 
-    files = run_files(ds)
-    if not files:
-        raise ReportError(f"the {STUDY} study: no run file of the sweep found: nothing to report")
+    files = finished_files(ds, STUDY)  # a run cut off by a stopped sweep is no result yet
     runs = [run_record(files[index], frames="all") for index in sorted(files)]
     rows = [_row(run) for run in runs]
     span = _relaxed(rows, runs)
@@ -200,7 +205,7 @@ def compute(ds: xr.Dataset) -> Result:
     import pandas as pd
 
     table, span = _tables(ds)
-    notes = provenance(ds, len(table))
+    notes = provenance(ds, len(table)) | left_out(ds, len(table))
     thresholds = table["U_threshold"]
     notes["formation"] = (
         f"U = max u − min u ≥ {FORMATION_FRACTION:g} × the run's final U "

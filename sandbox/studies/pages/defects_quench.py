@@ -23,8 +23,10 @@ WORDS = {
 
 def findings(result) -> list[str]:
     table = result.table
+    left = result.notes.get("runs left out")
+    left = f" ({left})" if left else ""
     found = [
-        f"{len(table)} runs; τQ = {table['tau_Q'].min():.3g} … {table['tau_Q'].max():.3g} "
+        f"{len(table)} runs{left}; τQ = {table['tau_Q'].min():.3g} … {table['tau_Q'].max():.3g} "
         f"(a factor {table['tau_Q'].max() / table['tau_Q'].min():.3g}); "
         f"{int(np.isfinite(table['t_formation']).sum())} formed a pattern, "
         f"{int(table['formed_in_ramp'].sum())} of them during the ramp; "
@@ -33,10 +35,14 @@ def findings(result) -> list[str]:
     ]
     for row in result.tables["fits"].to_dict("records"):
         if row.get("reason"):
+            why = (
+                " (a density needs a lattice: a run whose frames stay 'mixed' has none)"
+                if row["quantity"].startswith("density")
+                else ""
+            )
             found.append(
                 f"{row['family']} ({row['runs']}): {WORDS[row['quantity']]} not fitted: "
-                f"values at {_got(row['reason'])} τQ, three are needed (a density needs a "
-                "lattice: a run whose frames stay 'mixed' has none)."
+                f"values at {_got(row['reason'])} τQ, three are needed{why}."
             )
             continue
         verdict = "inside" if row["law_inside"] else "outside"
