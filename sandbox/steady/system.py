@@ -19,8 +19,10 @@ Newton's and continuation's bordered steps with s = 0 and by the shift-invert of
     M   = symmetric multiplicative combination of J_B^{-1} on B and (p(μ) − s)^{-1} off B,
 
 kept and reused over Newton steps while u moves by less than REUSE_RTOL and the solves
-stay fast. Elsewhere (plane, torus, finite volumes), or for a model whose N' is not of
-that form, it is the inverse of the linear part, shifted,
+stay fast. On finite-volume grids it is the sparse LU of J(u) − s itself, J assembled
+by colored probing (:mod:`.sparse_jacobian`). Elsewhere (the spectral plane and torus,
+meshes), or for a model whose N' is not of that form (or beyond the probing pattern), it
+is the inverse of the linear part, shifted,
 
     M_s = (L − s)^{-1},     s = max(σ_max, 0) + scale,
     σ_max = max_μ (γ0μ − γ2μ² − a) = γ0²/(4γ2) − a (γ0 < 0; −a else),
@@ -201,8 +203,10 @@ class SteadySystem:
 
         On a spherical-harmonic sphere the two-level preconditioner of
         :mod:`.preconditioner` (exact Galerkin solve of J − shift on the pattern's band of
-        degrees, the mean operator's inverse off it); elsewhere, or where the model's
-        N'(u) is not of the form C v + ∇·(D∇v), the shifted inverse of the linear part
+        degrees, the mean operator's inverse off it); on finite-volume grids the sparse
+        LU of J(u) − shift assembled by colored probing (:mod:`.sparse_jacobian`);
+        elsewhere, or where the model's N'(u) is not of the form C v + ∇·(D∇v) (sphere)
+        or leaves the probing pattern (fd), the shifted inverse of the linear part
         (L − s)^{-1} (s = :attr:`shift` where ``shift`` is None).
 
         Building costs (seconds at 576 × 288), so the last one per shift is kept and
@@ -211,6 +215,7 @@ class SteadySystem:
         :data:`REBUILD_USES` times: M only has to approximate J(u), and a stale one shows
         as a slow Krylov solve, after which it is rebuilt."""
         from . import preconditioner as band
+        from . import sparse_jacobian
 
         key = None if shift is None else float(shift)
         cache = self.__dict__.setdefault("_preconditioners", {})
@@ -223,6 +228,8 @@ class SteadySystem:
                 uses[0] = 0
                 return counted
         built = band.build(self, u, shift)
+        if built is None:  # finite volumes: the sparse LU of the assembled J
+            built = sparse_jacobian.build(self, u, shift)
         if built is None:  # (L − s)^{-1} is regular only for s ≥ the system's own shift
             built = self.shifted_inverse(None if shift is None else max(shift, self.shift))
         uses = [0]

@@ -1,0 +1,259 @@
+"""The sparse Jacobian of finite-volume grids (sandbox.steady.sparse_jacobian), against exact
+results:
+
+- the assembled J = L + N'(u) equals the exact JVP: column by column (J e_i, every i) on
+  tiny grids, and on random vectors on small ones, on every finite-volume geometry (the
+  triaxial ellipsoid with its cross fluxes and pole discs, a spheroid and its surface of
+  revolution with the point-value scheme, the fd sphere, a bumpy sphere, the torus and
+  the plane), for Eq. (43) and Eq. (34) (also from the 100k scene's Table I material);
+- a model whose N' reaches beyond the pattern is assembled on the wider one, and one that
+  couples every cell falls back to the old preconditioner (L − s)^{-1}, as spectral grids
+  and meshes do;
+- with phase conditions (the torus's rotation) M inverts J − scale g gᵀW;
+- Newton with it converges quadratically on a small ellipsoid in at most 5 GMRES
+  iterations per step, where the linear part's inverse takes many more.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+
+import numpy as np
+import pytest
+
+import geometries
+from geometries.bumpy_sphere import BumpySphere
+from geometries.ellipsoid import Ellipsoid
+from geometries.fields import SurfaceScalarField
+from sandbox import steady
+from sandbox.models.eq34 import SurfaceWrinklingPDE
+from sandbox.models.eq43 import SphereWrinklingPDE
+from sandbox.steady import sparse_jacobian
+from sandbox.steady.symmetry import symmetry_directions
+from sandbox.steady.system import SteadySystem
+
+EQ34 = {"gamma0": -0.08, "gamma2": 1 / 12, "a": 0.0151, "b": 0.0003, "c": 0.0095, "nu": -0.5}
+EQ43 = {"gamma0": -0.08, "gamma2": 1 / 12, "a": 0.0151, "b": 0.0003, "c": 0.0095}
+PROFILE = geometries.SurfaceOfRevolution(
+    "sin(theta2)/sqrt(sin(theta2)**2/a**2 + cos(theta2)**2/c**2)",
+    "cos(theta2)/sqrt(sin(theta2)**2/a**2 + cos(theta2)**2/c**2)",
+    {"a": 10.0, "c": 15.0},
+)
+GEOMETRIES = {
+    "ellipsoid": Ellipsoid(10.0, 12.5, 15.0),
+    "spheroid": Ellipsoid(10.0, 10.0, 15.0),
+    "revolution": PROFILE,
+    "sphere": geometries.Sphere(8.0),
+    "bumpy_sphere": BumpySphere(8.0, 3, 2, 0.1),
+    "torus": geometries.Torus(10.0, 4.0),
+    "plane": geometries.Plane(20.0, 12.0),
+}
+
+
+def model_of(equation: str, geometry):
+    """Eq. (43) with both Γ terms, or Eq. (34) with its curvature couplings."""
+    if equation == "eq43":
+        return SphereWrinklingPDE(**EQ43, Gamma1=0.02, Gamma2=0.003)
+    return SurfaceWrinklingPDE(geometry, **EQ34)
+
+
+def dense_jacobian(system: SteadySystem, u: np.ndarray) -> np.ndarray:
+    """J column by column: J e_i for every cell i."""
+    jacobian = system.jacobian(u)
+    unit = np.eye(system.size)
+    return np.array([jacobian(unit[i].reshape(system.shape)).ravel() for i in range(system.size)]).T
+
+
+@pytest.mark.parametrize("equation", ["eq43", "eq34"])
+@pytest.mark.parametrize("name", sorted(GEOMETRIES))
+def test_the_assembled_matrix_is_the_jacobian_column_by_column(name, equation):
+    geometry = GEOMETRIES[name]
+    grid = geometry.make_grid((12, 8), method="fd")
+    system = SteadySystem(model_of(equation, geometry), grid)
+    u = np.random.default_rng(1).normal(size=grid.shape)
+    assembled = sparse_jacobian.jacobian_matrix(system, u)
+    assert assembled is not None
+    matrix, colors = assembled
+    exact = dense_jacobian(system, u)
+    assert np.max(np.abs(matrix.toarray() - exact)) <= 1e-13 * np.max(np.abs(exact))
+    assert colors < system.size // 2  # probing, not one JVP per column
+
+
+@pytest.mark.parametrize("equation", ["eq43", "eq34"])
+@pytest.mark.parametrize("name", sorted(GEOMETRIES))
+def test_the_assembled_matrix_is_the_jvp_on_random_vectors(name, equation):
+    geometry = GEOMETRIES[name]
+    grid = geometry.make_grid((32, 16), method="fd")
+    system = SteadySystem(model_of(equation, geometry), grid)
+    rng = np.random.default_rng(2)
+    u = rng.normal(size=grid.shape)
+    matrix, colors = sparse_jacobian.jacobian_matrix(system, u)
+    jacobian = system.jacobian(u)
+    for _ in range(3):
+        v = rng.normal(size=grid.shape)
+        exact = jacobian(v)
+        found = (matrix @ v.ravel()).reshape(grid.shape)
+        assert system.norm(found - exact) <= 1e-13 * system.norm(exact)
+    # the ring next to a pole couples all its cells (the cross fluxes' discs): a color each
+    poles_with_discs = name in ("ellipsoid", "bumpy_sphere")
+    assert (colors >= grid.shape[0]) == poles_with_discs
+
+
+@pytest.mark.slow
+def test_the_100k_scenes_model_is_assembled_exactly(tmp_path):
+    """Eq. (34) with the Table I material of experiments/ellipsoid_hexagons_100k.yaml on a
+    small ellipsoid, built from a scene as ``sandbox steady`` builds it."""
+    from sandbox.config import load_scene
+    from sandbox.plan import make_plan
+    from sandbox.yamlio import dump_yaml
+
+    scene = {
+        "geometry": {"kind": "ellipsoid", "a": 10, "b": 12.5, "c": 15},
+        "grid": {"shape": [32, 16], "method": "fd", "resolution_check": False},
+        "model": {
+            "equation": "eq34",
+            "material": {"kappa": 0.08, "eta": 0.329, "nu": -0.5, "c1": 0.0188, "sigma_e": 0.3},
+        },
+        "initial": {"kind": "random", "amplitude": 1.0, "seed": 0},
+    }
+    path = tmp_path / "scene.yaml"
+    path.write_text(dump_yaml(scene))
+    plan = make_plan(load_scene(str(path), steady=True))
+    system = SteadySystem(plan.model, plan.grid)
+    u = plan.state.data
+    matrix, _ = sparse_jacobian.jacobian_matrix(system, u)
+    exact = dense_jacobian(system, u)
+    assert np.max(np.abs(matrix.toarray() - exact)) <= 1e-13 * np.max(np.abs(exact))
+
+
+class WiderCoupling(SphereWrinklingPDE):
+    """Eq. (43) plus N'v ∋ ε Δ(u Δv): two Laplacians, beyond the pattern of one."""
+
+    def nonlinear_rate(self, state_array, grid, laplace_u=None, du=None):
+        u = np.asarray(state_array, dtype=float)
+        ops = grid.operators
+        return super().nonlinear_rate(u, grid, laplace_u, du) + 0.5e-3 * ops.laplace(
+            u * ops.laplace(u)
+        )
+
+    def nonlinear_jvp(self, state_array, direction, grid):
+        u, v = (np.asarray(a, dtype=float) for a in (state_array, direction))
+        ops = grid.operators
+        extra = ops.laplace(v * ops.laplace(u) + u * ops.laplace(v))
+        return super().nonlinear_jvp(u, v, grid) + 0.5e-3 * extra
+
+
+class MeanCoupling(SphereWrinklingPDE):
+    """Eq. (43) plus N'v ∋ ε ⟨v⟩: every cell coupled to every other."""
+
+    def nonlinear_jvp(self, state_array, direction, grid):
+        v = np.asarray(direction, dtype=float)
+        return super().nonlinear_jvp(state_array, v, grid) + 1e-3 * np.mean(v)
+
+
+def test_a_wider_stencil_is_assembled_on_the_wider_pattern():
+    grid = GEOMETRIES["torus"].make_grid((16, 8), method="fd")
+    system = SteadySystem(WiderCoupling(**EQ43), grid)
+    u = np.random.default_rng(3).normal(size=grid.shape)
+    narrow = sparse_jacobian._probing(system, 1)[2].max() + 1
+    matrix, colors = sparse_jacobian.jacobian_matrix(system, u)
+    assert colors > narrow  # the first pattern failed the check
+    exact = dense_jacobian(system, u)
+    assert np.max(np.abs(matrix.toarray() - exact)) <= 1e-13 * np.max(np.abs(exact))
+
+
+def test_where_probing_does_not_apply_the_old_preconditioner_is_kept():
+    """A non-local N' (fails the check on both patterns), the spectral torus and plane
+    (no sparse Δ): build gives None, and the system's preconditioner is (L − s)^{-1}."""
+    rng = np.random.default_rng(4)
+    cases = [
+        (MeanCoupling(**EQ43), GEOMETRIES["torus"].make_grid((16, 8), method="fd")),
+        (model_of("eq43", None), GEOMETRIES["torus"].make_grid((16, 8))),
+        (model_of("eq43", None), GEOMETRIES["plane"].make_grid((16, 8))),
+    ]
+    for model, grid in cases:
+        system = SteadySystem(model, grid)
+        u = rng.normal(size=grid.shape)
+        assert sparse_jacobian.build(system, u, None) is None
+        f = rng.normal(size=grid.shape)
+        old = system.shifted_inverse()(f)
+        assert np.array_equal(system.preconditioner(u)(f), old)
+
+
+def test_the_preconditioner_inverts_the_shifted_jacobian():
+    grid = GEOMETRIES["ellipsoid"].make_grid((32, 16), method="fd")
+    system = SteadySystem(model_of("eq34", GEOMETRIES["ellipsoid"]), grid)
+    rng = np.random.default_rng(5)
+    u, f = rng.normal(size=grid.shape), rng.normal(size=grid.shape)
+    jacobian = system.jacobian(u)
+    for shift in (None, 0.05):
+        built = sparse_jacobian.build(system, u, shift)
+        assert built.info["border"] == 0  # the triaxial ellipsoid has no symmetry
+        x = built(f)
+        s = 0.0 if shift is None else shift
+        assert system.norm(jacobian(x) - s * x - f) <= 1e-9 * system.norm(f)
+        assert built.info["factor_entries"] > 0 and built.info["factor_s"] >= 0
+
+
+def test_with_phase_conditions_it_inverts_j_minus_the_symmetry_term():
+    """On the torus the rotation's direction g borders the LU: M f = x − g⟨g, f⟩/scale
+    with [[J, g], [gᵀW, 0]] [x; μ] = [f; 0], the inverse of J − scale g gᵀW up to J g."""
+    geometry = GEOMETRIES["torus"]
+    grid = geometry.make_grid((32, 16), method="fd")
+    system = SteadySystem(model_of("eq34", geometry), grid)
+    theta1 = grid.operators.coordinates[0]
+    rng = np.random.default_rng(6)
+    u = np.cos(3 * theta1) + 0.1 * rng.normal(size=grid.shape)
+    directions, names = symmetry_directions(system, u)
+    assert names == ["d_theta1"]
+    built = sparse_jacobian.build(system, u, None)
+    assert built.info["border"] == 1
+    g = directions[0]
+    _, scale = system.linear_extent
+    jacobian = system.jacobian(u)
+    f = rng.normal(size=grid.shape)
+    x = built(f)
+    regular = jacobian(x) - scale * g * system.inner(g, x)
+    slack = system.norm(jacobian(g)) * abs(system.inner(g, f)) / scale
+    assert system.norm(regular - f) <= 1e-8 * system.norm(f) + 2 * slack
+    assert system.inner(g, x) == pytest.approx(-system.inner(g, f) / scale, rel=1e-8)
+
+
+@pytest.fixture(scope="module")
+def ellipsoid_steady_state():
+    """A steady state of Eq. (34) on the 10 : 12.5 : 15 ellipsoid (48 × 24), from random
+    data by a time integration and Newton."""
+    geometry = GEOMETRIES["ellipsoid"]
+    grid = geometry.make_grid((48, 24), method="fd")
+    model = model_of("eq34", geometry)
+    start = SurfaceScalarField(grid, 0.1 * np.random.default_rng(1).normal(size=grid.shape))
+    guess = model.solve(start, t_range=3000, dt=5.0, solver="sbdf2", tracker=None)
+    found = steady.solve(model, guess, tol=1e-11)
+    return model, grid, found
+
+
+@pytest.mark.slow
+def test_newton_converges_quadratically_in_few_krylov_iterations(
+    ellipsoid_steady_state, monkeypatch
+):
+    model, grid, found = ellipsoid_steady_state
+    u_star = found.u.data
+    theta1, theta2 = grid.operators.coordinates
+    bump = np.sin(theta2) ** 2 * np.cos(2 * theta1) + np.cos(theta2)
+    start = u_star + 0.02 * np.sqrt(np.mean(u_star**2)) * bump
+    guess = SurfaceScalarField(grid, start)
+    new = steady.solve(model, guess, tol=1e-10, globalisation="line_search")
+    assert new.pseudo_steps == 0 and all(step == 1 for step in new.step_lengths)
+    assert max(new.krylov_iterations) <= 5
+    r = new.residuals
+    assert len(r) <= 6
+    for before, after in itertools.pairwise(r[:-1]):  # quadratic up to the last
+        assert after <= 10 * before**2 / r[0] + 1e-12
+    scale = np.max(np.abs(u_star))
+    assert np.max(np.abs(new.u.data - u_star)) <= 1e-8 * scale
+    monkeypatch.setattr(sparse_jacobian, "build", lambda system, u, shift: None)
+    old = steady.solve(model, guess, tol=1e-10, globalisation="line_search")
+    assert max(old.krylov_iterations) > 3 * max(new.krylov_iterations)
+    assert np.max(np.abs(old.u.data - u_star)) <= 1e-7 * scale
+    assert math.isfinite(old.residual)
