@@ -97,6 +97,7 @@ nav:
       - studies/defects_compression_small_sweep.defects_compression.md
       - studies/defects_compression_small_halfrate_sweep.defects_compression.md
       - studies/defects_compression_rate_scan.md
+      - studies/defects_quench_sweep.defects_quench.md
       - studies/defects_quench_small_sweep.defects_quench.md
       - studies/ellipsoid_defects_sweep.ellipsoid.md
       - studies/ellipsoid_check_sweep.ellipsoid.md
