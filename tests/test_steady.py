@@ -373,7 +373,9 @@ def test_pattern_preconditioner_keeps_newton_steps_under_30_krylov(monkeypatch):
     assert new.residual <= 1e-10
     assert max(new.krylov_iterations) <= 30
     monkeypatch.setattr(
-        SteadySystem, "preconditioner", lambda self, u, shift=None: self.shifted_inverse(shift)
+        SteadySystem,
+        "preconditioner",
+        lambda self, u, shift=None, tol=None: self.shifted_inverse(shift),
     )
     old = steady.solve(model, guess)
     assert max(old.krylov_iterations) > 30  # the case the old preconditioner fails
@@ -449,3 +451,75 @@ def test_symmetry_modes_are_the_eigenpairs_nearest_the_span_one_per_direction():
     eigenvalues = np.array([1e-6, -1e-6, 5e-7, -1e-3, -2e-3])
     chosen = _symmetry_modes(Euclidean(), eigenvalues, vectors, e[:2], 1e-5, 0.3)
     assert chosen.tolist() == [True, True, False, False, False]
+
+
+def test_davidson_directions_stay_in_the_range_of_the_grid_projection():
+    """A new direction that depends on the others leaves only rounding after QR, which lies
+    off the range of P (on Gauss rings P keeps (lmax+1)² of the 2·nlat² grid values);
+    dropped after an unpivoted QR, its normalised rounding stayed in every later direction:
+    vectors with J v ≈ 0, reported as eigenvalues 0 (the R = 40 h ring state)."""
+    stability_module = importlib.import_module("sandbox.steady.stability")
+    grid = geometries.Sphere(8.0).make_grid((64, 32), nodes="gauss_legendre")
+    system = SteadySystem(SphereWrinklingPDE(**SH), grid)
+    rng = np.random.default_rng(3)
+
+    def krylov_project(x):
+        return system.to_krylov(system.project(system.from_krylov(x)))
+
+    def in_range(count):
+        fields = [system.project(rng.standard_normal(grid.shape)) for _ in range(count)]
+        return np.stack([system.to_krylov(f) for f in fields], 1)
+
+    against = np.linalg.qr(in_range(20))[0]
+    new = in_range(4)
+    new[:, 1] = new[:, 0] + 1e-7 * against[:, 0]  # dependent on the first but for rounding
+    new[:, 2] = new[:, 3] - new[:, 0]  # dependent on two others: its QR remainder ~1e-16
+    q = stability_module._orthonormal(new, against, krylov_project)
+    assert q.shape[1] == 2
+    off_range = [np.linalg.norm(c - krylov_project(c)) for c in q.T]
+    assert max(off_range) <= 1e-10
+    np.testing.assert_allclose(q.T @ q, np.eye(q.shape[1]), atol=1e-10)
+    assert np.max(np.abs(against.T @ q)) <= 1e-10
+
+
+def test_kept_preconditioners_serve_a_family_and_are_rebuilt_after_a_slow_solve(monkeypatch):
+    """One cache serves the systems of several parameter values (a continuation's); a kept
+    M is reused while u stays within REUSE_RTOL and the solve that used it took at most
+    rebuild_budget(tol) applications; a shift within SHIFT_RTOL × scale of a kept one
+    takes it."""
+    preconditioner_module = importlib.import_module("sandbox.steady.preconditioner")
+    system_module = importlib.import_module("sandbox.steady.system")
+    builds = []
+
+    def build(system, u, shift):
+        builds.append(shift)
+        return lambda f: f
+
+    monkeypatch.setattr(preconditioner_module, "build", build)
+    grid = geometries.Sphere(8.0).make_grid((32, 16), nodes="gauss_legendre")
+    cache = system_module.PreconditionerCache()
+    first = SteadySystem(SphereWrinklingPDE(**SH), grid, cache)
+    second = SteadySystem(SphereWrinklingPDE(**{**SH, "a": SH["a"] + 0.01}), grid, cache)
+    u = np.ones(grid.shape)
+    f = np.zeros(grid.shape)
+    budget = system_module.rebuild_budget(1e-2)
+    assert budget == system_module.REBUILD_BASE + 2 * system_module.REBUILD_PER_DECADE
+    m = first.preconditioner(u, tol=1e-2)
+    for _ in range(int(budget)):
+        m(f)
+    assert second.preconditioner(1.05 * u, tol=1e-2) is m  # other p, u within 10 %: kept
+    assert len(builds) == 1
+    for _ in range(int(budget) + 1):
+        m(f)
+    rebuilt = second.preconditioner(u, tol=1e-2)  # over the budget: the solve was slow
+    assert rebuilt is not m and len(builds) == 2
+    assert second.preconditioner(1.2 * u, tol=1e-2) is not rebuilt  # u moved by 20 %
+    assert len(builds) == 3
+    _, scale = first.linear_extent
+    davidson = first.preconditioner(u, 0.003 * scale)
+    for _ in range(500):  # Davidson's (no tol): kept however often it was applied
+        davidson(f)
+    near = second.preconditioner(u, (0.003 + 0.5 * system_module.SHIFT_RTOL) * scale)
+    assert near is davidson and len(builds) == 4
+    assert second.preconditioner(u, 0.006 * scale) is not davidson
+    assert len(builds) == 5

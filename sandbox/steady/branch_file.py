@@ -232,16 +232,33 @@ class BranchWriter:
             ds.seconds = float(getattr(ds, "seconds", 0.0)) + branch.seconds
 
 
+CLUSTER_RTOL = 1e-6
+"""Eigenvalues within this × the linear scale of their neighbour share one real basis."""
+
+
 def real_basis(found: Stability) -> np.ndarray:
-    """A real basis of the leading eigenvectors, one per eigenvalue: Re v_j, and Im v_i in
-    the slot of v_i's conjugate pair (a Hopf pair spans {Re v, Im v}); unit RMS. For the
-    gradient flows J is self-adjoint and these are the eigenvectors themselves."""
+    """A real basis of the leading eigenvectors, one per eigenvalue, unit RMS: for each
+    cluster of eigenvalues equal to :data:`CLUSTER_RTOL` × scale (a multiplet, or a Hopf
+    pair λ, λ̄), the leading left singular vectors of the real and imaginary parts of its
+    eigenvectors, as many as the cluster has. They span the cluster's real invariant
+    subspace ({Re v, Im v} for a Hopf pair): a complex eigenvector of a real eigenvalue is
+    any complex multiple of a real one, and its real part alone may vanish (a multiplet's
+    Ritz vectors from ``numpy.linalg.eig`` come as such multiples). For the gradient flows
+    J is self-adjoint and these are eigenvectors."""
     vectors = np.asarray(found.eigenvectors)
-    basis = vectors.real.copy()
-    for j in range(1, len(vectors)):
-        pair = np.isclose(found.eigenvalues[j], np.conj(found.eigenvalues[j - 1]))
-        if pair and found.eigenvalues[j].imag != 0:
-            basis[j] = vectors[j - 1].imag
+    flat = vectors.reshape(len(vectors), -1)
+    keys = np.stack([found.eigenvalues.real, np.abs(found.eigenvalues.imag)], 1)
+    tol = CLUSTER_RTOL * found.scale
+    basis = np.empty(flat.shape)
+    start = 0
+    for end in range(1, len(vectors) + 1):
+        if end < len(vectors) and np.max(np.abs(keys[end] - keys[end - 1])) <= tol:
+            continue
+        parts = np.concatenate([flat[start:end].real, flat[start:end].imag]).T
+        left = np.linalg.svd(parts, full_matrices=False)[0]
+        basis[start:end] = left[:, : end - start].T
+        start = end
+    basis = basis.reshape(vectors.shape)
     size = np.sqrt(np.mean(basis**2, axis=tuple(range(1, basis.ndim)), keepdims=True))
     return basis / np.where(size > 0, size, 1.0)
 
@@ -332,6 +349,7 @@ def continue_scene(
             ``resume``/``overwrite``, a resume file of another branch).
         ContinuationError: Newton found no steady state at the start.
     """
+    from geometries.operators import threads
     from sandbox.config import SceneError
     from sandbox.experiment import check_output
     from sandbox.locking import ResultLock
@@ -346,7 +364,7 @@ def continue_scene(
     family = family_of(plan, spec.key, spec.subspace)
     earlier: list[BranchPoint] = []
     specials: list[SpecialPoint] = []
-    with ResultLock(path):
+    with ResultLock(path), threads.using(plan.solver.threads):  # as in a run
         if resume and os.path.exists(path):
             earlier, specials = _resumable(path, scene)
             if earlier and spec.eigenvalues:  # the next special point is found against it

@@ -76,7 +76,7 @@ from .newton import TOLERANCE, Border, NewtonError, bordered_solve, solve, trans
 from .stability import ZERO_TOL, Stability, stability
 from .subspace import DIRECTION_RTOL, subspace_of
 from .symmetry import symmetry_directions
-from .system import SteadySystem, one_blas_thread
+from .system import PreconditionerCache, SteadySystem, one_blas_thread
 
 Array = np.ndarray
 
@@ -92,6 +92,12 @@ correction converging in 3 Newton steps; at 0.9 (25°) every step there was halv
 to ds ~ 1e-3."""
 SMOOTH_COSINE = 0.95
 """ds grows only after a step whose tangent turned by less than arccos of this (18°)."""
+TANGENT_TOL = 1e-10
+"""GMRES's relative residual for the tangent's bordered system."""
+OVERSOLVE = 0.05
+"""A corrector step's GMRES tolerance is at least this × tol / ‖F‖: the step leaves
+about η‖F‖ + O(‖F‖²), and asking for far less than tol (η ∝ ‖F‖ alone: 33 iterations
+to 1e-9 in the last step, at R = 60 h) only adds iterations."""
 DERIVATIVE_STEP = 1e-6
 """Relative step of the central difference ∂F/∂p."""
 KINDS = ("fold", "branch", "hopf")
@@ -133,6 +139,10 @@ class Family:
         self.name = name
         self.subspace = subspace_of(grid, subspace)
         self._systems: dict[float, SteadySystem] = {}
+        # one cache of preconditioners for the models of every p: a step's corrector
+        # iterations, its tangent and its eigenvalues each see another p, and a rebuild
+        # per p was most of a point's cost (five 6 s builds per point at R = 60 h)
+        self._preconditioners = PreconditionerCache()
 
     def system(self, p: float) -> SteadySystem:
         """The :class:`SteadySystem` of the model at p (the last few are kept)."""
@@ -140,7 +150,7 @@ class Family:
         if p not in self._systems:
             if len(self._systems) >= 8:
                 self._systems.pop(next(iter(self._systems)))
-            self._systems[p] = SteadySystem(self.model_at(p), self.grid)
+            self._systems[p] = SteadySystem(self.model_at(p), self.grid, self._preconditioners)
         return self._systems[p]
 
     def model(self, p: float):
@@ -290,14 +300,15 @@ def correct(
             np.array([[row_p]]),
             np.array([-condition]),
         )
-        eta = float(np.clip(residual, 1e-12, 1e-2))
+        needed = OVERSOLVE * tol / residual if residual > 0 else 1.0
+        eta = float(np.clip(max(residual, needed), 1e-12, 1e-2))
         solved = bordered_solve(
             system,
             family.restricted(system.jacobian(u)),
             family.restrict(-rate),
             arclength + Border.phase(directions),
             eta,
-            family.restricted(system.preconditioner(u)),
+            family.restricted(system.preconditioner(u, tol=eta)),
         )
         krylov.append(solved.iterations)
         u = family.restrict(system.project(u + solved.delta))
@@ -343,8 +354,8 @@ def tangent(
         family.restricted(system.jacobian(u)),
         np.zeros(system.shape),
         border,
-        1e-10,
-        family.restricted(system.preconditioner(u)),
+        TANGENT_TOL,
+        family.restricted(system.preconditioner(u, tol=TANGENT_TOL)),
     )
     z, a = family.restrict(system.project(solved.delta)), float(solved.extra[0])
     size = math.sqrt(_mean(system, z, z) + a * a)

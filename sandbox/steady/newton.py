@@ -395,20 +395,20 @@ def solve(
             )
             raise NewtonError(msg, residuals, u)
         jacobian = system.jacobian(u)
+        eta = forcing_tolerance(residuals, tol, forcing)
         if shift:  # (J − 1/τ) δ = −F: one implicit Euler step of length τ
 
             def operator(v: Array, jacobian=jacobian, shift=shift) -> Array:
                 return jacobian(v) - shift * system.project(v)
 
-            preconditioner = system.preconditioner(u, _preconditioner_shift(shift, scale))
+            preconditioner = system.preconditioner(u, _preconditioner_shift(shift, scale), tol=eta)
         else:
-            operator, preconditioner = jacobian, system.preconditioner(u)
+            operator, preconditioner = jacobian, system.preconditioner(u, tol=eta)
         rhs = -rate
         if restricted is not None:  # Krylov vectors and updates in the subspace
             operator = restricted.operator(operator)
             preconditioner = restricted.operator(preconditioner)
             rhs = restricted.restrict(rhs)
-        eta = forcing_tolerance(residuals, tol, forcing)
         delta, multipliers, iterations, _ = bordered_solve(
             system, operator, rhs, Border.phase(directions), eta, preconditioner
         )

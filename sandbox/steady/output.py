@@ -147,6 +147,7 @@ def steady_scene(
             geometry does not have).
         NewtonError: no convergence (the residual history in the message).
     """
+    from geometries.operators import threads
     from sandbox.config import SceneError
     from sandbox.experiment import check_output
     from sandbox.locking import ResultLock
@@ -173,7 +174,10 @@ def steady_scene(
         model.nonlinear_jvp(plan.state.data, plan.state.data, plan.grid)
     except NotImplementedError as err:
         raise SceneError([f"model.equation: {err}"], scene.source) from None
-    with ResultLock(path):  # one writer per file, as for runs (sandbox.locking)
+    # one writer per file, as for runs (sandbox.locking); the scene's solver.threads for
+    # ducc0's transforms and numba's kernels, as in a run (the dense solves keep one BLAS
+    # thread: .system.one_blas_thread)
+    with ResultLock(path), threads.using(plan.solver.threads):
         result = solve(
             model,
             plan.state,

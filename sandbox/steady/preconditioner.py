@@ -104,23 +104,24 @@ class BandPreconditioner:
 
 
 _KEPT: list = []
-"""(weak reference to a SteadySystem, key) of the kept preconditioners, oldest first."""
+"""(weak reference to a PreconditionerCache, key) of the kept preconditioners, oldest first."""
 MAX_KEPT = 4
-"""Most preconditioners kept over all systems (each holds a dense LU of the band)."""
+"""Most preconditioners kept over all caches (each holds a dense LU of the band)."""
 
 
-def remember(system, key) -> None:
-    """Note that ``system`` keeps a preconditioner under ``key``; drop the oldest ones
-    beyond :data:`MAX_KEPT` (a continuation's systems would otherwise hold one each)."""
+def remember(cache, key) -> None:
+    """Note that ``cache`` (a :class:`~.system.PreconditionerCache`) keeps a
+    preconditioner under ``key``; drop the oldest ones beyond :data:`MAX_KEPT` (the
+    systems of several continuations, or Davidson's shifts, would otherwise hold one each)."""
     import weakref
 
-    _KEPT[:] = [(ref, k) for ref, k in _KEPT if ref() is not None and (ref(), k) != (system, key)]
-    _KEPT.append((weakref.ref(system), key))
+    _KEPT[:] = [(r, k) for r, k in _KEPT if r() is not None and (r() is not cache or k != key)]
+    _KEPT.append((weakref.ref(cache), key))
     while len(_KEPT) > MAX_KEPT:
         ref, k = _KEPT.pop(0)
         owner = ref()
         if owner is not None:
-            owner.__dict__.get("_preconditioners", {}).pop(k, None)
+            owner.pop(k, None)
 
 
 def cartesian_coordinates(grid) -> Array:
@@ -243,12 +244,10 @@ class SphericalBand:
         for p, rows in enumerate(self.slices):
             if rows.start == rows.stop:
                 continue
-            left = self.values[:, rows]
-            for q, cols in enumerate(self.slices):
-                if cols.start == cols.stop:
-                    continue
-                right = self.values[:, cols] * weighted[:, p, q, None]
-                out[rows, cols] = left.T @ right
+            # all columns at once: one (rows × n_theta) @ (n_theta × n_B) product per
+            # angular function (per block pair, 3e4 small ones took 2.3 s of a 6 s build)
+            right = self.values * weighted[:, p, self.angle]
+            out[rows] = self.values[:, rows].T @ right
         out *= self.factor[None, :]
         return out
 

@@ -60,6 +60,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import pde
+import scipy.linalg
 import scipy.sparse.linalg
 
 from .newton import bordered_solve
@@ -457,23 +458,34 @@ def _real_columns(columns: Array) -> Array:
 
 
 def _orthonormal(columns: Array, against: Array | None, project=None) -> Array:
-    """An orthonormal basis of ``columns`` (first mapped by ``project``: onto the range of
-    P, where rounding off it would be a spurious null space of J), orthogonal to the
-    orthonormal ``against``: Gram–Schmidt against it twice, then QR of what is left, each
-    new direction kept only where more than :data:`DROP` of its norm remains (the rest is
-    rounding, which normalising would blow up into a direction not orthogonal to
-    ``against``), and the kept ones orthogonalised once more."""
-    if project is not None:
-        columns = np.stack([project(c) for c in columns.T], 1)
+    """An orthonormal basis of ``columns`` (mapped by ``project``: onto the range of P,
+    where a direction off it is a spurious null space of J), orthogonal to the orthonormal
+    ``against``: Gram–Schmidt against it twice, then a column-pivoted QR of what is left,
+    each new direction kept only where more than :data:`DROP` of its norm remains (the
+    rest is rounding, which normalising would blow up into a direction not orthogonal to
+    ``against``), and the kept ones orthogonalised once more, ``project`` applied after
+    every pass. Without the pivoting and the projections, a correction dependent on the
+    others (the real and imaginary parts of a complex pair's) left its normalised rounding
+    in every later direction: directions up to 65 % off the range, at the ring state of
+    R = 40 h, Σe = 2.21, a Ritz pair at 0 with Jv ≈ 0 taken for the leading eigenvalue,
+    whose sign then steered the location of the crossing before it."""
+
+    def in_range(block: Array) -> Array:
+        return block if project is None else np.stack([project(c) for c in block.T], 1)
+
+    columns = in_range(columns)
     against = np.zeros((columns.shape[0], 0)) if against is None else against
     sizes = np.linalg.norm(columns, axis=0)
     for _ in range(2):
-        columns = columns - against @ (against.T @ columns)
+        columns = in_range(columns - against @ (against.T @ columns))
     keep = np.linalg.norm(columns, axis=0) > DROP * sizes
     columns, sizes = columns[:, keep], sizes[keep]
-    q, r = np.linalg.qr(columns)
-    q = q[:, np.abs(np.diag(r)) > DROP * sizes]
-    q = q - against @ (against.T @ q)
+    # pivoted: the dependent columns come last, so dropping them leaves the kept ones as
+    # they are (unpivoted, a dropped column's normalised rounding was subtracted from
+    # every later one)
+    q, r, order = scipy.linalg.qr(columns, mode="economic", pivoting=True)
+    q = q[:, np.abs(np.diag(r)) > DROP * sizes[order]]
+    q = in_range(q - against @ (against.T @ q))
     return np.linalg.qr(q)[0]
 
 

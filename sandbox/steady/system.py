@@ -63,6 +63,7 @@ methods work in the coordinates √w f, in which they are Euclidean.
 from __future__ import annotations
 
 import functools
+import math
 from functools import cached_property
 
 import numpy as np
@@ -74,9 +75,28 @@ Array = np.ndarray
 
 REUSE_RTOL = 0.1
 """A kept preconditioner serves states within this relative RMS of the one it was built at"""
-REBUILD_USES = 20
-"""... and only while the solves since the last request used it at most this many times
-(a Krylov solve applies it once per iteration): one slow step rebuilds it."""
+REBUILD_BASE, REBUILD_PER_DECADE = 6, 4
+"""... and only while the Krylov solve since the last request applied it (once per
+iteration) at most REBUILD_BASE + REBUILD_PER_DECADE × the decades of residual reduction
+it was asked for (its ``tol``): one slow solve rebuilds it. A fresh two-level M takes 7,
+17, 30 and 36 iterations to 1e-2, 1e-5, 1e-9 and 1e-10 on the R = 60 h hexagons (budgets
+14, 26, 42, 46). The rule was a flat 20, which rebuilt it after every tight solve: five
+4.5 s builds per continuation point there, against 15–20 ms an iteration. (A looser
+10 + 6 per decade let Newton on the R = 20 h hexagons reach 32 iterations a step.)"""
+SHIFT_RTOL = 3e-4
+"""A kept preconditioner for a shift s serves shifts within this × the linear scale of it
+(Davidson's σ sits 0.003 × scale right of the spectrum and moves with the parameter)."""
+
+
+def rebuild_budget(tol: float) -> float:
+    """Applications of a kept preconditioner by a solve to ``tol`` that do not rebuild it."""
+    return REBUILD_BASE + REBUILD_PER_DECADE * max(0.0, -math.log10(tol))
+
+
+class PreconditionerCache(dict):
+    """The kept preconditioners, shift ↦ (state, M, uses, counted M, budget); one may
+    serve several systems (a continuation's, one per parameter value: M only has to
+    approximate J, and J moves little from one step to the next)."""
 
 
 def one_blas_thread(function):
@@ -102,7 +122,7 @@ class SteadySystem:
         grid: the surface grid.
     """
 
-    def __init__(self, pde, grid):
+    def __init__(self, pde, grid, preconditioners: PreconditionerCache | None = None):
         if getattr(pde, "explicit_time_dependence", False):
             msg = f"{type(pde).__name__} depends on time: it has no steady states"
             raise ValueError(msg)
@@ -114,6 +134,7 @@ class SteadySystem:
         self.root_weights = np.sqrt(self.weights)
         self.area = float(np.sum(self.weights))
         self.basis = laplacian_basis(grid)
+        self.preconditioners = PreconditionerCache() if preconditioners is None else preconditioners
 
     # --- the problem ------------------------------------------------------------------------
     def project(self, u: Array) -> Array:
@@ -196,10 +217,12 @@ class SteadySystem:
         top, scale = self.linear_extent
         return max(top, 0.0) + scale
 
-    def preconditioner(self, u: Array, shift: float | None = None):
+    def preconditioner(self, u: Array, shift: float | None = None, *, tol: float | None = None):
         """f ↦ M f ≈ (J(u) − shift)^{-1} f, the preconditioner of every Krylov solve at u
         (Newton's steps and continuation's bordered steps with ``shift`` None, i.e. J
-        itself, the shift-invert of :mod:`.stability` with its σ).
+        itself, the shift-invert of :mod:`.stability` with its σ); ``tol``: the relative
+        residual the Krylov solve that uses it is asked for (None: not a Krylov solve's,
+        Davidson's corrections).
 
         On a spherical-harmonic sphere the two-level preconditioner of
         :mod:`.preconditioner` (exact Galerkin solve of J − shift on the pattern's band of
@@ -209,23 +232,27 @@ class SteadySystem:
         or leaves the probing pattern (fd), the shifted inverse of the linear part
         (L − s)^{-1} (s = :attr:`shift` where ``shift`` is None).
 
-        Building costs (seconds at 576 × 288), so the last one per shift is kept and
-        reused while u stays within :data:`REUSE_RTOL` (relative RMS) of the state it was
-        built at and the solves since the last request applied it at most
-        :data:`REBUILD_USES` times: M only has to approximate J(u), and a stale one shows
-        as a slow Krylov solve, after which it is rebuilt."""
+        Building costs (seconds at 576 × 288), so the last one per shift is kept in
+        :attr:`preconditioners` (shared by a continuation's systems) and reused while u
+        stays within :data:`REUSE_RTOL` (relative RMS) of the state it was built at, the
+        shift within :data:`SHIFT_RTOL`, and the Krylov solve since the last request
+        applied it at most :func:`rebuild_budget` of its ``tol`` times:
+        M only has to approximate J(u), and a stale one shows as a slow Krylov solve,
+        after which it is rebuilt."""
         from . import preconditioner as band
         from . import sparse_jacobian
 
-        key = None if shift is None else float(shift)
-        cache = self.__dict__.setdefault("_preconditioners", {})
+        cache = self.preconditioners
+        key = None if shift is None else self._kept_shift(float(shift))
         u = np.asarray(u, dtype=float).reshape(self.shape)
+        budget = math.inf if tol is None else rebuild_budget(tol)
         kept = cache.get(key)
         if kept is not None:
-            reference, _, uses, counted = kept
+            reference, built, uses, counted, allowed = kept
             close = self.rms(u - reference) <= REUSE_RTOL * self.rms(reference)
-            if close and uses[0] <= REBUILD_USES:
+            if close and uses[0] <= allowed:
                 uses[0] = 0
+                cache[key] = (reference, built, uses, counted, budget)
                 return counted
         built = band.build(self, u, shift)
         if built is None:  # finite volumes: the sparse LU of the assembled J
@@ -238,9 +265,18 @@ class SteadySystem:
             uses[0] += 1
             return built(f)
 
-        cache[key] = (u.copy(), built, uses, counted)
-        band.remember(self, key)
+        cache.pop(key, None)  # a near shift's, replaced
+        key = None if shift is None else float(shift)
+        cache[key] = (u.copy(), built, uses, counted, budget)
+        band.remember(cache, key)
         return counted
+
+    def _kept_shift(self, shift: float) -> float:
+        """The kept shift within :data:`SHIFT_RTOL` × scale of ``shift`` (itself if none)."""
+        _, scale = self.linear_extent
+        kept = [k for k in self.preconditioners if k is not None]
+        near = [k for k in kept if abs(k - shift) <= SHIFT_RTOL * scale]
+        return min(near, key=lambda k: abs(k - shift)) if near else shift
 
     def shifted_inverse(self, shift: float | None = None):
         """f ↦ (L − s)^{-1} f on grid values (s: :attr:`shift` if None); the result lies in
