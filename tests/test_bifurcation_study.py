@@ -15,7 +15,13 @@ import yaml
 
 from sandbox.cli import main
 from sandbox.studies import ReportError
-from sandbox.studies.bifurcation import approach, branch_edges, read_study, verdict
+from sandbox.studies.bifurcation import (
+    approach,
+    branch_edges,
+    read_study,
+    stable_stretches,
+    verdict,
+)
 
 RADIUS = 20.0
 C1 = 0.0188
@@ -72,6 +78,21 @@ def test_the_ring_state_gains_stability_going_up_or_is_never_stable():
     edge = branch_edges(table, special, "stripes")["labyrinth_lower"]
     assert math.isnan(edge["sigma_e"])
     assert edge["bound"] == "never stable for sigma_e in 0.5 … 2 (1–3 unstable modes)"
+
+
+def test_a_ring_state_with_an_unstable_window_has_two_stable_stretches():
+    """The R = 40 h ring state's shape: stable from a gain, unstable in a window, stable
+    again; b1 is the gain that starts the stretch of highest Σe, and both stretches are
+    listed."""
+    sigma = [0.5, 1.0, 1.2, 1.5, 2.0, 2.5, 3.0, 3.5]
+    table, special = _table(
+        sigma, [0, 0, 1, 1, 0, 0, 1, 1], {2: "branch", 4: "branch", 6: "branch"}
+    )
+    assert stable_stretches(table) == [(1.2, 1.5), (3.0, 3.5)]
+    assert branch_edges(table, special, "stripes")["labyrinth_lower"]["sigma_e"] == 3.0
+    down = table.iloc[::-1].reset_index(drop=True)  # a branch followed downwards
+    assert stable_stretches(down) == [(3.0, 3.5), (1.2, 1.5)]
+    assert stable_stretches(_table(sigma, [0] * 8)[0]) == []
 
 
 @pytest.mark.parametrize(

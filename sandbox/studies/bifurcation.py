@@ -156,6 +156,23 @@ def _stable(row: pd.Series) -> bool | None:
     return {"stable": True, "unstable": False}.get(row["stability"])
 
 
+def stable_stretches(table: pd.DataFrame) -> list[tuple[float, float]]:
+    """The (low, high) Σe of each run of consecutive stable points along the branch, in
+    branch order (a located special point ends a run on the side where it is counted:
+    its crossing mode sits at zero and is not unstable there)."""
+    runs: list[list[float]] = []
+    previous = None
+    for _, row in table.iterrows():
+        stable = _stable(row)
+        if stable:
+            if previous:
+                runs[-1].append(float(row["sigma_e"]))
+            else:
+                runs.append([float(row["sigma_e"])])
+        previous = stable
+    return [(min(run), max(run)) for run in runs]
+
+
 def branch_edges(table: pd.DataFrame, special: pd.DataFrame, pattern: str) -> dict[str, dict]:
     """The edges (:data:`EDGES`) one branch of ``pattern`` explores: ``table`` and
     ``special`` as :func:`sandbox.studies.branch.compute` gives them (parameter column
@@ -416,6 +433,9 @@ def compute(spec: dict[str, Any]) -> Result:
                 ),
                 "krylov_max": (int(table["krylov_max"].max()) if "krylov_max" in table else -1),
                 "largest_residual": float(table["residual"].max()),
+                "stable_stretches": "; ".join(
+                    f"{low:.4g} … {high:.4g}" for low, high in stable_stretches(table)
+                ),
                 "seconds": seconds,
                 "ended": result.data["ended"],
             }

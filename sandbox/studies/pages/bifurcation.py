@@ -129,6 +129,7 @@ def findings(result) -> list[str]:
             f"{row['points']} points over Σe {_interval(row['low'], row['high'])}, "
             f"{row['start_unstable_modes']} unstable modes at the start "
             f"({row['start_pattern']}{lattice}), "
+            f"stable for Σe in {row['stable_stretches'] or 'none of its points'}, "
             f"{row['newton_per_point']:.2g} Newton steps per point{krylov}, residual ≤ "
             f"{row['largest_residual']:.1e}, "
             + (
