@@ -21,7 +21,22 @@ recomputed from the model (:func:`sandbox.trackers.statistics.rate_l2`), its cla
 (:func:`sandbox.patterns.classify.classify`, :func:`sandbox.patterns.defects.analyse_defects`)
 and, with ``--eigenvalues K``, the K leading eigenvalues of the Jacobian
 (:func:`sandbox.steady.stability.stability`: is the state stable?), timed on their own.
-Prints a table and writes ``benchmarks/results/ellipsoid_hexagons_100k.csv``.
+Prints a table and writes ``benchmarks/results/ellipsoid_hexagons_100k.csv``; for Newton
+also its sparse-LU preconditioner's builds (:mod:`sandbox.steady.sparse_jacobian`: the
+number, wall seconds of each, its probing and factoring parts, the shifts, the colors,
+J's entries, the factors' MB) and the process's peak RSS.
+
+Measured (2 shared cores, load 5.5–6.2; HEAD 38b28a4 with the preconditioner cache of
+22cbc48, then in the working tree): step 1 stops at t = 7000 (hexagons, 337 dimples, 76
+disclinations, relative rate 9.7e-5) in 175 s wall / 59 s CPU. Newton, with the sparse
+LU now on finite volumes: GMRES 1, 20, 1 on the first three steps (was 600, the cap,
+with (L − s)^{-1}), but the line search cuts them to 1/64, 1/128, 1/128 (the state is
+still coarsening, outside Newton's basin), and pseudo-transient continuation follows the
+flow (τ = 26 → 1300 in 10 steps of 1–6 GMRES iterations; residual 9.6e-5 → 7.5e-5 →
+1.7e-4). It is stopped after 431 s wall / 171 s CPU: 5 LU builds took 365 s of it
+(88, 80, 80, 80, 36 s: probing 455 colors 52–61 s, factoring 24–25 s; 958 MB of
+factors each, peak RSS 8.7 GB with the kept ones): 606 s in all, no steady state, the
+10-minute target not met.
 
     python benchmarks/ellipsoid_hexagons_100k.py [--tol 1e-8] [--eigenvalues K] [--out DIR]
         [--min-newton S]
@@ -90,8 +105,19 @@ def newton(steady_scene: Path, start: Path, tol: float, budget: float) -> dict:
     state where it converged (``u``, else None)."""
     from sandbox.config import load_scene
     from sandbox.plan import make_plan
+    from sandbox.steady import sparse_jacobian
     from sandbox.steady.newton import solve
 
+    builds = []  # the sparse LU preconditioner's builds: their info (sparse_jacobian.build)
+    build = sparse_jacobian.build
+
+    def recorded(system, u, shift):
+        built = build(system, u, shift)
+        if built is not None:
+            builds.append(built.info | {"seconds": built.seconds})
+        return built
+
+    sparse_jacobian.build = recorded
     load = os.getloadavg()[0]
     wall, cpu = time.perf_counter(), time.process_time()
     scene = load_scene(str(steady_scene), [f"initial.path={start}"], steady=True)
@@ -111,6 +137,7 @@ def newton(steady_scene: Path, start: Path, tol: float, budget: float) -> dict:
     finally:
         signal.setitimer(signal.ITIMER_REAL, 0)
         signal.signal(signal.SIGALRM, previous)
+        sparse_jacobian.build = build
     row = {
         "wall_s": time.perf_counter() - wall,
         "cpu_s": time.process_time() - cpu,
@@ -129,6 +156,15 @@ def newton(steady_scene: Path, start: Path, tol: float, budget: float) -> dict:
     row["residuals"] = " ".join(f"{x:.3e}" for x in residuals)
     row["residual_last"] = residuals[-1] if residuals else float("nan")
     row["krylov_per_step"] = " ".join(str(k) for k in krylov)
+    row["lu_builds"] = len(builds)
+    row["lu_build_s"] = " ".join(f"{b['seconds']:.1f}" for b in builds)
+    row["lu_assembly_s"] = " ".join(f"{b['assembly_s']:.1f}" for b in builds)
+    row["lu_factor_s"] = " ".join(f"{b['factor_s']:.1f}" for b in builds)
+    row["lu_shifts"] = " ".join(f"{b['shift']:.3g}" for b in builds)
+    row["lu_colors"] = builds[0]["colors"] if builds else 0
+    row["lu_matrix_entries"] = builds[0]["matrix_entries"] if builds else 0
+    row["lu_factor_mb"] = builds[0]["factor_bytes"] / 1e6 if builds else 0.0
+    row["max_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1e3
     row["u"] = None if result is None else result.u.data.copy()
     return row
 

@@ -2,9 +2,11 @@
 # Newton-Krylov (sandbox.steady.newton.solve) from the time-integrated state to the steady
 # state of Eq. (34), ||F(u)|| / ||u|| <= --tol (area norms; F = du/dt, so the criterion is
 # the relative rate of the time-stepping stop, 1e-4 there); the same surface, grid and
-# model, the first step's last frame as the guess. Measured: too slow here, GMRES with
-# the linear part's inverse as preconditioner (the only one off the spectral sphere)
-# takes 600 iterations per Newton step at 100k unknowns (benchmarks/results/
+# model, the first step's last frame as the guess. Measured: still too slow here. With
+# the linear part's inverse as preconditioner GMRES took 600 iterations per Newton step;
+# with the sparse LU of the assembled J (sandbox.steady.sparse_jacobian) 1-20, but the
+# guess (still coarsening) is outside Newton's basin: damped steps, then pseudo-time
+# steps along the flow, and 5 LU builds of 80-88 s at load 6 (benchmarks/results/
 # ellipsoid_hexagons_100k.csv).
 #   nice -n 10 sandbox steady experiments/ellipsoid_hexagons_100k_steady.yaml \
 #       -o out/ellipsoid31/ellipsoid_hexagons_100k_steady.nc --tol 1e-8 --eigenvalues 0

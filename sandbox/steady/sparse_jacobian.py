@@ -37,9 +37,30 @@ this module assembles J and factors it.
 - The LU is scipy's SuperLU (:func:`scipy.sparse.linalg.splu`), ordering
   :data:`ORDERING`.
 
-Measured (one thread; Table I material, Σe = 0.3; the 100k ellipsoid 40 : 50 : 60 h,
-448 × 224, compact scheme, from the time-stepped state at t = 7000): see the numbers in
-``benchmarks/ellipsoid_hexagons_100k.py`` and README.md (issue 23).
+Measured (one thread, 2 shared cores at load 1–6):
+
+- exactness: the assembled J equals J e_i column by column on 12 × 8 grids of every
+  finite-volume surface (triaxial ellipsoid, spheroid, surface of revolution, fd sphere,
+  bumpy sphere, torus, plane) for Eq. (43) and Eq. (34) to 6e-16 of max |J|, and J v on
+  random v on 32 × 16 grids to 1e-13 (tests/test_sparse_jacobian.py). Colors: 7–9 on
+  the torus and plane, 25–28 with the point-value pole blocks, n_θ1 + 7 to n_θ1 + 11
+  with the cross fluxes' pole discs (ellipsoid, bumpy sphere);
+- the 100k ellipsoid (40 : 50 : 60 h, 448 × 224, Table I at Σe = 0.3, compact scheme):
+  pattern and coloring 0.9 s (455 colors, 1.30M entries of N'), assembly 20–27 s at load
+  1–4 (455 JVPs of 45–60 ms), J 3.69M entries; the LU with COLAMD 13–15 s, 79.8M entries
+  in L + U (0.96 GB), a solve 0.14 s (MMD_AT_PLUS_A: 65 s, 152M entries, 1.8 GB);
+- Newton on the small ellipsoid of the tests (10 : 12.5 : 15 h, 48 × 24, Eq. 34), from
+  a steady state perturbed by 2 %: GMRES iterations per step 1, 4, 4 (residual 1.1e-3,
+  1.4e-5, 2.8e-8, 9.1e-12; one LU, built at the guess, serves all three steps) against
+  10, 44, 41, 25 with (L − s)^{-1};
+- the 100k run (benchmarks/ellipsoid_hexagons_100k.py, load 5.5–6.2) from its
+  time-stepped state at t = 7000 (relative rate 9.7e-5): GMRES 1, 20, 1 on the first
+  three Newton steps (600, the cap, with (L − s)^{-1}), but the line search cuts them to
+  1/64, 1/128, 1/128 (the state is still coarsening, outside Newton's basin), then 1–6 per
+  pseudo-transient step (τ = 26 → 1300, residual 9.6e-5 → 1.7e-4). Each build is 80–88 s
+  there (probing 52–61 s, factoring 24–25 s; 36 s at load 3), one per shift level of the
+  pseudo-time steps and after a slow solve: 5 builds took 365 s of Newton's 431 s, peak
+  RSS 8.7 GB with the kept factors. The pole discs' 448 colors are most of the probing.
 """
 
 from __future__ import annotations
