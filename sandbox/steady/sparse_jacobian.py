@@ -66,6 +66,7 @@ Measured (one thread, 2 shared cores at load 1–6):
 from __future__ import annotations
 
 import time
+import weakref
 from dataclasses import dataclass, field
 
 import numba as nb
@@ -79,6 +80,8 @@ Array = np.ndarray
 
 CHECK_RTOL = 1e-8
 """The assembled J r must match the exact JVP to this relative (area-norm) error."""
+_PROBING: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+"""Patterns and colorings per operator family (grid)."""
 ORDERING = "COLAMD"
 """SuperLU's column ordering."""
 
@@ -160,17 +163,20 @@ def column_colors(pattern: scipy.sparse.csr_matrix) -> Array:
 
 
 def _probing(system, power: int) -> tuple[Array, Array, Array, list[Array]]:
-    """(rows, columns, colors, entries of each color) of S^power, cached per system."""
-    cache = system.__dict__.setdefault("_sparse_probing", {})
-    if power not in cache:
+    """(rows, columns, colors, entries of each color) of S^power, cached per grid family
+    and tensors used (a continuation's systems, one per parameter value, share it)."""
+    operators = system.grid.operators
+    cache = _PROBING.setdefault(operators, {})
+    key = (power, frozenset(set(operators.built_tensors()) & set(TENSORS)))
+    if key not in cache:
         pattern = nonlinear_pattern(system, power).tocoo()
         colors = column_colors(pattern.tocsr())
         order = np.argsort(colors[pattern.col], kind="stable")
         rows, cols = pattern.row[order].astype(np.int64), pattern.col[order].astype(np.int64)
         bounds = np.searchsorted(colors[cols], np.arange(int(colors.max()) + 2))
         groups = [np.arange(bounds[k], bounds[k + 1]) for k in range(len(bounds) - 1)]
-        cache[power] = (rows, cols, colors, groups)
-    return cache[power]
+        cache[key] = (rows, cols, colors, groups)
+    return cache[key]
 
 
 def linear_matrix(system) -> scipy.sparse.csr_matrix:
