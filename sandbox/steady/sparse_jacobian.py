@@ -60,7 +60,9 @@ Measured (one thread, 2 shared cores at load 1–6):
   pseudo-transient step (τ = 26 → 1300, residual 9.6e-5 → 1.7e-4). Each build is 80–88 s
   there (probing 52–61 s, factoring 24–25 s; 36 s at load 3), one per shift level of the
   pseudo-time steps and after a slow solve: 5 builds took 365 s of Newton's 431 s, peak
-  RSS 8.7 GB with the kept factors. The pole discs' 448 colors are most of the probing.
+  RSS 8.7 GB with the kept factors. The pole discs make 443 of the 455 colors: without
+  the 896 rows of the two rings next to the poles the columns need 12 (the next step:
+  those rows by another route).
 """
 
 from __future__ import annotations
