@@ -110,8 +110,10 @@ def newton(model, state, *, baseline: bool, max_iterations: int, globalisation: 
 
     preconditioner.build = counted
     if baseline:
-        SteadySystem.preconditioner = lambda self, u, shift=None: self.shifted_inverse(shift)
-    started = time.perf_counter()
+        SteadySystem.preconditioner = lambda self, u, shift=None, tol=None: self.shifted_inverse(
+            shift
+        )
+    started, cpu_started = time.perf_counter(), time.process_time()
     try:
         result = steady.solve(
             model, state, max_iterations=max_iterations, globalisation=globalisation
@@ -132,6 +134,7 @@ def newton(model, state, *, baseline: bool, max_iterations: int, globalisation: 
         SteadySystem.preconditioner = original_hook
         newton_module.bordered_solve = original_solve
     outcome["seconds"] = time.perf_counter() - started
+    outcome["cpu_seconds"] = time.process_time() - cpu_started
     outcome["builds"] = builds
     return outcome
 
@@ -209,7 +212,8 @@ def report(label: str, outcome: dict) -> None:
     krylov = outcome["krylov"]
     print(
         f"{label}: {status}; Newton steps {len(krylov)}, Krylov per step "
-        f"{krylov}, residual {outcome['residual']:.1e}, total {outcome['seconds']:.1f} s; "
+        f"{krylov}, residual {outcome['residual']:.1e}, total {outcome['seconds']:.1f} s "
+        f"({outcome['cpu_seconds']:.1f} s CPU); "
         f"pseudo-time steps {outcome.get('pseudo_steps', '-')}, drift {outcome.get('drift', '-')}; "
         f"preconditioner builds: {builds}"
     )
