@@ -8,7 +8,11 @@
 # Each run ramps Sigma_e linearly from -0.2 rho kappa^2 through the onset 0 to
 # +0.9 rho kappa^2 (below the labyrinths' edge rho kappa^2; rho = 1/c1^2: one width of the
 # hexagon range of Eq. 76 per tau_Q, so the ramp lasts 1.1 tau_Q and crosses onset at
-# 0.2 tau_Q), then holds Sigma_e for 1500 tau_h; 40 frames a run, each analysed for defects.
+# 0.2 tau_Q), then holds Sigma_e for 1500 tau_h; 40 frames a run, each analysed for defects,
+# but frames at most 312.5 tau_h apart (tau_Q >= 3.16 10^4: 116 and 357 frames): the
+# formation time is interpolated between frames and the density read at the first lattice
+# frame after it, and 40 frames of tau_Q = 10^5 (2787.5 apart) put the formation 750-800 tau_h
+# late and read the density up to 2800 tau_h after it (0.119 instead of 0.187 per lambda_c^2).
 # tau_Q = 100, 316, 1000, 3162, 10^4, 3.16 10^4, 10^5 (three decades: the patterns of
 # tau_Q >= 1000 form during the ramp, those of 100 after it), 5 seeds: 70 runs.
 # The spectral-tail guard is off (trackers.resolution: false): white noise fills the
@@ -39,7 +43,7 @@ vary:
   protocol.ramp.to: [1.965, 1.876]
   protocol.ramp.duration: [110, 347.9, 1100, 3479, 11000, 34790, 110000]
   time.t_end: [1610, 1847.9, 2600, 4979, 12500, 36290, 111500]
-  time.save_every: [40.25, 46.2, 65, 124.5, 312.5, 907.25, 2787.5]
+  time.save_every: [40.25, 46.2, 65, 124.5, 312.5, 312.5, 312.5]
   model.noise.seed: [0, 1, 2, 3, 4]
   initial.seed: [0, 1, 2, 3, 4]
 zip:
