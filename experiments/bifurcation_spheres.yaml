@@ -8,13 +8,16 @@
 # Sigma_e = 0.5 rho kappa^2 up:
 #   sandbox run experiments/bifurcation_R40_hex_guess.yaml
 #   sandbox continue experiments/bifurcation_R40_hex_down.yaml   # and _hex_up, _stripes
-#   (the same for R60 and R80; the R80 files are under out/bif33/)
+#   (the same for R60 and R80; the R80 files are under out/bif33/, its ring state under
+#   out/bif34/)
 #   sandbox report experiments/bifurcation_spheres.yaml -o docs/studies
+# The refinement branches: experiments/bifurcation_R40_refined_hex_*.yaml (288 x 144),
+# bifurcation_R40_finest_hex_*.yaml (384 x 192), bifurcation_R60_refined_hex_*.yaml (432 x 216).
 # The report puts every edge beside Eqs. (76)/(75), the triad, Eq. (78) with the hysteresis
 # study's Bu*, Table I's a = 0, and the time-stepping studies' edges (their reports' tables).
 # The ring branch is computed in the axisymmetric subspace (continuation.subspace), its
 # stability in the full space:
-#   sandbox continue experiments/bifurcation_R40_stripes.yaml
+#   sandbox continue experiments/bifurcation_R40_stripes.yaml   # and R60, R80
 # Branches stopped before their ends are resumable (sandbox continue ... --resume, with a
 # larger max_points where needed).
 study: bifurcation
@@ -26,6 +29,12 @@ branches:
   - {path: out/bif33/bifurcation_R80_hex_down.nc, pattern: hexagons}
   - {path: out/bif33/bifurcation_R80_hex_up.nc, pattern: hexagons}
   - {path: out/bif33/bifurcation_R40_stripes_axisym.nc, pattern: stripes}
+  - {path: out/bif33/bifurcation_R60_stripes_axisym.nc, pattern: stripes}
+  - {path: out/bif34/bifurcation_R80_stripes_axisym.nc, pattern: stripes}
+  # refinement: the lower edges again on 1.5x (and at R = 40 h 2x) the grid
+  - {path: out/bif34/R40_fine_hex_down.nc, pattern: hexagons}
+  - {path: out/bif34/R40_finest_hex_down.nc, pattern: hexagons}
+  - {path: out/bif34/R60_fine_hex_down.nc, pattern: hexagons}
 time_stepping:
   hysteresis: docs/studies/hysteresis_realisations_sweep.hysteresis.spread.csv
   phase: docs/studies/phase_diagram_sphere_sweep.phase.edges.csv

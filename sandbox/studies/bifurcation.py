@@ -403,6 +403,7 @@ def compute(spec: dict[str, Any]) -> Result:
             if not ds.sizes["point"]:
                 raise ReportError(f"{path}: the branch has no point yet (drop it from branches)")
             material = _material(ds, path)
+            grid = " × ".join(str(ds.sizes[d]) for d in ds["u_point"].dims[1:])
             result = compute_branch(ds)
             seconds = float(ds.attrs.get("seconds", math.nan))
             lattice = _start_lattice(ds, material, float(result.table["sigma_e"].iloc[0]))
@@ -418,6 +419,7 @@ def compute(spec: dict[str, Any]) -> Result:
             {
                 "radius": radius,
                 "pattern": pattern,
+                "grid": grid,
                 "file": path,
                 "points": len(table),
                 "start": float(table["sigma_e"].iloc[0]),
@@ -472,6 +474,7 @@ def compute(spec: dict[str, Any]) -> Result:
                 "radius": radius,
                 "edge": edge,
                 "pattern": pattern,
+                "grid": grid,
                 "rho_kappa2": rho_kappa2,
                 "sigma_e": value,
                 "sigma_e_rho_kappa2": value / rho_kappa2,
@@ -513,6 +516,7 @@ def compute(spec: dict[str, Any]) -> Result:
             }
             rows.append(row)
     table = pd.DataFrame(rows).sort_values(["radius", "edge"], kind="stable").reset_index(drop=True)
+    # an edge on several grids (a refinement check): in the study file's order
     notes = {
         "branches": len(branches),
         "radii": ", ".join(f"{r:g}" for r in sorted({b["radius"] for b in branches})),

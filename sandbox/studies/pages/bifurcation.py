@@ -61,7 +61,7 @@ def findings(result) -> list[str]:
     findings = []
     for _, row in result.table.iterrows():
         text = (
-            f"R = {row['radius']:g} h (ρκ² = {row['rho_kappa2']:.4g}), "
+            f"R = {row['radius']:g} h (ρκ² = {row['rho_kappa2']:.4g}; {row['grid']}), "
             f"{EDGE_WORDS[row['edge']]}: {_found(row)}; {PREDICTED[row['edge']]} = "
             f"{row['eq76']:.4g}, Eq. (75) {row['eq75']:.4g}, triad {TRIAD[row['edge']]} = "
             f"{row['triad76']:.4g} (Eq. 75: {row['triad75']:.4g})"
@@ -125,7 +125,8 @@ def findings(result) -> list[str]:
             else ""
         )
         findings.append(
-            f"Branch R = {row['radius']:g} h, {row['pattern']} from Σe = {row['start']:.4g}: "
+            f"Branch R = {row['radius']:g} h ({row['grid']}), {row['pattern']} from Σe = "
+            f"{row['start']:.4g}: "
             f"{row['points']} points over Σe {_interval(row['low'], row['high'])}, "
             f"{row['start_unstable_modes']} unstable modes at the start "
             f"({row['start_pattern']}{lattice}), "
