@@ -65,14 +65,20 @@ def dense_jacobian(system: SteadySystem, u: np.ndarray) -> np.ndarray:
     return np.array([jacobian(unit[i].reshape(system.shape)).ravel() for i in range(system.size)]).T
 
 
+def assembled_at_random(name: str, equation: str, shape, rng):
+    """(system, u, jacobian_matrix(system, u)) on the fd grid ``shape`` of GEOMETRIES[name],
+    u standard normal from ``rng``."""
+    geometry = GEOMETRIES[name]
+    grid = geometry.make_grid(shape, method="fd")
+    system = SteadySystem(model_of(equation, geometry), grid)
+    u = rng.normal(size=grid.shape)
+    return system, u, sparse_jacobian.jacobian_matrix(system, u)
+
+
 @pytest.mark.parametrize("equation", ["eq43", "eq34"])
 @pytest.mark.parametrize("name", sorted(GEOMETRIES))
 def test_the_assembled_matrix_is_the_jacobian_column_by_column(name, equation):
-    geometry = GEOMETRIES[name]
-    grid = geometry.make_grid((12, 8), method="fd")
-    system = SteadySystem(model_of(equation, geometry), grid)
-    u = np.random.default_rng(1).normal(size=grid.shape)
-    assembled = sparse_jacobian.jacobian_matrix(system, u)
+    system, u, assembled = assembled_at_random(name, equation, (12, 8), np.random.default_rng(1))
     assert assembled is not None
     matrix, colors = assembled
     exact = dense_jacobian(system, u)
@@ -83,12 +89,9 @@ def test_the_assembled_matrix_is_the_jacobian_column_by_column(name, equation):
 @pytest.mark.parametrize("equation", ["eq43", "eq34"])
 @pytest.mark.parametrize("name", sorted(GEOMETRIES))
 def test_the_assembled_matrix_is_the_jvp_on_random_vectors(name, equation):
-    geometry = GEOMETRIES[name]
-    grid = geometry.make_grid((32, 16), method="fd")
-    system = SteadySystem(model_of(equation, geometry), grid)
     rng = np.random.default_rng(2)
-    u = rng.normal(size=grid.shape)
-    matrix, colors = sparse_jacobian.jacobian_matrix(system, u)
+    system, u, (matrix, colors) = assembled_at_random(name, equation, (32, 16), rng)
+    grid = system.grid
     jacobian = system.jacobian(u)
     for _ in range(3):
         v = rng.normal(size=grid.shape)
