@@ -367,15 +367,18 @@ def _a_zero(material: dict[str, float]) -> float:
 
 
 def _start_lattice(ds, material: dict[str, float], sigma_e: float) -> dict[str, Any]:
-    """The first steady state's pattern (:func:`sandbox.patterns.classify`), its dimples
-    and their strain against Eq. (71)'s hexagons at λc of Eq. (47b)
-    (:func:`sandbox.studies.hexagons.strain`: √(N_d/N) − 1)."""
+    """The first steady state's pattern (:func:`sandbox.patterns.classify`), and where it
+    is hexagons its dimples and their strain against Eq. (71)'s hexagons at λc of
+    Eq. (47b) (:func:`sandbox.studies.hexagons.strain`: √(N_d/N) − 1); a ring state's
+    stray minima (the R = 80 h rings count one) are no lattice (0 dimples, no strain)."""
     from ..analysis import grid_of
     from ..patterns import classify
     from ..theory import critical_wavelength, table1
     from .hexagons import strain
 
     report = classify(np.asarray(ds["u_point"].values[0], dtype=float), grid_of(ds))
+    if report.pattern != "hexagons":
+        return {"start_pattern": report.pattern, "start_dimples": 0, "start_strain": math.nan}
     t = table1(material["kappa"], material["eta"], material["nu"], material["c1"], sigma_e)
     wavelength = float(critical_wavelength(t["gamma0"], t["gamma2"]))
     dimples = int(report.n_dimples)
