@@ -94,7 +94,7 @@ def rebuild_budget(tol: float) -> float:
 
 
 class PreconditionerCache(dict):
-    """The kept preconditioners, shift ↦ (state, M, uses, counted M, budget); one may
+    """The kept preconditioners, shift ↦ (state, uses, counted M, budget); one may
     serve several systems (a continuation's, one per parameter value: M only has to
     approximate J, and J moves little from one step to the next)."""
 
@@ -248,11 +248,11 @@ class SteadySystem:
         budget = math.inf if tol is None else rebuild_budget(tol)
         kept = cache.get(key)
         if kept is not None:
-            reference, built, uses, counted, allowed = kept
+            reference, uses, counted, allowed = kept
             close = self.rms(u - reference) <= REUSE_RTOL * self.rms(reference)
             if close and uses[0] <= allowed:
                 uses[0] = 0
-                cache[key] = (reference, built, uses, counted, budget)
+                cache[key] = (reference, uses, counted, budget)
                 return counted
         built = band.build(self, u, shift)
         if built is None:  # finite volumes: the sparse LU of the assembled J
@@ -267,7 +267,7 @@ class SteadySystem:
 
         cache.pop(key, None)  # a near shift's, replaced
         key = None if shift is None else float(shift)
-        cache[key] = (u.copy(), built, uses, counted, budget)
+        cache[key] = (u.copy(), uses, counted, budget)
         band.remember(cache, key)
         return counted
 
