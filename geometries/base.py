@@ -86,6 +86,18 @@ class Geometry(ABC):
     """How the θ2 axis closes: 'periodic', or 'poles' where both ends lie on an axis
     of symmetry (sphere-like surfaces): the area element vanishes there and the
     neighbour across a pole is the point at θ1 + π."""
+    # --- continuous symmetries (isometries that map the coordinate grid onto itself) -------
+    axisymmetric: bool = False
+    """True where θ1 ↦ θ1 + α is a rotation of the surface about an axis (an isometry:
+    metric and curvature independent of θ1): its generator ∂_θ1 moves steady states
+    (:mod:`sandbox.steady.symmetry`, the axisymmetric subspace)."""
+    translations: ClassVar[tuple[int, ...]] = ()
+    """The coordinate axes α along which θα ↦ θα + s is a translation of a flat surface
+    (the plane's x and y): generators ∂_α."""
+    round: bool = False
+    """True where the surface is a round sphere about the origin with θ1, θ2 its azimuth
+    and polar angle (Θ = R e(θ1, θ2)): every rotation is an isometry, generators
+    L_x, L_y, L_z (L_z = ∂_θ1)."""
 
     axes_bounds: tuple[tuple[float, float], tuple[float, float]]
     periodic: tuple[bool, bool]

@@ -70,6 +70,8 @@ class BumpySphere(RadialSurface):
                 "expected m = 0 or 2 <= |m| <= l"
             )
             raise ValueError(msg)
+        self.axisymmetric = self.m == 0 or self.epsilon == 0  # r depends on θ2 only
+        self.round = self.epsilon == 0
         order = abs(self.m)
         legendre = np.polynomial.legendre.Legendre.basis(self.l).deriv(order)
         self._q = [legendre.convert(kind=np.polynomial.Polynomial)]

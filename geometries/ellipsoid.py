@@ -42,6 +42,8 @@ class Ellipsoid(RadialSurface):
         self.b = positive_length("ellipsoid", "b", b)
         self.c = positive_length("ellipsoid", "c", c)
         self.constant_curvature = self.a == self.b == self.c
+        self.axisymmetric = self.a == self.b  # a spheroid: ρ depends on θ2 only
+        self.round = self.constant_curvature  # ρ = a: the sphere's polar coordinates
 
     def parameters(self) -> dict[str, Any]:
         return {"a": self.a, "b": self.b, "c": self.c}

@@ -21,6 +21,7 @@ class Plane(Geometry):
     axes: ClassVar[tuple[str, str]] = ("x", "y")
     constant_curvature: ClassVar[bool] = True
     flat: ClassVar[bool] = True
+    translations: ClassVar[tuple[int, ...]] = (0, 1)
     orientation = 1.0  # open surface: the normal is +z by convention
 
     def __init__(self, Lx: float, Ly: float):

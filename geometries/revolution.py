@@ -42,6 +42,7 @@ class SurfaceOfRevolution(Geometry):
     """
 
     kind: ClassVar[str] = "surface_of_revolution"
+    axisymmetric: ClassVar[bool] = True
 
     def __init__(
         self,

@@ -22,6 +22,8 @@ class Sphere(Geometry):
     kind: ClassVar[str] = "sphere"
     constant_curvature: ClassVar[bool] = True
     theta2_ends: ClassVar[str] = "poles"
+    axisymmetric: ClassVar[bool] = True
+    round: ClassVar[bool] = True
 
     def __init__(self, radius: float):
         self.radius = positive_length("sphere", "radius", radius)

@@ -21,6 +21,7 @@ class Torus(Geometry):
     """Ring torus with R1 > R2 > 0 (lengths in units of the film thickness)."""
 
     kind: ClassVar[str] = "torus"
+    axisymmetric: ClassVar[bool] = True
 
     def __init__(self, R1: float, R2: float):
         self.R1 = positive_length("torus", "R1", R1)

@@ -40,8 +40,6 @@ Array = np.ndarray
 
 SUBSPACES = ("axisymmetric",)
 """The names of the invariant subspaces (``continuation.subspace``, ``--subspace``)."""
-ROTATION_KINDS = ("sphere", "torus", "surface_of_revolution")
-"""Geometry kinds with the rotation θ1 ↦ θ1 + α about their axis (:mod:`.symmetry`)."""
 UNIFORM_RTOL = 1e-12
 """The θ1 nodes are equally spaced, and the cell volumes θ1-independent, to this."""
 DIRECTION_RTOL = 1e-6
@@ -126,10 +124,11 @@ def problem(name: object, geometry=None, grid=None) -> str | None:
     if geometry is None:
         return None
     kind = getattr(geometry, "kind", None)
-    if kind not in ROTATION_KINDS:
+    if not getattr(geometry, "axisymmetric", False):  # the geometry's own declaration
         return (
             f"{name!r} needs a surface with the rotation θ1 → θ1 + α about its axis "
-            f"({', '.join(ROTATION_KINDS)}); geometry {kind!r} has none"
+            "(sphere, torus, surface_of_revolution, an ellipsoid with a = b, a bumpy_sphere "
+            f"with m = 0); geometry {kind!r} has none"
         )
     if grid is None:
         return None

@@ -6,12 +6,17 @@ corrections and the stability count must leave them out. The generators here are
 isometries of the built-in surfaces, which every model of the sandbox inherits (the
 coefficients are constants or fields of the curvature, which the isometries keep):
 
-- sphere (θ1 = φ, θ2 = θ): the angular-momentum operators (real form, r × ∇)
+- a round sphere (the sphere, an ellipsoid with a = b = c; θ1 = φ, θ2 = θ): the
+  angular-momentum operators (real form, r × ∇)
       L_x u = −sin φ ∂_θ u − cot θ cos φ ∂_φ u,
       L_y u =  cos φ ∂_θ u − cot θ sin φ ∂_φ u,
       L_z u =  ∂_φ u;
-- torus and surfaces of revolution: the rotation about the axis, ∂_θ1 u;
+- axisymmetric surfaces (torus, surfaces of revolution, a spheroid ellipsoid a = b, a
+  bumpy sphere with m = 0): the rotation about the axis, ∂_θ1 u;
 - plane (periodic box): the translations ∂_x u, ∂_y u.
+
+Each geometry declares which of these it has (``round``, ``axisymmetric``,
+``translations`` of :class:`~geometries.base.Geometry`); nothing here names a kind.
 
 They act through the grid's covariant gradient (spectral: exact for band-limited u; on
 the sphere L_x, L_y, L_z keep each degree l, so P G u = G u there) and are projected.
@@ -33,10 +38,15 @@ ACTION_RTOL = 1e-6
 
 
 def generators(grid) -> dict[str, Callable[[Array], Array]]:
-    """The symmetry generators of the grid's surface: name → (u ↦ G u), possibly empty."""
-    kind = getattr(grid.geometry, "kind", "")
+    """The symmetry generators of the grid's surface: name → (u ↦ G u), possibly empty.
+
+    The geometry declares its own isometries (:class:`~geometries.base.Geometry`'s
+    ``round``, ``axisymmetric`` and ``translations``), so a new surface plugin touches
+    nothing here: a round sphere in polar coordinates has L_x, L_y, L_z, an axisymmetric
+    surface (torus, surface of revolution, spheroid) ∂_θ1, a flat one its translations."""
+    geometry = grid.geometry
     operators = grid.operators
-    if kind == "sphere":
+    if getattr(geometry, "round", False):
         phi, theta = grid.coordinate_arrays
         sin_phi, cos_phi = np.sin(phi), np.cos(phi)
         cot_theta = np.cos(theta) / np.sin(theta)
@@ -53,12 +63,10 @@ def generators(grid) -> dict[str, Callable[[Array], Array]]:
             return act
 
         return {f"L_{axis}": rotation(axis) for axis in ("x", "y", "z")}
-    if kind == "plane":
-        axes = grid.axes
-        return {f"d_{axes[k]}": _derivative(operators, k) for k in (0, 1)}
-    if kind in ("torus", "surface_of_revolution"):
-        return {f"d_{grid.axes[0]}": _derivative(operators, 0)}
-    return {}
+    axes = tuple(getattr(geometry, "translations", ()))
+    if getattr(geometry, "axisymmetric", False):
+        axes = (0, *[k for k in axes if k != 0])
+    return {f"d_{grid.axes[k]}": _derivative(operators, k) for k in axes}
 
 
 def _derivative(operators, axis: int) -> Callable[[Array], Array]:
