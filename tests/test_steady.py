@@ -388,7 +388,8 @@ def test_a_stalled_davidson_widens_its_block_before_arnoldi(monkeypatch):
     near-degenerate cluster), "auto" asks it for k + max(4, k/2) and keeps the k rightmost;
     Arnoldi runs where that stalls too, or where nothing had converged. Davidson is
     replaced by a stand-in that stalls as told and then answers with the exact pairs of
-    the flat sphere (ARPACK's, shuffled): l = 7 (15 copies), l = 6 (13)."""
+    the flat sphere (ARPACK's, shuffled): l = 7 (15 copies), l = 6 (13). The wider block
+    starts from the stalled block's Ritz vectors."""
     module = importlib.import_module("sandbox.steady.stability")
     radius, a = 7.5, 0.9
     grid = geometries.Sphere(radius).make_grid((48, 24), nodes="gauss_legendre")
@@ -397,12 +398,15 @@ def test_a_stalled_davidson_widens_its_block_before_arnoldi(monkeypatch):
     exact = steady.stability(model, state, k=27, method="arnoldi")
     shuffle = np.random.default_rng(3).permutation(27)
     asked: list[int] = []
+    starts: list = []
+    stalled_ritz = exact.eigenvectors[:5]
 
     def davidson_that_stalls(times: int, leading: int):
         def davidson(system, u, jacobian, k, start, tol, rng):
             asked.append(k)
+            starts.append(start)
             if len(asked) <= times:
-                raise module.DavidsonError("stalled (made to by the test)", leading)
+                raise module.DavidsonError("stalled (made to by the test)", leading, stalled_ritz)
             chosen = shuffle[shuffle < k]
             return exact.eigenvalues[chosen], exact.eigenvectors[chosen], exact.sigma
 
@@ -411,6 +415,7 @@ def test_a_stalled_davidson_widens_its_block_before_arnoldi(monkeypatch):
     monkeypatch.setattr(module, "_davidson", davidson_that_stalls(1, leading=12))
     found = steady.stability(model, state, k=18)
     assert asked == [18, 27] and found.method == "davidson"
+    assert starts[0] is None and starts[1] is stalled_ritz
     degree = np.arange(24)
     mu = -degree * (degree + 1) / radius**2
     rates = -2.0 * mu - mu**2 - a

@@ -84,11 +84,14 @@ there and made a spurious branch point at Σe = 2.55."""
 
 class DavidsonError(RuntimeError):
     """Davidson did not converge (``method="auto"`` then runs Arnoldi). ``leading``: how
-    many of the rightmost wanted Ritz pairs had converged, in order, when it stopped."""
+    many of the rightmost wanted Ritz pairs had converged, in order, when it stopped;
+    ``ritz``: the block's Ritz vectors then (grid values), from which a wider block starts
+    (:func:`_davidson_widening`)."""
 
-    def __init__(self, message: str, leading: int = 0):
+    def __init__(self, message: str, leading: int = 0, ritz: Array | None = None):
         super().__init__(message)
         self.leading = leading
+        self.ritz = ritz
 
 
 @dataclass
@@ -392,7 +395,8 @@ def _davidson(system, u, jacobian, k, start, tol, rng) -> tuple[Array, Array, fl
         )
         order = np.argsort(-wanted.real, kind="stable")
         leading = int(np.argmin(np.append(norms[order] <= tol, False)))
-        raise DavidsonError(msg, leading)
+        block_vectors = np.array([_grid_vector(system, ritz[:, i]) for i in range(ritz.shape[1])])
+        raise DavidsonError(msg, leading, block_vectors)
     vectors = np.array([_grid_vector(system, ritz[:, i]) for i in range(k)])
     return theta[:k], vectors, sigma
 
@@ -402,15 +406,19 @@ def _davidson_widening(system, u, jacobian, k, start, tol, rng) -> tuple[Array, 
     as many as its block held, :func:`_block` (the k rightmost of those): a k that cuts a
     cluster of nearly equal eigenvalues (the icosahedral lattices' multiplets of 3, 4 and
     5, split by 1e-4 of their value on Gauss rings) leaves the cut cluster's Ritz vectors
-    unconverged, while a wider block holds the whole cluster. Raises DavidsonError where
-    both stall, or where no pair converged (the flat state, where M is the exact
-    (L − σ)^{-1} and the corrections add nothing new: Arnoldi's case)."""
+    unconverged, while a wider block holds the whole cluster. The wider block starts from
+    the stalled block's Ritz vectors: the converged pairs and the cut cluster's are nearly
+    there (at the R = 60 h hexagons' branch point, Σe = −0.1021: 373 products from the
+    branch's previous eigenvectors). Raises DavidsonError where both stall, or where no pair
+    converged (the flat state, where M is the exact (L − σ)^{-1} and the corrections add
+    nothing new: Arnoldi's case)."""
     try:
         return _davidson(system, u, jacobian, k, start, tol, rng)
     except DavidsonError as error:
         wider = min(_block(k), system.size - 2)  # as many as the stalled block held
         if wider <= k or error.leading == 0:  # nothing converged: not a cut cluster
             raise
+        start = error.ritz
     eigenvalues, vectors, sigma = _davidson(system, u, jacobian, wider, start, tol, rng)
     order = np.argsort(-eigenvalues.real, kind="stable")[:k]
     return eigenvalues[order], vectors[order], sigma
