@@ -275,6 +275,91 @@ def test_branch_files_store_eigenvectors_that_start_a_resume_warm(sphere_branch,
     np.testing.assert_allclose(warm.eigenvalues.real, cold.eigenvalues.real, atol=1e-8 * scale)
 
 
+def test_regula_falsi_stops_when_its_next_estimate_is_within_tol_of_the_last_trial():
+    """Illinois' regula falsi on a convex test function with its root at s = 0.3: the
+    located trial lies within tol of the root, and the search stops there, before the
+    bracket is tol wide (the trial that would only confirm it is saved); a trial whose
+    correction fails moves halfway to an end of the bracket."""
+    from sandbox.steady.continuation import _regula_falsi
+
+    def test(s: float) -> float:
+        return (s - root) * (1.0 + 4.0 * s)
+
+    root, tol = 0.3, 1e-6
+    trials: list[float] = []
+
+    def at(s: float):
+        trials.append(s)
+        if len(trials) == 1:
+            return None  # a failed correction
+        return s, test(s)
+
+    found = _regula_falsi(at, (0.0, test(0.0)), (1.0, test(1.0)), tol)
+    assert abs(found - root) <= tol
+    assert trials[1] == pytest.approx(0.5 * trials[0])  # halfway to the end s = 0
+    assert len(trials) <= 10
+    below = [s for s in trials[1:] if test(s) < 0]
+    above = [s for s in trials[1:] if test(s) > 0] + [1.0]
+    assert min(above) - max(below) > tol  # stopped by the estimate, not by the width
+
+
+@pytest.mark.parametrize(
+    ("rates", "expected"),
+    [
+        # rising count: one mode at s = 1/2, then two at s = 6/5
+        ([(1.0, -0.5), (1.0, -1.2), (1.0, -1.2)], [(0.5, 1), (1.2, 2)]),
+        # falling count: two modes at s = 4/5, then one at s = 3/2
+        ([(-1.0, 1.5), (-1.0, 0.8), (-1.0, 0.8)], [(0.8, 2), (1.5, 1)]),
+    ],
+)
+def test_every_crossing_of_a_step_is_located_in_arclength_order(monkeypatch, rates, expected):
+    """A synthetic branch p = s with eigenvalues α s + β (and −5): one step from s = 0 to
+    s = 2 in which the unstable count changes by 3 at two places. Both crossings are
+    located, each with its multiplicity, and marked in arclength order, whether the
+    count rises or falls along the step."""
+    from sandbox.steady import continuation as cont
+    from sandbox.steady.stability import Stability
+
+    def point(s: float, with_stability: bool = True) -> cont.BranchPoint:
+        values = np.array([alpha * s + beta for alpha, beta in rates] + [-5.0], dtype=complex)
+        values = values[np.argsort(-values.real, kind="stable")]
+        found = Stability(
+            eigenvalues=values,
+            residuals=np.zeros(len(values)),
+            eigenvectors=np.zeros((len(values), 1)),
+            symmetry=np.zeros(len(values), dtype=bool),
+            unstable_modes=int(np.sum(values.real > cont.ZERO_TOL)),
+            scale=1.0,
+        )
+        return cont.BranchPoint(
+            parameter=s,
+            u=np.array([s]),
+            tangent=(np.array([0.0]), 1.0),
+            arclength=s,
+            step=s,
+            residual=0.0,
+            newton_iterations=1,
+            krylov_iterations=[],
+            amplitude=s,
+            energy=0.0,
+            stability=found if with_stability else None,
+        )
+
+    def describe(corrected, tangent, arclength, step, with_stability=True, near=None):
+        return point(arclength, with_stability)
+
+    marked = []
+
+    def mark(found, kind, multiplicity, eigenvalue, exact):
+        marked.append((kind, found.arclength, multiplicity))
+
+    monkeypatch.setattr(cont, "_step", lambda family, a, s, tol: (s, None, 1.0))
+    cont._locate_between(None, point(0.0), point(2.0), 2.0, 1e-10, 1e-6, 4, describe, mark)
+    assert [m[0] for m in marked] == ["branch", "branch"]
+    for (_, s, multiplicity), (s_expected, m_expected) in zip(marked, expected, strict=True):
+        assert (s, multiplicity) == (pytest.approx(s_expected, abs=2e-6), m_expected)
+
+
 def test_a_fold_and_branch_points_in_one_step_are_located_apart(monkeypatch):
     """A synthetic branch p(s) = 1 − (s − 1)² with eigenvalues s − 1/2 (twice), s − 1 (the
     fold's own mode) and −5: one step from s = 0 (stable) to s = 2 (3 unstable) holds a
@@ -308,7 +393,7 @@ def test_a_fold_and_branch_points_in_one_step_are_located_apart(monkeypatch):
             stability=found if with_stability else None,
         )
 
-    def describe(corrected, tangent, arclength, step, with_stability=True):
+    def describe(corrected, tangent, arclength, step, with_stability=True, near=None):
         return point(arclength, with_stability)
 
     marked = []

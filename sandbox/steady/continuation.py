@@ -441,19 +441,23 @@ def trace(
         s: float,
         ds_: float,
         with_stability: bool = True,
+        near: BranchPoint | None = None,
     ) -> BranchPoint:
         model = family.model(corrected.p)
         u_field = SurfaceScalarField(family.grid, corrected.u, label="u")
         stable = None
         if eigenvalues and with_stability:
-            # the last point's eigenvectors start the eigensolver: along a branch they are
+            # the eigenvectors of the last point (or of ``near``, the nearest one where a
+            # special point is located) start the eigensolver: along a branch they are
             # close to this point's
+            warm_start = near.stability if near is not None else None
+            warm_start = warm_start or (warm[0] if warm else None)
             stable = stability(
                 model,
                 u_field,
                 eigenvalues,
                 system=family.system(corrected.p),
-                start=warm[0].eigenvectors if warm else None,
+                start=warm_start.eigenvectors if warm_start else None,
             )
             warm[:] = [stable]
         return BranchPoint(
@@ -557,6 +561,11 @@ def _nearest_zero(point: BranchPoint) -> complex:
     return complex(values[np.argmin(np.abs(values))])
 
 
+def _spectrum_size(point: BranchPoint) -> int:
+    """The computed eigenvalues of a point that are not symmetry modes."""
+    return int(np.sum(~point.stability.symmetry))
+
+
 def _crossing(point: BranchPoint, index: int) -> complex:
     """The index-th leading eigenvalue of a point that is not a symmetry mode."""
     found = point.stability
@@ -576,31 +585,63 @@ def _locate_between(family, a, c, ds, tol, locate_tol, eigenvalues, describe, ma
     if not (fold or (eigenvalues and a.unstable_modes != c.unstable_modes)):
         return
 
-    def at(s: float, with_stability: bool, test) -> tuple[BranchPoint, float] | None:
+    def at(s: float, with_stability: bool, test, near=None) -> tuple[BranchPoint, float] | None:
         candidate = _step(family, a, s, tol)
         if candidate is None:
             return None
-        point = describe(*candidate[:2], a.arclength + s, s, with_stability=with_stability)
+        point = describe(*candidate[:2], a.arclength + s, s, with_stability, near)
         return point, test(point)
 
-    def branch_point(low: BranchPoint, high: BranchPoint) -> tuple[BranchPoint, str] | None:
-        """The count's change between ``low`` and ``high`` (points of this step) located."""
+    def branch_point(low: BranchPoint, high: BranchPoint) -> None:
+        """Every change of the count between ``low`` and ``high`` (points of this step)
+        located and marked in arclength order: the (m+1)-th eigenvalue's crossing first, m
+        the smaller count; where fewer crossed there (its multiplicity) than the count
+        changed by, the next index's crossing between it and the end where the count is
+        larger (at the R = 60 h hexagons' lower edge, 3 modes at Σe = −0.1021, then 5 more
+        before the fold). Each trial's eigensolver starts from the nearest point's
+        eigenvectors (the trials jump about the bracket: the last one's may be the
+        farthest)."""
         index = min(low.unstable_modes, high.unstable_modes)
+        rising = high.unstable_modes > low.unstable_modes
+        remaining = abs(high.unstable_modes - low.unstable_modes)
+        evaluated = [low, high]
+        found: list[tuple[BranchPoint, str, int, complex, bool]] = []
 
         def test(point: BranchPoint) -> float:
             return _crossing(point, index).real
 
-        ends = [(p.arclength - a.arclength, test(p)) for p in (low, high)]
-        located = _regula_falsi(lambda s: at(s, True, test), ends[0], ends[1], locate_tol * abs(ds))
-        if located is None:
-            return None
-        crossing = _crossing(located, index)
-        complex_pair = abs(crossing.imag) > 1e-6 * located.stability.scale
-        kind = "hopf" if complex_pair else "branch"
-        counts = (low.unstable_modes, high.unstable_modes)
-        multiplicity, exact = _multiplicity(kind, located, crossing, counts, (low, high))
-        mark(located, kind, multiplicity, crossing, exact)
-        return located, kind
+        def trial(s: float) -> tuple[BranchPoint, float] | None:
+            nearest = min(evaluated, key=lambda p: abs(p.arclength - a.arclength - s))
+            result = at(s, True, test, nearest)
+            if result is not None:
+                evaluated.append(result[0])
+            return result
+
+        while True:
+            ends = [(p.arclength - a.arclength, test(p)) for p in (low, high)]
+            located = _regula_falsi(trial, ends[0], ends[1], locate_tol * abs(ds))
+            if located is None:
+                break
+            crossing = _crossing(located, index)
+            complex_pair = abs(crossing.imag) > 1e-6 * located.stability.scale
+            kind = "hopf" if complex_pair else "branch"
+            multiplicity, exact = _multiplicity(
+                kind, located, crossing, (0, remaining), (low, high)
+            )
+            found.append((located, kind, multiplicity, crossing, exact))
+            remaining -= multiplicity
+            index += multiplicity
+            low, high = (located, high) if rising else (low, located)
+            if remaining <= 0 or min(_spectrum_size(p) for p in (low, high)) <= index:
+                break
+            if test(low) * test(high) >= 0 or abs(
+                high.arclength - low.arclength
+            ) <= locate_tol * abs(ds):
+                break  # no further crossing bracketed
+        for located, kind, multiplicity, crossing, exact in sorted(
+            found, key=lambda f: f[0].arclength
+        ):
+            mark(located, kind, multiplicity, crossing, exact)
 
     if not fold:
         branch_point(a, c)
@@ -676,17 +717,23 @@ def _multiplicity(
 
 def _regula_falsi(at, low, high, tol) -> BranchPoint | None:
     """The point where the test function of ``at`` changes sign between ``low`` and
-    ``high`` ((s, test) pairs of opposite signs): Illinois' regula falsi to |Δs| ≤ tol.
-    Where a correction fails (at a simple branch point the bordered system is itself
-    singular: Newton slows down right at it) the trial moves halfway to an end of the
-    bracket; the last point found is returned."""
+    ``high`` ((s, test) pairs of opposite signs): Illinois' regula falsi, until the bracket
+    is at most tol wide or the next estimate lies within tol of the last trial (it
+    converges superlinearly: the trial's error is then below tol; this saves the trial that
+    would only confirm it, 16–33 CPU s at the R = 60 h hexagons' branch point). Where a
+    correction fails (at a simple branch point the bordered system is itself singular:
+    Newton slows down right at it) the trial moves halfway to an end of the bracket; the
+    last point found is returned."""
     (s0, f0), (s1, f1) = low, high
     best = None
     side = 0
-    for _ in range(40):
+
+    def estimate() -> float:
         s = s1 - f1 * (s1 - s0) / (f1 - f0) if f1 != f0 else 0.5 * (s0 + s1)
-        if not min(s0, s1) < s < max(s0, s1):
-            s = 0.5 * (s0 + s1)
+        return s if min(s0, s1) < s < max(s0, s1) else 0.5 * (s0 + s1)
+
+    for _ in range(40):
+        s = estimate()
         found = at(s)
         for end in (s0, s1, s0, s1):
             if found is not None:
@@ -708,7 +755,7 @@ def _regula_falsi(at, low, high, tol) -> BranchPoint | None:
             if side == 1:
                 f1 /= 2
             side = 1
-        if abs(s1 - s0) <= tol:
+        if abs(s1 - s0) <= tol or abs(estimate() - s) <= tol:
             return best
     return best
 
