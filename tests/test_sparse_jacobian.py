@@ -6,6 +6,10 @@ results:
   triaxial ellipsoid with its cross fluxes and pole discs, a spheroid and its surface of
   revolution with the point-value scheme, the fd sphere, a bumpy sphere, the torus and
   the plane), for Eq. (43) and Eq. (34) (also from the 100k scene's Table I material);
+- on grids whose pole discs couple the ring next to a pole (ellipsoid, bumpy sphere) the
+  ring rows come from the local colors and a few random probes by least squares on the
+  discs' functionals (26 JVPs, not one per ring column), equal to the full coloring's
+  matrix; a ring coupling beyond the discs falls back;
 - a model whose N' reaches beyond the pattern is assembled on the wider one, and one that
   couples every cell falls back to the old preconditioner (L − s)^{-1}, as spectral grids
   and meshes do;
@@ -98,9 +102,27 @@ def test_the_assembled_matrix_is_the_jvp_on_random_vectors(name, equation):
         exact = jacobian(v)
         found = (matrix @ v.ravel()).reshape(grid.shape)
         assert system.norm(found - exact) <= 1e-13 * system.norm(exact)
-    # the ring next to a pole couples all its cells (the cross fluxes' discs): a color each
+    # the ring next to a pole couples all its cells (the cross fluxes' discs): probed by
+    # the local colors and a few random vectors, not a color per column (455 at 448 x 224)
     poles_with_discs = name in ("ellipsoid", "bumpy_sphere")
-    assert (colors >= grid.shape[0]) == poles_with_discs
+    ringed = sparse_jacobian.ring_nonlinear_matrix(system, u)
+    assert (ringed is not None) == poles_with_discs
+    assert colors < grid.shape[0] and colors <= 30
+    if poles_with_discs:
+        full = sparse_jacobian.nonlinear_matrix(system, u)
+        assert sparse_jacobian._probing(system, 1)[2].max() + 1 >= grid.shape[0]
+        difference = abs(ringed[0] - full).max()
+        assert difference <= 1e-13 * abs(full).max()
+
+
+def test_a_ring_coupling_beyond_the_discs_falls_back_to_the_full_coloring():
+    """Eq. (43) plus ε⟨v⟩ on the ellipsoid: the ring rows' least squares do not fit (their
+    rows reach every cell), so the ring probing gives None, as every pattern does."""
+    grid = GEOMETRIES["ellipsoid"].make_grid((16, 8), method="fd")
+    system = SteadySystem(MeanCoupling(**EQ43), grid)
+    u = np.random.default_rng(9).normal(size=grid.shape)
+    assert sparse_jacobian.ring_nonlinear_matrix(system, u) is None
+    assert sparse_jacobian.jacobian_matrix(system, u) is None
 
 
 @pytest.mark.slow
@@ -226,12 +248,14 @@ def test_with_phase_conditions_it_inverts_j_minus_the_symmetry_term():
 @pytest.fixture(scope="module")
 def ellipsoid_steady_state():
     """A steady state of Eq. (34) on the 10 : 12.5 : 15 ellipsoid (48 × 24), from random
-    data by a time integration and Newton."""
+    data by a time integration and Newton (to t = 10000, where Newton converges in 3 steps:
+    from t = 3000 or 6000 the state still coarsens, and whether the pseudo-time steps
+    reach a steady state in 300 steps depends on round-off)."""
     geometry = GEOMETRIES["ellipsoid"]
     grid = geometry.make_grid((48, 24), method="fd")
     model = model_of("eq34", geometry)
     start = SurfaceScalarField(grid, 0.1 * np.random.default_rng(1).normal(size=grid.shape))
-    guess = model.solve(start, t_range=3000, dt=5.0, solver="sbdf2", tracker=None)
+    guess = model.solve(start, t_range=10000, dt=5.0, solver="sbdf2", tracker=None)
     found = steady.solve(model, guess, tol=1e-11)
     return model, grid, found
 
@@ -260,3 +284,64 @@ def test_newton_converges_quadratically_in_few_krylov_iterations(
     assert max(old.krylov_iterations) > 3 * max(new.krylov_iterations)
     assert np.max(np.abs(old.u.data - u_star)) <= 1e-7 * scale
     assert math.isfinite(old.residual)
+
+
+def test_a_builds_counted_cost_is_deterministic_and_weighs_its_parts():
+    """build_iterations = (colors + 1 + FACTOR_WORK flops/n) / (1 + SOLVE_WORK entries/n),
+    from counts alone: two builds at the same state report the same, and the budget of
+    rebuild_budget grows by BUILD_SHARE of it (0: the flat rule, unchanged)."""
+    from sandbox.steady import system as steady_system
+
+    grid = GEOMETRIES["ellipsoid"].make_grid((32, 16), method="fd")
+    system = SteadySystem(model_of("eq34", GEOMETRIES["ellipsoid"]), grid)
+    u = np.random.default_rng(7).normal(size=grid.shape)
+    first, second = (sparse_jacobian.build(system, u, None) for _ in range(2))
+    info, n = first.info, system.size
+    work = info["colors"] + 1 + sparse_jacobian.FACTOR_WORK * info["factor_flops"] / n
+    assert info["build_work"] == pytest.approx(work, rel=1e-15)
+    apply = sparse_jacobian.SOLVE_WORK * info["factor_entries"] / n
+    assert first.build_iterations == pytest.approx(work / (1 + apply), rel=1e-15)
+    assert info["factor_flops"] >= info["factor_entries"]
+    assert second.build_iterations == first.build_iterations
+    assert second.info["factor_flops"] == info["factor_flops"]
+    flat = steady_system.REBUILD_BASE + 6 * steady_system.REBUILD_PER_DECADE
+    assert steady_system.rebuild_budget(1e-6) == flat
+    extra = steady_system.BUILD_SHARE * first.build_iterations
+    assert steady_system.rebuild_budget(1e-6, first.build_iterations) == pytest.approx(flat + extra)
+
+
+@pytest.mark.parametrize(("cost", "rebuilt"), [(0.0, True), (200.0, False)])
+def test_an_expensive_preconditioner_is_kept_through_a_slower_solve(monkeypatch, cost, rebuilt):
+    """A solve to 1e-6 that applied M 40 times: over the flat budget (30), so a cheap M
+    is rebuilt at the next request; one whose build costs 200 iterations has 30 + 100
+    and is kept."""
+    grid = GEOMETRIES["ellipsoid"].make_grid((16, 8), method="fd")
+    system = SteadySystem(model_of("eq43", None), grid)
+    builds = []
+
+    def build(system, u, shift):
+        builds.append(shift)
+        return sparse_jacobian.SparseLU(lambda f: np.array(f), 0.0, {}, cost)
+
+    monkeypatch.setattr(sparse_jacobian, "build", build)
+    u = np.random.default_rng(8).normal(size=grid.shape)
+    first = system.preconditioner(u, tol=1e-6)
+    for _ in range(40):
+        first(u)
+    again = system.preconditioner(u, tol=1e-6)
+    assert len(builds) == (2 if rebuilt else 1)
+    assert (again is first) is not rebuilt
+
+
+@pytest.mark.slow
+def test_a_newton_run_with_the_cost_rule_is_bit_reproducible(ellipsoid_steady_state):
+    """The rule counts, it does not time: the same solve twice (fresh preconditioner
+    caches) gives the same iterates bit for bit."""
+    model, grid, found = ellipsoid_steady_state
+    theta1, theta2 = grid.operators.coordinates
+    bump = np.sin(theta2) ** 2 * np.cos(2 * theta1) + np.cos(theta2)
+    guess = SurfaceScalarField(grid, found.u.data * (1 + 0.05 * bump))
+    runs = [steady.solve(model, guess, tol=1e-10) for _ in range(2)]
+    assert runs[0].krylov_iterations == runs[1].krylov_iterations
+    assert runs[0].residuals == runs[1].residuals
+    assert np.array_equal(runs[0].u.data, runs[1].u.data)

@@ -118,8 +118,9 @@ and (−1, 7, 7, −1)/12 face values along θ1: second order, with Σ V ∇·V 
 
 from __future__ import annotations
 
+import contextlib
 from abc import abstractmethod
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from functools import cached_property, partial
 from typing import Any, ClassVar
 
@@ -241,6 +242,7 @@ class FiniteVolumeOperators(OperatorFamily):
         """(θ1, θ2) face coefficients of the scheme per tensor (:meth:`_scheme_coefficients`)."""
         self._cross = _PerTensor(self._cross_coefficients)
         self._corner_differences: _CornerDifferences | None = None
+        self._weight_records: list | None = None
         """Corner coefficients of the cross fluxes per tensor, None where T^{12} = 0."""
 
     def _exact_cell_areas(self) -> Array:
@@ -390,7 +392,41 @@ class FiniteVolumeOperators(OperatorFamily):
         if kappa is None:
             return
         w = None if weight is None else np.broadcast_to(np.asarray(weight, dtype=float), self.shape)
+        if self._weight_records is not None:
+            self._weight_records.append((tensor, None if w is None else np.array(w)))
         out += self._corners.apply(u, kappa, w).reshape(self.shape) * self._inverse_volume
+
+    @contextlib.contextmanager
+    def recording_cross_weights(self) -> Iterator[list]:
+        """While the block runs, the weights the cross fluxes are given, one (tensor, w or
+        None) per call of a tensor with cross fluxes, in call order: the discs around
+        the poles couple the ring next to each through the ring mean of w
+        (:class:`_CornerDifferences`; :mod:`sandbox.steady.sparse_jacobian` probes it)."""
+        records: list = []
+        self._weight_records = records
+        try:
+            yield records
+        finally:
+            self._weight_records = None
+
+    def pole_discs(self, tensors) -> list[tuple[Array, Array]]:
+        """Per pole whose disc carries cross fluxes of one of ``tensors``: (the flat indices
+        of the ring next to it, (2 n_θ1, n_θ1) rows over that ring): the disc rows of P and
+        Q (:class:`_CornerDifferences`), the functionals of u, rank 2 (the fitted gradient
+        at the pole), through which the disc couples the ring besides the mean of w.
+        Empty on grids without poles or where no such tensor has cross fluxes."""
+        if not self.poles or all(self._cross[t] is None for t in tensors):
+            return []
+        n1, n2 = self.shape
+        corners = np.arange(n1 * (n2 + 1)).reshape(n1, n2 + 1)
+        cells = np.arange(n1 * n2).reshape(n1, n2)
+        discs = []
+        for f, ring in ((0, 0), (n2, n2 - 1)):
+            rows = corners[:, f]
+            ring_cells = cells[:, ring]
+            block = [m[rows][:, ring_cells].toarray() for m in (self._corners.p, self._corners.q)]
+            discs.append((ring_cells, np.vstack(block)))
+        return discs
 
     # --- operators ------------------------------------------------------------------------
     def covariant_gradient(self, u: Array) -> Array:

@@ -21,7 +21,19 @@ this module assembles J and factors it.
   of the column intersection graph SᵀS, :func:`column_colors`), and each color's sum of
   unit vectors is one exact JVP (the model's ``nonlinear_jvp``), whose value in row r is
   the entry of the one column of that color that has r. The ring next to a pole couples
-  all its cells (the disc rows), so its n_θ1 columns take a color each.
+  all its cells (the disc rows), so on S its n_θ1 columns would take a color each.
+- **The rings** (grids whose pole discs carry cross fluxes: the ellipsoid, the bumpy
+  sphere; :func:`ring_nonlinear_matrix`): a ring row's entries in its ring beyond
+  :data:`RING_REACH` cells (of the cell, or of the one across the pole) come through the
+  disc only, i.e. through K ≤ 2 + (calls) functionals of v over the ring: the disc rows of
+  P and Q (rank 2, the fitted gradient at the pole: ``pole_discs`` of the operators) and
+  the ring means of the cross fluxes' weights' parts φ v (φ read off the weights the
+  operators record during the color probes: ``recording_cross_weights``). So the columns
+  are colored on S_loc, S without those entries (26 colors at 448 × 224, not 455), the
+  rows off the rings read as before, and each ring row's S_loc entries and K
+  coefficients solve a least-squares problem over the color probes and a few random ones
+  (:data:`EXTRA_PROBES` beyond the unknowns), which must fit to :data:`RING_RTOL`; else,
+  or where the check below fails, the full coloring of S is used.
 - **Checked** at every build: J r of the assembled matrix against the JVP for a random r
   (relative :data:`CHECK_RTOL`); a model whose N' reaches beyond S is assembled again on S²
   and, where that fails too, gets the old preconditioner (None: the caller's fallback).
@@ -33,7 +45,8 @@ this module assembles J and factors it.
   size): with x, μ from the bordered system [[J, G], [GᵀW, 0]] [x; μ] = [f; 0] (one sparse
   LU of the bordered matrix), M f = x − Σ_k g_k ⟨g_k, f⟩/scale, exact where J g_k = 0 and
   WJ is symmetric (a gradient flow), and regular whatever the symmetry's discretisation.
-  The triaxial ellipsoid has none; the ``ellipsoid`` plugin declares none either when a = b.
+  The triaxial ellipsoid has none; a spheroid (a = b) has the rotation, a = b = c the
+  three (each geometry declares its own: :func:`.symmetry.generators`).
 - The LU is scipy's SuperLU (:func:`scipy.sparse.linalg.splu`), ordering
   :data:`ORDERING`.
 
@@ -86,6 +99,16 @@ _PROBING: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 """Patterns and colorings per operator family (grid)."""
 ORDERING = "COLAMD"
 """SuperLU's column ordering."""
+FACTOR_WORK = 5.9e-4
+"""The cost of one multiply-add of the factorisation (Σ_k |L_{:k}| |U_{k:}| of them) in
+units of a Jacobian-vector product's cost per unknown: a build's counted cost is
+colors + 1 JVPs (probing, the check) + FACTOR_WORK × flops / n. Calibrated once on
+the 100k ellipsoid (448 × 224, load 2: a JVP 49.5 ms = 494 ns per unknown, the
+factorisation 11.5 s for 39.7G of them, 0.29 ns each); a constant, so that the rebuild
+rule it feeds (:func:`.system.rebuild_budget`) is deterministic."""
+SOLVE_WORK = 2.2e-3
+"""The cost of one factor entry in the two triangular solves of an application, in the
+same units (87 ms for 79.8M entries there: 1.09 ns each)."""
 
 
 @dataclass
@@ -96,6 +119,10 @@ class SparseLU:
     apply: object
     seconds: float
     info: dict = field(default_factory=dict)
+    build_iterations: float = 0.0
+    """The build's counted cost in Krylov iterations (one JVP and one application of
+    M each): ``info["build_work"] / (1 + info["apply_work"])``, the weight the rebuild
+    rule gives it (:func:`.system.rebuild_budget`)."""
 
     def __call__(self, f: Array) -> Array:
         return self.apply(f)
@@ -181,6 +208,158 @@ def _probing(system, power: int) -> tuple[Array, Array, Array, list[Array]]:
     return cache[key]
 
 
+RING_REACH = 2
+"""Cells of a ring next to a pole within this many θ1 steps of a cell, or of the cell
+across the pole from it, are its local neighbours (the stencils of Δ and of the central
+differences across the pole); the rest of the ring reaches it through the disc only."""
+EXTRA_PROBES = 4
+"""Random probes beyond the unknowns of the ring rows' least squares (module docstring)."""
+RING_RTOL = 1e-10
+"""A ring row's least squares must fit its probes to this relative residual."""
+
+
+@dataclass
+class _Rings:
+    """The probing of :func:`_ring_probing`: S_loc's entries by color (as :func:`_probing`),
+    the ring rows' local columns, and the rings with their disc functionals."""
+
+    rows: Array
+    cols: Array
+    colors: Array
+    groups: list
+    ring_rows: Array  # flat indices of the rows of both rings
+    ring_pole: Array  # the pole (0, 1) of each
+    local: list  # the S_loc columns of each ring row
+    discs: list  # per pole: (ring cells, disc rows of P and Q)
+    widest: int  # the most S_loc columns of a ring row
+
+
+def _local_pattern(system, discs) -> scipy.sparse.csr_matrix:
+    """S with the ring rows' entries in their own ring kept only within RING_REACH of the
+    cell or of the cell across the pole (S_loc: what the ring couples by stencils)."""
+    pattern = nonlinear_pattern(system).tocoo()
+    n1 = system.shape[0]
+    ring_of = -np.ones(system.size, np.int64)
+    for pole, (cells, _) in enumerate(discs):
+        ring_of[cells] = pole
+    same = (ring_of[pattern.row] >= 0) & (ring_of[pattern.row] == ring_of[pattern.col])
+    n2 = system.shape[1]
+    offset = (pattern.col // n2 - pattern.row // n2) % n1  # θ1 steps (C order: i n2 + j)
+    near = np.minimum(offset, n1 - offset) <= RING_REACH
+    across = (offset - n1 // 2) % n1
+    near |= np.minimum(across, n1 - across) <= RING_REACH
+    keep = ~same | near
+    local = scipy.sparse.csr_matrix(
+        (np.ones(int(keep.sum())), (pattern.row[keep], pattern.col[keep])), shape=pattern.shape
+    )
+    local.sort_indices()
+    return local
+
+
+def _ring_probing(system) -> _Rings | None:
+    """The probing of the pole-disc grids (None where the grid has no such disc): S_loc
+    colored (the rings' columns no longer a color each), cached per grid family."""
+    operators = system.grid.operators
+    used = {"metric"} | (set(operators.built_tensors()) & set(TENSORS))
+    if not hasattr(operators, "pole_discs"):
+        return None
+    discs = operators.pole_discs(sorted(used))
+    if not discs:
+        return None
+    cache = _PROBING.setdefault(operators, {})
+    key = ("rings", frozenset(used))
+    if key not in cache:
+        local = _local_pattern(system, discs)
+        colors = column_colors(local)
+        coo = local.tocoo()
+        order = np.argsort(colors[coo.col], kind="stable")
+        rows, cols = coo.row[order].astype(np.int64), coo.col[order].astype(np.int64)
+        bounds = np.searchsorted(colors[cols], np.arange(int(colors.max()) + 2))
+        groups = [np.arange(bounds[k], bounds[k + 1]) for k in range(len(bounds) - 1)]
+        ring_rows = np.concatenate([cells for cells, _ in discs])
+        ring_pole = np.concatenate([np.full(len(c), k) for k, (c, _) in enumerate(discs)])
+        columns = [local.indices[local.indptr[r] : local.indptr[r + 1]] for r in ring_rows]
+        widest = max(len(c) for c in columns)
+        cache[key] = _Rings(
+            rows, cols, colors, groups, ring_rows, ring_pole, columns, discs, widest
+        )
+    return cache[key]
+
+
+def _orthonormal_rows(rows: Array) -> Array:
+    """An orthonormal basis (rows) of the span of ``rows`` (each scaled to unit length
+    first; directions below 1e-12 of the largest dropped)."""
+    norms = np.linalg.norm(rows, axis=1)
+    rows = rows[norms > 0] / norms[norms > 0, None]
+    if not len(rows):
+        return rows
+    _, values, right = np.linalg.svd(rows, full_matrices=False)
+    return right[values > 1e-12 * values[0]]
+
+
+def ring_nonlinear_matrix(system, u: Array) -> scipy.sparse.csr_matrix | None:
+    """N'(u) on a grid whose pole discs couple the rings next to the poles, by
+    C + m JVPs instead of n_θ1 + C (module docstring, "The rings"); None where the grid
+    has no such discs or a ring row's least squares does not fit its probes."""
+    rings = _ring_probing(system)
+    if rings is None:
+        return None
+    u = np.asarray(u, dtype=float).reshape(system.shape)
+    pde, grid, n = system.pde, system.grid, system.size
+    operators = grid.operators
+
+    def jvp(v: Array) -> tuple[Array, list]:
+        with operators.recording_cross_weights() as records:
+            value = np.asarray(pde.nonlinear_jvp(u, v.reshape(system.shape), grid), dtype=float)
+        return value.ravel(), records
+
+    _, base = jvp(np.zeros(n))  # the weights at v = 0
+    count = int(rings.colors.max()) + 1
+    # unknowns of a ring row: its S_loc entries and ≤ 2 + len(base) functionals' weights
+    extra = max(0, rings.widest + 2 + len(base) - count) + EXTRA_PROBES
+    probes = [(rings.colors == k).astype(float) for k in range(count)]
+    rng = np.random.default_rng(20231)
+    probes += [rng.standard_normal(n) for _ in range(extra)]
+    values, weights = [], np.zeros((len(base), n))
+    for k, probe in enumerate(probes):
+        value, records = jvp(probe)
+        if len(records) != len(base):
+            return None
+        if k < count:  # w(v) − w(0) = φ v on the cells of this color: φ there
+            mask = rings.colors == k
+            for q, ((_, w), (_, w0)) in enumerate(zip(records, base, strict=True)):
+                if w is not None:
+                    weights[q, mask] = (w - (0.0 if w0 is None else w0)).ravel()[mask]
+        values.append(value)
+    values = np.array(values)  # (probes, n)
+    data = np.empty(len(rings.rows))
+    for k, group in enumerate(rings.groups):
+        data[group] = values[k, rings.rows[group]]
+    outside = ~np.isin(rings.rows, rings.ring_rows)
+    rows, cols, entries = [rings.rows[outside]], [rings.cols[outside]], [data[outside]]
+    stack = np.array(probes)  # (probes, n)
+    for pole, (cells, disc) in enumerate(rings.discs):
+        basis = _orthonormal_rows(np.vstack([disc, weights[:, cells]]))
+        functionals = stack[:, cells] @ basis.T  # (probes, K)
+        for index in np.flatnonzero(rings.ring_pole == pole):
+            r, local = rings.ring_rows[index], rings.local[index]
+            design = np.hstack([stack[:, local], functionals])
+            target = values[:, r]
+            x, *_ = np.linalg.lstsq(design, target, rcond=None)
+            if np.linalg.norm(design @ x - target) > RING_RTOL * max(
+                np.linalg.norm(target), 1e-300
+            ):
+                return None
+            rows += [np.full(len(local) + len(cells), r)]
+            cols += [local, cells]
+            entries += [x[: len(local)], basis.T @ x[len(local) :]]
+    matrix = scipy.sparse.csr_matrix(
+        (np.concatenate(entries), (np.concatenate(rows), np.concatenate(cols))), shape=(n, n)
+    )
+    matrix.eliminate_zeros()
+    return matrix, count + extra + 1
+
+
 def linear_matrix(system) -> scipy.sparse.csr_matrix:
     """L = γ0 M − γ2 M² − a of the system's model (cached per system)."""
     cache = system.__dict__
@@ -214,6 +393,12 @@ def jacobian_matrix(system, u: Array, rng: np.random.Generator | None = None):
     exact = system.jacobian(u)(probe)
     if not np.array_equal(system.project(probe), probe):  # a projection: not this J
         return None
+    ringed = ring_nonlinear_matrix(system, u)
+    if ringed is not None:
+        matrix = (linear_matrix(system) + ringed[0]).tocsr()
+        error = system.norm((matrix @ probe.ravel()).reshape(system.shape) - exact)
+        if error <= CHECK_RTOL * system.norm(exact):
+            return matrix, ringed[1]
     for power in (1, 2):
         matrix = (linear_matrix(system) + nonlinear_matrix(system, u, power)).tocsr()
         error = system.norm((matrix @ probe.ravel()).reshape(system.shape) - exact)
@@ -272,7 +457,17 @@ def build(system, u: Array, shift: float | None) -> SparseLU | None:
         x -= columns @ (columns.T @ (weights * f)) / scale
         return x.reshape(system.shape)
 
-    entries = lu.L.nnz + lu.U.nnz
+    lower = lu.L  # (copies: one at a time)
+    column_counts = np.diff(lower.indptr).astype(float)
+    entries = lower.nnz
+    del lower
+    upper = lu.U
+    row_counts = np.bincount(upper.indices, minlength=upper.shape[0]).astype(float)
+    entries += upper.nnz
+    del upper
+    flops = float(column_counts @ row_counts)  # Σ_k |L_{:k}| |U_{k:}|
+    build_work = colors + 1 + FACTOR_WORK * flops / n
+    apply_work = SOLVE_WORK * entries / n
     info = {
         "colors": colors,
         "matrix_entries": int(matrix.nnz),
@@ -282,5 +477,9 @@ def build(system, u: Array, shift: float | None) -> SparseLU | None:
         "factor_s": factor,
         "border": k,
         "shift": s,
+        "factor_flops": flops,
+        "build_work": build_work,
+        "apply_work": apply_work,
     }
-    return SparseLU(apply, time.perf_counter() - started, info)
+    iterations = build_work / (1.0 + apply_work)
+    return SparseLU(apply, time.perf_counter() - started, info, iterations)

@@ -83,18 +83,32 @@ it was asked for (its ``tol``): one slow solve rebuilds it. A fresh two-level M 
 14, 26, 42, 46). The rule was a flat 20, which rebuilt it after every tight solve: five
 4.5 s builds per continuation point there, against 15–20 ms an iteration. (A looser
 10 + 6 per decade let Newton on the R = 20 h hexagons reach 32 iterations a step.)"""
+BUILD_SHARE = 0.5
+"""... plus this share of the build's own cost in Krylov iterations, where the preconditioner
+counts it (:attr:`.sparse_jacobian.SparseLU.build_iterations`: probing colors, the
+factorisation's multiply-adds and the solves' factor entries against a JVP, counted, not
+timed): a stale M is rebuilt only once one solve has spent half a build on it. The 100k
+ellipsoid's LU (455 colors, 39.7G multiply-adds, 80M factor entries: about 250
+iterations) is kept through a 20-iteration solve (the flat rule rebuilt it after 14, an
+80 s build); the band preconditioner of the spectral sphere reports none (its rule is the
+flat one, unchanged)."""
 SHIFT_RTOL = 3e-4
 """A kept preconditioner for a shift s serves shifts within this × the linear scale of it
 (Davidson's σ sits 0.003 × scale right of the spectrum and moves with the parameter)."""
 
 
-def rebuild_budget(tol: float) -> float:
-    """Applications of a kept preconditioner by a solve to ``tol`` that do not rebuild it."""
-    return REBUILD_BASE + REBUILD_PER_DECADE * max(0.0, -math.log10(tol))
+def rebuild_budget(tol: float, build_iterations: float = 0.0) -> float:
+    """Applications of a kept preconditioner by a solve to ``tol`` that do not rebuild it:
+    REBUILD_BASE + REBUILD_PER_DECADE × decades of ``tol`` + BUILD_SHARE ×
+    ``build_iterations`` (the build's counted cost in Krylov iterations; 0 where the
+    preconditioner reports none)."""
+    decades = max(0.0, -math.log10(tol))
+    return REBUILD_BASE + REBUILD_PER_DECADE * decades + BUILD_SHARE * build_iterations
 
 
 class PreconditionerCache(dict):
-    """The kept preconditioners, shift ↦ (state, uses, counted M, budget); one may
+    """The kept preconditioners, shift ↦ (state, uses, counted M, budget, build cost in
+    Krylov iterations); one may
     serve several systems (a continuation's, one per parameter value: M only has to
     approximate J, and J moves little from one step to the next)."""
 
@@ -236,7 +250,8 @@ class SteadySystem:
         :attr:`preconditioners` (shared by a continuation's systems) and reused while u
         stays within :data:`REUSE_RTOL` (relative RMS) of the state it was built at, the
         shift within :data:`SHIFT_RTOL`, and the Krylov solve since the last request
-        applied it at most :func:`rebuild_budget` of its ``tol`` times:
+        applied it at most :func:`rebuild_budget` of its ``tol`` and its build's counted
+        cost times (an expensive build is kept through slower solves):
         M only has to approximate J(u), and a stale one shows as a slow Krylov solve,
         after which it is rebuilt."""
         from . import preconditioner as band
@@ -245,14 +260,14 @@ class SteadySystem:
         cache = self.preconditioners
         key = None if shift is None else self._kept_shift(float(shift))
         u = np.asarray(u, dtype=float).reshape(self.shape)
-        budget = math.inf if tol is None else rebuild_budget(tol)
         kept = cache.get(key)
         if kept is not None:
-            reference, uses, counted, allowed = kept
+            reference, uses, counted, allowed, cost = kept
             close = self.rms(u - reference) <= REUSE_RTOL * self.rms(reference)
             if close and uses[0] <= allowed:
                 uses[0] = 0
-                cache[key] = (reference, uses, counted, budget)
+                budget = math.inf if tol is None else rebuild_budget(tol, cost)
+                cache[key] = (reference, uses, counted, budget, cost)
                 return counted
         built = band.build(self, u, shift)
         if built is None:  # finite volumes: the sparse LU of the assembled J
@@ -260,6 +275,8 @@ class SteadySystem:
         if built is None:  # (L − s)^{-1} is regular only for s ≥ the system's own shift
             built = self.shifted_inverse(None if shift is None else max(shift, self.shift))
         uses = [0]
+        cost = float(getattr(built, "build_iterations", 0.0))
+        budget = math.inf if tol is None else rebuild_budget(tol, cost)
 
         def counted(f: Array, built=built, uses=uses) -> Array:
             uses[0] += 1
@@ -267,7 +284,7 @@ class SteadySystem:
 
         cache.pop(key, None)  # a near shift's, replaced
         key = None if shift is None else float(shift)
-        cache[key] = (u.copy(), uses, counted, budget)
+        cache[key] = (u.copy(), uses, counted, budget, cost)
         band.remember(cache, key)
         return counted
 
