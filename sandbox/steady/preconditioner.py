@@ -70,6 +70,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.linalg
+from threadpoolctl import threadpool_limits
+
+from geometries.operators import threads
 
 Array = np.ndarray
 
@@ -80,8 +83,14 @@ FLOOR = 0.05
 no division by L's symbol near 0)."""
 SMOOTHING = True
 """Symmetric multiplicative form of Eq. (2) (two more J applications per use)."""
-MAX_BAND = 6000
-"""Most band unknowns (dense LU); a wider band is cut to the degrees of smallest |p − s|."""
+MAX_BAND = 3000
+"""Most band unknowns (dense LU); a wider band is cut to the degrees of smallest |p − s|.
+The build's cost grows as the cube (LU) and the square (the Galerkin products) of it, the
+Krylov counts hardly at all once the critical degrees are in: along the R = 60 h hexagon
+branch (288 × 144, bands of 2800–5600 below the cap of 6000) a regular continuation point
+took 37 / 22 CPU s with the cap at 6000 (builds up to 8.8 s), 24 / 20 at 4000, 19 / 21 at
+3000, 21 / 13 at 2000, with GMRES counts [5, 11, 10] and [5, 10, 10] down to 3000 and
+[7, 13, 11] at 2000 (one thread, the machine otherwise idle)."""
 FORM_RTOL = 0.1
 """Form (1) must reproduce N'(u)u to this relative error, else the linear part is used. A
 model of another form misses by O(1); form (1) itself misses by the aliasing of
@@ -339,18 +348,21 @@ def build(
         return BandPreconditioner(apply_diagonal, None, 0, time.perf_counter() - started, info)
     band = SphericalBand(operators, degrees)
     band_mu = -band.l * (band.l + 1.0) / radius**2
-    matrix = band.multiplication(c - 0.5 * operators.laplace(d))
-    matrix += 0.5 * (band_mu[:, None] + band_mu[None, :]) * band.multiplication(d)
-    matrix[np.diag_indices(band.size)] += gamma0 * band_mu - gamma2 * band_mu**2 - a - s
-    if shift is None:  # phase conditions: J is singular along the rotations
-        from .symmetry import symmetry_directions
+    # the Galerkin products and the dense LU are BLAS-3 work that the run's threads speed
+    # up (the steady solvers hold the BLAS at one thread for their tall-skinny work)
+    with threadpool_limits(threads.count(), user_api="blas"):
+        matrix = band.multiplication(c - 0.5 * operators.laplace(d))
+        matrix += 0.5 * (band_mu[:, None] + band_mu[None, :]) * band.multiplication(d)
+        matrix[np.diag_indices(band.size)] += gamma0 * band_mu - gamma2 * band_mu**2 - a - s
+        if shift is None:  # phase conditions: J is singular along the rotations
+            from .symmetry import symmetry_directions
 
-        directions, _ = symmetry_directions(system, u)
-        for g in directions:
-            column = band.gather(basis.forward(g))  # F_B g
-            # ⟨g, V_B x⟩ = Σ_j x_j ⟨g, φ_j⟩ with ⟨g, φ_j⟩ = factor_j R² (F_B g)_j
-            matrix -= scale * np.outer(column, band.factor * radius**2 * column)
-    lu = scipy.linalg.lu_factor(matrix, overwrite_a=True, check_finite=False)
+            directions, _ = symmetry_directions(system, u)
+            for g in directions:
+                column = band.gather(basis.forward(g))  # F_B g
+                # ⟨g, V_B x⟩ = Σ_j x_j ⟨g, φ_j⟩ with ⟨g, φ_j⟩ = factor_j R² (F_B g)_j
+                matrix -= scale * np.outer(column, band.factor * radius**2 * column)
+        lu = scipy.linalg.lu_factor(matrix, overwrite_a=True, check_finite=False)
 
     def apply(f: Array) -> Array:
         coefficients = basis.forward(np.asarray(f, dtype=float).reshape(system.shape))
