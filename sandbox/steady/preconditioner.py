@@ -83,14 +83,13 @@ FLOOR = 0.05
 no division by L's symbol near 0)."""
 SMOOTHING = True
 """Symmetric multiplicative form of Eq. (2) (two more J applications per use)."""
-MAX_BAND = 3000
+MAX_BAND = 6000
 """Most band unknowns (dense LU); a wider band is cut to the degrees of smallest |p − s|.
-The build's cost grows as the cube (LU) and the square (the Galerkin products) of it, the
-Krylov counts hardly at all once the critical degrees are in: along the R = 60 h hexagon
-branch (288 × 144, bands of 2800–5600 below the cap of 6000) a regular continuation point
-took 37 / 22 CPU s with the cap at 6000 (builds up to 8.8 s), 24 / 20 at 4000, 19 / 21 at
-3000, 21 / 13 at 2000, with GMRES counts [5, 11, 10] and [5, 10, 10] down to 3000 and
-[7, 13, 11] at 2000 (one thread, the machine otherwise idle)."""
+A build costs as the cube (LU) and the square (the Galerkin products) of the band, but a
+smaller cap does not pay: along the R = 60 h hexagon branch (288 × 144) a cap of 3000 cut a
+stable point's builds (19 against 37 CPU s, the same GMRES counts) and doubled or tripled
+the GMRES counts on the unstable branch past the fold (Σe ≈ 0.0166: [33, 106, 32] against
+[16, 37, 13] per Newton step, 71 against 30 CPU s; up to the 600-iteration cap)."""
 FORM_RTOL = 0.1
 """Form (1) must reproduce N'(u)u to this relative error, else the linear part is used. A
 model of another form misses by O(1); form (1) itself misses by the aliasing of
