@@ -73,9 +73,14 @@ Measured (one thread, 2 shared cores at load 1–6):
   pseudo-transient step (τ = 26 → 1300, residual 9.6e-5 → 1.7e-4). Each build is 80–88 s
   there (probing 52–61 s, factoring 24–25 s; 36 s at load 3), one per shift level of the
   pseudo-time steps and after a slow solve: 5 builds took 365 s of Newton's 431 s, peak
-  RSS 8.7 GB with the kept factors. The pole discs make 443 of the 455 colors: without
-  the 896 rows of the two rings next to the poles the columns need 12 (the next step:
-  those rows by another route).
+  RSS 8.7 GB with the kept factors. The pole discs made 443 of the 455 colors of S;
+- with the rings probed by least squares (26 JVPs: the colors of S_loc, the v = 0 probe
+  and the random ones), load 4.1–4.3: probing 1.8 s CPU / 3.5 s wall instead of 24.2 /
+  50.8, the same N' to 7e-15 of its largest entry, a build 16.6 s CPU / 30.2 s wall;
+  the 100k Newton rerun from t = 7000 (load 1.5–2.8, the cost-weighted rebuild rule):
+  7 builds of 17–23 s wall, 26 damped and pseudo-time steps (τ up to 1e6; GMRES 1–178)
+  in 278 s CPU, residual 9.6e-5 → 3.0e-5–1.5e-3, not converged (outside the basin),
+  peak RSS 9.9 GB (out/ellipsoid36/newton.log).
 """
 
 from __future__ import annotations
