@@ -70,6 +70,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.linalg
+from threadpoolctl import threadpool_limits
+
+from geometries.operators import threads
 
 Array = np.ndarray
 
@@ -344,18 +347,21 @@ def build(
         return BandPreconditioner(apply_diagonal, None, 0, time.perf_counter() - started, info)
     band = SphericalBand(operators, degrees)
     band_mu = -band.l * (band.l + 1.0) / radius**2
-    matrix = band.multiplication(c - 0.5 * operators.laplace(d))
-    matrix += 0.5 * (band_mu[:, None] + band_mu[None, :]) * band.multiplication(d)
-    matrix[np.diag_indices(band.size)] += gamma0 * band_mu - gamma2 * band_mu**2 - a - s
-    if shift is None:  # phase conditions: J is singular along the rotations
-        from .symmetry import symmetry_directions
+    # the Galerkin products and the dense LU are BLAS-3 work that the run's threads speed
+    # up (the steady solvers hold the BLAS at one thread for their tall-skinny work)
+    with threadpool_limits(threads.count(), user_api="blas"):
+        matrix = band.multiplication(c - 0.5 * operators.laplace(d))
+        matrix += 0.5 * (band_mu[:, None] + band_mu[None, :]) * band.multiplication(d)
+        matrix[np.diag_indices(band.size)] += gamma0 * band_mu - gamma2 * band_mu**2 - a - s
+        if shift is None:  # phase conditions: J is singular along the rotations
+            from .symmetry import symmetry_directions
 
-        directions, _ = symmetry_directions(system, u)
-        for g in directions:
-            column = band.gather(basis.forward(g))  # F_B g
-            # ⟨g, V_B x⟩ = Σ_j x_j ⟨g, φ_j⟩ with ⟨g, φ_j⟩ = factor_j R² (F_B g)_j
-            matrix -= scale * np.outer(column, band.factor * radius**2 * column)
-    lu = scipy.linalg.lu_factor(matrix, overwrite_a=True, check_finite=False)
+            directions, _ = symmetry_directions(system, u)
+            for g in directions:
+                column = band.gather(basis.forward(g))  # F_B g
+                # ⟨g, V_B x⟩ = Σ_j x_j ⟨g, φ_j⟩ with ⟨g, φ_j⟩ = factor_j R² (F_B g)_j
+                matrix -= scale * np.outer(column, band.factor * radius**2 * column)
+        lu = scipy.linalg.lu_factor(matrix, overwrite_a=True, check_finite=False)
 
     def apply(f: Array) -> Array:
         coefficients = basis.forward(np.asarray(f, dtype=float).reshape(system.shape))
