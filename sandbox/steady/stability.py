@@ -326,13 +326,12 @@ def _davidson(system, u, jacobian, k, start, tol, rng) -> tuple[Array, Array, fl
     VᵀW (not symmetric: J is self-adjoint only up to the grid's aliasing), and expands V by
     M r of the unconverged wanted ones (r = Jx − θx, M ≈ (J − σ)^{-1} the preconditioner
     at a shift σ right of the spectrum: the shift-invert direction without an inner
-    solve; σ = max(θ_max + :data:`MARGIN` × scale, MARGIN × scale) from the first Ritz values
-    on, moved as θ_max grows). Above :data:`MAX_BASIS` blocks V restarts from the Ritz
-    vectors (W follows without new products). Converged: every wanted residual ≤ ``tol``."""
+    solve). Above :data:`MAX_BASIS` blocks V restarts from the Ritz vectors (W follows
+    without new products). Converged: every wanted residual ≤ ``tol``."""
     _, scale = system.linear_extent
     block = _block(k)
     sigma = MARGIN * scale  # right of a stable state's spectrum (J ≤ 0), and close to it
-    precondition = None  # built after the first Rayleigh–Ritz, at the σ its Ritz values ask
+    precondition = system.preconditioner(u, sigma)
 
     def krylov(f: Array) -> Array:
         return system.to_krylov(system.project(f))
@@ -370,13 +369,8 @@ def _davidson(system, u, jacobian, k, start, tol, rng) -> tuple[Array, Array, fl
         if len(history) > STALL_ROUNDS and history[-1] > 0.5 * history[-1 - STALL_ROUNDS]:
             break
         top = float(np.max(wanted.real))
-        moved = top > sigma - 0.5 * MARGIN * scale  # σ stays right of the spectrum, and close
-        if moved:
+        if top > sigma - 0.5 * MARGIN * scale:  # σ stays right of the spectrum, and close
             sigma = top + MARGIN * scale
-        if moved or precondition is None:
-            # first built here, not at the σ of a stable state: a warm start's Ritz values
-            # put an unstable state's σ near its place at once (at R = 60 h past the fold,
-            # one M instead of two per point, 2-3 s each; six from a far start)
             precondition = system.preconditioner(u, sigma)
         corrections = []
         for i in np.flatnonzero(norms > tol):
