@@ -556,9 +556,10 @@ def test_stripes_and_hexagons_exchange_stability_at_the_amplitude_equations_valu
 def test_table1_sphere_loses_stability_at_the_linear_onset_in_sigma_e(tmp_path, capsys):
     """R = 20 h, Table I: the flat state's branch in Σe meets the degree of the linear
     theory (the largest −γ0λ_l − γ2λ_l² against a(Σe), λ_l = l(l+1)/R²: l = 15 at
-    Σe = −0.11296) with its 2l + 1 = 31 eigenvalues together, counted at the located point
-    though past it further degrees turn unstable within the step (36 at the step's end);
-    the page puts the seed's edges beside the branch."""
+    Σe = −0.11296) with its 2l + 1 = 31 eigenvalues together, counted at the located point;
+    past it the next degree turns unstable within the same step (36 unstable of the 36
+    computed at the step's end): located too, at its own onset, its multiplicity a lower
+    bound (5 of its 2l' + 1 computed). The page puts the seed's edges beside the branch."""
     import yaml
 
     from sandbox import theory
@@ -587,11 +588,16 @@ def test_table1_sphere_loses_stability_at_the_linear_onset_in_sigma_e(tmp_path, 
     scene = tmp_path / "flat.yaml"
     scene.write_text(yaml.safe_dump(raw))
     assert main(["continue", str(scene)]) == 0
+    following = int(np.argsort(rates)[-2])
+    second = (rates[following] - t0["a"]) / (t1["a"] - t0["a"])
     with netCDF4.Dataset(tmp_path / "flat.nc") as ds:
-        (i,) = np.flatnonzero(ds["special_point"][:] == 2)
+        i, j = np.flatnonzero(ds["special_point"][:] == 2)
         assert abs(float(ds["parameter"][i]) - onset) < 1e-8  # J = L is affine in Σe
         assert int(ds["multiplicity_point"][i]) == 2 * degree + 1
         assert int(ds["multiplicity_exact_point"][i]) == 1
+        assert abs(float(ds["parameter"][j]) - second) < 1e-8
+        assert int(ds["multiplicity_point"][j]) == 36 - (2 * degree + 1)
+        assert int(ds["multiplicity_exact_point"][j]) == 0
     assert main(["report", str(tmp_path / "flat.nc")]) == 0
     page = capsys.readouterr().out
     assert "31 real eigenvalue(s) cross zero" in page

@@ -697,7 +697,9 @@ def _multiplicity(
     point's crossing alone: it is the count where an end was incomplete (beyond the
     sphere's onset at degree l, l ± 1 turn unstable within the same step), and bounds the
     change from above where neither was (near-degenerate neighbours may fall inside the
-    cluster's width). (A fold counts as one: :func:`_locate_between` locates the count's
+    cluster's width). A cluster that reaches the last computed eigenvalue may be cut by
+    it (the next degree's crossing after the onset: 5 of its 2l' + 1 computed): the
+    change, a lower bound then. (A fold counts as one: :func:`_locate_between` locates the count's
     changes beside it as branch points.)"""
     change = abs(counts[1] - counts[0])
     complete = all(p.stability is None or p.stability.complete for p in ends)
@@ -707,10 +709,11 @@ def _multiplicity(
     values = found.eigenvalues[~found.symmetry]
     width = max(ZERO_TOL * found.scale, 10 * abs(crossing.real))
     if crossing.imag:  # a Hopf pair: the conjugate crosses with it, at the mirror image
-        cluster = int(np.sum(np.abs(values.real - crossing.real) <= width))
+        members = np.abs(values.real - crossing.real) <= width
     else:
-        cluster = int(np.sum(np.abs(values - crossing) <= width))
-    if not 0 < cluster < len(values):
+        members = np.abs(values - crossing) <= width
+    cluster = int(np.sum(members))
+    if cluster == 0 or members[-1]:  # none, or cut by the end of the computed spectrum
         return change, complete
     return (min(change, cluster) if complete else cluster), True
 
