@@ -489,9 +489,9 @@ def test_davidson_directions_stay_in_the_range_of_the_grid_projection():
 
 def test_kept_preconditioners_serve_a_family_and_are_rebuilt_after_a_slow_solve(monkeypatch):
     """One cache serves the systems of several parameter values (a continuation's); a kept
-    M is reused while u stays within REUSE_RTOL and the solve that used it took at most
-    rebuild_budget(tol) applications; a shift within SHIFT_RTOL × scale of a kept one
-    takes it."""
+    M is reused while u stays within KRYLOV_REUSE_RTOL (a Krylov solve's) or REUSE_RTOL
+    (Davidson's) and the solve that used it took at most rebuild_budget(tol)
+    applications; a shift within SHIFT_RTOL × scale of a kept one takes it."""
     preconditioner_module = importlib.import_module("sandbox.steady.preconditioner")
     system_module = importlib.import_module("sandbox.steady.system")
     builds = []
@@ -518,7 +518,9 @@ def test_kept_preconditioners_serve_a_family_and_are_rebuilt_after_a_slow_solve(
         m(f)
     rebuilt = second.preconditioner(u, tol=1e-2)  # over the budget: the solve was slow
     assert rebuilt is not m and len(builds) == 2
-    assert second.preconditioner(1.2 * u, tol=1e-2) is not rebuilt  # u moved by 20 %
+    assert system_module.KRYLOV_REUSE_RTOL == 0.5 and system_module.REUSE_RTOL == 0.1
+    assert second.preconditioner(1.4 * u, tol=1e-2) is rebuilt  # a Krylov solve's: 40 % kept
+    assert second.preconditioner(1.6 * u, tol=1e-2) is not rebuilt  # u moved by 60 %
     assert len(builds) == 3
     _, scale = first.linear_extent
     davidson = first.preconditioner(u, 0.003 * scale)
@@ -526,5 +528,8 @@ def test_kept_preconditioners_serve_a_family_and_are_rebuilt_after_a_slow_solve(
         davidson(f)
     near = second.preconditioner(u, (0.003 + 0.5 * system_module.SHIFT_RTOL) * scale)
     assert near is davidson and len(builds) == 4
-    assert second.preconditioner(u, 0.006 * scale) is not davidson
+    assert second.preconditioner(1.05 * u, 0.003 * scale) is davidson  # within 10 %
+    assert second.preconditioner(1.2 * u, 0.003 * scale) is not davidson  # Davidson's: 20 %
     assert len(builds) == 5
+    assert second.preconditioner(u, 0.006 * scale) is not davidson
+    assert len(builds) == 6

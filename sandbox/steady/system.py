@@ -74,7 +74,14 @@ from sandbox.solvers.linear import laplacian_basis
 Array = np.ndarray
 
 REUSE_RTOL = 0.1
-"""A kept preconditioner serves states within this relative RMS of the one it was built at"""
+"""A kept preconditioner serves states within this relative RMS of the one it was built at
+where no Krylov solve counts its applications (Davidson's corrections: a stale M there
+only slows the eigensolver down, unseen) ..."""
+KRYLOV_REUSE_RTOL = 0.5
+"""... and within this one for a Krylov solve, whose slow solve rebuilds it anyway (the
+budget below). At 0.1, a continuation corrector's Newton steps (each moving u by 13–37 %
+from the tangent's prediction at R = 60 h) rebuilt the 3 s band preconditioner at every
+step, six builds a point; at 0.5 their GMRES counts were the same."""
 REBUILD_BASE, REBUILD_PER_DECADE = 6, 4
 """... and only while the Krylov solve since the last request applied it (once per
 iteration) at most REBUILD_BASE + REBUILD_PER_DECADE × the decades of residual reduction
@@ -248,7 +255,8 @@ class SteadySystem:
 
         Building costs (seconds at 576 × 288), so the last one per shift is kept in
         :attr:`preconditioners` (shared by a continuation's systems) and reused while u
-        stays within :data:`REUSE_RTOL` (relative RMS) of the state it was built at, the
+        stays within :data:`REUSE_RTOL` (:data:`KRYLOV_REUSE_RTOL` for a Krylov solve;
+        relative RMS) of the state it was built at, the
         shift within :data:`SHIFT_RTOL`, and the Krylov solve since the last request
         applied it at most :func:`rebuild_budget` of its ``tol`` and its build's counted
         cost times (an expensive build is kept through slower solves):
@@ -263,7 +271,8 @@ class SteadySystem:
         kept = cache.get(key)
         if kept is not None:
             reference, uses, counted, allowed, cost = kept
-            close = self.rms(u - reference) <= REUSE_RTOL * self.rms(reference)
+            reuse = REUSE_RTOL if tol is None else KRYLOV_REUSE_RTOL
+            close = self.rms(u - reference) <= reuse * self.rms(reference)
             if close and uses[0] <= allowed:
                 uses[0] = 0
                 budget = math.inf if tol is None else rebuild_budget(tol, cost)
