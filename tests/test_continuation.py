@@ -303,25 +303,15 @@ def test_regula_falsi_stops_when_its_next_estimate_is_within_tol_of_the_last_tri
     assert min(above) - max(below) > tol  # stopped by the estimate, not by the width
 
 
-@pytest.mark.parametrize(
-    ("rates", "expected"),
-    [
-        # rising count: one mode at s = 1/2, then two at s = 6/5
-        ([(1.0, -0.5), (1.0, -1.2), (1.0, -1.2)], [(0.5, 1), (1.2, 2)]),
-        # falling count: two modes at s = 4/5, then one at s = 3/2
-        ([(-1.0, 1.5), (-1.0, 0.8), (-1.0, 0.8)], [(0.8, 2), (1.5, 1)]),
-    ],
-)
-def test_every_crossing_of_a_step_is_located_in_arclength_order(monkeypatch, rates, expected):
-    """A synthetic branch p = s with eigenvalues α s + β (and −5): one step from s = 0 to
-    s = 2 in which the unstable count changes by 3 at two places. Both crossings are
-    located, each with its multiplicity, and marked in arclength order, whether the
-    count rises or falls along the step."""
+def locate_in_one_step(monkeypatch, eigenvalues, parameter, slope) -> list[tuple]:
+    """The special points that :func:`_locate_between` marks in one step from s = 0 to
+    s = 2 of a synthetic branch: p = ``parameter(s)``, dp/ds ∝ ``slope(s)``, the spectrum
+    ``eigenvalues(s)`` (every step's correction exact); (kind, s, p, multiplicity) each."""
     from sandbox.steady import continuation as cont
     from sandbox.steady.stability import Stability
 
     def point(s: float, with_stability: bool = True) -> cont.BranchPoint:
-        values = np.array([alpha * s + beta for alpha, beta in rates] + [-5.0], dtype=complex)
+        values = np.array(eigenvalues(s), dtype=complex)
         values = values[np.argsort(-values.real, kind="stable")]
         found = Stability(
             eigenvalues=values,
@@ -332,57 +322,9 @@ def test_every_crossing_of_a_step_is_located_in_arclength_order(monkeypatch, rat
             scale=1.0,
         )
         return cont.BranchPoint(
-            parameter=s,
+            parameter=parameter(s),
             u=np.array([s]),
-            tangent=(np.array([0.0]), 1.0),
-            arclength=s,
-            step=s,
-            residual=0.0,
-            newton_iterations=1,
-            krylov_iterations=[],
-            amplitude=s,
-            energy=0.0,
-            stability=found if with_stability else None,
-        )
-
-    def describe(corrected, tangent, arclength, step, with_stability=True, near=None):
-        return point(arclength, with_stability)
-
-    marked = []
-
-    def mark(found, kind, multiplicity, eigenvalue, exact):
-        marked.append((kind, found.arclength, multiplicity))
-
-    monkeypatch.setattr(cont, "_step", lambda family, a, s, tol: (s, None, 1.0))
-    cont._locate_between(None, point(0.0), point(2.0), 2.0, 1e-10, 1e-6, 4, describe, mark)
-    assert [m[0] for m in marked] == ["branch", "branch"]
-    for (_, s, multiplicity), (s_expected, m_expected) in zip(marked, expected, strict=True):
-        assert (s, multiplicity) == (pytest.approx(s_expected, abs=2e-6), m_expected)
-
-
-def test_a_fold_and_branch_points_in_one_step_are_located_apart(monkeypatch):
-    """A synthetic branch p(s) = 1 − (s − 1)² with eigenvalues s − 1/2 (twice), s − 1 (the
-    fold's own mode) and −5: one step from s = 0 (stable) to s = 2 (3 unstable) holds a
-    branch point of two modes at s = 1/2 (p = 3/4, where the stable stretch ends) and the
-    fold at s = 1 (p = 1). Both are located and marked in arclength order; the fold's own
-    mode, which turns unstable at the fold, is not taken for a third branch point."""
-    from sandbox.steady import continuation as cont
-    from sandbox.steady.stability import Stability
-
-    def point(s: float, with_stability: bool = True) -> cont.BranchPoint:
-        values = np.array([s - 0.5, s - 0.5, s - 1.0, -5.0], dtype=complex)
-        found = Stability(
-            eigenvalues=values,
-            residuals=np.zeros(4),
-            eigenvectors=np.zeros((4, 1)),
-            symmetry=np.zeros(4, dtype=bool),
-            unstable_modes=int(np.sum(values.real > cont.ZERO_TOL)),
-            scale=1.0,
-        )
-        return cont.BranchPoint(
-            parameter=1 - (s - 1) ** 2,
-            u=np.array([s]),
-            tangent=(np.array([1.0]), -2 * (s - 1)),
+            tangent=(np.array([1.0]), slope(s)),
             arclength=s,
             step=s,
             residual=0.0,
@@ -403,6 +345,45 @@ def test_a_fold_and_branch_points_in_one_step_are_located_apart(monkeypatch):
 
     monkeypatch.setattr(cont, "_step", lambda family, a, s, tol: (s, None, 1.0))
     cont._locate_between(None, point(0.0), point(2.0), 2.0, 1e-10, 1e-6, 4, describe, mark)
+    return marked
+
+
+@pytest.mark.parametrize(
+    ("rates", "expected"),
+    [
+        # rising count: one mode at s = 1/2, then two at s = 6/5
+        ([(1.0, -0.5), (1.0, -1.2), (1.0, -1.2)], [(0.5, 1), (1.2, 2)]),
+        # falling count: two modes at s = 4/5, then one at s = 3/2
+        ([(-1.0, 1.5), (-1.0, 0.8), (-1.0, 0.8)], [(0.8, 2), (1.5, 1)]),
+    ],
+)
+def test_every_crossing_of_a_step_is_located_in_arclength_order(monkeypatch, rates, expected):
+    """A synthetic branch p = s with eigenvalues α s + β (and −5): one step from s = 0 to
+    s = 2 in which the unstable count changes by 3 at two places. Both crossings are
+    located, each with its multiplicity, and marked in arclength order, whether the
+    count rises or falls along the step."""
+
+    def point(s: float) -> list[float]:
+        return [alpha * s + beta for alpha, beta in rates] + [-5.0]
+
+    marked = locate_in_one_step(monkeypatch, point, lambda s: s, lambda s: 1.0)
+    assert [m[0] for m in marked] == ["branch", "branch"]
+    for (_, s, _, multiplicity), (s_expected, m_expected) in zip(marked, expected, strict=True):
+        assert (s, multiplicity) == (pytest.approx(s_expected, abs=2e-6), m_expected)
+
+
+def test_a_fold_and_branch_points_in_one_step_are_located_apart(monkeypatch):
+    """A synthetic branch p(s) = 1 − (s − 1)² with eigenvalues s − 1/2 (twice), s − 1 (the
+    fold's own mode) and −5: one step from s = 0 (stable) to s = 2 (3 unstable) holds a
+    branch point of two modes at s = 1/2 (p = 3/4, where the stable stretch ends) and the
+    fold at s = 1 (p = 1). Both are located and marked in arclength order; the fold's own
+    mode, which turns unstable at the fold, is not taken for a third branch point."""
+    marked = locate_in_one_step(
+        monkeypatch,
+        lambda s: [s - 0.5, s - 0.5, s - 1.0, -5.0],
+        lambda s: 1 - (s - 1) ** 2,
+        lambda s: -2 * (s - 1),
+    )
     assert [m[0] for m in marked] == ["branch", "fold"]
     (_, s_branch, p_branch, multiplicity), (_, s_fold, p_fold, _) = marked
     assert (s_branch, p_branch, multiplicity) == (pytest.approx(0.5), pytest.approx(0.75), 2)
