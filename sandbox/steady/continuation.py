@@ -597,10 +597,10 @@ def _locate_between(family, a, c, ds, tol, locate_tol, eigenvalues, describe, ma
         located and marked in arclength order: the (m+1)-th eigenvalue's crossing first, m
         the smaller count; where fewer crossed there (its multiplicity) than the count
         changed by, the next index's crossing between it and the end where the count is
-        larger (at the R = 60 h hexagons' lower edge, 3 modes at Σe = −0.1021, then 5 more
-        before the fold). Each trial's eigensolver starts from the nearest point's
-        eigenvectors (the trials jump about the bracket: the last one's may be the
-        farthest)."""
+        larger (at the R = 60 h hexagons' lower edge: 3 modes at Σe = −0.1021, then 2 at
+        −0.10246, before the fold at −0.10258). Each trial's eigensolver starts from the
+        nearest point's eigenvectors (the trials jump about the bracket: the last one's
+        may be the farthest)."""
         index = min(low.unstable_modes, high.unstable_modes)
         rising = high.unstable_modes > low.unstable_modes
         remaining = abs(high.unstable_modes - low.unstable_modes)
@@ -634,9 +634,8 @@ def _locate_between(family, a, c, ds, tol, locate_tol, eigenvalues, describe, ma
             low, high = (located, high) if rising else (low, located)
             if remaining <= 0 or min(_spectrum_size(p) for p in (low, high)) <= index:
                 break
-            if test(low) * test(high) >= 0 or abs(
-                high.arclength - low.arclength
-            ) <= locate_tol * abs(ds):
+            width = abs(high.arclength - low.arclength)
+            if test(low) * test(high) >= 0 or width <= locate_tol * abs(ds):
                 break  # no further crossing bracketed
         for located, kind, multiplicity, crossing, exact in sorted(
             found, key=lambda f: f[0].arclength
