@@ -95,8 +95,9 @@ BUILD_SHARE = 0.5
 counts it (:attr:`.sparse_jacobian.SparseLU.build_iterations`: probing colors, the
 factorisation's multiply-adds and the solves' factor entries against a JVP, counted, not
 timed): a stale M is rebuilt only once one solve has spent half a build on it. The 100k
-ellipsoid's LU (455 colors, 39.7G multiply-adds, 80M factor entries: about 250
-iterations) is kept through a 20-iteration solve (the flat rule rebuilt it after 14, an
+ellipsoid's LU (39.7G multiply-adds, 80M factor entries: about 250 iterations with
+455 probing colors, 95 with the 26 of the pole rings' least-squares probing) is kept
+through a 20-iteration solve (the flat rule rebuilt it after 14, an
 80 s build); the band preconditioner of the spectral sphere reports none (its rule is the
 flat one, unchanged)."""
 SHIFT_RTOL = 3e-4
