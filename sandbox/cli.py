@@ -511,11 +511,12 @@ def build_parser() -> argparse.ArgumentParser:
     steady.add_argument("--tol", type=float, help="Newton's ||F||/||u|| (default 1e-10)")
     steady.add_argument(
         "--globalisation",
-        choices=("auto", "line_search", "pseudo_transient"),
+        choices=("auto", "line_search", "pseudo_transient", "implicit_euler"),
         default="auto",
         help="auto: Newton's line search, pseudo-time steps where it stalls (default); "
         "line_search: give up where it stalls; pseudo_transient: pseudo-time steps from "
-        "the first step",
+        "the first step; implicit_euler: solved implicit Euler steps of growing length "
+        "(they follow the flow)",
     )
     steady.add_argument(
         "--subspace",

@@ -40,6 +40,28 @@ whose residual is not finite or grows by more than :data:`PSEUDO_GROWTH` is refu
 flow reaches from the guess (a stable one, or a saddle only if the guess lies on its
 stable manifold); with ``globalisation="pseudo_transient"`` it is used from the first step.
 
+Those steps are linearised (one Newton step each) and τ grows on every accepted one, so
+that on a slowly coarsening lattice they stop following the flow: a refused step is one
+whose residual grows tenfold. ``globalisation="implicit_euler"`` solves each step instead
+(:func:`_implicit_euler_step`: Newton on G(v) = F(v) − (v − u)/τ, each iteration
+contracting ‖G‖, halved up to :data:`EULER_BACKTRACKS` times, to ‖G‖ ≤ :data:`EULER_RTOL`
+‖F(u)‖ in at most :data:`EULER_ITERATIONS` iterations), refuses a step it cannot solve so
+(τ / :data:`EULER_CUT`), and lets τ grow (SER, at least × :data:`EULER_GAIN`) only after a
+step solved in at most :data:`EULER_EASY` iterations: the iterates then follow the
+gradient flow (its steps are a gradient flow's minimising movements, where J − 1/τ is
+negative definite), and end, as τ → ∞, in Newton's quadratic convergence. Measured:
+on the tests' 10 : 12.5 : 15 h ellipsoid (48 × 24, Eq. 34, random data at t = 3000) the
+line search fails, "auto" converges after 87 pseudo-time steps whose residual jumps
+between 1.3e-4 and 2.7e-3 (τ up to 1e9 and back, 15 s), "implicit_euler" after 47
+(τ ≤ 650 until the last 4, 19 s; tests/test_steady_implicit_euler.py). On the 100k
+ellipsoid (448 × 224, ``benchmarks/ellipsoid_hexagons_100k.py``) the flow itself does
+not settle in reach: from t = 7000 (76 disclinations) its rate falls to a minimum at
+t ≈ 56000 (RMS ∂t u / RMS u = 4.8e-6), near a saddle (2 unstable eigenvalues of J,
++1.4e-5 and +2.6e-6), and grows again as the state leaves it; J there has three
+eigenvalues −1e-7, −5e-7, −1.1e-6 (the lattice's rotations, symmetries of a sphere that
+the triaxial surface breaks weakly), along which Newton's step is 97 % of its length,
+3.8 ‖u‖: far beyond the linear model, so Newton fails there too.
+
 The residual reported per iteration is ‖F_⊥(u)‖/‖u‖ (area-weighted RMS of both), F_⊥ = F
 − Σ_k ⟨F, g_k⟩ g_k the rate transverse to the group orbit: the bordered system solves
 F(u) + Σ_k μ_k g_k = 0, whose solutions are the relative equilibria. Where the grid
@@ -82,7 +104,7 @@ MIN_STEP = 2.0**-12
 """Smallest step of the line search before Newton gives up."""
 RESTART = 60
 """GMRES restart length."""
-GLOBALISATIONS = ("auto", "line_search", "pseudo_transient")
+GLOBALISATIONS = ("auto", "line_search", "pseudo_transient", "implicit_euler")
 """How :func:`solve` reaches the basin of Newton's convergence (module docstring)."""
 MAX_PSEUDO_STEPS = 300
 """Most pseudo-transient steps of :func:`solve`."""
@@ -103,6 +125,21 @@ SHIFT_LEVELS = 8.0
 """Pseudo-transient preconditioners are built at shifts scale · 8^k only (k ≤ 0)."""
 PSEUDO_GROWTH = 10.0
 """A pseudo-transient step whose residual grows by more than this is refused."""
+EULER_RTOL = 0.1
+"""``"implicit_euler"``: a pseudo-time step is solved, ‖G(v)‖ ≤ this × ‖F(u)‖ (G of
+:func:`_implicit_euler_step`) ..."""
+EULER_ITERATIONS = 4
+"""... in at most this many Newton iterations, each contracting ‖G‖ (else it is refused
+and τ divided by :data:`EULER_CUT`)."""
+EULER_BACKTRACKS = 3
+"""... where a full iteration does not decrease ‖G_⊥‖, it is halved up to this many times."""
+EULER_GAIN = 2.0
+"""τ grows by at least this factor after a step solved in at most :data:`EULER_EASY`
+iterations ..."""
+EULER_EASY = 2
+"""... (more: τ is kept)."""
+EULER_CUT = 4.0
+"""A refused implicit Euler step is retried with τ divided by this."""
 
 
 class NewtonError(RuntimeError):
@@ -132,6 +169,8 @@ class SteadyState:
             pseudo-transient step).
         pseudo_steps: pseudo-transient steps among the iterations (0: plain Newton).
         pseudo_times: the pseudo-time step τ of each of them.
+        euler_iterations: ``"implicit_euler"``: the Newton iterations that solved each
+            pseudo-time step (empty otherwise).
         symmetries: names of the generators whose phase conditions were imposed.
         subspace: the invariant subspace Newton ran in (None: the full space).
         multipliers: the Lagrange multipliers μ of the last step (≈ 0 at convergence).
@@ -147,6 +186,7 @@ class SteadyState:
     step_lengths: list[float] = field(default_factory=list)
     pseudo_steps: int = 0
     pseudo_times: list[float] = field(default_factory=list)
+    euler_iterations: list[int] = field(default_factory=list)
     symmetries: list[str] = field(default_factory=list)
     multipliers: list[float] = field(default_factory=list)
     seconds: float = 0.0
@@ -360,8 +400,9 @@ def solve(
         msg = f"globalisation: {globalisation!r} is not one of {', '.join(GLOBALISATIONS)}"
         raise ValueError(msg)
     if deflate:  # pseudo-time steps follow the flow, into the very states deflated
-        if globalisation == "pseudo_transient":
-            raise ValueError("globalisation: 'pseudo_transient' cannot deflate; use 'auto'")
+        if globalisation in ("pseudo_transient", "implicit_euler"):
+            msg = f"globalisation: {globalisation!r} cannot deflate; use 'auto'"
+            raise ValueError(msg)
         globalisation = "line_search"
     started = time.perf_counter()
     restricted = subspace_of(state.grid, subspace)
@@ -383,7 +424,9 @@ def solve(
     multipliers = np.zeros(0)
     if not np.isfinite(residuals[0]):
         raise NewtonError("the guess has a non-finite rate", residuals)
-    shift = scale if globalisation == "pseudo_transient" else 0.0  # 1/τ; 0: Newton
+    euler = globalisation == "implicit_euler"
+    euler_iterations: list[int] = []  # Newton iterations of each implicit Euler step
+    shift = scale if globalisation in ("pseudo_transient", "implicit_euler") else 0.0  # 1/τ
     while residuals[-1] > tol:
         if not shift and newton_steps >= max_iterations:
             msg = f"Newton did not reach ‖F‖/‖u‖ ≤ {tol:g} in {max_iterations} iterations"
@@ -394,8 +437,40 @@ def solve(
                 f"{max_pseudo_steps} steps"
             )
             raise NewtonError(msg, residuals, u)
-        jacobian = system.jacobian(u)
+        preconditioner = None  # the last step's M: no reference kept while one is built
         eta = forcing_tolerance(residuals, tol, forcing)
+        if euler:  # an implicit Euler step of length τ = 1/shift, solved
+            attempts += 1
+            stepped = _implicit_euler_step(system, u, rate, shift, directions, eta, restricted)
+            if stepped is None:
+                shift *= EULER_CUT  # refused: a shorter pseudo-time step
+                continue
+            trial, trial_rate, iterations, inner, multipliers = stepped
+            trial_residual = system.residual(
+                trial, transverse_rate(system, trial, trial_rate, directions)[0]
+            )
+            step, newton_steps = 0.0, 0
+            pseudo_times.append(1.0 / shift)
+            euler_iterations.append(inner)
+            if inner <= EULER_EASY:  # switched evolution relaxation, at least EULER_GAIN
+                shift /= max(EULER_GAIN, residuals[-1] / max(trial_residual, 1e-300))
+            shift = max(shift, NEWTON_SHIFT * scale)  # there the steps are Newton's
+            krylov.append(iterations)
+            u, rate = trial, trial_rate
+            steps.append(step)
+            directions, names = _directions(system, u, phase_conditions, restricted)
+            transverse, drift = transverse_rate(system, u, rate, directions)
+            residuals.append(system.residual(u, transverse))
+            if residuals[-1] > tol and shift <= NEWTON_SHIFT * scale and _stalled(residuals):
+                raise _floor_error(residuals, tol, u)
+            if verbose:
+                print(
+                    f"newton {len(krylov):2d}: residual {residuals[-1]:.3e}, "
+                    f"{iterations} Krylov iterations, implicit Euler step {pseudo_times[-1]:.3g} "
+                    f"({inner} Newton iterations), symmetries {names}"
+                )
+            continue
+        jacobian = system.jacobian(u)
         if shift:  # (J − 1/τ) δ = −F: one implicit Euler step of length τ
 
             def operator(v: Array, jacobian=jacobian, shift=shift) -> Array:
@@ -482,12 +557,72 @@ def solve(
         step_lengths=steps,
         pseudo_steps=len(pseudo_times),
         pseudo_times=pseudo_times,
+        euler_iterations=euler_iterations,
         symmetries=names,
         multipliers=[float(mu) for mu in multipliers],
         seconds=time.perf_counter() - started,
         system=system,
         subspace=subspace,
     )
+
+
+def _implicit_euler_step(
+    system: SteadySystem,
+    u: Array,
+    rate: Array,
+    shift: float,
+    directions: Array,
+    eta: float,
+    restricted: Subspace | None,
+) -> tuple[Array, Array, int, int, Array] | None:
+    """The implicit Euler step v of length τ = 1/``shift`` from u, solved:
+
+        G(v) = F(v) − (v − u)/τ = 0        (transverse to the orbit at u: the border),
+
+    by Newton from v = u, (J(v) − 1/τ) d = −G(v) by GMRES (tolerance ``eta``, the
+    preconditioner of J − 1/τ at v, kept across iterations and steps: :mod:`.system`),
+    to ‖G_⊥(v)‖ ≤ :data:`EULER_RTOL` ‖F_⊥(u)‖ in at most :data:`EULER_ITERATIONS`
+    iterations, each decreasing ‖G_⊥‖. Returns (v, F(v), GMRES iterations, Newton
+    iterations, the last multipliers), or None where the step is not solved so (then
+    τ is too long for the nonlinearity: the caller shortens it). For τ → ∞ the step is
+    Newton's on F."""
+    _, scale = system.linear_extent
+    size = system.norm(transverse_rate(system, u, rate, directions)[0])
+    v, g = u, rate
+    g_size, total = size, 0
+    for inner in range(1, EULER_ITERATIONS + 1):
+        preconditioner = None  # the last iteration's M: no reference kept while one is built
+        jacobian = system.jacobian(v)
+
+        def operator(x: Array, jacobian=jacobian) -> Array:
+            return jacobian(x) - shift * system.project(x)
+
+        preconditioner = system.preconditioner(v, _preconditioner_shift(shift, scale), tol=eta)
+        rhs = -g
+        if restricted is not None:
+            operator = restricted.operator(operator)
+            preconditioner = restricted.operator(preconditioner)
+            rhs = restricted.restrict(rhs)
+        delta, multipliers, iterations, _ = bordered_solve(
+            system, operator, rhs, Border.phase(directions), eta, preconditioner
+        )
+        total += iterations
+        if restricted is not None:
+            delta = restricted.restrict(delta)
+        for _ in range(EULER_BACKTRACKS + 1):  # the full step, then halved ones
+            trial = v + delta
+            trial_rate = system.rate(trial)
+            trial_g = trial_rate - shift * (trial - u)
+            trial_size = system.norm(transverse_rate(system, trial, trial_g, directions)[0])
+            if np.isfinite(trial_size) and trial_size < g_size:
+                break
+            delta = 0.5 * delta
+        else:
+            return None
+        v, g, g_size = trial, trial_g, trial_size
+        if g_size <= EULER_RTOL * size:
+            return v, trial_rate, total, inner, multipliers
+    return None
 
 
 def _preconditioner_shift(shift: float, scale: float) -> float | None:

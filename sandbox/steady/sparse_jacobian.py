@@ -80,11 +80,16 @@ Measured (one thread, 2 shared cores at load 1–6):
   the 100k Newton rerun from t = 7000 (load 1.5–2.8, the cost-weighted rebuild rule):
   7 builds of 17–23 s wall, 26 damped and pseudo-time steps (τ up to 1e6; GMRES 1–178)
   in 278 s CPU, residual 9.6e-5 → 3.0e-5–1.5e-3, not converged (outside the basin),
-  peak RSS 9.9 GB (out/ellipsoid36/newton.log).
+  peak RSS 9.9 GB (out/ellipsoid36/newton.log). With at most :data:`MAX_FACTORS` = 2
+  factors kept (the older ones dropped and collected before each build) the same Newton
+  run, stopped after 240 s wall: 6 builds, the same residuals, peak RSS 4.6 GB against
+  9.9 GB (5 builds, each level's factors kept, up to :data:`.preconditioner.MAX_KEPT`)
+  and 6.9 GB (3 builds) before (load 1–4.5; out/helper37/mem_*.log).
 """
 
 from __future__ import annotations
 
+import gc
 import time
 import weakref
 from dataclasses import dataclass, field
@@ -111,6 +116,12 @@ colors + 1 JVPs (probing, the check) + FACTOR_WORK × flops / n. Calibrated once
 the 100k ellipsoid (448 × 224, load 2: a JVP 49.5 ms = 494 ns per unknown, the
 factorisation 11.5 s for 39.7G of them, 0.29 ns each); a constant, so that the rebuild
 rule it feeds (:func:`.system.rebuild_budget`) is deterministic."""
+MAX_FACTORS = 2
+"""Most sparse LU factors one preconditioner cache (:class:`.system.PreconditionerCache`)
+holds, the last built: before a build the older ones are dropped from it (:func:`make_room`).
+Each holds L and U, 0.96 GB on the 100k ellipsoid, and pseudo-time steps ask for one per
+shift level: kept for every level (four, :data:`.preconditioner.MAX_KEPT`), the 100k Newton
+run peaked at 9.9 GB RSS. Two serve pseudo-time steps that alternate between two levels."""
 SOLVE_WORK = 2.2e-3
 """The cost of one factor entry in the two triangular solves of an application, in the
 same units (87 ms for 79.8M entries there: 1.09 ns each)."""
@@ -413,6 +424,26 @@ def jacobian_matrix(system, u: Array, rng: np.random.Generator | None = None):
     return None
 
 
+_BUILT: list = []
+"""(weak reference to the cache, its key, weak reference to the SparseLU) of every build,
+oldest first (:func:`make_room`)."""
+
+
+def make_room(cache) -> None:
+    """Drop from ``cache`` (a :class:`.system.PreconditionerCache`) the sparse LU factors
+    built for it but the :data:`MAX_FACTORS` − 1 last ones, so that with the one about to
+    be built it holds at most :data:`MAX_FACTORS`; other preconditioners stay. The garbage
+    collector then frees them (a kept preconditioner may refer to itself, so dropping it
+    frees nothing until a collection), and the ones the cache replaced since."""
+    gc.collect()
+    _BUILT[:] = [entry for entry in _BUILT if entry[0]() is not None and entry[2]() is not None]
+    mine = [entry for entry in _BUILT if entry[0]() is cache]
+    for entry in mine[: max(0, len(mine) - (MAX_FACTORS - 1))]:
+        cache.pop(entry[1], None)
+        _BUILT.remove(entry)
+    gc.collect()
+
+
 def build(system, u: Array, shift: float | None) -> SparseLU | None:
     """M ≈ (J(u) − s)^{-1} (s = ``shift``, 0 for None, with the phase conditions' term of
     the module docstring) by the sparse LU of the assembled J; None where the grid is not
@@ -445,6 +476,9 @@ def build(system, u: Array, shift: float | None) -> SparseLU | None:
                 [rho * scipy.sparse.csr_matrix(rows), None],
             ]
         )
+    cache = getattr(system, "preconditioners", None)
+    if cache is not None:
+        make_room(cache)  # older factors go before this build
     factor_started = time.perf_counter()
     try:
         lu = scipy.sparse.linalg.splu(matrix.tocsc(), permc_spec=ORDERING)
@@ -487,4 +521,7 @@ def build(system, u: Array, shift: float | None) -> SparseLU | None:
         "apply_work": apply_work,
     }
     iterations = build_work / (1.0 + apply_work)
-    return SparseLU(apply, time.perf_counter() - started, info, iterations)
+    built = SparseLU(apply, time.perf_counter() - started, info, iterations)
+    if cache is not None:  # the key the cache keeps it under (.system.SteadySystem)
+        _BUILT.append((weakref.ref(cache), None if shift is None else s, weakref.ref(built)))
+    return built
