@@ -385,8 +385,10 @@ def test_pattern_preconditioner_keeps_newton_steps_under_30_krylov(monkeypatch):
 
 def test_a_stalled_davidson_widens_its_block_before_arnoldi(monkeypatch):
     """Where Davidson stalls for k with its leading pairs converged (a k that cuts a
-    near-degenerate cluster), "auto" asks it for k + max(4, k/2) and keeps the k rightmost;
-    Arnoldi runs where that stalls too, or where nothing had converged. Davidson is
+    near-degenerate cluster), "auto" asks it for the end of the stalled pair's cluster
+    among the stalled block's Ritz values (for k + max(4, k/2), the block, where that
+    cluster ends within k or no values are known) and keeps the k rightmost; Arnoldi runs
+    where that stalls too, or where nothing had converged. Davidson is
     replaced by a stand-in that stalls as told and then answers with the exact pairs of
     the flat sphere (ARPACK's, shuffled): l = 7 (15 copies), l = 6 (13). The wider block
     starts from the stalled block's Ritz vectors."""
@@ -401,12 +403,13 @@ def test_a_stalled_davidson_widens_its_block_before_arnoldi(monkeypatch):
     starts: list = []
     stalled_ritz = exact.eigenvectors[:5]
 
-    def davidson_that_stalls(times: int, leading: int):
+    def davidson_that_stalls(times: int, leading: int, values=None):
         def davidson(system, u, jacobian, k, start, tol, rng):
             asked.append(k)
             starts.append(start)
             if len(asked) <= times:
-                raise module.DavidsonError("stalled (made to by the test)", leading, stalled_ritz)
+                message = "stalled (made to by the test)"
+                raise module.DavidsonError(message, leading, stalled_ritz, values)
             chosen = shuffle[shuffle < k]
             return exact.eigenvalues[chosen], exact.eigenvectors[chosen], exact.sigma
 
@@ -430,6 +433,22 @@ def test_a_stalled_davidson_widens_its_block_before_arnoldi(monkeypatch):
         fallen = steady.stability(model, state, k=6)
         assert asked == calls and fallen.method == "arnoldi"
         np.testing.assert_allclose(fallen.eigenvalues.real, rates[first], atol=1e-8)
+    # with the stalled block's Ritz values: widened to the end of the stalled pair's
+    # cluster (here 3 + 4 = 7, relative spread 1e-4 inside it), not to the whole block (10),
+    # which would cut the next cluster
+    _, scale = SteadySystem(model, grid).linear_extent
+    block_values = scale * np.array([3, 3, 3, 2, 2 * (1 + 1e-4), 2, 2, 1.5, 1.5, 1.0]) * 1e-2
+    assert module._cluster_end(block_values, 3, scale) == 7
+    assert module._cluster_end(block_values, 0, scale) == 3
+    asked.clear()
+    monkeypatch.setattr(module, "_davidson", davidson_that_stalls(1, 3, block_values))
+    found = steady.stability(model, state, k=6)
+    assert asked == [6, 7] and found.method == "davidson"
+    np.testing.assert_allclose(found.eigenvalues.real, rates[first], atol=1e-8)
+    asked.clear()  # the cluster ends within k: the whole block, as without values
+    monkeypatch.setattr(module, "_davidson", davidson_that_stalls(1, 2, block_values))
+    steady.stability(model, state, k=6)
+    assert asked == [6, 10]
 
 
 def test_symmetry_modes_are_the_eigenpairs_nearest_the_span_one_per_direction():

@@ -86,12 +86,19 @@ class DavidsonError(RuntimeError):
     """Davidson did not converge (``method="auto"`` then runs Arnoldi). ``leading``: how
     many of the rightmost wanted Ritz pairs had converged, in order, when it stopped;
     ``ritz``: the block's Ritz vectors then (grid values), from which a wider block starts
-    (:func:`_davidson_widening`)."""
+    (:func:`_davidson_widening`), and ``values`` their Ritz values (rightmost first)."""
 
-    def __init__(self, message: str, leading: int = 0, ritz: Array | None = None):
+    def __init__(
+        self,
+        message: str,
+        leading: int = 0,
+        ritz: Array | None = None,
+        values: Array | None = None,
+    ):
         super().__init__(message)
         self.leading = leading
         self.ritz = ritz
+        self.values = values
 
 
 @dataclass
@@ -396,18 +403,23 @@ def _davidson(system, u, jacobian, k, start, tol, rng) -> tuple[Array, Array, fl
         order = np.argsort(-wanted.real, kind="stable")
         leading = int(np.argmin(np.append(norms[order] <= tol, False)))
         block_vectors = np.array([_grid_vector(system, ritz[:, i]) for i in range(ritz.shape[1])])
-        raise DavidsonError(msg, leading, block_vectors)
+        raise DavidsonError(msg, leading, block_vectors, theta)
     vectors = np.array([_grid_vector(system, ritz[:, i]) for i in range(k)])
     return theta[:k], vectors, sigma
 
 
 def _davidson_widening(system, u, jacobian, k, start, tol, rng) -> tuple[Array, Array, float]:
     """:func:`_davidson` for k, and where it stalls with its leading pairs converged, for
-    as many as its block held, :func:`_block` (the k rightmost of those): a k that cuts a
-    cluster of nearly equal eigenvalues (the icosahedral lattices' multiplets of 3, 4 and
-    5, split by 1e-4 of their value on Gauss rings) leaves the cut cluster's Ritz vectors
-    unconverged, while a wider block holds the whole cluster. The wider block starts from
-    the stalled block's Ritz vectors: the converged pairs and the cut cluster's are nearly
+    k′ > k (the k rightmost of those): a k that cuts a cluster of nearly equal eigenvalues
+    (the icosahedral lattices' multiplets of 3, 4 and 5, split by 1e-4 of their value on
+    Gauss rings) leaves the cut cluster's Ritz vectors unconverged, while a block that
+    ends where the cluster ends holds all of it. k′ is the end of the stalled pair's
+    cluster among the stalled block's Ritz values (:func:`_cluster_end`), or as many as
+    the block held where that cluster ends within k: asking for the whole block can cut
+    the next cluster (at the R = 60 h unstable hexagons, Σe = 0.0398, k = 8 cut a
+    quadruplet at 0.018252 × scale and k′ = 12 the multiplet after it at 0.017636: both
+    stalled, and Arnoldi took 28,700 products, 340 s). The wider block starts from the
+    stalled block's Ritz vectors: the converged pairs and the cut cluster's are nearly
     there (at the R = 60 h hexagons' branch point, Σe = −0.1021: 373 products from the
     branch's previous eigenvectors). Raises DavidsonError where both stall, or where no pair
     converged (the flat state, where M is the exact (L − σ)^{-1} and the corrections add
@@ -416,12 +428,35 @@ def _davidson_widening(system, u, jacobian, k, start, tol, rng) -> tuple[Array, 
         return _davidson(system, u, jacobian, k, start, tol, rng)
     except DavidsonError as error:
         wider = min(_block(k), system.size - 2)  # as many as the stalled block held
+        if error.values is not None and error.leading < len(error.values):
+            _, scale = system.linear_extent
+            end = _cluster_end(error.values, error.leading, scale)
+            wider = end if end > k else wider
         if wider <= k or error.leading == 0:  # nothing converged: not a cut cluster
             raise
         start = error.ritz
     eigenvalues, vectors, sigma = _davidson(system, u, jacobian, wider, start, tol, rng)
     order = np.argsort(-eigenvalues.real, kind="stable")[:k]
     return eigenvalues[order], vectors[order], sigma
+
+
+CLUSTER_RTOL = 1e-3
+"""Ritz values within this × their size (plus 1e-6 × the linear scale) of the stalled one
+belong to its cluster: a lattice's multiplets are split by about 1e-4 of their value on
+Gauss rings, neighbouring multiplets lie 3 % apart (0.018252 and 0.017636 × scale at
+R = 60 h)."""
+
+
+def _cluster_end(values: Array, index: int, scale: float) -> int:
+    """One past the last of ``values`` (rightmost first) in the cluster of ``values[index]``:
+    the count that holds that whole cluster."""
+    values = np.asarray(values)
+    centre = values[index]
+    near = np.abs(values - centre) <= CLUSTER_RTOL * abs(centre) + 1e-6 * scale
+    end = index
+    while end < len(values) and near[end]:
+        end += 1
+    return int(end)
 
 
 def _block(k: int) -> int:
