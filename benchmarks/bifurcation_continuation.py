@@ -16,6 +16,10 @@ point (``experiments/bifurcation_R60_hex_down.yaml``; its start state is recompu
 ``sandbox run experiments/bifurcation_R60_hex_guess.yaml`` where it is missing).
 
     python benchmarks/bifurcation_continuation.py [--scene S] [--points 40] [--threads 2]
+        [--keep BRANCH.nc]
+
+Each row also gives the branch's arclength and Σe range: a step control that takes smaller
+steps does 40 points faster but covers less of the branch.
 """
 
 from __future__ import annotations
@@ -39,8 +43,11 @@ KINDS = {1: "fold", 2: "branch", 3: "hopf"}
 CLI = "import sys; from sandbox.cli import main; sys.exit(main(sys.argv[1:]))"
 
 
-def measure(scene: Path, points: int, threads: str) -> dict:
-    """Run the continuation and read its file (see the module docstring)."""
+def measure(scene: Path, points: int, threads: str, keep: Path | None = None) -> dict:
+    """Run the continuation and read its file (see the module docstring); ``keep``: where
+    to copy the branch file (a study may use it)."""
+    import shutil
+
     import xarray as xr
 
     with tempfile.TemporaryDirectory() as folder:
@@ -70,6 +77,10 @@ def measure(scene: Path, points: int, threads: str) -> dict:
             grid = "x".join(str(ds.sizes[d]) for d in ds["u_point"].dims[1:])
             eigenvalues = ds.sizes.get("eigenvalue", 0)
             ended = ds.attrs.get("ended", "")
+            arclength = float(ds["arclength_point"].values[-1])
+            low, high = float(ds["parameter"].min()), float(ds["parameter"].max())
+        if keep is not None:
+            shutil.copyfile(output, keep)
     return {
         "scene": scene.name,
         "grid": grid,
@@ -77,6 +88,8 @@ def measure(scene: Path, points: int, threads: str) -> dict:
         "threads": threads,
         "points": n,
         "special": "; ".join(special) or "-",
+        "arclength": round(arclength, 4),
+        "parameter_range": f"{low:.5g} … {high:.5g}",
         "wall_s": round(wall, 1),
         "cpu_s": round(cpu, 1),
         "wall_s_per_point": round(wall / n, 1),
@@ -99,17 +112,23 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--points", type=int, default=40)
     parser.add_argument("--threads", default="2")
     parser.add_argument("--results", type=Path, default=RESULTS)
+    parser.add_argument("--keep", type=Path, help="copy the branch file here (a new file)")
     args = parser.parse_args(argv)
-    row = measure(args.scene.resolve(), args.points, args.threads)
+    if args.keep is not None and args.keep.exists():
+        parser.error(f"--keep: {args.keep} exists; name a new file")
+    row = measure(args.scene.resolve(), args.points, args.threads, args.keep)
     for key, value in row.items():
         print(f"{key:>18}: {value}")
-    new = not args.results.exists() or not args.results.read_text().startswith("scene,")
-    mode = "w" if new else "a"
-    with open(args.results, mode, newline="") as handle:
-        writer = csv.DictWriter(handle, fieldnames=list(row))
-        if new:
-            writer.writeheader()
-        writer.writerow(row)
+    earlier = []
+    if args.results.exists() and args.results.read_text().startswith("scene,"):
+        with open(args.results, newline="") as handle:
+            earlier = list(csv.DictReader(handle))
+    rows = [*earlier, row]  # the union of the columns: older rows lack the newer ones
+    fields = list(dict.fromkeys(key for r in rows for key in r))
+    with open(args.results, "w", newline="") as handle:
+        writer = csv.DictWriter(handle, fieldnames=fields)
+        writer.writeheader()
+        writer.writerows(rows)
     return 0 if row["exit"] == 0 and np.isfinite(row["cpu_s"]) else 1
 
 
