@@ -26,17 +26,36 @@ also its sparse-LU preconditioner's builds (:mod:`sandbox.steady.sparse_jacobian
 number, wall seconds of each, its probing and factoring parts, the shifts, the colors,
 J's entries, the factors' MB) and the process's peak RSS.
 
-Measured (2 shared cores, load 5.5–6.2; HEAD 38b28a4 with the preconditioner cache of
-22cbc48, then in the working tree): step 1 stops at t = 7000 (hexagons, 337 dimples, 76
-disclinations, relative rate 9.7e-5) in 175 s wall / 59 s CPU. Newton, with the sparse
-LU now on finite volumes: GMRES 1, 20, 1 on the first three steps (was 600, the cap,
-with (L − s)^{-1}), but the line search cuts them to 1/64, 1/128, 1/128 (the state is
-still coarsening, outside Newton's basin), and pseudo-transient continuation follows the
-flow (τ = 26 → 1300 in 10 steps of 1–6 GMRES iterations; residual 9.6e-5 → 7.5e-5 →
-1.7e-4). It is stopped after 431 s wall / 171 s CPU: 5 LU builds took 365 s of it
-(88, 80, 80, 80, 36 s: probing 455 colors 52–61 s, factoring 24–25 s; 958 MB of
-factors each, peak RSS 8.7 GB with the kept ones): 606 s in all, no steady state, the
-10-minute target not met.
+Measured before (2 shared cores, load 5.5–6.2; HEAD 38b28a4): step 1 stops at t = 7000
+(hexagons, 337 dimples, 76 disclinations, relative rate 9.7e-5) in 175 s wall / 59 s
+CPU; Newton (``auto``) with the sparse LU: GMRES 1, 20, 1 on the first steps, the line
+search cuts them to 1/64–1/128, pseudo-time steps follow (τ = 26 → 1300, residual 9.6e-5
+→ 1.7e-4); 5 LU builds of 80–88 s (455 probing colors), stopped after 606 s in all. With
+the pole rings probed by least squares (26 colors, builds 17–23 s; HEAD 0b39f14, load
+1.5–2.8): 26 steps (τ up to 1e6) in 278 s CPU, residual 3.0e-5–1.5e-3, peak RSS 9.9 GB.
+
+Measured now (HEAD 739a4aa, ``--globalisation implicit_euler``, the default here; load
+1.0–2.2, the machine otherwise idle): step 1 stops at t = 7000 as before in 41 s wall /
+66 s CPU; Newton then takes 31 solved implicit Euler steps in the remaining 559 s wall
+(525 s CPU): τ = 26 → 6760 (steps 22–27; 1–3 Newton iterations each, GMRES 1–145 per
+step, 8 LU builds of 16–47 s wall), residual 9.6e-5 → 1.4e-5 (step 21) → 3.8e-6 (step 27)
+→ 5.4e-6 (step 31): the steps follow the flow over about 88000 τ_h, and the flow there
+leaves a saddle. Peak RSS 4.5 GB (9.9 GB before: at most 2 LU factors kept now,
+:data:`sandbox.steady.sparse_jacobian.MAX_FACTORS`). 600 s in all, no steady state: the
+10-minute target is not met, and not for want of a faster solver:
+``benchmarks/ellipsoid_soft_modes.py`` measures why. Continued by sbdf2 for 2e5 τ_h
+after the hand-off (12.5 min wall) the flow does not settle: its relative rate dips to
+4.8e-6 at t ≈ 56000 and to 1.9e-6 at t ≈ 200000 (disclinations 76 → 38 → 34) and grows
+again each time, the states there being near saddles (1–3 positive eigenvalues of J,
++2e-6 … +4e-5), and J has three eigenvalues −1.6e-8 … −1.3e-6 (against the linear scale
+0.038) whose modes are 93–97 % the lattice's rigid rotations, a sphere's symmetries that
+the triaxial surface breaks weakly. Near the rate's minima Newton's step, 3.5–15.7 ‖u‖,
+lies 94–100 % along the softest of them, a rotation far beyond the linear model: at none
+of the four states measured (t = 0, 48000, 56000, 200000 after the hand-off) does a step
+t δ, t = 1 … 1/64, lower the residual, so no later hand-off found is in Newton's basin,
+and the implicit Euler steps, which follow the flow, inherit its pace. (At equal
+physical time the implicit Euler steps cost about twice the sbdf2 steps here: 88000 τ_h
+in 559 s against about 260 s.)
 
     python benchmarks/ellipsoid_hexagons_100k.py [--tol 1e-8] [--eigenvalues K] [--out DIR]
         [--min-newton S]
@@ -64,6 +83,9 @@ RUN = ROOT / "experiments" / "ellipsoid_hexagons_100k.yaml"
 STEADY = ROOT / "experiments" / "ellipsoid_hexagons_100k_steady.yaml"
 TARGET_S = 600.0
 """The issue's target: random data to the steady state in at most 10 minutes."""
+
+GLOBALISATION = "implicit_euler"
+"""Newton's globalisation (:data:`sandbox.steady.newton.GLOBALISATIONS`)."""
 
 THREADS = {"OPENBLAS_NUM_THREADS": "1", "NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
 
@@ -99,7 +121,9 @@ class _Tee(io.TextIOBase):
         return self.stream.write(text)
 
 
-def newton(steady_scene: Path, start: Path, tol: float, budget: float) -> dict:
+def newton(
+    steady_scene: Path, start: Path, tol: float, budget: float, globalisation: str = GLOBALISATION
+) -> dict:
     """Newton from the last frame of ``start`` as ``sandbox steady`` runs it, stopped after
     ``budget`` wall seconds: wall and CPU time, load, the residuals per iteration, the
     state where it converged (``u``, else None)."""
@@ -131,7 +155,9 @@ def newton(steady_scene: Path, start: Path, tol: float, budget: float) -> dict:
     tee, result = _Tee(sys.stdout), None
     try:
         with contextlib.redirect_stdout(tee):
-            result = solve(plan.model, plan.state, tol=tol, verbose=True)
+            result = solve(
+                plan.model, plan.state, tol=tol, globalisation=globalisation, verbose=True
+            )
     except OutOfTimeError:
         pass
     finally:
@@ -148,6 +174,8 @@ def newton(steady_scene: Path, start: Path, tol: float, budget: float) -> dict:
     }
     residuals = [float(x) for x in re.findall(r"residual ([0-9.eE+-]+),", "".join(tee.text))]
     krylov = [int(x) for x in re.findall(r"(\d+) Krylov iterations", "".join(tee.text))]
+    taus = re.findall(r"(?:implicit Euler|pseudo-time) step ([0-9.eE+-]+)", "".join(tee.text))
+    inner = re.findall(r"\((\d+) Newton iterations\)", "".join(tee.text))
     if result is not None:
         residuals = [float(x) for x in result.residuals]
         krylov = [int(k) for k in result.krylov_iterations]
@@ -156,6 +184,9 @@ def newton(steady_scene: Path, start: Path, tol: float, budget: float) -> dict:
     row["residuals"] = " ".join(f"{x:.3e}" for x in residuals)
     row["residual_last"] = residuals[-1] if residuals else float("nan")
     row["krylov_per_step"] = " ".join(str(k) for k in krylov)
+    row["globalisation"] = globalisation
+    row["pseudo_times"] = " ".join(taus)
+    row["euler_iterations"] = " ".join(inner)
     row["lu_builds"] = len(builds)
     row["lu_build_s"] = " ".join(f"{b['seconds']:.1f}" for b in builds)
     row["lu_assembly_s"] = " ".join(f"{b['assembly_s']:.1f}" for b in builds)
@@ -240,13 +271,16 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--min-newton", type=float, default=120.0, help="Newton's least wall budget (s)"
     )
+    parser.add_argument(
+        "--globalisation", default=GLOBALISATION, help="Newton's (sandbox steady's option)"
+    )
     args = parser.parse_args(argv)
     run_file = ROOT / args.out / "ellipsoid_hexagons_100k.nc"
     run_file.unlink(missing_ok=True)  # this benchmark's own output, rewritten each time
     sandbox = [shutil.which("sandbox") or "sandbox"]
     run = timed([*sandbox, "run", str(RUN), "-o", str(run_file)])
     budget = max(TARGET_S - run["wall_s"], args.min_newton)
-    steady = newton(STEADY, run_file, args.tol, budget)
+    steady = newton(STEADY, run_file, args.tol, budget, args.globalisation)
     u = steady.pop("u")
     row: dict[str, float | int | str] = {"tol": args.tol}
     row |= {f"run_{key}": value for key, value in run.items()}

@@ -2,14 +2,19 @@
 # Newton-Krylov (sandbox.steady.newton.solve) from the time-integrated state to the steady
 # state of Eq. (34), ||F(u)|| / ||u|| <= --tol (area norms; F = du/dt, so the criterion is
 # the relative rate of the time-stepping stop, 1e-4 there); the same surface, grid and
-# model, the first step's last frame as the guess. Measured: still too slow here. With
-# the linear part's inverse as preconditioner GMRES took 600 iterations per Newton step;
-# with the sparse LU of the assembled J (sandbox.steady.sparse_jacobian) 1-20, but the
-# guess (still coarsening) is outside Newton's basin: damped steps, then pseudo-time
-# steps along the flow, and 5 LU builds of 80-88 s at load 6 (benchmarks/results/
-# ellipsoid_hexagons_100k.csv).
+# model, the first step's last frame as the guess. Measured: no steady state in reach.
+# With the sparse LU of the assembled J (sandbox.steady.sparse_jacobian) GMRES takes
+# 1-145 iterations per step (600, the cap, with the linear part's inverse), and with
+# --globalisation implicit_euler (solved implicit Euler steps) the residual falls from
+# 9.6e-5 to 3.8e-6 in 27 steps (tau up to 6760, 8 LU builds of 16-47 s, peak RSS 4.5 GB),
+# then grows with the flow, which leaves a saddle there: 559 s after step 1's 41 s, 600 s
+# in all at load 1-2 (benchmarks/results/ellipsoid_hexagons_100k.csv). The flow passes
+# near saddles for 2e5 tau_h and more, and J has three eigenvalues -1.6e-8 ... -1.3e-6
+# (the lattice's near-rotations) that carry 94-100 % of Newton's step
+# (benchmarks/ellipsoid_soft_modes.py).
 #   nice -n 10 sandbox steady experiments/ellipsoid_hexagons_100k_steady.yaml \
-#       -o out/ellipsoid31/ellipsoid_hexagons_100k_steady.nc --tol 1e-8 --eigenvalues 0
+#       -o out/ellipsoid31/ellipsoid_hexagons_100k_steady.nc --tol 1e-8 --eigenvalues 0 \
+#       --globalisation implicit_euler
 geometry: {kind: ellipsoid, a: 40, b: 50, c: 60}
 grid: {shape: [448, 224], method: fd}
 model:

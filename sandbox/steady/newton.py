@@ -57,10 +57,11 @@ between 1.3e-4 and 2.7e-3 (τ up to 1e9 and back, 15 s), "implicit_euler" after 
 ellipsoid (448 × 224, ``benchmarks/ellipsoid_hexagons_100k.py``) the flow itself does
 not settle in reach: from t = 7000 (76 disclinations) its rate falls to a minimum at
 t ≈ 56000 (RMS ∂t u / RMS u = 4.8e-6), near a saddle (2 unstable eigenvalues of J,
-+1.4e-5 and +2.6e-6), and grows again as the state leaves it; J there has three
-eigenvalues −1e-7, −5e-7, −1.1e-6 (the lattice's rotations, symmetries of a sphere that
-the triaxial surface breaks weakly), along which Newton's step is 97 % of its length,
-3.8 ‖u‖: far beyond the linear model, so Newton fails there too.
++1.5e-5 and +2.2e-6), and grows again as the state leaves it; J there has three
+eigenvalues −1.0e-7, −4.7e-7, −1.1e-6 whose modes are 94–97 % the pattern's rigid
+rotations (symmetries of a sphere that the triaxial surface breaks weakly), and Newton's
+step, 3.8 ‖u‖, is 96 % along the softest: far beyond the linear model, so Newton fails
+there too (``benchmarks/ellipsoid_soft_modes.py``).
 
 The residual reported per iteration is ‖F_⊥(u)‖/‖u‖ (area-weighted RMS of both), F_⊥ = F
 − Σ_k ⟨F, g_k⟩ g_k the rate transverse to the group orbit: the bordered system solves
