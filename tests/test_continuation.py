@@ -602,3 +602,32 @@ def test_a_branch_starts_from_a_guess_outside_the_correctors_basin():
     first = branch.points[0]
     assert first.parameter == 0.1 and first.residual <= 1e-8
     assert np.max(np.abs(first.u)) > 0.5  # the pattern, not the flat state
+
+
+def test_a_crossing_cluster_cut_by_the_computed_spectrum_counts_itself_as_a_lower_bound():
+    """The R = 60 h hexagons' second branch point (Σe = −0.102465, 8 eigenvalues): 3
+    unstable, 3 symmetry modes, and the crossing pair at −8e-8 last in the spectrum, while
+    the step's count rose by 5 (to the 8 of 8 computed at the fold). The pair may be cut
+    by the spectrum's end: multiplicity 2, not exact (the other crossings lie beyond the
+    computed spectrum), not the change of 5; with a stable eigenvalue after it, 2, exact."""
+    from types import SimpleNamespace
+
+    from sandbox.steady.continuation import _multiplicity
+
+    def located(values, symmetry):
+        found = SimpleNamespace(
+            eigenvalues=np.array(values, dtype=complex),
+            symmetry=np.array(symmetry, dtype=bool),
+            scale=1.0,
+            complete=True,
+        )
+        return SimpleNamespace(stability=found)
+
+    low = SimpleNamespace(stability=SimpleNamespace(complete=True))
+    high = SimpleNamespace(stability=SimpleNamespace(complete=False))  # 8 of 8 unstable
+    values = [1.24e-5] * 3 + [0.0] * 3 + [-7.96e-8, -8.52e-8]
+    cut = located(values, [False] * 3 + [True] * 3 + [False] * 2)
+    crossing = complex(-7.96e-8)
+    assert _multiplicity("branch", cut, crossing, (0, 5), (low, high)) == (2, False)
+    whole = located([*values, -2.2e-5], [False] * 3 + [True] * 3 + [False] * 3)
+    assert _multiplicity("branch", whole, crossing, (0, 5), (low, high)) == (2, True)

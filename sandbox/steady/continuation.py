@@ -697,9 +697,14 @@ def _multiplicity(
     sphere's onset at degree l, l ± 1 turn unstable within the same step), and bounds the
     change from above where neither was (near-degenerate neighbours may fall inside the
     cluster's width). A cluster that reaches the last computed eigenvalue may be cut by
-    it (the next degree's crossing after the onset: 5 of its 2l' + 1 computed): the
-    change, a lower bound then. (A fold counts as one: :func:`_locate_between` locates the count's
-    changes beside it as branch points.)"""
+    it: the change where both ends' counts are complete (the plane's hexagons crossing
+    u = 0, 4 zero modes at the end of the spectrum, 2 crossing), else its size, a lower
+    bound (the next degree's crossing after the onset: 5 of its 2l' + 1 computed; at the
+    R = 60 h hexagons, Σe = −0.102465, a pair at the end of the spectrum where the count
+    rose by at least 5 over the step: the other crossings lie beyond the computed
+    spectrum, wherever they are). (A fold counts
+    as one: :func:`_locate_between` locates the count's changes beside it as branch
+    points.)"""
     change = abs(counts[1] - counts[0])
     complete = all(p.stability is None or p.stability.complete for p in ends)
     found = point.stability
@@ -712,8 +717,10 @@ def _multiplicity(
     else:
         members = np.abs(values - crossing) <= width
     cluster = int(np.sum(members))
-    if cluster == 0 or members[-1]:  # none, or cut by the end of the computed spectrum
+    if cluster == 0:
         return change, complete
+    if members[-1]:  # cut by the end of the computed spectrum
+        return (change, True) if complete else (cluster, False)
     return (min(change, cluster) if complete else cluster), True
 
 
