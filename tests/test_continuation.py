@@ -631,3 +631,17 @@ def test_a_crossing_cluster_cut_by_the_computed_spectrum_counts_itself_as_a_lowe
     assert _multiplicity("branch", cut, crossing, (0, 5), (low, high)) == (2, False)
     whole = located([*values, -2.2e-5], [False] * 3 + [True] * 3 + [False] * 3)
     assert _multiplicity("branch", whole, crossing, (0, 5), (low, high)) == (2, True)
+
+
+def test_a_branch_filled_by_a_located_point_says_max_points_was_reached(tmp_path):
+    """max_points = 3 on the small sphere's trivial branch: a = 1.02, 1.00 and the
+    branch point located before 0.98 fill it; the file says why the branch ended (it
+    said nothing, as if the run had been cut off)."""
+    import yaml
+
+    scene = tmp_path / "branch.yaml"
+    scene.write_text(yaml.safe_dump(sphere_scene(tmp_path, eigenvalues=10, max_points=3)))
+    assert main(["continue", str(scene)]) == 0
+    with netCDF4.Dataset(tmp_path / "branch.nc") as ds:
+        assert list(ds["special_point"][:]) == [0, 0, 2]
+        assert ds.ended == "max_points = 3 reached"

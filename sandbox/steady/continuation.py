@@ -528,7 +528,8 @@ def trace(
         corrected, new_tangent, cosine = candidate
         point = describe(corrected, new_tangent, current.arclength + ds, ds)
         _locate_between(family, current, point, ds, tol, locate_tol, eigenvalues, describe, mark)
-        if len(branch.points) >= max_points:
+        if len(branch.points) >= max_points:  # filled by the located special points
+            branch.ended = f"max_points = {max_points} reached"
             break
         keep(point)
         current = point
