@@ -19,6 +19,7 @@ from sandbox.studies.bifurcation import (
     approach,
     branch_edges,
     read_study,
+    refinement,
     stable_stretches,
     verdict,
 )
@@ -330,3 +331,31 @@ def test_approach_extrapolates_the_least_stable_eigenvalue_beyond_the_symmetry_m
     assert math.isnan(approach(np.array([0.5, 0.6]), np.array(slow))["sigma_e"])
     aliased = [[6e-6, 1e-6, -2e-6, lam, -9e-5] for lam in (-6e-5, -3e-5)]  # rotations ~6e-6
     assert approach(np.array([-0.20, -0.21]), np.array(aliased))["eigenvalue"] == -3e-5
+
+
+def test_an_edge_on_several_grids_is_checked_against_the_finest():
+    """The R = 40 h refinement as measured: the lower edge at −0.2166 on 192 × 96 but
+    −0.371 on 288 × 144 and 384 × 192 (the coarse grid differs, the middle one agrees);
+    b2 at 4.168 on 192 × 96, not reached to Σe = 16 on 288 × 144 (differs); an edge on
+    one grid, and the finest grid's own row, get no verdict."""
+    rho_kappa2 = 1.768
+    rows = [
+        ("hexagon_lower", "192 × 96", -0.2166),
+        ("hexagon_lower", "288 × 144", -0.371006),
+        ("hexagon_lower", "384 × 192", -0.371006 + 1e-8),
+        ("hexagon_upper", "192 × 96", 4.168),
+        ("hexagon_upper", "288 × 144", math.nan),
+        ("labyrinth_lower", "192 × 96", 3.356),
+    ]
+    table = pd.DataFrame(
+        [
+            {"radius": 40.0, "edge": e, "grid": g, "sigma_e": v, "rho_kappa2": rho_kappa2}
+            for e, g, v in rows
+        ]
+    )
+    checked = refinement(table)
+    assert list(checked["refinement"]) == ["differs", "agrees", "", "differs", "", ""]
+    assert list(checked["refined_on"][:2]) == ["384 × 192", "384 × 192"]
+    assert checked["refined_on"][3] == "288 × 144"
+    both_missing = table.iloc[3:5].assign(sigma_e=math.nan)
+    assert list(refinement(both_missing)["refinement"]) == ["agrees", ""]

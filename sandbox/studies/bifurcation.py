@@ -265,6 +265,40 @@ def verdict(point: float, low: float, high: float, stable_side: int) -> str:
     return "transient" if beyond else "left early"
 
 
+REFINEMENT_TOL = 1e-3
+"""An edge on two grids agrees where the two Σe differ by at most this × ρκ²."""
+
+
+def _unknowns(grid: str) -> int:
+    return int(np.prod([int(n) for n in grid.split(" × ")]))
+
+
+def refinement(table: pd.DataFrame) -> pd.DataFrame:
+    """``table`` with, for each edge found on several grids of one radius, the finest
+    grid (``refined_on``) and whether this grid's edge survives it (``refinement``:
+    ``agrees``, both Σe within :data:`REFINEMENT_TOL` × ρκ² or both not reached;
+    ``differs`` else: this grid is too coarse for the edge); empty on the finest grid
+    and where the edge has one grid."""
+    table = table.copy()
+    table["refined_on"], table["refinement"] = "", ""
+    for _, rows in table.groupby(["radius", "edge"], sort=False):
+        if rows["grid"].nunique() < 2:
+            continue
+        finest = rows.loc[rows["grid"].map(_unknowns).idxmax()]
+        for i, row in rows.iterrows():
+            if row["grid"] == finest["grid"]:
+                continue
+            found = np.isfinite([row["sigma_e"], finest["sigma_e"]])
+            if found.all():
+                shift = abs(row["sigma_e"] - finest["sigma_e"])
+                close = shift <= REFINEMENT_TOL * row["rho_kappa2"]
+            else:
+                close = not found.any()
+            table.loc[i, "refined_on"] = finest["grid"]
+            table.loc[i, "refinement"] = "agrees" if close else "differs"
+    return table
+
+
 def _read_table(path: str | None, name: str) -> pd.DataFrame | None:
     if path is None:
         return None
@@ -519,7 +553,9 @@ def compute(spec: dict[str, Any]) -> Result:
             }
             rows.append(row)
     table = pd.DataFrame(rows).sort_values(["radius", "edge"], kind="stable").reset_index(drop=True)
-    # an edge on several grids (a refinement check): in the study file's order
+    # an edge on several grids (a refinement check): in the study file's order, each
+    # against the finest
+    table = refinement(table)
     notes = {
         "branches": len(branches),
         "radii": ", ".join(f"{r:g}" for r in sorted({b["radius"] for b in branches})),

@@ -34,6 +34,11 @@ VERDICT_WORDS = {
     ),
 }
 
+REFINEMENT_WORDS = {
+    "agrees": " It holds on the finer {} grid.",
+    "differs": " The finer {} grid does not reproduce it: this grid is too coarse for it.",
+}
+
 
 def _interval(low: float, high: float) -> str:
     return f"{min(low, high):.4g} … {max(low, high):.4g}"
@@ -77,6 +82,7 @@ def findings(result) -> list[str]:
             )
         elif row["edge"] != "hexagon_lower" and np.isfinite(row["a_zero"]):
             text += f" (Table I's a = 0 at Σe = {row['a_zero']:.4g}.)"
+        text += REFINEMENT_WORDS.get(row.get("refinement", ""), "").format(row["refined_on"])
         findings.append(text)
         for study, low, high, verdict, extra in (
             (
