@@ -36,6 +36,7 @@ VERDICT_WORDS = {
 
 REFINEMENT_WORDS = {
     "agrees": " It holds on the finer {} grid.",
+    "neither": " The finer {} grid finds none either, over its own range.",
     "differs": " The finer {} grid does not reproduce it: this grid is too coarse for it.",
 }
 
@@ -82,7 +83,10 @@ def findings(result) -> list[str]:
             )
         elif row["edge"] != "hexagon_lower" and np.isfinite(row["a_zero"]):
             text += f" (Table I's a = 0 at Σe = {row['a_zero']:.4g}.)"
-        text += REFINEMENT_WORDS.get(row.get("refinement", ""), "").format(row["refined_on"])
+        verdict = row.get("refinement", "")
+        if verdict == "agrees" and math.isnan(row["sigma_e"]):
+            verdict = "neither"
+        text += REFINEMENT_WORDS.get(verdict, "").format(row["refined_on"])
         findings.append(text)
         for study, low, high, verdict, extra in (
             (
