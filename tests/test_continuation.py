@@ -390,6 +390,7 @@ def test_a_fold_and_branch_points_in_one_step_are_located_apart(monkeypatch):
     assert (s_fold, p_fold) == (pytest.approx(1.0), pytest.approx(1.0))
 
 
+@pytest.mark.slow
 def test_continue_exits_3_when_newton_finds_no_state_at_the_start(tmp_path, capsys):
     import yaml
 
@@ -633,6 +634,7 @@ def test_a_crossing_cluster_cut_by_the_computed_spectrum_counts_itself_as_a_lowe
     assert _multiplicity("branch", whole, crossing, (0, 5), (low, high)) == (2, True)
 
 
+@pytest.mark.slow
 def test_a_branch_filled_by_a_located_point_says_max_points_was_reached(tmp_path):
     """max_points = 3 on the small sphere's trivial branch: a = 1.02, 1.00 and the
     branch point located before 0.98 fill it; the file says why the branch ended (it

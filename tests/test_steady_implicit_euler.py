@@ -121,6 +121,7 @@ def test_implicit_euler_reaches_the_steady_state_where_the_line_search_fails(
     assert found.unstable_modes == 0
 
 
+@pytest.mark.slow
 def test_a_cache_keeps_the_last_built_sparse_factors_only(monkeypatch):
     """Pseudo-time steps ask for an LU per shift level: the cache keeps the
     MAX_FACTORS last built (each 0.96 GB at 100k unknowns), drops the older ones before a
