@@ -413,9 +413,8 @@ def solve(
     if restricted is not None:
         u = restricted.guess(u)
     rate = system.rate(u)
-    directions, names = _directions(system, u, phase_conditions, restricted)
-    transverse, drift = transverse_rate(system, u, rate, directions)
-    residuals = [system.residual(u, transverse)]
+    residuals: list[float] = []
+    directions, names, drift = _measure(system, u, rate, phase_conditions, restricted, residuals)
     krylov: list[int] = []
     steps: list[float] = []
     pseudo_times: list[float] = []
@@ -459,9 +458,9 @@ def solve(
             krylov.append(iterations)
             u, rate = trial, trial_rate
             steps.append(step)
-            directions, names = _directions(system, u, phase_conditions, restricted)
-            transverse, drift = transverse_rate(system, u, rate, directions)
-            residuals.append(system.residual(u, transverse))
+            directions, names, drift = _measure(
+                system, u, rate, phase_conditions, restricted, residuals
+            )
             if residuals[-1] > tol and shift <= NEWTON_SHIFT * scale and _stalled(residuals):
                 raise _floor_error(residuals, tol, u)
             if verbose:
@@ -536,9 +535,9 @@ def solve(
         krylov.append(iterations)
         u, rate = trial, trial_rate
         steps.append(step)
-        directions, names = _directions(system, u, phase_conditions, restricted)
-        transverse, drift = transverse_rate(system, u, rate, directions)
-        residuals.append(system.residual(u, transverse))
+        directions, names, drift = _measure(
+            system, u, rate, phase_conditions, restricted, residuals
+        )
         if step and residuals[-1] > tol and _stalled(residuals):  # Newton steps only: a
             raise _floor_error(residuals, tol, u)  # pseudo-time transient may creep slowly
         if verbose:
@@ -633,6 +632,15 @@ def _preconditioner_shift(shift: float, scale: float) -> float | None:
     if shift < scale / SHIFT_LEVELS**2:
         return None
     return scale * SHIFT_LEVELS ** round(np.log(shift / scale) / np.log(SHIFT_LEVELS))
+
+
+def _measure(system, u: Array, rate: Array, phase_conditions, restricted, residuals: list):
+    """The symmetry directions at an accepted iterate u (with their names), the drift along
+    them, and ‖F_⊥(u)‖/‖u‖ appended to ``residuals``."""
+    directions, names = _directions(system, u, phase_conditions, restricted)
+    transverse, drift = transverse_rate(system, u, rate, directions)
+    residuals.append(system.residual(u, transverse))
+    return directions, names, drift
 
 
 def _directions(
