@@ -437,7 +437,6 @@ def solve(
                 f"{max_pseudo_steps} steps"
             )
             raise NewtonError(msg, residuals, u)
-        preconditioner = None  # the last step's M: no reference kept while one is built
         eta = forcing_tolerance(residuals, tol, forcing)
         if euler:  # an implicit Euler step of length τ = 1/shift, solved
             attempts += 1
@@ -470,25 +469,10 @@ def solve(
                     f"({inner} Newton iterations), symmetries {names}"
                 )
             continue
-        jacobian = system.jacobian(u)
-        if shift:  # (J − 1/τ) δ = −F: one implicit Euler step of length τ
-
-            def operator(v: Array, jacobian=jacobian, shift=shift) -> Array:
-                return jacobian(v) - shift * system.project(v)
-
-            preconditioner = system.preconditioner(u, _preconditioner_shift(shift, scale), tol=eta)
-        else:
-            operator, preconditioner = jacobian, system.preconditioner(u, tol=eta)
-        rhs = -rate
-        if restricted is not None:  # Krylov vectors and updates in the subspace
-            operator = restricted.operator(operator)
-            preconditioner = restricted.operator(preconditioner)
-            rhs = restricted.restrict(rhs)
-        delta, multipliers, iterations, _ = bordered_solve(
-            system, operator, rhs, Border.phase(directions), eta, preconditioner
+        # shift: (J − 1/τ) δ = −F, one implicit Euler step of length τ; else Newton's
+        delta, multipliers, iterations = _shifted_solve(
+            system, u, -rate, shift, directions, eta, restricted
         )
-        if restricted is not None:
-            delta = restricted.restrict(delta)
         delta = delta / (1.0 - _deflation_slope(system, u, delta, deflate, deflation))
         if shift:
             attempts += 1
@@ -586,29 +570,14 @@ def _implicit_euler_step(
     iterations, the last multipliers), or None where the step is not solved so (then
     τ is too long for the nonlinearity: the caller shortens it). For τ → ∞ the step is
     Newton's on F."""
-    _, scale = system.linear_extent
     size = system.norm(transverse_rate(system, u, rate, directions)[0])
     v, g = u, rate
     g_size, total = size, 0
     for inner in range(1, EULER_ITERATIONS + 1):
-        preconditioner = None  # the last iteration's M: no reference kept while one is built
-        jacobian = system.jacobian(v)
-
-        def operator(x: Array, jacobian=jacobian) -> Array:
-            return jacobian(x) - shift * system.project(x)
-
-        preconditioner = system.preconditioner(v, _preconditioner_shift(shift, scale), tol=eta)
-        rhs = -g
-        if restricted is not None:
-            operator = restricted.operator(operator)
-            preconditioner = restricted.operator(preconditioner)
-            rhs = restricted.restrict(rhs)
-        delta, multipliers, iterations, _ = bordered_solve(
-            system, operator, rhs, Border.phase(directions), eta, preconditioner
+        delta, multipliers, iterations = _shifted_solve(
+            system, v, -g, shift, directions, eta, restricted
         )
         total += iterations
-        if restricted is not None:
-            delta = restricted.restrict(delta)
         for _ in range(EULER_BACKTRACKS + 1):  # the full step, then halved ones
             trial = v + delta
             trial_rate = system.rate(trial)
@@ -623,6 +592,40 @@ def _implicit_euler_step(
         if g_size <= EULER_RTOL * size:
             return v, trial_rate, total, inner, multipliers
     return None
+
+
+def _shifted_solve(
+    system: SteadySystem,
+    u: Array,
+    rhs: Array,
+    shift: float,
+    directions: Array,
+    eta: float,
+    restricted: Subspace | None,
+) -> tuple[Array, Array, int]:
+    """(J(u) − ``shift``) δ = ``rhs`` with the phase conditions' border, by GMRES to
+    ``eta`` with the kept preconditioner of J − shift (shift 0: Newton's J), in
+    ``restricted``'s subspace where one is given: (δ, multipliers, GMRES iterations)."""
+    jacobian = system.jacobian(u)
+    if shift:
+        _, scale = system.linear_extent
+
+        def operator(v: Array) -> Array:
+            return jacobian(v) - shift * system.project(v)
+
+        preconditioner = system.preconditioner(u, _preconditioner_shift(shift, scale), tol=eta)
+    else:
+        operator, preconditioner = jacobian, system.preconditioner(u, tol=eta)
+    if restricted is not None:  # Krylov vectors and updates in the subspace
+        operator = restricted.operator(operator)
+        preconditioner = restricted.operator(preconditioner)
+        rhs = restricted.restrict(rhs)
+    delta, multipliers, iterations, _ = bordered_solve(
+        system, operator, rhs, Border.phase(directions), eta, preconditioner
+    )
+    if restricted is not None:
+        delta = restricted.restrict(delta)
+    return delta, multipliers, iterations
 
 
 def _preconditioner_shift(shift: float, scale: float) -> float | None:
