@@ -243,6 +243,46 @@ def test_a_branch_is_identified_without_its_extent_its_output_and_null_keys():
     assert _branch_identity(old) != _branch_identity(new.replace("subspace: null", "subspace: x"))
 
 
+def test_a_resume_starts_its_tangent_from_the_unit_secant(monkeypatch):
+    """A resumed branch's first tangent is solved with the unit secant of its last two
+    points as the border row and the sense, as a traced point's is with the previous unit
+    tangent (the raw secant, of length ds, made that bordered system ill-conditioned: 517
+    GMRES iterations at R = 60 h); it equals the tangent the trace had there."""
+    import importlib
+
+    module = importlib.import_module("sandbox.steady.continuation")
+    grid = geometries.Plane(LX, LY).make_grid((32, 20))
+    start = SurfaceScalarField(grid, hexagons(grid, 0.1))
+    guess = sh_model(0.03).solve(start, t_range=200, dt=0.5, solver="etdrk4", tracker=None)
+    family = Family(sh_model, grid, "epsilon")
+    traced = trace(family, guess.data, 0.03, -0.02, 0.005, max_points=3, eigenvalues=0)
+    rows = []
+    original = module.tangent
+
+    def tangent(family, u, p, previous):
+        rows.append(previous)
+        return original(family, u, p, previous)
+
+    monkeypatch.setattr(module, "tangent", tangent)
+    resumed = trace(
+        family, guess.data, 0.03, -0.02, 0.005, max_points=4, eigenvalues=0,
+        resume=[_copy(p) for p in traced.points],
+    )  # fmt: skip
+    system = family.system(traced.points[-1].parameter)
+    row_u, row_p = rows[0]
+    assert system.inner(row_u, row_u) / system.area + row_p**2 == pytest.approx(1.0, rel=1e-12)
+    last, first = traced.points[-1].tangent, resumed.points[2].tangent
+    cosine = system.inner(last[0], first[0]) / system.area + last[1] * first[1]
+    assert cosine == pytest.approx(1.0, abs=1e-9)
+    assert len(resumed.points) == 4
+
+
+def _copy(point):
+    import dataclasses
+
+    return dataclasses.replace(point, u=point.u.copy())
+
+
 def test_branch_files_store_eigenvectors_that_start_a_resume_warm(sphere_branch, tmp_path):
     """Each point's eigenvectors are stored (a real basis, float32); they are eigenvectors
     of J at that point to float32 precision, and the eigensolver started from them (as a

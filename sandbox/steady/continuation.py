@@ -480,7 +480,11 @@ def trace(
         previous = (np.zeros(current.u.shape), float(direction))
         if len(resume) > 1:  # the secant of the last two points gives the sense
             before = resume[-2]
-            previous = (current.u - before.u, current.parameter - before.parameter)
+            secant = (current.u - before.u, current.parameter - before.parameter)
+            # unit, as a tangent: the tangent's border row is the previous tangent, and
+            # the raw secant (length ds ~ 0.005 at R = 60 h) took GMRES 517 iterations
+            size = math.sqrt(_cosine(family.system(current.parameter), secant, secant))
+            previous = (secant[0] / size, secant[1] / size) if size > 0 else previous
             ds = current.step or step
         current.tangent = tangent(family, current.u, current.parameter, previous)
     else:
