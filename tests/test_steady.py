@@ -451,6 +451,60 @@ def test_a_stalled_davidson_widens_its_block_before_arnoldi(monkeypatch):
     assert asked == [6, 10]
 
 
+def test_davidson_takes_its_shift_from_a_warm_start_and_reuses_a_kept_one(monkeypatch):
+    """On an unstable state (the flat sphere with degree 7 growing) Davidson's σ must lie
+    right of the spectrum. Cold, it asks for M at MARGIN × scale first and moves right as
+    its Ritz values come in; started from (perturbed) eigenvectors it asks once, at the
+    start's rightmost Ritz value + MARGIN × scale, and a kept preconditioner's shift between
+    MARGIN/2 and SHIFT_WINDOW × MARGIN right of a new rightmost value serves it unbuilt."""
+    module = importlib.import_module("sandbox.steady.stability")
+    radius, a = 7.5, -0.05
+    grid = geometries.Sphere(radius).make_grid((48, 24), nodes="gauss_legendre")
+    model = SphereWrinklingPDE(-2.0, 1.0, a, b=-1.0, c=1.0)
+    state = SurfaceScalarField(grid, np.zeros(grid.shape))
+    degree = np.arange(24)
+    mu = -degree * (degree + 1) / radius**2
+    top = float(np.max(-2.0 * mu - mu**2 - a))
+    assert top > 0  # degree 7: unstable
+
+    def recorded(system):
+        shifts = []
+        original = system.preconditioner
+
+        def preconditioner(u, shift=None, *, tol=None):
+            shifts.append(shift)
+            return original(u, shift, tol=tol)
+
+        monkeypatch.setattr(system, "preconditioner", preconditioner)
+        return shifts
+
+    cold_system = SteadySystem(model, grid)
+    _, scale = cold_system.linear_extent
+    margin = module.MARGIN * scale
+    shifts = recorded(cold_system)
+    cold = steady.stability(model, state, k=15, system=cold_system)
+    np.testing.assert_allclose(cold.eigenvalues.real, top, atol=1e-8 * scale)
+    assert shifts[0] == pytest.approx(margin) and len(shifts) >= 2
+    assert shifts[-1] >= top + 0.5 * margin
+    warm_system = SteadySystem(model, grid)
+    shifts = recorded(warm_system)
+    noise = np.random.default_rng(4).standard_normal(cold.eigenvectors.shape)
+    start = cold.eigenvectors + 1e-3 * noise * np.max(np.abs(cold.eigenvectors))
+    warm = steady.stability(model, state, k=15, system=warm_system, start=start)
+    np.testing.assert_allclose(warm.eigenvalues.real, top, atol=1e-8 * scale)
+    # the perturbed start's Ritz value lies 0.01 margin off the eigenvalue
+    assert len(shifts) == 1 and shifts[0] == pytest.approx(top + margin, abs=0.05 * margin)
+    assert warm.sigma == shifts[0]
+    kept = shifts[0]
+    assert kept in warm_system.preconditioners
+    assert module._shift_right_of(warm_system, top + 0.25 * margin) == kept
+    assert module._shift_right_of(warm_system, top - 0.9 * margin) == kept
+    moved = top + 0.6 * margin  # kept < moved + margin / 2: too close to the spectrum
+    assert module._shift_right_of(warm_system, moved) == pytest.approx(moved + margin)
+    far = top - 1.5 * margin  # kept > far + SHIFT_WINDOW × margin: too far right
+    assert module._shift_right_of(warm_system, far) == pytest.approx(far + margin)
+
+
 def test_symmetry_modes_are_the_eigenpairs_nearest_the_span_one_per_direction():
     """Two directions of span{G u}: of three near-zero eigenvectors within the distance
     tolerance, the two nearest are the symmetry modes (a rotation mode mixed with a soft

@@ -14,9 +14,10 @@ that range would grow into a spurious null space):
   direction without its inner solve: each round costs one M and one J per vector, where
   shift-invert Arnoldi needs a GMRES solve to 1e-11 (20–40 of each). Started from the
   eigenvectors of a nearby state (the previous point of a branch), it converges in a few
-  rounds. Rayleigh–Ritz needs J self-adjoint in the grid's weights, which holds on Gauss
-  rings, Fourier grids and finite volumes, not on the sphere's uniform rings
-  (:func:`self_adjoint`).
+  rounds, and σ is placed from the start's Ritz values (a kept M whose shift is close
+  enough serves: :func:`_shift_right_of`). Rayleigh–Ritz needs J self-adjoint in the
+  grid's weights, which holds on Gauss rings, Fourier grids and finite volumes, not on
+  the sphere's uniform rings (:func:`self_adjoint`).
 - **Arnoldi** (ARPACK through scipy.sparse.linalg.eigs) on the shift-invert transform
 
       T = (J − σ)^{-1} P,   ν = 1/(λ − σ),
@@ -337,8 +338,7 @@ def _davidson(system, u, jacobian, k, start, tol, rng) -> tuple[Array, Array, fl
     without new products). Converged: every wanted residual ≤ ``tol``."""
     _, scale = system.linear_extent
     block = _block(k)
-    sigma = MARGIN * scale  # right of a stable state's spectrum (J ≤ 0), and close to it
-    precondition = system.preconditioner(u, sigma)
+    sigma = precondition = None  # σ from the first round's Ritz values (a warm start's)
 
     def krylov(f: Array) -> Array:
         return system.to_krylov(system.project(f))
@@ -375,9 +375,9 @@ def _davidson(system, u, jacobian, k, start, tol, rng) -> tuple[Array, Array, fl
         )
         if len(history) > STALL_ROUNDS and history[-1] > 0.5 * history[-1 - STALL_ROUNDS]:
             break
-        top = float(np.max(wanted.real))
-        if top > sigma - 0.5 * MARGIN * scale:  # σ stays right of the spectrum, and close
-            sigma = top + MARGIN * scale
+        top = max(float(np.max(wanted.real)), 0.0)  # J ≤ 0 on a stable state
+        if sigma is None or top > sigma - 0.5 * MARGIN * scale:
+            sigma = _shift_right_of(system, top)  # σ stays right of the spectrum, and close
             precondition = system.preconditioner(u, sigma)
         corrections = []
         for i in np.flatnonzero(norms > tol):
@@ -405,7 +405,23 @@ def _davidson(system, u, jacobian, k, start, tol, rng) -> tuple[Array, Array, fl
         block_vectors = np.array([_grid_vector(system, ritz[:, i]) for i in range(ritz.shape[1])])
         raise DavidsonError(msg, leading, block_vectors, theta)
     vectors = np.array([_grid_vector(system, ritz[:, i]) for i in range(k)])
+    if sigma is None:  # converged on the start: no correction needed a shift
+        sigma = _shift_right_of(system, max(float(np.max(theta[:k].real)), 0.0))
     return theta[:k], vectors, sigma
+
+
+def _shift_right_of(system: SteadySystem, top: float) -> float:
+    """Davidson's σ for the rightmost Ritz value ``top``: a kept preconditioner's shift
+    between top + MARGIN/2 and top + :data:`SHIFT_WINDOW` × MARGIN (× scale), which
+    costs no build, else top + MARGIN × scale. Along an unstable branch the rightmost
+    eigenvalue moves by about MARGIN/4 × scale a point, beyond a kept shift's
+    :data:`.system.SHIFT_RTOL`: each point rebuilt Davidson's M (at R = 60 h, 288 × 144,
+    a 2.5 s band build against 0.3 s for its 10 more products)."""
+    _, scale = system.linear_extent
+    wanted = top + MARGIN * scale
+    low, high = top + 0.5 * MARGIN * scale, top + SHIFT_WINDOW * MARGIN * scale
+    kept = [s for s in system.preconditioners if s is not None and low <= s <= high]
+    return min(kept, key=lambda s: abs(s - wanted)) if kept else wanted
 
 
 def _davidson_widening(system, u, jacobian, k, start, tol, rng) -> tuple[Array, Array, float]:
@@ -475,6 +491,10 @@ MARGIN 0.2: 66 s, 1429 products / stalled (Arnoldi then took > 5 min); 0.03: 25 
 0.01: 21 s, 283 / 17 s, 157; 0.003: 15 s, 210 / 11 s, 124 (the same eigenvalues to 1e-9
 × scale). At the Arnoldi shift, max(σ_max, 0) + scale, Davidson stalled at residuals of
 3e-3 × scale on the R = 40 h hexagons."""
+SHIFT_WINDOW = 2.0
+"""A kept preconditioner's shift up to this × MARGIN × scale right of the spectrum still
+serves Davidson (:func:`_shift_right_of`; MARGIN 0.003 against 0.01 cost 210 against 283
+products at R = 60 h, so twice MARGIN costs far less than a build)."""
 GUARD = 4
 """Davidson's block holds this many Ritz pairs beyond the k wanted (at least k/2)."""
 MAX_BASIS = 6
