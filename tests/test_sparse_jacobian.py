@@ -33,7 +33,7 @@ from geometries.fields import SurfaceScalarField
 from sandbox import steady
 from sandbox.models.eq34 import SurfaceWrinklingPDE
 from sandbox.models.eq43 import SphereWrinklingPDE
-from sandbox.steady import sparse_jacobian
+from sandbox.steady import newton, sparse_jacobian
 from sandbox.steady.symmetry import symmetry_directions
 from sandbox.steady.system import SteadySystem
 
@@ -345,3 +345,36 @@ def test_a_newton_run_with_the_cost_rule_is_bit_reproducible(ellipsoid_steady_st
     assert runs[0].krylov_iterations == runs[1].krylov_iterations
     assert runs[0].residuals == runs[1].residuals
     assert np.array_equal(runs[0].u.data, runs[1].u.data)
+
+
+def test_a_solve_stalled_with_a_kept_preconditioner_starts_again_with_a_fresh_one():
+    """``kept_preconditioner`` gives no refresh for an M just built and a rebuilding one for
+    a kept M. A bordered solve with a kept M that has not converged after PATIENCE ×
+    rebuild_budget iterations starts again with the M its refresh builds at this state; it
+    converges as a solve with that M alone, and its iterations count both. Without a
+    refresh the slow solve runs on. The stale M is the identity, the fresh one the LU."""
+    grid = GEOMETRIES["ellipsoid"].make_grid((16, 8), method="fd")
+    system = SteadySystem(model_of("eq43", None), grid)
+    u = 0.3 * np.random.default_rng(9).normal(size=grid.shape)
+    built, refresh = system.kept_preconditioner(u, tol=1e-6)
+    assert refresh is None
+    kept, refresh = system.kept_preconditioner(u, tol=1e-6)
+    assert kept is built and refresh is not None
+    assert refresh() is not built
+    jacobian, rhs, tol = system.jacobian(u), system.rate(u), 1e-8
+    fresh = sparse_jacobian.build(system, u, None)
+    refreshed = []
+
+    def rebuild():
+        refreshed.append(True)
+        return fresh
+
+    patience = math.ceil(newton.PATIENCE * newton.rebuild_budget(tol))
+    stale = np.array
+    solved = newton.bordered_solve(system, jacobian, rhs, None, tol, stale, refresh=rebuild)
+    direct = newton.bordered_solve(system, jacobian, rhs, None, tol, fresh)
+    assert refreshed == [True] and solved.converged and direct.converged
+    assert solved.iterations == patience + direct.iterations
+    np.testing.assert_allclose(solved.delta, direct.delta, rtol=0, atol=1e-12)
+    slow = newton.bordered_solve(system, jacobian, rhs, None, tol, stale)
+    assert slow.iterations > patience

@@ -91,7 +91,7 @@ from geometries.fields import SurfaceScalarField
 
 from .subspace import Subspace, subspace_of
 from .symmetry import symmetry_directions
-from .system import SteadySystem, one_blas_thread
+from .system import SteadySystem, one_blas_thread, rebuild_budget
 
 Array = np.ndarray
 
@@ -105,6 +105,14 @@ MIN_STEP = 2.0**-12
 """Smallest step of the line search before Newton gives up."""
 RESTART = 60
 """GMRES restart length."""
+PATIENCE = 2.0
+"""A solve with a kept preconditioner that has not converged after this × its rebuild
+budget (:func:`.system.rebuild_budget` of its tolerance) starts again with a fresh one
+(:func:`bordered_solve`'s ``refresh``): a stale M costs at most that many iterations and a
+build. The budget rule judges M by the solve before, and along the R = 60 h unstable
+hexagons a corrector step moves u by up to 180 % of its RMS: with a rule that kept M
+longer, one solve with an M kept after a 23-iteration solve took 204 iterations (fresh:
+15–35); with this patience that point took 72 CPU s instead of 90."""
 GLOBALISATIONS = ("auto", "line_search", "pseudo_transient", "implicit_euler")
 """How :func:`solve` reaches the basin of Newton's convergence (module docstring)."""
 MAX_PSEUDO_STEPS = 300
@@ -255,6 +263,10 @@ class BorderedSolution(NamedTuple):
     converged: bool
 
 
+class _ImpatientError(Exception):
+    """GMRES ran past its patience with a kept preconditioner."""
+
+
 def bordered_solve(
     system: SteadySystem,
     jacobian,
@@ -263,12 +275,17 @@ def bordered_solve(
     rtol: float,
     preconditioner=None,
     max_krylov: int = 600,
+    refresh=None,
 ) -> BorderedSolution:
     """δ and q of the bordered system of ``border`` (none: J δ = rhs).
 
     GMRES in Krylov coordinates with the right preconditioner blockdiag(M, 1)
     (M: ``preconditioner``, default the system's M_s = (L − s)^{-1}). ``jacobian`` may be
-    any linear map of grid values (J − σ for the shift-invert of :mod:`.stability`)."""
+    any linear map of grid values (J − σ for the shift-invert of :mod:`.stability`).
+    ``refresh``: None, or a kept M's (:meth:`.SteadySystem.kept_preconditioner`): after
+    :data:`PATIENCE` × :func:`.system.rebuild_budget` iterations without converging, the
+    solve starts again with the M ``refresh()`` builds at this state (the iterations
+    count both)."""
     precondition = preconditioner or system.shifted_inverse()
     n = system.size
     if border is None:
@@ -291,20 +308,31 @@ def bordered_solve(
     linear = scipy.sparse.linalg.LinearOperator((n + k, n + k), matvec=operator, dtype=float)
     b = np.concatenate([system.to_krylov(rhs), border.values])
     count = [0]
+    patience = math.inf if refresh is None else PATIENCE * rebuild_budget(rtol)
 
     def counted(_residual: float) -> None:
         count[0] += 1
+        if count[0] >= patience:
+            raise _ImpatientError
 
-    solution, info = scipy.sparse.linalg.gmres(
-        linear,
-        b,
-        rtol=rtol,
-        atol=0.0,
-        restart=min(RESTART, n + k),
-        maxiter=max(1, -(-max_krylov // RESTART)),
-        callback=counted,
-        callback_type="pr_norm",
-    )
+    def run() -> tuple[Array, int]:
+        left = max_krylov - count[0]
+        return scipy.sparse.linalg.gmres(
+            linear,
+            b,
+            rtol=rtol,
+            atol=0.0,
+            restart=min(RESTART, n + k),
+            maxiter=max(1, -(-left // RESTART)),
+            callback=counted,
+            callback_type="pr_norm",
+        )
+
+    try:
+        solution, info = run()
+    except _ImpatientError:  # a stale M: rebuilt here, the solve started again
+        precondition, patience = refresh(), math.inf
+        solution, info = run()
     delta = precondition(system.from_krylov(solution[:n]))
     return BorderedSolution(delta, solution[n:], count[0], info == 0)
 
@@ -613,19 +641,28 @@ def _shifted_solve(
         def operator(v: Array) -> Array:
             return jacobian(v) - shift * system.project(v)
 
-        preconditioner = system.preconditioner(u, _preconditioner_shift(shift, scale), tol=eta)
+        preconditioner, refresh = system.kept_preconditioner(
+            u, _preconditioner_shift(shift, scale), tol=eta
+        )
     else:
-        operator, preconditioner = jacobian, system.preconditioner(u, tol=eta)
+        operator = jacobian
+        preconditioner, refresh = system.kept_preconditioner(u, tol=eta)
     if restricted is not None:  # Krylov vectors and updates in the subspace
         operator = restricted.operator(operator)
         preconditioner = restricted.operator(preconditioner)
+        refresh = refresh and _composed(restricted.operator, refresh)
         rhs = restricted.restrict(rhs)
     delta, multipliers, iterations, _ = bordered_solve(
-        system, operator, rhs, Border.phase(directions), eta, preconditioner
+        system, operator, rhs, Border.phase(directions), eta, preconditioner, refresh=refresh
     )
     if restricted is not None:
         delta = restricted.restrict(delta)
     return delta, multipliers, iterations
+
+
+def _composed(outer, refresh):
+    """``refresh`` whose rebuilt M is passed through ``outer`` (a subspace's restriction)."""
+    return lambda: outer(refresh())
 
 
 def _preconditioner_shift(shift: float, scale: float) -> float | None:

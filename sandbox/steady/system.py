@@ -89,7 +89,13 @@ it was asked for (its ``tol``): one slow solve rebuilds it. A fresh two-level M 
 17, 30 and 36 iterations to 1e-2, 1e-5, 1e-9 and 1e-10 on the R = 60 h hexagons (budgets
 14, 26, 42, 46). The rule was a flat 20, which rebuilt it after every tight solve: five
 4.5 s builds per continuation point there, against 15–20 ms an iteration. (A looser
-10 + 6 per decade let Newton on the R = 20 h hexagons reach 32 iterations a step.)"""
+10 + 6 per decade let Newton on the R = 20 h hexagons reach 32 iterations a step.) Not
+counting the solve right after a build (it runs at the state M was built at) was tried:
+along the R = 60 h unstable hexagons a fresh M takes 55–58 iterations to the tangent's
+1e-10 (budget 46) and 29 to a corrector's 3e-6 (28), each rebuilding M for the next
+solve; without those rebuilds 7 points there (one thread, resumed from a file) took 45
+builds against 62 but 270 CPU s against 259, the kept M's solves slower by as much
+(one of 204 iterations)."""
 BUILD_SHARE = 0.5
 """... plus this share of the build's own cost in Krylov iterations, where the preconditioner
 counts it (:attr:`.sparse_jacobian.SparseLU.build_iterations`: probing colors, the
@@ -239,7 +245,24 @@ class SteadySystem:
         top, scale = self.linear_extent
         return max(top, 0.0) + scale
 
-    def preconditioner(self, u: Array, shift: float | None = None, *, tol: float | None = None):
+    def kept_preconditioner(self, u: Array, shift: float | None = None, *, tol: float):
+        """(M, refresh) for a Krylov solve to ``tol`` at u: M = :meth:`preconditioner`, and
+        where it is a kept one, ``refresh()`` rebuilds it at u (None where M was just built
+        here: a rebuild could not help), for :func:`.newton.bordered_solve`'s patience."""
+        kept = {id(entry[2]) for entry in self.preconditioners.values()}
+        counted = self.preconditioner(u, shift, tol=tol)
+        if id(counted) not in kept:
+            return counted, None
+        return counted, functools.partial(self.preconditioner, u, shift, tol=tol, rebuild=True)
+
+    def preconditioner(
+        self,
+        u: Array,
+        shift: float | None = None,
+        *,
+        tol: float | None = None,
+        rebuild: bool = False,
+    ):
         """f ↦ M f ≈ (J(u) − shift)^{-1} f, the preconditioner of every Krylov solve at u
         (Newton's steps and continuation's bordered steps with ``shift`` None, i.e. J
         itself, the shift-invert of :mod:`.stability` with its σ); ``tol``: the relative
@@ -262,7 +285,7 @@ class SteadySystem:
         applied it at most :func:`rebuild_budget` of its ``tol`` and its build's counted
         cost times (an expensive build is kept through slower solves):
         M only has to approximate J(u), and a stale one shows as a slow Krylov solve,
-        after which it is rebuilt."""
+        after which it is rebuilt. ``rebuild``: build it at u whatever is kept."""
         from . import preconditioner as band
         from . import sparse_jacobian
 
@@ -270,7 +293,7 @@ class SteadySystem:
         key = None if shift is None else self._kept_shift(float(shift))
         u = np.asarray(u, dtype=float).reshape(self.shape)
         kept = cache.get(key)
-        if kept is not None:
+        if kept is not None and not rebuild:
             reference, uses, counted, allowed, cost = kept
             reuse = REUSE_RTOL if tol is None else KRYLOV_REUSE_RTOL
             close = self.rms(u - reference) <= reuse * self.rms(reference)
