@@ -337,7 +337,8 @@ def test_an_edge_on_several_grids_is_checked_against_the_finest():
     """The R = 40 h refinement as measured: the lower edge at −0.2166 on 192 × 96 but
     −0.371 on 288 × 144 and 384 × 192 (the coarse grid differs, the middle one agrees);
     b2 at 4.168 on 192 × 96, not reached to Σe = 16 on 288 × 144 (differs); an edge on
-    one grid, and the finest grid's own row, get no verdict."""
+    one grid, and the finest grid's own row, get no verdict; where neither grid reaches
+    an edge, the verdict says so (neither)."""
     rho_kappa2 = 1.768
     rows = [
         ("hexagon_lower", "192 × 96", -0.2166),
@@ -358,4 +359,4 @@ def test_an_edge_on_several_grids_is_checked_against_the_finest():
     assert list(checked["refined_on"][:2]) == ["384 × 192", "384 × 192"]
     assert checked["refined_on"][3] == "288 × 144"
     both_missing = table.iloc[3:5].assign(sigma_e=math.nan)
-    assert list(refinement(both_missing)["refinement"]) == ["agrees", ""]
+    assert list(refinement(both_missing)["refinement"]) == ["neither", ""]

@@ -276,9 +276,10 @@ def _unknowns(grid: str) -> int:
 def refinement(table: pd.DataFrame) -> pd.DataFrame:
     """``table`` with, for each edge found on several grids of one radius, the finest
     grid (``refined_on``) and whether this grid's edge survives it (``refinement``:
-    ``agrees``, both Σe within :data:`REFINEMENT_TOL` × ρκ² or both not reached;
-    ``differs`` else: this grid is too coarse for the edge); empty on the finest grid
-    and where the edge has one grid."""
+    ``agrees``, both Σe within :data:`REFINEMENT_TOL` × ρκ²; ``neither``, both grids'
+    branches end without reaching it, each over its own range; ``differs`` else: this
+    grid is too coarse for the edge); empty on the finest grid and where the edge has one
+    grid."""
     table = table.copy()
     table["refined_on"], table["refinement"] = "", ""
     for _, rows in table.groupby(["radius", "edge"], sort=False):
@@ -289,13 +290,12 @@ def refinement(table: pd.DataFrame) -> pd.DataFrame:
             if row["grid"] == finest["grid"]:
                 continue
             found = np.isfinite([row["sigma_e"], finest["sigma_e"]])
+            verdict = "neither" if not found.any() else "differs"
             if found.all():
                 shift = abs(row["sigma_e"] - finest["sigma_e"])
-                close = shift <= REFINEMENT_TOL * row["rho_kappa2"]
-            else:
-                close = not found.any()
+                verdict = "agrees" if shift <= REFINEMENT_TOL * row["rho_kappa2"] else verdict
             table.loc[i, "refined_on"] = finest["grid"]
-            table.loc[i, "refinement"] = "agrees" if close else "differs"
+            table.loc[i, "refinement"] = verdict
     return table
 
 

@@ -84,8 +84,6 @@ def findings(result) -> list[str]:
         elif row["edge"] != "hexagon_lower" and np.isfinite(row["a_zero"]):
             text += f" (Table I's a = 0 at Σe = {row['a_zero']:.4g}.)"
         verdict = row.get("refinement", "")
-        if verdict == "agrees" and math.isnan(row["sigma_e"]):
-            verdict = "neither"
         text += REFINEMENT_WORDS.get(verdict, "").format(row["refined_on"])
         findings.append(text)
         for study, low, high, verdict, extra in (
