@@ -18,8 +18,9 @@ point (``experiments/bifurcation_R60_hex_down.yaml``; its start state is recompu
     python benchmarks/bifurcation_continuation.py [--scene S] [--points 40] [--threads 2]
         [--keep BRANCH.nc]
 
-Each row also gives the branch's arclength and Σe range: a step control that takes smaller
-steps does 40 points faster but covers less of the branch.
+Each row also gives the branch's arclength and Σe range (a step control that takes smaller
+steps does 40 points faster but covers less of the branch) and the commit that ran
+(``code``).
 """
 
 from __future__ import annotations
@@ -103,7 +104,25 @@ def measure(scene: Path, points: int, threads: str, keep: Path | None = None) ->
         "exit": done.returncode,
         "ended": ended,
         "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
+        "code": code_version(),
     }
+
+
+def code_version() -> str:
+    """The commit the benchmark ran (``+changes`` where the tree differed from it)."""
+    try:
+        head = subprocess.run(
+            ["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True, text=True
+        ).stdout.strip()
+        changed = subprocess.run(
+            ["git", "status", "--porcelain", "--untracked-files=no"],
+            cwd=ROOT,
+            capture_output=True,
+            text=True,
+        ).stdout.strip()
+    except OSError:
+        return ""
+    return head + ("+changes" if changed else "")
 
 
 def main(argv: list[str] | None = None) -> int:
