@@ -169,13 +169,6 @@ class Family:
         """v ↦ Π linear(Π v) (``linear`` itself without a subspace)."""
         return linear if self.subspace is None else self.subspace.operator(linear)
 
-    def kept_preconditioner(self, system: SteadySystem, u: Array, tol: float):
-        """:meth:`.SteadySystem.kept_preconditioner`'s (M, refresh), restricted."""
-        preconditioner, refresh = system.kept_preconditioner(u, tol=tol)
-        if refresh is None:
-            return self.restricted(preconditioner), None
-        return self.restricted(preconditioner), lambda: self.restricted(refresh())
-
     def directions(self, system: SteadySystem, u: Array) -> Array:
         """The phase-condition directions at u (in the subspace: their parts in it)."""
         directions, _ = symmetry_directions(system, u)
@@ -309,7 +302,7 @@ def correct(
         )
         needed = OVERSOLVE * tol / residual if residual > 0 else 1.0
         eta = float(np.clip(max(residual, needed), 1e-12, 1e-2))
-        preconditioner, refresh = family.kept_preconditioner(system, u, eta)
+        preconditioner, refresh = system.kept_preconditioner(u, tol=eta, through=family.restricted)
         solved = bordered_solve(
             system,
             family.restricted(system.jacobian(u)),
@@ -358,7 +351,9 @@ def tangent(
         np.array([[row_p]]),
         np.array([1.0]),
     ) + Border.phase(directions)
-    preconditioner, refresh = family.kept_preconditioner(system, u, TANGENT_TOL)
+    preconditioner, refresh = system.kept_preconditioner(
+        u, tol=TANGENT_TOL, through=family.restricted
+    )
     solved = bordered_solve(
         system,
         family.restricted(system.jacobian(u)),

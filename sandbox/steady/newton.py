@@ -635,22 +635,17 @@ def _shifted_solve(
     ``eta`` with the kept preconditioner of J − shift (shift 0: Newton's J), in
     ``restricted``'s subspace where one is given: (δ, multipliers, GMRES iterations)."""
     jacobian = system.jacobian(u)
+    operator, kept_shift = jacobian, None
     if shift:
-        _, scale = system.linear_extent
+        kept_shift = _preconditioner_shift(shift, system.linear_extent[1])
 
         def operator(v: Array) -> Array:
             return jacobian(v) - shift * system.project(v)
 
-        preconditioner, refresh = system.kept_preconditioner(
-            u, _preconditioner_shift(shift, scale), tol=eta
-        )
-    else:
-        operator = jacobian
-        preconditioner, refresh = system.kept_preconditioner(u, tol=eta)
+    through = None if restricted is None else restricted.operator
+    preconditioner, refresh = system.kept_preconditioner(u, kept_shift, tol=eta, through=through)
     if restricted is not None:  # Krylov vectors and updates in the subspace
         operator = restricted.operator(operator)
-        preconditioner = restricted.operator(preconditioner)
-        refresh = refresh and _composed(restricted.operator, refresh)
         rhs = restricted.restrict(rhs)
     delta, multipliers, iterations, _ = bordered_solve(
         system, operator, rhs, Border.phase(directions), eta, preconditioner, refresh=refresh
@@ -658,11 +653,6 @@ def _shifted_solve(
     if restricted is not None:
         delta = restricted.restrict(delta)
     return delta, multipliers, iterations
-
-
-def _composed(outer, refresh):
-    """``refresh`` whose rebuilt M is passed through ``outer`` (a subspace's restriction)."""
-    return lambda: outer(refresh())
 
 
 def _preconditioner_shift(shift: float, scale: float) -> float | None:

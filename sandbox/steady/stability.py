@@ -415,8 +415,8 @@ def _shift_right_of(system: SteadySystem, top: float) -> float:
     between top + MARGIN/2 and top + :data:`SHIFT_WINDOW` × MARGIN (× scale), which
     costs no build, else top + MARGIN × scale. Along an unstable branch the rightmost
     eigenvalue moves by about MARGIN/4 × scale a point, beyond a kept shift's
-    :data:`.system.SHIFT_RTOL`: each point rebuilt Davidson's M (at R = 60 h, 288 × 144,
-    a 2.5 s band build against 0.3 s for its 10 more products)."""
+    :data:`.system.SHIFT_RTOL`: each point rebuilt Davidson's M (at R = 60 h, 288 × 144, a
+    2.5 s band build; products 35 ms each, 69–77 a point before and after)."""
     _, scale = system.linear_extent
     wanted = top + MARGIN * scale
     low, high = top + 0.5 * MARGIN * scale, top + SHIFT_WINDOW * MARGIN * scale

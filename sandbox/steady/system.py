@@ -245,15 +245,21 @@ class SteadySystem:
         top, scale = self.linear_extent
         return max(top, 0.0) + scale
 
-    def kept_preconditioner(self, u: Array, shift: float | None = None, *, tol: float):
+    def kept_preconditioner(
+        self, u: Array, shift: float | None = None, *, tol: float, through=None
+    ):
         """(M, refresh) for a Krylov solve to ``tol`` at u: M = :meth:`preconditioner`, and
         where it is a kept one, ``refresh()`` rebuilds it at u (None where M was just built
-        here: a rebuild could not help), for :func:`.newton.bordered_solve`'s patience."""
+        here: a rebuild could not help), for :func:`.newton.bordered_solve`'s patience.
+        ``through``: a map of linear maps (a subspace's restriction) applied to both."""
+        through = through or (lambda linear: linear)
         kept = {id(entry[2]) for entry in self.preconditioners.values()}
         counted = self.preconditioner(u, shift, tol=tol)
         if id(counted) not in kept:
-            return counted, None
-        return counted, functools.partial(self.preconditioner, u, shift, tol=tol, rebuild=True)
+            return through(counted), None
+        return through(counted), lambda: through(
+            self.preconditioner(u, shift, tol=tol, rebuild=True)
+        )
 
     def preconditioner(
         self,
