@@ -13,7 +13,7 @@
 #   sandbox report experiments/bifurcation_spheres.yaml -o docs/studies
 # The refinement branches: experiments/bifurcation_R40_refined_hex_*.yaml (288 x 144),
 # bifurcation_R40_finest_hex_*.yaml (384 x 192; _up under out/bif37/), bifurcation_R60_refined_hex_*.yaml (432 x 216),
-# bifurcation_R80_refined_hex_*.yaml (576 x 288).
+# bifurcation_R80_refined_hex_*.yaml (576 x 288; _up under out/bif38/).
 # The report puts every edge beside Eqs. (76)/(75), the triad, Eq. (78) with the hysteresis
 # study's Bu*, Table I's a = 0, and the time-stepping studies' edges (their reports' tables).
 # The ring branch is computed in the axisymmetric subspace (continuation.subspace), its
@@ -33,13 +33,14 @@ branches:
   - {path: out/bif33/bifurcation_R60_stripes_axisym.nc, pattern: stripes}
   - {path: out/bif34/bifurcation_R80_stripes_axisym.nc, pattern: stripes}
   # refinement: the lower edges again on 1.5x (and at R = 40 h 2x) the grid, b2 at
-  # R = 40 h on 1.5x and 2x
+  # R = 40 h on 1.5x and 2x, at R = 80 h on 1.5x
   - {path: out/bif34/R40_fine_hex_down.nc, pattern: hexagons}
   - {path: out/bif34/R40_finest_hex_down.nc, pattern: hexagons}
   - {path: out/bif34/R40_fine_hex_up.nc, pattern: hexagons}
   - {path: out/bif37/R40_finest_hex_up.nc, pattern: hexagons}
   - {path: out/bif34/R60_fine_hex_down.nc, pattern: hexagons}
   - {path: out/bif37/R80_fine_hex_down.nc, pattern: hexagons}
+  - {path: out/bif38/R80_fine_hex_up.nc, pattern: hexagons}
 time_stepping:
   hysteresis: docs/studies/hysteresis_realisations_sweep.hysteresis.spread.csv
   phase: docs/studies/phase_diagram_sphere_sweep.phase.edges.csv
