@@ -253,9 +253,11 @@ class SteadySystem:
         here: a rebuild could not help), for :func:`.newton.bordered_solve`'s patience.
         ``through``: a map of linear maps (a subspace's restriction) applied to both."""
         through = through or (lambda linear: linear)
-        kept = {id(entry[2]) for entry in self.preconditioners.values()}
+        # the kept M's themselves, not their ids: a replaced one freed during the call
+        # could leave its address (and id) to the new one
+        kept = [entry[2] for entry in self.preconditioners.values()]
         counted = self.preconditioner(u, shift, tol=tol)
-        if id(counted) not in kept:
+        if not any(counted is old for old in kept):
             return through(counted), None
         return through(counted), lambda: through(
             self.preconditioner(u, shift, tol=tol, rebuild=True)
