@@ -12,8 +12,10 @@ steps per point, GMRES iterations per Newton step (mean and most, the corrector'
 The default scene is the R = 60 h hexagon branch from the time-integrated start at
 Σe = 0.393 down through its fold (a branch point of 3 modes at −0.1021 and the fold at
 −0.1026 are located on the way) and back along the unstable branch, 8 eigenvalues per
-point (``experiments/bifurcation_R60_hex_down.yaml``; its start state is recomputed by
-``sandbox run experiments/bifurcation_R60_hex_guess.yaml`` where it is missing).
+point (``experiments/bifurcation_R60_hex_down.yaml``). Where the scene's start file
+(``initial.path``) is missing, ``sandbox run GUESS`` makes it first, GUESS being the scene
+of the same name with ``_guess`` for its last part (``bifurcation_R60_hex_guess.yaml``:
+about 2 min); that run is not timed.
 
     python benchmarks/bifurcation_continuation.py [--scene S] [--points 40] [--threads 2]
         [--keep BRANCH.nc]
@@ -44,6 +46,23 @@ KINDS = {1: "fold", 2: "branch", 3: "hopf"}
 CLI = "import sys; from sandbox.cli import main; sys.exit(main(sys.argv[1:]))"
 
 
+def ensure_start(scene: Path) -> None:
+    """Make the scene's start file with its guess scene where it is missing (module
+    docstring); SystemExit with the reason where that cannot be done."""
+    from sandbox.yamlio import read_yaml
+
+    initial = read_yaml(scene.read_text()).get("initial", {})
+    if initial.get("kind") != "file" or (ROOT / initial["path"]).exists():
+        return
+    guess = scene.with_name(scene.stem.rsplit("_", 1)[0] + "_guess.yaml")
+    if not guess.exists():
+        raise SystemExit(f"{scene.name}: its start {initial['path']} is missing, and so is {guess}")
+    print(f"making the start {initial['path']} with {guess.name} (not timed)", flush=True)
+    done = subprocess.run([sys.executable, "-c", CLI, "run", str(guess)], cwd=ROOT)
+    if done.returncode:
+        raise SystemExit(f"{guess.name} exited {done.returncode}: no start for {scene.name}")
+
+
 def measure(scene: Path, points: int, threads: str, keep: Path | None = None) -> dict:
     """Run the continuation and read its file (see the module docstring); ``keep``: where
     to copy the branch file (a study may use it)."""
@@ -64,6 +83,8 @@ def measure(scene: Path, points: int, threads: str, keep: Path | None = None) ->
         wall = time.perf_counter() - started
         after = resource.getrusage(resource.RUSAGE_CHILDREN)
         print(done.stdout + done.stderr, end="")
+        if not output.exists():
+            raise SystemExit(f"sandbox continue exited {done.returncode} with no branch file")
         cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
         with xr.open_dataset(output) as ds:
             n = ds.sizes["point"]
@@ -135,6 +156,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if args.keep is not None and args.keep.exists():
         parser.error(f"--keep: {args.keep} exists; name a new file")
+    ensure_start(args.scene.resolve())
     row = measure(args.scene.resolve(), args.points, args.threads, args.keep)
     for key, value in row.items():
         print(f"{key:>18}: {value}")
