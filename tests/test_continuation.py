@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
+from types import SimpleNamespace
 
 import netCDF4
 import numpy as np
@@ -68,9 +69,10 @@ def test_hexagon_fold_is_at_the_amplitude_equations_value(hexagon_branch):
 def test_hexagons_are_stable_above_the_fold_and_the_lower_branch_unstable(hexagon_branch):
     fold = next(s for s in hexagon_branch.special if s.kind == "fold").index
     upper = hexagon_branch.points[:fold]
-    lower = hexagon_branch.points[fold + 1 :]
+    # the located crossing of the trivial branch (u = 0 at ε = 0, its modes neutral) aside
+    lower = [p for p in hexagon_branch.points[fold + 1 :] if p.kind == "regular"]
     assert all(p.unstable_modes == 0 for p in upper)
-    assert all(p.unstable_modes >= 1 for p in lower)
+    assert len(lower) >= 3 and all(p.unstable_modes >= 1 for p in lower)
     assert all(p.stability.symmetry_modes == 2 for p in upper)  # the two translations
     assert all(p.residual < 1e-9 for p in hexagon_branch.points)
 
@@ -81,7 +83,7 @@ def test_lower_hexagon_branch_crosses_the_trivial_one_at_zero(hexagon_branch):
     assert len(crossings) == 1
     crossing = crossings[0]
     # at ε = 0 the flat state's triad modes are neutral: two more cross with the branch
-    assert abs(crossing.parameter) < 2e-4  # measured −7.8e-5 (the fold is at −6e-3)
+    assert abs(crossing.parameter) < 2e-4  # measured −4.5e-9 (the fold is at −6e-3)
     assert crossing.multiplicity == 2 and crossing.exact
     assert hexagon_branch.points[crossing.index].amplitude < 0.01
 
@@ -315,15 +317,23 @@ def test_branch_files_store_eigenvectors_that_start_a_resume_warm(sphere_branch,
     np.testing.assert_allclose(warm.eigenvalues.real, cold.eigenvalues.real, atol=1e-8 * scale)
 
 
-def test_regula_falsi_stops_when_its_next_estimate_is_within_tol_of_the_last_trial():
-    """Illinois' regula falsi on a convex test function with its root at s = 0.3: the
-    located trial lies within tol of the root, and the search stops there, before the
-    bracket is tol wide (the trial that would only confirm it is saved); a trial whose
-    correction fails moves halfway to an end of the bracket."""
-    from sandbox.steady.continuation import _regula_falsi
+@pytest.mark.parametrize("data", ["value", "slope", "level"])
+def test_the_locator_stops_when_its_next_estimate_is_within_tol_of_the_last_trial(data):
+    """The root s = 0.3 of a convex test function f(s) = (s − 0.3)(1 + 4s), located from a
+    bracket [0, 1] by its values alone (Illinois' regula falsi), with its derivative
+    (the cubic Hermite model, exact for this quadratic: the first trial is the root and
+    the second estimate confirms it without a trial) or with its antiderivative (the
+    quadratic through the ends' values and mean, exact as well). The located trial lies
+    within tol of the root, the search stops there, before the bracket is tol wide (the
+    trial that would only confirm it is saved), and a trial whose correction fails moves
+    halfway to an end of the bracket."""
+    from sandbox.steady.continuation import Sample, _locate_root
 
-    def test(s: float) -> float:
-        return (s - root) * (1.0 + 4.0 * s)
+    def sample(s: float) -> Sample:
+        value = (s - root) * (1.0 + 4.0 * s)
+        slope = 8.0 * s + 1.0 - 4.0 * root if data == "slope" else None
+        level = (4 / 3 * s**3 + (1 - 4 * root) * s**2 / 2 - root * s) if data == "level" else None
+        return Sample(s, value, slope, level, point=s)
 
     root, tol = 0.3, 1e-6
     trials: list[float] = []
@@ -332,21 +342,60 @@ def test_regula_falsi_stops_when_its_next_estimate_is_within_tol_of_the_last_tri
         trials.append(s)
         if len(trials) == 1:
             return None  # a failed correction
-        return s, test(s)
+        return sample(s)
 
-    found = _regula_falsi(at, (0.0, test(0.0)), (1.0, test(1.0)), tol)
+    found = _locate_root(at, sample(0.0), sample(1.0), tol)
     assert abs(found - root) <= tol
     assert trials[1] == pytest.approx(0.5 * trials[0])  # halfway to the end s = 0
-    assert len(trials) <= 10
-    below = [s for s in trials[1:] if test(s) < 0]
-    above = [s for s in trials[1:] if test(s) > 0] + [1.0]
+    below = [s for s in trials[1:] if sample(s).value < 0]
+    above = [s for s in trials[1:] if sample(s).value > 0] + [1.0]
     assert min(above) - max(below) > tol  # stopped by the estimate, not by the width
+    if data == "value":
+        assert len(trials) <= 10
+    else:  # exact models: the failed trial, its halfway retry, then the root
+        assert trials[0] == pytest.approx(root, abs=1e-12)
+        assert len(trials) <= 3
 
 
-def locate_in_one_step(monkeypatch, eigenvalues, parameter, slope) -> list[tuple]:
+def test_the_eigenvalue_slope_is_the_derivative_of_the_eigenvalues_along_the_branch():
+    """Hellmann–Feynman's dλ/ds = ⟨φ, J'[τ]φ⟩/⟨φ, φ⟩ at the middle of three points of the
+    SH hexagon branch (g = 0.3, ds = 0.002) equals the central difference of each leading
+    eigenvalue over the pseudo-arclength along the middle point's tangent (O(ds²): to
+    1e-3 of the largest slope), the degenerate pair of the lattice included."""
+    from sandbox.steady.continuation import _cosine, _crossing, eigenvalue_slope
+
+    grid = geometries.Plane(LX, LY).make_grid((32, 20))
+    start = SurfaceScalarField(grid, hexagons(grid, 0.1))
+    guess = sh_model(0.03).solve(start, t_range=200, dt=0.5, solver="etdrk4", tracker=None)
+    family = Family(sh_model, grid, "epsilon")
+    branch = trace(family, guess.data, 0.03, -0.02, 0.002, max_points=3, eigenvalues=6,
+                   max_step=0.002)  # fmt: skip
+    before, middle, after = branch.points
+    system = family.system(middle.parameter)
+
+    def s(point) -> float:
+        return _cosine(
+            system, middle.tangent, (point.u - middle.u, point.parameter - middle.parameter)
+        )
+
+    count = int(np.sum(~middle.stability.symmetry))
+    slopes = [eigenvalue_slope(family, middle, i, middle.tangent) for i in range(count)]
+    differences = [
+        (_crossing(after, i).real - _crossing(before, i).real) / (s(after) - s(before))
+        for i in range(count)
+    ]
+    assert count >= 3
+    np.testing.assert_allclose(slopes, differences, atol=1e-3 * max(map(abs, differences)))
+
+
+def locate_in_one_step(
+    monkeypatch, eigenvalues, parameter, slope, with_slopes: bool = True
+) -> list[tuple]:
     """The special points that :func:`_locate_between` marks in one step from s = 0 to
-    s = 2 of a synthetic branch: p = ``parameter(s)``, dp/ds ∝ ``slope(s)``, the spectrum
-    ``eigenvalues(s)`` (every step's correction exact); (kind, s, p, multiplicity) each."""
+    s = 2 of a synthetic branch: p = ``parameter(s)``, dp/ds = ``slope(s)``, the spectrum
+    ``eigenvalues(s)`` (every step's correction exact; the eigenvalues' derivatives given
+    to the locator, or, without ``with_slopes``, not); (kind, s, p, multiplicity) each,
+    and the count of trial points."""
     from sandbox.steady import continuation as cont
     from sandbox.steady.stability import Stability
 
@@ -376,18 +425,33 @@ def locate_in_one_step(monkeypatch, eigenvalues, parameter, slope) -> list[tuple
         )
 
     def describe(corrected, tangent, arclength, step, with_stability=True, near=None):
+        trials.append(arclength)
         return point(arclength, with_stability)
+
+    trials: list[float] = []
 
     marked = []
 
     def mark(found, kind, multiplicity, eigenvalue, exact):
         marked.append((kind, found.arclength, found.parameter, multiplicity))
 
-    monkeypatch.setattr(cont, "_step", lambda family, a, s, tol: (s, None, 1.0))
-    cont._locate_between(None, point(0.0), point(2.0), 2.0, 1e-10, 1e-6, 4, describe, mark)
-    return marked
+    def eigenvalue_slope(family, found, index, reference):
+        h = 1e-6  # the synthetic spectrum's derivative (the tangent is along s: cosine 1)
+        ahead, behind = point(found.arclength + h), point(found.arclength - h)
+        return (cont._crossing(ahead, index).real - cont._crossing(behind, index).real) / (2 * h)
+
+    monkeypatch.setattr(cont, "_step", lambda family, a, s, tol, start=None: (s, None, 1.0))
+    monkeypatch.setattr(cont, "_cosine", lambda system, first, second: 1.0)
+    if with_slopes:
+        monkeypatch.setattr(cont, "eigenvalue_slope", eigenvalue_slope)
+    else:
+        monkeypatch.setattr(cont, "eigenvalue_slope", lambda *args: None)
+    family = SimpleNamespace(system=lambda p: None)
+    cont._locate_between(family, point(0.0), point(2.0), 2.0, 1e-10, 1e-6, 4, describe, mark)
+    return marked, len(trials)
 
 
+@pytest.mark.parametrize("with_slopes", [True, False])
 @pytest.mark.parametrize(
     ("rates", "expected"),
     [
@@ -397,7 +461,9 @@ def locate_in_one_step(monkeypatch, eigenvalues, parameter, slope) -> list[tuple
         ([(-1.0, 1.5), (-1.0, 0.8), (-1.0, 0.8)], [(0.8, 2), (1.5, 1)]),
     ],
 )
-def test_every_crossing_of_a_step_is_located_in_arclength_order(monkeypatch, rates, expected):
+def test_every_crossing_of_a_step_is_located_in_arclength_order(
+    monkeypatch, rates, expected, with_slopes
+):
     """A synthetic branch p = s with eigenvalues α s + β (and −5): one step from s = 0 to
     s = 2 in which the unstable count changes by 3 at two places. Both crossings are
     located, each with its multiplicity, and marked in arclength order, whether the
@@ -406,10 +472,47 @@ def test_every_crossing_of_a_step_is_located_in_arclength_order(monkeypatch, rat
     def point(s: float) -> list[float]:
         return [alpha * s + beta for alpha, beta in rates] + [-5.0]
 
-    marked = locate_in_one_step(monkeypatch, point, lambda s: s, lambda s: 1.0)
+    marked, _ = locate_in_one_step(monkeypatch, point, lambda s: s, lambda s: 1.0, with_slopes)
     assert [m[0] for m in marked] == ["branch", "branch"]
     for (_, s, _, multiplicity), (s_expected, m_expected) in zip(marked, expected, strict=True):
         assert (s, multiplicity) == (pytest.approx(s_expected, abs=2e-6), m_expected)
+
+
+def test_a_curved_eigenvalue_is_located_in_fewer_trials_with_its_derivative(monkeypatch):
+    """A synthetic branch p = s whose leading eigenvalue λ(s) = (s − 0.7)(1 + s²) crosses
+    zero at s = 0.7 in a step from 0 to 2. With λ' at the ends the locator's cubic is
+    exact: one trial, whose estimate confirms it; by the chord alone (Illinois) more
+    are needed. Both locate it to the tolerance."""
+
+    def spectrum(s: float) -> list[float]:
+        return [(s - 0.7) * (1 + s * s), -5.0]
+
+    found = {}
+    for with_slopes in (True, False):
+        marked, trials = locate_in_one_step(
+            monkeypatch, spectrum, lambda s: s, lambda s: 1.0, with_slopes
+        )
+        assert [(m[0], m[3]) for m in marked] == [("branch", 1)]
+        assert marked[0][1] == pytest.approx(0.7, abs=2e-6)
+        found[with_slopes] = trials
+    assert found[True] == 1
+    assert found[False] >= 4
+
+
+def test_a_fold_beyond_the_computed_spectrum_adds_no_branch_point(monkeypatch):
+    """A fold (p = 1 − (s − 1)², at s = 1) in a step where every computed eigenvalue is
+    unstable at both ends and at the fold (the R = 60 h hexagons' unstable branch, 8 of
+    8): the fold's own mode lies beyond the computed spectrum, the count does not change,
+    and the fold alone is marked, in two trials (the quadratic of dp/ds is exact), with
+    no search for a branch point (one ran to the step's start before: 12 trials)."""
+    marked, trials = locate_in_one_step(
+        monkeypatch,
+        lambda s: [3.0, 2.0, 1.0 + 0.1 * s, 0.5 + 0.05 * s],
+        lambda s: 1 - (s - 1) ** 2,
+        lambda s: -2 * (s - 1),
+    )
+    assert [(m[0], m[1]) for m in marked] == [("fold", pytest.approx(1.0))]
+    assert trials <= 2
 
 
 def test_a_fold_and_branch_points_in_one_step_are_located_apart(monkeypatch):
@@ -418,7 +521,7 @@ def test_a_fold_and_branch_points_in_one_step_are_located_apart(monkeypatch):
     branch point of two modes at s = 1/2 (p = 3/4, where the stable stretch ends) and the
     fold at s = 1 (p = 1). Both are located and marked in arclength order; the fold's own
     mode, which turns unstable at the fold, is not taken for a third branch point."""
-    marked = locate_in_one_step(
+    marked, _ = locate_in_one_step(
         monkeypatch,
         lambda s: [s - 0.5, s - 0.5, s - 1.0, -5.0],
         lambda s: 1 - (s - 1) ** 2,

@@ -34,13 +34,16 @@ Special points between consecutive points a and c:
   of unstable modes (symmetry modes excluded, :mod:`.stability`) changes; in a step that
   also holds a fold, on the side of the located fold where it changes.
 
-Each is located by regula falsi (the Illinois variant) on the arclength from a, on the
-test function ṗ (fold) or Re λ_{m+1} (branch/Hopf: the (m+1)-th eigenvalue, m the smaller
-count, which is stable on one side and unstable on the other), to
-|Δs| ≤ ``locate_tol`` × ds; the located point is inserted into the branch before c, with
-its multiplicity: the eigenvalues that sit together at the critical one there (2l + 1
-where a degree l of the sphere's trivial branch crosses), bounded by the change of the
-count across the step (:func:`_multiplicity`).
+Each is located on the arclength from a, on the test function dp/ds (fold) or Re λ_{m+1}
+(branch/Hopf: the (m+1)-th eigenvalue, m the smaller count, which is stable on one side
+and unstable on the other), to |Δs| ≤ ``locate_tol`` × ds, by the root of the polynomial
+the bracket's ends fix (:func:`_locate_root`): for λ the cubic through its values and
+derivatives (:func:`eigenvalue_slope`), for dp/ds the quadratic through its values and
+the mean Δp/Δs; Illinois' regula falsi where that root leaves the bracket. The located
+point is inserted into the branch before c, with its multiplicity: the eigenvalues that
+sit together at the critical one there (2l + 1 where a degree l of the sphere's trivial
+branch crosses), bounded by the change of the count across the step
+(:func:`_multiplicity`).
 
 Branch switching: :func:`switch_tangent` gives the tangent (φ, 0) along a critical
 eigenvector at a located branch point, from which :func:`trace` follows the new branch;
@@ -551,11 +554,27 @@ def trace(
     return branch
 
 
-def _step(family: Family, point: BranchPoint, ds: float, tol: float):
+def _step(
+    family: Family, point: BranchPoint, ds: float, tol: float, start: BranchPoint | None = None
+):
     """The corrected point at arclength ds from ``point``, its tangent and the cosine
-    between the two tangents, or None."""
-    u_dot, p_dot = point.tangent
-    guess = (point.u + ds * u_dot, point.parameter + ds * p_dot)
+    between the two tangents, or None.
+
+    Newton starts from the prediction along the tangent of ``start`` (default ``point``;
+    a point of the same step, at arclength s₁ along ``point``'s tangent τ₀): (u₁, p₁) +
+    σ τ₁ with σ = (ds − s₁)/⟨τ₀, τ₁⟩, which reaches arclength ds to first order. A
+    locator's trials start from the nearest point found: its correction is then small,
+    also beside a simple branch point, where the bordered system is singular and Newton
+    from ``point`` (0.039 away at the R = 60 h hexagons' second branch point) fails."""
+    start = start or point
+    u_dot, p_dot = start.tangent
+    sigma = ds
+    if start is not point:
+        reached = start.arclength - point.arclength
+        sigma = (ds - reached) / _cosine(
+            family.system(start.parameter), point.tangent, start.tangent
+        )
+    guess = (start.u + sigma * u_dot, start.parameter + sigma * p_dot)
     corrected = correct(family, (point.u, point.parameter), point.tangent, ds, guess, tol)
     if corrected is None:
         return None
@@ -584,6 +603,40 @@ def _crossing(point: BranchPoint, index: int) -> complex:
     return complex(values[min(index, len(values) - 1)])
 
 
+def eigenvalue_slope(family: Family, point: BranchPoint, index: int, reference) -> float | None:
+    """dλ/ds of the index-th leading eigenvalue that is not a symmetry mode, s the
+    arclength of a step along the unit tangent ``reference`` (τ₀), or None for a complex
+    one.
+
+    J is self-adjoint in the area inner product (a gradient flow), so the eigenvalue's
+    derivative along the branch is Hellmann–Feynman's
+
+        dλ/dσ = ⟨φ, J'[τ] φ⟩ / ⟨φ, φ⟩,   J'[τ] φ = d/dε J(u + ε u̇, p + ε ṗ) φ at ε = 0,
+
+    σ the arclength and τ = (u̇, ṗ) the point's tangent; J'[τ] φ is the central difference
+    of two exact Jacobian products (steps of DERIVATIVE_STEP × max(1, max |u|)). The step's
+    s = ⟨τ₀, (u, p) − (u₀, p₀)⟩ grows by ⟨τ₀, τ⟩ per unit σ, which divides it. Four
+    Jacobian products: a branch point's trials each cost an eigensolver run (70 products),
+    and the derivative at both ends of the bracket lets the locator interpolate by a
+    cubic (:func:`_model_root`)."""
+    found = point.stability
+    values = found.eigenvalues[~found.symmetry]
+    position = min(index, len(values) - 1)
+    if abs(values[position].imag) > 1e-6 * found.scale:
+        return None
+    vector = found.eigenvectors[~found.symmetry][position]
+    vector = (
+        vector.real if np.linalg.norm(vector.real) >= np.linalg.norm(vector.imag) else vector.imag
+    )
+    system = family.system(point.parameter)
+    u_dot, p_dot = point.tangent
+    h = DERIVATIVE_STEP * max(1.0, point.amplitude)
+    forward = family.system(point.parameter + h * p_dot).jacobian(point.u + h * u_dot)(vector)
+    backward = family.system(point.parameter - h * p_dot).jacobian(point.u - h * u_dot)(vector)
+    change = system.inner(vector, forward - backward) / (2 * h * system.inner(vector, vector))
+    return change / _cosine(system, reference, point.tangent)
+
+
 def _locate_between(family, a, c, ds, tol, locate_tol, eigenvalues, describe, mark) -> None:
     """Locate the folds and branch/Hopf points between a and c (module docstring) and mark
     them in arclength order. Where ṗ changes sign the fold is located first. Its own mode
@@ -595,13 +648,21 @@ def _locate_between(family, a, c, ds, tol, locate_tol, eigenvalues, describe, ma
     fold = a.tangent[1] * c.tangent[1] < 0
     if not (fold or (eigenvalues and a.unstable_modes != c.unstable_modes)):
         return
+    system = family.system(a.parameter)
+    evaluated = [a, c]  # the points of this step: each trial starts from the nearest
 
-    def at(s: float, with_stability: bool, test, near=None) -> tuple[BranchPoint, float] | None:
-        candidate = _step(family, a, s, tol)
+    def at(s: float, with_stability: bool, sample) -> Sample | None:
+        """The sample at arclength s from a: the correction starts from the nearest
+        point of the step (:func:`_step`), and its eigensolver from that point's
+        eigenvectors (the trials jump about the bracket: the last one's may be the
+        farthest)."""
+        nearest = min(evaluated, key=lambda p: abs(p.arclength - a.arclength - s))
+        candidate = _step(family, a, s, tol, nearest)
         if candidate is None:
             return None
-        point = describe(*candidate[:2], a.arclength + s, s, with_stability, near)
-        return point, test(point)
+        point = describe(*candidate[:2], a.arclength + s, s, with_stability, nearest)
+        evaluated.append(point)
+        return sample(point)
 
     def branch_point(low: BranchPoint, high: BranchPoint) -> None:
         """Every change of the count between ``low`` and ``high`` (points of this step)
@@ -609,28 +670,28 @@ def _locate_between(family, a, c, ds, tol, locate_tol, eigenvalues, describe, ma
         the smaller count; where fewer crossed there (its multiplicity) than the count
         changed by, the next index's crossing between it and the end where the count is
         larger (at the R = 60 h hexagons' lower edge: 3 modes at Σe = −0.1021, then 2 at
-        −0.10246, before the fold at −0.10258). Each trial's eigensolver starts from the
-        nearest point's eigenvectors (the trials jump about the bracket: the last one's
-        may be the farthest)."""
+        −0.10246, before the fold at −0.10258)."""
         index = min(low.unstable_modes, high.unstable_modes)
         rising = high.unstable_modes > low.unstable_modes
         remaining = abs(high.unstable_modes - low.unstable_modes)
-        evaluated = [low, high]
         found: list[tuple[BranchPoint, str, int, complex, bool]] = []
+        if _crossing(low, index).real * _crossing(high, index).real >= 0:
+            # nothing crosses: where every computed eigenvalue is unstable on both sides
+            # of a fold (8 of 8 on the R = 60 h hexagons' unstable branch) the fold's own
+            # mode lies beyond them, and _fold_sides may take the nearest one for it: a
+            # search here found a "branch point" at the step's start (12 trials, 100 s)
+            return
 
-        def test(point: BranchPoint) -> float:
-            return _crossing(point, index).real
-
-        def trial(s: float) -> tuple[BranchPoint, float] | None:
-            nearest = min(evaluated, key=lambda p: abs(p.arclength - a.arclength - s))
-            result = at(s, True, test, nearest)
-            if result is not None:
-                evaluated.append(result[0])
-            return result
+        def sample(point: BranchPoint) -> Sample:
+            slope = eigenvalue_slope(family, point, index, a.tangent)
+            return Sample(
+                point.arclength - a.arclength, _crossing(point, index).real, slope, None, point
+            )
 
         while True:
-            ends = [(p.arclength - a.arclength, test(p)) for p in (low, high)]
-            located = _regula_falsi(trial, ends[0], ends[1], locate_tol * abs(ds))
+            located = _locate_root(
+                lambda s: at(s, True, sample), sample(low), sample(high), locate_tol * abs(ds)
+            )
             if located is None:
                 break
             crossing = _crossing(located, index)
@@ -646,7 +707,8 @@ def _locate_between(family, a, c, ds, tol, locate_tol, eigenvalues, describe, ma
             if remaining <= 0 or min(_spectrum_size(p) for p in (low, high)) <= index:
                 break
             width = abs(high.arclength - low.arclength)
-            if test(low) * test(high) >= 0 or width <= locate_tol * abs(ds):
+            same_sign = _crossing(low, index).real * _crossing(high, index).real >= 0
+            if same_sign or width <= locate_tol * abs(ds):
                 break  # no further crossing bracketed
         for located, kind, multiplicity, crossing, exact in sorted(
             found, key=lambda f: f[0].arclength
@@ -657,11 +719,13 @@ def _locate_between(family, a, c, ds, tol, locate_tol, eigenvalues, describe, ma
         branch_point(a, c)
         return
 
-    def slope(point: BranchPoint) -> float:
-        return point.tangent[1]
+    def turning(point: BranchPoint) -> Sample:
+        """dp/ds along the step (ṗ over the tangents' cosine), with p as its level."""
+        slope = point.tangent[1] / _cosine(system, a.tangent, point.tangent)
+        return Sample(point.arclength - a.arclength, slope, None, point.parameter, point)
 
-    turn = _regula_falsi(
-        lambda s: at(s, False, slope), (0.0, slope(a)), (ds, slope(c)), locate_tol * abs(ds)
+    turn = _locate_root(
+        lambda s: at(s, False, turning), turning(a), turning(c), locate_tol * abs(ds)
     )
     if turn is None:
         return
@@ -670,6 +734,7 @@ def _locate_between(family, a, c, ds, tol, locate_tol, eigenvalues, describe, ma
             turn.u, turn.parameter, turn.residual, turn.newton_iterations, turn.krylov_iterations
         )
         turn = describe(corrected, turn.tangent, turn.arclength, turn.step)
+        evaluated.append(turn)
     before, after = _fold_sides(a, turn, c) if eigenvalues else (False, False)
     if before:
         branch_point(a, turn)
@@ -735,47 +800,96 @@ def _multiplicity(
     return (min(change, cluster) if complete else cluster), True
 
 
-def _regula_falsi(at, low, high, tol) -> BranchPoint | None:
-    """The point where the test function of ``at`` changes sign between ``low`` and
-    ``high`` ((s, test) pairs of opposite signs): Illinois' regula falsi, until the bracket
-    is at most tol wide or the next estimate lies within tol of the last trial (it
-    converges superlinearly: the trial's error is then below tol; this saves the trial that
-    would only confirm it, 16–33 CPU s at the R = 60 h hexagons' branch point). Where a
-    correction fails (at a simple branch point the bordered system is itself singular:
-    Newton slows down right at it) the trial moves halfway to an end of the bracket; the
-    last point found is returned."""
-    (s0, f0), (s1, f1) = low, high
+@dataclass
+class Sample:
+    """A test function's value at arclength s from a step's start, with what a model of
+    it between two samples may use: its derivative there (``slope``: a branch point's
+    eigenvalue, :func:`eigenvalue_slope`) or its antiderivative (``level``: p, whose
+    derivative is a fold's test); ``point`` is the branch point it was taken at."""
+
+    s: float
+    value: float
+    slope: float | None = None
+    level: float | None = None
+    point: BranchPoint | None = None
+
+
+def _model_root(low: Sample, high: Sample) -> float | None:
+    """The root between two samples of opposite signs of the polynomial their data fix:
+    the cubic Hermite interpolant where both carry slopes, the quadratic with their values
+    and the mean (level₁ − level₀)/(s₁ − s₀) where both carry levels; None where neither,
+    or where the model has no root strictly between them (of several, the one nearest the
+    chord's)."""
+    h = high.s - low.s
+    f0, f1 = low.value, high.value
+    if low.slope is not None and high.slope is not None:
+        d0, d1 = h * low.slope, h * high.slope  # in t = (s − s₀)/h ∈ [0, 1]
+        coefficients = [2 * f0 + d0 - 2 * f1 + d1, -3 * f0 - 2 * d0 + 3 * f1 - d1, d0, f0]
+    elif low.level is not None and high.level is not None:
+        mean = (high.level - low.level) / h
+        curvature = 3 * (f0 + f1) - 6 * mean
+        coefficients = [curvature, f1 - f0 - curvature, f0]
+    else:
+        return None
+    roots = np.roots(coefficients)
+    roots = roots[(np.abs(roots.imag) <= 1e-12) & (roots.real > 0) & (roots.real < 1)].real
+    if roots.size == 0:
+        return None
+    chord = f0 / (f0 - f1)
+    return low.s + h * float(roots[np.argmin(np.abs(roots - chord))])
+
+
+def _locate_root(at, low: Sample, high: Sample, tol: float) -> BranchPoint | None:
+    """The point where the test function of ``at`` (s ↦ a :class:`Sample`, or None where
+    the correction failed) changes sign between ``low`` and ``high`` (None where their
+    values have the same sign: nothing is bracketed), until the bracket is
+    at most tol wide or the next estimate lies within tol of the last trial (it converges
+    superlinearly: the trial's error is then below tol, and the trial that would only
+    confirm it is saved: 16–33 CPU s at the R = 60 h hexagons' branch point).
+
+    Each estimate is the root of the polynomial the bracket's ends fix
+    (:func:`_model_root`: with the eigenvalue's derivative at both ends, a cubic, whose
+    error falls with the bracket's width to the fourth power); else, or where that root
+    leaves the bracket, Illinois' regula falsi (the chord, with the value of an end kept
+    twice in a row halved). Where a correction fails (at a simple branch point the
+    bordered system is itself singular: Newton slows down right at it) the trial moves
+    halfway to an end of the bracket; the last point found is returned."""
     best = None
-    side = 0
+    if low.value * high.value > 0:
+        return None
+    scale = [1.0, 1.0]  # Illinois' factors of the two ends' values
+    kept = 0  # the end kept by the last trial: −1 low, +1 high
 
     def estimate() -> float:
-        s = s1 - f1 * (s1 - s0) / (f1 - f0) if f1 != f0 else 0.5 * (s0 + s1)
-        return s if min(s0, s1) < s < max(s0, s1) else 0.5 * (s0 + s1)
+        s = _model_root(low, high)
+        if s is None:
+            f0, f1 = scale[0] * low.value, scale[1] * high.value
+            s = high.s - f1 * (high.s - low.s) / (f1 - f0) if f1 != f0 else -math.inf
+        inside = min(low.s, high.s) < s < max(low.s, high.s)
+        return s if inside else 0.5 * (low.s + high.s)
 
     for _ in range(40):
         s = estimate()
         found = at(s)
-        for end in (s0, s1, s0, s1):
+        for end in (low.s, high.s, low.s, high.s):
             if found is not None:
                 break
             s = 0.5 * (s + end)
             found = at(s)
         if found is None:
             return best
-        best, f = found
-        if f == 0:
+        best = found.point
+        if found.value == 0:
             return best
-        if (f > 0) == (f1 > 0):
-            s1, f1 = s, f
-            if side == -1:
-                f0 /= 2
-            side = -1
+        if (found.value > 0) == (high.value > 0):
+            high, scale[1] = found, 1.0
+            scale[0] = scale[0] / 2 if kept == -1 else 1.0
+            kept = -1
         else:
-            s0, f0 = s, f
-            if side == 1:
-                f1 /= 2
-            side = 1
-        if abs(s1 - s0) <= tol or abs(estimate() - s) <= tol:
+            low, scale[0] = found, 1.0
+            scale[1] = scale[1] / 2 if kept == 1 else 1.0
+            kept = 1
+        if abs(high.s - low.s) <= tol or abs(estimate() - s) <= tol:
             return best
     return best
 
