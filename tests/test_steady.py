@@ -606,3 +606,35 @@ def test_kept_preconditioners_serve_a_family_and_are_rebuilt_after_a_slow_solve(
     assert len(builds) == 5
     assert second.preconditioner(u, 0.006 * scale) is not davidson
     assert len(builds) == 6
+
+
+def test_a_bordered_solve_with_an_exact_inverse_converges_in_one_iteration():
+    """bordered_solve's right preconditioner eliminates the border exactly (the Schur
+    complement S = D − R M C): with M the exact inverse of the operator (L − s on the
+    plane at u = 0, diagonal in Fourier modes) and a random border of 3 unknowns, GMRES
+    converges in one iteration to a solution of the whole bordered system; the old
+    blockdiag(M, 1) left the border to GMRES (7 iterations here)."""
+    from sandbox.steady.newton import Border, bordered_solve
+
+    grid = geometries.Plane(LX, LY).make_grid((16, 12))
+    model = SphereWrinklingPDE(gamma0=-2.0, gamma2=1.0, a=0.9, b=-0.3, c=1.0)
+    system = SteadySystem(model, grid)
+    jacobian, shift = system.jacobian(np.zeros(grid.shape)), system.shift
+
+    def shifted(v: np.ndarray) -> np.ndarray:
+        return jacobian(v) - shift * system.project(v)
+
+    rng = np.random.default_rng(1)
+    border = Border(
+        np.array([system.project(c) for c in rng.normal(size=(3, *grid.shape))]),
+        np.array([system.project(r) for r in rng.normal(size=(3, *grid.shape))]),
+        rng.normal(size=(3, 3)),
+        rng.normal(size=3),
+    )
+    rhs = system.project(rng.normal(size=grid.shape))
+    solved = bordered_solve(system, shifted, rhs, border, 1e-10, system.shifted_inverse(shift))
+    assert solved.converged and solved.iterations == 1
+    state = shifted(solved.delta) + np.tensordot(solved.extra, border.columns, axes=1)
+    extra = [system.inner(r, solved.delta) for r in border.rows] + border.corner @ solved.extra
+    assert system.norm(state - rhs) <= 1e-9 * system.norm(rhs)
+    np.testing.assert_allclose(extra, border.values, atol=1e-9 * np.abs(border.values).max())

@@ -85,6 +85,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 import pde
+import scipy.linalg
 import scipy.sparse.linalg
 
 from geometries.fields import SurfaceScalarField
@@ -279,9 +280,16 @@ def bordered_solve(
 ) -> BorderedSolution:
     """δ and q of the bordered system of ``border`` (none: J δ = rhs).
 
-    GMRES in Krylov coordinates with the right preconditioner blockdiag(M, 1)
-    (M: ``preconditioner``, default the system's M_s = (L − s)^{-1}). ``jacobian`` may be
-    any linear map of grid values (J − σ for the shift-invert of :mod:`.stability`).
+    GMRES in Krylov coordinates on A = [J C; R D], right-preconditioned by the block
+    elimination of its approximation [M⁻¹ C; R D] (M: ``preconditioner``, default the
+    system's M_s = (L − s)^{-1}):
+
+        P [x; y] = [w − (M C) q; q],   w = M x,   q = S⁻¹ (y − R w),   S = D − R M C,
+
+    so that A P = 1 where M = J⁻¹: the border's k unknowns are eliminated exactly (k
+    applications of M per solve, for M C) instead of being left to GMRES, as
+    blockdiag(M, 1) left them. ``jacobian`` may be any linear map of grid values (J − σ
+    for the shift-invert of :mod:`.stability`).
     ``refresh``: None, or a kept M's (:meth:`.SteadySystem.kept_preconditioner`): after
     :data:`PATIENCE` × :func:`.system.rebuild_budget` iterations without converging, the
     solve starts again with the M ``refresh()`` builds at this state (the iterations
@@ -295,14 +303,15 @@ def bordered_solve(
         return BorderedSolution(np.zeros(system.shape), np.zeros(k), 0, True)
     columns = np.array([system.to_krylov(c) for c in border.columns]).reshape(k, n)
     rows = np.array([system.to_krylov(r) for r in border.rows]).reshape(k, n)
+    eliminate = _elimination(system, border, rows, precondition)
 
     def operator(z: Array) -> Array:
-        delta = precondition(system.from_krylov(z[:n]))
+        delta, extra = eliminate(z)
         out = np.empty(n + k)
         out[:n] = system.to_krylov(jacobian(delta))
         if k:
-            out[:n] += columns.T @ z[n:]
-            out[n:] = rows @ system.to_krylov(delta) + border.corner @ z[n:]
+            out[:n] += columns.T @ extra
+            out[n:] = rows @ system.to_krylov(delta) + border.corner @ extra
         return out
 
     linear = scipy.sparse.linalg.LinearOperator((n + k, n + k), matvec=operator, dtype=float)
@@ -331,10 +340,41 @@ def bordered_solve(
     try:
         solution, info = run()
     except _ImpatientError:  # a stale M: rebuilt here, the solve started again
-        precondition, patience = refresh(), math.inf
+        patience = math.inf
+        eliminate = _elimination(system, border, rows, refresh())
         solution, info = run()
-    delta = precondition(system.from_krylov(solution[:n]))
-    return BorderedSolution(delta, solution[n:], count[0], info == 0)
+    delta, extra = eliminate(solution)
+    return BorderedSolution(delta, extra, count[0], info == 0)
+
+
+def _elimination(system: SteadySystem, border: Border, rows: Array, precondition):
+    """z = [x; y] (Krylov coordinates; y the border's k unknowns) ↦ (δ, q) = P z, the
+    block elimination of :func:`bordered_solve` with M = ``precondition``; S is solved by
+    least squares where it is singular to working precision. M C is applied by the
+    uncounted M where the preconditioner has one (``uncounted``,
+    :meth:`.SteadySystem.preconditioner`): a kept M is rebuilt after a solve that applied
+    it more often than its budget, and these k applications say nothing of its age."""
+    n, k = system.size, border.size
+    if not k:
+        return lambda z: (precondition(system.from_krylov(z[:n])), z[n:])
+    uncounted = getattr(precondition, "uncounted", precondition)
+    applied = np.array([uncounted(c) for c in border.columns])  # M c_j, grid values
+    schur = border.corner - rows @ np.array([system.to_krylov(a) for a in applied]).T
+    try:
+        factors = scipy.linalg.lu_factor(schur, check_finite=True)
+        singular = np.linalg.cond(schur) > 1 / np.finfo(float).eps
+    except (ValueError, np.linalg.LinAlgError):
+        singular = True
+    if singular:
+        pseudo = np.linalg.pinv(schur)
+
+    def apply(z: Array) -> tuple[Array, Array]:
+        w = precondition(system.from_krylov(z[:n]))
+        rest = z[n:] - rows @ system.to_krylov(w)
+        q = pseudo @ rest if singular else scipy.linalg.lu_solve(factors, rest)
+        return w - np.tensordot(q, applied, axes=1), q
+
+    return apply
 
 
 def forcing_tolerance(

@@ -252,16 +252,21 @@ class SteadySystem:
         where it is a kept one, ``refresh()`` rebuilds it at u (None where M was just built
         here: a rebuild could not help), for :func:`.newton.bordered_solve`'s patience.
         ``through``: a map of linear maps (a subspace's restriction) applied to both."""
-        through = through or (lambda linear: linear)
+        restrict = through or (lambda linear: linear)
+
+        def passed(counted):
+            wrapped = restrict(counted)
+            if wrapped is not counted:  # a new map: its uncounted M restricted alike
+                wrapped.uncounted = restrict(counted.uncounted)
+            return wrapped
+
         # the kept M's themselves, not their ids: a replaced one freed during the call
         # could leave its address (and id) to the new one
         kept = [entry[2] for entry in self.preconditioners.values()]
         counted = self.preconditioner(u, shift, tol=tol)
         if not any(counted is old for old in kept):
-            return through(counted), None
-        return through(counted), lambda: through(
-            self.preconditioner(u, shift, tol=tol, rebuild=True)
-        )
+            return passed(counted), None
+        return passed(counted), lambda: passed(self.preconditioner(u, shift, tol=tol, rebuild=True))
 
     def preconditioner(
         self,
@@ -322,6 +327,10 @@ class SteadySystem:
         def counted(f: Array, built=built, uses=uses) -> Array:
             uses[0] += 1
             return built(f)
+
+        # M itself, uncounted: for the applications that say nothing of its staleness
+        # (a bordered solve's M C, :func:`.newton.bordered_solve`)
+        counted.uncounted = built
 
         cache.pop(key, None)  # a near shift's, replaced
         key = None if shift is None else float(shift)
