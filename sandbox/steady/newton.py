@@ -10,8 +10,9 @@ symmetry directions g_k, an area-orthonormal basis of span{G_k u} at the current
 so the correction is orthogonal to the group orbit and J's null directions are gone:
 Newton converges quadratically to the state on the orbit nearest the guess. The system
 is solved by GMRES (scipy.sparse.linalg.gmres) in the coordinates √w f, right-
-preconditioned by blockdiag(M, 1), M ≈ J(u)^{-1} of :meth:`.system.SteadySystem.preconditioner`,
-to the forcing tolerance η_k = clip(max(r_k max(1, η_max/r_0), tol/(2 r_k)), η_min, η_max)
+preconditioned by the block elimination of [M⁻¹ g; gᵀW 0] (:func:`bordered_solve`),
+M ≈ J(u)^{-1} of :meth:`.system.SteadySystem.preconditioner`, to the forcing tolerance
+η_k = clip(max(r_k max(1, η_max/r_0), tol/(2 r_k)), η_min, η_max)
 (r_k the relative residual, r_0 the guess's: η_k ∝ ‖F_k‖ keeps the convergence
 quadratic; the factor max(1, η_max/r_0) makes the first step's η_max where the guess is
 already close (r_0 < η_max: a time-integrated guess, r_0 ~ 1e-4, was solved to 1e-4 at
