@@ -78,6 +78,7 @@ the history when Newton does not converge.
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 from collections.abc import Sequence
@@ -361,18 +362,16 @@ def _elimination(system: SteadySystem, border: Border, rows: Array, precondition
     uncounted = getattr(precondition, "uncounted", precondition)
     applied = np.array([uncounted(c) for c in border.columns])  # M c_j, grid values
     schur = border.corner - rows @ np.array([system.to_krylov(a) for a in applied]).T
-    try:
-        factors = scipy.linalg.lu_factor(schur, check_finite=True)
-        singular = np.linalg.cond(schur) > 1 / np.finfo(float).eps
-    except (ValueError, np.linalg.LinAlgError):
-        singular = True
-    if singular:
-        pseudo = np.linalg.pinv(schur)
+    if not np.all(np.isfinite(schur)):  # M broke down: GMRES's result shows it, not a raise
+        return lambda z: (precondition(system.from_krylov(z[:n])), z[n:])
+    if np.linalg.cond(schur) > 1 / np.finfo(float).eps:  # singular: least squares
+        solve = np.linalg.pinv(schur).__matmul__
+    else:
+        solve = functools.partial(scipy.linalg.lu_solve, scipy.linalg.lu_factor(schur))
 
     def apply(z: Array) -> tuple[Array, Array]:
         w = precondition(system.from_krylov(z[:n]))
-        rest = z[n:] - rows @ system.to_krylov(w)
-        q = pseudo @ rest if singular else scipy.linalg.lu_solve(factors, rest)
+        q = solve(z[n:] - rows @ system.to_krylov(w))
         return w - np.tensordot(q, applied, axes=1), q
 
     return apply
