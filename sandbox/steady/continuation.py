@@ -615,7 +615,7 @@ def eigenvalue_slope(family: Family, point: BranchPoint, index: int, reference) 
 
     σ the arclength and τ = (u̇, ṗ) the point's tangent; J'[τ] φ is the central difference
     of two exact Jacobian products (steps of DERIVATIVE_STEP × max(1, max |u|)). The step's
-    s = ⟨τ₀, (u, p) − (u₀, p₀)⟩ grows by ⟨τ₀, τ⟩ per unit σ, which divides it. Four
+    s = ⟨τ₀, (u, p) − (u₀, p₀)⟩ grows by ⟨τ₀, τ⟩ per unit σ, which divides it. Two
     Jacobian products: a branch point's trials each cost an eigensolver run (70 products),
     and the derivative at both ends of the bracket lets the locator interpolate by a
     cubic (:func:`_model_root`)."""

@@ -357,13 +357,17 @@ def _elimination(system: SteadySystem, border: Border, rows: Array, precondition
     :meth:`.SteadySystem.preconditioner`): a kept M is rebuilt after a solve that applied
     it more often than its budget, and these k applications say nothing of its age."""
     n, k = system.size, border.size
+
+    def plain(z: Array) -> tuple[Array, Array]:  # blockdiag(M, 1)
+        return precondition(system.from_krylov(z[:n])), z[n:]
+
     if not k:
-        return lambda z: (precondition(system.from_krylov(z[:n])), z[n:])
+        return plain
     uncounted = getattr(precondition, "uncounted", precondition)
     applied = np.array([uncounted(c) for c in border.columns])  # M c_j, grid values
     schur = border.corner - rows @ np.array([system.to_krylov(a) for a in applied]).T
     if not np.all(np.isfinite(schur)):  # M broke down: GMRES's result shows it, not a raise
-        return lambda z: (precondition(system.from_krylov(z[:n])), z[n:])
+        return plain
     if np.linalg.cond(schur) > 1 / np.finfo(float).eps:  # singular: least squares
         solve = np.linalg.pinv(schur).__matmul__
     else:
