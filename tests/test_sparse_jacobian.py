@@ -347,12 +347,14 @@ def test_a_newton_run_with_the_cost_rule_is_bit_reproducible(ellipsoid_steady_st
     assert np.array_equal(runs[0].u.data, runs[1].u.data)
 
 
-def test_a_solve_stalled_with_a_kept_preconditioner_starts_again_with_a_fresh_one():
+def test_a_solve_stalled_with_a_kept_preconditioner_goes_on_with_a_fresh_one():
     """``kept_preconditioner`` gives no refresh for an M just built and a rebuilding one for
     a kept M. A bordered solve with a kept M that has not converged after PATIENCE ×
-    rebuild_budget iterations starts again with the M its refresh builds at this state; it
-    converges as a solve with that M alone, and its iterations count both. Without a
-    refresh the slow solve runs on. The stale M is the identity, the fresh one the LU."""
+    rebuild_budget iterations solves for the residual left with the M its refresh builds at
+    this state and adds it: it meets its tolerance on the true residual, in at most the
+    iterations of a solve with that M alone beyond the patience, and it agrees with that
+    solve. Without a refresh the slow solve runs on. The stale M is the identity, the fresh
+    one the LU."""
     grid = GEOMETRIES["ellipsoid"].make_grid((16, 8), method="fd")
     system = SteadySystem(model_of("eq43", None), grid)
     u = 0.3 * np.random.default_rng(9).normal(size=grid.shape)
@@ -374,7 +376,10 @@ def test_a_solve_stalled_with_a_kept_preconditioner_starts_again_with_a_fresh_on
     solved = newton.bordered_solve(system, jacobian, rhs, None, tol, stale, refresh=rebuild)
     direct = newton.bordered_solve(system, jacobian, rhs, None, tol, fresh)
     assert refreshed == [True] and solved.converged and direct.converged
-    assert solved.iterations == patience + direct.iterations
-    np.testing.assert_allclose(solved.delta, direct.delta, rtol=0, atol=1e-12)
+    assert patience < solved.iterations <= patience + direct.iterations
+    left = system.norm(rhs - jacobian(solved.delta))
+    assert left <= tol * system.norm(rhs)
+    scale = system.norm(direct.delta)
+    assert system.norm(solved.delta - direct.delta) <= 1e-6 * scale
     slow = newton.bordered_solve(system, jacobian, rhs, None, tol, stale)
     assert slow.iterations > patience

@@ -110,9 +110,13 @@ RESTART = 60
 """GMRES restart length."""
 PATIENCE = 2.0
 """A solve with a kept preconditioner that has not converged after this × its rebuild
-budget (:func:`.system.rebuild_budget` of its tolerance) starts again with a fresh one
-(:func:`bordered_solve`'s ``refresh``): a stale M costs at most that many iterations and a
-build. The budget rule judges M by the solve before, and along the R = 60 h unstable
+budget (:func:`.system.rebuild_budget` of its tolerance) goes on with a fresh one, for the
+residual left (:func:`bordered_solve`'s ``refresh``): a stale M costs at most that many
+iterations and a build, and what they reached is kept (a restart from zero, the rule
+until stop 38, gave the same counts along the R = 60 h unstable branch's folds, points
+34–36 resumed: [12, 29, 9], [11, 29, 18, 13], [15, 30, 43]; a patience of 1 or 0.5 there
+gave [12, 37, 11] … and [12, 39, 8] …: the counts above 30 are the fresh M's, near the
+folds, not a stale one's). The budget rule judges M by the solve before, and along the R = 60 h unstable
 hexagons a corrector step moves u by up to 180 % of its RMS: with a rule that kept M
 longer, one solve with an M kept after a 23-iteration solve took 204 iterations (fresh:
 15–35); with this patience that point took 72 CPU s instead of 90."""
@@ -266,10 +270,6 @@ class BorderedSolution(NamedTuple):
     converged: bool
 
 
-class _ImpatientError(Exception):
-    """GMRES ran past its patience with a kept preconditioner."""
-
-
 def bordered_solve(
     system: SteadySystem,
     jacobian,
@@ -294,8 +294,8 @@ def bordered_solve(
     for the shift-invert of :mod:`.stability`).
     ``refresh``: None, or a kept M's (:meth:`.SteadySystem.kept_preconditioner`): after
     :data:`PATIENCE` × :func:`.system.rebuild_budget` iterations without converging, the
-    solve starts again with the M ``refresh()`` builds at this state (the iterations
-    count both)."""
+    residual left is solved for with the M ``refresh()`` builds at this state and added
+    (the iterations count both stages)."""
     precondition = preconditioner or system.shifted_inverse()
     n = system.size
     if border is None:
@@ -305,10 +305,7 @@ def bordered_solve(
         return BorderedSolution(np.zeros(system.shape), np.zeros(k), 0, True)
     columns = np.array([system.to_krylov(c) for c in border.columns]).reshape(k, n)
     rows = np.array([system.to_krylov(r) for r in border.rows]).reshape(k, n)
-    eliminate = _elimination(system, border, rows, precondition)
-
-    def operator(z: Array) -> Array:
-        delta, extra = eliminate(z)
+    def bordered(delta: Array, extra: Array) -> Array:  # A (δ, q), Krylov coordinates
         out = np.empty(n + k)
         out[:n] = system.to_krylov(jacobian(delta))
         if k:
@@ -316,37 +313,49 @@ def bordered_solve(
             out[n:] = rows @ system.to_krylov(delta) + border.corner @ extra
         return out
 
-    linear = scipy.sparse.linalg.LinearOperator((n + k, n + k), matvec=operator, dtype=float)
     b = np.concatenate([system.to_krylov(rhs), border.values])
     count = [0]
-    patience = math.inf if refresh is None else PATIENCE * rebuild_budget(rtol)
 
     def counted(_residual: float) -> None:
         count[0] += 1
-        if count[0] >= patience:
-            raise _ImpatientError
 
-    def run() -> tuple[Array, int]:
-        left = max_krylov - count[0]
-        return scipy.sparse.linalg.gmres(
+    def run(eliminate, right: Array, tolerance: float, limit: int, restart: int):
+        """GMRES on A P z = right, at most ``limit`` iterations; (δ, q) = P z and info."""
+        linear = scipy.sparse.linalg.LinearOperator(
+            (n + k, n + k), matvec=lambda z: bordered(*eliminate(z)), dtype=float
+        )
+        z, info = scipy.sparse.linalg.gmres(
             linear,
-            b,
-            rtol=rtol,
+            right,
+            rtol=tolerance,
             atol=0.0,
-            restart=min(RESTART, n + k),
-            maxiter=max(1, -(-left // RESTART)),
+            restart=min(restart, n + k, max(limit, 1)),
+            maxiter=max(1, -(-limit // restart)),
             callback=counted,
             callback_type="pr_norm",
         )
+        return (*eliminate(z), info)
 
-    try:
-        solution, info = run()
-    except _ImpatientError:  # a stale M: rebuilt here, the solve started again
-        patience = math.inf
-        eliminate = _elimination(system, border, rows, refresh())
-        solution, info = run()
-    delta, extra = eliminate(solution)
-    return BorderedSolution(delta, extra, count[0], info == 0)
+    eliminate = _elimination(system, border, rows, precondition)
+    if refresh is None:
+        delta, extra, info = run(eliminate, b, rtol, max_krylov, RESTART)
+        return BorderedSolution(delta, extra, count[0], info == 0)
+    # a kept M: one restart cycle of PATIENCE × its budget, then (not converged: M is
+    # stale) the residual's correction with the M refresh() builds here, so that the
+    # first stage's iterations are not lost
+    patience = max(1, math.ceil(PATIENCE * rebuild_budget(rtol)))
+    delta, extra, info = run(eliminate, b, rtol, min(patience, max_krylov), patience)
+    if info == 0 or count[0] >= max_krylov:
+        return BorderedSolution(delta, extra, count[0], info == 0)
+    left = b - bordered(delta, extra)
+    size, remaining = np.linalg.norm(b), np.linalg.norm(left)
+    if not remaining > rtol * size:  # converged after all (GMRES's estimate was above)
+        return BorderedSolution(delta, extra, count[0], bool(np.isfinite(remaining)))
+    eliminate = _elimination(system, border, rows, refresh())
+    more, extra_more, info = run(
+        eliminate, left, rtol * size / remaining, max_krylov - count[0], RESTART
+    )
+    return BorderedSolution(delta + more, extra + extra_more, count[0], info == 0)
 
 
 def _elimination(system: SteadySystem, border: Border, rows: Array, precondition):
