@@ -116,10 +116,10 @@ iterations and a build, and what they reached is kept (a restart from zero, the 
 until stop 38, gave the same counts along the R = 60 h unstable branch's folds, points
 34–36 resumed: [12, 29, 9], [11, 29, 18, 13], [15, 30, 43]; a patience of 1 or 0.5 there
 gave [12, 37, 11] … and [12, 39, 8] …: the counts above 30 are the fresh M's, near the
-folds, not a stale one's). The budget rule judges M by the solve before, and along the R = 60 h unstable
-hexagons a corrector step moves u by up to 180 % of its RMS: with a rule that kept M
-longer, one solve with an M kept after a 23-iteration solve took 204 iterations (fresh:
-15–35); with this patience that point took 72 CPU s instead of 90."""
+folds, not a stale one's). The budget rule judges M by the solve before, and along the
+R = 60 h unstable hexagons a corrector step moves u by up to 180 % of its RMS: with a rule
+that kept M longer, one solve with an M kept after a 23-iteration solve took 204
+iterations (fresh: 15–35); with this patience that point took 72 CPU s instead of 90."""
 GLOBALISATIONS = ("auto", "line_search", "pseudo_transient", "implicit_euler")
 """How :func:`solve` reaches the basin of Newton's convergence (module docstring)."""
 MAX_PSEUDO_STEPS = 300
