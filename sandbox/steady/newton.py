@@ -305,6 +305,7 @@ def bordered_solve(
         return BorderedSolution(np.zeros(system.shape), np.zeros(k), 0, True)
     columns = np.array([system.to_krylov(c) for c in border.columns]).reshape(k, n)
     rows = np.array([system.to_krylov(r) for r in border.rows]).reshape(k, n)
+
     def bordered(delta: Array, extra: Array) -> Array:  # A (δ, q), Krylov coordinates
         out = np.empty(n + k)
         out[:n] = system.to_krylov(jacobian(delta))
