@@ -299,10 +299,11 @@ def test_one_branch_without_time_stepping_reports_and_a_missing_file_is_refused(
     assert "none.nc" in capsys.readouterr().err
 
 
-def test_the_shipped_study_file_names_branches_that_shipped_scenes_write():
+@pytest.mark.parametrize("study", ["bifurcation_spheres.yaml", "bifurcation_refinement.yaml"])
+def test_the_shipped_study_files_name_branches_that_shipped_scenes_write(study):
     import glob
 
-    spec = read_study("experiments/bifurcation_spheres.yaml")
+    spec = read_study(f"experiments/{study}")
     scenes = [yaml.safe_load(Path(f).read_text()) for f in glob.glob("experiments/*.yaml")]
     branches = {s["output"]["path"]: s for s in scenes if "continuation" in s and "output" in s}
     for entry in spec["branches"]:
@@ -358,5 +359,45 @@ def test_an_edge_on_several_grids_is_checked_against_the_finest():
     assert list(checked["refinement"]) == ["differs", "agrees", "", "differs", "", ""]
     assert list(checked["refined_on"][:2]) == ["384 × 192", "384 × 192"]
     assert checked["refined_on"][3] == "288 × 144"
+    assert checked["refined_sigma_e"][0] == -0.371006 + 1e-8
+    assert math.isnan(checked["refined_sigma_e"][3])
     both_missing = table.iloc[3:5].assign(sigma_e=math.nan)
     assert list(refinement(both_missing)["refinement"]) == ["neither", ""]
+
+
+def test_the_page_says_where_the_finer_grid_puts_an_edge():
+    """The refinement sentence gives the finer grid's Σe and the shift in ρκ² (R = 60 h's
+    ring b1 as measured: 1.05976 on 288 × 144, 1.06064 on 432 × 216, 1.1e-3 ρκ² apart:
+    just past the check's 1e-3), or its own words where it does not reach the edge."""
+    from sandbox.studies.pages.bifurcation import _refinement
+
+    rho_kappa2 = 0.78593
+    rows = [
+        ("288 × 144", 1.05976, ""),
+        ("432 × 216", 1.06064, ""),
+        ("192 × 96", 3.356, ""),
+        ("384 × 192", math.nan, "never stable for sigma_e in 0.8842 … 4.321 (3–8 unstable modes)"),
+    ]
+    table = pd.DataFrame(
+        [
+            {
+                "radius": r,
+                "edge": "labyrinth_lower",
+                "grid": g,
+                "sigma_e": v,
+                "bound": b,
+                "rho_kappa2": rho_kappa2,
+            }
+            for r, (g, v, b) in zip((60.0, 60.0, 40.0, 40.0), rows, strict=True)
+        ]
+    )
+    checked = refinement(table)
+    assert list(checked["refinement"]) == ["differs", "", "differs", ""]
+    close = _refinement(checked.iloc[0])
+    assert "Σe = 1.06064, 0.0011 ρκ² away, more than the check's 0.001 ρκ²" in close
+    lost = _refinement(checked.iloc[2])
+    assert "does not reproduce it (never stable for sigma_e in 0.8842 … 4.321" in lost
+    assert _refinement(checked.iloc[1]) == ""
+    nearer = refinement(table.assign(sigma_e=[1.06060, 1.06064, 3.356, math.nan]))
+    held = _refinement(nearer.iloc[0])
+    assert held.startswith(" It holds on the finer 432 × 216 grid (Σe = 1.06064, 5.1e-05 ρκ² away")

@@ -275,13 +275,15 @@ def _unknowns(grid: str) -> int:
 
 def refinement(table: pd.DataFrame) -> pd.DataFrame:
     """``table`` with, for each edge found on several grids of one radius, the finest
-    grid (``refined_on``) and whether this grid's edge survives it (``refinement``:
+    grid (``refined_on``), its edge (``refined_sigma_e``; ``refined_bound``, its words
+    where it is not reached) and whether this grid's edge survives it (``refinement``:
     ``agrees``, both Σe within :data:`REFINEMENT_TOL` × ρκ²; ``neither``, both grids'
     branches end without reaching it, each over its own range; ``differs`` else: this
     grid is too coarse for the edge); empty on the finest grid and where the edge has one
     grid."""
     table = table.copy()
     table["refined_on"], table["refinement"] = "", ""
+    table["refined_sigma_e"], table["refined_bound"] = math.nan, ""
     for _, rows in table.groupby(["radius", "edge"], sort=False):
         if rows["grid"].nunique() < 2:
             continue
@@ -296,6 +298,8 @@ def refinement(table: pd.DataFrame) -> pd.DataFrame:
                 verdict = "agrees" if shift <= REFINEMENT_TOL * row["rho_kappa2"] else verdict
             table.loc[i, "refined_on"] = finest["grid"]
             table.loc[i, "refinement"] = verdict
+            table.loc[i, "refined_sigma_e"] = finest["sigma_e"]
+            table.loc[i, "refined_bound"] = finest.get("bound", "")
     return table
 
 

@@ -9,6 +9,7 @@ import math
 
 import numpy as np
 
+from ..bifurcation import REFINEMENT_TOL
 from .branch import MARKERS, draw_branch
 
 EDGE_WORDS = {
@@ -34,11 +35,31 @@ VERDICT_WORDS = {
     ),
 }
 
-REFINEMENT_WORDS = {
-    "agrees": " It holds on the finer {} grid.",
-    "neither": " The finer {} grid finds none either, over its own range.",
-    "differs": " The finer {} grid does not reproduce it: this grid is too coarse for it.",
-}
+
+def _refinement(row) -> str:
+    """The sentence on the finer grid's edge (``refinement`` of the study's table)."""
+    verdict, finer = row.get("refinement", ""), row.get("refined_on", "")
+    there, here = row.get("refined_sigma_e", math.nan), row["sigma_e"]
+    if verdict == "neither":
+        return f" The finer {finer} grid finds none either, over its own range."
+    if verdict not in ("agrees", "differs"):
+        return ""
+    if math.isnan(there):  # the finer grid does not reach it (words only where they exist)
+        bound = row.get("refined_bound") or ""
+        return (
+            f" The finer {finer} grid does not reproduce it"
+            + (f" ({bound})" if bound else "")
+            + ": this grid is too coarse for it."
+        )
+    if math.isnan(here):
+        return f" The finer {finer} grid finds it at Σe = {there:.4g}: this grid is too coarse."
+    shift = f"{abs(here - there) / row['rho_kappa2']:.2g} ρκ² away"
+    if verdict == "agrees":
+        return f" It holds on the finer {finer} grid (Σe = {there:.6g}, {shift})."
+    return (
+        f" The finer {finer} grid puts it at Σe = {there:.6g}, {shift}, more than the check's "
+        f"{REFINEMENT_TOL:g} ρκ²: this grid is too coarse for it."
+    )
 
 
 def _interval(low: float, high: float) -> str:
@@ -83,8 +104,7 @@ def findings(result) -> list[str]:
             )
         elif row["edge"] != "hexagon_lower" and np.isfinite(row["a_zero"]):
             text += f" (Table I's a = 0 at Σe = {row['a_zero']:.4g}.)"
-        verdict = row.get("refinement", "")
-        text += REFINEMENT_WORDS.get(verdict, "").format(row["refined_on"])
+        text += _refinement(row)
         findings.append(text)
         for study, low, high, verdict, extra in (
             (
