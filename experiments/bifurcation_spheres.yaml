@@ -14,6 +14,8 @@
 # The refinement branches: experiments/bifurcation_R40_refined_hex_*.yaml (288 x 144),
 # bifurcation_R40_finest_hex_*.yaml (384 x 192; _up under out/bif37/), bifurcation_R60_refined_hex_*.yaml (432 x 216),
 # bifurcation_R80_refined_hex_*.yaml (576 x 288; _up under out/bif38/).
+# The ring branches and the R = 60 h hexagons up on finer grids: the study
+# experiments/bifurcation_refinement.yaml (its own page).
 # The report puts every edge beside Eqs. (76)/(75), the triad, Eq. (78) with the hysteresis
 # study's Bu*, Table I's a = 0, and the time-stepping studies' edges (their reports' tables).
 # The ring branch is computed in the axisymmetric subspace (continuation.subspace), its
