@@ -87,6 +87,7 @@ nav:
       - studies/hysteresis_realisations_sweep.hysteresis.md
       - studies/bifurcation_R80_branch.branch.md
       - studies/bifurcation_spheres.bifurcation.md
+      - studies/bifurcation_refinement.bifurcation.md
       - studies/hexagons_sphere_sweep.hexagons.md
       - studies/hexagons_check_sweep.hexagons.md
       - studies/torus_regions_sweep.torus.md
