@@ -400,4 +400,6 @@ def test_the_page_says_where_the_finer_grid_puts_an_edge():
     assert _refinement(checked.iloc[1]) == ""
     nearer = refinement(table.assign(sigma_e=[1.06060, 1.06064, 3.356, math.nan]))
     held = _refinement(nearer.iloc[0])
+    found_there = refinement(table.assign(sigma_e=[math.nan, 1.06064, 3.356, math.nan]))
+    assert _refinement(found_there.iloc[0]).startswith(" The finer 432 × 216 grid finds it at")
     assert held.startswith(" It holds on the finer 432 × 216 grid (Σe = 1.06064, 5.1e-05 ρκ² away")
