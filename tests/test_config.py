@@ -172,10 +172,11 @@ def test_the_shipped_experiments_validate():
     # tests/test_bifurcation_study.py checks it
     raws = {path: raw for path, raw in raws.items() if "study" not in raw}
     written = {raw.get("output", {}).get("path") for raw in raws.values()}
-    for path, raw in raws.items():  # a branch scene (a continuation section) is a steady one
+    for path, raw in raws.items():  # a branch scene (a continuation section) is a steady
+        # one, as is a scene without time (for sandbox steady only)
         initial = raw.get("initial", {})
         try:
-            load_scene(path, steady="continuation" in raw)
+            load_scene(path, steady="continuation" in raw or "time" not in raw)
         except SceneError as err:
             # a scene started from another shipped scene's result (run that one first):
             # valid but for the missing file, which the other scene writes
