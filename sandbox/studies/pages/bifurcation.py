@@ -38,14 +38,14 @@ VERDICT_WORDS = {
 
 def _refinement(row) -> str:
     """The sentence on the finer grid's edge (``refinement`` of the study's table)."""
-    verdict, finer = row.get("refinement", ""), row.get("refined_on", "")
-    there, here = row.get("refined_sigma_e", math.nan), row["sigma_e"]
+    verdict, finer = row["refinement"], row["refined_on"]
+    there, here = row["refined_sigma_e"], row["sigma_e"]
     if verdict == "neither":
         return f" The finer {finer} grid finds none either, over its own range."
     if verdict not in ("agrees", "differs"):
         return ""
     if math.isnan(there):  # the finer grid does not reach it (words only where they exist)
-        bound = row.get("refined_bound") or ""
+        bound = row["refined_bound"]
         return (
             f" The finer {finer} grid does not reproduce it"
             + (f" ({bound})" if bound else "")
