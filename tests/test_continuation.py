@@ -391,11 +391,12 @@ def test_the_eigenvalue_slope_is_the_derivative_of_the_eigenvalues_along_the_bra
 def locate_in_one_step(
     monkeypatch, eigenvalues, parameter, slope, with_slopes: bool = True
 ) -> list[tuple]:
-    """The special points that :func:`_locate_between` marks in one step from s = 0 to
-    s = 2 of a synthetic branch: p = ``parameter(s)``, dp/ds = ``slope(s)``, the spectrum
-    ``eigenvalues(s)`` (every step's correction exact; the eigenvalues' derivatives given
-    to the locator, or, without ``with_slopes``, not); (kind, s, p, multiplicity) each,
-    and the count of trial points."""
+    """What :func:`_step_points` adds between s = 0 and s = 2 of a synthetic branch, in
+    order: p = ``parameter(s)``, dp/ds = ``slope(s)``, the spectrum ``eigenvalues(s)``
+    (every step's correction exact; the eigenvalues' derivatives given to the locator,
+    or, without ``with_slopes``, not); (kind, s, p, multiplicity) for each special point
+    marked and ("regular", s, p, unstable modes) for each point kept, and the count of
+    trial points."""
     from sandbox.steady import continuation as cont
     from sandbox.steady.stability import Stability
 
@@ -407,9 +408,9 @@ def locate_in_one_step(
             residuals=np.zeros(len(values)),
             eigenvectors=np.zeros((len(values), 1)),
             symmetry=np.zeros(len(values), dtype=bool),
-            unstable_modes=int(np.sum(values.real > cont.ZERO_TOL)),
             scale=1.0,
         )
+        found.unstable_modes = int(np.sum(found.counted()))
         return cont.BranchPoint(
             parameter=parameter(s),
             u=np.array([s]),
@@ -435,6 +436,9 @@ def locate_in_one_step(
     def mark(found, kind, multiplicity, eigenvalue, exact):
         marked.append((kind, found.arclength, found.parameter, multiplicity))
 
+    def keep(found):
+        marked.append(("regular", found.arclength, found.parameter, found.unstable_modes))
+
     def eigenvalue_slope(family, found, index, reference):
         h = 1e-6  # the synthetic spectrum's derivative (the tangent is along s: cosine 1)
         ahead, behind = point(found.arclength + h), point(found.arclength - h)
@@ -447,7 +451,8 @@ def locate_in_one_step(
     else:
         monkeypatch.setattr(cont, "eigenvalue_slope", lambda *args: None)
     family = SimpleNamespace(system=lambda p: None)
-    cont._locate_between(family, point(0.0), point(2.0), 2.0, 1e-10, 1e-6, 4, describe, mark)
+    a, c = point(0.0), point(2.0)
+    cont._step_points(family, a, c, 2.0, 1e-10, 1e-6, 4, describe, mark, keep)
     return marked, len(trials)
 
 
@@ -497,6 +502,43 @@ def test_a_curved_eigenvalue_is_located_in_fewer_trials_with_its_derivative(monk
         found[with_slopes] = trials
     assert found[True] == 1
     assert found[False] >= 4
+
+
+@pytest.mark.parametrize("sign", [1.0, -1.0])
+def test_two_crossings_inside_one_step_are_found_and_located(monkeypatch, sign):
+    """A synthetic branch p = s whose eigenvalue beside zero, ±(s − 0.6)(s − 1.4) beside
+    the fixed 2 (for −) and −5, has the same sign at both ends of a step from 0 to 2: the
+    count is the same there, but the eigenvalue changes sign at 0.6 and back at 1.4 (a
+    window of stability, or of instability, narrower than the step). Its cubic (exact for
+    a quadratic) turns at s = 1, below zero: that point is probed and kept, and both
+    crossings are located on either side of it, in arclength order."""
+    fixed = [] if sign > 0 else [2.0]
+
+    def spectrum(s: float) -> list[float]:
+        return [*fixed, sign * (s - 0.6) * (s - 1.4), -5.0]
+
+    marked, _ = locate_in_one_step(monkeypatch, spectrum, lambda s: s, lambda s: 1.0)
+    window = len(fixed) + (0 if sign > 0 else 1)  # the count at the probe
+    assert [m[0] for m in marked] == ["branch", "regular", "branch"]
+    (_, first, _, m1), (_, probe, _, count), (_, second, _, m2) = marked
+    assert (first, second) == (pytest.approx(0.6, abs=2e-6), pytest.approx(1.4, abs=2e-6))
+    assert (probe, count, m1, m2) == (pytest.approx(1.0), window, 1, 1)
+
+
+@pytest.mark.parametrize(
+    ("dip", "probed"),
+    [(lambda s: (s - 1) ** 2 + 1, False), (lambda s: (s - 1) ** 2 + 0.2, True)],
+    ids=["clear of zero", "within a quarter of its ends"],
+)
+def test_a_step_is_probed_only_where_an_eigenvalue_turns_towards_zero(monkeypatch, dip, probed):
+    """An eigenvalue that dips inside a step but stays positive: at its least half its
+    ends' value (2 → 1 → 2), the step costs no trial; within a quarter of it (1.2 → 0.2 →
+    1.2), one probe, kept as a regular point, and nothing is marked."""
+    marked, trials = locate_in_one_step(
+        monkeypatch, lambda s: [dip(s), -5.0], lambda s: s, lambda s: 1.0
+    )
+    assert marked == ([("regular", pytest.approx(1.0), pytest.approx(1.0), 1)] if probed else [])
+    assert trials == int(probed)
 
 
 def test_a_fold_beyond_the_computed_spectrum_adds_no_branch_point(monkeypatch):

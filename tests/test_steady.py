@@ -531,6 +531,24 @@ def test_symmetry_modes_are_the_eigenpairs_nearest_the_span_one_per_direction():
     assert chosen.tolist() == [True, True, False, False, False]
 
 
+def test_an_eigenvalue_counts_as_unstable_only_beyond_its_error():
+    """The count: Re λ above its residual (J self-adjoint: the residual bounds its error)
+    and RESOLVED_TOL × scale, symmetry modes apart. The R = 80 h ring state's pair at
+    Σe = 0.820 (+8.6e-8, scale 0.0335) counts where its residual is 1e-11; the same λ with
+    a residual of 1e-7 does not, nor one below 1e-9 × scale, nor a rotation at +1e-12."""
+    from sandbox.steady.stability import RESOLVED_TOL, Stability
+
+    scale = 0.0335
+    found = Stability(
+        eigenvalues=np.array([8.6e-8, 8.6e-8, 0.5 * RESOLVED_TOL * scale, 1e-12, -3e-7]),
+        residuals=np.array([1e-11, 1e-7, 0.0, 0.0, 1e-11]),
+        eigenvectors=np.zeros((5, 1)),
+        symmetry=np.array([False, False, False, True, False]),
+        scale=scale,
+    )
+    assert found.counted().tolist() == [True, False, False, False, False]
+
+
 def test_davidson_directions_stay_in_the_range_of_the_grid_projection():
     """A new direction that depends on the others leaves only rounding after QR, which lies
     off the range of P (on Gauss rings P keeps (lmax+1)² of the 2·nlat² grid values);

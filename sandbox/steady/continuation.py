@@ -32,7 +32,12 @@ Special points between consecutive points a and c:
 - a fold: ṗ changes sign;
 - a branch point (a real eigenvalue through 0) or a Hopf point (a complex pair): the count
   of unstable modes (symmetry modes excluded, :mod:`.stability`) changes; in a step that
-  also holds a fold, on the side of the located fold where it changes.
+  also holds a fold, on the side of the located fold where it changes;
+- two crossings of one eigenvalue within the step, which leave the count the same at a
+  and c (a window of stability narrower than the step): where the cubic through the
+  values and derivatives of an eigenvalue beside zero turns inside the step towards zero
+  (:data:`HIDDEN_SHARE`), a regular point is added there, and the steps on each side of it
+  are searched as above (:func:`_probe_at`).
 
 Each is located on the arclength from a, on the test function dp/ds (fold) or Re λ_{m+1}
 (branch/Hopf: the (m+1)-th eigenvalue, m the smaller count, which is stable on one side
@@ -103,6 +108,14 @@ about η‖F‖ + O(‖F‖²), and asking for far less than tol (η ∝ ‖F‖
 to 1e-9 in the last step, at R = 60 h) only adds iterations."""
 DERIVATIVE_STEP = 1e-6
 """Relative step of the central difference ∂F/∂p."""
+HIDDEN_SHARE = 0.25
+"""A step whose ends show no sign change of the eigenvalues beside zero is probed where
+the cubic model of one (values and derivatives at the ends) has an extremum that crosses
+zero, or comes within this share of the smaller end value of it (:func:`_probe_at`): a
+window of stability narrower than a step has the same count at both ends (the R = 80 h
+ring state on 576 × 288: stable over Σe ≈ 0.822 … 0.861, its pair within ±3e-7 of zero,
+all inside one step from 0.820 to 1.005). A quarter, because the cubic is a model: a dip
+it puts short of zero may reach it."""
 KINDS = ("fold", "branch", "hopf")
 """Kinds of special points."""
 
@@ -540,7 +553,7 @@ def trace(
             continue
         corrected, new_tangent, cosine = candidate
         point = describe(corrected, new_tangent, current.arclength + ds, ds)
-        _locate_between(family, current, point, ds, tol, locate_tol, eigenvalues, describe, mark)
+        _step_points(family, current, point, ds, tol, locate_tol, eigenvalues, describe, mark, keep)
         if len(branch.points) >= max_points:  # filled by the located special points
             branch.ended = f"max_points = {max_points} reached"
             break
@@ -635,6 +648,60 @@ def eigenvalue_slope(family: Family, point: BranchPoint, index: int, reference) 
     backward = family.system(point.parameter - h * p_dot).jacobian(point.u - h * u_dot)(vector)
     change = system.inner(vector, forward - backward) / (2 * h * system.inner(vector, vector))
     return change / _cosine(system, reference, point.tangent)
+
+
+def _step_points(family, a, c, ds, tol, locate_tol, eigenvalues, describe, mark, keep) -> None:
+    """Mark and keep what lies between a and c, in arclength order: the special points
+    (:func:`_locate_between`), and where :func:`_probe_at` suspects two crossings that the
+    ends of the step hide, a regular point there (kept), with the special points on
+    each side of it. Each is located to ``locate_tol`` × ds, the whole step's ds."""
+    s = _probe_at(family, a, c) if eigenvalues else None
+    candidate = None
+    if s is not None:
+        nearest = a if s <= 0.5 * (c.arclength - a.arclength) else c
+        candidate = _step(family, a, s, tol, nearest)
+    if candidate is None:
+        _locate_between(family, a, c, ds, tol, locate_tol, eigenvalues, describe, mark)
+        return
+    probe = describe(*candidate[:2], a.arclength + s, s, True, nearest)
+    _locate_between(family, a, probe, ds, tol, locate_tol, eigenvalues, describe, mark)
+    keep(probe)
+    _locate_between(family, probe, c, ds, tol, locate_tol, eigenvalues, describe, mark)
+
+
+def _probe_at(family: Family, a: BranchPoint, c: BranchPoint) -> float | None:
+    """The arclength from a at which to probe the step from a to c for two crossings
+    that its ends cannot show, or None (:data:`HIDDEN_SHARE`).
+
+    The eigenvalues beside zero are a's least unstable and least stable ones (by sign,
+    as the locator sees them). Each with the same sign at c and a real derivative at
+    both ends (:func:`eigenvalue_slope`) is modelled by the cubic through its values and
+    derivatives (:func:`_hermite`); where that cubic's extremum inside the step crosses
+    zero, or comes within HIDDEN_SHARE of the smaller end value of it, the extremum is
+    probed (of several, the one farthest towards zero, relative to its ends). A fold's
+    step is left to the fold's own test."""
+    if a.stability is None or c.stability is None or a.tangent[1] * c.tangent[1] < 0:
+        return None
+    width = c.arclength - a.arclength
+    positive = int(np.sum(a.stability.eigenvalues[~a.stability.symmetry].real > 0))
+    size = min(_spectrum_size(a), _spectrum_size(c))
+    best: tuple[float, float] | None = None  # (share, t)
+    for index in (positive - 1, positive):
+        if not 0 <= index < size:
+            continue
+        f0, f1 = _crossing(a, index).real, _crossing(c, index).real
+        if f0 * f1 <= 0:
+            continue  # a sign change at the ends: the count's change shows it
+        slopes = [eigenvalue_slope(family, point, index, a.tangent) for point in (a, c)]
+        if None in slopes:
+            continue  # a complex pair: its real part's derivative is not at hand
+        cubic = _hermite(f0, f1, width * slopes[0], width * slopes[1])
+        turns = np.roots(np.polyder(cubic))
+        for t in turns[(np.abs(turns.imag) <= 1e-12) & (turns.real > 0) & (turns.real < 1)].real:
+            share = math.copysign(1.0, f0) * np.polyval(cubic, t) / min(abs(f0), abs(f1))
+            if share < HIDDEN_SHARE and (best is None or share < best[0]):
+                best = (float(share), float(t))
+    return None if best is None else best[1] * width
 
 
 def _locate_between(family, a, c, ds, tol, locate_tol, eigenvalues, describe, mark) -> None:
@@ -750,7 +817,10 @@ def _fold_sides(a: BranchPoint, turn: BranchPoint, c: BranchPoint) -> tuple[bool
     the located fold ``turn``, and between it and c. At the fold its mode (the eigenvalue
     nearest zero) is not counted; it is unstable on a's side or on c's, whichever leaves
     fewer other changes (c's where both do as well)."""
-    at_turn = turn.unstable_modes - int(_nearest_zero(turn).real > ZERO_TOL * turn.stability.scale)
+    found = turn.stability
+    candidates = np.flatnonzero(~found.symmetry)
+    own = candidates[np.argmin(np.abs(found.eigenvalues[candidates]))]
+    at_turn = turn.unstable_modes - int(found.counted()[own])
     options = []
     for on_a in (False, True):  # the fold's mode unstable on c's side, or on a's
         own_a, own_c = a.unstable_modes - on_a, c.unstable_modes - (not on_a)
@@ -814,6 +884,12 @@ class Sample:
     point: BranchPoint | None = None
 
 
+def _hermite(f0: float, f1: float, d0: float, d1: float) -> list[float]:
+    """The coefficients (t³ first) of the cubic on t ∈ [0, 1] with values f0, f1 and
+    derivatives d0, d1 (in t) at its ends."""
+    return [2 * f0 + d0 - 2 * f1 + d1, -3 * f0 - 2 * d0 + 3 * f1 - d1, d0, f0]
+
+
 def _model_root(low: Sample, high: Sample) -> float | None:
     """The root between two samples of opposite signs of the polynomial their data fix:
     the cubic Hermite interpolant where both carry slopes, the quadratic with their values
@@ -823,8 +899,7 @@ def _model_root(low: Sample, high: Sample) -> float | None:
     h = high.s - low.s
     f0, f1 = low.value, high.value
     if low.slope is not None and high.slope is not None:
-        d0, d1 = h * low.slope, h * high.slope  # in t = (s − s₀)/h ∈ [0, 1]
-        coefficients = [2 * f0 + d0 - 2 * f1 + d1, -3 * f0 - 2 * d0 + 3 * f1 - d1, d0, f0]
+        coefficients = _hermite(f0, f1, h * low.slope, h * high.slope)
     elif low.level is not None and high.level is not None:
         mean = (high.level - low.level) / h
         curvature = 3 * (f0 + f1) - 6 * mean

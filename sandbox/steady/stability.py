@@ -51,7 +51,8 @@ Symmetry modes are eigenvalues with |λ| ≤ max(``zero_tol`` × scale, twice th
 the grid gives the symmetry directions, :func:`symmetry_spread`) whose eigenvector lies
 in span{G_k u} (:mod:`.symmetry`) to ``symmetry_tol``, the nearest ones, one per
 direction of the span (:func:`_symmetry_modes`); they are reported apart, and the
-unstable count (Re λ > zero_tol × scale) excludes them.
+unstable count excludes them. An eigenvalue counts as unstable where Re λ exceeds its own
+residual (the bound on its error), and at least :data:`RESOLVED_TOL` × scale.
 """
 
 from __future__ import annotations
@@ -72,7 +73,16 @@ Array = np.ndarray
 logger = logging.getLogger(__name__)
 
 ZERO_TOL = 1e-5
-"""|λ| below this × the linear scale counts as zero (marginal)."""
+"""|λ| below this × the linear scale may be a symmetry mode's (with its eigenvector in
+span{G u}: :data:`SYMMETRY_TOL`)."""
+RESOLVED_TOL = 1e-9
+"""An eigenvalue counts as unstable where Re λ exceeds its residual ‖Jv − λv‖/‖v‖ and
+this × the linear scale (Davidson's default accuracy). J is self-adjoint in the area
+inner product, so the residual bounds the eigenvalue's error: such a λ is positive beyond
+doubt. The count used ZERO_TOL × scale before, which at R = 80 h is 3.3e-7: the ring
+state on 576 × 288 then counted as stable at Σe = 0.820 with its pair at +8.6e-8 (resolved
+to ~1e-11), and the window where that pair is negative (within ±3e-7 of zero) could not be
+told from the points on each side of it."""
 SYMMETRY_TOL = 0.3
 """An eigenvector within this (relative distance) of span{G u}, with |λ| ≤ max(ZERO_TOL ×
 scale, 2 × :func:`symmetry_spread`), may be a symmetry mode; of those, the ones nearest
@@ -112,7 +122,8 @@ class Stability:
         eigenvectors: the eigenvectors (grid values, complex), ``(k, n1, n2)``.
         symmetry: True where the eigenpair is a symmetry mode.
         multiplicities: (eigenvalue, count) of the clusters of equal eigenvalues.
-        unstable_modes: eigenvalues with Re λ > 0 that are not symmetry modes.
+        unstable_modes: eigenvalues with Re λ > 0 beyond its error that are not
+            symmetry modes (:meth:`counted`).
         symmetry_modes: eigenpairs identified as symmetry modes.
         complete: False where every computed eigenvalue is unstable (the count is then a
             lower bound: ask for more).
@@ -134,6 +145,12 @@ class Stability:
     scale: float = 1.0
     method: str = ""
     products: int = 0
+
+    def counted(self) -> Array:
+        """Which eigenpairs the unstable count holds: Re λ above max(residual,
+        :data:`RESOLVED_TOL` × scale), and not a symmetry mode."""
+        bound = np.maximum(self.residuals, RESOLVED_TOL * self.scale)
+        return (self.eigenvalues.real > bound) & ~self.symmetry
 
 
 def clusters(values: Array, tol: float) -> list[tuple[complex, int]]:
@@ -238,21 +255,21 @@ def stability(
     directions, _ = symmetry_directions(system, u)
     zero = max(zero_tol * scale, 2 * symmetry_spread(system, exact, directions))
     symmetric = _symmetry_modes(system, eigenvalues, vectors, directions, zero, symmetry_tol)
-    unstable = int(np.sum((eigenvalues.real > zero_tol * scale) & ~symmetric))
-    return Stability(
+    found = Stability(
         eigenvalues=eigenvalues,
         residuals=residuals,
         eigenvectors=vectors,
         symmetry=symmetric,
         multiplicities=clusters(eigenvalues, 1e-6 * scale),
-        unstable_modes=unstable,
         symmetry_modes=int(symmetric.sum()),
-        complete=unstable < len(eigenvalues),
         sigma=float(sigma),
         scale=float(scale),
         method=method,
         products=count,
     )
+    found.unstable_modes = int(np.sum(found.counted()))
+    found.complete = found.unstable_modes < len(eigenvalues)
+    return found
 
 
 def _symmetry_modes(system, eigenvalues, vectors, directions, zero, tol) -> Array:
