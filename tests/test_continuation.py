@@ -525,6 +525,27 @@ def test_two_crossings_inside_one_step_are_found_and_located(monkeypatch, sign):
     assert (probe, count, m1, m2) == (pytest.approx(1.0), window, 1, 1)
 
 
+def test_a_located_point_leaves_its_crossing_modes_out_of_its_count():
+    """At a located branch point the crossing pair sits at zero to the location's accuracy
+    (+4.9e-11 at the R = 40 h ring state's gain of stability, above its residual): the
+    count there leaves the pair out, and keeps the modes that are unstable beyond it."""
+    from sandbox.steady import continuation as cont
+    from sandbox.steady.stability import Stability
+
+    values = np.array([3e-5, 3e-5, 4.9e-11, 4.9e-11, 1e-12, -1e-5])
+    found = Stability(
+        eigenvalues=values.astype(complex),
+        residuals=np.full(len(values), 1e-11),
+        eigenvectors=np.zeros((len(values), 1)),
+        symmetry=np.array([False, False, False, False, True, False]),
+        scale=0.036,
+    )
+    found.unstable_modes = int(np.sum(found.counted()))
+    assert found.unstable_modes == 4
+    cont._count_without_crossing(found, 2)
+    assert found.unstable_modes == 2
+
+
 @pytest.mark.parametrize(
     ("dip", "probed"),
     [(lambda s: (s - 1) ** 2 + 1, False), (lambda s: (s - 1) ** 2 + 0.2, True)],

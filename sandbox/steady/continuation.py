@@ -450,6 +450,8 @@ def trace(
         point: BranchPoint, kind: str, multiplicity: int, eigenvalue: complex, exact: bool
     ) -> None:
         point.kind, point.multiplicity = kind, multiplicity
+        if point.stability is not None:
+            _count_without_crossing(point.stability, multiplicity)
         keep(point)
         index = len(branch.points) - 1
         special = SpecialPoint(kind, point.parameter, index, multiplicity, eigenvalue, exact)
@@ -596,6 +598,16 @@ def _step(
     if cosine < MIN_COSINE:
         return None
     return corrected, new_tangent, cosine
+
+
+def _count_without_crossing(found: Stability, multiplicity: int) -> None:
+    """At a located special point its crossing modes, the ``multiplicity`` eigenvalues
+    nearest zero, sit at zero to the location's accuracy (+4.9e-11 at the R = 40 h ring
+    state's gain of stability, Σe = 2.0896): they are marginal, and the unstable count
+    there leaves them out (so a stable stretch starts or ends at the located point)."""
+    candidates = np.flatnonzero(~found.symmetry)
+    crossing = candidates[np.argsort(np.abs(found.eigenvalues[candidates]))[:multiplicity]]
+    found.unstable_modes -= int(np.sum(found.counted()[crossing]))
 
 
 def _nearest_zero(point: BranchPoint) -> complex:
