@@ -528,7 +528,8 @@ def test_two_crossings_inside_one_step_are_found_and_located(monkeypatch, sign):
 def test_a_located_point_leaves_its_crossing_modes_out_of_its_count():
     """At a located branch point the crossing pair sits at zero to the location's accuracy
     (+4.9e-11 at the R = 40 h ring state's gain of stability, above its residual): the
-    count there leaves the pair out, and keeps the modes that are unstable beyond it."""
+    count there leaves the pair out, and keeps the modes that are unstable beyond it, also
+    where a multiplicity of 4 (a crossing beyond the computed spectrum) reaches them."""
     from sandbox.steady import continuation as cont
     from sandbox.steady.stability import Stability
 
@@ -543,6 +544,10 @@ def test_a_located_point_leaves_its_crossing_modes_out_of_its_count():
     found.unstable_modes = int(np.sum(found.counted()))
     assert found.unstable_modes == 4
     cont._count_without_crossing(found, 2)
+    assert found.unstable_modes == 2
+    # a crossing beyond the computed spectrum: the modes nearest zero are not its own
+    found.unstable_modes = 4
+    cont._count_without_crossing(found, 4)
     assert found.unstable_modes == 2
 
 

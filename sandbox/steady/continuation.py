@@ -604,10 +604,15 @@ def _count_without_crossing(found: Stability, multiplicity: int) -> None:
     """At a located special point its crossing modes, the ``multiplicity`` eigenvalues
     nearest zero, sit at zero to the location's accuracy (+4.9e-11 at the R = 40 h ring
     state's gain of stability, Σe = 2.0896): they are marginal, and the unstable count
-    there leaves them out (so a stable stretch starts or ends at the located point)."""
+    there leaves them out (so a stable stretch starts or ends at the located point).
+    Only those within ZERO_TOL × scale of zero: where the crossing lies beyond the
+    computed spectrum, the eigenvalues nearest zero are others, unstable beyond doubt
+    (+1.1e-5 and +1.2e-5 at the R = 80 h ring state's branch point at Σe = 0.512, whose
+    count of 6 is a lower bound)."""
     candidates = np.flatnonzero(~found.symmetry)
     crossing = candidates[np.argsort(np.abs(found.eigenvalues[candidates]))[:multiplicity]]
-    found.unstable_modes -= int(np.sum(found.counted()[crossing]))
+    marginal = np.abs(found.eigenvalues[crossing]) <= ZERO_TOL * found.scale
+    found.unstable_modes -= int(np.sum(found.counted()[crossing] & marginal))
 
 
 def _nearest_zero(point: BranchPoint) -> complex:
