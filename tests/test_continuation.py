@@ -551,6 +551,24 @@ def test_a_located_point_leaves_its_crossing_modes_out_of_its_count():
     assert found.unstable_modes == 2
 
 
+def test_a_window_the_first_probe_misses_is_found_by_a_second(monkeypatch):
+    """λ(s) = (s − 0.05)(s − 0.25)(1 + 4s²): a narrow window near the step's start, as at
+    R = 80 h on 576 × 288. The cubic through the step's ends turns at s = 0.684, where λ
+    is +0.79 (the window missed); the cubic of the half 0 … 0.684 turns at s = 0.230,
+    inside the window. Both crossings are located, the two probes kept, in order."""
+
+    def spectrum(s: float) -> list[float]:
+        return [(s - 0.05) * (s - 0.25) * (1 + 4 * s * s), -5.0]
+
+    marked, _ = locate_in_one_step(monkeypatch, spectrum, lambda s: s, lambda s: 1.0)
+    kinds = [m[0] for m in marked]
+    assert kinds == ["branch", "regular", "branch", "regular"]
+    (_, first, _, _), (_, inner, _, count), (_, second, _, _), (_, outer, _, _) = marked
+    assert (first, second) == (pytest.approx(0.05, abs=2e-6), pytest.approx(0.25, abs=2e-6))
+    assert inner == pytest.approx(0.230, abs=2e-3) and count == 0
+    assert outer == pytest.approx(0.684, abs=2e-3)
+
+
 @pytest.mark.parametrize(
     ("dip", "probed"),
     [(lambda s: (s - 1) ** 2 + 1, False), (lambda s: (s - 1) ** 2 + 0.2, True)],

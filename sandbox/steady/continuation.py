@@ -37,7 +37,7 @@ Special points between consecutive points a and c:
   and c (a window of stability narrower than the step): where the cubic through the
   values and derivatives of an eigenvalue beside zero turns inside the step towards zero
   (:data:`HIDDEN_SHARE`), a regular point is added there, and the steps on each side of it
-  are searched as above (:func:`_probe_at`).
+  are searched as above, up to :data:`MAX_PROBES` probes per step (:func:`_probe_at`).
 
 Each is located on the arclength from a, on the test function dp/ds (fold) or Re λ_{m+1}
 (branch/Hopf: the (m+1)-th eigenvalue, m the smaller count, which is stable on one side
@@ -116,6 +116,12 @@ window of stability narrower than a step has the same count at both ends (the R 
 ring state on 576 × 288: stable over Σe ≈ 0.822 … 0.861, its pair within ±3e-7 of zero,
 all inside one step from 0.820 to 1.005). A quarter, because the cubic is a model: a dip
 it puts short of zero may reach it."""
+MAX_PROBES = 3
+"""Most probes per step (:func:`_step_points`). The cubic through a step's ends can put
+the turn well off the true one: at R = 80 h on 576 × 288 the step 0.820 … 1.005 was
+probed at 0.874 (the pair +1.3e-7 there), past the window that single steady states put
+at 0.822 … 0.861; a second probe, in the half 0.820 … 0.874, models the dip with that
+point's value and derivative."""
 KINDS = ("fold", "branch", "hopf")
 """Kinds of special points."""
 
@@ -667,23 +673,27 @@ def eigenvalue_slope(family: Family, point: BranchPoint, index: int, reference) 
     return change / _cosine(system, reference, point.tangent)
 
 
-def _step_points(family, a, c, ds, tol, locate_tol, eigenvalues, describe, mark, keep) -> None:
+def _step_points(
+    family, a, c, ds, tol, locate_tol, eigenvalues, describe, mark, keep, probes=MAX_PROBES
+) -> int:
     """Mark and keep what lies between a and c, in arclength order: the special points
     (:func:`_locate_between`), and where :func:`_probe_at` suspects two crossings that the
-    ends of the step hide, a regular point there (kept), with the special points on
-    each side of it. Each is located to ``locate_tol`` × ds, the whole step's ds."""
-    s = _probe_at(family, a, c) if eigenvalues else None
+    ends of the step hide, a regular point there (kept), with each side of it searched
+    the same way, up to ``probes`` probes in all. Each special point is located to
+    ``locate_tol`` × ds, the whole step's ds. Returns the probes left."""
+    s = _probe_at(family, a, c) if eigenvalues and probes > 0 else None
     candidate = None
     if s is not None:
         nearest = a if s <= 0.5 * (c.arclength - a.arclength) else c
         candidate = _step(family, a, s, tol, nearest)
     if candidate is None:
         _locate_between(family, a, c, ds, tol, locate_tol, eigenvalues, describe, mark)
-        return
+        return probes
     probe = describe(*candidate[:2], a.arclength + s, s, True, nearest)
-    _locate_between(family, a, probe, ds, tol, locate_tol, eigenvalues, describe, mark)
+    search = (ds, tol, locate_tol, eigenvalues, describe, mark, keep)
+    probes = _step_points(family, a, probe, *search, probes - 1)
     keep(probe)
-    _locate_between(family, probe, c, ds, tol, locate_tol, eigenvalues, describe, mark)
+    return _step_points(family, probe, c, *search, probes)
 
 
 def _probe_at(family: Family, a: BranchPoint, c: BranchPoint) -> float | None:
