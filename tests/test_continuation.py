@@ -386,6 +386,10 @@ def test_the_eigenvalue_slope_is_the_derivative_of_the_eigenvalues_along_the_bra
     ]
     assert count >= 3
     np.testing.assert_allclose(slopes, differences, atol=1e-3 * max(map(abs, differences)))
+    # kept on the point: another reference tangent only changes the cosine
+    assert sorted(middle.slopes) == list(range(count))
+    again = eigenvalue_slope(family, middle, 0, before.tangent)
+    assert again == middle.slopes[0] / _cosine(system, before.tangent, middle.tangent)
 
 
 def locate_in_one_step(

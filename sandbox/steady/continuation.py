@@ -216,6 +216,7 @@ class BranchPoint:
         stability: its leading eigenvalues (None where not computed).
         kind: ``regular`` or the kind of special point it is.
         multiplicity: of a special point: eigenvalues crossing there.
+        slopes: dλ/dσ of its index-th eigenvalue, once computed (:func:`eigenvalue_slope`).
     """
 
     parameter: float
@@ -231,6 +232,7 @@ class BranchPoint:
     stability: Stability | None = None
     kind: str = "regular"
     multiplicity: int = 0
+    slopes: dict[int, float | None] = field(default_factory=dict, repr=False)
 
     @property
     def unstable_modes(self) -> int:
@@ -654,7 +656,18 @@ def eigenvalue_slope(family: Family, point: BranchPoint, index: int, reference) 
     s = ⟨τ₀, (u, p) − (u₀, p₀)⟩ grows by ⟨τ₀, τ⟩ per unit σ, which divides it. Two
     Jacobian products: a branch point's trials each cost an eigensolver run (70 products),
     and the derivative at both ends of the bracket lets the locator interpolate by a
-    cubic (:func:`_model_root`)."""
+    cubic (:func:`_model_root`). dλ/dσ is kept on the point (``slopes``): a step's end is
+    the next step's start, and the probe and the locator ask for the same ones."""
+    if index not in point.slopes:
+        point.slopes[index] = _arclength_derivative(family, point, index)
+    change = point.slopes[index]
+    if change is None:
+        return None
+    return change / _cosine(family.system(point.parameter), reference, point.tangent)
+
+
+def _arclength_derivative(family: Family, point: BranchPoint, index: int) -> float | None:
+    """dλ/dσ of :func:`eigenvalue_slope` (None for a complex eigenvalue)."""
     found = point.stability
     values = found.eigenvalues[~found.symmetry]
     position = min(index, len(values) - 1)
@@ -669,8 +682,7 @@ def eigenvalue_slope(family: Family, point: BranchPoint, index: int, reference) 
     h = DERIVATIVE_STEP * max(1.0, point.amplitude)
     forward = family.system(point.parameter + h * p_dot).jacobian(point.u + h * u_dot)(vector)
     backward = family.system(point.parameter - h * p_dot).jacobian(point.u - h * u_dot)(vector)
-    change = system.inner(vector, forward - backward) / (2 * h * system.inner(vector, vector))
-    return change / _cosine(system, reference, point.tangent)
+    return system.inner(vector, forward - backward) / (2 * h * system.inner(vector, vector))
 
 
 def _step_points(
