@@ -617,16 +617,20 @@ def _count_without_crossing(found: Stability, multiplicity: int) -> None:
     computed spectrum, the eigenvalues nearest zero are others, unstable beyond doubt
     (+1.1e-5 and +1.2e-5 at the R = 80 h ring state's branch point at Σe = 0.512, whose
     count of 6 is a lower bound)."""
-    candidates = np.flatnonzero(~found.symmetry)
-    crossing = candidates[np.argsort(np.abs(found.eigenvalues[candidates]))[:multiplicity]]
+    crossing = _nearest_zero_first(found)[:multiplicity]
     marginal = np.abs(found.eigenvalues[crossing]) <= ZERO_TOL * found.scale
     found.unstable_modes -= int(np.sum(found.counted()[crossing] & marginal))
 
 
+def _nearest_zero_first(found: Stability) -> Array:
+    """The indices of the eigenpairs that are not symmetry modes, nearest zero first."""
+    candidates = np.flatnonzero(~found.symmetry)
+    return candidates[np.argsort(np.abs(found.eigenvalues[candidates]), kind="stable")]
+
+
 def _nearest_zero(point: BranchPoint) -> complex:
     """The eigenvalue nearest zero of a point that is not a symmetry mode (a fold's)."""
-    values = point.stability.eigenvalues[~point.stability.symmetry]
-    return complex(values[np.argmin(np.abs(values))])
+    return complex(point.stability.eigenvalues[_nearest_zero_first(point.stability)[0]])
 
 
 def _spectrum_size(point: BranchPoint) -> int:
@@ -856,10 +860,8 @@ def _fold_sides(a: BranchPoint, turn: BranchPoint, c: BranchPoint) -> tuple[bool
     the located fold ``turn``, and between it and c. At the fold its mode (the eigenvalue
     nearest zero) is not counted; it is unstable on a's side or on c's, whichever leaves
     fewer other changes (c's where both do as well)."""
-    found = turn.stability
-    candidates = np.flatnonzero(~found.symmetry)
-    own = candidates[np.argmin(np.abs(found.eigenvalues[candidates]))]
-    at_turn = turn.unstable_modes - int(found.counted()[own])
+    own = _nearest_zero_first(turn.stability)[0]
+    at_turn = turn.unstable_modes - int(turn.stability.counted()[own])
     options = []
     for on_a in (False, True):  # the fold's mode unstable on c's side, or on a's
         own_a, own_c = a.unstable_modes - on_a, c.unstable_modes - (not on_a)
@@ -1018,10 +1020,8 @@ def switch_tangent(
     found = point.stability
     if found is None:
         raise ValueError("the point has no eigenvectors: compute its stability first")
-    candidates = np.flatnonzero(~found.symmetry)
-    order = candidates[np.argsort(np.abs(found.eigenvalues[candidates]))]
     system = family.system(point.parameter)
-    full = system.project(np.real(found.eigenvectors[order[which]]))
+    full = system.project(np.real(found.eigenvectors[_nearest_zero_first(found)[which]]))
     vector = family.restrict(full)
     size = _mean(system, vector, vector)
     if family.subspace is not None and size <= DIRECTION_RTOL**2 * _mean(system, full, full):
